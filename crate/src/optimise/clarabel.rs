@@ -1,15 +1,22 @@
-//! Reference solver: Clarabel 0.11.1 (interior point) on the same QP, in activation units.
+//! Reference solver: Clarabel 0.11.1 (interior point) on the same problem, in activation units,
+//! for every cost [`QpProblem`] carries: `Σ_i (c_i q_i + w_i q_i² + d_i |q_i|³)` (the criteria of
+//! [`super::CostFunction`]: QPs, LPs, and the cubic one as a conic program).
 //!
-//! Standard form `min ½ xᵀ P x + cᵀ x`, `G x + s = h`, `s ∈ K`, with
+//! Standard form `min ½ xᵀ P x + cᵀ x`, `G x + s = h`, `s ∈ K`, with `x = (q, t)`:
 //!
-//! * `P = 2 diag(w)` (upper triangle), `c = 0`;
+//! * `P = 2 diag(w)` on `q` (upper triangle; zero entries omitted, so an LP has `P = 0`);
+//!   `c = (linear, d_i for each t_j)`;
 //! * `m` rows `A q + s = b`, `s ∈ {0}` (a `ZeroConeT`), plus `q_i + s = l_i` for a variable whose
 //!   bounds coincide;
 //! * `-q_i + s = -l_i` and `q_i + s = u_i` for every finite bound, `s >= 0` (a `NonnegativeConeT`).
-//!   Infinite bounds (reserve moments) get no row.
+//!   Infinite bounds (reserve moments) get no row;
+//! * for every variable with a cubic term, an epigraph variable `t_j` and three rows with
+//!   `s = (t_j, 1, q_i) ∈ K_pow(1/3)` (a `PowerConeT(1/3)`: `x^α y^(1-α) >= |z|`, `x, y >= 0`),
+//!   i.e. `t_j >= |q_i|³`, which equals `q_i³` on the activations' box `[0, 1]`; at the optimum
+//!   `t_j = |q_i|³`, so `d_i t_j` is the cubic cost.
 //!
 //! Clarabel's dual `z` of the moment rows gives the multipliers `λ = -z[..m]` in the convention of
-//! [`super::fast`] (`2 w_i q_i = (Aᵀλ)_i` for free variables).
+//! [`super::fast`] (`φ_i'(q_i) = (Aᵀλ)_i` for free variables, `φ_i` variable `i`'s cost).
 //!
 //! # Settings ([`clarabel_settings`])
 //!
@@ -39,12 +46,14 @@
 //! would otherwise be thin), and because on the ladder's reserve frames it is needed:
 //!
 //! * variables within [`POLISH_ACTIVE`] of a bound are fixed there, the reduced
-//!   equality-constrained problem `min Σ_F w q²`, `A_F q_F = b - A_B q_B` is solved exactly
-//!   (`m × m` Cholesky), then `q_F` is refined twice on the moment residual (with reserve
+//!   equality-constrained problem `min Σ_F φ_i(q_i)`, `A_F q_F = b - A_B q_B` is solved
+//!   (`m × m` Cholesky; exactly in one step for quadratic costs, by Newton's method from
+//!   Clarabel's point for cubic ones, by the smallest moment correction for linear ones, see
+//!   [`POLISH_PROXIMAL`]), then `q_F` is refined twice on the moment residual (with reserve
 //!   multipliers of 1e6 per N·m, `q_F = (A_Fᵀλ) / 2w` alone is a small difference of large terms
 //!   and missed the moments by up to 1e-7 N·m);
 //! * free variables that leave the box are fixed and fixed ones whose bound multiplier has the
-//!   wrong sign are freed, at most [`POLISH_ROUNDS`] rounds (Clarabel leaves weakly active bounds
+//!   wrong sign (`φ'(q) - Aᵀλ`) are freed, at most [`POLISH_ROUNDS`] rounds (Clarabel leaves weakly active bounds
 //!   up to ~2e-7 away and some inactive ones within 3e-8, so no single threshold classifies all);
 //! * the result is accepted only if it stays inside the box, does not raise the cost beyond
 //!   rounding (and beyond `2 Σ |λ_k| |residual_k|`, by which Clarabel's slightly infeasible point
@@ -67,13 +76,19 @@
 #![allow(clippy::needless_range_loop)]
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, SupportedConeT, ZeroConeT};
+use clarabel::solver::{DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, PowerConeT, SolverStatus, SupportedConeT, ZeroConeT};
 
 use super::fast::{cholesky, cholesky_solve};
 use super::{QpProblem, QpStatus, SolverSettings};
 
 /// Clarabel's gap (absolute and relative) and feasibility tolerances (see the module documentation).
 pub const TOLERANCE: f64 = 1e-12;
+
+/// Clarabel's gap and feasibility tolerances in the first attempt at a problem with cubic terms
+/// (power cones), Clarabel's default: polish needs only the active set from it, and at
+/// [`TOLERANCE`] Clarabel takes about twice the iterations (median 42 instead of 20 on the demo's
+/// frames) and ends `AlmostSolved` on half of them.
+pub const CONIC_FIRST_TOLERANCE: f64 = 1e-8;
 
 /// Clarabel's infeasibility tolerances (absolute and relative), its default: tightening them
 /// only delays the certificate (at 1e-12 Clarabel ran out of iterations on most problems
@@ -97,6 +112,26 @@ pub const POLISH_SIGN: f64 = 1e-9;
 /// Polish is not refused for a residual below this (N·m) that is merely a rounding step above
 /// Clarabel's own.
 pub const POLISH_RESIDUAL_FLOOR: f64 = 1e-12;
+
+/// Curvature polish gives a free variable whose cost is linear (no curvature of its own), in
+/// cost per unit activation squared: the reduced step is then the smallest correction, in this
+/// metric, that meets the moments. Its size does not matter where the free columns are
+/// independent (the free variables are then fixed by the moments alone, a vertex); on a
+/// non-unique optimal face (ties, more free variables than rows) the point moves by
+/// `(Aᵀλ - c) / POLISH_PROXIMAL`, which is zero on that face up to Clarabel's dual residual. 1 is
+/// the order of the normalised cost coefficients ([`super::CostFunction`]).
+pub const POLISH_PROXIMAL: f64 = 1.0;
+
+/// Newton steps polish takes at most on the reduced system when a free variable has a cubic cost
+/// (from Clarabel's point it converges quadratically, in 2 to 4 steps).
+pub const POLISH_NEWTON_STEPS: usize = 20;
+
+/// Polish's Newton iteration stops when no free activation moves by more than this.
+pub const POLISH_NEWTON_CONVERGED: f64 = 1e-14;
+
+/// Smallest curvature polish uses for a cubic term, times its coefficient `d` (keeps the step finite at `q = 0`; a free variable is at least [`POLISH_ACTIVE`] from its
+/// bound, where the curvature is larger).
+pub const POLISH_CURVATURE_FLOOR: f64 = 1e-12;
 
 /// The Clarabel settings used, documented:
 ///
@@ -173,7 +208,7 @@ impl ClarabelSolver {
         &self.lambda
     }
 
-    /// Clarabel iterations of the last solve.
+    /// Clarabel iterations of the last solve (both attempts, for a cubic cost that needed two).
     pub fn iterations(&self) -> usize {
         self.iterations
     }
@@ -203,10 +238,12 @@ impl ClarabelSolver {
         self.status
     }
 
-    /// Solve `p` (of this solver's size). `settings.tolerance_nm` is the moment residual an
+    /// Solve `p` (of this solver's size), with any of [`QpProblem`]'s costs: diagonal quadratic,
+    /// linear, cubic (power cones) or a mix. `settings.tolerance_nm` is the moment residual an
     /// answer must reach to be [`QpStatus::Optimal`]; Clarabel's own tolerances are
     /// [`clarabel_settings`]. `PrimalInfeasible` / `AlmostPrimalInfeasible` (and an empty box) map
-    /// to [`QpStatus::Infeasible`]; anything else without a solution within tolerance to
+    /// to [`QpStatus::Infeasible`]; anything else without a solution within tolerance (non-finite
+    /// data, a negative quadratic or cubic coefficient, an unbounded linear cost) to
     /// [`QpStatus::Failed`].
     ///
     /// # Panics
@@ -214,7 +251,15 @@ impl ClarabelSolver {
     pub fn solve(&mut self, p: &QpProblem, settings: &SolverSettings) -> QpStatus {
         let (m, n) = (self.m, self.n);
         assert!(
-            p.m == m && p.n == n && p.a.len() == m * n && p.b.len() == m && p.w.len() == n && p.lower.len() == n && p.upper.len() == n,
+            p.m == m
+                && p.n == n
+                && p.a.len() == m * n
+                && p.b.len() == m
+                && p.w.len() == n
+                && p.linear.len() == n
+                && p.cubic.len() == n
+                && p.lower.len() == n
+                && p.upper.len() == n,
             "problem is {}x{}, solver {m}x{n}",
             p.m,
             p.n
@@ -227,18 +272,25 @@ impl ClarabelSolver {
         if p.lower.iter().zip(&p.upper).any(|(l, u)| l > u) {
             return QpStatus::Infeasible;
         }
-        let finite = p.a.iter().chain(&p.b).all(|x| x.is_finite()) && p.w.iter().all(|w| *w > 0.0 && w.is_finite());
+        let finite = p.a.iter().chain(&p.b).chain(&p.linear).all(|x| x.is_finite())
+            && p.w.iter().chain(&p.cubic).all(|x| *x >= 0.0 && x.is_finite());
         if !finite || p.lower.iter().chain(&p.upper).any(|x| x.is_nan()) {
-            return QpStatus::Failed("clarabel: non-finite data or non-positive weight".into());
+            return QpStatus::Failed("clarabel: non-finite data or a negative (non-convex) cost coefficient".into());
         }
 
-        // Rows: m moment rows and fixed variables (zero cone), then lower and upper bounds.
+        // Variables: q, then one epigraph variable t_j >= |q_i|³ per cubic term.
+        let cubic: Vec<usize> = (0..n).filter(|&i| p.cubic[i] > 0.0).collect();
+        let nx = n + cubic.len();
+        // Rows: m moment rows and fixed variables (zero cone), then lower and upper bounds
+        // (nonnegative cone), then three rows (t_j, 1, q_i) per power cone.
         let fixed: Vec<usize> = (0..n).filter(|&i| p.lower[i] == p.upper[i]).collect();
         let lower: Vec<usize> = (0..n).filter(|&i| p.lower[i] < p.upper[i] && p.lower[i].is_finite()).collect();
         let upper: Vec<usize> = (0..n).filter(|&i| p.lower[i] < p.upper[i] && p.upper[i].is_finite()).collect();
         let n_eq = m + fixed.len();
-        let rows = n_eq + lower.len() + upper.len();
-        let mut row_of = vec![[usize::MAX; 3]; n]; // fixed, lower, upper row of each variable
+        let n_box = lower.len() + upper.len();
+        let pow0 = n_eq + n_box;
+        let rows = pow0 + 3 * cubic.len();
+        let mut row_of = vec![[usize::MAX; 4]; n]; // fixed, lower, upper, power-cone z row of each variable
         let mut h = Vec::with_capacity(rows);
         h.extend_from_slice(&p.b);
         for (r, &i) in fixed.iter().enumerate() {
@@ -253,8 +305,12 @@ impl ClarabelSolver {
             row_of[i][2] = n_eq + lower.len() + r;
             h.push(p.upper[i]);
         }
-        // G by columns, rows ascending.
-        let mut colptr = Vec::with_capacity(n + 1);
+        for (j, &i) in cubic.iter().enumerate() {
+            row_of[i][3] = pow0 + 3 * j + 2;
+            h.extend_from_slice(&[0.0, 1.0, 0.0]);
+        }
+        // G by columns, rows ascending; the cone rows read s = h - G x = (t_j, 1, q_i).
+        let mut colptr = Vec::with_capacity(nx + 1);
         let mut rowval = Vec::new();
         let mut nzval = Vec::new();
         colptr.push(0);
@@ -266,7 +322,7 @@ impl ClarabelSolver {
                     nzval.push(a);
                 }
             }
-            for (slot, sign) in [(0, 1.0), (1, -1.0), (2, 1.0)] {
+            for (slot, sign) in [(0, 1.0), (1, -1.0), (2, 1.0), (3, -1.0)] {
                 if row_of[i][slot] != usize::MAX {
                     rowval.push(row_of[i][slot]);
                     nzval.push(sign);
@@ -274,51 +330,94 @@ impl ClarabelSolver {
             }
             colptr.push(rowval.len());
         }
-        let g = CscMatrix::new(rows, n, colptr, rowval, nzval);
-        let pm = CscMatrix::new(n, n, (0..=n).collect(), (0..n).collect(), p.w.iter().map(|w| 2.0 * w).collect());
-        let c = vec![0.0; n];
+        for j in 0..cubic.len() {
+            rowval.push(pow0 + 3 * j);
+            nzval.push(-1.0);
+            colptr.push(rowval.len());
+        }
+        let g = CscMatrix::new(rows, nx, colptr, rowval, nzval);
+        // P = 2 diag(w) on q (zero entries left out: a linear cost has an empty P).
+        let mut pcol = Vec::with_capacity(nx + 1);
+        let mut prow = Vec::new();
+        let mut pval = Vec::new();
+        pcol.push(0);
+        for i in 0..nx {
+            if i < n && p.w[i] > 0.0 {
+                prow.push(i);
+                pval.push(2.0 * p.w[i]);
+            }
+            pcol.push(prow.len());
+        }
+        let pm = CscMatrix::new(nx, nx, pcol, prow, pval);
+        let mut c = p.linear.clone();
+        c.extend(cubic.iter().map(|&i| p.cubic[i]));
         let mut cones: Vec<SupportedConeT<f64>> = vec![ZeroConeT(n_eq)];
-        if rows > n_eq {
-            cones.push(NonnegativeConeT(rows - n_eq));
+        if n_box > 0 {
+            cones.push(NonnegativeConeT(n_box));
         }
-        let mut solver = match DefaultSolver::new(&pm, &c, &g, &h, &cones, clarabel_settings()) {
-            Ok(s) => s,
-            Err(e) => return QpStatus::Failed(format!("clarabel: setup failed: {e}")),
-        };
-        solver.solve();
-        let sol = &solver.solution;
-        self.status = sol.status;
-        self.iterations = sol.iterations as usize;
-        match sol.status {
-            SolverStatus::Solved | SolverStatus::AlmostSolved => {}
-            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => return QpStatus::Infeasible,
-            other => return QpStatus::Failed(format!("clarabel: {other:?} after {} iterations", sol.iterations)),
+        cones.extend(cubic.iter().map(|_| PowerConeT(1.0 / 3.0)));
+        // The cubic program first at Clarabel's default accuracy: polish then finds the exact
+        // optimum from its active set and verifies it (KKT), at half the interior-point
+        // iterations; only if that fails, again at the full accuracy (see the module docs).
+        let stages: &[f64] = if cubic.is_empty() { &[TOLERANCE] } else { &[CONIC_FIRST_TOLERANCE, TOLERANCE] };
+        self.iterations = 0;
+        let mut status = QpStatus::Failed("clarabel: not run".into());
+        for (stage, &tol) in stages.iter().enumerate() {
+            let mut cs = clarabel_settings();
+            (cs.tol_gap_abs, cs.tol_gap_rel, cs.tol_feas) = (tol, tol, tol);
+            let mut solver = match DefaultSolver::new(&pm, &c, &g, &h, &cones, cs) {
+                Ok(s) => s,
+                Err(e) => return QpStatus::Failed(format!("clarabel: setup failed: {e}")),
+            };
+            solver.solve();
+            let sol = &solver.solution;
+            self.status = sol.status;
+            self.iterations += sol.iterations as usize;
+            let last = stage + 1 == stages.len();
+            match sol.status {
+                SolverStatus::Solved | SolverStatus::AlmostSolved => {}
+                SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => return QpStatus::Infeasible,
+                other => {
+                    status = QpStatus::Failed(format!("clarabel: {other:?} after {} iterations", sol.iterations));
+                    if last {
+                        return status;
+                    }
+                    continue;
+                }
+            }
+            for i in 0..n {
+                self.q[i] = sol.x[i].clamp(p.lower[i], p.upper[i]);
+            }
+            for k in 0..m {
+                self.lambda[k] = -sol.z[k];
+            }
+            self.raw_q.copy_from_slice(&self.q);
+            self.raw_residual = p.residual(&self.q, &[]);
+            self.residual = self.raw_residual;
+            let (accepted, verified) = self.polish_step(p);
+            self.polish = if accepted { Polish::Accepted } else { Polish::Rejected };
+            status = if self.residual <= settings.tolerance_nm {
+                QpStatus::Optimal
+            } else {
+                QpStatus::Failed(format!(
+                    "clarabel: {:?}, moment residual {:.3e} N·m above tolerance {:.1e} (polish {:?})",
+                    sol.status, self.residual, settings.tolerance_nm, self.polish
+                ))
+            };
+            if last || (verified && status == QpStatus::Optimal) {
+                break;
+            }
         }
-        for i in 0..n {
-            self.q[i] = sol.x[i].clamp(p.lower[i], p.upper[i]);
-        }
-        for k in 0..m {
-            self.lambda[k] = -sol.z[k];
-        }
-        self.raw_q.copy_from_slice(&self.q);
-        self.raw_residual = p.residual(&self.q, &[]);
-        self.residual = self.raw_residual;
-        self.polish = if self.polish_step(p) { Polish::Accepted } else { Polish::Rejected };
-        if self.residual <= settings.tolerance_nm {
-            QpStatus::Optimal
-        } else {
-            QpStatus::Failed(format!(
-                "clarabel: {:?}, moment residual {:.3e} N·m above tolerance {:.1e} (polish {:?})",
-                sol.status, self.residual, settings.tolerance_nm, self.polish
-            ))
-        }
+        status
     }
 
-    /// Active-set polish of `self.q` (see the module documentation). Returns whether accepted.
-    fn polish_step(&mut self, p: &QpProblem) -> bool {
+    /// Active-set polish of `self.q` (see the module documentation). Returns whether accepted,
+    /// and whether the accepted point is verified optimal: the free columns span the rows, so the
+    /// multipliers are unique and every bound multiplier passed the sign test.
+    fn polish_step(&mut self, p: &QpProblem) -> (bool, bool) {
         let n = self.n;
         if !self.q.iter().all(|x| x.is_finite()) {
-            return false;
+            return (false, false);
         }
         // -1: fixed at lower, 1: fixed at upper, 0: free.
         let mut regime: Vec<i8> = (0..n)
@@ -339,6 +438,8 @@ impl ClarabelSolver {
         let mut settled = false;
         let mut full_rank = true;
         for _ in 0..POLISH_ROUNDS {
+            // Newton (for cubic terms) starts from Clarabel's point.
+            q.copy_from_slice(&self.q);
             full_rank = reduced_solve(p, &regime, &mut q, &mut lambda, &mut atl, &mut mag);
             if !full_rank {
                 // Multipliers not unique: no sign test possible; feasibility and cost decide.
@@ -346,14 +447,14 @@ impl ClarabelSolver {
                 break;
             }
             // Fix free variables that left the box; free fixed ones whose bound multiplier
-            // 2 w q - Aᵀλ has the wrong sign (>= 0 at a lower bound, <= 0 at an upper one).
+            // φ'(q) - Aᵀλ has the wrong sign (>= 0 at a lower bound, <= 0 at an upper one).
             settled = true;
             for i in 0..n {
                 let r = match regime[i] {
                     0 if q[i] < p.lower[i] => -1,
                     0 if q[i] > p.upper[i] => 1,
                     0 => 0,
-                    r if f64::from(r) * (atl[i] - 2.0 * p.w[i] * q[i]) < -POLISH_SIGN * (1.0 + mag[i]) => 0,
+                    r if f64::from(r) * (atl[i] - p.cost_derivative(i, q[i])) < -POLISH_SIGN * (1.0 + mag[i]) => 0,
                     r => r,
                 };
                 settled &= r == regime[i];
@@ -364,8 +465,7 @@ impl ClarabelSolver {
             }
         }
         let inside = (0..n).all(|i| q[i] >= p.lower[i] && q[i] <= p.upper[i]);
-        let cost = |x: &[f64]| -> f64 { x.iter().zip(&p.w).map(|(x, w)| w * x * x).sum() };
-        let (c_new, c_old) = (cost(&q), cost(&self.q));
+        let (c_new, c_old) = (p.cost(&q), p.cost(&self.q));
         // Clarabel's point misses the moments by its residual, which can make its cost lower than
         // the optimum's by up to about Σ |λ_k| |residual_k|: allowed, besides rounding.
         let slack: f64 = (0..self.m)
@@ -377,80 +477,154 @@ impl ClarabelSolver {
         let residual = p.residual(&q, &[]);
         // Residual no worse than Clarabel's, up to rounding (both are ~1e-13 N·m when Clarabel's is good).
         let residual_ok = residual <= self.residual.max(POLISH_RESIDUAL_FLOOR);
-        if settled && inside && c_new <= c_old + 1e-9 * (1.0 + c_old) + slack && residual_ok {
+        if settled && inside && c_new <= c_old + 1e-9 * (1.0 + c_old.abs()) + slack && residual_ok {
             self.q.copy_from_slice(&q);
             if full_rank {
                 self.lambda.copy_from_slice(&lambda);
             }
             self.residual = residual;
-            true
+            (true, full_rank)
         } else {
-            false
+            (false, false)
         }
     }
 }
 
-/// The equality-constrained problem with the variables of nonzero `regime` fixed at their bound
-/// (`-1` lower, `1` upper): `q_F = diag(1/2w_F) A_Fᵀ λ`, `(A_F diag(1/2w_F) A_Fᵀ) λ = b - A_B q_B`.
-/// Writes `q`, `λ`, `Aᵀλ` and `Σ_k |a_ki λ_k|`. Returns whether the free columns span the rows; if not, `λ` is one
-/// solution of the (consistent, if the guess is right) singular system, from the regularised
-/// system and iterative refinement, and only `q` is meaningful.
+/// How polish treats a free variable: by the shape of its cost `c q + w q² + d |q|³`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Term {
+    /// `d = 0`, `w > 0`: stationarity `c + 2 w q = (Aᵀλ)` is linear, solved exactly.
+    Quadratic,
+    /// `d = w = 0`: no curvature; a proximal step of weight [`POLISH_PROXIMAL`].
+    Linear,
+    /// `d > 0`: Newton steps on `c + 2 w q + 3 d q |q| = (Aᵀλ)`.
+    Cubic,
+}
+
+fn term(p: &QpProblem, i: usize) -> Term {
+    if p.cubic[i] > 0.0 {
+        Term::Cubic
+    } else if p.w[i] > 0.0 {
+        Term::Quadratic
+    } else {
+        Term::Linear
+    }
+}
+
+/// Curvature polish uses for variable `i` at `q`: `φ''(q) = 2 w + 6 d |q|` (floored for a cubic
+/// term at 0), or [`POLISH_PROXIMAL`] for a linear term.
+fn curvature(p: &QpProblem, i: usize, q: f64) -> f64 {
+    match term(p, i) {
+        Term::Quadratic => 2.0 * p.w[i],
+        Term::Linear => POLISH_PROXIMAL,
+        Term::Cubic => (2.0 * p.w[i] + 6.0 * p.cubic[i] * q.abs()).max(POLISH_CURVATURE_FLOOR * p.cubic[i]),
+    }
+}
+
+/// The reduced KKT system with the variables of nonzero `regime` fixed at their bound (`-1`
+/// lower, `1` upper): `A_F q_F = b - A_B q_B` and `φ_i'(q_i) = (A_Fᵀλ)_i` on the free set.
+///
+/// Each step linearises stationarity at the current `q` (curvature `h_i`, [`curvature`]):
+/// `q_i ← q_i + ((Aᵀλ)_i - φ_i'(q_i)) / h_i` with `(A_F diag(1/h_F) A_Fᵀ) λ = b - A_B q_B - Σ_F
+/// a_i (q_i - φ_i'(q_i) / h_i)`. For quadratic terms that is exact in one step, `q_i = ((Aᵀλ)_i -
+/// c_i) / 2 w_i` whatever the start; for linear terms it is the smallest correction (in the
+/// proximal metric) that meets the moments, plus a step of `-(c - Aᵀλ) / h` along the free
+/// set's null space, which vanishes on an optimal face; for cubic terms Newton's method from
+/// Clarabel's point (`q` on entry), at most [`POLISH_NEWTON_STEPS`] steps.
+///
+/// Writes `q`, `λ`, `Aᵀλ` and `Σ_k |a_ki λ_k|`. Returns whether the free columns span the rows; if
+/// not, `λ` is one solution of the (consistent, if the guess is right) singular system, from the
+/// regularised system and iterative refinement, and only `q` is meaningful.
 fn reduced_solve(p: &QpProblem, regime: &[i8], q: &mut [f64], lambda: &mut [f64], atl: &mut [f64], mag: &mut [f64]) -> bool {
     let (m, n) = (p.m, p.n);
-    let mut rhs = p.b.clone();
-    let mut hm = vec![0.0; m * m];
-    let mut diag = vec![0.0; m];
+    let mut rhs0 = p.b.clone();
     for i in 0..n {
-        let s = 0.5 / p.w[i];
-        for k in 0..m {
-            diag[k] += p.a[k * n + i] * p.a[k * n + i] * s;
-        }
         if regime[i] != 0 {
             q[i] = if regime[i] < 0 { p.lower[i] } else { p.upper[i] };
             for k in 0..m {
-                rhs[k] -= p.a[k * n + i] * q[i];
+                rhs0[k] -= p.a[k * n + i] * q[i];
             }
-        } else {
+        }
+    }
+    // Only cubic terms need more than one step.
+    let newton = (0..n).any(|i| regime[i] == 0 && term(p, i) == Term::Cubic);
+    let steps = if newton { POLISH_NEWTON_STEPS } else { 1 };
+    let mut s = vec![0.0; n]; // 1 / h_i
+    let mut base = vec![0.0; n]; // q_i - φ'(q_i) / h_i
+    let mut hm = vec![0.0; m * m];
+    let mut l = vec![0.0; m * m];
+    let mut diag = vec![0.0; m];
+    let mut rhs = vec![0.0; m];
+    let mut full_rank = true;
+    for _ in 0..steps {
+        hm.fill(0.0);
+        diag.fill(0.0);
+        rhs.copy_from_slice(&rhs0);
+        for i in 0..n {
+            s[i] = 1.0 / curvature(p, i, q[i]);
+            // The rank test's scale: a cubic term's curvature at full activation, since near 0
+            // (where the fixed ones are) it vanishes and would make every pivot look small.
+            let scale = if term(p, i) == Term::Cubic { 1.0 / curvature(p, i, q[i].abs().max(1.0)) } else { s[i] };
             for k in 0..m {
+                diag[k] += p.a[k * n + i] * p.a[k * n + i] * scale;
+            }
+            if regime[i] != 0 {
+                continue;
+            }
+            base[i] = match term(p, i) {
+                Term::Quadratic => -p.linear[i] * 0.5 / p.w[i],
+                _ => q[i] - p.cost_derivative(i, q[i]) * s[i],
+            };
+            for k in 0..m {
+                rhs[k] -= p.a[k * n + i] * base[i];
                 for j in 0..=k {
-                    hm[k * m + j] += p.a[k * n + i] * p.a[j * n + i] * s;
+                    hm[k * m + j] += p.a[k * n + i] * p.a[j * n + i] * s[i];
                 }
             }
         }
-    }
-    let mut l = hm.clone();
-    let full_rank = cholesky(&mut l, m, |k| 1e-12 * diag[k]);
-    lambda.copy_from_slice(&rhs);
-    if full_rank {
-        cholesky_solve(&l, m, lambda);
-    } else {
-        let top = diag.iter().fold(0.0_f64, |r, x| r.max(*x)).max(f64::MIN_POSITIVE);
         l.copy_from_slice(&hm);
-        for k in 0..m {
-            l[k * m + k] += 1e-10 * top;
-        }
-        if !cholesky(&mut l, m, |_| 0.0) {
-            lambda.fill(0.0);
+        full_rank = cholesky(&mut l, m, |k| 1e-12 * diag[k]);
+        lambda.copy_from_slice(&rhs);
+        if full_rank {
+            cholesky_solve(&l, m, lambda);
         } else {
-            // λ ← λ + (H + εI)⁻¹ (rhs - H λ): converges on the range of H.
-            lambda.fill(0.0);
-            let mut r = vec![0.0; m];
-            for _ in 0..20 {
-                for k in 0..m {
-                    r[k] = rhs[k] - (0..m).map(|j| hm[k.max(j) * m + k.min(j)] * lambda[j]).sum::<f64>();
-                }
-                cholesky_solve(&l, m, &mut r);
-                for k in 0..m {
-                    lambda[k] += r[k];
+            let top = diag.iter().fold(0.0_f64, |r, x| r.max(*x)).max(f64::MIN_POSITIVE);
+            l.copy_from_slice(&hm);
+            for k in 0..m {
+                l[k * m + k] += 1e-10 * top;
+            }
+            if !cholesky(&mut l, m, |_| 0.0) {
+                lambda.fill(0.0);
+            } else {
+                // λ ← λ + (H + εI)⁻¹ (rhs - H λ): converges on the range of H.
+                lambda.fill(0.0);
+                let mut r = vec![0.0; m];
+                for _ in 0..20 {
+                    for k in 0..m {
+                        r[k] = rhs[k] - (0..m).map(|j| hm[k.max(j) * m + k.min(j)] * lambda[j]).sum::<f64>();
+                    }
+                    cholesky_solve(&l, m, &mut r);
+                    for k in 0..m {
+                        lambda[k] += r[k];
+                    }
                 }
             }
         }
-    }
-    for i in 0..n {
-        atl[i] = (0..m).map(|k| p.a[k * n + i] * lambda[k]).sum();
-        mag[i] = (0..m).map(|k| (p.a[k * n + i] * lambda[k]).abs()).sum();
-        if regime[i] == 0 {
-            q[i] = atl[i] * 0.5 / p.w[i];
+        let mut step: f64 = 0.0;
+        for i in 0..n {
+            atl[i] = (0..m).map(|k| p.a[k * n + i] * lambda[k]).sum();
+            mag[i] = (0..m).map(|k| (p.a[k * n + i] * lambda[k]).abs()).sum();
+            if regime[i] == 0 {
+                let new = match term(p, i) {
+                    Term::Quadratic => (atl[i] - p.linear[i]) * 0.5 / p.w[i],
+                    _ => base[i] + atl[i] * s[i],
+                };
+                step = step.max((new - q[i]).abs());
+                q[i] = new;
+            }
+        }
+        if step <= POLISH_NEWTON_CONVERGED {
+            break;
         }
     }
     // With large multipliers (reserves: 2ρ r per N·m) a free q_i = (Aᵀλ)_i / 2w_i is a small
@@ -460,11 +634,11 @@ fn reduced_solve(p: &QpProblem, regime: &[i8], q: &mut [f64], lambda: &mut [f64]
         let mut e = vec![0.0; m];
         for _ in 0..2 {
             for k in 0..m {
-                e[k] = rhs[k] - (0..n).filter(|&i| regime[i] == 0).map(|i| p.a[k * n + i] * q[i]).sum::<f64>();
+                e[k] = rhs0[k] - (0..n).filter(|&i| regime[i] == 0).map(|i| p.a[k * n + i] * q[i]).sum::<f64>();
             }
             cholesky_solve(&l, m, &mut e);
             for i in (0..n).filter(|&i| regime[i] == 0) {
-                q[i] += 0.5 / p.w[i] * (0..m).map(|k| p.a[k * n + i] * e[k]).sum::<f64>();
+                q[i] += s[i] * (0..m).map(|k| p.a[k * n + i] * e[k]).sum::<f64>();
             }
             for k in 0..m {
                 lambda[k] += e[k];

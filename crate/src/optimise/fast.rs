@@ -4,7 +4,9 @@
 //!
 //! # The dual
 //!
-//! The problem is `min Σ w_i q_i²` subject to `A q = b`, `l <= q <= u` (see [`QpProblem`]). With
+//! The problem is `min Σ w_i q_i²` subject to `A q = b`, `l <= q <= u` (see [`QpProblem`]; the
+//! squared-stress and squared-force criteria; problems with linear or cubic cost terms are
+//! refused with [`QpStatus::Failed`] and belong to Clarabel). With
 //! multipliers `λ` (one per moment row; units cost per N·m) the Lagrangian separates per variable,
 //! and its minimiser over the box is explicit:
 //!
@@ -78,6 +80,9 @@ pub const PIVOT_THRESHOLD: f64 = 1e-12;
 /// so a certificate accepted with this margin cannot be an artefact of rounding; a problem
 /// infeasible by less (about 1e-7 N·m for the model's sizes) ends as `Failed` instead.
 pub const CERTIFICATE_MARGIN: f64 = 1e-10;
+
+/// The message of [`QpStatus::Failed`] for a problem whose cost is not a diagonal quadratic.
+const NOT_DIAGONAL_QP: &str = "fast solver: the cost has linear or cubic terms; only diagonal quadratic costs are solved here (use Clarabel)";
 
 /// Most evaluations of `ψ` in one line search (it normally needs one or two).
 const LINE_SEARCH_EVALUATIONS: usize = 60;
@@ -238,14 +243,23 @@ impl FastSolver {
     ///
     /// Bounds may be infinite (a free variable, as for reserve moments). Returns
     /// [`QpStatus::Infeasible`] for an empty box (`l_i > u_i`) or with a certificate, and
-    /// [`QpStatus::Failed`] for non-finite data, non-positive weights or no decision in time.
+    /// [`QpStatus::Failed`] for non-finite data, non-positive weights, a cost with linear or
+    /// cubic terms (not [`QpProblem::is_diagonal_qp`]) or no decision in time.
     ///
     /// # Panics
     /// If `p`'s dimensions differ from the solver's.
     pub fn solve(&mut self, p: &QpProblem, settings: &SolverSettings) -> QpStatus {
         let (m, n) = (self.m, self.n);
         assert!(
-            p.m == m && p.n == n && p.a.len() == m * n && p.b.len() == m && p.w.len() == n && p.lower.len() == n && p.upper.len() == n,
+            p.m == m
+                && p.n == n
+                && p.a.len() == m * n
+                && p.b.len() == m
+                && p.w.len() == n
+                && p.linear.len() == n
+                && p.cubic.len() == n
+                && p.lower.len() == n
+                && p.upper.len() == n,
             "problem is {}x{} (a: {}, b: {}, w: {}, bounds: {}/{}), solver {m}x{n}",
             p.m,
             p.n,
@@ -340,6 +354,9 @@ impl FastSolver {
     /// `None` if the data are usable, else the status to return. (`A` is checked through `hfull`:
     /// a non-finite entry makes its row's sum non-finite.)
     fn check_data(&self, p: &QpProblem) -> Option<QpStatus> {
+        if !p.linear.iter().chain(&p.cubic).all(|x| *x == 0.0) {
+            return Some(QpStatus::Failed(NOT_DIAGONAL_QP.into()));
+        }
         let mut ok = p.b.iter().all(|x| x.is_finite());
         let mut empty = false;
         for ((w, l), u) in p.w.iter().zip(&p.lower).zip(&p.upper) {
@@ -731,6 +748,9 @@ impl ReserveSolver {
         self.iterations = 0;
         let rho = reserve_weight;
         let finite = p.a.iter().chain(&p.b).chain(&p.lower).chain(&p.upper).all(|x| x.is_finite());
+        if !p.linear.iter().chain(&p.cubic).all(|x| *x == 0.0) {
+            return QpStatus::Failed(NOT_DIAGONAL_QP.into());
+        }
         if !(finite && rho > 0.0 && rho.is_finite() && p.w.iter().all(|w| *w > 0.0 && w.is_finite())) {
             return QpStatus::Failed("reserve solver: non-finite data, infinite bounds or non-positive weights".into());
         }

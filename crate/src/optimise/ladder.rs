@@ -40,15 +40,17 @@ enum Rung {
 ///    `[0, 1]` for this frame ([`Relaxation::ActivationBounds`]); skipped when the bounds already
 ///    are `[0, 1]` and rung 1 was proven infeasible;
 /// 3. if rung 2 is infeasible too: bounds `[0, 1]` and a free reserve moment `r_k` on every row,
-///    cost `Σ w_i q_i² + reserve_weight Σ r_k²`, `A q + r = b` ([`Relaxation::Reserve`]); always
-///    feasible.
+///    cost the muscles' (whatever the criterion) `+ reserve_weight Σ r_k²`, `A q + r = b`
+///    ([`Relaxation::Reserve`]); always feasible.
 ///
-/// With [`SolverKind::Fast`], rungs 1 and 2 use [`FastSolver`]; rung 3 uses [`FastSolver`] on
+/// The rungs are the same for every cost ([`super::CostFunction`]). With [`SolverKind::Fast`] and
+/// a diagonal quadratic cost ([`QpProblem::is_diagonal_qp`]), rungs 1 and 2 use [`FastSolver`]; rung 3 uses [`FastSolver`] on
 /// the QP in `n + m` variables and, if that fails, [`ReserveSolver`] (primal projected Newton:
 /// on 3229 reserve frames of the real shape the first failed on 12, the second on 3, never both).
 /// A rung they cannot finish ([`QpStatus::Failed`]) is handed to Clarabel, and
-/// [`LegSolution::solver`] says which solver produced the answer. With [`SolverKind::Clarabel`]
-/// every rung is solved by Clarabel (rung 3 as the QP in `n + m` variables).
+/// [`LegSolution::solver`] says which solver produced the answer. With [`SolverKind::Clarabel`],
+/// or with a cost that has linear or cubic terms (whatever the setting), every rung is solved by
+/// Clarabel (rung 3 as the problem in `n + m` variables).
 #[derive(Clone, Debug)]
 pub struct LegSolver {
     m: usize,
@@ -102,24 +104,29 @@ impl LegSolver {
         self.reserve_fast.reset_warm_start();
     }
 
-    /// Solve one frame of this leg through the ladder with `settings.solver`.
+    /// Solve one frame of this leg through the ladder with `settings.solver` (Clarabel if the
+    /// cost is not a diagonal quadratic).
     ///
     /// The result always balances the moments to the solver tolerance: either with muscles alone
     /// (rungs 1, 2) or with reserves (rung 3). Should every solver fail even on rung 3 (not
-    /// observed with valid data; that problem is strongly convex and always feasible), or the
+    /// observed with valid data; that problem is convex, bounded and always feasible), or the
     /// data be invalid (NaN), the result is `q = 0`, `r = b`, with [`LegSolution::optimal`] false.
     ///
     /// # Panics
     /// If `p` is not `m × n` as given to [`LegSolver::new`].
     pub fn solve(&mut self, p: &QpProblem, settings: &SolverSettings) -> LegSolution {
         assert!(p.m == self.m && p.n == self.n, "problem is {}x{}, leg solver {}x{}", p.m, p.n, self.m, self.n);
-        let rung1 = self.rung(Step::Given, p, settings);
+        // The fast solvers handle diagonal quadratic costs only; anything else goes to Clarabel.
+        let kind = if p.is_diagonal_qp() { settings.solver } else { SolverKind::Clarabel };
+        let rung1 = self.rung(Step::Given, p, kind, settings);
         if let Rung::Solved(solver, iterations) = rung1 {
             return self.solution(Step::Given, p, solver, iterations);
         }
         self.relaxed.a.copy_from_slice(&p.a);
         self.relaxed.b.copy_from_slice(&p.b);
+        self.relaxed.linear.copy_from_slice(&p.linear);
         self.relaxed.w.copy_from_slice(&p.w);
+        self.relaxed.cubic.copy_from_slice(&p.cubic);
         self.relaxed.lower.fill(0.0);
         self.relaxed.upper.fill(1.0);
         // Rung 2 is pointless if the bounds already were [0, 1] and rung 1 is proven infeasible.
@@ -130,7 +137,7 @@ impl LegSolver {
                 self.fast_relaxed.set_warm_start(l);
             }
             let relaxed = std::mem::replace(&mut self.relaxed, QpProblem::new(0, 0));
-            let rung2 = self.rung(Step::Relaxed, &relaxed, settings);
+            let rung2 = self.rung(Step::Relaxed, &relaxed, kind, settings);
             self.relaxed = relaxed;
             if let Rung::Solved(solver, iterations) = rung2 {
                 // The next frame's rung 1 has bounds from this answer: start it from here.
@@ -140,7 +147,7 @@ impl LegSolver {
                 return self.solution(Step::Relaxed, p, solver, iterations);
             }
         }
-        match self.reserve_rung(settings) {
+        match self.reserve_rung(kind, settings) {
             Rung::Solved(solver, iterations) => self.solution(Step::Reserve, p, solver, iterations),
             _ => {
                 let q = vec![0.0; self.n];
@@ -150,7 +157,7 @@ impl LegSolver {
                     q,
                     reserve,
                     relaxation: Relaxation::Reserve,
-                    solver: settings.solver,
+                    solver: kind,
                     iterations: 0,
                     optimal: false,
                 }
@@ -175,10 +182,10 @@ impl LegSolver {
         QpSolution { status, q: q.to_vec(), lambda: lambda.to_vec(), residual_nm, iterations, solver: kind }
     }
 
-    /// Rung 1 or 2 with `settings.solver`, handing a fast failure to Clarabel.
-    fn rung(&mut self, step: Step, p: &QpProblem, settings: &SolverSettings) -> Rung {
+    /// Rung 1 or 2 with solver `kind`, handing a fast failure to Clarabel.
+    fn rung(&mut self, step: Step, p: &QpProblem, kind: SolverKind, settings: &SolverSettings) -> Rung {
         let fast = if step == Step::Given { &mut self.fast } else { &mut self.fast_relaxed };
-        if settings.solver == SolverKind::Fast {
+        if kind == SolverKind::Fast {
             match fast.solve(p, settings) {
                 QpStatus::Optimal => return Rung::Solved(SolverKind::Fast, fast.iterations()),
                 QpStatus::Infeasible => return Rung::Infeasible,
@@ -196,9 +203,9 @@ impl LegSolver {
         }
     }
 
-    /// Rung 3 on `self.relaxed`'s data with `settings.solver`: with the fast solvers the dual one,
+    /// Rung 3 on `self.relaxed`'s data with solver `kind`: with the fast solvers the dual one,
     /// then the primal one, then Clarabel.
-    fn reserve_rung(&mut self, settings: &SolverSettings) -> Rung {
+    fn reserve_rung(&mut self, kind: SolverKind, settings: &SolverSettings) -> Rung {
         let (m, n) = (self.m, self.n);
         let nr = n + m;
         self.reserve_scale = settings.reserve_weight.sqrt();
@@ -207,9 +214,14 @@ impl LegSolver {
             self.reserve.a[k * nr + n + k] = 1.0 / self.reserve_scale;
         }
         self.reserve.b.copy_from_slice(&self.relaxed.b);
+        // Muscles keep their cost; the scaled reserves cost s_k² (= ρ r_k²).
+        self.reserve.linear[..n].copy_from_slice(&self.relaxed.linear);
+        self.reserve.linear[n..].fill(0.0);
         self.reserve.w[..n].copy_from_slice(&self.relaxed.w);
         self.reserve.w[n..].fill(1.0);
-        if settings.solver == SolverKind::Fast {
+        self.reserve.cubic[..n].copy_from_slice(&self.relaxed.cubic);
+        self.reserve.cubic[n..].fill(0.0);
+        if kind == SolverKind::Fast {
             if self.fast_reserve.solve(&self.reserve, settings) == QpStatus::Optimal {
                 self.reserve_source = ReserveSource::Dual;
                 return Rung::Solved(SolverKind::Fast, self.fast_reserve.iterations());

@@ -17,10 +17,16 @@
 //! hundred microseconds). [`LegSolver::solve_with`] runs the fast or the Clarabel solver on one
 //! problem without the ladder, for comparisons.
 //!
-//! Variables are activations `q_i = f_i / f_max,i` in `[0, 1]`. The cost is `Σ w_i q_i²`
-//! (squared stress: `w_i = σ_max²` for every muscle, since `f_i / A_i = σ_max q_i`). The
-//! equalities are `Σ_i a_ki q_i = b_k`: `a_ki` is the moment (N·m) muscle `i` produces about
-//! balanced axis `k` at full activation, `b_k` the net joint moment component (N·m).
+//! Variables are activations `q_i = f_i / f_max,i` in `[0, 1]`. The cost is separable,
+//! `Σ_i (c_i q_i + w_i q_i² + d_i |q_i|³)` ([`QpProblem::linear`], [`QpProblem::w`],
+//! [`QpProblem::cubic`]), and its coefficients come from the criterion ([`CostFunction`], the
+//! five of Glitsch & Baumann 1997; default the squared stress, `w_i = 1`). The equalities are
+//! `Σ_i a_ki q_i = b_k`: `a_ki` is the moment (N·m) muscle `i` produces about balanced axis `k`
+//! at full activation, `b_k` the net joint moment component (N·m).
+//!
+//! The fast solvers handle the diagonal quadratic costs (squared stresses, squared forces); a
+//! problem with linear or cubic terms goes to Clarabel whatever [`SolverSettings::solver`] says
+//! (see [`LegSolver`]).
 
 pub mod clarabel;
 pub mod fast;
@@ -41,8 +47,14 @@ pub struct QpProblem {
     pub a: Vec<f64>,
     /// Right-hand side, N·m.
     pub b: Vec<f64>,
-    /// Positive diagonal cost weights: cost `Σ w_i q_i²`.
+    /// Linear cost coefficients `c_i` (cost `c_i q_i`). Zero for the quadratic criteria.
+    pub linear: Vec<f64>,
+    /// Quadratic cost coefficients `w_i >= 0` (cost `w_i q_i²`); the fast solvers need them
+    /// positive and the other terms zero ([`QpProblem::is_diagonal_qp`]).
     pub w: Vec<f64>,
+    /// Cubic cost coefficients `d_i >= 0` (cost `d_i |q_i|³`, convex on the whole line; the
+    /// activations are `>= 0`, so it is `d_i q_i³`). Zero except for the cubed stresses.
+    pub cubic: Vec<f64>,
     /// Lower activation bound per variable (from the previous frame), in `[0, 1]`.
     pub lower: Vec<f64>,
     /// Upper activation bound per variable (from the previous frame), in `[0, 1]`.
@@ -53,9 +65,33 @@ pub struct QpProblem {
 }
 
 impl QpProblem {
-    /// A problem of `m` rows and `n` variables, all zero, bounds `[0, 1]`, unit weights.
+    /// A problem of `m` rows and `n` variables, all zero, bounds `[0, 1]`, cost `Σ q_i²` (unit
+    /// quadratic weights, no linear or cubic terms).
     pub fn new(m: usize, n: usize) -> Self {
-        QpProblem { n, m, a: vec![0.0; m * n], b: vec![0.0; m], w: vec![1.0; n], lower: vec![0.0; n], upper: vec![1.0; n] }
+        QpProblem {
+            n,
+            m,
+            a: vec![0.0; m * n],
+            b: vec![0.0; m],
+            linear: vec![0.0; n],
+            w: vec![1.0; n],
+            cubic: vec![0.0; n],
+            lower: vec![0.0; n],
+            upper: vec![1.0; n],
+        }
+    }
+    /// Whether the cost is a positive diagonal quadratic `Σ w_i q_i²` (every `w_i > 0`, no
+    /// linear or cubic term): the problems the fast solvers handle.
+    pub fn is_diagonal_qp(&self) -> bool {
+        self.linear.iter().all(|c| *c == 0.0) && self.cubic.iter().all(|d| *d == 0.0) && self.w.iter().all(|w| *w > 0.0)
+    }
+    /// The cost `Σ_i (c_i q_i + w_i q_i² + d_i |q_i|³)` at `q`.
+    pub fn cost(&self, q: &[f64]) -> f64 {
+        (0..self.n).map(|i| cost_term(self.linear[i], self.w[i], self.cubic[i], q[i])).sum()
+    }
+    /// The cost's derivative in variable `i` at `q_i`: `c_i + 2 w_i q_i + 3 d_i q_i |q_i|`.
+    pub fn cost_derivative(&self, i: usize, q: f64) -> f64 {
+        self.linear[i] + 2.0 * self.w[i] * q + 3.0 * self.cubic[i] * q * q.abs()
     }
     /// Row `k` of the matrix.
     pub fn row(&self, k: usize) -> &[f64] {
@@ -92,17 +128,141 @@ impl SolverKind {
     }
 }
 
+/// One variable's cost `c q + w q² + d |q|³`.
+fn cost_term(c: f64, w: f64, d: f64, q: f64) -> f64 {
+    q * (c + q * (w + d * q.abs()))
+}
+
+/// The criterion minimised per leg and frame: the cost functions compared by Glitsch & Baumann
+/// (1997). Serialised in snake case (`"sum_forces"`, ...); default `squared_stresses`, the
+/// study's (model.md §8).
+///
+/// With `f_i = f_max,i q_i` and `f_max,i = σ_max A_i` (model.md §5; `A_i` the PCSA), a stress is
+/// `f_i / A_i = σ_max q_i` for every muscle, so the stress criteria weight all muscles alike and
+/// the force criteria weight them by `f_max,i`. Each criterion is written in activation units and
+/// divided by a positive constant that does not move its minimiser ([`CostFunction::set_cost`]):
+///
+/// | criterion | cost | in activations (what [`QpProblem`] carries) | solved by |
+/// |---|---|---|---|
+/// | `sum_forces` | `Σ f_i` | `Σ c_i q_i`, `c_i = f_max,i / mean(f_max)` | Clarabel (LP) |
+/// | `squared_forces` | `Σ f_i²` | `Σ w_i q_i²`, `w_i = f_max,i² / mean(f_max²)` | fast or Clarabel (QP) |
+/// | `sum_stresses` | `Σ f_i / A_i` | `Σ q_i` (`c_i = 1`) | Clarabel (LP) |
+/// | `squared_stresses` | `Σ (f_i / A_i)²` | `Σ q_i²` (`w_i = 1`) | fast or Clarabel (QP) |
+/// | `cubed_stresses` | `Σ (f_i / A_i)³` | `Σ q_i³` (`d_i = 1`) | Clarabel (power cones) |
+///
+/// Normalisation: the coefficients average 1 over the leg's muscles, so the cost of a typical
+/// frame is of the same order under every criterion (about `Σ q_i^p` with activations of 0.01 to
+/// 1). That keeps Clarabel's gap tolerances (absolute 1e-12, [`clarabel::TOLERANCE`]), polish's
+/// sign test (relative to `1 + Σ_k |a_ki λ_k|`) and the meaning of
+/// [`SolverSettings::reserve_weight`] (per (N·m)², against muscle weights of order 1) the same
+/// for all five; the moment tolerance [`SolverSettings::tolerance_nm`] is in N·m and does not
+/// depend on the cost at all.
+///
+/// The linear criteria (`sum_forces`, `sum_stresses`) are linear programs: their optima are
+/// vertices of the feasible set, with at most `m` (5) muscles strictly between their activation
+/// bounds per leg, and they need not be unique (for instance two muscles with the same cost per
+/// unit moment on every axis, such as identical columns). The answer returned is then Clarabel's:
+/// its interior point ends in the relative interior of the optimal face (tied muscles share the
+/// load; identical ones equally), then polished by the smallest moment correction. It is
+/// deterministic: the same problem gives the same answer bit for bit (Clarabel has no warm start
+/// and no randomness, and nothing depends on earlier frames except through the bounds). Near
+/// ties, small changes of the data can move the optimum from one vertex to another: a property of
+/// linear criteria, not of the solver.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CostFunction {
+    /// `Σ f_i`: a linear program; per unit moment the muscle with the largest moment arm is the
+    /// cheapest.
+    SumForces,
+    /// `Σ f_i²`: diagonal quadratic, `w_i ∝ f_max,i²`.
+    SquaredForces,
+    /// `Σ f_i / A_i`: a linear program; per unit moment the muscle with the largest moment arm
+    /// times PCSA is the cheapest.
+    SumStresses,
+    /// `Σ (f_i / A_i)²`, the study's criterion (model.md §8): diagonal quadratic with equal
+    /// weights. Default.
+    #[default]
+    SquaredStresses,
+    /// `Σ (f_i / A_i)³`, the endurance-based criterion of Crowninshield & Brand 1981: `Σ q_i³`,
+    /// a conic program with one power cone per muscle (see [`clarabel`]).
+    CubedStresses,
+}
+
+impl CostFunction {
+    /// All five, in the order of the table above.
+    pub const ALL: [CostFunction; 5] =
+        [CostFunction::SumForces, CostFunction::SquaredForces, CostFunction::SumStresses, CostFunction::SquaredStresses, CostFunction::CubedStresses];
+
+    /// Snake-case name, as in the settings.
+    pub fn name(self) -> &'static str {
+        match self {
+            CostFunction::SumForces => "sum_forces",
+            CostFunction::SquaredForces => "squared_forces",
+            CostFunction::SumStresses => "sum_stresses",
+            CostFunction::SquaredStresses => "squared_stresses",
+            CostFunction::CubedStresses => "cubed_stresses",
+        }
+    }
+
+    /// Whether the criterion is a positive diagonal quadratic (the fast solvers apply).
+    pub fn is_diagonal_qp(self) -> bool {
+        matches!(self, CostFunction::SquaredForces | CostFunction::SquaredStresses)
+    }
+
+    /// Write the criterion's coefficients ([`QpProblem::linear`], [`QpProblem::w`],
+    /// [`QpProblem::cubic`]) for muscles of maximal forces `f_max_n` (N, `σ_max × PCSA`), normalised
+    /// as in the type's documentation. The stress criteria do not depend on `f_max_n` (only its
+    /// length is used); the coefficients stay fixed from frame to frame, so a pipeline sets them
+    /// once per leg.
+    ///
+    /// # Panics
+    /// If `f_max_n` does not have `p.n` entries or (force criteria) an entry is not positive and
+    /// finite.
+    pub fn set_cost(self, f_max_n: &[f64], p: &mut QpProblem) {
+        assert_eq!(f_max_n.len(), p.n, "{} maximal forces for {} variables", f_max_n.len(), p.n);
+        if matches!(self, CostFunction::SumForces | CostFunction::SquaredForces) {
+            assert!(f_max_n.iter().all(|f| f.is_finite() && *f > 0.0), "maximal forces must be positive: {f_max_n:?}");
+        }
+        let n = p.n.max(1) as f64;
+        p.linear.fill(0.0);
+        p.w.fill(0.0);
+        p.cubic.fill(0.0);
+        match self {
+            CostFunction::SumForces => {
+                let mean = f_max_n.iter().sum::<f64>() / n;
+                for (c, f) in p.linear.iter_mut().zip(f_max_n) {
+                    *c = f / mean;
+                }
+            }
+            CostFunction::SquaredForces => {
+                let mean = f_max_n.iter().map(|f| f * f).sum::<f64>() / n;
+                for (w, f) in p.w.iter_mut().zip(f_max_n) {
+                    *w = f * f / mean;
+                }
+            }
+            CostFunction::SumStresses => p.linear.fill(1.0),
+            CostFunction::SquaredStresses => p.w.fill(1.0),
+            CostFunction::CubedStresses => p.cubic.fill(1.0),
+        }
+    }
+}
+
 /// Solver settings, every one documented; defaults from model.md §8.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SolverSettings {
-    /// Solver used for every frame. Default `fast`.
+    /// Solver used for every frame. Default `fast`. The fast solvers apply to diagonal quadratic
+    /// costs only ([`QpProblem::is_diagonal_qp`]); problems with linear or cubic cost terms (the
+    /// criteria `sum_forces`, `sum_stresses`, `cubed_stresses`) are solved by Clarabel even when
+    /// this says `fast`, and [`LegSolution::solver`] says so.
     pub solver: SolverKind,
     /// Quadratic weight on reserve moments in the last step of the ladder, per (N·m)², in the
-    /// units of the activation cost: that step minimises `Σ w_i q_i² + reserve_weight Σ_k r_k²`.
-    /// Large, so reserves are used only where muscles cannot balance the moment: on an axis the
-    /// muscles can balance the reserve is about `b_k / (reserve_weight Σ_i a_ki² / w_i)`, micro
-    /// N·m. Must be positive. Default `1e4`.
+    /// units of the activation cost (whose coefficients average 1, see [`CostFunction`]): that
+    /// step minimises the muscle cost plus `reserve_weight Σ_k r_k²`. Large, so reserves are used
+    /// only where muscles cannot balance the moment: on an axis the muscles can balance the
+    /// reserve is `λ_k / (2 reserve_weight)` with `λ_k` the cost per N·m of that axis, e.g.
+    /// about `b_k / (reserve_weight Σ_i a_ki² / w_i)` for a quadratic cost: micro N·m. Must be
+    /// positive. Default `1e4`.
     pub reserve_weight: f64,
     /// Moment balance an answer must meet, N·m: a solver reports [`QpStatus::Optimal`] only if
     /// `max_k |(A q + r - b)_k| <= tolerance_nm` (the fast solver iterates until then). Default
@@ -172,8 +332,10 @@ pub struct QpSolution {
     pub status: QpStatus,
     /// Activations, one per variable, inside the problem's bounds.
     pub q: Vec<f64>,
-    /// Multipliers of the moment rows (cost per N·m): `2 w_i q_i = (Aᵀλ)_i` for every variable
-    /// strictly inside its bounds, `>=` at a lower bound, `<=` at an upper one.
+    /// Multipliers of the moment rows (cost per N·m): the cost's derivative
+    /// ([`QpProblem::cost_derivative`]; `2 w_i q_i` for a quadratic cost) equals `(Aᵀλ)_i` for
+    /// every variable strictly inside its bounds, is `>=` it at a lower bound, `<=` at an upper
+    /// one.
     pub lambda: Vec<f64>,
     /// Max moment residual `|A q - b|`, N·m.
     pub residual_nm: f64,
