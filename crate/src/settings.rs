@@ -4,7 +4,7 @@
 
 use crate::dynamics::inertia::SegmentTable;
 use crate::dynamics::plates::PlateSettings;
-use crate::optimise::SolverSettings;
+use crate::optimise::{CostFunction, SolverSettings};
 use serde::{Deserialize, Serialize};
 
 /// How the hip joint centre is found.
@@ -85,6 +85,11 @@ pub struct Settings {
     /// Maximal muscle stress σ_max, MPa: `f_max = σ_max × PCSA`. Default 1.0 (Crowninshield &
     /// Brand 1981).
     pub sigma_max_mpa: f64,
+    /// Criterion minimised per leg and frame (Glitsch & Baumann 1997): `sum_forces`,
+    /// `squared_forces`, `sum_stresses`, `squared_stresses` or `cubed_stresses` (see
+    /// [`CostFunction`] for how each is formulated and solved). Default `squared_stresses`, the
+    /// study's (model.md §8).
+    pub cost_function: CostFunction,
     /// Activation bounds between frames.
     pub activation: ActivationBounds,
     /// Patellar wrap cylinder radius as a fraction of the child's epicondylar width (LE-ME).
@@ -109,6 +114,7 @@ impl Default for Settings {
     fn default() -> Self {
         Settings {
             sigma_max_mpa: 1.0,
+            cost_function: CostFunction::SquaredStresses,
             activation: ActivationBounds::default(),
             wrap_radius_factor: 0.5,
             hip_centre: HipCentreMethod::Harrington2007,
