@@ -289,8 +289,14 @@ fn activation_steps(p: &Prepared) -> (f64, f64) {
 }
 
 impl LegState {
-    fn new(n: usize) -> Self {
-        LegState { solver: LegSolver::new(BALANCED, n), problem: QpProblem::new(BALANCED, n), prev_q: None, lines: Vec::with_capacity(n), ws: PathWorkspace::default() }
+    fn new(leg: &ScaledLeg, settings: &Settings) -> Self {
+        let n = leg.muscles.len();
+        // The criterion's coefficients depend only on the (scaled, possibly modified) muscles:
+        // set once per leg and run.
+        let mut problem = QpProblem::new(BALANCED, n);
+        let f_max: Vec<f64> = leg.muscles.iter().map(|m| m.f_max_n).collect();
+        settings.cost_function.set_cost(&f_max, &mut problem);
+        LegState { solver: LegSolver::new(BALANCED, n), problem, prev_q: None, lines: Vec::with_capacity(n), ws: PathWorkspace::default() }
     }
 }
 
@@ -312,7 +318,7 @@ pub struct LegRun {
 pub fn simulate_leg(p: &Prepared, leg: &ScaledLeg, frames: std::ops::Range<usize>, db: &Database, knee_arms: bool) -> LegRun {
     let n = leg.muscles.len();
     let (up, down) = activation_steps(p);
-    let mut st = LegState::new(n);
+    let mut st = LegState::new(leg, &p.settings);
     let len = frames.len();
     let mut out = LegRun { frames: Vec::with_capacity(len), forces_n: vec![f64::NAN; len * n], knee_moment_arms_m: Vec::new() };
     if knee_arms {
@@ -349,7 +355,7 @@ pub fn run_prepared(prep: &Prepared, db: &Database, mut hooks: RunHooks) -> Resu
     let n = db.muscles.len();
     let frames_n = motion.frames();
     let (up_step, down_step) = activation_steps(prep);
-    let mut states: Vec<LegState> = (0..2).map(|_| LegState::new(n)).collect();
+    let mut states: Vec<LegState> = (0..2).map(|s| LegState::new(&model.legs[s], settings)).collect();
     let mut frames = Vec::with_capacity(frames_n);
     let mut forces = vec![f64::NAN; frames_n * 2 * n];
     for f in 0..frames_n {
