@@ -567,3 +567,74 @@ fn an_axis_no_muscle_crosses_balances_only_a_zero_moment() {
     assert!((s.reserve[1] - 0.5).abs() <= 1e-12 && s.residual_nm <= 1e-9, "{s:?}");
     assert!(s.reserve[0].abs() < 1e-6, "{s:?}");
 }
+
+// ---------------------------------------------------------------------------------------------
+// Separable costs beyond the diagonal quadratic (the criteria of `CostFunction`)
+
+/// Lagrangian minimiser of `c q + w q² + d q³` on `[l, u]` for the price `s = a λ`: the root of
+/// `c + 2 w q + 3 d q² = s` on `q >= 0`, clipped.
+fn separable_minimiser(c: f64, w: f64, d: f64, s: f64, l: f64, u: f64) -> f64 {
+    let q = if s <= c {
+        0.0
+    } else if d > 0.0 {
+        (-2.0 * w + (4.0 * w * w + 12.0 * d * (s - c)).sqrt()) / (6.0 * d)
+    } else {
+        (s - c) / (2.0 * w)
+    };
+    q.clamp(l, u)
+}
+
+#[test]
+fn clarabel_solves_mixed_linear_quadratic_cubic_costs_as_a_bisection_does() {
+    // Four synergists on a hinge: a quadratic cost with a linear term, a cubic one with a
+    // quadratic term, a pure cubic one with a linear term, and a plain quadratic one (bounded).
+    let mut p = hinge(&[40.0, 25.0, 30.0, 10.0], 18.0);
+    p.linear = vec![0.2, 0.0, 0.1, 0.0];
+    p.w = vec![1.5, 0.5, 0.0, 1.0];
+    p.cubic = vec![0.0, 2.0, 1.0, 0.0];
+    p.lower = vec![0.0, 0.05, 0.0, 0.02];
+    p.upper = vec![1.0, 1.0, 1.0, 0.05];
+    assert!(!p.is_diagonal_qp());
+    let q_of = |lambda: f64| -> Vec<f64> { (0..4).map(|i| separable_minimiser(p.linear[i], p.w[i], p.cubic[i], p.a[i] * lambda, p.lower[i], p.upper[i])).collect() };
+    let moment = |lambda: f64| -> f64 { q_of(lambda).iter().zip(&p.a).map(|(q, a)| q * a).sum() };
+    let (mut lo, mut hi) = (0.0, 1.0);
+    while moment(hi) < p.b[0] {
+        hi *= 2.0;
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if moment(mid) < p.b[0] { lo = mid } else { hi = mid }
+    }
+    let expected = q_of(0.5 * (lo + hi));
+    // Every term is active in the reference: q_3 at its upper bound, the others inside.
+    assert!(expected[3] == 0.05 && (0..3).all(|i| expected[i] > p.lower[i] && expected[i] < p.upper[i]), "{expected:?}");
+    let mut c = ClarabelSolver::new(1, 4);
+    assert_eq!(c.solve(&p, &settings()), QpStatus::Optimal);
+    assert_close(c.q(), &expected, 1e-10, "clarabel");
+    assert!((c.lambda()[0] - 0.5 * (lo + hi)).abs() <= 1e-9, "λ {} vs {}", c.lambda()[0], 0.5 * (lo + hi));
+    // The fast solver refuses it; the ladder hands it to Clarabel whatever the setting.
+    assert!(matches!(FastSolver::new(1, 4).solve(&p, &settings()), QpStatus::Failed(_)));
+    let s = LegSolver::new(1, 4).solve(&p, &settings());
+    assert_eq!((s.solver, s.relaxation), (SolverKind::Clarabel, Relaxation::None));
+    assert_close(&s.q, &expected, 1e-10, "ladder");
+}
+
+#[test]
+fn problem_cost_and_derivative_match_their_formula() {
+    let mut p = QpProblem::new(1, 3);
+    p.linear = vec![0.5, 0.0, -0.25];
+    p.w = vec![2.0, 0.0, 1.0];
+    p.cubic = vec![0.0, 3.0, 1.0];
+    let q = [0.3, 0.4, -0.5];
+    let expected = 0.5 * 0.3 + 2.0 * 0.09 + 3.0 * 0.064 + (-0.25 * -0.5 + 0.25 + 0.125);
+    assert!((p.cost(&q) - expected).abs() < 1e-15, "{} vs {expected}", p.cost(&q));
+    // Central differences (the cubic term is |q|³: convex through 0).
+    for i in 0..3 {
+        let h = 1e-6;
+        let (mut up, mut down) = (q, q);
+        up[i] += h;
+        down[i] -= h;
+        let numeric = (p.cost(&up) - p.cost(&down)) / (2.0 * h);
+        assert!((p.cost_derivative(i, q[i]) - numeric).abs() < 1e-8, "{i}: {} vs {numeric}", p.cost_derivative(i, q[i]));
+    }
+}
