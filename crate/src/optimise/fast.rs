@@ -354,14 +354,18 @@ impl FastSolver {
     /// `None` if the data are usable, else the status to return. (`A` is checked through `hfull`:
     /// a non-finite entry makes its row's sum non-finite.)
     fn check_data(&self, p: &QpProblem) -> Option<QpStatus> {
-        if !p.linear.iter().chain(&p.cubic).all(|x| *x == 0.0) {
-            return Some(QpStatus::Failed(NOT_DIAGONAL_QP.into()));
-        }
         let mut ok = p.b.iter().all(|x| x.is_finite());
         let mut empty = false;
-        for ((w, l), u) in p.w.iter().zip(&p.lower).zip(&p.upper) {
-            ok &= *w > 0.0 && w.is_finite() && *l < f64::INFINITY && *u > f64::NEG_INFINITY;
+        // In the one pass over the variables (this runs on every frame): no linear or cubic term.
+        let mut quadratic = true;
+        for i in 0..p.n {
+            let (w, l, u) = (p.w[i], p.lower[i], p.upper[i]);
+            ok &= w > 0.0 && w.is_finite() && l < f64::INFINITY && u > f64::NEG_INFINITY;
+            quadratic &= (p.linear[i] == 0.0) & (p.cubic[i] == 0.0);
             empty |= l > u;
+        }
+        if !quadratic {
+            return Some(QpStatus::Failed(NOT_DIAGONAL_QP.into()));
         }
         if !ok || p.lower.iter().chain(&p.upper).any(|x| x.is_nan()) {
             return Some(QpStatus::Failed("fast solver: non-finite data or non-positive weight".into()));
@@ -748,7 +752,7 @@ impl ReserveSolver {
         self.iterations = 0;
         let rho = reserve_weight;
         let finite = p.a.iter().chain(&p.b).chain(&p.lower).chain(&p.upper).all(|x| x.is_finite());
-        if !p.linear.iter().chain(&p.cubic).all(|x| *x == 0.0) {
+        if p.has_linear_or_cubic_terms() {
             return QpStatus::Failed(NOT_DIAGONAL_QP.into());
         }
         if !(finite && rho > 0.0 && rho.is_finite() && p.w.iter().all(|w| *w > 0.0 && w.is_finite())) {

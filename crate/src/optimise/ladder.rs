@@ -117,7 +117,9 @@ impl LegSolver {
     pub fn solve(&mut self, p: &QpProblem, settings: &SolverSettings) -> LegSolution {
         assert!(p.m == self.m && p.n == self.n, "problem is {}x{}, leg solver {}x{}", p.m, p.n, self.m, self.n);
         // The fast solvers handle diagonal quadratic costs only; anything else goes to Clarabel.
-        let kind = if p.is_diagonal_qp() { settings.solver } else { SolverKind::Clarabel };
+        // (Tested once here, where the fast solvers would repeat it; `has_linear_or_cubic_terms`
+        // is branch-free: this runs on every frame.)
+        let kind = if p.has_linear_or_cubic_terms() { SolverKind::Clarabel } else { settings.solver };
         let rung1 = self.rung(Step::Given, p, kind, settings);
         if let Rung::Solved(solver, iterations) = rung1 {
             return self.solution(Step::Given, p, solver, iterations);

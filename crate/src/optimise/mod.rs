@@ -83,7 +83,14 @@ impl QpProblem {
     /// Whether the cost is a positive diagonal quadratic `Σ w_i q_i²` (every `w_i > 0`, no
     /// linear or cubic term): the problems the fast solvers handle.
     pub fn is_diagonal_qp(&self) -> bool {
-        self.linear.iter().all(|c| *c == 0.0) && self.cubic.iter().all(|d| *d == 0.0) && self.w.iter().all(|w| *w > 0.0)
+        !self.has_linear_or_cubic_terms() && self.w.iter().fold(true, |ok, w| ok & (*w > 0.0))
+    }
+    /// Whether any linear or cubic coefficient is nonzero (or NaN).
+    pub(crate) fn has_linear_or_cubic_terms(&self) -> bool {
+        // OR of the bit patterns without sign: branch-free, so it vectorises (it runs on every
+        // frame, before the fast solver's 1-2 µs).
+        let bits = |v: &[f64]| v.iter().fold(0u64, |acc, x| acc | (x.to_bits() & !(1u64 << 63)));
+        (bits(&self.linear) | bits(&self.cubic)) != 0
     }
     /// The cost `Σ_i (c_i q_i + w_i q_i² + d_i |q_i|³)` at `q`.
     pub fn cost(&self, q: &[f64]) -> f64 {
