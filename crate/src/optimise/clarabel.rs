@@ -53,8 +53,11 @@
 //!   multipliers of 1e6 per N·m, `q_F = (A_Fᵀλ) / 2w` alone is a small difference of large terms
 //!   and missed the moments by up to 1e-7 N·m);
 //! * free variables that leave the box are fixed and fixed ones whose bound multiplier has the
-//!   wrong sign (`φ'(q) - Aᵀλ`) are freed, at most [`POLISH_ROUNDS`] rounds (Clarabel leaves weakly active bounds
-//!   up to ~2e-7 away and some inactive ones within 3e-8, so no single threshold classifies all);
+//!   wrong sign (`φ'(q) - Aᵀλ`) are freed, at most [`POLISH_ROUNDS`] rounds (Clarabel leaves
+//!   weakly active bounds up to ~2e-7 away and some inactive ones within 3e-8, so no single
+//!   threshold classifies all); a cubic term's Newton iteration approaches a bound where its
+//!   curvature vanishes only linearly, so it counts as at the bound within [`POLISH_ACTIVE`], and
+//!   a freed one starts from the minimiser of its Lagrangian term;
 //! * the result is accepted only if it stays inside the box, does not raise the cost beyond
 //!   rounding (and beyond `2 Σ |λ_k| |residual_k|`, by which Clarabel's slightly infeasible point
 //!   may undercut the optimum) and does not worsen the residual.
@@ -64,6 +67,24 @@
 //! of the fast solver (before the refinement and a sign test relative to `Σ_k |a_ki λ_k|`, 92
 //! failed). If polish is rejected, Clarabel's answer clipped to the box is kept, with its own
 //! residual.
+//!
+//! # The other criteria (measured on the demo child's 4602 leg QPs, release)
+//!
+//! * Linear (`sum_forces`, `sum_stresses`): `Solved` in 12-17 iterations (median 13), polish
+//!   accepted on all, exactly 5 muscles strictly between their bounds on every frame (a vertex);
+//!   polish moves Clarabel's activations by at most 2.4e-10 and takes the residual from 1.3e-13
+//!   to 1.1e-14 N·m.
+//! * Cubic (`cubed_stresses`): at [`TOLERANCE`] Clarabel needs 42 iterations (median) and ends
+//!   `AlmostSolved` on about half the frames; so a first attempt runs at
+//!   [`CONIC_FIRST_TOLERANCE`] (1e-8: `Solved` in 20, at most 27, moments met to 1.4e-9 N·m,
+//!   activations within 1.4e-4 of the optimum), and polish finds the optimum from its active set
+//!   by Newton's method (verified: free columns of full rank, every bound multiplier's sign
+//!   right; moments to 1.4e-14 N·m). Verified on all 4602; a problem where it is not is solved
+//!   again at [`TOLERANCE`].
+//! * Cubic reserve problems (rung 3; random real-shape legs beyond capacity by 0.5 to 50 N·m):
+//!   there the reserves' cost `ρ r²` (up to 1e7) dwarfs the muscles' and Clarabel stalled
+//!   (`InsufficientProgress`, or `AlmostSolved` 4e-5 N·m off with polish rejected) on 3 of 225;
+//!   the ladder then uses the primal [`super::fast::ReserveSolver`] (see [`super::LegSolver`]).
 //!
 //! # Limits
 //!
@@ -131,7 +152,7 @@ pub const POLISH_NEWTON_CONVERGED: f64 = 1e-14;
 
 /// Smallest curvature polish uses for a cubic term, times its coefficient `d` (keeps the step finite at `q = 0`; a free variable is at least [`POLISH_ACTIVE`] from its
 /// bound, where the curvature is larger).
-pub const POLISH_CURVATURE_FLOOR: f64 = 1e-12;
+pub const POLISH_CURVATURE_FLOOR: f64 = 6e-7;
 
 /// The Clarabel settings used, documented:
 ///
@@ -420,7 +441,7 @@ impl ClarabelSolver {
             return (false, false);
         }
         // -1: fixed at lower, 1: fixed at upper, 0: free.
-        let mut regime: Vec<i8> = (0..n)
+        let regime: Vec<i8> = (0..n)
             .map(|i| {
                 if self.q[i] - p.lower[i] <= POLISH_ACTIVE {
                     -1
@@ -431,39 +452,7 @@ impl ClarabelSolver {
                 }
             })
             .collect();
-        let mut q = vec![0.0; n];
-        let mut lambda = vec![0.0; self.m];
-        let mut atl = vec![0.0; n];
-        let mut mag = vec![0.0; n];
-        let mut settled = false;
-        let mut full_rank = true;
-        for _ in 0..POLISH_ROUNDS {
-            // Newton (for cubic terms) starts from Clarabel's point.
-            q.copy_from_slice(&self.q);
-            full_rank = reduced_solve(p, &regime, &mut q, &mut lambda, &mut atl, &mut mag);
-            if !full_rank {
-                // Multipliers not unique: no sign test possible; feasibility and cost decide.
-                settled = true;
-                break;
-            }
-            // Fix free variables that left the box; free fixed ones whose bound multiplier
-            // φ'(q) - Aᵀλ has the wrong sign (>= 0 at a lower bound, <= 0 at an upper one).
-            settled = true;
-            for i in 0..n {
-                let r = match regime[i] {
-                    0 if q[i] < p.lower[i] => -1,
-                    0 if q[i] > p.upper[i] => 1,
-                    0 => 0,
-                    r if f64::from(r) * (atl[i] - p.cost_derivative(i, q[i])) < -POLISH_SIGN * (1.0 + mag[i]) => 0,
-                    r => r,
-                };
-                settled &= r == regime[i];
-                regime[i] = r;
-            }
-            if settled {
-                break;
-            }
-        }
+        let Attempt { q, lambda, settled, full_rank } = active_set_rounds(p, regime, self.q.clone());
         let inside = (0..n).all(|i| q[i] >= p.lower[i] && q[i] <= p.upper[i]);
         let (c_new, c_old) = (p.cost(&q), p.cost(&self.q));
         // Clarabel's point misses the moments by its residual, which can make its cost lower than
@@ -490,6 +479,64 @@ impl ClarabelSolver {
     }
 }
 
+/// The outcome of [`active_set_rounds`].
+struct Attempt {
+    q: Vec<f64>,
+    lambda: Vec<f64>,
+    /// The last round changed no regime (or the multipliers were not unique).
+    settled: bool,
+    /// The free columns span the rows (unique multipliers, sign test done).
+    full_rank: bool,
+}
+
+/// Up to [`POLISH_ROUNDS`] rounds of the reduced solve from `regime` (Newton for cubic terms
+/// starting at `start`), fixing free variables that leave the box and freeing fixed ones whose
+/// bound multiplier `φ'(q) - Aᵀλ` has the wrong sign (`>= 0` at a lower bound, `<= 0` at an upper
+/// one).
+fn active_set_rounds(p: &QpProblem, mut regime: Vec<i8>, mut start: Vec<f64>) -> Attempt {
+    let n = p.n;
+    let mut q = vec![0.0; n];
+    let mut lambda = vec![0.0; p.m];
+    let mut atl = vec![0.0; n];
+    let mut mag = vec![0.0; n];
+    let mut settled = false;
+    let mut full_rank = true;
+    for _ in 0..POLISH_ROUNDS {
+        q.copy_from_slice(&start);
+        full_rank = reduced_solve(p, &regime, &mut q, &mut lambda, &mut atl, &mut mag);
+        if !full_rank {
+            // Multipliers not unique: no sign test possible; feasibility and cost decide.
+            settled = true;
+            break;
+        }
+        settled = true;
+        for i in 0..n {
+            // A cubic term's Newton iteration approaches a bound where its curvature vanishes only
+            // linearly (halving the distance per step): within POLISH_ACTIVE it is taken as there,
+            // and the sign test decides.
+            let near = if term(p, i) == Term::Cubic { POLISH_ACTIVE } else { 0.0 };
+            let r = match regime[i] {
+                0 if q[i] < p.lower[i] + near => -1,
+                0 if q[i] > p.upper[i] - near => 1,
+                0 => 0,
+                r if f64::from(r) * (atl[i] - p.cost_derivative(i, q[i])) < -POLISH_SIGN * (1.0 + mag[i]) => {
+                    // Freed: a cubic term's Newton starts at its Lagrangian minimiser, not at the
+                    // bound (where it may have no curvature).
+                    start[i] = lagrangian_minimiser(p, i, atl[i]);
+                    0
+                }
+                r => r,
+            };
+            settled &= r == regime[i];
+            regime[i] = r;
+        }
+        if settled {
+            break;
+        }
+    }
+    Attempt { q, lambda, settled, full_rank }
+}
+
 /// How polish treats a free variable: by the shape of its cost `c q + w q² + d |q|³`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Term {
@@ -509,6 +556,22 @@ fn term(p: &QpProblem, i: usize) -> Term {
     } else {
         Term::Linear
     }
+}
+
+/// The minimiser over `[l_i, u_i]` of variable `i`'s cost minus `s q` (its Lagrangian term at the
+/// price `s = (Aᵀλ)_i`) for a cost with a cubic term: the root of `φ'(q) = s`, clipped.
+fn lagrangian_minimiser(p: &QpProblem, i: usize, s: f64) -> f64 {
+    let (c, w, d) = (p.linear[i], p.w[i], p.cubic[i]);
+    let q = if term(p, i) != Term::Cubic {
+        return p.lower[i].max(p.upper[i].min(if w > 0.0 { (s - c) / (2.0 * w) } else { 0.5 * (p.lower[i] + p.upper[i]) }));
+    } else if s >= c {
+        // c + 2 w q + 3 d q² = s on q >= 0.
+        (-2.0 * w + (4.0 * w * w + 12.0 * d * (s - c)).sqrt()) / (6.0 * d)
+    } else {
+        // c + 2 w q - 3 d q² = s on q < 0.
+        (2.0 * w - (4.0 * w * w + 12.0 * d * (c - s)).sqrt()) / (6.0 * d)
+    };
+    q.clamp(p.lower[i], p.upper[i])
 }
 
 /// Curvature polish uses for variable `i` at `q`: `φ''(q) = 2 w + 6 d |q|` (floored for a cubic
