@@ -600,3 +600,44 @@ fn the_setting_parses_defaults_and_shows_in_the_summary() {
     let json: serde_json::Value = serde_json::from_str(&kneeload::report::summary_json(&kneeload::report::summary(&r, 0.0))).unwrap();
     assert_eq!(json["model"]["parameters"]["cost_function"], "squared_forces");
 }
+
+#[test]
+fn every_criterion_solves_reserve_frames_of_the_real_shape_to_kkt() {
+    // Moments beyond what the muscles of a random real-shape leg can produce: rung 3 under every
+    // criterion ends optimal, balanced with reserves, and satisfies the reserve problem's KKT
+    // conditions checked here: with λ = 2ρ r, φ_i'(q_i) - (Aᵀλ)_i is zero for muscles strictly
+    // inside [0, 1], >= 0 at 0, <= 0 at 1.
+    let rho = SolverSettings::default().reserve_weight;
+    for cost in CostFunction::ALL {
+        let mut rng = ChaCha8Rng::seed_from_u64(41);
+        let mut leg = LegSolver::new(5, 42);
+        let mut frames = 0;
+        for case in 0..120 {
+            let mut p = random_problem(&mut rng, cost);
+            // Push b beyond the [0, 1] box's reach along a random direction.
+            let e: Vec<f64> = (0..5).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let extreme: Vec<f64> = (0..42).map(|i| if (0..5).map(|k| p.a[k * 42 + i] * e[k]).sum::<f64>() > 0.0 { 1.0 } else { 0.0 }).collect();
+            let excess = [0.5, 5.0, 50.0][case % 3];
+            let len = e.iter().map(|x| x * x).sum::<f64>().sqrt();
+            for k in 0..5 {
+                p.b[k] = p.row(k).iter().zip(&extreme).map(|(a, q)| a * q).sum::<f64>() + excess * e[k] / len;
+            }
+            let s = leg.solve(&p, &settings(SolverKind::Fast));
+            let what = format!("{cost:?} case {case}");
+            assert_eq!(s.relaxation, Relaxation::Reserve, "{what}");
+            assert!(s.optimal && s.residual_nm <= 1e-9, "{what}: {s:?}");
+            frames += 1;
+            let lambda: Vec<f64> = s.reserve.iter().map(|r| 2.0 * rho * r).collect();
+            for i in 0..42 {
+                let atl: f64 = (0..5).map(|k| p.a[k * 42 + i] * lambda[k]).sum();
+                let mag: f64 = (0..5).map(|k| (p.a[k * 42 + i] * lambda[k]).abs()).sum();
+                let z = p.cost_derivative(i, s.q[i]) - atl;
+                // λ = 2ρ r carries the rounding of r (1e-13 N·m or so) times 2ρ.
+                let tol = 1e-7 * (1.0 + mag);
+                let ok = (s.q[i] <= 1e-12 && z >= -tol) || (s.q[i] >= 1.0 - 1e-12 && z <= tol) || z.abs() <= tol;
+                assert!(ok, "{what}: KKT fails at {i}: q = {}, φ'(q) - Aᵀλ = {z:e}", s.q[i]);
+            }
+        }
+        assert_eq!(frames, 120);
+    }
+}

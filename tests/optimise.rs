@@ -638,3 +638,47 @@ fn problem_cost_and_derivative_match_their_formula() {
         assert!((p.cost_derivative(i, q[i]) - numeric).abs() < 1e-8, "{i}: {} vs {numeric}", p.cost_derivative(i, q[i]));
     }
 }
+
+#[test]
+fn reserve_solver_with_a_cubic_cost_agrees_with_clarabel() {
+    // The primal projected Newton solver (the ladder's fallback for rung 3 of the cubed stresses)
+    // against Clarabel's power-cone formulation of the same reserve problem, reserves scaled as
+    // in the ladder.
+    let mut rng = ChaCha8Rng::seed_from_u64(29);
+    let rho = settings().reserve_weight;
+    let (mut compared, mut tried) = (0, 0);
+    for case in 0..100 {
+        let mut p = beyond_capacity(&mut rng, [30.0, 3.0, 0.3, 0.03][case % 4], case % 2 == 0);
+        p.lower.fill(0.0);
+        p.upper.fill(1.0);
+        p.w.fill(0.0);
+        p.cubic.fill(1.0);
+        let mut primal = kneeload::optimise::fast::ReserveSolver::new(M, N);
+        let status = primal.solve(&p, rho, &settings());
+        if FastSolver::new(M, N).solve(&QpProblem { w: vec![1.0; N], cubic: vec![0.0; N], ..p.clone() }, &settings()) != QpStatus::Infeasible {
+            continue;
+        }
+        tried += 1;
+        assert_eq!(status, QpStatus::Optimal, "case {case}");
+        assert!(p.residual(primal.q(), primal.reserve()) <= 1e-9);
+        let mut extended = QpProblem::new(M, N + M);
+        for k in 0..M {
+            extended.a[k * (N + M)..k * (N + M) + N].copy_from_slice(p.row(k));
+            extended.a[k * (N + M) + N + k] = 1.0 / rho.sqrt();
+            extended.lower[N + k] = f64::NEG_INFINITY;
+            extended.upper[N + k] = f64::INFINITY;
+        }
+        extended.b.copy_from_slice(&p.b);
+        extended.w[..N].fill(0.0);
+        extended.cubic[..N].fill(1.0);
+        let mut c = ClarabelSolver::new(M, N + M);
+        if c.solve(&extended, &settings()) != QpStatus::Optimal {
+            continue;
+        }
+        compared += 1;
+        assert_close(primal.q(), &c.q()[..N], 1e-7, &format!("case {case} q"));
+        let r: Vec<f64> = c.q()[N..].iter().map(|s| s / rho.sqrt()).collect();
+        assert_close(primal.reserve(), &r, 1e-7 * norm(&r).max(1.0), &format!("case {case} r"));
+    }
+    assert!(tried > 40 && compared as f64 >= 0.9 * tried as f64, "{compared} of {tried} compared");
+}

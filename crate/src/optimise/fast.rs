@@ -626,6 +626,10 @@ const ARC_TRIALS: usize = 60;
 /// by `2ρ`. Rounding is a few 1e-16 of it; plus [`RESERVE_KKT_FLOOR`].
 pub const RESERVE_KKT_TOLERANCE: f64 = 1e-13;
 
+/// Activation below which [`ReserveSolver`] takes a cubic term's curvature `6 d |q|` as at this
+/// value (keeps the Newton step finite at 0; such a variable is held at its bound as a rule).
+pub const RESERVE_CURVATURE_FLOOR: f64 = 1e-6;
+
 /// Absolute floor of the stationarity tolerance of [`ReserveSolver`] (cost per unit activation).
 pub const RESERVE_KKT_FLOOR: f64 = 1e-12;
 
@@ -635,7 +639,10 @@ pub const RESERVE_KKT_FLOOR: f64 = 1e-12;
 const EPSILON_ACTIVE: f64 = 1e-3;
 
 /// Exact solver for the ladder's last rung: activations in their box plus a free reserve moment
-/// on every row, `min Σ w_i q_i² + ρ Σ_k r_k²` subject to `A q + r = b`.
+/// on every row, `min Σ w_i q_i² + ρ Σ_k r_k²` subject to `A q + r = b`; also with any strictly
+/// convex separable cost `φ_i(q_i) = c_i q_i + w_i q_i² + d_i |q_i|³` (`w_i > 0` or `d_i > 0`: the
+/// cubed stresses), where the Hessian's diagonal `φ_i''(q_i) = 2 w_i + 6 d_i |q_i|` is refreshed
+/// every iteration and `2 w_i` below reads `φ_i''`.
 ///
 /// Eliminating `r = b - A q` leaves `f(q) = Σ w_i q_i² + ρ |b - A q|²` over the box, solved by
 /// projected Newton (Bertsekas 1982): variables at (or within a shrinking `ε` of) a bound that
@@ -654,7 +661,7 @@ const EPSILON_ACTIVE: f64 = 1e-3;
 /// a long tail beyond); the moment balance `A q + r = b` holds by construction.
 ///
 /// [`QpStatus::Optimal`] is returned when the KKT conditions hold to
-/// [`RESERVE_KKT_TOLERANCE`]: gradient `2 w_i q_i - (Aᵀλ)_i` zero for free variables, `>= 0` at
+/// [`RESERVE_KKT_TOLERANCE`]: gradient `φ_i'(q_i) - (Aᵀλ)_i` zero for free variables, `>= 0` at
 /// a lower bound, `<= 0` at an upper one, with `λ = 2 ρ r`.
 #[derive(Clone, Debug)]
 pub struct ReserveSolver {
@@ -751,19 +758,20 @@ impl ReserveSolver {
         assert!(p.m == m && p.n == n && p.a.len() == m * n, "problem is {}x{}, reserve solver {m}x{n}", p.m, p.n);
         self.iterations = 0;
         let rho = reserve_weight;
-        let finite = p.a.iter().chain(&p.b).chain(&p.lower).chain(&p.upper).all(|x| x.is_finite());
-        if p.has_linear_or_cubic_terms() {
-            return QpStatus::Failed(NOT_DIAGONAL_QP.into());
-        }
-        if !(finite && rho > 0.0 && rho.is_finite() && p.w.iter().all(|w| *w > 0.0 && w.is_finite())) {
-            return QpStatus::Failed("reserve solver: non-finite data, infinite bounds or non-positive weights".into());
+        let finite = p.a.iter().chain(&p.b).chain(&p.lower).chain(&p.upper).chain(&p.linear).all(|x| x.is_finite());
+        // Every variable strictly convex: a quadratic term, or a cubic one (no linear-only cost).
+        let convex = (0..n).all(|i| p.w[i] >= 0.0 && p.cubic[i] >= 0.0 && p.w[i].is_finite() && p.cubic[i].is_finite() && (p.w[i] > 0.0 || p.cubic[i] > 0.0));
+        if !(finite && rho > 0.0 && rho.is_finite() && convex) {
+            return QpStatus::Failed("reserve solver: non-finite data, infinite bounds, or a variable without quadratic or cubic cost".into());
         }
         if p.lower.iter().zip(&p.upper).any(|(l, u)| l > u) {
             return QpStatus::Infeasible;
         }
+        let cubic = p.cubic.iter().any(|d| *d > 0.0);
         for i in 0..n {
-            self.s[i] = 0.5 / p.w[i];
-            self.qdiag[i] = 2.0 * p.w[i] + 2.0 * rho * (0..m).map(|k| p.a[k * n + i].powi(2)).sum::<f64>();
+            // Cubic terms: curvature at the middle of the box for the start.
+            let q = if cubic { 0.5 * (p.lower[i] + p.upper[i]) } else { 0.0 };
+            self.curvature(p, rho, i, q);
         }
         if self.has_warm {
             self.q.copy_from_slice(&self.warm);
@@ -782,6 +790,11 @@ impl ReserveSolver {
         }
         for it in 0..=settings.max_iterations {
             self.iterations = it;
+            if cubic {
+                for i in 0..n {
+                    self.curvature(p, rho, i, self.q[i]);
+                }
+            }
             self.gradient(p, rho);
             // Stationarity, and the distance to it: |q - P[q - g / Q_ii]|.
             let mut kkt = true;
@@ -814,7 +827,17 @@ impl ReserveSolver {
         QpStatus::Failed(format!("reserve solver: not stationary after {} iterations", settings.max_iterations))
     }
 
-    /// `r = b - A q`, `λ = 2ρ r`, gradient `2 w q - Aᵀλ` and the magnitude rounding acts on
+    /// `s_i = 1 / φ_i''(q)` and the Hessian diagonal `φ_i''(q) + 2ρ |a_i|²` of variable `i` at
+    /// `q` (`φ'' = 2 w + 6 d |q|`, floored for a cubic term near 0 at
+    /// [`RESERVE_CURVATURE_FLOOR`] `× 6 d`).
+    fn curvature(&mut self, p: &QpProblem, rho: f64, i: usize, q: f64) {
+        let n = self.n;
+        let h = if p.cubic[i] > 0.0 { 2.0 * p.w[i] + 6.0 * p.cubic[i] * q.abs().max(RESERVE_CURVATURE_FLOOR) } else { 2.0 * p.w[i] };
+        self.s[i] = if p.cubic[i] > 0.0 { 1.0 / h } else { 0.5 / p.w[i] };
+        self.qdiag[i] = h + 2.0 * rho * (0..self.m).map(|k| p.a[k * n + i].powi(2)).sum::<f64>();
+    }
+
+    /// `r = b - A q`, `λ = 2ρ r`, gradient `φ'(q) - Aᵀλ` and the magnitude rounding acts on
     /// (see [`RESERVE_KKT_TOLERANCE`]).
     fn gradient(&mut self, p: &QpProblem, rho: f64) {
         let (m, n) = (self.m, self.n);
@@ -826,7 +849,7 @@ impl ReserveSolver {
             self.y[k] = 2.0 * rho * (self.r[k].abs() + rmag);
         }
         for i in 0..n {
-            self.grad[i] = 2.0 * p.w[i] * self.q[i];
+            self.grad[i] = p.cost_derivative(i, self.q[i]);
             self.mag[i] = self.grad[i].abs();
         }
         for k in 0..m {
@@ -888,8 +911,9 @@ impl ReserveSolver {
                 self.trial[i] = delta;
                 predicted += if self.free[i] { -alpha * self.grad[i] * self.dir[i] } else { -self.grad[i] * delta };
             }
-            // f(q + δ) - f(q) without cancellation: Σ w δ (2q + δ) + ρ Σ (Aδ)((Aδ) - 2r).
-            let mut change: f64 = (0..n).map(|i| p.w[i] * self.trial[i] * (2.0 * self.q[i] + self.trial[i])).sum();
+            // f(q + δ) - f(q) without cancellation: Σ Δφ_i + ρ Σ (Aδ)((Aδ) - 2r), with
+            // Δφ = c δ + w δ (2q + δ) + d δ (3q² + 3qδ + δ²) for q, q + δ >= 0.
+            let mut change: f64 = (0..n).map(|i| cost_change(p, i, self.q[i], self.trial[i])).sum();
             for k in 0..m {
                 self.ad[k] = dot(p.row(k), &self.trial);
                 change += rho * self.ad[k] * (self.ad[k] - 2.0 * self.r[k]);
@@ -904,6 +928,22 @@ impl ReserveSolver {
         }
         false
     }
+}
+
+/// `φ_i(q + δ) - φ_i(q)` for variable `i`'s cost `c q + w q² + d |q|³`, without the cancellation
+/// of subtracting the two values.
+fn cost_change(p: &QpProblem, i: usize, q: f64, delta: f64) -> f64 {
+    let quadratic = p.w[i] * delta * (2.0 * q + delta);
+    if p.linear[i] == 0.0 && p.cubic[i] == 0.0 {
+        return quadratic;
+    }
+    let x = q + delta;
+    let cubic = if q >= 0.0 && x >= 0.0 {
+        delta * (3.0 * q * q + 3.0 * q * delta + delta * delta)
+    } else {
+        x.abs().powi(3) - q.abs().powi(3)
+    };
+    p.linear[i] * delta + quadratic + p.cubic[i] * cubic
 }
 
 /// `Σ_i x_i y_i` with four partial sums (lets the compiler vectorise the reduction).

@@ -50,7 +50,9 @@ enum Rung {
 /// A rung they cannot finish ([`QpStatus::Failed`]) is handed to Clarabel, and
 /// [`LegSolution::solver`] says which solver produced the answer. With [`SolverKind::Clarabel`],
 /// or with a cost that has linear or cubic terms (whatever the setting), every rung is solved by
-/// Clarabel (rung 3 as the problem in `n + m` variables).
+/// Clarabel (rung 3 as the problem in `n + m` variables). The one exception: if Clarabel fails on
+/// rung 3 of a cost with cubic terms, [`ReserveSolver`] (which handles any strictly convex
+/// separable cost) is tried, and [`LegSolution::solver`] says [`SolverKind::Fast`].
 #[derive(Clone, Debug)]
 pub struct LegSolver {
     m: usize,
@@ -242,6 +244,17 @@ impl LegSolver {
                 Rung::Solved(SolverKind::Clarabel, self.clarabel_reserve.iterations())
             }
             QpStatus::Infeasible => Rung::Infeasible,
+            // A cubic cost: on this badly scaled problem (the reserves' ρ r² dwarfs the muscles'
+            // cost) Clarabel's power cones stall now and then (3 of 225 real-shape reserve frames);
+            // the primal projected Newton solver takes any strictly convex separable cost.
+            QpStatus::Failed(_) if self.relaxed.has_linear_or_cubic_terms() => {
+                if self.reserve_fast.solve(&self.relaxed, settings.reserve_weight, settings) == QpStatus::Optimal {
+                    self.reserve_source = ReserveSource::Primal;
+                    Rung::Solved(SolverKind::Fast, self.reserve_fast.iterations())
+                } else {
+                    Rung::Undecided
+                }
+            }
             QpStatus::Failed(_) => Rung::Undecided,
         }
     }

@@ -26,7 +26,7 @@
 //!
 //! The fast solvers handle the diagonal quadratic costs (squared stresses, squared forces); a
 //! problem with linear or cubic terms goes to Clarabel whatever [`SolverSettings::solver`] says
-//! (see [`LegSolver`]).
+//! (see [`LegSolver`], also for the one exception).
 
 pub mod clarabel;
 pub mod fast;
@@ -261,7 +261,8 @@ pub struct SolverSettings {
     /// Solver used for every frame. Default `fast`. The fast solvers apply to diagonal quadratic
     /// costs only ([`QpProblem::is_diagonal_qp`]); problems with linear or cubic cost terms (the
     /// criteria `sum_forces`, `sum_stresses`, `cubed_stresses`) are solved by Clarabel even when
-    /// this says `fast`, and [`LegSolution::solver`] says so.
+    /// this says `fast`, and [`LegSolution::solver`] says so (one exception, a rare fallback on
+    /// the reserve rung of the cubic criterion: see [`LegSolver`]).
     pub solver: SolverKind,
     /// Quadratic weight on reserve moments in the last step of the ladder, per (N·m)², in the
     /// units of the activation cost (whose coefficients average 1, see [`CostFunction`]): that
