@@ -150,8 +150,9 @@ pub const POLISH_NEWTON_STEPS: usize = 20;
 /// Polish's Newton iteration stops when no free activation moves by more than this.
 pub const POLISH_NEWTON_CONVERGED: f64 = 1e-14;
 
-/// Smallest curvature polish uses for a cubic term, times its coefficient `d` (keeps the step finite at `q = 0`; a free variable is at least [`POLISH_ACTIVE`] from its
-/// bound, where the curvature is larger).
+/// Smallest curvature polish uses for a cubic term, times its coefficient `d`: `6 d |q|` at
+/// `|q|` = [`POLISH_ACTIVE`] (a free variable is at least that far from a bound at 0). Keeps the
+/// step finite at `q = 0` and the reduced system's conditioning bounded.
 pub const POLISH_CURVATURE_FLOOR: f64 = 6e-7;
 
 /// The Clarabel settings used, documented:
@@ -548,6 +549,7 @@ enum Term {
     Cubic,
 }
 
+/// The shape of variable `i`'s cost.
 fn term(p: &QpProblem, i: usize) -> Term {
     if p.cubic[i] > 0.0 {
         Term::Cubic

@@ -44,8 +44,9 @@ enum Rung {
 ///    ([`Relaxation::Reserve`]); always feasible.
 ///
 /// The rungs are the same for every cost ([`super::CostFunction`]). With [`SolverKind::Fast`] and
-/// a diagonal quadratic cost ([`QpProblem::is_diagonal_qp`]), rungs 1 and 2 use [`FastSolver`]; rung 3 uses [`FastSolver`] on
-/// the QP in `n + m` variables and, if that fails, [`ReserveSolver`] (primal projected Newton:
+/// a diagonal quadratic cost ([`QpProblem::is_diagonal_qp`]), rungs 1 and 2 use [`FastSolver`];
+/// rung 3 uses [`FastSolver`] on the QP in `n + m` variables and, if that fails, [`ReserveSolver`]
+/// (primal projected Newton:
 /// on 3229 reserve frames of the real shape the first failed on 12, the second on 3, never both).
 /// A rung they cannot finish ([`QpStatus::Failed`]) is handed to Clarabel, and
 /// [`LegSolution::solver`] says which solver produced the answer. With [`SolverKind::Clarabel`],
