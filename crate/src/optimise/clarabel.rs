@@ -70,21 +70,23 @@
 //!
 //! # The other criteria (measured on the demo child's 4602 leg QPs, release)
 //!
-//! * Linear (`sum_forces`, `sum_stresses`): `Solved` in 12-17 iterations (median 13), polish
+//! * Linear (`sum_forces`, `sum_stresses`): `Solved` in 12-17 iterations (median 12-13), polish
 //!   accepted on all, exactly 5 muscles strictly between their bounds on every frame (a vertex);
-//!   polish moves Clarabel's activations by at most 2.4e-10 and takes the residual from 1.3e-13
-//!   to 1.1e-14 N·m.
-//! * Cubic (`cubed_stresses`): at [`TOLERANCE`] Clarabel needs 42 iterations (median) and ends
-//!   `AlmostSolved` on about half the frames; so a first attempt runs at
-//!   [`CONIC_FIRST_TOLERANCE`] (1e-8: `Solved` in 20, at most 27, moments met to 1.4e-9 N·m,
-//!   activations within 1.4e-4 of the optimum), and polish finds the optimum from its active set
+//!   polish moves Clarabel's activations by at most 1.2e-10 and takes the residual from at most
+//!   7.6e-14 to 1.1e-14 N·m.
+//! * Cubic (`cubed_stresses`): at [`TOLERANCE`] Clarabel needs 42 iterations (median; measured
+//!   with its default step settings) and ends `AlmostSolved` on about half the frames; so a first
+//!   attempt runs at [`CONIC_FIRST_TOLERANCE`] (1e-8, with [`CONIC_MIN_SWITCH_STEP`]: `Solved` in
+//!   20, at most 26, moments met to 1.4e-9 N·m,
+//!   activations within 1.1e-4 of the optimum), and polish finds the optimum from its active set
 //!   by Newton's method (verified: free columns of full rank, every bound multiplier's sign
 //!   right; moments to 1.4e-14 N·m). Verified on all 4602; a problem where it is not is solved
 //!   again at [`TOLERANCE`].
 //! * Cubic reserve problems (rung 3; random real-shape legs beyond capacity by 0.5 to 50 N·m):
-//!   there the reserves' cost `ρ r²` (up to 1e7) dwarfs the muscles' and Clarabel stalled
-//!   (`InsufficientProgress`, or `AlmostSolved` 4e-5 N·m off with polish rejected) on 3 of 225;
-//!   the ladder then uses the primal [`super::fast::ReserveSolver`] (see [`super::LegSolver`]).
+//!   there the reserves' cost `ρ r²` (up to 1e7) dwarfs the muscles'. With Clarabel's default
+//!   step settings it stalled (`InsufficientProgress`, or `AlmostSolved` 4e-5 N·m off with
+//!   polish rejected) on 7 of 300, with [`CONIC_MIN_SWITCH_STEP`] on none; should it fail, the
+//!   ladder uses the primal [`super::fast::ReserveSolver`] (see [`super::LegSolver`]).
 //!
 //! # Limits
 //!
@@ -110,6 +112,14 @@ pub const TOLERANCE: f64 = 1e-12;
 /// [`TOLERANCE`] Clarabel takes about twice the iterations (median 42 instead of 20 on the demo's
 /// frames) and ends `AlmostSolved` on half of them.
 pub const CONIC_FIRST_TOLERANCE: f64 = 1e-8;
+
+/// Clarabel's `min_switch_step_length` for problems with power cones, instead of its 0.1: the
+/// interior point keeps its primal-dual scaling of the (non-symmetric) cones down to steps of
+/// this length before falling back to the dual scaling. With 0.1 Clarabel stalled
+/// (`InsufficientProgress`) on 1 of the demo's 4602 cubic frames (a feasible one, which the
+/// ladder would then flag as relaxed) and on 7 of 300 real-shape reserve frames; with 1e-3 on
+/// none, in as many iterations (median 20, at most 26 on the demo).
+pub const CONIC_MIN_SWITCH_STEP: f64 = 1e-3;
 
 /// Clarabel's infeasibility tolerances (absolute and relative), its default: tightening them
 /// only delays the certificate (at 1e-12 Clarabel ran out of iterations on most problems
@@ -163,6 +173,10 @@ pub const POLISH_CURVATURE_FLOOR: f64 = 6e-7;
 ///   (see the module documentation for why);
 /// * everything else Clarabel's default (equilibration on, presolve on, direct LDLᵀ, iterative
 ///   refinement, reduced-accuracy fallbacks `AlmostSolved` / `AlmostPrimalInfeasible`).
+///
+/// Problems with cubic terms (power cones) change two of them in [`ClarabelSolver::solve`]: the
+/// gap and feasibility tolerances of the first attempt ([`CONIC_FIRST_TOLERANCE`]) and
+/// `min_switch_step_length` ([`CONIC_MIN_SWITCH_STEP`]).
 pub fn clarabel_settings() -> DefaultSettings<f64> {
     DefaultSettingsBuilder::default()
         .verbose(false)
@@ -387,6 +401,9 @@ impl ClarabelSolver {
         for (stage, &tol) in stages.iter().enumerate() {
             let mut cs = clarabel_settings();
             (cs.tol_gap_abs, cs.tol_gap_rel, cs.tol_feas) = (tol, tol, tol);
+            if !cubic.is_empty() {
+                cs.min_switch_step_length = CONIC_MIN_SWITCH_STEP;
+            }
             let mut solver = match DefaultSolver::new(&pm, &c, &g, &h, &cones, cs) {
                 Ok(s) => s,
                 Err(e) => return QpStatus::Failed(format!("clarabel: setup failed: {e}")),

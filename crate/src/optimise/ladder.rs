@@ -246,8 +246,9 @@ impl LegSolver {
             }
             QpStatus::Infeasible => Rung::Infeasible,
             // A cubic cost: on this badly scaled problem (the reserves' ρ r² dwarfs the muscles'
-            // cost) Clarabel's power cones stall now and then (3 of 225 real-shape reserve frames);
-            // the primal projected Newton solver takes any strictly convex separable cost.
+            // cost) Clarabel's power cones can stall (7 of 300 real-shape reserve frames with its
+            // default step settings, none seen with CONIC_MIN_SWITCH_STEP); the primal projected
+            // Newton solver takes any strictly convex separable cost.
             QpStatus::Failed(_) if self.relaxed.has_linear_or_cubic_terms() => {
                 if self.reserve_fast.solve(&self.relaxed, settings.reserve_weight, settings) == QpStatus::Optimal {
                     self.reserve_source = ReserveSource::Primal;
