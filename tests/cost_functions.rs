@@ -641,3 +641,28 @@ fn every_criterion_solves_reserve_frames_of_the_real_shape_to_kkt() {
         assert_eq!(frames, 120);
     }
 }
+
+#[test]
+fn a_cubic_reserve_frame_clarabel_cannot_finish_goes_to_the_primal_solver_and_says_so() {
+    // The two-joint reserve case with an impossible moment tolerance (negative: Clarabel's
+    // answers can never be Optimal), so Clarabel fails on every rung; on rung 3 of the cubic
+    // criterion the primal reserve solver (which stops on KKT, not on that tolerance) answers,
+    // equal to what Clarabel gives with the usual tolerance, and the solution says Fast.
+    let f_max = [1200.0, 3000.0, 2000.0, 1000.0];
+    let mut p = QpProblem::new(2, 4);
+    p.a = vec![60.0, 90.0, -80.0, 0.0, 0.0, 0.0, 0.0, 40.0];
+    p.b = vec![170.0, 10.0];
+    CostFunction::CubedStresses.set_cost(&f_max, &mut p);
+    let reference = LegSolver::new(2, 4).solve(&p, &settings(SolverKind::Fast));
+    assert_eq!((reference.relaxation, reference.solver, reference.optimal), (Relaxation::Reserve, SolverKind::Clarabel, true));
+    let strict = SolverSettings { tolerance_nm: -1.0, ..settings(SolverKind::Fast) };
+    let s = LegSolver::new(2, 4).solve(&p, &strict);
+    assert_eq!((s.relaxation, s.solver, s.optimal), (Relaxation::Reserve, SolverKind::Fast, true), "{s:?}");
+    assert!(s.residual_nm <= 1e-9);
+    for i in 0..4 {
+        assert!((s.q[i] - reference.q[i]).abs() <= 1e-9, "q[{i}]: {} vs {}", s.q[i], reference.q[i]);
+    }
+    for k in 0..2 {
+        assert!((s.reserve[k] - reference.reserve[k]).abs() <= 1e-9, "r[{k}]: {} vs {}", s.reserve[k], reference.reserve[k]);
+    }
+}
