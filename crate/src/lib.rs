@@ -16,6 +16,7 @@
 pub mod analysis;
 pub mod anatomy;
 pub mod demo;
+pub mod figures;
 pub mod dynamics;
 pub mod error;
 pub mod geom;

@@ -171,12 +171,12 @@ pub fn side_color(side: Side) -> RGBColor {
     }
 }
 
-fn plot_error<E: std::fmt::Debug>(e: E) -> Error {
+pub(crate) fn plot_error<E: std::fmt::Debug>(e: E) -> Error {
     Error::Model(format!("plot: {e:?}"))
 }
 
 /// Finite range of some series, padded by 5 % (a flat or empty series gets a unit range).
-fn y_range<'a>(series: impl Iterator<Item = &'a [f64]>) -> (f64, f64) {
+pub(crate) fn y_range<'a>(series: impl Iterator<Item = &'a [f64]>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for s in series {
         for v in s.iter().filter(|v| v.is_finite()) {
@@ -263,7 +263,7 @@ fn time_chart(area: &DrawingArea<SVGBackend<'_>, Shift>, s: &RunSeries, title: &
 }
 
 /// A y tick label with as many decimals as about six ticks over `span` need, and no "-0".
-fn tick_label(v: f64, span: f64) -> String {
+pub(crate) fn tick_label(v: f64, span: f64) -> String {
     let step = (span / 6.0).abs().max(1e-12);
     let decimals = (-step.log10().floor()).clamp(0.0, 6.0) as usize;
     let s = format!("{v:.decimals$}");
@@ -271,7 +271,7 @@ fn tick_label(v: f64, span: f64) -> String {
 }
 
 /// Stretches of consecutive finite samples, as (t, y) points.
-fn finite_runs(t: &[f64], y: &[f64]) -> Vec<Vec<(f64, f64)>> {
+pub(crate) fn finite_runs(t: &[f64], y: &[f64]) -> Vec<Vec<(f64, f64)>> {
     let mut out = Vec::new();
     let mut cur = Vec::new();
     for (a, b) in t.iter().zip(y) {
@@ -287,7 +287,7 @@ fn finite_runs(t: &[f64], y: &[f64]) -> Vec<Vec<(f64, f64)>> {
     out
 }
 
-fn svg(width: u32, height: u32, draw: impl FnOnce(&DrawingArea<SVGBackend<'_>, Shift>) -> Result<()>) -> Result<String> {
+pub(crate) fn svg(width: u32, height: u32, draw: impl FnOnce(&DrawingArea<SVGBackend<'_>, Shift>) -> Result<()>) -> Result<String> {
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, (width, height)).into_drawing_area();
@@ -413,6 +413,38 @@ pub fn status_svg(s: &RunSeries, width: u32, height: u32) -> Result<String> {
             let c = STATUS_COLORS[k];
             chart.draw_series(std::iter::once(Rectangle::new([(x, 2.25), (x + span * 0.025, 2.6)], c.filled()))).map_err(plot_error)?;
             chart.draw_series(std::iter::once(text(name.to_string(), x + span * 0.035, 2.62))).map_err(plot_error)?;
+        }
+        Ok(())
+    })
+}
+
+/// The baseline's colour in what-if plots (grey: the what-if takes the leg's colour).
+pub const BASELINE_COLOR: RGBColor = RGBColor(0x80, 0x80, 0x80);
+
+/// A what-if beside its baseline: the knee contact force components (DP, AP, ML, magnitude)
+/// against time for the legs in `sides`, the baseline grey and the what-if in the leg's colour
+/// (right dashed, as everywhere); flagged frames are those of the what-if run.
+pub fn whatif_svg(baseline: &RunSeries, modified: &RunSeries, sides: &[Side], width: u32, height: u32) -> Result<String> {
+    baseline.validate()?;
+    modified.validate()?;
+    if baseline.time_s != modified.time_s {
+        return Err(Error::Model("plot: the baseline and the what-if runs have different frames".into()));
+    }
+    let panels = [
+        ("knee contact force: distal-proximal (DP), in the tibia frame", "DP (×BW), compression −"),
+        ("knee: anterior-posterior (AP)", "AP (×BW), anterior +"),
+        ("knee: medial-lateral (ML)", "ML (×BW), medial +"),
+        ("knee: magnitude", "|F| (×BW)"),
+    ];
+    svg(width, height, |root| {
+        for (k, (area, (title, y))) in root.split_evenly((4, 1)).iter().zip(&panels).enumerate() {
+            let mut lines = Vec::new();
+            for &side in sides {
+                let dashed = side == Side::Right;
+                lines.push(Line { label: format!("{side} baseline"), color: BASELINE_COLOR, dashed, y: baseline.jcf_series(side, JointKind::Knee, k).to_vec() });
+                lines.push(Line { label: format!("{side} what-if"), color: side_color(side), dashed, y: modified.jcf_series(side, JointKind::Knee, k).to_vec() });
+            }
+            time_chart(area, modified, title, y, &lines)?;
         }
         Ok(())
     })

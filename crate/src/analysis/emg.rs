@@ -39,7 +39,7 @@ pub fn envelope(raw: &[f64], rate_hz: f64, s: &EmgSettings) -> Result<Vec<f64>> 
 }
 
 /// One muscle's agreement over one repetition.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RepAgreement {
     /// Index among the complete repetitions (0-based).
     pub repetition: usize,
@@ -50,7 +50,7 @@ pub struct RepAgreement {
 }
 
 /// One channel's agreement with its muscle.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Agreement {
     /// Side.
     pub side: crate::anatomy::Side,

@@ -11,10 +11,10 @@ pub mod whatif;
 use crate::anatomy::Side;
 use crate::pipeline::{LegFrame, LegStatus, Results};
 use repetitions::{Repetition, RepetitionSettings};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A per-frame quantity of one leg that the analyses summarise.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Quantity {
     /// External knee flexion moment, ×BW·mm.
@@ -107,7 +107,7 @@ pub fn peak(values: &[f64]) -> f64 {
 }
 
 /// Normalised mean and SD curves of one quantity and side.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Curve {
     /// Quantity.
     pub quantity: Quantity,
@@ -122,7 +122,7 @@ pub struct Curve {
 }
 
 /// One row of Table 3.2: a quantity on one side.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TableRow {
     /// Quantity.
     pub quantity: Quantity,
@@ -143,7 +143,7 @@ pub struct TableRow {
 }
 
 /// The between-limb comparison of one quantity's peaks.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LimbComparison {
     /// Quantity.
     pub quantity: Quantity,
@@ -152,7 +152,7 @@ pub struct LimbComparison {
 }
 
 /// The repetition analysis of a run.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RepetitionAnalysis {
     /// Every detected repetition (complete and partial).
     pub repetitions: Vec<Repetition>,
@@ -226,14 +226,15 @@ fn num(v: f64, decimals: usize) -> String {
     if v.is_finite() { format!("{v:.decimals$}") } else { String::new() }
 }
 
-/// `table_3_2.csv`: one row per quantity and side (mean peak, SD, CV %, min and max SD over the
-/// cycle, repetitions), and the paired between-limb t test (t, df, p) on each quantity's rows.
-pub fn table_csv(a: &RepetitionAnalysis) -> String {
-    let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
-    w.write_record(["quantity", "unit", "side", "mean_peak", "sd_peak", "cv_peak_pct", "min_sd", "max_sd", "n", "limbs_t", "limbs_df", "limbs_p"]).expect("in-memory CSV");
+/// Table 3.2 as text records: the header, then one record per quantity and side (mean peak, SD,
+/// CV %, min and max SD over the cycle, repetitions) with the paired between-limb t test (t, df,
+/// p) of its quantity. The page shows these very strings; [`table_csv`] writes them.
+pub fn table_records(a: &RepetitionAnalysis) -> Vec<Vec<String>> {
+    let header = ["quantity", "unit", "side", "mean_peak", "sd_peak", "cv_peak_pct", "min_sd", "max_sd", "n", "limbs_t", "limbs_df", "limbs_p"];
+    let mut out = vec![header.iter().map(|h| h.to_string()).collect()];
     for row in &a.table {
         let t = a.limbs.iter().find(|l| l.quantity == row.quantity).and_then(|l| l.test);
-        w.write_record([
+        out.push(vec![
             row.quantity.name().to_string(),
             row.quantity.unit().to_string(),
             row.side.name().to_string(),
@@ -246,10 +247,23 @@ pub fn table_csv(a: &RepetitionAnalysis) -> String {
             t.map_or(String::new(), |t| num(t.t, 4)),
             t.map_or(String::new(), |t| num(t.df, 0)),
             t.map_or(String::new(), |t| format!("{:.4e}", t.p)),
-        ])
-        .expect("in-memory CSV");
+        ]);
+    }
+    out
+}
+
+/// Text records as CSV (`\n` line ends), as every CSV of the analyses is written.
+pub fn records_csv(records: &[Vec<String>]) -> String {
+    let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
+    for r in records {
+        w.write_record(r).expect("in-memory CSV");
     }
     String::from_utf8(w.into_inner().expect("in-memory CSV")).expect("UTF-8")
+}
+
+/// `table_3_2.csv`: [`table_records`] as CSV.
+pub fn table_csv(a: &RepetitionAnalysis) -> String {
+    records_csv(&table_records(a))
 }
 
 /// `repetitions.csv`: the percent of the cycle, then for every quantity and side its normalised
@@ -272,4 +286,56 @@ pub fn curves_csv(a: &RepetitionAnalysis) -> String {
         w.write_record(&row).expect("in-memory CSV");
     }
     String::from_utf8(w.into_inner().expect("in-memory CSV")).expect("UTF-8")
+}
+
+/// One frame of a repetition for the contact force against knee angle plot (Fig. 3.3).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AnglePoint {
+    /// Frame index into the trial.
+    pub frame: usize,
+    /// This leg's knee flexion, deg.
+    pub knee_flexion_deg: f64,
+    /// Knee contact force DP, AP, ML and magnitude, ×BW (NaN unless the muscles balanced the
+    /// frame, as in [`Quantity::of`]).
+    pub jcf: [f64; 4],
+}
+
+/// One leg's knee contact force against knee angle over one complete repetition, split at the
+/// repetition's peak knee flexion: the descent (flexing, start to peak) and the ascent
+/// (extending, peak to end). Both halves hold the peak frame, so the drawn loop is closed there.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AngleLoop {
+    /// Side.
+    pub side: Side,
+    /// Index among the complete repetitions (0-based).
+    pub repetition: usize,
+    /// Frames `start..=peak`.
+    pub descent: Vec<AnglePoint>,
+    /// Frames `peak..=end`.
+    pub ascent: Vec<AnglePoint>,
+}
+
+/// The descent and ascent of every complete repetition, per side (left first, then right;
+/// repetitions in order).
+pub fn angle_loops(r: &Results, reps: &[Repetition]) -> Vec<AngleLoop> {
+    let point = |f: usize, side: Side| {
+        let l = &r.frames[f][side.index()];
+        AnglePoint {
+            frame: f,
+            knee_flexion_deg: l.knee_flexion_deg,
+            jcf: [Quantity::KneeDp.of(l), Quantity::KneeAp.of(l), Quantity::KneeMl.of(l), Quantity::KneeTotal.of(l)],
+        }
+    };
+    let mut out = Vec::new();
+    for side in Side::BOTH {
+        for (k, rep) in reps.iter().filter(|r| r.complete).enumerate() {
+            out.push(AngleLoop {
+                side,
+                repetition: k,
+                descent: (rep.start..=rep.peak).map(|f| point(f, side)).collect(),
+                ascent: (rep.peak..=rep.end).map(|f| point(f, side)).collect(),
+            });
+        }
+    }
+    out
 }

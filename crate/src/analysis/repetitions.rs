@@ -41,7 +41,7 @@ impl Default for RepetitionSettings {
 }
 
 /// One detected repetition: frame indices into the trial.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Repetition {
     /// First frame (standing, before the descent).
     pub start: usize,

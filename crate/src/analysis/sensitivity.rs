@@ -23,7 +23,7 @@ use crate::input::Trial;
 use crate::model::database::Database;
 use crate::pipeline::{self, LegStatus, Prepared};
 use crate::settings::Settings;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The knee contact-force components the studies report.
 pub const JCF_COMPONENTS: [&str; 4] = ["knee_jcf_dp", "knee_jcf_ap", "knee_jcf_ml", "knee_jcf_total"];
@@ -37,7 +37,7 @@ fn jcf(l: &pipeline::LegFrame, c: usize) -> f64 {
 }
 
 /// One row of a sensitivity table: a deviation, a side and an outcome.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Change {
     /// The deviation (`vertical GRF +5%`, `quadriceps tendon anterior +10 mm`).
     pub deviation: String,
@@ -80,14 +80,16 @@ fn change_row(deviation: &str, side: Side, outcome: &str, unit: &str, base: &[f6
     }
 }
 
-/// Rows as CSV: `deviation, side, outcome, unit, baseline, deviated, change, change_sd,
-/// change_pct, p`.
-pub fn changes_csv(rows: &[Change]) -> String {
-    let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
-    w.write_record(["deviation", "side", "outcome", "unit", "baseline", "deviated", "change", "change_sd", "change_pct", "p"]).expect("in-memory CSV");
+/// Rows as text records: the header `deviation, side, outcome, unit, baseline, deviated,
+/// change, change_sd, change_pct, p`, then one record per row (values to 6 decimals, the change
+/// in % to 3, p to 5 significant digits; empty when undefined). The page shows these strings;
+/// [`changes_csv`] writes them.
+pub fn changes_records(rows: &[Change]) -> Vec<Vec<String>> {
+    let header = ["deviation", "side", "outcome", "unit", "baseline", "deviated", "change", "change_sd", "change_pct", "p"];
+    let mut out = vec![header.iter().map(|h| h.to_string()).collect()];
     let f = |v: f64, d: usize| if v.is_finite() { format!("{v:.d$}") } else { String::new() };
     for r in rows {
-        w.write_record([
+        out.push(vec![
             r.deviation.clone(),
             r.side.name().into(),
             r.outcome.clone(),
@@ -98,10 +100,14 @@ pub fn changes_csv(rows: &[Change]) -> String {
             f(r.change_sd, 6),
             f(r.change_pct, 3),
             if r.p.is_finite() { format!("{:.4e}", r.p) } else { String::new() },
-        ])
-        .expect("in-memory CSV");
+        ]);
     }
-    String::from_utf8(w.into_inner().expect("in-memory CSV")).expect("UTF-8")
+    out
+}
+
+/// Rows as CSV ([`changes_records`]): `grf_sensitivity.csv`, `mas_sensitivity.csv`.
+pub fn changes_csv(rows: &[Change]) -> String {
+    super::records_csv(&changes_records(rows))
 }
 
 /// Per-repetition peaks of a knee contact-force component for one side (the repetitions given).
@@ -174,7 +180,7 @@ pub fn grf(trial: &Trial, db: &Database, settings: &Settings, reps: &[Repetition
 
 /// An attachment site: a name shared by muscles' `distal_site` and the segment of their
 /// insertion.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Site {
     /// Site name.
     pub name: String,
@@ -200,7 +206,7 @@ pub fn sites(db: &Database) -> Vec<Site> {
 }
 
 /// One MAS simulation: a site moved along one anatomical direction on one leg, one repetition.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MasTask {
     /// Site index into [`sites`].
     pub site: usize,
@@ -229,7 +235,7 @@ impl MasTask {
 }
 
 /// The outcomes of one leg over one repetition.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MasOutcome {
     /// Peak knee contact force components (DP, AP, ML, total), ×BW.
     pub jcf_peaks: [f64; 4],
@@ -300,6 +306,24 @@ pub fn mas_run(p: &Prepared, db: &Database, reps: &[Repetition], task: &MasTask,
     Ok(outcome(p, db, &leg, rep))
 }
 
+/// The six MAS directions, in the plan's order (axis-major, positive first).
+pub const MAS_DIRECTIONS: [&str; 6] = ["anterior", "posterior", "proximal", "distal", "medial", "lateral"];
+
+/// A MAS deviation's label: `quadriceps tendon anterior 10 mm` (site, direction, displacement in
+/// whole mm).
+pub fn mas_deviation_label(site: &str, direction: &str, delta_m: f64) -> String {
+    format!("{site} {direction} {:.0} mm", delta_m * 1000.0)
+}
+
+/// The site and direction of a [`mas_deviation_label`] (`None` for any other text).
+pub fn parse_mas_deviation(label: &str) -> Option<(&str, &str)> {
+    let rest = label.strip_suffix(" mm")?;
+    let (rest, mm) = rest.rsplit_once(' ')?;
+    mm.parse::<f64>().ok()?;
+    let (site, direction) = rest.rsplit_once(' ')?;
+    (MAS_DIRECTIONS.contains(&direction) && !site.is_empty()).then_some((site, direction))
+}
+
 /// Summarise MAS outcomes against the baseline: one row per deviation (site, direction, side)
 /// and outcome, with the Kruskal–Wallis p value of deviated against baseline values.
 pub fn mas_summary(db: &Database, tasks: &[MasTask], outcomes: &[MasOutcome], baseline: &[Vec<MasOutcome>; 2], delta_m: f64) -> Vec<Change> {
@@ -311,7 +335,7 @@ pub fn mas_summary(db: &Database, tasks: &[MasTask], outcomes: &[MasOutcome], ba
     for (side, site, axis, sign) in keys {
         let sel: Vec<(&MasTask, &MasOutcome)> = tasks.iter().zip(outcomes).filter(|(t, _)| t.side == side && t.site == site && t.axis == axis && t.sign as i32 == sign).collect();
         let base: Vec<&MasOutcome> = sel.iter().map(|(t, _)| &baseline[side.index()][t.repetition]).collect();
-        let label = format!("{} {} {:.0} mm", site_list[site].name, sel[0].0.direction(), delta_m * 1000.0);
+        let label = mas_deviation_label(&site_list[site].name, sel[0].0.direction(), delta_m);
         let mut push = |outcome: String, unit: &str, b: Vec<f64>, d: Vec<f64>| {
             let p = stats::kruskal_wallis(&[&b, &d]).map_or(f64::NAN, |k| k.p);
             rows.push(change_row(&label, side, &outcome, unit, &b, &d, p));

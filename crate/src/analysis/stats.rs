@@ -5,7 +5,7 @@
 use statrs::distribution::{ChiSquared, ContinuousCDF, StudentsT};
 
 /// A paired t test.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PairedT {
     /// Mean of the differences `a - b`.
     pub mean_difference: f64,
@@ -38,7 +38,7 @@ pub fn paired_t(a: &[f64], b: &[f64]) -> Option<PairedT> {
 }
 
 /// A Kruskal–Wallis H test.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct KruskalWallis {
     /// H statistic, corrected for ties.
     pub h: f64,
@@ -92,7 +92,7 @@ pub fn kruskal_wallis(groups: &[&[f64]]) -> Option<KruskalWallis> {
 }
 
 /// A simple linear regression y = intercept + slope x.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Regression {
     /// Slope.
     pub slope: f64,

@@ -167,6 +167,9 @@ fn main() -> ExitCode {
     }
 }
 
+/// Width of the figures the CLI writes, px.
+const FIGURE_WIDTH: u32 = 1000;
+
 fn write_file(dir: &Path, name: &str, text: &str) -> kneeload::Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| kneeload::Error::Model(format!("cannot create {}: {e}", dir.display())))?;
     let p = dir.join(name);
@@ -181,12 +184,32 @@ fn analyse(input: &Path, out: &Path, model: Option<&Path>) -> kneeload::Result<(
     let a = kneeload::analysis::analyse(&results, trial.motion.rate_hz, &settings.analysis.repetitions);
     write_file(out, "table_3_2.csv", &kneeload::analysis::table_csv(&a))?;
     write_file(out, "repetitions.csv", &kneeload::analysis::curves_csv(&a))?;
+    let mut agreement = None;
     if let Some(emg) = &trial.emg {
         let ag = kneeload::analysis::emg::agreement(&results, emg, &a.repetitions, &settings.analysis.emg, settings.analysis.repetitions.points)?;
         write_file(out, "emg_agreement.csv", &kneeload::analysis::emg::agreement_csv(&ag))?;
         for g in &ag {
             println!("  EMG {} {:<24} R = {:.2}, %SEE = {:.1} ({} repetitions)", g.side.name(), g.muscle, g.mean_r, g.mean_see_pct, g.repetitions.len());
         }
+        agreement = Some(ag);
+    }
+    // The study's figures (Fig. 3.1-3.3 and, with sEMG, 3.5).
+    use kneeload::figures;
+    let mut svgs = vec![
+        ("curves_angle_moments.svg", figures::mean_sd_svg(&a, &figures::FIGURE_3_1, 2, FIGURE_WIDTH, 640)?),
+        ("curves_knee_jcf.svg", figures::mean_sd_svg(&a, &figures::FIGURE_3_2, 2, FIGURE_WIDTH, 640)?),
+    ];
+    let loops = kneeload::analysis::angle_loops(&results, &a.repetitions);
+    if !loops.is_empty() {
+        svgs.push(("jcf_vs_angle.svg", figures::jcf_angle_svg(&loops, FIGURE_WIDTH, 1000)?));
+    }
+    if let Some(ag) = &agreement {
+        if !ag.is_empty() {
+            svgs.push(("emg_agreement.svg", figures::emg_svg(ag, FIGURE_WIDTH, 300 * ag.len().div_ceil(3) as u32)?));
+        }
+    }
+    for (name, text) in &svgs {
+        write_file(out, name, text)?;
     }
     let complete = a.repetitions.iter().filter(|r| r.complete).count();
     println!("{} repetitions found ({complete} complete)", a.repetitions.len());
@@ -198,6 +221,7 @@ fn analyse(input: &Path, out: &Path, model: Option<&Path>) -> kneeload::Result<(
             println!("  {:<24} left vs right: t = {:.2}, p = {:.3}", l.quantity.name(), t.t, t.p);
         }
     }
+    println!("wrote {}/{}", out.display(), svgs.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", "));
     println!("wrote {}/table_3_2.csv, repetitions.csv", out.display());
     Ok(())
 }
@@ -225,6 +249,14 @@ fn sensitivity(study: Study, input: &Path, out: &Path, model: Option<&Path>, tri
             let (tasks, rows) = sensitivity::mas(&prep, &db, &reps, trials, delta_mm / 1000.0, &mut |_, _| true)?;
             let secs = t1.elapsed().as_secs_f64();
             write_file(out, "mas_sensitivity.csv", &sensitivity::changes_csv(&rows))?;
+            // Fig. 4.1-4.4: the mean (SD) change of each peak knee contact-force component.
+            let mut names = Vec::new();
+            for c in sensitivity::JCF_COMPONENTS {
+                let name = format!("mas_{c}.svg");
+                write_file(out, &name, &kneeload::figures::mas_bars_svg(&rows, &format!("{c} peak"), FIGURE_WIDTH, 760)?)?;
+                names.push(name);
+            }
+            println!("wrote {}/{}", out.display(), names.join(", "));
             let significant = rows.iter().filter(|r| r.p < 0.05).count();
             println!("{} deviations x outcomes, {significant} with p < 0.05; wrote {}/mas_sensitivity.csv", rows.len(), out.display());
             println!("mas_simulations={} mas_seconds={secs:.3}", tasks.len());
@@ -259,10 +291,13 @@ fn whatif(input: &Path, out: &Path, preset: Option<&str>, side: Leg, file: Optio
     write_file(out, "whatif_comparison.csv", &whatif::comparison_csv(&cmp))?;
     let saved_side = w.sides.first().copied().unwrap_or(side);
     write_file(out, "whatif_database.json", &cmp.database(&db, saved_side)?.to_json())?;
+    let (sb, sm) = (kneeload::plots::RunSeries::from_results(&cmp.baseline), kneeload::plots::RunSeries::from_results(&cmp.modified));
+    write_file(out, "whatif_knee.svg", &kneeload::plots::whatif_svg(&sb, &sm, &w.sides, FIGURE_WIDTH, 900)?)?;
     println!("what-if \"{}\" on the {} leg(s):", w.name, w.sides.iter().map(|s| s.name()).collect::<Vec<_>>().join(" and "));
     for row in &cmp.peaks {
         println!("  {:<5} {:<28} baseline {:>8.3}  what-if {:>8.3}  change {:>+8.3}", row.side.name(), row.outcome, row.baseline, row.modified, row.modified - row.baseline);
     }
+    println!("wrote {}/whatif_knee.svg", out.display());
     println!("wrote {}/baseline_frames.csv, whatif_frames.csv, whatif_comparison.csv, whatif_database.json", out.display());
     Ok(())
 }

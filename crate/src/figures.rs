@@ -1,0 +1,448 @@
+//! The study's figures (model.md §11) as SVG text, drawn with plotters' SVG backend from the
+//! analyses' own results, for the CLI (`kneeload analyse`, `kneeload sensitivity mas`) and the
+//! page (drawn on its main thread, as [`crate::plots`] explains):
+//!
+//! - [`mean_sd_svg`]: normalised mean curves with a shaded ±1 SD band per side (Fig. 3.1-3.2);
+//! - [`jcf_angle_svg`]: knee contact force components against knee flexion, each complete
+//!   repetition's descent and ascent drawn apart (Fig. 3.3);
+//! - [`emg_svg`]: the sEMG linear envelope against the model's force, both normalised, per
+//!   muscle with its R and %SEE (Fig. 3.5);
+//! - [`mas_bars_svg`]: the mean (SD) change of one outcome per attachment site and direction,
+//!   per leg (Fig. 4.1-4.4).
+//!
+//! Colours follow [`crate::plots`]: left Okabe-Ito blue and solid, right vermillion and dashed.
+
+use crate::analysis::emg::Agreement;
+use crate::analysis::sensitivity::{Change, MAS_DIRECTIONS, parse_mas_deviation};
+use crate::analysis::{AngleLoop, Curve, Quantity, RepetitionAnalysis};
+use crate::anatomy::Side;
+use crate::error::{Error, Result};
+use crate::plots::{plot_error, side_color, svg, tick_label, y_range};
+use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use serde::{Deserialize, Serialize};
+
+type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
+type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The quantities of Fig. 3.1: knee flexion and the external knee moments.
+pub const FIGURE_3_1: [Quantity; 4] = [Quantity::KneeFlexion, Quantity::KneeFlexionMoment, Quantity::KneeAdductionMoment, Quantity::KneeRotationMoment];
+/// The quantities of Fig. 3.2: the knee contact force components.
+pub const FIGURE_3_2: [Quantity; 4] = [Quantity::KneeDp, Quantity::KneeAp, Quantity::KneeMl, Quantity::KneeTotal];
+
+/// The sEMG envelope's colour (Okabe-Ito black: neither side's colour).
+const EMG_COLOR: RGBColor = RGBColor(0x00, 0x00, 0x00);
+/// Bar colours per anatomical axis (Okabe-Ito sky blue, bluish green, reddish purple); the
+/// positive direction (anterior, proximal, medial) solid, the negative one pale.
+const AXIS_COLORS: [RGBColor; 3] = [RGBColor(0x56, 0xB4, 0xE9), RGBColor(0x00, 0x9E, 0x73), RGBColor(0xCC, 0x79, 0xA7)];
+/// Opacity of a negative direction's bar.
+const NEGATIVE_OPACITY: f64 = 0.4;
+/// Opacity of a ±1 SD band.
+const BAND_OPACITY: f64 = 0.2;
+/// The x axis of a normalised cycle.
+const CYCLE_LABEL: &str = "squat cycle (%), peak knee flexion at 50 %";
+
+/// A quantity's axis label, with its unit and sign convention.
+pub fn axis_label(q: Quantity) -> &'static str {
+    match q {
+        Quantity::KneeFlexion => "knee flexion (deg)",
+        Quantity::KneeFlexionMoment => "ext. flexion moment (×BW·mm)",
+        Quantity::KneeAdductionMoment => "ext. adduction moment (×BW·mm)",
+        Quantity::KneeRotationMoment => "ext. int.-rotation moment (×BW·mm)",
+        Quantity::KneeDp => "DP (×BW), compression −",
+        Quantity::KneeAp => "AP (×BW), anterior +",
+        Quantity::KneeMl => "ML (×BW), medial +",
+        Quantity::KneeTotal => "|F| (×BW)",
+    }
+}
+
+/// A quantity's panel title.
+pub fn title(q: Quantity) -> &'static str {
+    match q {
+        Quantity::KneeFlexion => "knee flexion",
+        Quantity::KneeFlexionMoment => "external knee flexion moment",
+        Quantity::KneeAdductionMoment => "external knee adduction moment",
+        Quantity::KneeRotationMoment => "external knee internal-rotation moment",
+        Quantity::KneeDp => "knee contact force: distal-proximal (DP), tibia frame",
+        Quantity::KneeAp => "knee contact force: anterior-posterior (AP)",
+        Quantity::KneeMl => "knee contact force: medial-lateral (ML)",
+        Quantity::KneeTotal => "knee contact force: magnitude",
+    }
+}
+
+fn line_style(c: RGBColor) -> ShapeStyle {
+    ShapeStyle { color: c.to_rgba(), filled: false, stroke_width: 2 }
+}
+
+/// Stretches of consecutive points where every value is finite.
+fn finite_stretches<T: Copy>(points: &[T], ok: impl Fn(&T) -> bool) -> Vec<Vec<T>> {
+    let mut out = Vec::new();
+    let mut cur = Vec::new();
+    for p in points {
+        if ok(p) {
+            cur.push(*p);
+        } else if !cur.is_empty() {
+            out.push(std::mem::take(&mut cur));
+        }
+    }
+    if !cur.is_empty() {
+        out.push(cur);
+    }
+    out
+}
+
+/// A line through `points` in `c`, solid or dashed; `label` adds a legend entry.
+fn draw_line<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, points: Vec<(f64, f64)>, c: RGBColor, dashed: bool, label: Option<(String, bool)>) -> Result<()> {
+    let style = line_style(c);
+    let anno = if dashed { chart.draw_series(DashedLineSeries::new(points, 7, 4, style)) } else { chart.draw_series(LineSeries::new(points, style)) }.map_err(plot_error)?;
+    if let Some((text, band)) = label {
+        anno.label(text).legend(move |(x, y)| {
+            let dash = if dashed { 7 } else { 20 };
+            let swatch = if band { c.mix(BAND_OPACITY).filled() } else { TRANSPARENT.filled() };
+            EmptyElement::at((x, y)) + Rectangle::new([(0, -6), (20, 6)], swatch) + plotters::element::DashedPathElement::new(vec![(0, 0), (20, 0)], dash, 4, line_style(c))
+        });
+    }
+    Ok(())
+}
+
+/// The chart of one panel: caption, axes with labels and a light grid.
+macro_rules! panel_chart {
+    ($area:expr, $title:expr, $x:expr, $y:expr, $x_label:expr, $y_label:expr) => {{
+        let (x0, x1): (f64, f64) = $x;
+        let (y0, y1): (f64, f64) = $y;
+        let mut chart = ChartBuilder::on($area)
+            .caption($title, ("sans-serif", 17))
+            .margin(8)
+            .x_label_area_size(36)
+            .y_label_area_size(58)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(plot_error)?;
+        chart
+            .configure_mesh()
+            .x_desc($x_label)
+            .y_desc($y_label)
+            .x_labels(11)
+            .y_labels(6)
+            .x_label_formatter(&|v| tick_label(*v, x1 - x0))
+            .y_label_formatter(&|v| tick_label(*v, y1 - y0))
+            .bold_line_style(RGBColor(0xE4, 0xE4, 0xE4))
+            .light_line_style(TRANSPARENT)
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(plot_error)?;
+        chart
+    }};
+}
+
+fn draw_legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, pos: SeriesLabelPosition) -> Result<()> {
+    chart
+        .configure_series_labels()
+        .position(pos)
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(0x99, 0x99, 0x99))
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(plot_error)
+}
+
+/// Where a legend of about `w` × `h` (fractions of the plotting area) hides the fewest of
+/// `points` (data coordinates in the ranges `x`, `y`): the upper or lower left, middle or right.
+fn legend_position(points: &[(f64, f64)], x: (f64, f64), y: (f64, f64), w: f64, h: f64) -> SeriesLabelPosition {
+    let frac = |v: f64, (lo, hi): (f64, f64)| (v - lo) / (hi - lo);
+    let candidates = [
+        (SeriesLabelPosition::UpperRight, 1.0 - w, 1.0 - h),
+        (SeriesLabelPosition::UpperLeft, 0.0, 1.0 - h),
+        (SeriesLabelPosition::UpperMiddle, 0.5 - w / 2.0, 1.0 - h),
+        (SeriesLabelPosition::LowerRight, 1.0 - w, 0.0),
+        (SeriesLabelPosition::LowerLeft, 0.0, 0.0),
+        (SeriesLabelPosition::LowerMiddle, 0.5 - w / 2.0, 0.0),
+    ];
+    let hidden = |(x0, y0): (f64, f64)| points.iter().filter(|(px, py)| (x0..=x0 + w).contains(&frac(*px, x)) && (y0..=y0 + h).contains(&frac(*py, y))).count();
+    let mut best = (usize::MAX, SeriesLabelPosition::UpperRight);
+    for (pos, x0, y0) in candidates {
+        let n = hidden((x0, y0));
+        if n < best.0 {
+            best = (n, pos);
+        }
+    }
+    best.1
+}
+
+/// One mean ± SD panel: both sides' bands, then their means on top.
+fn mean_sd_panel(area: &Area<'_>, percent: &[f64], q: Quantity, curves: &[&Curve]) -> Result<()> {
+    let upper: Vec<Vec<f64>> = curves.iter().map(|c| c.mean.iter().zip(&c.sd).map(|(m, s)| m + s).collect()).collect();
+    let lower: Vec<Vec<f64>> = curves.iter().map(|c| c.mean.iter().zip(&c.sd).map(|(m, s)| m - s).collect()).collect();
+    let y = y_range(upper.iter().chain(&lower).chain(curves.iter().map(|c| &c.mean)).map(Vec::as_slice));
+    let mut chart = panel_chart!(area, title(q), (0.0, 100.0), y, CYCLE_LABEL, axis_label(q));
+    for c in curves {
+        let color = side_color(c.side);
+        let pts: Vec<(f64, f64, f64)> = percent.iter().zip(c.mean.iter().zip(&c.sd)).map(|(p, (m, s))| (*p, *m, *s)).collect();
+        for run in finite_stretches(&pts, |(_, m, s)| m.is_finite() && s.is_finite()) {
+            // Upper edge forwards, lower edge backwards: one closed band.
+            let mut poly: Vec<(f64, f64)> = run.iter().map(|(p, m, s)| (*p, m + s)).collect();
+            poly.extend(run.iter().rev().map(|(p, m, s)| (*p, m - s)));
+            chart.draw_series(std::iter::once(Polygon::new(poly, color.mix(BAND_OPACITY).filled()))).map_err(plot_error)?;
+        }
+    }
+    for c in curves {
+        let pts: Vec<(f64, f64)> = percent.iter().zip(&c.mean).map(|(p, m)| (*p, *m)).collect();
+        let mut label = Some((format!("{}: mean ± SD (n = {})", c.side, c.n), true));
+        for run in finite_stretches(&pts, |(_, m)| m.is_finite()) {
+            draw_line(&mut chart, run, side_color(c.side), c.side == Side::Right, label.take())?;
+        }
+    }
+    let pts: Vec<(f64, f64)> = curves.iter().flat_map(|c| percent.iter().zip(c.mean.iter().zip(&c.sd)).flat_map(|(p, (m, s))| [(*p, m + s), (*p, *m), (*p, m - s)])).collect();
+    draw_legend(&mut chart, legend_position(&pts, (0.0, 100.0), y, 0.45, 0.22))
+}
+
+/// Normalised mean curves with a shaded ±1 SD band per side (the study's Fig. 3.1 and 3.2): one
+/// panel per quantity, `columns` panels a row, `width` × `height` pixels in all.
+pub fn mean_sd_svg(a: &RepetitionAnalysis, quantities: &[Quantity], columns: usize, width: u32, height: u32) -> Result<String> {
+    let columns = columns.clamp(1, quantities.len().max(1));
+    let rows = quantities.len().div_ceil(columns);
+    let mut panels = Vec::new();
+    for q in quantities {
+        let curves: Vec<&Curve> = Side::BOTH.iter().filter_map(|s| a.curves.iter().find(|c| c.quantity == *q && c.side == *s)).collect();
+        if curves.is_empty() {
+            return Err(Error::Model(format!("figure: the analysis has no {} curve", q.name())));
+        }
+        panels.push((*q, curves));
+    }
+    svg(width, height, |root| {
+        for (area, (q, curves)) in root.split_evenly((rows, columns)).iter().zip(&panels) {
+            mean_sd_panel(area, &a.percent, *q, curves)?;
+        }
+        Ok(())
+    })
+}
+
+/// Knee contact force components against knee flexion (the study's Fig. 3.3): a row per
+/// component (DP, AP, ML, magnitude), a column per leg; every complete repetition's descent
+/// (flexing) solid and ascent (extending) dashed, in the leg's colour.
+pub fn jcf_angle_svg(loops: &[AngleLoop], width: u32, height: u32) -> Result<String> {
+    if loops.is_empty() {
+        return Err(Error::Model("figure: no complete repetition to draw against the knee angle".into()));
+    }
+    let points = |l: &AngleLoop| l.descent.iter().chain(&l.ascent).copied().collect::<Vec<_>>();
+    let angles: Vec<f64> = loops.iter().flat_map(points).map(|p| p.knee_flexion_deg).collect();
+    let x = y_range(std::iter::once(angles.as_slice()));
+    let components = [Quantity::KneeDp, Quantity::KneeAp, Quantity::KneeMl, Quantity::KneeTotal];
+    svg(width, height, |root| {
+        let areas = root.split_evenly((4, 2));
+        for (c, q) in components.iter().enumerate() {
+            // One y range per component, shared by both legs, so that they compare at a glance.
+            let values: Vec<f64> = loops.iter().flat_map(points).map(|p| p.jcf[c]).collect();
+            let y = y_range(std::iter::once(values.as_slice()));
+            for side in Side::BOTH {
+                let area = &areas[2 * c + side.index()];
+                let caption = format!("{side} knee: {}", axis_label(*q).split(" (").next().unwrap_or(""));
+                let mut chart = panel_chart!(area, caption, x, y, "knee flexion (deg)", axis_label(*q));
+                let color = side_color(side);
+                let mut first = true;
+                for l in loops.iter().filter(|l| l.side == side) {
+                    for (phase, dashed, name) in [(&l.descent, false, "descent (flexing)"), (&l.ascent, true, "ascent (extending)")] {
+                        let pts: Vec<(f64, f64)> = phase.iter().map(|p| (p.knee_flexion_deg, p.jcf[c])).collect();
+                        let mut label = first.then(|| (name.to_string(), false));
+                        for run in finite_stretches(&pts, |(a, v)| a.is_finite() && v.is_finite()) {
+                            draw_line(&mut chart, run, color, dashed, label.take())?;
+                        }
+                    }
+                    first = false;
+                }
+                let pts: Vec<(f64, f64)> = loops.iter().filter(|l| l.side == side).flat_map(points).map(|p| (p.knee_flexion_deg, p.jcf[c])).collect();
+                draw_legend(&mut chart, legend_position(&pts, x, y, 0.4, 0.3))?;
+            }
+        }
+        Ok(())
+    })
+}
+
+/// The sEMG agreement (the study's Fig. 3.5): a panel per channel, the mean normalised linear
+/// envelope (black) and the mean normalised model force of the mapped muscle (the leg's colour)
+/// over the cycle, titled with the mean R and %SEE over repetitions; 3 panels a row.
+pub fn emg_svg(agreements: &[Agreement], width: u32, height: u32) -> Result<String> {
+    if agreements.is_empty() {
+        return Err(Error::Model("figure: no sEMG channel to draw".into()));
+    }
+    let columns = agreements.len().min(3);
+    let rows = agreements.len().div_ceil(columns);
+    svg(width, height, |root| {
+        for (area, ag) in root.split_evenly((rows, columns)).iter().zip(agreements) {
+            let n = ag.envelope_curve.len().max(2);
+            let pct = |k: usize| 100.0 * k as f64 / (n - 1) as f64;
+            let caption = format!("{} {}: R = {:.2}, %SEE = {:.1}", ag.side, ag.muscle, ag.mean_r, ag.mean_see_pct);
+            let mut chart = panel_chart!(area, caption, (0.0, 100.0), (0.0, 1.1), "squat cycle (%)", "normalised (max = 1)");
+            let env: Vec<(f64, f64)> = ag.envelope_curve.iter().enumerate().map(|(k, v)| (pct(k), *v)).collect();
+            let force: Vec<(f64, f64)> = ag.force_curve.iter().enumerate().map(|(k, v)| (pct(k), *v)).collect();
+            let mut label = Some((format!("sEMG envelope ({})", ag.channel), false));
+            for run in finite_stretches(&env, |(_, v)| v.is_finite()) {
+                draw_line(&mut chart, run, EMG_COLOR, false, label.take())?;
+            }
+            let mut label = Some(("model force".to_string(), false));
+            for run in finite_stretches(&force, |(_, v)| v.is_finite()) {
+                draw_line(&mut chart, run, side_color(ag.side), ag.side == Side::Right, label.take())?;
+            }
+            draw_legend(&mut chart, legend_position(&env.iter().chain(&force).copied().collect::<Vec<_>>(), (0.0, 100.0), (0.0, 1.1), 0.75, 0.25))?;
+        }
+        Ok(())
+    })
+}
+
+/// One bar of a MAS chart: a deviation's mean change of an outcome on one leg.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Bar {
+    /// Leg.
+    pub side: Side,
+    /// Attachment site (`quadriceps tendon`).
+    pub site: String,
+    /// Direction, one of [`MAS_DIRECTIONS`].
+    pub direction: String,
+    /// Mean change from the baseline, in `unit`.
+    pub change: f64,
+    /// SD of the per-repetition changes.
+    pub change_sd: f64,
+    /// Kruskal–Wallis p value against the baseline.
+    pub p: f64,
+    /// Unit of the outcome.
+    pub unit: String,
+}
+
+/// The bars of one outcome (`knee_jcf_ap peak`, `vastus lateralis peak force` ...): every MAS
+/// row of that outcome, in the rows' order (leg, site, direction).
+pub fn mas_bars(rows: &[Change], outcome: &str) -> Vec<Bar> {
+    rows.iter()
+        .filter(|r| r.outcome == outcome)
+        .filter_map(|r| {
+            let (site, direction) = parse_mas_deviation(&r.deviation)?;
+            Some(Bar { side: r.side, site: site.to_string(), direction: direction.to_string(), change: r.change, change_sd: r.change_sd, p: r.p, unit: r.unit.clone() })
+        })
+        .collect()
+}
+
+/// A readable name of a MAS outcome with its unit (`peak knee contact force AP (×BW)`).
+pub fn outcome_label(outcome: &str, unit: &str) -> String {
+    let unit = match unit {
+        "xBW" => "×BW",
+        u => u,
+    };
+    let what = match outcome {
+        "knee_jcf_dp peak" => "peak knee contact force DP".to_string(),
+        "knee_jcf_ap peak" => "peak knee contact force AP".to_string(),
+        "knee_jcf_ml peak" => "peak knee contact force ML".to_string(),
+        "knee_jcf_total peak" => "peak knee contact force magnitude".to_string(),
+        o => o.to_string(),
+    };
+    format!("{what} ({unit})")
+}
+
+/// The attachment-site sensitivity of one outcome (the study's Fig. 4.1-4.4): a panel per leg,
+/// a group of six bars per site (anterior, posterior, proximal, distal, medial, lateral), each
+/// the mean change from the baseline with its SD as an error bar; `*` marks p < 0.05
+/// (Kruskal–Wallis).
+pub fn mas_bars_svg(rows: &[Change], outcome: &str, width: u32, height: u32) -> Result<String> {
+    let bars = mas_bars(rows, outcome);
+    if bars.is_empty() {
+        return Err(Error::Model(format!("figure: no attachment-site results for \"{outcome}\"")));
+    }
+    let mut sites: Vec<&str> = Vec::new();
+    for b in &bars {
+        if !sites.contains(&b.site.as_str()) {
+            sites.push(&b.site);
+        }
+    }
+    let sides: Vec<Side> = Side::BOTH.into_iter().filter(|s| bars.iter().any(|b| b.side == *s)).collect();
+    // One y range for both legs, always including zero.
+    let ends: Vec<f64> = bars.iter().flat_map(|b| [b.change + b.change_sd.max(0.0), b.change - b.change_sd.max(0.0), b.change, 0.0]).collect();
+    let (y0, y1) = y_range(std::iter::once(ends.as_slice()));
+    let y_label = format!("change, mean (SD) ({})", outcome_label(outcome, &bars[0].unit).rsplit_once(" (").map_or("", |(_, u)| u.trim_end_matches(')')));
+    let n_sites = sites.len();
+    svg(width, height, |root| {
+        for (area, side) in root.split_evenly((sides.len(), 1)).iter().zip(&sides) {
+            let caption = format!("{side} leg: {}, change from baseline per attachment-site deviation", outcome_label(outcome, &bars[0].unit));
+            let mut chart = ChartBuilder::on(area)
+                .caption(caption, ("sans-serif", 17))
+                .margin(8)
+                .margin_right(150)
+                .x_label_area_size(40)
+                .y_label_area_size(64)
+                .build_cartesian_2d(0.0..n_sites as f64, y0..y1)
+                .map_err(plot_error)?;
+            chart
+                .configure_mesh()
+                .disable_x_mesh()
+                .x_labels(0)
+                .x_desc("attachment site")
+                .y_desc(y_label.as_str())
+                .y_labels(6)
+                .y_label_formatter(&|v| tick_label(*v, y1 - y0))
+                .bold_line_style(RGBColor(0xE4, 0xE4, 0xE4))
+                .light_line_style(TRANSPARENT)
+                .label_style(("sans-serif", 14))
+                .draw()
+                .map_err(plot_error)?;
+            // The zero line.
+            chart.draw_series(std::iter::once(PathElement::new(vec![(0.0, 0.0), (n_sites as f64, 0.0)], BLACK.stroke_width(1)))).map_err(plot_error)?;
+            let width_per = 0.8 / MAS_DIRECTIONS.len() as f64;
+            for (k, dir) in MAS_DIRECTIONS.iter().enumerate() {
+                let base = AXIS_COLORS[k / 2];
+                let fill = if k % 2 == 0 { base.filled() } else { base.mix(NEGATIVE_OPACITY).filled() };
+                let mine: Vec<(f64, &Bar)> = bars
+                    .iter()
+                    .filter(|b| b.side == *side && b.direction == *dir && b.change.is_finite())
+                    .map(|b| (sites.iter().position(|s| *s == b.site).expect("listed") as f64 + 0.1 + width_per * k as f64, b))
+                    .collect();
+                chart
+                    .draw_series(mine.iter().map(|(x, b)| Rectangle::new([(*x, 0.0), (*x + width_per, b.change)], fill)))
+                    .map_err(plot_error)?;
+                chart.draw_series(mine.iter().map(|(x, b)| Rectangle::new([(*x, 0.0), (*x + width_per, b.change)], base.stroke_width(1)))).map_err(plot_error)?;
+                // Error bars (± SD) and significance marks.
+                let mid = |x: f64| x + 0.5 * width_per;
+                for (x, b) in &mine {
+                    if b.change_sd.is_finite() && b.change_sd > 0.0 {
+                        let (lo, hi) = (b.change - b.change_sd, b.change + b.change_sd);
+                        let cap = 0.25 * width_per;
+                        let style = RGBColor(0x33, 0x33, 0x33).stroke_width(1);
+                        chart
+                            .draw_series([
+                                PathElement::new(vec![(mid(*x), lo), (mid(*x), hi)], style),
+                                PathElement::new(vec![(mid(*x) - cap, lo), (mid(*x) + cap, lo)], style),
+                                PathElement::new(vec![(mid(*x) - cap, hi), (mid(*x) + cap, hi)], style),
+                            ])
+                            .map_err(plot_error)?;
+                    }
+                    if b.p < 0.05 {
+                        let up = b.change >= 0.0;
+                        let end = b.change + if up { 1.0 } else { -1.0 } * b.change_sd.max(0.0);
+                        let anchor = Pos::new(HPos::Center, if up { VPos::Bottom } else { VPos::Top });
+                        chart.draw_series(std::iter::once(Text::new("*", (mid(*x), end), TextStyle::from(("sans-serif", 16).into_font()).pos(anchor)))).map_err(plot_error)?;
+                    }
+                }
+            }
+            // Site names under their groups (plotters' own x labels sit at ticks, not groups).
+            let base_px = area.get_base_pixel();
+            for (g, name) in sites.iter().enumerate() {
+                let (px, py) = chart.backend_coord(&(g as f64 + 0.5, y0));
+                let style = TextStyle::from(("sans-serif", 13).into_font()).pos(Pos::new(HPos::Center, VPos::Top));
+                area.draw(&Text::new(name.to_string(), (px - base_px.0, py - base_px.1 + 4), style)).map_err(plot_error)?;
+            }
+            // The directions' legend in the right margin (drawn by hand: plotters clips its
+            // legend's swatches to the plotting area).
+            let (w_px, _) = area.dim_in_pixel();
+            let x0 = w_px as i32 - 140;
+            for (k, dir) in MAS_DIRECTIONS.iter().enumerate() {
+                let y = 44 + 20 * k as i32;
+                let base = AXIS_COLORS[k / 2];
+                let fill = if k % 2 == 0 { base.filled() } else { base.mix(NEGATIVE_OPACITY).filled() };
+                area.draw(&Rectangle::new([(x0, y - 6), (x0 + 16, y + 6)], fill)).map_err(plot_error)?;
+                area.draw(&Rectangle::new([(x0, y - 6), (x0 + 16, y + 6)], base.stroke_width(1))).map_err(plot_error)?;
+                let style = TextStyle::from(("sans-serif", 14).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
+                area.draw(&Text::new(dir.to_string(), (x0 + 22, y), style)).map_err(plot_error)?;
+            }
+            let style = TextStyle::from(("sans-serif", 13).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
+            area.draw(&Text::new("* p < 0.05 (Kruskal-Wallis)", (x0 - 4, 44 + 20 * 6 + 6), style)).map_err(plot_error)?;
+        }
+        Ok(())
+    })
+}
