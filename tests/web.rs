@@ -87,7 +87,7 @@ fn pipeline_in_wasm_gives_the_native_numbers() {
 
 #[wasm_bindgen_test]
 fn bindings_run_export_and_plot() {
-    let out = kneeload::wasm::run(fixture_text("kneeload.json"), "kneeload.json", &fixture_object(), None).unwrap();
+    let out = kneeload::wasm::run(fixture_text("kneeload.json"), "kneeload.json", &fixture_object(), &JsValue::UNDEFINED, None).unwrap();
     let summary: serde_json::Value = serde_json::from_str(&field(&out, "summary").as_string().unwrap()).unwrap();
     let want: serde_json::Value = serde_json::from_str(REFERENCE).unwrap();
     reference::compare(&summary["peaks"], &want["peaks"], 1e-12, "peaks").unwrap();
@@ -120,7 +120,7 @@ fn bindings_report_the_place_of_an_input_problem() {
     cells[3] = "1,5".into();
     lines[19] = cells.join("\t");
     Reflect::set(&files, &JsValue::from_str("motion.txt"), &JsValue::from_str(&(lines.join("\n") + "\n"))).unwrap();
-    let err = kneeload::wasm::run(fixture_text("kneeload.json"), "kneeload.json", &files, None).unwrap_err();
+    let err = kneeload::wasm::run(fixture_text("kneeload.json"), "kneeload.json", &files, &JsValue::UNDEFINED, None).unwrap_err();
     assert_eq!(field(&err, "kind").as_string().unwrap(), "input");
     assert_eq!(field(&err, "file").as_string().unwrap(), "motion.txt");
     assert_eq!(field(&err, "row").as_f64().unwrap(), 20.0);
@@ -129,7 +129,7 @@ fn bindings_report_the_place_of_an_input_problem() {
     assert!(message.starts_with("motion.txt, row 20, column 4: \"1,5\" is not a number"), "{message}");
     assert!(message.contains("decimal separator must be a point"), "{message}");
     // A description naming a file that was not given.
-    let err = kneeload::wasm::run(fixture_text("kneeload.json"), "kneeload.json", &Object::new(), None).unwrap_err();
+    let err = kneeload::wasm::run(fixture_text("kneeload.json"), "kneeload.json", &Object::new(), &JsValue::UNDEFINED, None).unwrap_err();
     assert_eq!(field(&err, "file").as_string().unwrap(), "static.txt");
 }
 
@@ -139,14 +139,14 @@ fn progress_reports_frames_and_can_cancel() {
     // Record (done, total) and cancel at the first report.
     let cb = Function::new_with_args("done, total", "this.push([done, total]); return false;");
     let cb = cb.bind0(&seen);
-    let err = kneeload::wasm::run(fixture_text("kneeload.json"), "kneeload.json", &fixture_object(), Some(cb)).unwrap_err();
+    let err = kneeload::wasm::run(fixture_text("kneeload.json"), "kneeload.json", &fixture_object(), &JsValue::UNDEFINED, Some(cb)).unwrap_err();
     let message = field(&err, "message").as_string().unwrap();
     assert!(message.starts_with("cancelled after 100 of "), "{message}");
     assert_eq!(seen.length(), 1);
     // A callback that lets the run go on sees every hundredth frame and the last.
     let seen = js_sys::Array::new();
     let cb = Function::new_with_args("done, total", "this.push([done, total]); return true;").bind0(&seen);
-    kneeload::wasm::run(fixture_text("kneeload.json"), "kneeload.json", &fixture_object(), Some(cb)).unwrap();
+    kneeload::wasm::run(fixture_text("kneeload.json"), "kneeload.json", &fixture_object(), &JsValue::UNDEFINED, Some(cb)).unwrap();
     let last = js_sys::Array::from(&seen.get(seen.length() - 1));
     assert_eq!(last.get(0), last.get(1));
 }

@@ -510,7 +510,7 @@
     setExportsEnabled(false);
     const t0 = performance.now();
     try {
-      const m = await request("run", { description: desc.text, name: desc.name, files: filesObject(desc.text) }, (done, total) => {
+      const m = await request("run", { description: desc.text, name: desc.name, files: filesObject(desc.text), options: runOptions() }, (done, total) => {
         $("progress").max = total;
         $("progress").value = done;
         $("progress-text").textContent = done + " / " + total + " frames";
@@ -518,6 +518,7 @@
       perf.lastRunMs = performance.now() - t0;
       await state.mainReady; // the plots are drawn by the page's own instance
       showResults(m.result);
+      for (const p of panels) if (p.onResults) p.onResults(m.result, { description: desc, files: filesObject(desc.text), options: runOptions() });
       $("results-h").focus({ preventScroll: true });
       $("results").scrollIntoView({ block: "start" });
       request("exports").then((x) => {
@@ -988,6 +989,43 @@
       showError({ kind: "internal", message: "The page could not start its model: " + (e && e.message ? e.message : e) });
     }
   }
+
+  // ---------- panels ----------
+  // The analyses' panels (www/panels/*.js, appended to this script by build-page.js) register
+  // here. A panel is {runOptions(options), onResults(result, run)}, both optional:
+  // `runOptions` adds its choices to the run's options (see the wasm `run`: database,
+  // database_name, cost_function); `onResults` is called after every successful run with the
+  // worker's result and the run's inputs {description: {text, name}, files, options}.
+  const panels = [];
+
+  function runOptions() {
+    const o = {};
+    for (const p of panels) if (p.runOptions) p.runOptions(o);
+    return o;
+  }
+
+  // What a panel may use. The worker is the page's (one run at a time); `workerUrl` and
+  // `wasmBytes` let a panel start workers of its own (the MAS pool).
+  window.KneeLoadPanels = {
+    register(panel) {
+      panels.push(panel);
+    },
+    request,
+    el,
+    showError,
+    clearMessages,
+    download,
+    downloadPng,
+    workerUrl,
+    wasmBytes: () => state.wasmBytes,
+    mainReady: () => state.mainReady,
+    plotWidth,
+    currentRun: () => {
+      const d = descriptionToRun();
+      return { description: d, files: filesObject(d.text), options: runOptions() };
+    },
+    state,
+  };
 
   // The page calls kneeloadPanic only if a plot panics on the main thread.
   window.kneeloadPanic = (message) => showError({ kind: "panic", message });

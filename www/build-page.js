@@ -23,7 +23,11 @@ const read = (p) => fs.readFileSync(p, "utf8");
 const glue = read(path.join(pkg, "kneeload.js"));
 const wasm = fs.readFileSync(path.join(pkg, "kneeload_bg.wasm"));
 const workerJs = read(path.join(www, "worker.js"));
-const appJs = read(path.join(www, "app.js"));
+// The page's script: app.js, then every panel of www/panels/ in name order (each a plain script
+// that registers itself with app.js's `KneeLoad.panels`).
+const panelDir = path.join(www, "panels");
+const panels = fs.existsSync(panelDir) ? fs.readdirSync(panelDir).filter((f) => f.endsWith(".js")).sort() : [];
+const appJs = [read(path.join(www, "app.js")), ...panels.map((f) => read(path.join(panelDir, f)))].join("\n");
 const css = read(path.join(www, "style.css"));
 const template = read(path.join(www, "index.html"));
 const workerSrc = glue + "\n" + workerJs;

@@ -57,7 +57,7 @@ self.onmessage = (ev) => {
         reply(m.id, true, { info: w.inspect_file(m.name, m.text) });
         break;
       case "run": {
-        const result = w.run(m.description, m.name, m.files, (done, total) => {
+        const result = w.run(m.description, m.name, m.files, m.options, (done, total) => {
           self.postMessage({ id: m.id, progress: true, done, total });
           return true;
         });

@@ -20,7 +20,10 @@ use crate::pipeline::{self, Results, RunHooks};
 use crate::plots::{self, MuscleLabel, RunSeries};
 use crate::report;
 use js_sys::{Array, Float64Array, Function, Object, Reflect, Uint8Array};
-use serde::Serialize;
+use crate::input::Trial;
+use crate::optimise::CostFunction;
+use crate::settings::Settings;
+use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 use wasm_bindgen::prelude::*;
 
@@ -34,9 +37,63 @@ extern "C" {
     fn performance_now() -> f64;
 }
 
+/// What a run was made of and gave: kept in the worker for the exports and the analyses (one
+/// run at a time per worker).
+pub(crate) struct Session {
+    /// The trial as loaded.
+    pub trial: Trial,
+    /// The model database the run used (the built-in one unless the page loaded another).
+    pub db: Database,
+    /// The settings in force (the description's, with the page's overrides).
+    pub settings: Settings,
+    /// The run's results.
+    pub results: Results,
+}
+
 thread_local! {
-    /// The last run's results, for the CSV exports (one run at a time per worker).
-    static LAST: RefCell<Option<Results>> = const { RefCell::new(None) };
+    /// The last run's session.
+    pub(crate) static LAST: RefCell<Option<Session>> = const { RefCell::new(None) };
+}
+
+/// The page's choices for a run, beside the description file. Every field is optional.
+#[derive(Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunOptions {
+    /// A model database file's text (the CLI's `--model FILE`); absent: the built-in one.
+    #[serde(default)]
+    pub database: Option<String>,
+    /// That file's name, for its error messages (default `database.json`).
+    #[serde(default)]
+    pub database_name: Option<String>,
+    /// The optimisation criterion, overriding the description's `settings.cost_function`
+    /// (`sum_forces`, `squared_forces`, `sum_stresses`, `squared_stresses`, `cubed_stresses`).
+    #[serde(default)]
+    pub cost_function: Option<CostFunction>,
+}
+
+impl RunOptions {
+    /// From the page's options object (`undefined` or `null`: the defaults).
+    pub fn from_js(v: &JsValue) -> Result<RunOptions, JsValue> {
+        if v.is_undefined() || v.is_null() {
+            return Ok(RunOptions::default());
+        }
+        serde_wasm_bindgen::from_value(v.clone()).map_err(|e| JsValue::from_str(&format!("run options: {e}")))
+    }
+}
+
+/// Loads a trial, the database and the settings as [`run`] does: the one place the page's
+/// options meet the description.
+pub(crate) fn load_session_inputs(description_text: &str, description_name: &str, files: &Object, options: &RunOptions) -> Result<(Trial, Database, Settings), JsValue> {
+    let trial = load_trial(description_text, description_name, &memory_source(files)?).map_err(|e| error_value(&e))?;
+    let db = match &options.database {
+        Some(text) => Database::from_json(text, options.database_name.as_deref().unwrap_or("database.json")).map_err(|e| error_value(&e))?,
+        None => Database::default_database(),
+    };
+    let mut settings = trial.description.settings.clone();
+    if let Some(c) = options.cost_function {
+        settings.cost_function = c;
+    }
+    Ok((trial, db, settings))
 }
 
 /// Installs the panic hook (runs when the module is instantiated).
@@ -222,20 +279,22 @@ pub fn mapping_roles() -> Result<JsValue, JsValue> {
 }
 
 /// Run the model on a description (`description_text`, named `description_name` in messages)
-/// and the files it names (`files`: an object file name -> text), with the built-in database.
+/// and the files it names (`files`: an object file name -> text), with the page's
+/// [`RunOptions`] (`options`: `{database, database_name, cost_function}`, each optional;
+/// `undefined` for none).
 ///
 /// `progress(done, total)` is called every 100 frames and at the end; returning `false` cancels
 /// the run (an error "cancelled after ..."). Returns `{summary, series, runtime_s, frames,
 /// timings_ms: {load, pipeline, report}}`:
 /// `summary` is `summary.json`'s text ([`report::summary_json`]), `series` the plot series
-/// (typed arrays, see [`RunSeries`]). The results stay here for [`frames_csv`] and
-/// [`muscles_csv`].
+/// (typed arrays, see [`RunSeries`]). The session (trial, database, settings, results) stays
+/// here for [`frames_csv`], [`muscles_csv`] and the analyses.
 #[wasm_bindgen]
-pub fn run(description_text: &str, description_name: &str, files: &Object, progress: Option<Function>) -> Result<JsValue, JsValue> {
+pub fn run(description_text: &str, description_name: &str, files: &Object, options: &JsValue, progress: Option<Function>) -> Result<JsValue, JsValue> {
     LAST.with(|l| l.borrow_mut().take());
     let t0 = performance_now();
-    let trial = load_trial(description_text, description_name, &memory_source(files)?).map_err(|e| error_value(&e))?;
-    let db = Database::default_database();
+    let options = RunOptions::from_js(options)?;
+    let (trial, db, settings) = load_session_inputs(description_text, description_name, files, &options)?;
     let mut cb = |done: usize, total: usize| -> bool {
         match &progress {
             // A callback that throws or returns anything but `false` lets the run go on.
@@ -245,7 +304,7 @@ pub fn run(description_text: &str, description_name: &str, files: &Object, progr
     };
     let hooks = RunHooks { progress: Some(&mut cb), problems: None };
     let t1 = performance_now();
-    let results = pipeline::run(&trial, &db, &trial.description.settings, hooks).map_err(|e| error_value(&e))?;
+    let results = pipeline::run(&trial, &db, &settings, hooks).map_err(|e| error_value(&e))?;
     let t2 = performance_now();
     let runtime_s = (t2 - t0) / 1000.0;
     let summary = report::summary(&results, runtime_s);
@@ -260,7 +319,7 @@ pub fn run(description_text: &str, description_name: &str, files: &Object, progr
     set(&timings, "pipeline", &JsValue::from_f64(t2 - t1));
     set(&timings, "report", &JsValue::from_f64(performance_now() - t2));
     set(&out, "timings_ms", &timings);
-    LAST.with(|l| *l.borrow_mut() = Some(results));
+    LAST.with(|l| *l.borrow_mut() = Some(Session { trial, db, settings, results }));
     Ok(out.into())
 }
 
@@ -277,8 +336,13 @@ fn memory_source(files: &Object) -> Result<MemorySource, JsValue> {
     Ok(source)
 }
 
+/// `f` on the last run's session (an error before the first run).
+pub(crate) fn with_session<T>(f: impl FnOnce(&Session) -> Result<T, JsValue>) -> Result<T, JsValue> {
+    LAST.with(|l| l.borrow().as_ref().map(f)).unwrap_or_else(|| Err(JsValue::from_str("no results yet: run the model first")))
+}
+
 fn with_last(f: impl FnOnce(&Results) -> String) -> Result<String, JsValue> {
-    LAST.with(|l| l.borrow().as_ref().map(f)).ok_or_else(|| JsValue::from_str("no results yet: run the model first"))
+    with_session(|s| Ok(f(&s.results)))
 }
 
 /// The last run's `frames.csv` ([`report::frames_csv`], the CLI's very text).
