@@ -203,10 +203,8 @@ fn analyse(input: &Path, out: &Path, model: Option<&Path>) -> kneeload::Result<(
     if !loops.is_empty() {
         svgs.push(("jcf_vs_angle.svg", figures::jcf_angle_svg(&loops, FIGURE_WIDTH, 1000)?));
     }
-    if let Some(ag) = &agreement {
-        if !ag.is_empty() {
-            svgs.push(("emg_agreement.svg", figures::emg_svg(ag, FIGURE_WIDTH, 300 * ag.len().div_ceil(3) as u32)?));
-        }
+    if let Some(ag) = agreement.as_ref().filter(|ag| !ag.is_empty()) {
+        svgs.push(("emg_agreement.svg", figures::emg_svg(ag, FIGURE_WIDTH, 300 * ag.len().div_ceil(3) as u32)?));
     }
     for (name, text) in &svgs {
         write_file(out, name, text)?;
