@@ -286,20 +286,7 @@ impl ClarabelSolver {
     /// If `p`'s dimensions differ from the solver's.
     pub fn solve(&mut self, p: &QpProblem, settings: &SolverSettings) -> QpStatus {
         let (m, n) = (self.m, self.n);
-        assert!(
-            p.m == m
-                && p.n == n
-                && p.a.len() == m * n
-                && p.b.len() == m
-                && p.w.len() == n
-                && p.linear.len() == n
-                && p.cubic.len() == n
-                && p.lower.len() == n
-                && p.upper.len() == n,
-            "problem is {}x{}, solver {m}x{n}",
-            p.m,
-            p.n
-        );
+        p.assert_dims(m, n);
         self.iterations = 0;
         self.residual = f64::NAN;
         self.raw_residual = f64::NAN;

@@ -250,25 +250,7 @@ impl FastSolver {
     /// If `p`'s dimensions differ from the solver's.
     pub fn solve(&mut self, p: &QpProblem, settings: &SolverSettings) -> QpStatus {
         let (m, n) = (self.m, self.n);
-        assert!(
-            p.m == m
-                && p.n == n
-                && p.a.len() == m * n
-                && p.b.len() == m
-                && p.w.len() == n
-                && p.linear.len() == n
-                && p.cubic.len() == n
-                && p.lower.len() == n
-                && p.upper.len() == n,
-            "problem is {}x{} (a: {}, b: {}, w: {}, bounds: {}/{}), solver {m}x{n}",
-            p.m,
-            p.n,
-            p.a.len(),
-            p.b.len(),
-            p.w.len(),
-            p.lower.len(),
-            p.upper.len()
-        );
+        p.assert_dims(m, n);
         self.has_cert = false;
         self.iterations = 0;
         self.evaluations = 0;

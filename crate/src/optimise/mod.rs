@@ -65,6 +65,33 @@ pub struct QpProblem {
 }
 
 impl QpProblem {
+    /// Panics unless every array has the length an `m` x `n` problem needs (a solver is built
+    /// for one size; a mismatch is a programming error, not bad input).
+    pub(crate) fn assert_dims(&self, m: usize, n: usize) {
+        let p = self;
+        assert!(
+            p.m == m
+                && p.n == n
+                && p.a.len() == m * n
+                && p.b.len() == m
+                && p.w.len() == n
+                && p.linear.len() == n
+                && p.cubic.len() == n
+                && p.lower.len() == n
+                && p.upper.len() == n,
+            "problem is {}x{} (a: {}, b: {}, w: {}, linear: {}, cubic: {}, bounds: {}/{}), solver {m}x{n}",
+            p.m,
+            p.n,
+            p.a.len(),
+            p.b.len(),
+            p.w.len(),
+            p.linear.len(),
+            p.cubic.len(),
+            p.lower.len(),
+            p.upper.len()
+        );
+    }
+
     /// A problem of `m` rows and `n` variables, all zero, bounds `[0, 1]`, cost `Σ q_i²` (unit
     /// quadratic weights, no linear or cubic terms).
     pub fn new(m: usize, n: usize) -> Self {
