@@ -15,8 +15,8 @@
 #
 # Needs the Rust toolchain (rustup) and Node.js with npm; it installs, when missing, the
 # wasm32-unknown-unknown target, wasm-bindgen-cli (the version Cargo.lock pins), the npm
-# devDependencies (binaryen's wasm-opt, playwright-core) and, for tests and benchmarks, Debian's
-# chromium and chromium-driver.
+# devDependencies (binaryen's wasm-opt, playwright-core, puppeteer-core) and, for tests and
+# benchmarks, Debian's chromium, chromium-driver and firefox-esr.
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -61,9 +61,9 @@ setup_web() {
 }
 
 setup_browser() {
-    if [ ! -x /usr/bin/chromium ] || [ ! -x /usr/bin/chromedriver ]; then
+    if [ ! -x /usr/bin/chromium ] || [ ! -x /usr/bin/chromedriver ] || [ ! -x /usr/bin/firefox-esr ]; then
         apt-get update
-        apt-get install -y chromium chromium-driver
+        apt-get install -y chromium chromium-driver firefox-esr
     fi
 }
 
