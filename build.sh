@@ -127,6 +127,7 @@ case "${1:-build}" in
         build_page
         # The page end to end against the CLI's files.
         "$TARGET_DIR/release/kneeload" run fixtures/demo-child --out out/e2e/cli
+        "$TARGET_DIR/release/kneeload" run fixtures/demo-child/kneeload-plates.json --out out/e2e/cli-plates
         node --test tests/e2e/
         ;;
     bench)

@@ -224,3 +224,37 @@ fn wrong_lab_axes_are_flagged() {
     let t = load_trial(&text, "kneeload.json", &files).unwrap();
     assert!(t.warnings.iter().any(|w| w.starts_with("static.txt: the left foot points backward in the lab frame")), "{:?}", t.warnings);
 }
+
+/// The page's form finds the plates a force-plate export names: the demo's Visual3D file (two
+/// plates, with free moments) and OpenSim's MOT (two plates), exactly as the hand-written
+/// descriptions name them; a marker file has none.
+#[test]
+fn force_plates_are_found_in_visual3d_and_opensim_exports() {
+    use kneeload::input::presets::plates_in;
+    use kneeload::io::FileFormat;
+    let parse = |path: &std::path::Path| {
+        let text = std::fs::read_to_string(path).unwrap();
+        FileFormat::detect(&text).unwrap().parse(&text, &path.file_name().unwrap().to_string_lossy()).unwrap()
+    };
+    let plates_of = |desc: &std::path::Path| -> Vec<(String, String, Option<String>)> {
+        let d: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(desc).unwrap()).unwrap();
+        d["force_plates"]["plates"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| (p["force"].as_str().unwrap().to_string(), p["cop"].as_str().unwrap().to_string(), p["free_moment"].as_str().map(String::from)))
+            .collect()
+    };
+    let found = |f: &kneeload::io::SignalFile| plates_in(f).into_iter().map(|p| (p.force, p.cop, p.free_moment)).collect::<Vec<_>>();
+    let demo = fixture("demo-child");
+    assert_eq!(found(&parse(&demo.join("forceplates.txt"))), plates_of(&demo.join("kneeload-plates.json")));
+    assert!(plates_in(&parse(&demo.join("motion.txt"))).is_empty());
+    assert!(plates_in(&parse(&demo.join("kinetics.txt"))).is_empty());
+    if let Some(dir) = common::shared("subject01-walk") {
+        let mut want = plates_of(&fixture("subject01-walk").join("kneeload.json"));
+        want.sort();
+        let mut got = found(&parse(&dir.join("subject01_walk1_grf.mot")));
+        got.sort();
+        assert_eq!(got, want);
+    }
+}

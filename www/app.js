@@ -17,6 +17,7 @@
     descName: null, // chosen description file, or null for the form
     desc: null, // parsed description object (file or form)
     descEdited: false,
+    formSourceChosen: false, // the user picked the form's "Joint loads from" (else it is guessed)
     roles: null,
     worker: null,
     workerReady: null,
@@ -266,7 +267,7 @@
   let formFilled = false;
   function fillForm() {
     const names = dataFiles();
-    for (const id of ["f-static", "f-motion", "f-kinetics"]) {
+    for (const id of ["f-static", "f-motion", "f-kinetics", "f-plates"]) {
       const s = $(id);
       const old = s.value;
       options(s, names);
@@ -280,14 +281,39 @@
       for (const s of document.querySelectorAll("select.unit")) options(s, ["", ...UNITS], ["as the file states", ...UNITS]);
       $("f-static-unit").value = "m";
       $("f-motion-unit").value = "m";
+      $("f-plates-unit").value = "m";
       formFilled = true;
     }
+    // Force plates: the first file that names any (the library reads the signal names).
+    const platesFile = names.find((n) => plateEntries(n).length) || "";
+    if (platesFile) $("f-plates").value = platesFile;
+    const kineticsNamed = names.some((n) => /kinetic|moment|joint/i.test(n));
+    if (!state.formSourceChosen) $("f-source").value = platesFile && !kineticsNamed ? "plates" : "kinetics";
     $("f-static").value = guessFile([/static|stand|cal/i], 0);
     $("f-motion").value = guessFile([/motion|walk|squat|trial|dyn/i], 1);
     $("f-kinetics").value = guessFile([/kinetic|moment|joint/i], 2);
     const rate = (n) => (state.files.get(n) && state.files.get(n).info && state.files.get(n).info.rate_hz) || "";
     if (!$("f-motion-rate").value) $("f-motion-rate").value = rate($("f-motion").value) || 100;
     if (!$("f-kinetics-rate").value) $("f-kinetics-rate").value = rate($("f-kinetics").value) || 100;
+    if (!$("f-plates-rate").value) $("f-plates-rate").value = rate($("f-plates").value) || 1000;
+    showSource();
+  }
+
+  // The plates a file names ({force, cop, free_moment, foot}), as the library found them.
+  function plateEntries(name) {
+    const f = name && state.files.get(name);
+    return (f && f.info && f.info.plates) || [];
+  }
+
+  // The form's kinetics rows or its force-plate rows, as "Joint loads from" says.
+  function showSource() {
+    const plates = $("f-source").value === "plates";
+    $("f-kinetics-group").classList.toggle("hidden", plates);
+    $("f-plates-group").classList.toggle("hidden", !plates);
+    const found = plateEntries($("f-plates").value);
+    $("f-plates-found").textContent = found.length
+      ? found.map((p, i) => "plate " + (i + 1) + ": " + [p.force, p.cop, p.free_moment].filter(Boolean).join(", ")).join("; ") + " (each assigned to the foot on it)"
+      : "none: the file has no force and centre-of-pressure signals of one plate (Visual3D FORCE + COFP, or OpenSim ground_force_v + ground_force_p)";
   }
 
   function num(id) {
@@ -303,9 +329,15 @@
       lab: { up: $("f-up").value, forward: $("f-forward").value },
       static: { file: $("f-static").value, format: formatOf($("f-static").value) },
       motion: { file: $("f-motion").value, format: formatOf($("f-motion").value), rate_hz: num("f-motion-rate") },
-      kinetics: { file: $("f-kinetics").value, format: formatOf($("f-kinetics").value), rate_hz: num("f-kinetics-rate"), moments: $("f-moments").value, moment_unit: $("f-moment-unit").value, signals: "v3d" },
       landmarks: { preset: "study" },
     };
+    if ($("f-source").value === "plates") {
+      const file = $("f-plates").value;
+      d.force_plates = { file, format: formatOf(file), rate_hz: num("f-plates-rate"), moment_unit: $("f-plates-moment-unit").value, force_on: $("f-force-on").value, plates: plateEntries(file) };
+      if ($("f-plates-unit").value) d.force_plates.length_unit = $("f-plates-unit").value;
+    } else {
+      d.kinetics = { file: $("f-kinetics").value, format: formatOf($("f-kinetics").value), rate_hz: num("f-kinetics-rate"), moments: $("f-moments").value, moment_unit: $("f-moment-unit").value, signals: "v3d" };
+    }
     if (num("f-height") !== undefined) d.subject.height_m = num("f-height");
     if (num("f-age") !== undefined) d.subject.age_years = num("f-age");
     if ($("f-static-unit").value) d.static.length_unit = $("f-static-unit").value;
@@ -313,7 +345,7 @@
     if (saved) {
       d.landmarks = { preset: saved.preset || "study" };
       if (saved.names && Object.keys(saved.names).length) d.landmarks.names = saved.names;
-      if (saved.kinetics && Object.keys(saved.kinetics).length) d.kinetics.signals = saved.kinetics;
+      if (d.kinetics && saved.kinetics && Object.keys(saved.kinetics).length) d.kinetics.signals = saved.kinetics;
     }
     const motion = infoOf(d.motion.file);
     const stat = infoOf(d.static.file);
@@ -899,12 +931,15 @@
     $("demo-plates").addEventListener("click", () => loadDemo(true));
     $("clear").addEventListener("click", () => {
       state.files.clear();
+      state.formSourceChosen = false;
       clearMessages();
       filesChanged();
       $("results").classList.add("hidden");
     });
     $("desc-select").addEventListener("change", (e) => chooseDescription(e.target.value));
-    $("form").addEventListener("change", () => {
+    $("form").addEventListener("change", (e) => {
+      if (e.target.id === "f-source") state.formSourceChosen = true;
+      if (e.target.id === "f-source" || e.target.id === "f-plates") showSource();
       const before = state.desc || {};
       state.desc = descriptionFromForm();
       if (before.landmarks) state.desc.landmarks = before.landmarks;

@@ -194,6 +194,48 @@ test("no description: the form and the mapping step describe the trial, and the 
   await page.close();
 });
 
+test("no description, force plates: the form finds the plates and the page's inverse dynamics gives the CLI's peaks", async () => {
+  requests = [];
+  const { page, errors } = await openPage();
+  const read = (n) => Buffer.from(fs.readFileSync(path.join(DEMO, n), "utf8"));
+  await page.setInputFiles("#file-input", [
+    { name: "standing.txt", mimeType: "text/plain", buffer: read("static.txt") },
+    { name: "squat-markers.txt", mimeType: "text/plain", buffer: read("motion.txt") },
+    { name: "plates.txt", mimeType: "text/plain", buffer: read("forceplates.txt") },
+  ]);
+  await page.waitForSelector("#form:not(.hidden)");
+  // No file looks like joint kinetics and one names plates: the form offers force plates.
+  assert.equal(await page.inputValue("#f-source"), "plates");
+  assert.equal(await page.inputValue("#f-plates"), "plates.txt");
+  assert.ok(await page.isHidden("#f-kinetics-group"));
+  assert.match(await page.textContent("#f-plates-found"), /plate 1: FORCE:FP1, COFP:FP1, FREEMOMENT:FP1; plate 2: FORCE:FP2, COFP:FP2, FREEMOMENT:FP2/);
+  // The demo child's kneeload-plates.json, given by hand (age and height choose the segment
+  // parameters).
+  await page.fill("#f-mass", "35");
+  await page.fill("#f-height", "1.32");
+  await page.fill("#f-age", "9");
+  await page.fill("#f-motion-rate", "100");
+  await page.fill("#f-plates-rate", "1000");
+  await page.click("#run");
+  await page.waitForSelector("figure[data-plot=knee] svg", { timeout: 120000 });
+  const cli = JSON.parse(fs.readFileSync(path.join(ROOT, "out", "e2e", "cli-plates", "summary.json"), "utf8"));
+  for (const side of ["left", "right"]) {
+    for (const key of ["knee_total_bw", "knee_dp_bw", "knee_ap_bw"]) {
+      const value = Number(await page.getAttribute("#peak-" + side + "-" + key, "data-value"));
+      const want = cli.peaks[side][key];
+      assert.ok(Math.abs(value - want) <= 1e-12 * Math.max(1, Math.abs(want)), side + " " + key + ": page " + value + " vs CLI " + want);
+    }
+  }
+  const [download] = await Promise.all([page.waitForEvent("download"), page.click("#download-desc")]);
+  const desc = JSON.parse(fs.readFileSync(await download.path(), "utf8"));
+  assert.equal(desc.kinetics, undefined);
+  assert.equal(desc.force_plates.file, "plates.txt");
+  assert.equal(desc.force_plates.plates.length, 2);
+  assert.deepEqual(networkRequests(), []);
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
 test("dist/web/ served over http (the intranet layout) works and fetches only its own files", async () => {
   const http = require("http");
   const web = path.join(ROOT, "dist", "web");

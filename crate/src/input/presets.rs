@@ -87,3 +87,44 @@ pub fn preset(name: &str) -> Option<BTreeMap<Landmark, String>> {
     }
     Some(m)
 }
+
+/// The force plates a force-plate export names, as description entries (foot assignment
+/// automatic), in the file's order: for the page's form, which describes a trial without a
+/// description file. Two naming conventions are recognised:
+///
+/// - Visual3D: a `FORCE` signal and a `COFP` (or `COP`) signal of the same name (`FP1`), with
+///   the `FREEMOMENT` of that name when present: `FORCE:FP1`, `COFP:FP1`, `FREEMOMENT:FP1`.
+/// - OpenSim (MOT/STO): column triples `<key>force_v{x,y,z}` and `<key>force_p{x,y,z}`, with
+///   `<key>torque_{x,y,z}` when present: `ground_force_v`, `ground_force_p`, `ground_torque_`
+///   (and `1_ground_force_v` ... for the next plate).
+///
+/// Plates with a force but no centre of pressure are left out (the model needs both).
+pub fn plates_in(file: &crate::io::SignalFile) -> Vec<crate::input::description::PlateSignals> {
+    use crate::input::description::{PlateFoot, PlateSignals};
+    let mut out: Vec<PlateSignals> = Vec::new();
+    let kind_is = |s: &crate::io::Signal, k: &[&str]| s.kind.as_deref().is_some_and(|x| k.iter().any(|k| x.eq_ignore_ascii_case(k)));
+    for s in file.signals.iter().filter(|s| s.data.len() == 3 && kind_is(s, &["FORCE"])) {
+        let same = |k: &[&str]| file.signals.iter().find(|o| o.name == s.name && o.data.len() == 3 && kind_is(o, k));
+        let Some(cop) = same(&["COFP", "COP"]) else { continue };
+        let reference = |o: &crate::io::Signal| format!("{}:{}", o.kind.as_deref().unwrap_or_default(), o.name);
+        let p = PlateSignals { force: reference(s), cop: reference(cop), free_moment: same(&["FREEMOMENT"]).map(reference), foot: PlateFoot::Auto };
+        if !out.contains(&p) {
+            out.push(p);
+        }
+    }
+    if !out.is_empty() {
+        return out;
+    }
+    for s in &file.signals {
+        let lower = s.name.to_ascii_lowercase();
+        let Some(key_len) = lower.strip_suffix("force_vx").map(str::len) else { continue };
+        let key = &s.name[..key_len];
+        let force = format!("{key}force_v");
+        let cop = format!("{key}force_p");
+        let torque = format!("{key}torque_");
+        if file.vector3(&force).is_ok() && file.vector3(&cop).is_ok() {
+            out.push(PlateSignals { force, cop, free_moment: file.vector3(&torque).is_ok().then_some(torque), foot: PlateFoot::Auto });
+        }
+    }
+    out
+}

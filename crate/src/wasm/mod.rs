@@ -197,6 +197,8 @@ struct FileInfo {
     signals: Vec<String>,
     /// Names of the signals with three components (markers, forces, moments).
     vectors: Vec<String>,
+    /// The force plates the file names ([`presets::plates_in`]), as description entries.
+    plates: Vec<crate::input::description::PlateSignals>,
     /// The reading error, when the file is recognised but cannot be read (set on the JS
     /// object after serialising).
     #[serde(skip)]
@@ -204,12 +206,12 @@ struct FileInfo {
 }
 
 /// What a dropped export holds, for the page's "which file is what" and mapping steps:
-/// `{format, frames, rate_hz, length_unit, signals, vectors, error}`. The format is detected from
+/// `{format, frames, rate_hz, length_unit, signals, vectors, plates, error}`. The format is detected from
 /// the header ([`FileFormat::detect`]); `format: null` when it is none of the three.
 #[wasm_bindgen]
 pub fn inspect_file(name: &str, text: &str) -> Result<JsValue, JsValue> {
     let Some(format) = FileFormat::detect(text) else {
-        return to_js(&FileInfo { format: None, frames: 0, rate_hz: None, length_unit: None, signals: vec![], vectors: vec![], error: None });
+        return to_js(&FileInfo { format: None, frames: 0, rate_hz: None, length_unit: None, signals: vec![], vectors: vec![], plates: vec![], error: None });
     };
     let info = match format.parse(text, name) {
         Ok(sf) => FileInfo {
@@ -219,6 +221,7 @@ pub fn inspect_file(name: &str, text: &str) -> Result<JsValue, JsValue> {
             length_unit: sf.length_unit.clone(),
             signals: sf.references(),
             vectors: sf.references_with_components(3),
+            plates: presets::plates_in(&sf),
             error: None,
         },
         Err(e) => FileInfo {
@@ -228,6 +231,7 @@ pub fn inspect_file(name: &str, text: &str) -> Result<JsValue, JsValue> {
             length_unit: None,
             signals: vec![],
             vectors: vec![],
+            plates: vec![],
             error: Some(error_value(&Error::Input(e))),
         },
     };
