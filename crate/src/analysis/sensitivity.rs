@@ -12,7 +12,8 @@
 //!   from `[0, 1]` at its first frame; the baseline is run the same way). Outcomes per
 //!   repetition: peak knee contact force components, peak force of every knee-crossing component
 //!   and its knee flexion moment arm at the repetition's peak knee flexion; a Kruskal–Wallis test
-//!   of the 5 deviated values against the 5 baseline ones (Tables 4.1–4.3).
+//!   of the 5 deviated values against the 5 baseline ones (Tables 4.1–4.3), values equal to
+//!   6 decimals counting as ties ([`MAS_RANK_RESOLUTION`]).
 
 use super::repetitions::Repetition;
 use super::stats;
@@ -82,12 +83,24 @@ fn change_row(deviation: &str, side: Side, outcome: &str, unit: &str, base: &[f6
 
 /// Rows as text records: the header `deviation, side, outcome, unit, baseline, deviated,
 /// change, change_sd, change_pct, p`, then one record per row (values to 6 decimals, the change
-/// in % to 3, p to 5 significant digits; empty when undefined). The page shows these strings;
+/// in % to 3, p to 5 significant digits; empty when undefined; no minus sign on a value that
+/// rounds to zero). The page shows these strings;
 /// [`changes_csv`] writes them.
 pub fn changes_records(rows: &[Change]) -> Vec<Vec<String>> {
     let header = ["deviation", "side", "outcome", "unit", "baseline", "deviated", "change", "change_sd", "change_pct", "p"];
     let mut out = vec![header.iter().map(|h| h.to_string()).collect()];
-    let f = |v: f64, d: usize| if v.is_finite() { format!("{v:.d$}") } else { String::new() };
+    // A value that rounds to zero prints without a sign: its sign is the solver's round-off
+    // (and differs between platforms' maths libraries).
+    let f = |v: f64, d: usize| {
+        if !v.is_finite() {
+            return String::new();
+        }
+        let s = format!("{v:.d$}");
+        match s.strip_prefix('-') {
+            Some(rest) if rest.bytes().all(|b| b == b'0' || b == b'.') => rest.to_string(),
+            _ => s,
+        }
+    };
     for r in rows {
         out.push(vec![
             r.deviation.clone(),
@@ -324,8 +337,21 @@ pub fn parse_mas_deviation(label: &str) -> Option<(&str, &str)> {
     (MAS_DIRECTIONS.contains(&direction) && !site.is_empty()).then_some((site, direction))
 }
 
+/// The resolution at which MAS outcomes are ranked for the Kruskal–Wallis test, in the
+/// outcome's unit (×BW, N, mm): the CSV's 6 decimals. A deviation often leaves a repetition's
+/// outcome unchanged but for the solver's round-off (1e-12 and below); ranked as they are, such
+/// values would order at random (differently natively and in the browser, whose maths library
+/// rounds differently in the last bit); at this resolution they are ties, as the table shows them.
+pub const MAS_RANK_RESOLUTION: f64 = 1e-6;
+
+/// A value as the Kruskal–Wallis test ranks it: in units of [`MAS_RANK_RESOLUTION`], rounded.
+fn mas_rank_value(v: f64) -> f64 {
+    (v / MAS_RANK_RESOLUTION).round()
+}
+
 /// Summarise MAS outcomes against the baseline: one row per deviation (site, direction, side)
-/// and outcome, with the Kruskal–Wallis p value of deviated against baseline values.
+/// and outcome, with the Kruskal–Wallis p value of deviated against baseline values (ranked at
+/// [`MAS_RANK_RESOLUTION`]; the means and changes are of the values themselves).
 pub fn mas_summary(db: &Database, tasks: &[MasTask], outcomes: &[MasOutcome], baseline: &[Vec<MasOutcome>; 2], delta_m: f64) -> Vec<Change> {
     let site_list = sites(db);
     let idx = site_muscles(db);
@@ -337,7 +363,8 @@ pub fn mas_summary(db: &Database, tasks: &[MasTask], outcomes: &[MasOutcome], ba
         let base: Vec<&MasOutcome> = sel.iter().map(|(t, _)| &baseline[side.index()][t.repetition]).collect();
         let label = mas_deviation_label(&site_list[site].name, sel[0].0.direction(), delta_m);
         let mut push = |outcome: String, unit: &str, b: Vec<f64>, d: Vec<f64>| {
-            let p = stats::kruskal_wallis(&[&b, &d]).map_or(f64::NAN, |k| k.p);
+            let (rb, rd) = (b.iter().map(|&v| mas_rank_value(v)).collect::<Vec<_>>(), d.iter().map(|&v| mas_rank_value(v)).collect::<Vec<_>>());
+            let p = stats::kruskal_wallis(&[&rb, &rd]).map_or(f64::NAN, |k| k.p);
             rows.push(change_row(&label, side, &outcome, unit, &b, &d, p));
         };
         for (c, name) in JCF_COMPONENTS.iter().enumerate() {
