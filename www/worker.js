@@ -72,6 +72,27 @@ self.onmessage = (ev) => {
         reply(m.id, true, { ms: Array.from(ms) });
         break;
       }
+      // The sensitivity studies (www/panels/sensitivity.js). GRF on this worker's last run; the
+      // attachment-site study on a pool of workers, each prepared once.
+      case "grf":
+        reply(m.id, true, { grf: w.grf_sensitivity(m.fraction) });
+        break;
+      case "mas-prepare":
+        reply(m.id, true, { plan: w.mas_prepare(m.description, m.name, m.files, m.options, m.trials, m.deltaMm) });
+        break;
+      case "mas-run": {
+        const outcomes = w.mas_run_tasks(Uint32Array.from(m.indices), (done, total) => {
+          self.postMessage({ id: m.id, progress: true, done, total });
+        });
+        reply(m.id, true, { outcomes });
+        break;
+      }
+      case "mas-baseline":
+        reply(m.id, true, { baseline: w.mas_baseline_outcomes() });
+        break;
+      case "mas-summary":
+        reply(m.id, true, { summary: w.mas_summarise(m.outcomes, m.baseline) });
+        break;
       case "panic-test":
         // For the tests: a real panic inside the library.
         w.panic_for_test();

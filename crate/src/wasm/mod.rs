@@ -27,6 +27,8 @@ use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 use wasm_bindgen::prelude::*;
 
+pub mod sensitivity;
+
 #[wasm_bindgen]
 extern "C" {
     /// Defined by the page and its worker: receives a panic's message.
