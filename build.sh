@@ -12,6 +12,9 @@
 #   bash build.sh bench      benchmark the native pipeline and both QP solvers on the demo child
 #   bash build.sh bench-web  benchmark the page in headless Chromium: worker us/frame, time to the
 #                            first plot, size of dist/kneeload.html
+#   bash build.sh bench-mas  time the 420-simulation attachment-site study on the demo child natively
+#                            (release CLI) and in the page (headless Chromium, the pool of workers);
+#                            last line: mas_native_seconds=<median> mas_page_seconds=<median>
 #
 # Needs the Rust toolchain (rustup) and Node.js with npm; it installs, when missing, the
 # wasm32-unknown-unknown target, wasm-bindgen-cli (the version Cargo.lock pins), the npm
@@ -123,10 +126,12 @@ case "${1:-build}" in
         setup_browser
         # The library through wasm in headless Chrome (flags in webdriver.json).
         CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER=wasm-bindgen-test-runner CHROMEDRIVER=/usr/bin/chromedriver \
-            cargo test --locked --release --target "$WASM_TARGET" --no-default-features --test web
+            cargo test --locked --release --target "$WASM_TARGET" --no-default-features --test web --test web_sensitivity
         build_page
         # The page end to end against the CLI's files.
         "$TARGET_DIR/release/kneeload" run fixtures/demo-child --out out/e2e/cli
+        "$TARGET_DIR/release/kneeload" sensitivity mas fixtures/demo-child --out out/e2e/cli-mas
+        "$TARGET_DIR/release/kneeload" sensitivity grf fixtures/demo-child/kneeload-plates.json --out out/e2e/cli-grf
         node --test tests/e2e/
         ;;
     bench)
@@ -139,8 +144,14 @@ case "${1:-build}" in
         setup_browser
         node tests/e2e/bench.js
         ;;
+    bench-mas)
+        build_native
+        build_page
+        setup_browser
+        node tests/e2e/bench-mas.js "$TARGET_DIR/release/kneeload"
+        ;;
     *)
-        echo "usage: bash build.sh [build|page|demo|test|bench|bench-web]" >&2
+        echo "usage: bash build.sh [build|page|demo|test|bench|bench-web|bench-mas]" >&2
         exit 2
         ;;
 esac
