@@ -259,6 +259,11 @@ pub fn jcf_angle_svg(loops: &[AngleLoop], width: u32, height: u32) -> Result<Str
     })
 }
 
+/// The height (px) of [`emg_svg`] for `channels` panels: 300 px per row of 3.
+pub fn emg_height(channels: usize) -> u32 {
+    300 * channels.max(1).div_ceil(3) as u32
+}
+
 /// The sEMG agreement (the study's Fig. 3.5): a panel per channel, the mean normalised linear
 /// envelope (black) and the mean normalised model force of the mapped muscle (the leg's colour)
 /// over the cycle, titled with the mean R and %SEE over repetitions; 3 panels a row.

@@ -115,13 +115,15 @@ pub fn agreement(r: &Results, emg: &Emg, reps: &[Repetition], s: &EmgSettings, p
     Ok(out)
 }
 
-/// `emg_agreement.csv`: per channel and repetition R, %SEE and p, then a `mean` row per channel.
-pub fn agreement_csv(a: &[Agreement]) -> String {
-    let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
-    w.write_record(["side", "muscle", "channel", "repetition", "r", "see_pct", "p"]).expect("in-memory CSV");
+/// The sEMG agreement as text records: the header (`side`, `muscle`, `channel`, `repetition`,
+/// `r`, `see_pct`, `p`), then per channel one record per repetition (numbered from 1) and a
+/// `mean` record (mean R and %SEE over the repetitions, no p). The page shows these very strings;
+/// [`agreement_csv`] writes them.
+pub fn agreement_records(a: &[Agreement]) -> Vec<Vec<String>> {
+    let mut out: Vec<Vec<String>> = vec![["side", "muscle", "channel", "repetition", "r", "see_pct", "p"].iter().map(|h| h.to_string()).collect()];
     for ag in a {
         for rep in &ag.repetitions {
-            w.write_record([
+            out.push(vec![
                 ag.side.name().to_string(),
                 ag.muscle.clone(),
                 ag.channel.clone(),
@@ -129,11 +131,14 @@ pub fn agreement_csv(a: &[Agreement]) -> String {
                 format!("{:.4}", rep.regression.r),
                 format!("{:.2}", rep.see_pct),
                 format!("{:.4e}", rep.regression.p),
-            ])
-            .expect("in-memory CSV");
+            ]);
         }
-        w.write_record([ag.side.name().to_string(), ag.muscle.clone(), ag.channel.clone(), "mean".into(), format!("{:.4}", ag.mean_r), format!("{:.2}", ag.mean_see_pct), String::new()])
-            .expect("in-memory CSV");
+        out.push(vec![ag.side.name().to_string(), ag.muscle.clone(), ag.channel.clone(), "mean".into(), format!("{:.4}", ag.mean_r), format!("{:.2}", ag.mean_see_pct), String::new()]);
     }
-    String::from_utf8(w.into_inner().expect("in-memory CSV")).expect("UTF-8")
+    out
+}
+
+/// `emg_agreement.csv`: [`agreement_records`] as CSV.
+pub fn agreement_csv(a: &[Agreement]) -> String {
+    super::records_csv(&agreement_records(a))
 }

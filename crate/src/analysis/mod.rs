@@ -166,6 +166,29 @@ pub struct RepetitionAnalysis {
     pub limbs: Vec<LimbComparison>,
 }
 
+/// Everything `kneeload analyse` computes from a run, as the page gets it too.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StudyAnalyses {
+    /// Repetitions, normalised curves, Table 3.2 (model.md §11).
+    pub repetitions: RepetitionAnalysis,
+    /// Knee contact force against knee angle per complete repetition and side (Fig. 3.3).
+    pub loops: Vec<AngleLoop>,
+    /// The sEMG agreement per channel, when the trial has sEMG (Fig. 3.5).
+    pub emg: Option<Vec<emg::Agreement>>,
+}
+
+/// The study's analyses of a run of `trial` with `settings` (`settings.analysis`): the
+/// repetition analysis, the angle loops and, with an `emg` section, the sEMG agreement.
+pub fn study(r: &Results, trial: &crate::input::Trial, settings: &crate::settings::Settings) -> crate::error::Result<StudyAnalyses> {
+    let repetitions = analyse(r, trial.motion.rate_hz, &settings.analysis.repetitions);
+    let loops = angle_loops(r, &repetitions.repetitions);
+    let emg = match &trial.emg {
+        Some(e) => Some(emg::agreement(r, e, &repetitions.repetitions, &settings.analysis.emg, settings.analysis.repetitions.points)?),
+        None => None,
+    };
+    Ok(StudyAnalyses { repetitions, loops, emg })
+}
+
 /// Detect the repetitions and compute the curves and Table 3.2.
 pub fn analyse(r: &Results, rate_hz: f64, s: &RepetitionSettings) -> RepetitionAnalysis {
     let angle = repetitions::detection_angle(&Quantity::KneeFlexion.series(r, Side::Left), &Quantity::KneeFlexion.series(r, Side::Right));

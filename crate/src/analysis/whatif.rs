@@ -71,6 +71,45 @@ pub fn presets(side: Side) -> Vec<WhatIf> {
     ]
 }
 
+/// The preset called `name` for `side` (an error listing the presets when there is none).
+pub fn preset(name: &str, side: Side) -> Result<WhatIf> {
+    let all = presets(side);
+    let names = all.iter().map(|w| format!("\"{}\"", w.name)).collect::<Vec<_>>().join(", ");
+    all.into_iter().find(|w| w.name == name).ok_or_else(|| Error::Model(format!("no what-if preset \"{name}\" (expected one of: {names})")))
+}
+
+/// The segment holding the distal attachment of `name` (a muscle or a shared distal site): the
+/// segment of the last path point, the same for every muscle the name stands for.
+pub fn distal_segment(db: &Database, name: &str) -> Result<SegmentKind> {
+    let idx = resolve(db, name)?;
+    let seg = |i: usize| db.muscles[i].path.last().expect("validated database: every path has points").segment;
+    let first = seg(idx[0]);
+    if idx.iter().any(|&i| seg(i) != first) {
+        return Err(Error::Model(format!("what-if: the muscles of \"{name}\" insert on different segments; move them one by one")));
+    }
+    Ok(first)
+}
+
+/// A what-if moving the distal attachment of `target` (a muscle or a shared distal site, as
+/// [`resolve`] reads it) on its segment ([`distal_segment`]) by `displacement_mm`: anterior,
+/// proximal, medial, mm, in the child's segment frame, on each of `sides` (at least one).
+pub fn move_attachment(db: &Database, target: &str, sides: &[Side], displacement_mm: [f64; 3]) -> Result<WhatIf> {
+    if sides.is_empty() {
+        return Err(Error::Model("what-if: choose at least one leg".into()));
+    }
+    if displacement_mm.iter().any(|v| !v.is_finite()) {
+        return Err(Error::Model("what-if: the displacement must be three numbers (mm anterior, proximal, medial)".into()));
+    }
+    let segment = distal_segment(db, target)?;
+    let [a, p, m] = displacement_mm;
+    Ok(WhatIf {
+        name: format!("{target} moved {a} mm anterior, {p} mm proximal, {m} mm medial"),
+        description: format!("The distal attachment of {target} on the {segment} moved {a} mm anteriorly, {p} mm proximally and {m} mm medially (child's segment frame)"),
+        sides: sides.to_vec(),
+        changes: vec![Change::Move { muscles: vec![target.to_string()], segment, displacement_mm }],
+    })
+}
+
 /// The database muscle indices a name stands for: a muscle name or a shared distal site.
 pub fn resolve(db: &Database, name: &str) -> Result<Vec<usize>> {
     let by_muscle: Vec<usize> = db.muscles.iter().enumerate().filter(|(_, m)| m.name == name).map(|(i, _)| i).collect();
@@ -252,6 +291,12 @@ impl Comparison {
     pub fn database(&self, db: &Database, side: Side) -> Result<Database> {
         modified_database(db, &self.model, &self.whatif, side)
     }
+
+    /// The changed database as saved (`whatif_database.json`): made on the what-if's first leg.
+    pub fn saved_database(&self, db: &Database) -> Result<Database> {
+        let side = *self.whatif.sides.first().ok_or_else(|| Error::Model("what-if: no leg to save the changes of".into()))?;
+        self.database(db, side)
+    }
 }
 
 /// Run the baseline and the what-if on the same prepared trial.
@@ -276,6 +321,17 @@ pub fn compare(trial: &crate::input::Trial, db: &Database, settings: &crate::set
         }
     }
     Ok(Comparison { whatif: w.clone(), baseline, modified, peaks, model: prep.model })
+}
+
+/// The peaks side by side as text records: header `side`, `outcome`, `baseline`, `whatif`,
+/// `change` (what-if minus baseline), then one record per side and outcome (×BW, 3 decimals).
+pub fn peak_records(c: &Comparison) -> Vec<Vec<String>> {
+    let f = |v: f64| if v.is_finite() { format!("{v:.3}") } else { String::new() };
+    let mut out: Vec<Vec<String>> = vec![["side", "outcome", "baseline", "whatif", "change"].iter().map(|h| h.to_string()).collect()];
+    for p in &c.peaks {
+        out.push(vec![p.side.name().to_string(), p.outcome.clone(), f(p.baseline), f(p.modified), f(p.modified - p.baseline)]);
+    }
+    out
 }
 
 /// `whatif_comparison.csv`: time; per side the knee contact force components of the baseline,

@@ -181,31 +181,28 @@ fn analyse(input: &Path, out: &Path, model: Option<&Path>) -> kneeload::Result<(
     let db = kneeload::files::load_database(model)?;
     let settings = trial.description.settings.clone();
     let results = kneeload::pipeline::run(&trial, &db, &settings, Default::default())?;
-    let a = kneeload::analysis::analyse(&results, trial.motion.rate_hz, &settings.analysis.repetitions);
-    write_file(out, "table_3_2.csv", &kneeload::analysis::table_csv(&a))?;
-    write_file(out, "repetitions.csv", &kneeload::analysis::curves_csv(&a))?;
-    let mut agreement = None;
-    if let Some(emg) = &trial.emg {
-        let ag = kneeload::analysis::emg::agreement(&results, emg, &a.repetitions, &settings.analysis.emg, settings.analysis.repetitions.points)?;
-        write_file(out, "emg_agreement.csv", &kneeload::analysis::emg::agreement_csv(&ag))?;
-        for g in &ag {
+    let study = kneeload::analysis::study(&results, &trial, &settings)?;
+    let a = &study.repetitions;
+    write_file(out, "table_3_2.csv", &kneeload::analysis::table_csv(a))?;
+    write_file(out, "repetitions.csv", &kneeload::analysis::curves_csv(a))?;
+    if let Some(ag) = &study.emg {
+        write_file(out, "emg_agreement.csv", &kneeload::analysis::emg::agreement_csv(ag))?;
+        for g in ag {
             println!("  EMG {} {:<24} R = {:.2}, %SEE = {:.1} ({} repetitions)", g.side.name(), g.muscle, g.mean_r, g.mean_see_pct, g.repetitions.len());
         }
-        agreement = Some(ag);
     }
     // The study's figures (Fig. 3.1-3.3 and, with sEMG, 3.5).
     use kneeload::figures;
     let mut svgs = vec![
-        ("curves_angle_moments.svg", figures::mean_sd_svg(&a, &figures::FIGURE_3_1, 2, FIGURE_WIDTH, 640)?),
-        ("curves_knee_jcf.svg", figures::mean_sd_svg(&a, &figures::FIGURE_3_2, 2, FIGURE_WIDTH, 640)?),
+        ("curves_angle_moments.svg", figures::mean_sd_svg(a, &figures::FIGURE_3_1, 2, FIGURE_WIDTH, 640)?),
+        ("curves_knee_jcf.svg", figures::mean_sd_svg(a, &figures::FIGURE_3_2, 2, FIGURE_WIDTH, 640)?),
     ];
-    let loops = kneeload::analysis::angle_loops(&results, &a.repetitions);
-    if !loops.is_empty() {
-        svgs.push(("jcf_vs_angle.svg", figures::jcf_angle_svg(&loops, FIGURE_WIDTH, 1000)?));
+    if !study.loops.is_empty() {
+        svgs.push(("jcf_vs_angle.svg", figures::jcf_angle_svg(&study.loops, FIGURE_WIDTH, 1000)?));
     }
-    if let Some(ag) = &agreement {
+    if let Some(ag) = &study.emg {
         if !ag.is_empty() {
-            svgs.push(("emg_agreement.svg", figures::emg_svg(ag, FIGURE_WIDTH, 300 * ag.len().div_ceil(3) as u32)?));
+            svgs.push(("emg_agreement.svg", figures::emg_svg(ag, FIGURE_WIDTH, figures::emg_height(ag.len()))?));
         }
     }
     for (name, text) in &svgs {
@@ -275,9 +272,7 @@ fn whatif(input: &Path, out: &Path, preset: Option<&str>, side: Leg, file: Optio
     let trial = kneeload::files::load_trial_path(input)?;
     let db = kneeload::files::load_database(model)?;
     let w: whatif::WhatIf = match (preset, file) {
-        (Some(name), _) => whatif::presets(side).into_iter().find(|w| w.name == name).ok_or_else(|| {
-            kneeload::Error::Model(format!("no what-if preset \"{name}\" (expected one of: {})", whatif::presets(side).iter().map(|w| format!("\"{}\"", w.name)).collect::<Vec<_>>().join(", ")))
-        })?,
+        (Some(name), _) => whatif::preset(name, side)?,
         (None, Some(f)) => {
             let text = std::fs::read_to_string(f).map_err(|e| kneeload::Error::Model(format!("cannot read {}: {e}", f.display())))?;
             whatif::WhatIf::from_json(&text, &f.display().to_string())?
@@ -289,8 +284,7 @@ fn whatif(input: &Path, out: &Path, preset: Option<&str>, side: Leg, file: Optio
     write_file(out, "baseline_frames.csv", &kneeload::report::frames_csv(&cmp.baseline))?;
     write_file(out, "whatif_frames.csv", &kneeload::report::frames_csv(&cmp.modified))?;
     write_file(out, "whatif_comparison.csv", &whatif::comparison_csv(&cmp))?;
-    let saved_side = w.sides.first().copied().unwrap_or(side);
-    write_file(out, "whatif_database.json", &cmp.database(&db, saved_side)?.to_json())?;
+    write_file(out, "whatif_database.json", &cmp.saved_database(&db)?.to_json())?;
     let (sb, sm) = (kneeload::plots::RunSeries::from_results(&cmp.baseline), kneeload::plots::RunSeries::from_results(&cmp.modified));
     write_file(out, "whatif_knee.svg", &kneeload::plots::whatif_svg(&sb, &sm, &w.sides, FIGURE_WIDTH, 900)?)?;
     println!("what-if \"{}\" on the {} leg(s):", w.name, w.sides.iter().map(|s| s.name()).collect::<Vec<_>>().join(" and "));

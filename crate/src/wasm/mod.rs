@@ -27,6 +27,9 @@ use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 use wasm_bindgen::prelude::*;
 
+mod analyses;
+pub use analyses::*;
+
 #[wasm_bindgen]
 extern "C" {
     /// Defined by the page and its worker: receives a panic's message.

@@ -1,0 +1,234 @@
+//! The page's analyses: the study's analyses (model.md §11) and the surgical what-if on the
+//! worker's last run ([`super::Session`]), the model database a page loads, and the figures of
+//! both, drawn on the main thread (plotters measures text through the document).
+//!
+//! In the worker: [`analyses`] (Table 3.2, `repetitions.csv`, the sEMG agreement and the
+//! figures' data, as `kneeload analyse` computes them), [`whatif_choices`] and [`run_whatif`]
+//! (as `kneeload whatif`). On the main thread: [`AnalysisFigures`] (Fig. 3.1, 3.2, 3.3, 3.5),
+//! [`whatif_svg`], [`inspect_database`] and [`cost_functions`].
+//!
+//! Every number is the library's; the CSV texts and table records are the very strings the CLI
+//! writes.
+
+use super::{error_value, series_from_js, series_to_js, set, to_js, with_session};
+use crate::analysis::{self, StudyAnalyses, sensitivity, whatif};
+use crate::anatomy::{SegmentKind, Side};
+use crate::figures;
+use crate::model::database::Database;
+use crate::optimise::CostFunction;
+use crate::plots::{self, RunSeries};
+use js_sys::Object;
+use serde::{Deserialize, Serialize};
+use wasm_bindgen::prelude::*;
+
+/// The study's analyses of the last run (`kneeload analyse`'s computations, with the run's
+/// settings): `{table, table_csv, curves_csv, emg, figures, repetitions, complete}`.
+///
+/// - `table`: Table 3.2 as text records ([`analysis::table_records`]: header row first);
+///   `table_csv` the CLI's `table_3_2.csv` ([`analysis::table_csv`]), `curves_csv` its
+///   `repetitions.csv` ([`analysis::curves_csv`]);
+/// - `emg`: `null` without sEMG, else `{records, csv}` ([`analysis::emg::agreement_records`],
+///   the CLI's `emg_agreement.csv`);
+/// - `figures`: the [`StudyAnalyses`] as a plain object (NaN kept as NaN) for
+///   [`AnalysisFigures`] on the main thread;
+/// - `repetitions`, `complete`: repetitions found, complete ones.
+#[wasm_bindgen]
+pub fn analyses() -> Result<JsValue, JsValue> {
+    with_session(|s| {
+        let study = analysis::study(&s.results, &s.trial, &s.settings).map_err(|e| error_value(&e))?;
+        let a = &study.repetitions;
+        let out = Object::new();
+        set(&out, "table", &to_js(&analysis::table_records(a))?);
+        set(&out, "table_csv", &JsValue::from_str(&analysis::table_csv(a)));
+        set(&out, "curves_csv", &JsValue::from_str(&analysis::curves_csv(a)));
+        let emg = match &study.emg {
+            Some(ag) => {
+                let o = Object::new();
+                set(&o, "records", &to_js(&analysis::emg::agreement_records(ag))?);
+                set(&o, "csv", &JsValue::from_str(&analysis::emg::agreement_csv(ag)));
+                o.into()
+            }
+            None => JsValue::NULL,
+        };
+        set(&out, "emg", &emg);
+        set(&out, "repetitions", &JsValue::from(a.repetitions.len() as u32));
+        set(&out, "complete", &JsValue::from(a.repetitions.iter().filter(|r| r.complete).count() as u32));
+        set(&out, "figures", &to_js(&study)?);
+        Ok(out.into())
+    })
+}
+
+/// The study's figures of one run's analyses, drawn as SVG text on the page's main thread, at the
+/// sizes the CLI uses for its height (`width` is the page's).
+#[wasm_bindgen]
+pub struct AnalysisFigures {
+    study: StudyAnalyses,
+}
+
+#[wasm_bindgen]
+impl AnalysisFigures {
+    /// From the `figures` of [`analyses`].
+    #[wasm_bindgen(constructor)]
+    pub fn new(figures: &JsValue) -> Result<AnalysisFigures, JsValue> {
+        let study: StudyAnalyses = serde_wasm_bindgen::from_value(figures.clone()).map_err(|e| JsValue::from_str(&format!("analysis figures: {e}")))?;
+        Ok(AnalysisFigures { study })
+    }
+
+    /// Fig. 3.1 (`figure` 1: knee flexion and the external knee moments) or 3.2 (`figure` 2: the
+    /// knee contact force components): normalised mean ± SD curves per side, two panels a row.
+    pub fn mean_sd_svg(&self, figure: u32, width: u32, height: u32) -> Result<String, JsValue> {
+        let q: &[analysis::Quantity] = match figure {
+            1 => &figures::FIGURE_3_1,
+            2 => &figures::FIGURE_3_2,
+            _ => return Err(JsValue::from_str(&format!("no mean ± SD figure 3.{figure} (1 or 2)"))),
+        };
+        figures::mean_sd_svg(&self.study.repetitions, q, 2, width, height).map_err(|e| error_value(&e))
+    }
+
+    /// Whether there is a complete repetition to draw against the knee angle.
+    pub fn has_loops(&self) -> bool {
+        !self.study.loops.is_empty()
+    }
+
+    /// Fig. 3.3: knee contact force components against knee flexion, descent and ascent apart.
+    pub fn jcf_angle_svg(&self, width: u32, height: u32) -> Result<String, JsValue> {
+        figures::jcf_angle_svg(&self.study.loops, width, height).map_err(|e| error_value(&e))
+    }
+
+    /// sEMG channels with an agreement (0 without sEMG).
+    pub fn emg_channels(&self) -> u32 {
+        self.study.emg.as_ref().map_or(0, |a| a.len() as u32)
+    }
+
+    /// The height (px) the CLI gives Fig. 3.5 ([`figures::emg_height`]).
+    pub fn emg_height(&self) -> u32 {
+        figures::emg_height(self.emg_channels() as usize)
+    }
+
+    /// Fig. 3.5: the normalised sEMG envelope against the model's force per channel.
+    pub fn emg_svg(&self, width: u32, height: u32) -> Result<String, JsValue> {
+        let ag = self.study.emg.as_deref().unwrap_or(&[]);
+        figures::emg_svg(ag, width, height).map_err(|e| error_value(&e))
+    }
+}
+
+#[derive(Serialize)]
+struct PresetInfo {
+    name: String,
+    description: String,
+}
+
+#[derive(Serialize)]
+struct Target {
+    /// Muscle or site name, as [`whatif::resolve`] reads it.
+    name: String,
+    /// `site` (a shared distal attachment site) or `muscle`.
+    kind: &'static str,
+    /// The segment of its distal attachment (the one moved).
+    segment: SegmentKind,
+    /// The database muscles it stands for.
+    muscles: Vec<String>,
+}
+
+#[derive(Serialize)]
+struct Choices {
+    presets: Vec<PresetInfo>,
+    targets: Vec<Target>,
+}
+
+/// What a what-if can be made of on the last run's database: `{presets: [{name, description}],
+/// targets: [{name, kind, segment, muscles}]}`: the presets ([`whatif::presets`]), then the
+/// shared distal attachment sites ([`sensitivity::sites`], `kind: "site"`) and every muscle
+/// (`kind: "muscle"`), each with the segment its distal attachment is on.
+#[wasm_bindgen]
+pub fn whatif_choices() -> Result<JsValue, JsValue> {
+    with_session(|s| {
+        let db = &s.db;
+        let presets = whatif::presets(Side::Right).into_iter().map(|w| PresetInfo { name: w.name, description: w.description }).collect();
+        let mut targets: Vec<Target> = sensitivity::sites(db)
+            .into_iter()
+            .map(|site| Target { name: site.name, kind: "site", segment: site.segment, muscles: site.muscles.iter().map(|&i| db.muscles[i].name.clone()).collect() })
+            .collect();
+        for m in &db.muscles {
+            let segment = whatif::distal_segment(db, &m.name).map_err(|e| error_value(&e))?;
+            targets.push(Target { name: m.name.clone(), kind: "muscle", segment, muscles: vec![m.name.clone()] });
+        }
+        to_js(&Choices { presets, targets })
+    })
+}
+
+/// The page's what-if choice.
+#[derive(Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+enum Choice {
+    /// A preset ([`whatif::preset`]) on one leg.
+    Preset { name: String, side: Side },
+    /// A moved attachment ([`whatif::move_attachment`]): displacement anterior, proximal,
+    /// medial, mm, in the child's segment frame.
+    Move { target: String, sides: Vec<Side>, displacement_mm: [f64; 3] },
+}
+
+/// A what-if on the last run's trial, database and settings ([`whatif::compare`], as `kneeload
+/// whatif`). `choice` is `{kind: "preset", name, side}` (a preset on the `left` or `right` leg)
+/// or `{kind: "move", target, sides, displacement_mm: [anterior, proximal, medial]}` (mm, in
+/// the child's frame of the segment the target's distal attachment is on; medial means medial
+/// on either leg). Returns `{whatif, sides, peaks, comparison_csv, database_json, baseline,
+/// modified}`: `whatif` the what-if as JSON text (a `--file` for the CLI), `peaks` the peak
+/// changes as text records ([`whatif::peak_records`], ×BW), `comparison_csv` the CLI's
+/// `whatif_comparison.csv`, `database_json` its `whatif_database.json` (the changed database,
+/// made on the first leg; loadable as a database), `baseline` and `modified` the runs' plot
+/// series for [`whatif_svg`].
+#[wasm_bindgen]
+pub fn run_whatif(choice: &JsValue) -> Result<JsValue, JsValue> {
+    let choice: Choice = serde_wasm_bindgen::from_value(choice.clone()).map_err(|e| JsValue::from_str(&format!("what-if choice: {e}")))?;
+    with_session(|s| {
+        let w = match &choice {
+            Choice::Preset { name, side } => whatif::preset(name, *side),
+            Choice::Move { target, sides, displacement_mm } => whatif::move_attachment(&s.db, target, sides, *displacement_mm),
+        }
+        .map_err(|e| error_value(&e))?;
+        let cmp = whatif::compare(&s.trial, &s.db, &s.settings, &w).map_err(|e| error_value(&e))?;
+        let database = cmp.saved_database(&s.db).map_err(|e| error_value(&e))?;
+        let out = Object::new();
+        set(&out, "whatif", &JsValue::from_str(&(serde_json::to_string_pretty(&w).map_err(|e| JsValue::from_str(&e.to_string()))? + "\n")));
+        set(&out, "sides", &to_js(&w.sides)?);
+        set(&out, "peaks", &to_js(&whatif::peak_records(&cmp))?);
+        set(&out, "comparison_csv", &JsValue::from_str(&whatif::comparison_csv(&cmp)));
+        set(&out, "database_json", &JsValue::from_str(&database.to_json()));
+        set(&out, "baseline", &series_to_js(&RunSeries::from_results(&cmp.baseline))?);
+        set(&out, "modified", &series_to_js(&RunSeries::from_results(&cmp.modified))?);
+        Ok(out.into())
+    })
+}
+
+/// The what-if figure (main thread): baseline against modified knee contact force components
+/// for `sides` (`["left"]`, `["right"]` or both), from the series [`run_whatif`] returned.
+#[wasm_bindgen]
+pub fn whatif_svg(baseline: &JsValue, modified: &JsValue, sides: &JsValue, width: u32, height: u32) -> Result<String, JsValue> {
+    let sides: Vec<Side> = serde_wasm_bindgen::from_value(sides.clone()).map_err(|e| JsValue::from_str(&format!("what-if sides: {e}")))?;
+    let (b, m): (RunSeries, RunSeries) = (series_from_js(baseline)?, series_from_js(modified)?);
+    plots::whatif_svg(&b, &m, &sides, width, height).map_err(|e| error_value(&e))
+}
+
+/// A model database file the page is given (its text, named `name` in messages), checked as a
+/// run would check it ([`Database::from_json`]): `{name, version, description, credits,
+/// muscles_per_leg}`, or the error naming the file and the JSON path of the first bad field.
+#[wasm_bindgen]
+pub fn inspect_database(text: &str, name: &str) -> Result<JsValue, JsValue> {
+    let db = Database::from_json(text, name).map_err(|e| error_value(&e))?;
+    to_js(&super::DbInfo { muscles_per_leg: db.muscles.len(), name: db.name, version: db.version, description: db.description, credits: db.credits })
+}
+
+#[derive(Serialize)]
+struct CostInfo {
+    /// Snake-case name (`squared_stresses`), as in the settings and the run options.
+    name: &'static str,
+    /// Whether it is the default.
+    default: bool,
+}
+
+/// The optimisation criteria ([`CostFunction::ALL`]): `[{name, default}]`.
+#[wasm_bindgen]
+pub fn cost_functions() -> Result<JsValue, JsValue> {
+    to_js(&CostFunction::ALL.iter().map(|c| CostInfo { name: c.name(), default: *c == CostFunction::default() }).collect::<Vec<_>>())
+}
