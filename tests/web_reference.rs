@@ -41,3 +41,26 @@ fn quick_demo_is_the_fixture_subset() {
         assert!(committed == text, "fixtures/demo-child/{name} differs from generate_kinetics_trial()");
     }
 }
+
+#[test]
+fn analyses_reference_is_up_to_date() {
+    // The page's analyses (tests/web_analyses.rs checks the wasm bindings against this file).
+    let t = trial(&fixture("demo-child"));
+    let got = reference::analyses_reference(&t, &kneeload::model::database::Database::default_database());
+    let path = root().join("tests/data/demo-analyses-reference.json");
+    if std::env::var_os("KNEELOAD_WRITE_REFERENCE").is_some() {
+        std::fs::write(&path, serde_json::to_string_pretty(&got).unwrap() + "\n").unwrap();
+        println!("wrote {}", path.display());
+    }
+    let text = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("{}: {e}; create it with KNEELOAD_WRITE_REFERENCE=1 cargo test --test web_reference", path.display()));
+    let want: serde_json::Value = serde_json::from_str(&text).unwrap();
+    if let Err(e) = reference::compare(&got, &want, 1e-12, "analyses") {
+        panic!("tests/data/demo-analyses-reference.json is stale ({e}); regenerate it with KNEELOAD_WRITE_REFERENCE=1 cargo test --test web_reference");
+    }
+    // What the reference claims: the demo's five repetitions, sEMG channels, a what-if that changes the right knee.
+    assert_eq!(want["table_3_2"].as_array().unwrap().len(), 15);
+    assert!(want["emg_agreement"].as_array().unwrap().len() > 1);
+    let peaks = want["whatif"]["peaks"].as_array().unwrap();
+    assert!(peaks.iter().any(|p| p["side"] == "right" && p["outcome"] == "knee_total_bw" && p["baseline"] != p["modified"]));
+}

@@ -67,6 +67,16 @@ self.onmessage = (ev) => {
       case "exports":
         reply(m.id, true, { frames_csv: w.frames_csv(), muscles_csv: w.muscles_csv() });
         break;
+      // The analyses panel (www/panels/analyses.js), on the last run's session.
+      case "analyses":
+        reply(m.id, true, { analyses: w.analyses() });
+        break;
+      case "whatif-choices":
+        reply(m.id, true, { choices: w.whatif_choices() });
+        break;
+      case "whatif":
+        reply(m.id, true, { whatif: w.run_whatif(m.choice) });
+        break;
       case "bench": {
         const ms = w.bench_pipeline(m.description, m.name, m.files, m.repeats);
         reply(m.id, true, { ms: Array.from(ms) });

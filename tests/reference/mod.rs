@@ -70,3 +70,42 @@ pub fn compare(got: &Value, want: &Value, tol: f64, at: &str) -> Result<(), Stri
         _ => Err(format!("{at}: {got} vs {want}")),
     }
 }
+
+/// The what-if the analyses reference holds: this preset on the right leg.
+pub const WHATIF_PRESET: &str = "anteromedial tibial tubercle transfer";
+
+/// The page's analyses on the demo child, as the library computes them (kept natively in
+/// `tests/data/demo-analyses-reference.json` by `tests/web_reference.rs`, checked against the
+/// wasm bindings by `tests/web_analyses.rs`): Table 3.2 and the sEMG agreement as text records;
+/// the [`WHATIF_PRESET`] what-if on the right leg (its peak records and values, every
+/// [`STRIDE`]-th row of its comparison, the saved modified database) and the peaks of a run with
+/// that saved database.
+pub fn analyses_reference(trial: &kneeload::input::Trial, db: &kneeload::model::database::Database) -> Value {
+    use kneeload::analysis::{self, emg, whatif};
+    let settings = &trial.description.settings;
+    let r = kneeload::pipeline::run(trial, db, settings, Default::default()).expect("the demo runs");
+    let study = analysis::study(&r, trial, settings).expect("the demo's analyses");
+    let w = whatif::preset(WHATIF_PRESET, kneeload::anatomy::Side::Right).expect("a preset");
+    let cmp = whatif::compare(trial, db, settings, &w).expect("the what-if runs");
+    let saved = cmp.saved_database(db).expect("the changed database");
+    let again = kneeload::pipeline::run(trial, &saved, settings, Default::default()).expect("the saved database runs");
+    let comparison: Vec<Value> = whatif::comparison_csv(&cmp)
+        .lines()
+        .skip(1)
+        .step_by(STRIDE)
+        .map(|l| Value::Array(l.split(',').map(|c| c.parse::<f64>().map_or(Value::Null, |v| json!(v))).collect()))
+        .collect();
+    json!({
+        "table_3_2": analysis::table_records(&study.repetitions),
+        "emg_agreement": emg::agreement_records(study.emg.as_deref().unwrap_or(&[])),
+        "whatif": {
+            "preset": WHATIF_PRESET,
+            "side": "right",
+            "peak_records": whatif::peak_records(&cmp),
+            "peaks": serde_json::to_value(&cmp.peaks).expect("peaks serialise"),
+            "comparison": comparison,
+            "database": serde_json::from_str::<Value>(&saved.to_json()).expect("the database is JSON"),
+            "saved_database_run_peaks": serde_json::to_value(&kneeload::report::summary(&again, 0.0).peaks).expect("peaks serialise"),
+        },
+    })
+}

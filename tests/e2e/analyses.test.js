@@ -1,0 +1,167 @@
+// The page's analyses panel end to end (`bash build.sh test` builds dist/ and the CLI's
+// out/e2e/cli-analyse/ and out/e2e/cli-whatif/ first): dist/kneeload.html through file://, the
+// demo child run, Table 3.2's CSV export against the CLI's table_3_2.csv byte for byte (and
+// repetitions.csv, emg_agreement.csv), the figures shown, the tibial tubercle transfer what-if
+// with its saved database against the CLI's whatif_database.json and loaded back and run, a bad
+// database file's message (file and JSON path), a chosen cost function in the summary, and no
+// network request.
+"use strict";
+const test = require("node:test");
+const assert = require("node:assert/strict");
+const fs = require("fs");
+const path = require("path");
+const { ROOT, PAGE, PAGE_URL, launch } = require("./browser.js");
+
+const OUT = path.join(ROOT, "out", "e2e");
+const CLI_ANALYSE = path.join(OUT, "cli-analyse");
+const CLI_WHATIF = path.join(OUT, "cli-whatif");
+const TT = "anteromedial tibial tubercle transfer";
+
+let browser;
+let requests = [];
+
+test.before(async () => {
+  assert.ok(fs.existsSync(PAGE), PAGE + " is missing: run bash build.sh page");
+  assert.ok(fs.existsSync(path.join(CLI_ANALYSE, "table_3_2.csv")), "the CLI's analyses are missing: kneeload analyse fixtures/demo-child --out out/e2e/cli-analyse");
+  assert.ok(fs.existsSync(path.join(CLI_WHATIF, "whatif_database.json")), "the CLI's what-if is missing: kneeload whatif fixtures/demo-child --out out/e2e/cli-whatif --preset '" + TT + "'");
+  browser = await launch();
+  browser.context.on("request", (r) => requests.push(r.url()));
+});
+
+test.after(async () => {
+  if (browser) await browser.close();
+});
+
+function networkRequests() {
+  return requests.filter((u) => !(u === PAGE_URL || u.startsWith("blob:") || u.startsWith("data:")));
+}
+
+async function openPage() {
+  const page = await browser.context.newPage();
+  const errors = [];
+  page.on("pageerror", (e) => errors.push(String(e)));
+  page.on("console", (m) => {
+    if (m.type() === "error") errors.push(m.text());
+  });
+  await page.goto(PAGE_URL);
+  await page.waitForSelector("body[data-ready=true]", { timeout: 30000 });
+  return { page, errors };
+}
+
+async function saveDownload(page, selector, name) {
+  const [d] = await Promise.all([page.waitForEvent("download"), page.click(selector)]);
+  assert.equal(d.suggestedFilename(), name);
+  const saved = path.join(OUT, "page-" + name);
+  await d.saveAs(saved);
+  return saved;
+}
+
+function sameBytes(got, want, what) {
+  const a = fs.readFileSync(got);
+  const b = fs.readFileSync(want);
+  assert.ok(a.equals(b), what + " exported by the page differs from the CLI's (" + a.length + " vs " + b.length + " bytes)");
+}
+
+test("analyses: Table 3.2, repetitions and sEMG exports equal the CLI's; the figures are shown", async () => {
+  requests = [];
+  const { page, errors } = await openPage();
+  await page.click("#demo");
+  await page.waitForSelector('#analyses:not(.hidden) figure[data-plot="fig-3-5"] svg', { timeout: 90000 });
+  for (const f of ["fig-3-1", "fig-3-2", "fig-3-3", "fig-3-5"]) {
+    assert.ok(await page.locator('figure[data-plot="' + f + '"] .svg svg').count(), f + " shown");
+  }
+  assert.match(await page.innerHTML('figure[data-plot="fig-3-1"] .svg'), /squat cycle/);
+  assert.match(await page.innerHTML('figure[data-plot="fig-3-3"] .svg'), /knee flexion \(deg\)/);
+  // The table shows the CLI's strings.
+  const cliTable = fs.readFileSync(path.join(CLI_ANALYSE, "table_3_2.csv"), "utf8").trim().split("\n");
+  assert.equal(await page.locator("#table-3-2 tbody tr").count(), cliTable.length - 1);
+  const first = await page.locator("#table-3-2 tbody tr:first-child td").allTextContents();
+  assert.equal(first.join(","), cliTable[1]);
+  sameBytes(await saveDownload(page, "#export-table-3-2", "table_3_2.csv"), path.join(CLI_ANALYSE, "table_3_2.csv"), "table_3_2.csv");
+  sameBytes(await saveDownload(page, "#export-repetitions", "repetitions.csv"), path.join(CLI_ANALYSE, "repetitions.csv"), "repetitions.csv");
+  sameBytes(await saveDownload(page, "#export-emg", "emg_agreement.csv"), path.join(CLI_ANALYSE, "emg_agreement.csv"), "emg_agreement.csv");
+  assert.ok((await page.locator("#emg-table tbody tr").count()) > 0, "the sEMG table is shown");
+  // A figure as SVG and PNG.
+  const [svg] = await Promise.all([page.waitForEvent("download"), page.click('figure[data-plot="fig-3-2"] .plot-tools button:nth-child(1)')]);
+  assert.match(fs.readFileSync(await svg.path(), "utf8"), /^<svg/);
+  const [png] = await Promise.all([page.waitForEvent("download"), page.click('figure[data-plot="fig-3-2"] .plot-tools button:nth-child(2)')]);
+  assert.equal(fs.readFileSync(await png.path()).subarray(1, 4).toString(), "PNG");
+  await page.screenshot({ path: path.join(OUT, "analyses.png"), fullPage: true });
+  assert.deepEqual(networkRequests(), [], "the page made network requests");
+  assert.deepEqual(errors, [], "errors in the page");
+  await page.close();
+});
+
+test("what-if: the tibial tubercle transfer's saved database is the CLI's, and it loads back and runs", async () => {
+  requests = [];
+  const { page, errors } = await openPage();
+  await page.click("#demo");
+  await page.waitForSelector('#analyses:not(.hidden) figure[data-plot="fig-3-1"] svg', { timeout: 90000 });
+  await page.waitForFunction((tt) => [...document.querySelectorAll("#wi-preset option")].some((o) => o.value === tt), TT);
+  // Keyboard: the preset mode is the default; choose the preset and the leg, run.
+  await page.selectOption("#wi-preset", TT);
+  await page.selectOption("#wi-side", "right");
+  await page.focus("#wi-run");
+  await page.keyboard.press("Enter");
+  await page.waitForSelector('figure[data-plot="whatif"]:not(.hidden) svg', { timeout: 90000 });
+  // The peak changes: the CLI's baseline and what-if peaks.
+  const rows = await page.locator("#whatif-peaks tbody tr").evaluateAll((trs) => trs.map((tr) => [...tr.cells].map((c) => c.textContent)));
+  assert.equal(rows.length, 12);
+  const cliFrames = fs.readFileSync(path.join(CLI_WHATIF, "whatif_comparison.csv"), "utf8");
+  const pageCmp = fs.readFileSync(await saveDownload(page, "#wi-export", "whatif_comparison.csv"), "utf8");
+  // The same text but for rounding noise of the wasm build against the native one (the library
+  // agrees to 1e-12; a difference of -1e-17 prints as -0.000000).
+  const [a, b] = [pageCmp, cliFrames].map((t) => t.trim().split("\n").map((l) => l.split(",")));
+  assert.equal(a.length, b.length, "whatif_comparison.csv rows");
+  assert.deepEqual(a[0], b[0], "whatif_comparison.csv header");
+  for (let i = 1; i < a.length; i++) {
+    a[i].forEach((c, j) => {
+      if (c !== b[i][j]) assert.ok(Math.abs(Number(c) - Number(b[i][j])) <= 1.5e-6, "whatif_comparison.csv row " + (i + 1) + " column " + (j + 1) + ": " + c + " vs " + b[i][j]);
+    });
+  }
+  const savedDb = await saveDownload(page, "#wi-save-db", "whatif_database.json");
+  const want = path.join(CLI_WHATIF, "whatif_database.json");
+  sameBytes(savedDb, want, "whatif_database.json");
+  const got = JSON.parse(fs.readFileSync(savedDb, "utf8"));
+  assert.match(got.name, /\+ anteromedial tibial tubercle transfer$/);
+  // Loaded back as the model database: the header names it, the next run uses it.
+  await page.setInputFiles("#db-file", savedDb);
+  await page.waitForFunction(() => /tibial tubercle/.test(document.getElementById("database").textContent));
+  await page.click("#run");
+  await page.waitForFunction(() => /tibial tubercle/.test((document.getElementById("run-info") || {}).textContent || ""), null, { timeout: 90000 });
+  // With the changes on both legs, the right knee's peaks are the what-if's.
+  const rightTotal = rows.find((r) => r[0] === "right" && r[1] === "knee_total_bw");
+  assert.equal(await page.textContent("#peak-right-knee_total_bw"), rightTotal[3]);
+  // Back to the built-in one.
+  await page.click("#db-builtin");
+  await page.waitForFunction(() => /^gait2392/.test(document.getElementById("database").textContent));
+  assert.deepEqual(networkRequests(), []);
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test("a bad database file: the message names the file and the JSON path; a chosen cost function is shown in the summary", async () => {
+  requests = [];
+  const { page, errors } = await openPage();
+  const good = JSON.parse(fs.readFileSync(path.join(CLI_WHATIF, "whatif_database.json"), "utf8"));
+  good.muscles[3].pcsa_cm2 = "large";
+  const text = JSON.stringify(good, null, 2);
+  await page.setInputFiles("#db-file", { name: "broken-db.json", mimeType: "application/json", buffer: Buffer.from(text) });
+  await page.waitForSelector("#messages .error", { timeout: 30000 });
+  const shown = await page.textContent("#messages .error");
+  assert.match(shown, /broken-db\.json/);
+  assert.match(shown, /muscles\[3\]/);
+  assert.match(await page.textContent("#database"), /^gait2392/, "the built-in database stays in use");
+  // The criterion: chosen before the run, stated in the summary's parameters.
+  await page.waitForFunction(() => document.querySelectorAll("#cost-function option").length === 5);
+  assert.equal(await page.inputValue("#cost-function"), "squared_stresses");
+  await page.selectOption("#cost-function", "squared_forces");
+  await page.click("#demo");
+  await page.waitForSelector('#analyses:not(.hidden) figure[data-plot="fig-3-1"] svg', { timeout: 90000 });
+  const params = await page.locator("#parameters tbody tr").evaluateAll((trs) => trs.map((tr) => [...tr.cells].map((c) => c.textContent)));
+  assert.deepEqual(params.find((r) => r[0] === "cost_function"), ["cost_function", "squared_forces"]);
+  assert.equal(await page.inputValue("#cost-function"), "squared_forces");
+  assert.deepEqual(networkRequests(), []);
+  assert.deepEqual(errors, []);
+  await page.close();
+});
