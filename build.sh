@@ -123,10 +123,12 @@ case "${1:-build}" in
         setup_browser
         # The library through wasm in headless Chrome (flags in webdriver.json).
         CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER=wasm-bindgen-test-runner CHROMEDRIVER=/usr/bin/chromedriver \
-            cargo test --locked --release --target "$WASM_TARGET" --no-default-features --test web
+            cargo test --locked --release --target "$WASM_TARGET" --no-default-features --test web --test web_analyses
         build_page
         # The page end to end against the CLI's files.
         "$TARGET_DIR/release/kneeload" run fixtures/demo-child --out out/e2e/cli
+        "$TARGET_DIR/release/kneeload" analyse fixtures/demo-child --out out/e2e/cli-analyse
+        "$TARGET_DIR/release/kneeload" whatif fixtures/demo-child --out out/e2e/cli-whatif --preset "anteromedial tibial tubercle transfer" --side right
         node --test tests/e2e/
         ;;
     bench)
