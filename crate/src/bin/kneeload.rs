@@ -200,10 +200,8 @@ fn analyse(input: &Path, out: &Path, model: Option<&Path>) -> kneeload::Result<(
     if !study.loops.is_empty() {
         svgs.push(("jcf_vs_angle.svg", figures::jcf_angle_svg(&study.loops, FIGURE_WIDTH, 1000)?));
     }
-    if let Some(ag) = &study.emg {
-        if !ag.is_empty() {
-            svgs.push(("emg_agreement.svg", figures::emg_svg(ag, FIGURE_WIDTH, figures::emg_height(ag.len()))?));
-        }
+    if let Some(ag) = study.emg.as_ref().filter(|ag| !ag.is_empty()) {
+        svgs.push(("emg_agreement.svg", figures::emg_svg(ag, FIGURE_WIDTH, figures::emg_height(ag.len()))?));
     }
     for (name, text) in &svgs {
         write_file(out, name, text)?;
