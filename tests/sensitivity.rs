@@ -137,3 +137,36 @@ fn tibial_tubercle_anteriorisation_turns_the_knee_shear_anterior() {
     let ap = get(Side::Right, "knee_ap_bw");
     assert!(ap.baseline < 0.0 && ap.modified > 0.0, "{ap:?}");
 }
+
+#[test]
+fn presets_by_name_and_attachment_moves_build_the_same_whatifs() {
+    let db = Database::default_database();
+    let tt = whatif::preset("anteromedial tibial tubercle transfer", Side::Left).unwrap();
+    assert_eq!(tt, whatif::presets(Side::Left)[0]);
+    let e = whatif::preset("knee replacement", Side::Right).unwrap_err().to_string();
+    assert!(e.contains("no what-if preset \"knee replacement\" (expected one of: \"anteromedial tibial tubercle transfer\", \"rectus femoris transfer"), "{e}");
+    // A site and a muscle move their distal attachment's segment.
+    assert_eq!(whatif::distal_segment(&db, "quadriceps tendon").unwrap(), SegmentKind::Shank);
+    assert_eq!(whatif::distal_segment(&db, "gluteus maximus inferior").unwrap(), SegmentKind::Thigh);
+    let by_hand = whatif::move_attachment(&db, "quadriceps tendon", &[Side::Left], [12.0, 0.0, 10.0]).unwrap();
+    assert_eq!((&by_hand.sides, &by_hand.changes), (&tt.sides, &tt.changes));
+    assert!(whatif::move_attachment(&db, "quadriceps tendon", &[], [1.0, 0.0, 0.0]).unwrap_err().to_string().contains("at least one leg"));
+    assert!(whatif::move_attachment(&db, "quadriceps tendon", &[Side::Right], [f64::NAN, 0.0, 0.0]).is_err());
+    assert!(whatif::move_attachment(&db, "patella", &[Side::Right], [1.0, 0.0, 0.0]).unwrap_err().to_string().contains("\"patella\" is neither a muscle nor a distal attachment site"));
+}
+
+#[test]
+fn the_saved_database_is_made_on_the_first_leg_and_the_peak_records_are_the_peaks() {
+    let (t, db, _, _) = demo();
+    let w = whatif::move_attachment(&db, "quadriceps tendon", &[Side::Left, Side::Right], [5.0, 0.0, 0.0]).unwrap();
+    let c = whatif::compare(&t, &db, &t.description.settings, &w).unwrap();
+    assert_eq!(c.saved_database(&db).unwrap(), c.database(&db, Side::Left).unwrap());
+    let records = whatif::peak_records(&c);
+    assert_eq!(records[0], ["side", "outcome", "baseline", "whatif", "change"]);
+    assert_eq!(records.len(), 1 + c.peaks.len());
+    for (r, p) in records[1..].iter().zip(&c.peaks) {
+        assert_eq!(r[..2], [p.side.name().to_string(), p.outcome.clone()]);
+        assert_eq!(r[2], format!("{:.3}", p.baseline));
+        assert_eq!(r[4], format!("{:.3}", p.modified - p.baseline));
+    }
+}

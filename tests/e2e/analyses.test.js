@@ -124,6 +124,19 @@ test("what-if: the tibial tubercle transfer's saved database is the CLI's, and i
   sameBytes(savedDb, want, "whatif_database.json");
   const got = JSON.parse(fs.readFileSync(savedDb, "utf8"));
   assert.match(got.name, /\+ anteromedial tibial tubercle transfer$/);
+  // The same change as a custom move, chosen with the keyboard: the same peaks.
+  await page.focus("#wi-mode-custom");
+  await page.keyboard.press("Space");
+  await page.waitForSelector("#wi-custom-box:not(.hidden)");
+  await page.selectOption("#wi-target", "quadriceps tendon");
+  await page.fill("#wi-anterior", "12");
+  await page.fill("#wi-proximal", "0");
+  await page.fill("#wi-medial", "10");
+  await page.focus("#wi-run");
+  await page.keyboard.press("Enter");
+  await page.waitForFunction(() => /^Done: quadriceps tendon moved/.test(document.getElementById("wi-status").textContent), null, { timeout: 90000 });
+  const custom = await page.locator("#whatif-peaks tbody tr").evaluateAll((trs) => trs.map((tr) => [...tr.cells].map((c) => c.textContent)));
+  assert.deepEqual(custom, rows);
   // Loaded back as the model database: the header names it, the next run uses it.
   await page.setInputFiles("#db-file", savedDb);
   await page.waitForFunction(() => /tibial tubercle/.test(document.getElementById("database").textContent));
