@@ -27,6 +27,8 @@ use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 use wasm_bindgen::prelude::*;
 
+mod analyses;
+pub use analyses::*;
 pub mod sensitivity;
 
 #[wasm_bindgen]
