@@ -986,3 +986,18 @@ fn parse_speed() {
         println!("v3d {label}: {:.1} MB, {per:?} per parse ({:.2} us per row)", text.len() as f64 / 1e6, per.as_secs_f64() * 1e6 / frames as f64);
     }
 }
+
+/// Every CSV writes numbers through `io::fixed`: a value that rounds to zero has no sign (its
+/// sign is round-off), anything else keeps it; a missing value is an empty cell.
+#[test]
+fn fixed_decimals_drop_only_a_round_off_sign() {
+    use kneeload::io::fixed;
+    assert_eq!(fixed(-1e-17, 6), "0.000000");
+    assert_eq!(fixed(-4e-7, 6), "0.000000");
+    assert_eq!(fixed(-0.0, 3), "0.000");
+    assert_eq!(fixed(-6e-7, 6), "-0.000001");
+    assert_eq!(fixed(-2.5, 0), "-2");
+    assert_eq!(fixed(1.23456, 2), "1.23");
+    assert_eq!(fixed(f64::NAN, 3), "");
+    assert_eq!(fixed(f64::INFINITY, 3), "");
+}

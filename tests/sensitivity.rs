@@ -166,7 +166,9 @@ fn the_saved_database_is_made_on_the_first_leg_and_the_peak_records_are_the_peak
     assert_eq!(records.len(), 1 + c.peaks.len());
     for (r, p) in records[1..].iter().zip(&c.peaks) {
         assert_eq!(r[..2], [p.side.name().to_string(), p.outcome.clone()]);
+        // Three decimals, and no round-off sign on a change that rounds to zero.
         assert_eq!(r[2], format!("{:.3}", p.baseline));
-        assert_eq!(r[4], format!("{:.3}", p.modified - p.baseline));
+        let change = format!("{:.3}", p.modified - p.baseline);
+        assert_eq!(r[4], if change == "-0.000" { "0.000".to_string() } else { change });
     }
 }

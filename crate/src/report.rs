@@ -13,7 +13,7 @@ use crate::pipeline::{LegFrame, LegStatus, ModelInfo, Results};
 use serde::Serialize;
 
 fn num(v: f64, decimals: usize) -> String {
-    if v.is_finite() { format!("{v:.decimals$}") } else { String::new() }
+    crate::io::fixed(v, decimals)
 }
 
 /// `frames.csv`: time; per side the hip, knee and ankle contact force components (×BW, distal

@@ -10,7 +10,8 @@ const test = require("node:test");
 const assert = require("node:assert/strict");
 const fs = require("fs");
 const path = require("path");
-const { ROOT, PAGE, PAGE_URL, launch } = require("./browser.js");
+const shared = require("./browser.js");
+const { ROOT, PAGE, launch } = shared;
 
 const OUT = path.join(ROOT, "out", "e2e");
 const CLI_ANALYSE = path.join(OUT, "cli-analyse");
@@ -32,21 +33,9 @@ test.after(async () => {
   if (browser) await browser.close();
 });
 
-function networkRequests() {
-  return requests.filter((u) => !(u === PAGE_URL || u.startsWith("blob:") || u.startsWith("data:")));
-}
+const networkRequests = () => shared.networkRequests(requests);
 
-async function openPage() {
-  const page = await browser.context.newPage();
-  const errors = [];
-  page.on("pageerror", (e) => errors.push(String(e)));
-  page.on("console", (m) => {
-    if (m.type() === "error") errors.push(m.text());
-  });
-  await page.goto(PAGE_URL);
-  await page.waitForSelector("body[data-ready=true]", { timeout: 30000 });
-  return { page, errors };
-}
+const openPage = () => shared.openPage(browser);
 
 async function saveDownload(page, selector, name) {
   const [d] = await Promise.all([page.waitForEvent("download"), page.click(selector)]);
@@ -107,18 +96,8 @@ test("what-if: the tibial tubercle transfer's saved database is the CLI's, and i
   // The peak changes: the CLI's baseline and what-if peaks.
   const rows = await page.locator("#whatif-peaks tbody tr").evaluateAll((trs) => trs.map((tr) => [...tr.cells].map((c) => c.textContent)));
   assert.equal(rows.length, 12);
-  const cliFrames = fs.readFileSync(path.join(CLI_WHATIF, "whatif_comparison.csv"), "utf8");
-  const pageCmp = fs.readFileSync(await saveDownload(page, "#wi-export", "whatif_comparison.csv"), "utf8");
-  // The same text but for rounding noise of the wasm build against the native one (the library
-  // agrees to 1e-12; a difference of -1e-17 prints as -0.000000).
-  const [a, b] = [pageCmp, cliFrames].map((t) => t.trim().split("\n").map((l) => l.split(",")));
-  assert.equal(a.length, b.length, "whatif_comparison.csv rows");
-  assert.deepEqual(a[0], b[0], "whatif_comparison.csv header");
-  for (let i = 1; i < a.length; i++) {
-    a[i].forEach((c, j) => {
-      if (c !== b[i][j]) assert.ok(Math.abs(Number(c) - Number(b[i][j])) <= 1.5e-6, "whatif_comparison.csv row " + (i + 1) + " column " + (j + 1) + ": " + c + " vs " + b[i][j]);
-    });
-  }
+  // Byte for byte: a value rounding to zero prints without its round-off sign (io::fixed).
+  sameBytes(await saveDownload(page, "#wi-export", "whatif_comparison.csv"), path.join(CLI_WHATIF, "whatif_comparison.csv"), "whatif_comparison.csv");
   const savedDb = await saveDownload(page, "#wi-save-db", "whatif_database.json");
   const want = path.join(CLI_WHATIF, "whatif_database.json");
   sameBytes(savedDb, want, "whatif_database.json");

@@ -246,7 +246,7 @@ pub fn analyse(r: &Results, rate_hz: f64, s: &RepetitionSettings) -> RepetitionA
 }
 
 fn num(v: f64, decimals: usize) -> String {
-    if v.is_finite() { format!("{v:.decimals$}") } else { String::new() }
+    crate::io::fixed(v, decimals)
 }
 
 /// Table 3.2 as text records: the header, then one record per quantity and side (mean peak, SD,

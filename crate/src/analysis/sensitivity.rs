@@ -89,18 +89,7 @@ fn change_row(deviation: &str, side: Side, outcome: &str, unit: &str, base: &[f6
 pub fn changes_records(rows: &[Change]) -> Vec<Vec<String>> {
     let header = ["deviation", "side", "outcome", "unit", "baseline", "deviated", "change", "change_sd", "change_pct", "p"];
     let mut out = vec![header.iter().map(|h| h.to_string()).collect()];
-    // A value that rounds to zero prints without a sign: its sign is the solver's round-off
-    // (and differs between platforms' maths libraries).
-    let f = |v: f64, d: usize| {
-        if !v.is_finite() {
-            return String::new();
-        }
-        let s = format!("{v:.d$}");
-        match s.strip_prefix('-') {
-            Some(rest) if rest.bytes().all(|b| b == b'0' || b == b'.') => rest.to_string(),
-            _ => s,
-        }
-    };
+    let f = crate::io::fixed;
     for r in rows {
         out.push(vec![
             r.deviation.clone(),

@@ -326,7 +326,7 @@ pub fn compare(trial: &crate::input::Trial, db: &Database, settings: &crate::set
 /// The peaks side by side as text records: header `side`, `outcome`, `baseline`, `whatif`,
 /// `change` (what-if minus baseline), then one record per side and outcome (×BW, 3 decimals).
 pub fn peak_records(c: &Comparison) -> Vec<Vec<String>> {
-    let f = |v: f64| if v.is_finite() { format!("{v:.3}") } else { String::new() };
+    let f = |v: f64| crate::io::fixed(v, 3);
     let mut out: Vec<Vec<String>> = vec![["side", "outcome", "baseline", "whatif", "change"].iter().map(|h| h.to_string()).collect()];
     for p in &c.peaks {
         out.push(vec![p.side.name().to_string(), p.outcome.clone(), f(p.baseline), f(p.modified), f(p.modified - p.baseline)]);
@@ -347,7 +347,7 @@ pub fn comparison_csv(c: &Comparison) -> String {
         }
     }
     w.write_record(&header).expect("in-memory CSV");
-    let f = |v: f64| if v.is_finite() { format!("{v:.6}") } else { String::new() };
+    let f = |v: f64| crate::io::fixed(v, 6);
     for (k, t) in c.baseline.time.iter().enumerate() {
         let mut row = vec![format!("{t:.4}")];
         for side in Side::BOTH {

@@ -605,3 +605,17 @@ mod text {
         }
     }
 }
+
+/// A number as every CSV and table of KneeLoad writes it: `decimals` places, empty when not
+/// finite, and no minus sign on a value that rounds to zero (that sign is round-off, and differs
+/// between platforms' maths libraries: natively and in the browser).
+pub fn fixed(v: f64, decimals: usize) -> String {
+    if !v.is_finite() {
+        return String::new();
+    }
+    let s = format!("{v:.decimals$}");
+    match s.strip_prefix('-') {
+        Some(rest) if rest.bytes().all(|b| b == b'0' || b == b'.') => rest.to_string(),
+        _ => s,
+    }
+}
