@@ -6,49 +6,19 @@
 #![cfg(target_arch = "wasm32")]
 
 mod reference;
+mod web_fixture;
 
 use js_sys::{Function, Object, Reflect};
-use kneeload::input::{MemorySource, load_trial};
+use kneeload::input::load_trial;
 use kneeload::model::database::Database;
 use kneeload::pipeline::{self, RunHooks};
 use wasm_bindgen::JsValue;
 use wasm_bindgen_test::*;
+use web_fixture::{FIXTURE, field, fixture_object, fixture_source, fixture_text};
 
 wasm_bindgen_test_configure!(run_in_browser);
 
-/// The committed demo child (the files the native CLI and tests read).
-const FIXTURE: [(&str, &str); 8] = [
-    ("README.md", include_str!("../fixtures/demo-child/README.md")),
-    ("emg.txt", include_str!("../fixtures/demo-child/emg.txt")),
-    ("forceplates.txt", include_str!("../fixtures/demo-child/forceplates.txt")),
-    ("kinetics.txt", include_str!("../fixtures/demo-child/kinetics.txt")),
-    ("kneeload-plates.json", include_str!("../fixtures/demo-child/kneeload-plates.json")),
-    ("kneeload.json", include_str!("../fixtures/demo-child/kneeload.json")),
-    ("motion.txt", include_str!("../fixtures/demo-child/motion.txt")),
-    ("static.txt", include_str!("../fixtures/demo-child/static.txt")),
-];
 const REFERENCE: &str = include_str!("data/demo-reference.json");
-
-/// A committed demo file by name.
-fn fixture_text(name: &str) -> &'static str {
-    FIXTURE.iter().find(|(n, _)| *n == name).unwrap_or_else(|| panic!("no fixture {name}")).1
-}
-
-fn fixture_source() -> MemorySource {
-    MemorySource { files: FIXTURE.iter().map(|(n, t)| (n.to_string(), t.to_string())).collect() }
-}
-
-fn fixture_object() -> Object {
-    let o = Object::new();
-    for (n, t) in FIXTURE {
-        Reflect::set(&o, &JsValue::from_str(n), &JsValue::from_str(t)).unwrap();
-    }
-    o
-}
-
-fn field(v: &JsValue, key: &str) -> JsValue {
-    Reflect::get(v, &JsValue::from_str(key)).unwrap()
-}
 
 #[wasm_bindgen_test]
 fn demo_generated_in_wasm_is_the_fixture() {

@@ -7,39 +7,20 @@
 #![cfg(target_arch = "wasm32")]
 
 mod reference;
+mod web_fixture;
 
-use js_sys::{Object, Reflect};
 use kneeload::analysis::{self, whatif};
-use kneeload::input::{MemorySource, load_trial};
+use kneeload::input::load_trial;
 use kneeload::model::database::Database;
 use serde_json::{Value, json};
 use wasm_bindgen::JsValue;
 use wasm_bindgen_test::*;
+use web_fixture::{field, fixture_object, fixture_source};
 
 wasm_bindgen_test_configure!(run_in_browser);
 
-/// The committed demo child's joint-kinetics trial.
-const FIXTURE: [(&str, &str); 5] = [
-    ("emg.txt", include_str!("../fixtures/demo-child/emg.txt")),
-    ("kinetics.txt", include_str!("../fixtures/demo-child/kinetics.txt")),
-    ("kneeload.json", include_str!("../fixtures/demo-child/kneeload.json")),
-    ("motion.txt", include_str!("../fixtures/demo-child/motion.txt")),
-    ("static.txt", include_str!("../fixtures/demo-child/static.txt")),
-];
 const REFERENCE: &str = include_str!("data/demo-analyses-reference.json");
 const DESCRIPTION: &str = include_str!("../fixtures/demo-child/kneeload.json");
-
-fn fixture_object() -> Object {
-    let o = Object::new();
-    for (n, t) in FIXTURE {
-        Reflect::set(&o, &JsValue::from_str(n), &JsValue::from_str(t)).unwrap();
-    }
-    o
-}
-
-fn field(v: &JsValue, key: &str) -> JsValue {
-    Reflect::get(v, &JsValue::from_str(key)).unwrap()
-}
 
 fn text(v: &JsValue, key: &str) -> String {
     field(v, key).as_string().unwrap_or_else(|| panic!("{key} is not a string"))
@@ -78,7 +59,7 @@ fn analyses_binding_gives_the_native_table_and_emg_agreement() {
     let table = json_of(&field(&a, "table"));
     assert_eq!(table, want["table_3_2"]);
     // And the library's own call in this build, through the CSV the CLI writes.
-    let trial = load_trial(DESCRIPTION, "kneeload.json", &MemorySource { files: FIXTURE.iter().map(|(n, t)| (n.to_string(), t.to_string())).collect() }).unwrap();
+    let trial = load_trial(DESCRIPTION, "kneeload.json", &fixture_source()).unwrap();
     let r = kneeload::pipeline::run(&trial, &Database::default_database(), &trial.description.settings, Default::default()).unwrap();
     let direct = analysis::study(&r, &trial, &trial.description.settings).unwrap();
     assert_eq!(text(&a, "table_csv"), analysis::table_csv(&direct.repetitions));

@@ -6,53 +6,25 @@
 //! a joint-kinetics trial gets a clear message.
 #![cfg(target_arch = "wasm32")]
 
-use js_sys::{Array, Object, Reflect};
+mod web_fixture;
+
+use js_sys::Array;
 use kneeload::analysis::{self, sensitivity};
-use kneeload::input::{MemorySource, load_trial};
+use kneeload::input::load_trial;
 use kneeload::model::database::Database;
 use kneeload::pipeline;
 use kneeload::wasm::sensitivity as bindings;
 use wasm_bindgen::JsValue;
 use wasm_bindgen_test::*;
+use web_fixture::{field, fixture_object, fixture_source, fixture_text};
 
 wasm_bindgen_test_configure!(run_in_browser);
-
-/// The committed demo child's files the two descriptions name.
-const FIXTURE: [(&str, &str); 7] = [
-    ("emg.txt", include_str!("../fixtures/demo-child/emg.txt")),
-    ("forceplates.txt", include_str!("../fixtures/demo-child/forceplates.txt")),
-    ("kinetics.txt", include_str!("../fixtures/demo-child/kinetics.txt")),
-    ("kneeload-plates.json", include_str!("../fixtures/demo-child/kneeload-plates.json")),
-    ("kneeload.json", include_str!("../fixtures/demo-child/kneeload.json")),
-    ("motion.txt", include_str!("../fixtures/demo-child/motion.txt")),
-    ("static.txt", include_str!("../fixtures/demo-child/static.txt")),
-];
-
-fn text(name: &str) -> &'static str {
-    FIXTURE.iter().find(|(n, _)| *n == name).unwrap().1
-}
-
-fn source() -> MemorySource {
-    MemorySource { files: FIXTURE.iter().map(|(n, t)| (n.to_string(), t.to_string())).collect() }
-}
-
-fn object() -> Object {
-    let o = Object::new();
-    for (n, t) in FIXTURE {
-        Reflect::set(&o, &JsValue::from_str(n), &JsValue::from_str(t)).unwrap();
-    }
-    o
-}
-
-fn field(v: &JsValue, key: &str) -> JsValue {
-    Reflect::get(v, &JsValue::from_str(key)).unwrap()
-}
 
 #[wasm_bindgen_test]
 fn pooled_mas_through_the_bindings_is_the_one_worker_study() {
     let trials = 2;
     // The library's study, as `kneeload sensitivity mas --trials 2` runs it.
-    let t = load_trial(text("kneeload.json"), "kneeload.json", &source()).unwrap();
+    let t = load_trial(fixture_text("kneeload.json"), "kneeload.json", &fixture_source()).unwrap();
     let db = Database::default_database();
     let s = &t.description.settings;
     let p = pipeline::prepare(&t, &db, s).unwrap();
@@ -64,8 +36,8 @@ fn pooled_mas_through_the_bindings_is_the_one_worker_study() {
     // Two "pool workers" in turn (a second mas_prepare replaces the first's preparation): the
     // even chunks of 7 by the first, the odd ones backwards by the second, which also gives the
     // baseline and the summary.
-    let files = object();
-    let plan = bindings::mas_prepare(text("kneeload.json"), "kneeload.json", &files, &JsValue::UNDEFINED, Some(trials as u32), None).unwrap();
+    let files = fixture_object();
+    let plan = bindings::mas_prepare(fixture_text("kneeload.json"), "kneeload.json", &files, &JsValue::UNDEFINED, Some(trials as u32), None).unwrap();
     let n = field(&plan, "tasks").as_f64().unwrap() as usize;
     assert_eq!(n, tasks.len());
     assert_eq!(field(&plan, "repetitions").as_f64().unwrap(), trials as f64);
@@ -85,7 +57,7 @@ fn pooled_mas_through_the_bindings_is_the_one_worker_study() {
         }
     };
     run_chunks(0, false);
-    bindings::mas_prepare(text("kneeload.json"), "kneeload.json", &files, &JsValue::UNDEFINED, Some(trials as u32), None).unwrap();
+    bindings::mas_prepare(fixture_text("kneeload.json"), "kneeload.json", &files, &JsValue::UNDEFINED, Some(trials as u32), None).unwrap();
     run_chunks(1, true);
     let baseline = bindings::mas_baseline_outcomes().unwrap();
     let all = Array::new();
@@ -109,16 +81,16 @@ fn pooled_mas_through_the_bindings_is_the_one_worker_study() {
 
 #[wasm_bindgen_test]
 fn grf_binding_is_the_library_study_and_needs_force_plates() {
-    let files = object();
+    let files = fixture_object();
     // A joint-kinetics run: no ground reactions to scale.
-    kneeload::wasm::run(text("kneeload.json"), "kneeload.json", &files, &JsValue::UNDEFINED, None).unwrap();
+    kneeload::wasm::run(fixture_text("kneeload.json"), "kneeload.json", &files, &JsValue::UNDEFINED, None).unwrap();
     let err = bindings::grf_sensitivity(None).unwrap_err();
     let message = field(&err, "message").as_string().unwrap();
     assert!(message.contains("GRF sensitivity needs force plates"), "{message}");
 
-    kneeload::wasm::run(text("kneeload-plates.json"), "kneeload-plates.json", &files, &JsValue::UNDEFINED, None).unwrap();
+    kneeload::wasm::run(fixture_text("kneeload-plates.json"), "kneeload-plates.json", &files, &JsValue::UNDEFINED, None).unwrap();
     let got = bindings::grf_sensitivity(None).unwrap();
-    let t = load_trial(text("kneeload-plates.json"), "kneeload-plates.json", &source()).unwrap();
+    let t = load_trial(fixture_text("kneeload-plates.json"), "kneeload-plates.json", &fixture_source()).unwrap();
     let db = Database::default_database();
     let s = &t.description.settings;
     let r = pipeline::run(&t, &db, s, Default::default()).unwrap();

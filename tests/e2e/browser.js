@@ -31,4 +31,24 @@ async function launch() {
   };
 }
 
-module.exports = { ROOT, PAGE, PAGE_URL, launch };
+// A new page of a launched browser on the single file, once the page says it is ready; `errors`
+// collects the page's uncaught errors and console errors.
+async function openPage(browser) {
+  const page = await browser.context.newPage();
+  const errors = [];
+  page.on("pageerror", (e) => errors.push(String(e)));
+  page.on("console", (m) => {
+    if (m.type() === "error") errors.push(m.text());
+  });
+  await page.goto(PAGE_URL);
+  await page.waitForSelector("body[data-ready=true]", { timeout: 30000 });
+  return { page, errors };
+}
+
+// Of the recorded request URLs, those that were network connections: anything but the page
+// itself and its blob: and data: URLs.
+function networkRequests(requests) {
+  return requests.filter((u) => !(u === PAGE_URL || u.startsWith("blob:") || u.startsWith("data:")));
+}
+
+module.exports = { ROOT, PAGE, PAGE_URL, launch, openPage, networkRequests };

@@ -8,7 +8,8 @@ const test = require("node:test");
 const assert = require("node:assert/strict");
 const fs = require("fs");
 const path = require("path");
-const { ROOT, PAGE, PAGE_URL, launch } = require("./browser.js");
+const shared = require("./browser.js");
+const { ROOT, PAGE, launch } = shared;
 
 const CLI = path.join(ROOT, "out", "e2e", "cli");
 const OUT = path.join(ROOT, "out", "e2e");
@@ -31,21 +32,9 @@ test.after(async () => {
   if (browser) await browser.close();
 });
 
-async function openPage() {
-  const page = await browser.context.newPage();
-  const errors = [];
-  page.on("pageerror", (e) => errors.push(String(e)));
-  page.on("console", (m) => {
-    if (m.type() === "error") errors.push(m.text());
-  });
-  await page.goto(PAGE_URL);
-  await page.waitForSelector("body[data-ready=true]", { timeout: 30000 });
-  return { page, errors };
-}
+const openPage = () => shared.openPage(browser);
 
-function networkRequests() {
-  return requests.filter((u) => !(u === PAGE_URL || u.startsWith("blob:") || u.startsWith("data:")));
-}
+const networkRequests = () => shared.networkRequests(requests);
 
 test("the demo child: shown peaks and exported frames.csv equal the CLI's", async () => {
   requests = [];

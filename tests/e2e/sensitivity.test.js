@@ -11,7 +11,8 @@ const test = require("node:test");
 const assert = require("node:assert/strict");
 const fs = require("fs");
 const path = require("path");
-const { ROOT, PAGE, PAGE_URL, launch } = require("./browser.js");
+const shared = require("./browser.js");
+const { ROOT, PAGE, launch } = shared;
 
 const CLI_MAS = path.join(ROOT, "out", "e2e", "cli-mas", "mas_sensitivity.csv");
 const CLI_GRF = path.join(ROOT, "out", "e2e", "cli-grf", "grf_sensitivity.csv");
@@ -32,19 +33,10 @@ test.after(async () => {
   if (browser) await browser.close();
 });
 
-function networkRequests() {
-  return requests.filter((u) => !(u === PAGE_URL || u.startsWith("blob:") || u.startsWith("data:")));
-}
+const networkRequests = () => shared.networkRequests(requests);
 
 async function openWithDemo(button) {
-  const page = await browser.context.newPage();
-  const errors = [];
-  page.on("pageerror", (e) => errors.push(String(e)));
-  page.on("console", (m) => {
-    if (m.type() === "error") errors.push(m.text());
-  });
-  await page.goto(PAGE_URL);
-  await page.waitForSelector("body[data-ready=true]", { timeout: 30000 });
+  const { page, errors } = await shared.openPage(browser);
   await page.click(button || "#demo");
   await page.waitForSelector('figure[data-plot="knee"] svg', { timeout: 120000 });
   await page.waitForSelector("#sensitivity:not(.hidden)");
