@@ -691,25 +691,35 @@
       return;
     }
     state.svgs[which] = svg;
-    const fig = document.querySelector('figure[data-plot="' + which + '"]');
+    showSvg(document.querySelector('figure[data-plot="' + which + '"]'), svg, "kneeload-" + which);
+  }
+
+  // An SVG plot shown in its <figure class="plot"> (a <figcaption>, a <div class="svg">): scaled
+  // to the page's width, labelled for screen readers by the caption, with SVG and PNG downloads
+  // named `name` of whatever the figure shows at the time. Every plot of the page and its
+  // panels goes through here.
+  const figureSvgs = new WeakMap();
+  function showSvg(fig, svg, name) {
+    figureSvgs.set(fig, svg);
     const box = fig.querySelector(".svg");
     box.innerHTML = svg;
     const s = box.querySelector("svg");
     if (s) {
+      const w = s.getAttribute("width");
+      const h = s.getAttribute("height") || svgHeight(svg);
       s.setAttribute("role", "img");
       s.setAttribute("aria-label", fig.querySelector("figcaption").textContent);
       s.removeAttribute("width");
       s.removeAttribute("height");
-      s.setAttribute("viewBox", "0 0 " + w + " " + svgHeight(svg));
+      if (w && h) s.setAttribute("viewBox", "0 0 " + w + " " + h);
     }
     if (!fig.querySelector(".plot-tools")) {
-      const name = "kneeload-" + which;
       fig.append(
         el(
           "div",
           { class: "plot-tools no-print" },
-          el("button", { type: "button", textContent: "SVG", title: "Download this plot as SVG", onclick: () => download(name + ".svg", state.svgs[which], "image/svg+xml") }),
-          el("button", { type: "button", textContent: "PNG", title: "Download this plot as PNG", onclick: () => downloadPng(name + ".png", state.svgs[which]) }),
+          el("button", { type: "button", textContent: "SVG", title: "Download this plot as SVG", onclick: () => download(name + ".svg", figureSvgs.get(fig), "image/svg+xml") }),
+          el("button", { type: "button", textContent: "PNG", title: "Download this plot as PNG", onclick: () => downloadPng(name + ".png", figureSvgs.get(fig)) }),
         ),
       );
     }
@@ -1051,6 +1061,7 @@
     clearMessages,
     download,
     downloadPng,
+    showSvg,
     workerUrl,
     wasmBytes: () => state.wasmBytes,
     mainReady: () => state.mainReady,

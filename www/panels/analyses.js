@@ -7,7 +7,7 @@
 "use strict";
 (() => {
   const K = window.KneeLoadPanels;
-  const { el, request, showError, download, downloadPng } = K;
+  const { el, request, showError, download } = K;
   const $ = (id) => document.getElementById(id);
   // Readable names of the optimisation criteria (the library's snake-case names are the values).
   const COST_LABELS = {
@@ -23,7 +23,6 @@
     costTouched: false,
     analyses: null,
     figures: null, // wasm AnalysisFigures
-    svgs: {},
     whatif: null,
     choices: null,
     seq: 0,
@@ -87,32 +86,9 @@
   // ---------- figures ----------
 
   function showFigure(which, svg) {
-    st.svgs[which] = svg;
     const fig = document.querySelector('figure[data-plot="' + which + '"]');
     fig.classList.remove("hidden");
-    const box = fig.querySelector(".svg");
-    box.innerHTML = svg;
-    const s = box.querySelector("svg");
-    if (s) {
-      const w = s.getAttribute("width");
-      const h = s.getAttribute("height");
-      s.setAttribute("role", "img");
-      s.setAttribute("aria-label", fig.querySelector("figcaption").textContent);
-      s.removeAttribute("width");
-      s.removeAttribute("height");
-      if (w && h) s.setAttribute("viewBox", "0 0 " + w + " " + h);
-    }
-    if (!fig.querySelector(".plot-tools")) {
-      const name = "kneeload-" + which;
-      fig.append(
-        el(
-          "div",
-          { class: "plot-tools no-print" },
-          el("button", { type: "button", textContent: "SVG", title: "Download this figure as SVG", onclick: () => download(name + ".svg", st.svgs[which], "image/svg+xml") }),
-          el("button", { type: "button", textContent: "PNG", title: "Download this figure as PNG", onclick: () => downloadPng(name + ".png", st.svgs[which]) }),
-        ),
-      );
-    }
+    K.showSvg(fig, svg, "kneeload-" + which);
   }
 
   function draw(which, make) {

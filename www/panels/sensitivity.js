@@ -26,7 +26,6 @@
     grfBusy: false,
     mas: null, // {records, csv, rows}
     grf: null,
-    svgs: {},
     progress: { done: 0, total: 0 },
     // The pool's size: navigator.hardwareConcurrency (at least 1, at most MAX_POOL); the tests may
     // set another.
@@ -202,18 +201,9 @@
         P.showError(e, "Drawing " + FIGURES[c]);
         continue;
       }
-      state.svgs[c] = svg;
-      const name = "mas_" + c;
-      const tools = el(
-        "div",
-        { class: "plot-tools" },
-        el("button", { type: "button", textContent: "SVG", onclick: () => P.download(name + ".svg", state.svgs[c], "image/svg+xml") }),
-        " ",
-        el("button", { type: "button", textContent: "PNG", onclick: () => P.downloadPng(name + ".png", state.svgs[c]) }),
-      );
-      const holder = el("div", { class: "svg" });
-      holder.innerHTML = svg;
-      box.append(el("figure", { class: "plot", "data-plot": name }, el("figcaption", {}, FIGURES[c]), tools, holder));
+      const fig = el("figure", { class: "plot", "data-plot": "mas_" + c }, el("figcaption", {}, FIGURES[c]), el("div", { class: "svg" }));
+      box.append(fig);
+      P.showSvg(fig, svg, "mas_" + c);
     }
     renderMasTable();
     const sig = summary.rows.filter(isSignificant).length;
