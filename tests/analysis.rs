@@ -63,6 +63,28 @@ fn regression_gives_r_see_and_p() {
     assert!(r.see.abs() < 1e-12 && (r.r - 1.0).abs() < 1e-12 && r.p == 0.0);
 }
 
+/// Small p values are computed from the upper tail, not as 1 - CDF (which is 0 below 1e-16): a
+/// complete separation of 100 against 100 values gives H = 149.25 with 1 degree of freedom,
+/// p = erfc(sqrt(H / 2)) = 2.5e-34.
+#[test]
+fn tiny_p_values_do_not_underflow_to_zero() {
+    let a: Vec<f64> = (0..100).map(f64::from).collect();
+    let b: Vec<f64> = (100..200).map(f64::from).collect();
+    let k = stats::kruskal_wallis(&[&a, &b]).unwrap();
+    assert!(close(k.h, 149.25373134328356, 1e-9), "{k:?}");
+    assert!(close(k.p / 2.5239394239903273e-34, 1.0, 1e-6), "{k:?}");
+    // A regression with a t of about 100 and a paired t test with a t of about 50: p far below
+    // 1e-16, yet positive.
+    let x: Vec<f64> = (0..50).map(f64::from).collect();
+    let y: Vec<f64> = x.iter().enumerate().map(|(i, v)| 2.0 * v + if i % 2 == 0 { 0.3 } else { -0.3 }).collect();
+    let r = stats::regression(&x, &y).unwrap();
+    assert!(r.p > 0.0 && r.p < 1e-40, "{r:?}");
+    let d: Vec<f64> = (0..30).map(|i| 1.0 + 0.1 * f64::from(i % 3)).collect();
+    let zero = vec![0.0; 30];
+    let t = stats::paired_t(&d, &zero).unwrap();
+    assert!(t.p > 0.0 && t.p < 1e-20, "{t:?}");
+}
+
 /// A squat-like knee angle: `reps` repetitions of (down, hold, up, rest), with a pause in the
 /// middle of the descent of repetition `pause_at` and a shallow repetition `partial_at`.
 fn synthetic_angle(rate: f64, reps: usize, pause_at: usize, partial_at: usize, noise: f64) -> Vec<f64> {

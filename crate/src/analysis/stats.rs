@@ -34,7 +34,7 @@ pub fn paired_t(a: &[f64], b: &[f64]) -> Option<PairedT> {
     }
     let t = mean / (var / n as f64).sqrt();
     let dist = StudentsT::new(0.0, 1.0, df).ok()?;
-    Some(PairedT { mean_difference: mean, t, df, p: 2.0 * (1.0 - dist.cdf(t.abs())) })
+    Some(PairedT { mean_difference: mean, t, df, p: 2.0 * dist.sf(t.abs()) })
 }
 
 /// A Kruskal–Wallis H test.
@@ -87,7 +87,7 @@ pub fn kruskal_wallis(groups: &[&[f64]]) -> Option<KruskalWallis> {
     let h0 = 12.0 / (nf * (nf + 1.0)) * groups.iter().zip(&rank_sum).map(|(g, r)| r * r / g.len() as f64).sum::<f64>() - 3.0 * (nf + 1.0);
     let h = h0 / correction;
     let df = (groups.len() - 1) as f64;
-    let p = 1.0 - ChiSquared::new(df).ok()?.cdf(h.max(0.0));
+    let p = ChiSquared::new(df).ok()?.sf(h.max(0.0));
     Some(KruskalWallis { h, df, p })
 }
 
@@ -130,7 +130,7 @@ pub fn regression(x: &[f64], y: &[f64]) -> Option<Regression> {
         0.0
     } else {
         let t = slope / (see / sxx.sqrt());
-        2.0 * (1.0 - StudentsT::new(0.0, 1.0, df).ok()?.cdf(t.abs()))
+        2.0 * StudentsT::new(0.0, 1.0, df).ok()?.sf(t.abs())
     };
     Some(Regression { slope, intercept, r, see, p })
 }
