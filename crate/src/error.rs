@@ -84,6 +84,22 @@ pub(crate) struct JsonProblem {
     pub position: Option<(usize, usize)>,
 }
 
+impl JsonProblem {
+    /// The problem as an input file's error: `file`, the line and column as row and column, the
+    /// JSON path before the message.
+    pub fn into_input_error(self, file: &str) -> InputError {
+        InputError {
+            file: file.to_string(),
+            row: self.position.map(|(l, _)| l),
+            column: self.position.map(|(_, c)| c),
+            message: match self.path {
+                Some(path) => format!("{path}: {}", self.message),
+                None => self.message,
+            },
+        }
+    }
+}
+
 /// Parse `text` as `T`, reporting the first bad field by its JSON path.
 pub(crate) fn parse_json<T: serde::de::DeserializeOwned>(text: &str) -> std::result::Result<T, JsonProblem> {
     let de = &mut serde_json::Deserializer::from_str(text);

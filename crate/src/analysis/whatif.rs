@@ -240,17 +240,7 @@ fn change_muscles(c: &Change) -> Vec<String> {
 impl WhatIf {
     /// Parse a what-if file; the first bad field is reported by its JSON path.
     pub fn from_json(text: &str, file: &str) -> Result<WhatIf> {
-        let w: WhatIf = crate::error::parse_json(text).map_err(|p| {
-            Error::Input(crate::error::InputError {
-                file: file.to_string(),
-                row: p.position.map(|(l, _)| l),
-                column: p.position.map(|(_, c)| c),
-                message: match p.path {
-                    Some(path) => format!("{path}: {}", p.message),
-                    None => p.message,
-                },
-            })
-        })?;
+        let w: WhatIf = crate::error::parse_json(text).map_err(|p| Error::Input(p.into_input_error(file)))?;
         if w.sides.is_empty() {
             return Err(Error::Input(crate::error::InputError::file(file, "sides: expected at least one of \"left\", \"right\"")));
         }

@@ -438,17 +438,7 @@ impl Default for LandmarkNames {
 impl Description {
     /// Parse a description; the first bad field is reported by its JSON path.
     pub fn from_json(text: &str, file: &str) -> Result<Description> {
-        let d: Description = crate::error::parse_json(text).map_err(|p| {
-            Error::Input(InputError {
-                file: file.to_string(),
-                row: p.position.map(|(l, _)| l),
-                column: p.position.map(|(_, c)| c),
-                message: match p.path {
-                    Some(path) => format!("{path}: {}", p.message),
-                    None => p.message,
-                },
-            })
-        })?;
+        let d: Description = crate::error::parse_json(text).map_err(|p| Error::Input(p.into_input_error(file)))?;
         d.validate(file)?;
         Ok(d)
     }
