@@ -17,7 +17,7 @@ use crate::analysis::sensitivity::{Change, MAS_DIRECTIONS, parse_mas_deviation};
 use crate::analysis::{AngleLoop, Curve, Quantity, RepetitionAnalysis};
 use crate::anatomy::Side;
 use crate::error::{Error, Result};
-use crate::plots::{plot_error, side_color, svg, tick_label, y_range};
+use crate::plots::{GRID_COLOR, plot_error, side_color, svg, tick_label, y_range};
 use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
@@ -127,7 +127,7 @@ macro_rules! panel_chart {
             .y_labels(6)
             .x_label_formatter(&|v| tick_label(*v, x1 - x0))
             .y_label_formatter(&|v| tick_label(*v, y1 - y0))
-            .bold_line_style(RGBColor(0xE4, 0xE4, 0xE4))
+            .bold_line_style(GRID_COLOR)
             .light_line_style(TRANSPARENT)
             .label_style(("sans-serif", 14))
             .draw()
@@ -382,7 +382,7 @@ pub fn mas_bars_svg(rows: &[Change], outcome: &str, width: u32, height: u32) -> 
                 .y_desc(y_label.as_str())
                 .y_labels(6)
                 .y_label_formatter(&|v| tick_label(*v, y1 - y0))
-                .bold_line_style(RGBColor(0xE4, 0xE4, 0xE4))
+                .bold_line_style(GRID_COLOR)
                 .light_line_style(TRANSPARENT)
                 .label_style(("sans-serif", 14))
                 .draw()

@@ -217,7 +217,7 @@ fn time_chart(area: &DrawingArea<SVGBackend<'_>, Shift>, s: &RunSeries, title: &
         .x_labels(12)
         .y_labels(6)
         .y_label_formatter(&|v| tick_label(*v, y1 - y0))
-        .bold_line_style(RGBColor(0xE4, 0xE4, 0xE4))
+        .bold_line_style(GRID_COLOR)
         .light_line_style(TRANSPARENT)
         .label_style(("sans-serif", 15))
         .draw()
@@ -417,6 +417,9 @@ pub fn status_svg(s: &RunSeries, width: u32, height: u32) -> Result<String> {
         Ok(())
     })
 }
+
+/// The grid lines of every chart (light grey).
+pub(crate) const GRID_COLOR: RGBColor = RGBColor(0xE4, 0xE4, 0xE4);
 
 /// The baseline's colour in what-if plots (grey: the what-if takes the leg's colour).
 pub const BASELINE_COLOR: RGBColor = RGBColor(0x80, 0x80, 0x80);
