@@ -542,7 +542,9 @@
     setExportsEnabled(false);
     const t0 = performance.now();
     try {
-      const m = await request("run", { description: desc.text, name: desc.name, files: filesObject(desc.text), options: runOptions() }, (done, total) => {
+      const files = filesObject(desc.text);
+      const options = runOptions();
+      const m = await request("run", { description: desc.text, name: desc.name, files, options }, (done, total) => {
         $("progress").max = total;
         $("progress").value = done;
         $("progress-text").textContent = done + " / " + total + " frames";
@@ -550,7 +552,7 @@
       perf.lastRunMs = performance.now() - t0;
       await state.mainReady; // the plots are drawn by the page's own instance
       showResults(m.result);
-      for (const p of panels) if (p.onResults) p.onResults(m.result, { description: desc, files: filesObject(desc.text), options: runOptions() });
+      for (const p of panels) if (p.onResults) p.onResults(m.result, { description: desc, files, options });
       $("results-h").focus({ preventScroll: true });
       $("results").scrollIntoView({ block: "start" });
       request("exports").then((x) => {
