@@ -8,24 +8,31 @@ mod reference;
 
 use common::{fixture, root, run, trial};
 
+/// The committed reference file `rel` (from the repository root) against `got`, the native
+/// numbers now: written first with `KNEELOAD_WRITE_REFERENCE=1`; native against native, anything
+/// beyond rounding noise (1e-12) is a change of the model and fails. Returns the file's content.
+fn up_to_date(rel: &str, got: &serde_json::Value, what: &str) -> serde_json::Value {
+    let path = root().join(rel);
+    if std::env::var_os("KNEELOAD_WRITE_REFERENCE").is_some() {
+        std::fs::write(&path, serde_json::to_string_pretty(got).unwrap() + "\n").unwrap();
+        println!("wrote {}", path.display());
+    }
+    let text = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("{}: {e}; create it with KNEELOAD_WRITE_REFERENCE=1 cargo test --test web_reference", path.display()));
+    let want: serde_json::Value = serde_json::from_str(&text).unwrap();
+    if let Err(e) = reference::compare(got, &want, 1e-12, what) {
+        panic!("{rel} is stale ({e}); regenerate it with KNEELOAD_WRITE_REFERENCE=1 cargo test --test web_reference");
+    }
+    want
+}
+
 #[test]
 fn demo_reference_is_up_to_date() {
     let t = trial(&fixture("demo-child"));
     let r = run(&t, None);
     let s = kneeload::report::summary(&r, 0.0);
     let got = reference::reference(&r, &s);
-    let path = root().join("tests/data/demo-reference.json");
-    if std::env::var_os("KNEELOAD_WRITE_REFERENCE").is_some() {
-        std::fs::write(&path, serde_json::to_string_pretty(&got).unwrap() + "\n").unwrap();
-        println!("wrote {}", path.display());
-    }
-    let text = std::fs::read_to_string(&path)
-        .unwrap_or_else(|e| panic!("{}: {e}; create it with KNEELOAD_WRITE_REFERENCE=1 cargo test --test web_reference", path.display()));
-    let want: serde_json::Value = serde_json::from_str(&text).unwrap();
-    // Native against native: anything beyond rounding noise is a change of the model.
-    if let Err(e) = reference::compare(&got, &want, 1e-12, "reference") {
-        panic!("tests/data/demo-reference.json is stale ({e}); regenerate it with KNEELOAD_WRITE_REFERENCE=1 cargo test --test web_reference");
-    }
+    let want = up_to_date("tests/data/demo-reference.json", &got, "reference");
     // The reference holds what it claims.
     assert_eq!(want["frames"].as_u64().unwrap() as usize, r.frames.len());
     assert_eq!(want["per_frame"].as_array().unwrap().len(), r.frames.len().div_ceil(reference::STRIDE));
@@ -47,17 +54,7 @@ fn analyses_reference_is_up_to_date() {
     // The page's analyses (tests/web_analyses.rs checks the wasm bindings against this file).
     let t = trial(&fixture("demo-child"));
     let got = reference::analyses_reference(&t, &kneeload::model::database::Database::default_database());
-    let path = root().join("tests/data/demo-analyses-reference.json");
-    if std::env::var_os("KNEELOAD_WRITE_REFERENCE").is_some() {
-        std::fs::write(&path, serde_json::to_string_pretty(&got).unwrap() + "\n").unwrap();
-        println!("wrote {}", path.display());
-    }
-    let text = std::fs::read_to_string(&path)
-        .unwrap_or_else(|e| panic!("{}: {e}; create it with KNEELOAD_WRITE_REFERENCE=1 cargo test --test web_reference", path.display()));
-    let want: serde_json::Value = serde_json::from_str(&text).unwrap();
-    if let Err(e) = reference::compare(&got, &want, 1e-12, "analyses") {
-        panic!("tests/data/demo-analyses-reference.json is stale ({e}); regenerate it with KNEELOAD_WRITE_REFERENCE=1 cargo test --test web_reference");
-    }
+    let want = up_to_date("tests/data/demo-analyses-reference.json", &got, "analyses");
     // What the reference claims: the demo's five repetitions, sEMG channels, a what-if that changes the right knee.
     assert_eq!(want["table_3_2"].as_array().unwrap().len(), 15);
     assert!(want["emg_agreement"].as_array().unwrap().len() > 1);

@@ -129,16 +129,18 @@ test("a panic in the worker is reported and the page stays usable", async () => 
   await page.close();
 });
 
+// Demo files given to the page under other names ({shown name: demo file}) and no description:
+// the page then shows its form.
+async function dropWithoutDescription(page, files) {
+  const read = (n) => Buffer.from(fs.readFileSync(path.join(DEMO, n), "utf8"));
+  await page.setInputFiles("#file-input", Object.entries(files).map(([name, demo]) => ({ name, mimeType: "text/plain", buffer: read(demo) })));
+  await page.waitForSelector("#form:not(.hidden)");
+}
+
 test("no description: the form and the mapping step describe the trial, and the names are remembered", async () => {
   requests = [];
   const { page, errors } = await openPage();
-  const read = (n) => Buffer.from(fs.readFileSync(path.join(DEMO, n), "utf8"));
-  await page.setInputFiles("#file-input", [
-    { name: "standing.txt", mimeType: "text/plain", buffer: read("static.txt") },
-    { name: "squat-markers.txt", mimeType: "text/plain", buffer: read("motion.txt") },
-    { name: "joint-kinetics.txt", mimeType: "text/plain", buffer: read("kinetics.txt") },
-  ]);
-  await page.waitForSelector("#form:not(.hidden)");
+  await dropWithoutDescription(page, { "standing.txt": "static.txt", "squat-markers.txt": "motion.txt", "joint-kinetics.txt": "kinetics.txt" });
   assert.equal(await page.inputValue("#f-static"), "standing.txt");
   assert.equal(await page.inputValue("#f-motion"), "squat-markers.txt");
   assert.equal(await page.inputValue("#f-kinetics"), "joint-kinetics.txt");
@@ -186,13 +188,7 @@ test("no description: the form and the mapping step describe the trial, and the 
 test("no description, force plates: the form finds the plates and the page's inverse dynamics gives the CLI's peaks", async () => {
   requests = [];
   const { page, errors } = await openPage();
-  const read = (n) => Buffer.from(fs.readFileSync(path.join(DEMO, n), "utf8"));
-  await page.setInputFiles("#file-input", [
-    { name: "standing.txt", mimeType: "text/plain", buffer: read("static.txt") },
-    { name: "squat-markers.txt", mimeType: "text/plain", buffer: read("motion.txt") },
-    { name: "plates.txt", mimeType: "text/plain", buffer: read("forceplates.txt") },
-  ]);
-  await page.waitForSelector("#form:not(.hidden)");
+  await dropWithoutDescription(page, { "standing.txt": "static.txt", "squat-markers.txt": "motion.txt", "plates.txt": "forceplates.txt" });
   // No file looks like joint kinetics and one names plates: the form offers force plates.
   assert.equal(await page.inputValue("#f-source"), "plates");
   assert.equal(await page.inputValue("#f-plates"), "plates.txt");
