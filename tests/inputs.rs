@@ -161,6 +161,17 @@ fn neither_kinetics_nor_plates() {
     assert_eq!(error_of(&d, &demo_files()), "kneeload.json: kinetics: give joint kinetics (\"kinetics\") or force plates (\"force_plates\")");
 }
 
+/// What the page's form writes for a force-plate file it found no plates in.
+#[test]
+fn force_plates_without_a_plate() {
+    let plates: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(fixture("demo-child").join("kneeload-plates.json")).unwrap()).unwrap();
+    let mut d = demo_description();
+    d.as_object_mut().unwrap().remove("kinetics");
+    d["force_plates"] = plates["force_plates"].clone();
+    d["force_plates"]["plates"] = serde_json::json!([]);
+    assert_eq!(error_of(&d, &demo_files()), "kneeload.json: force_plates.plates: expected at least one plate");
+}
+
 #[test]
 fn unknown_setting() {
     let mut d = demo_description();
