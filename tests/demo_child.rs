@@ -50,9 +50,18 @@ fn joint_kinetics_run_is_exact_balanced_and_plausible() {
     }
     assert!(max_res <= 1e-9, "max moment residual {max_res} N·m");
     let s = kneeload::report::summary(&r, 0.0);
-    // Plausibility against the study (model.md §12). The AP/compression ratio is reported, not
+    for (side, p) in [("left", &s.peaks.left), ("right", &s.peaks.right)] {
+        assert!((1.5..=4.0).contains(&p.knee_total_bw), "{side} peak total knee JCF {} xBW (defaults)", p.knee_total_bw);
+        println!("defaults, {side}: total {:.2} DP {:.2} AP {:.2} ML {:.2} xBW", p.knee_total_bw, p.knee_dp_bw, p.knee_ap_bw, p.knee_ml_bw);
+    }
+    // Plausibility against the study (model.md §12), with the study's own model choices: Brand
+    // et al.'s PCSA scaled by the transverse factors. The AP/compression ratio is reported, not
     // asserted: with the specified patellar cylinder the tendon leaves the cylinder tangentially
     // and tilts anteriorly at depth, so the shear stays small (see the README, "Known limits").
+    let study = kneeload::settings::Settings { muscle_strength: "study".into(), pcsa_scaling: kneeload::settings::PcsaScaling::Transverse, ..t.description.settings.clone() };
+    let rs = run(&t, Some(study));
+    assert!(rs.frames.iter().flatten().all(|l| l.status == LegStatus::Exact));
+    let s = kneeload::report::summary(&rs, 0.0);
     for (side, p, study_dp, study_m) in [("left", &s.peaks.left, -2.50, 56.7), ("right", &s.peaks.right, -1.94, 49.0)] {
         assert!((1.5..=4.0).contains(&p.knee_total_bw), "{side} peak total knee JCF {} xBW", p.knee_total_bw);
         assert!(p.knee_dp_bw < 0.0, "the knee is compressed");

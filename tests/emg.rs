@@ -34,10 +34,20 @@ fn demo_quadriceps_emg_agrees_with_the_model() {
     assert_eq!(ag.len(), 6);
     for g in &ag {
         assert_eq!(g.envelope_curve.len(), 101);
-        if g.muscle.starts_with("vastus") || g.muscle == "rectus femoris" {
+        if g.muscle.starts_with("vastus") {
             assert_eq!(g.repetitions.len(), 5);
             assert!(g.mean_r > 0.8, "{}: R {}", g.muscle, g.mean_r);
             assert!(g.repetitions.iter().all(|r| r.regression.p < 1e-6), "{}", g.muscle);
+            assert_eq!(g.note, None);
+        }
+        // With the default strength set static optimisation leaves the rectus femoris silent in
+        // the squat (its hip flexion works against the hip extensors): no agreement, said so.
+        let peak_force = r.muscles.iter().position(|m| m.side == kneeload::anatomy::Side::Right && m.name == g.muscle).map(|i| (0..r.frames.len()).map(|f| r.frame_forces(f)[i]).fold(0.0, f64::max)).unwrap();
+        if peak_force == 0.0 {
+            assert!(g.repetitions.is_empty() && g.force_curve.is_empty(), "{}", g.muscle);
+            assert_eq!(g.note.as_deref(), Some(format!("the model predicts no force for the right {} in any repetition: no agreement can be computed", g.muscle).as_str()));
+        } else {
+            assert!(g.note.is_none(), "{}: {:?}", g.muscle, g.note);
         }
     }
     let csv = emg::agreement_csv(&ag);

@@ -145,11 +145,14 @@ fn emg_figure_shows_each_channels_r_and_see() {
     assert_eq!(ag.len(), 6);
     let svg = figures::emg_svg(&ag, 1000, 600).unwrap();
     for g in &ag {
-        let title = format!("{} {}: R = {:.2}, %SEE = {:.1}", g.side, g.muscle, g.mean_r, g.mean_see_pct);
+        let title = match g.note {
+            None => format!("{} {}: R = {:.2}, %SEE = {:.1}", g.side, g.muscle, g.mean_r, g.mean_see_pct),
+            Some(_) => format!("{} {}: no predicted force", g.side, g.muscle),
+        };
         assert!(svg.contains(&title), "figure lacks {title:?}");
         assert!(svg.contains(&format!("sEMG envelope ({})", g.channel)));
-        // Means of curves each normalised to a maximum of 1.
-        for c in [&g.envelope_curve, &g.force_curve] {
+        // Means of curves each normalised to a maximum of 1 (no force curve for a silent muscle).
+        for c in [&g.envelope_curve, &g.force_curve].into_iter().filter(|c| !c.is_empty()) {
             let m = c.iter().cloned().fold(f64::MIN, f64::max);
             assert!(m <= 1.0 + 1e-12 && m > 0.5, "{}: max {m}", g.muscle);
         }

@@ -5,6 +5,7 @@ use kneeload::anatomy::{JointKind, Landmark, LandmarkKind, SegmentKind, Side};
 use kneeload::geom::{Frame, Vec3, v3};
 use kneeload::model::database::Database;
 use kneeload::model::frames::{self, LandmarkSet};
+use kneeload::model::landmarks::LandmarkPairs;
 use kneeload::model::paths::{self, LegPoses, PathWorkspace};
 use kneeload::model::scaling::{self, ScaledModel, database_landmarks};
 use kneeload::settings::{HipCentreMethod, Settings};
@@ -18,9 +19,9 @@ fn identity_child(db: &Database) -> (BTreeMap<Landmark, Vec3>, Settings) {
     (lm, Settings { hip_centre: HipCentreMethod::Landmarks, ..Default::default() })
 }
 
+/// Scale to a child with the database's own mass (so `body_mass` PCSA scaling keeps every PCSA).
 fn scale(db: &Database, lm: &BTreeMap<Landmark, Vec3>, s: &Settings) -> ScaledModel {
-    let get = |l: Landmark| lm.get(&l).copied();
-    scaling::scale_model(&LandmarkSet { label: "test child", get: &get }, db, s).unwrap()
+    scaling::scale_model(&LandmarkPairs::on_bone("test child", lm, db), db.body_mass_kg.unwrap(), db, s).unwrap()
 }
 
 #[test]
@@ -38,7 +39,7 @@ fn a_child_identical_to_the_database_scales_by_one_and_keeps_every_point() {
         assert!(leg.scale.fallbacks.is_empty(), "{:?}", leg.scale.fallbacks);
         for sm in &leg.muscles {
             let dm = &db.muscles[sm.index];
-            assert!((sm.pcsa_cm2 - dm.pcsa_cm2).abs() < 1e-12);
+            assert!((sm.pcsa_cm2 - dm.pcsa_in(&s.muscle_strength).unwrap()).abs() < 1e-12);
             for (p, dp) in sm.points.iter().zip(&dm.path) {
                 // Back to the database's pelvis frame through the child's static frames.
                 let seg_frame = leg.static_frame(p.segment, &m.static_pelvis.frame);

@@ -123,7 +123,7 @@ fn whatif_file_and_database_round_trip() {
 }
 
 #[test]
-fn tibial_tubercle_anteriorisation_turns_the_knee_shear_anterior() {
+fn tibial_tubercle_anteriorisation_moves_the_knee_shear_anteriorly() {
     let (t, db, _, _) = demo();
     let w = whatif::presets(Side::Right).into_iter().next().unwrap();
     let c = whatif::compare(&t, &db, &t.description.settings, &w).unwrap();
@@ -133,9 +133,10 @@ fn tibial_tubercle_anteriorisation_turns_the_knee_shear_anterior() {
         let p = get(Side::Left, name);
         assert_eq!(p.baseline, p.modified, "{name}");
     }
-    // Moving the tuberosity in front of the cylinder tilts the tendon posteriorly.
+    // Moving the tuberosity forward, in front of the cylinder, tilts the tendon posteriorly:
+    // the tendon pulls the tibia back, so the femur's push on it moves anteriorly, by a lot.
     let ap = get(Side::Right, "knee_ap_bw");
-    assert!(ap.baseline < 0.0 && ap.modified > 0.0, "{ap:?}");
+    assert!(ap.modified - ap.baseline > 0.2, "{ap:?}");
 }
 
 #[test]

@@ -277,7 +277,11 @@ pub fn emg_svg(agreements: &[Agreement], width: u32, height: u32) -> Result<Stri
         for (area, ag) in root.split_evenly((rows, columns)).iter().zip(agreements) {
             let n = ag.envelope_curve.len().max(2);
             let pct = |k: usize| 100.0 * k as f64 / (n - 1) as f64;
-            let caption = format!("{} {}: R = {:.2}, %SEE = {:.1}", ag.side, ag.muscle, ag.mean_r, ag.mean_see_pct);
+            let caption = match &ag.note {
+                None => format!("{} {}: R = {:.2}, %SEE = {:.1}", ag.side, ag.muscle, ag.mean_r, ag.mean_see_pct),
+                Some(_) if ag.force_curve.is_empty() => format!("{} {}: no predicted force", ag.side, ag.muscle),
+                Some(_) => format!("{} {}: no agreement", ag.side, ag.muscle),
+            };
             let mut chart = panel_chart!(area, caption, (0.0, 100.0), (0.0, 1.1), "squat cycle (%)", "normalised (max = 1)");
             let env: Vec<(f64, f64)> = ag.envelope_curve.iter().enumerate().map(|(k, v)| (pct(k), *v)).collect();
             let force: Vec<(f64, f64)> = ag.force_curve.iter().enumerate().map(|(k, v)| (pct(k), *v)).collect();

@@ -6,16 +6,17 @@
 //! compute the lines of action, solve the static-optimisation QP with its fallback ladder, and
 //! the joint contact forces.
 
-use crate::anatomy::{JointKind, Landmark, Segment, SegmentKind, Side};
+use crate::anatomy::{JointKind, Segment, SegmentKind, Side};
 use crate::dynamics::JointLoad;
 use crate::error::{Error, Result};
 use crate::geom::Vec3;
 use crate::input::{Motion, Trial};
 use crate::loads::{ContactForce, contact_force_lab};
 use crate::model::database::Database;
-use crate::model::frames::{self, JointAngles, LandmarkSet};
+use crate::model::frames::{self, JointAngles};
+use crate::model::landmarks::LandmarkPairs;
 use crate::model::paths::{self, LegPoses, MuscleLines, PathError, PathWorkspace};
-use crate::model::scaling::{self, LegScale, ScaledLeg, ScaledModel};
+use crate::model::scaling::{self, LegScale, PelvisScale, ScaledLeg, ScaledModel};
 use crate::optimise::{LegSolver, QpProblem, Relaxation, SolverKind};
 use crate::settings::Settings;
 use crate::subject::{self, SegmentPoses};
@@ -94,6 +95,9 @@ pub struct LegFrame {
     pub reserve_nm: [f64; BALANCED],
     /// Solver that produced the answer.
     pub solver: Option<SolverKind>,
+    /// What this frame needed that did not change its status, in words (a patellar cylinder
+    /// radius reduced for the frame ...). Empty for most frames.
+    pub flags: Vec<String>,
 }
 
 impl LegFrame {
@@ -111,6 +115,7 @@ impl LegFrame {
             residual_nm: f64::NAN,
             reserve_nm: [0.0; BALANCED],
             solver: None,
+            flags: Vec::new(),
         }
     }
 }
@@ -143,6 +148,8 @@ pub struct ModelInfo {
     pub credits: Vec<String>,
     /// Parameters in force.
     pub parameters: Settings,
+    /// The pelvis's scale factors and the map of the database's pelvis onto the subject's.
+    pub pelvis: PelvisScale,
     /// Scale factors and fallbacks, left then right.
     pub scale: [LegScale; 2],
     /// Patellar cylinder radius per leg, m.
@@ -222,9 +229,10 @@ pub fn filtered_motion(motion: &Motion, settings: &Settings) -> Result<(Motion, 
 
 /// Scale the database to the child of `trial`.
 pub fn scaled_model(trial: &Trial, db: &Database, settings: &Settings) -> Result<ScaledModel> {
-    let get = |l: Landmark| trial.static_landmarks.get(&l).copied();
     let label = format!("static trial {}", trial.static_file);
-    scaling::scale_model(&LandmarkSet { label: &label, get: &get }, db, settings)
+    let markers = settings.markers.resolve(&trial.description.landmarks.preset);
+    let pairs = LandmarkPairs::new(&label, &trial.static_landmarks, &trial.landmark_labels, markers, db)?;
+    scaling::scale_model(&pairs, trial.mass_kg, db, settings)
 }
 
 /// Per-leg state carried from frame to frame.
@@ -265,9 +273,11 @@ pub fn prepare(trial: &Trial, db: &Database, settings: &Settings) -> Result<Prep
     let poses = subject::segment_poses(trial, &motion, &model)?;
     let mut warnings = trial.warnings.clone();
     warnings.extend(filter_warnings);
+    warnings.extend(model.pelvis.fallbacks.iter().map(|f| format!("scaling fallback: {f}")));
     for leg in &model.legs {
         warnings.extend(leg.scale.fallbacks.iter().map(|f| format!("scaling fallback: {f}")));
     }
+    warnings.extend(model.warnings.iter().cloned());
     let (kinetics, kinetics_source) = match (&trial.kinetics, &trial.plates) {
         (Some(k), _) => (k.clone(), "joint kinetics file".to_string()),
         (None, Some(_)) => {
@@ -390,8 +400,9 @@ pub fn run_prepared(prep: &Prepared, db: &Database, mut hooks: RunHooks) -> Resu
     let info = ModelInfo {
         name: db.name.clone(),
         version: db.version.clone(),
-        credits: db.credits.clone(),
+        credits: db.credits.iter().cloned().chain(db.strength_sets.iter().filter(|s| s.name == settings.muscle_strength).map(|s| s.credit.clone())).collect(),
         parameters: settings.clone(),
+        pelvis: model.pelvis.clone(),
         scale: [model.legs[0].scale.clone(), model.legs[1].scale.clone()],
         wrap_radius_m: [model.legs[0].cylinder_in_thigh.radius, model.legs[1].cylinder_in_thigh.radius],
         hip_centre_in_pelvis_m: [model.legs[0].hjc_in_pelvis.into(), model.legs[1].hjc_in_pelvis.into()],
@@ -467,13 +478,21 @@ fn solve_leg_frame(
             return LegFrame::skipped(format!("no {side} {} joint kinetics in this frame", missing.join(", ")), Some(angles));
         }
     };
-    if let Err(e) = paths::leg_lines(leg, &p, &angles, &mut st.ws, &mut st.lines) {
-        st.prev_q = None;
-        let why = match e {
-            PathError::InsideCylinder { muscle, end } => format!("{side} {} {end} lies inside the patellar wrap cylinder", db.muscles[leg.muscles[muscle].index].name),
-            PathError::Degenerate { muscle } => format!("{side} {}: two consecutive path points coincide", db.muscles[leg.muscles[muscle].index].name),
-        };
-        return LegFrame::skipped(why, Some(angles));
+    let mut flags = Vec::new();
+    match paths::leg_lines(leg, &p, &angles, &mut st.ws, &mut st.lines) {
+        Ok(None) => {}
+        Ok(Some(w)) => flags.push(format!(
+            "patellar cylinder radius reduced from {:.1} to {:.1} mm for this frame: the {side} {} {} lay inside it ({:.1} mm from the axis)",
+            w.radius_m * 1e3,
+            w.reduced_to_m * 1e3,
+            db.muscles[leg.muscles[w.muscle].index].name,
+            w.end,
+            w.reduced_to_m / paths::REDUCED_RADIUS_FRACTION * 1e3
+        )),
+        Err(PathError::Degenerate { muscle }) => {
+            st.prev_q = None;
+            return LegFrame::skipped(format!("{side} {}: two consecutive path points coincide", db.muscles[leg.muscles[muscle].index].name), Some(angles));
+        }
     }
     let problem = &mut st.problem;
     fill_problem(leg, &p, &st.lines, &loads, problem);
@@ -527,6 +546,7 @@ fn solve_leg_frame(
         residual_nm: sol.residual_nm,
         reserve_nm: reserve,
         solver: Some(sol.solver),
+        flags,
     }
 }
 

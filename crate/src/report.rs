@@ -61,8 +61,19 @@ pub fn frames_csv(r: &Results) -> String {
     String::from_utf8(w.into_inner().expect("in-memory CSV")).expect("UTF-8")
 }
 
-/// Why a leg-frame is flagged (empty for an exact frame).
+/// Why a leg-frame is flagged (empty for an exact frame with nothing to report): what was
+/// relaxed, then the frame's other flags, separated by " | ".
 pub fn note(leg: &LegFrame) -> String {
+    let status = status_note(leg);
+    let mut parts: Vec<&str> = Vec::with_capacity(1 + leg.flags.len());
+    if !status.is_empty() {
+        parts.push(&status);
+    }
+    parts.extend(leg.flags.iter().map(String::as_str));
+    parts.join(" | ")
+}
+
+fn status_note(leg: &LegFrame) -> String {
     match &leg.status {
         LegStatus::Exact => String::new(),
         LegStatus::RelaxedBounds => "activation bounds dropped for this frame".into(),
@@ -250,7 +261,7 @@ pub fn summary(r: &Results, runtime_s: f64) -> Summary {
             if l.solver == Some(crate::optimise::SolverKind::Clarabel) && r.model.parameters.solver.solver == crate::optimise::SolverKind::Fast {
                 fallbacks += 1;
             }
-            if l.status != LegStatus::Exact && flagged.len() < 200 {
+            if (l.status != LegStatus::Exact || !l.flags.is_empty()) && flagged.len() < 200 {
                 flagged.push(Flagged { frame: f, time_s: r.time[f], side: Side::BOTH[s], status: l.status.label().into(), note: note(l) });
             }
         }

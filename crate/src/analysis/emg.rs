@@ -66,8 +66,11 @@ pub struct Agreement {
     pub mean_see_pct: f64,
     /// Mean normalised envelope over the cycle (0–100 %).
     pub envelope_curve: Vec<f64>,
-    /// Mean normalised model force over the cycle.
+    /// Mean normalised model force over the cycle (empty when the model predicts no force).
     pub force_curve: Vec<f64>,
+    /// Why there is no agreement, when there is none (the model predicts no force for the
+    /// muscle in any repetition).
+    pub note: Option<String>,
 }
 
 fn unit_max(v: &[f64]) -> Option<Vec<f64>> {
@@ -91,16 +94,25 @@ pub fn agreement(r: &Results, emg: &Emg, reps: &[Repetition], s: &EmgSettings, p
         let mut per = Vec::new();
         let (mut ecurves, mut fcurves) = (Vec::new(), Vec::new());
         for (k, rep) in complete.iter().enumerate() {
-            let (Some(e), Some(fo)) = (repetitions::normalise(&at_frames, rep, points), repetitions::normalise(&force, rep, points)) else { continue };
-            let (Some(e), Some(fo)) = (unit_max(&e), unit_max(&fo)) else { continue };
-            if let Some(reg) = stats::regression(&fo, &e) {
-                per.push(RepAgreement { repetition: k, see_pct: 100.0 * reg.see, regression: reg });
+            let Some(e) = repetitions::normalise(&at_frames, rep, points).and_then(|e| unit_max(&e)) else { continue };
+            // A repetition in which the model predicts no force has nothing to agree with.
+            if let Some(fo) = repetitions::normalise(&force, rep, points).and_then(|f| unit_max(&f)) {
+                if let Some(reg) = stats::regression(&fo, &e) {
+                    per.push(RepAgreement { repetition: k, see_pct: 100.0 * reg.see, regression: reg });
+                }
+                fcurves.push(fo);
             }
             ecurves.push(e);
-            fcurves.push(fo);
         }
         let mean_r = stats::mean_sd(&per.iter().map(|a| a.regression.r).collect::<Vec<_>>()).0;
         let mean_see_pct = stats::mean_sd(&per.iter().map(|a| a.see_pct).collect::<Vec<_>>()).0;
+        let note = per.is_empty().then(|| {
+            if fcurves.is_empty() {
+                format!("the model predicts no force for the {} {} in any repetition: no agreement can be computed", ch.side, ch.muscle)
+            } else {
+                format!("no repetition gives a regression of the {} envelope on the {} {} force", ch.label, ch.side, ch.muscle)
+            }
+        });
         out.push(Agreement {
             side: ch.side,
             muscle: ch.muscle.clone(),
@@ -109,7 +121,8 @@ pub fn agreement(r: &Results, emg: &Emg, reps: &[Repetition], s: &EmgSettings, p
             mean_r,
             mean_see_pct,
             envelope_curve: repetitions::mean_sd_curves(&ecurves).0,
-            force_curve: repetitions::mean_sd_curves(&fcurves).0,
+            force_curve: if fcurves.is_empty() { Vec::new() } else { repetitions::mean_sd_curves(&fcurves).0 },
+            note,
         });
     }
     Ok(out)
@@ -117,10 +130,11 @@ pub fn agreement(r: &Results, emg: &Emg, reps: &[Repetition], s: &EmgSettings, p
 
 /// The sEMG agreement as text records: the header (`side`, `muscle`, `channel`, `repetition`,
 /// `r`, `see_pct`, `p`), then per channel one record per repetition (numbered from 1) and a
-/// `mean` record (mean R and %SEE over the repetitions, no p). The page shows these very strings;
+/// `mean` record (mean R and %SEE over the repetitions, no p; empty with a `note` when there is
+/// no agreement). The page shows these very strings;
 /// [`agreement_csv`] writes them.
 pub fn agreement_records(a: &[Agreement]) -> Vec<Vec<String>> {
-    let mut out: Vec<Vec<String>> = vec![["side", "muscle", "channel", "repetition", "r", "see_pct", "p"].iter().map(|h| h.to_string()).collect()];
+    let mut out: Vec<Vec<String>> = vec![["side", "muscle", "channel", "repetition", "r", "see_pct", "p", "note"].iter().map(|h| h.to_string()).collect()];
     for ag in a {
         for rep in &ag.repetitions {
             out.push(vec![
@@ -131,9 +145,11 @@ pub fn agreement_records(a: &[Agreement]) -> Vec<Vec<String>> {
                 format!("{:.4}", rep.regression.r),
                 format!("{:.2}", rep.see_pct),
                 format!("{:.4e}", rep.regression.p),
+                String::new(),
             ]);
         }
-        out.push(vec![ag.side.name().to_string(), ag.muscle.clone(), ag.channel.clone(), "mean".into(), format!("{:.4}", ag.mean_r), format!("{:.2}", ag.mean_see_pct), String::new()]);
+        let (r, see) = if ag.repetitions.is_empty() { (String::new(), String::new()) } else { (format!("{:.4}", ag.mean_r), format!("{:.2}", ag.mean_see_pct)) };
+        out.push(vec![ag.side.name().to_string(), ag.muscle.clone(), ag.channel.clone(), "mean".into(), r, see, String::new(), ag.note.clone().unwrap_or_default()]);
     }
     out
 }

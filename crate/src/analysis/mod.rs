@@ -6,6 +6,7 @@ pub mod emg;
 pub mod repetitions;
 pub mod sensitivity;
 pub mod stats;
+pub mod validation;
 pub mod whatif;
 
 use crate::anatomy::Side;

@@ -184,7 +184,7 @@ fn single(db: &Database, name: &str) -> Result<usize> {
 /// applies its changes to both legs.
 pub fn modified_database(db: &Database, model: &ScaledModel, w: &WhatIf, side: Side) -> Result<Database> {
     let mut out = db.clone();
-    let frames = crate::model::scaling::database_frames(db)?;
+    let frames = model.database_frames;
     let leg = &model.legs[side.index()];
     for c in &w.changes {
         match c {
@@ -193,8 +193,19 @@ pub fn modified_database(db: &Database, model: &ScaledModel, w: &WhatIf, side: S
                 // on the left, the mirroring) -> database segment frame.
                 let d_child = anatomical(side, displacement_mm.map(|v| v / 1000.0));
                 let d_right = if side == Side::Left { mirror_z(&d_child) } else { d_child };
-                let f = leg.scale.of(*segment);
-                let d_anat = Vec3::new(d_right.x / f.x, d_right.y / f.y, d_right.z / f.z);
+                let d_anat = match segment {
+                    // The pelvis map's linear part carries displacements; on the left it acts on
+                    // the mirrored database point.
+                    SegmentKind::Pelvis => {
+                        let inv = model.pelvis_map.linear.try_inverse().ok_or_else(|| Error::Model("what-if: the pelvis map is singular".into()))?;
+                        let d = inv * d_child;
+                        if side == Side::Left { mirror_z(&d) } else { d }
+                    }
+                    _ => {
+                        let f = leg.scale.of(*segment);
+                        Vec3::new(d_right.x / f.x, d_right.y / f.y, d_right.z / f.z)
+                    }
+                };
                 let in_pelvis = frames[segment.chain_index()].vector_to_parent(&d_anat);
                 let d_seg = db.reference_posture.pose(*segment).vector_to_local(&in_pelvis);
                 for name in muscles {

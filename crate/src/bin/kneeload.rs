@@ -111,6 +111,23 @@ enum Cmd {
         #[arg(long)]
         model: Option<PathBuf>,
     },
+    /// Compare a run with OpenSim's static optimisation and joint reactions of the same trial
+    /// (OpenSim's subject01 walking example): knee and hip contact forces, frame status, muscle
+    /// groups. Last line: `validate_knee_rmse_bw=.. validate_knee_r=.. validate_exact_pct=..`.
+    Validate {
+        /// A folder holding kneeload.json, or a description file.
+        input: PathBuf,
+        /// The folder of OpenSim's reference results (`subject01_JointReaction_knee_hip_ankle.sto`,
+        /// `subject01_StaticOptimization_force.sto`).
+        #[arg(long)]
+        reference: PathBuf,
+        /// A database file replacing the built-in one.
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Also write frames.csv, muscles.csv, summary.json and validation.json here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Time the whole pipeline and each solver on the same frames (build with --release).
     Bench {
         /// A folder holding kneeload.json, or a description file.
@@ -146,6 +163,7 @@ fn main() -> ExitCode {
         Cmd::Analyse { input, out, model } => analyse(&input, &out, model.as_deref()),
         Cmd::Sensitivity { study, input, out, model, trials, fraction, delta_mm } => sensitivity(study, &input, &out, model.as_deref(), trials, fraction, delta_mm),
         Cmd::Whatif { input, out, preset, side, file, model } => whatif(&input, &out, preset.as_deref(), side, file.as_deref(), model.as_deref()),
+        Cmd::Validate { input, reference, model, out } => validate(&input, &reference, model.as_deref(), out.as_deref()),
         Cmd::Bench { input, model, repeats } => kneeload::bench::bench(&input, model.as_deref(), repeats).map(|lines| {
             for l in lines {
                 println!("{l}");
@@ -188,7 +206,10 @@ fn analyse(input: &Path, out: &Path, model: Option<&Path>) -> kneeload::Result<(
     if let Some(ag) = &study.emg {
         write_file(out, "emg_agreement.csv", &kneeload::analysis::emg::agreement_csv(ag))?;
         for g in ag {
-            println!("  EMG {} {:<24} R = {:.2}, %SEE = {:.1} ({} repetitions)", g.side.name(), g.muscle, g.mean_r, g.mean_see_pct, g.repetitions.len());
+            match &g.note {
+                None => println!("  EMG {} {:<24} R = {:.2}, %SEE = {:.1} ({} repetitions)", g.side.name(), g.muscle, g.mean_r, g.mean_see_pct, g.repetitions.len()),
+                Some(note) => println!("  EMG {} {:<24} {note}", g.side.name(), g.muscle),
+            }
         }
     }
     // The study's figures (Fig. 3.1-3.3 and, with sEMG, 3.5).
@@ -291,6 +312,32 @@ fn whatif(input: &Path, out: &Path, preset: Option<&str>, side: Leg, file: Optio
     }
     println!("wrote {}/whatif_knee.svg", out.display());
     println!("wrote {}/baseline_frames.csv, whatif_frames.csv, whatif_comparison.csv, whatif_database.json", out.display());
+    Ok(())
+}
+
+fn read_sto(dir: &Path, name: &str) -> kneeload::Result<kneeload::io::SignalFile> {
+    let p = dir.join(name);
+    let text = std::fs::read_to_string(&p).map_err(|e| kneeload::Error::Model(format!("cannot read {}: {e}", p.display())))?;
+    Ok(kneeload::io::mot::parse(&text, &p.display().to_string())?)
+}
+
+fn validate(input: &Path, reference: &Path, model: Option<&Path>, out: Option<&Path>) -> kneeload::Result<()> {
+    let trial = kneeload::files::load_trial_path(input)?;
+    let db = kneeload::files::load_database(model)?;
+    let jr = read_sto(reference, "subject01_JointReaction_knee_hip_ankle.sto")?;
+    let so = read_sto(reference, "subject01_StaticOptimization_force.sto")?;
+    let settings = trial.description.settings.clone();
+    let results = kneeload::pipeline::run(&trial, &db, &settings, Default::default())?;
+    let label = format!("{} ({})", trial.description.subject.id.as_deref().unwrap_or("trial"), db.name);
+    let v = kneeload::analysis::validation::compare(&results, &jr, &so, &label)?;
+    if let Some(out) = out {
+        let summary = kneeload::report::summary(&results, 0.0);
+        write_file(out, "frames.csv", &kneeload::report::frames_csv(&results))?;
+        write_file(out, "muscles.csv", &kneeload::report::muscles_csv(&results))?;
+        write_file(out, "summary.json", &kneeload::report::summary_json(&summary))?;
+        write_file(out, "validation.json", &(serde_json::to_string_pretty(&v).expect("validation serialises") + "\n"))?;
+    }
+    print!("{}", v.table());
     Ok(())
 }
 

@@ -1,24 +1,31 @@
-//! The database landmarks (model.md §3): from the gait2392 marker set where it has them, the
-//! hip joint centre from the hip joint, the rest located on the bone meshes by the geometric
-//! rules below. Each rule is also written into the landmark's `source` field.
+//! The database landmarks (the study's palpated landmarks, model.md §3): bony points located on
+//! the gait2392 bone meshes by the geometric rules below, and the hip joint centre from the hip
+//! joint. Each rule is also written into the landmark's `source` field.
+//!
+//! Bony, not the marker set's: the gait2392 marker set's knee, ankle and ASIS markers are skin
+//! markers, 12-13 mm off the epicondyles and malleoli on each side (100 mm between the knee
+//! markers against 75 mm between the epicondyles of femur_r.vtp) and 20-30 mm anterior and
+//! superior of the ASIS. A palpated child is compared with the bones; skin-marker data are
+//! compared with the marker set itself, like for like ([`marker_set`], the method's "skin
+//! markers are not bone").
 //!
 //! Frames: gait2392 body frames (X anterior, Y superior, Z to the right, so +Z is lateral on
-//! the right leg). Mesh-located landmarks are bone-surface points (mesh vertices, or the mean of
-//! tied vertices); the marker-set ones are skin markers, about 1-3 cm off the bone.
+//! the right leg). Landmarks are bone-surface points (mesh vertices, or the mean of tied
+//! vertices).
 
 use super::vtp::{Mesh, extreme};
 use super::{Gait2392, mm, round_point};
 use crate::geom::{Vec3, mirror_z};
-use crate::model::database::DbLandmark;
+use crate::model::database::{DbLandmark, DbMarker, DbMarkerSet};
 
 /// Landmark positions the muscle rules reuse, each in its own segment's frame (m).
 #[derive(Clone, Debug)]
 pub struct KeyPoints {
     /// Hip joint centre, pelvis frame.
     pub hjc: Vec3,
-    /// Lateral epicondyle marker, thigh frame.
+    /// Lateral epicondyle (bone), thigh frame.
     pub le: Vec3,
-    /// Medial epicondyle marker, thigh frame.
+    /// Medial epicondyle (bone), thigh frame.
     pub me: Vec3,
     /// Greater trochanter, thigh frame.
     pub gt: Vec3,
@@ -32,17 +39,37 @@ const INSERTION_SEARCH_RADIUS: f64 = 0.015;
 const MTP_BAND: f64 = 0.025;
 /// Height of the fibular head below the fibula's apex, m (an adult fibular head is ~2.5 cm tall).
 const FIBULAR_HEAD_HEIGHT: f64 = 0.02;
+/// Height of the distal band of the femur holding the epicondyles, above its lowest vertex, m.
+const EPICONDYLE_BAND: f64 = 0.05;
+/// Height of the distal bands of the tibia and fibula holding the malleoli, m.
+const MALLEOLUS_BAND: f64 = 0.03;
+/// Half-height of the band of the sacrum around the PSIS level holding the palpated sacral
+/// point, m.
+const SACRAL_BAND: f64 = 0.02;
 
-fn from_marker(g: &Gait2392, name: &str, marker: &str) -> Result<(DbLandmark, Vec3), String> {
-    let m = g.marker(marker)?;
-    let (segment, p) = g.to_segment(&m.body, &m.location)?;
-    let lm = DbLandmark {
-        name: name.into(),
-        segment,
-        point: round_point(&p),
-        source: format!("gait2392_Scale_MarkerSet.xml marker {marker} on {} (a skin marker, as a lab places it)", m.body),
-    };
-    Ok((lm, p))
+/// The gait2392 marker set's markers on the pelvis and the right leg, in the database segment
+/// frames (torso and left-leg markers left out: the left leg is the right's mirror image).
+pub fn marker_set(g: &Gait2392) -> Result<DbMarkerSet, String> {
+    let mut markers = Vec::new();
+    for m in &g.markers {
+        if let Ok((segment, p)) = g.to_segment(&m.body, &m.location) {
+            markers.push(DbMarker { name: m.name.clone(), segment, point: round_point(&p) });
+        }
+    }
+    Ok(DbMarkerSet {
+        name: "gait2392".into(),
+        source: format!(
+            "{} (OpenSim gait2392's scale marker set): the virtual skin markers on pelvis, femur_r, tibia_r and calcn_r (toes folded into the foot), as placed on the generic model",
+            super::MARKER_FILE
+        ),
+        markers,
+    })
+}
+
+/// Vertices of `mesh` whose Y lies within `band` of its lowest vertex.
+fn distal(mesh: &Mesh, band: f64) -> Vec<Vec3> {
+    let low = mesh.points.iter().map(|p| p.y).fold(f64::INFINITY, f64::min);
+    mesh.vertices_where(|p| p.y <= low + band)
 }
 
 fn on_mesh(g: &Gait2392, name: &str, body: &str, p: Vec3, rule: String) -> Result<(DbLandmark, Vec3), String> {
@@ -62,10 +89,14 @@ pub fn landmarks(g: &Gait2392) -> Result<(Vec<DbLandmark>, KeyPoints), String> {
     let hjc = g.pose("femur_r")?.origin;
 
     // --- pelvis ---
-    let (rasis, _) = from_marker(g, "RASIS", "R.ASIS")?;
-    let (lasis, _) = from_marker(g, "LASIS", "L.ASIS")?;
-    let (sacrum, _) = from_marker(g, "SACRUM", "V.Sacral")?;
     let pelvis = g.mesh("pelvis.vtp")?;
+    // ASIS: the most anterior vertex (max X) of the right hemipelvis among vertices above the
+    // hip joint centre (which excludes the pubis); the left ASIS is its mirror image.
+    let ilium_up = pelvis.vertices_where(|p| p.y > hjc.y);
+    let rasis_p = mesh_extreme(pelvis, &ilium_up, Vec3::x(), "ASIS")?;
+    let asis_rule = "pelvis.vtp (right hemipelvis): the most anterior vertex (max X) among vertices superior to the hip joint centre: the anterior superior iliac spine";
+    let (rasis, _) = on_mesh(g, "RASIS", "pelvis", rasis_p, asis_rule.into())?;
+    let (lasis, _) = on_mesh(g, "LASIS", "pelvis", mirror_z(&rasis_p), format!("mirror image (z -> -z) of RASIS: {asis_rule}"))?;
     // PSIS: the posterior end of the iliac crest = the most posterior vertex (min X) of the
     // right hemipelvis among vertices above the hip joint centre (which excludes the ischial
     // tuberosity, nearly as posterior). pelvis.vtp is the right hemipelvis only; the left PSIS
@@ -80,6 +111,26 @@ pub fn landmarks(g: &Gait2392) -> Result<(Vec<DbLandmark>, KeyPoints), String> {
         "pelvis",
         mirror_z(&rpsis_p),
         format!("mirror image (z -> -z) of RPSIS: {psis_rule}; gait2392 ships no left hemipelvis mesh"),
+    )?;
+    // SACRUM: the most posterior vertex (min X) of the sacrum within SACRAL_BAND of the PSIS
+    // height: the median sacral crest between the PSIS, where it is palpated.
+    let sacrum_mesh = g.mesh("sacrum.vtp")?;
+    let sacrum_body = g.model.body_of_mesh("sacrum.vtp")?;
+    let psis_y = g.pose(&sacrum_body)?.point_to_local(&g.pose("pelvis")?.point_to_parent(&rpsis_p)).y;
+    let sacral = sacrum_mesh.vertices_where(|p| (p.y - psis_y).abs() <= SACRAL_BAND);
+    // On the midline (z = 0): the mesh's own asymmetry (under 0.5 mm) would make a mirrored
+    // subject scale differently.
+    let mut sacrum_p = mesh_extreme(sacrum_mesh, &sacral, -Vec3::x(), "SACRUM")?;
+    sacrum_p.z = 0.0;
+    let (sacrum, _) = on_mesh(
+        g,
+        "SACRUM",
+        &sacrum_body,
+        sacrum_p,
+        format!(
+            "sacrum.vtp ({sacrum_body} frame): the most posterior vertex (min X) within {} mm of the PSIS height, on the midline (z = 0): the median sacral crest between the PSIS",
+            mm(SACRAL_BAND)
+        ),
     )?;
 
     // --- foot (calcn_r frame; foot.vtp holds calcaneus, tarsals and metatarsals) ---
@@ -154,10 +205,29 @@ pub fn landmarks(g: &Gait2392) -> Result<(Vec<DbLandmark>, KeyPoints), String> {
     )?;
 
     // --- shank (tibia_r frame) ---
-    let (rlm, _) = from_marker(g, "RLM", "R.Ankle.Lat")?;
-    let (rmm, _) = from_marker(g, "RMM", "R.Ankle.Med")?;
     let tibia = g.mesh("tibia_r.vtp")?;
     let tibia_body = g.model.body_of_mesh("tibia_r.vtp")?;
+    let fibula = g.mesh("fibula.vtp")?;
+    let fibula_body = g.model.body_of_mesh("fibula.vtp")?;
+    // Malleoli: the most lateral vertex (max Z) of the distal fibula and the most medial (min Z)
+    // of the distal tibia, each within MALLEOLUS_BAND of the bone's lowest vertex.
+    let lm_p = mesh_extreme(fibula, &distal(fibula, MALLEOLUS_BAND), Vec3::z(), "LM")?;
+    let mm_p = mesh_extreme(tibia, &distal(tibia, MALLEOLUS_BAND), -Vec3::z(), "MM")?;
+    let band = mm(MALLEOLUS_BAND);
+    let (rlm, _) = on_mesh(
+        g,
+        "RLM",
+        &fibula_body,
+        lm_p,
+        format!("fibula.vtp ({fibula_body} frame): the most lateral vertex (max Z) within {band} mm of the fibula's lowest vertex: the lateral malleolus"),
+    )?;
+    let (rmm, _) = on_mesh(
+        g,
+        "RMM",
+        &tibia_body,
+        mm_p,
+        format!("tibia_r.vtp ({tibia_body} frame): the most medial vertex (min Z) within {band} mm of the tibia's lowest vertex: the medial malleolus"),
+    )?;
     // TT: the most anterior (max X) point of the anterior tibial border in the proximal third of
     // the tibia (top vertex to ankle joint centre); ties averaged.
     let ajc = g.pose("talus_r")?.origin;
@@ -175,8 +245,6 @@ pub fn landmarks(g: &Gait2392) -> Result<(Vec<DbLandmark>, KeyPoints), String> {
             "tibia_r.vtp ({tibia_body} frame): the most anterior vertex (max X; tied vertices averaged) in the proximal third of the tibia (from its highest vertex to the ankle joint centre): the tibial tuberosity"
         ),
     )?;
-    let fibula = g.mesh("fibula.vtp")?;
-    let fibula_body = g.model.body_of_mesh("fibula.vtp")?;
     let apex = fibula.points.iter().map(|p| p.y).fold(f64::NEG_INFINITY, f64::max);
     let head = fibula.vertices_where(|p| p.y >= apex - FIBULAR_HEAD_HEIGHT);
     let fh_p = mesh_extreme(fibula, &head, Vec3::z(), "FH")?;
@@ -192,10 +260,28 @@ pub fn landmarks(g: &Gait2392) -> Result<(Vec<DbLandmark>, KeyPoints), String> {
     )?;
 
     // --- thigh (femur_r frame) ---
-    let (rle, le) = from_marker(g, "RLE", "R.Knee.Lat")?;
-    let (rme, me) = from_marker(g, "RME", "R.Knee.Med")?;
     let femur = g.mesh("femur_r.vtp")?;
     let femur_body = g.model.body_of_mesh("femur_r.vtp")?;
+    // Epicondyles: the most lateral (max Z) and most medial (min Z) vertices of the distal femur
+    // (within EPICONDYLE_BAND of its lowest vertex).
+    let condyles = distal(femur, EPICONDYLE_BAND);
+    let le_p = mesh_extreme(femur, &condyles, Vec3::z(), "LE")?;
+    let me_p = mesh_extreme(femur, &condyles, -Vec3::z(), "ME")?;
+    let eb = mm(EPICONDYLE_BAND);
+    let (rle, le) = on_mesh(
+        g,
+        "RLE",
+        &femur_body,
+        le_p,
+        format!("femur_r.vtp ({femur_body} frame): the most lateral vertex (max Z) within {eb} mm of the femur's lowest vertex: the lateral epicondyle"),
+    )?;
+    let (rme, me) = on_mesh(
+        g,
+        "RME",
+        &femur_body,
+        me_p,
+        format!("femur_r.vtp ({femur_body} frame): the most medial vertex (min Z) within {eb} mm of the femur's lowest vertex: the medial epicondyle"),
+    )?;
     // GT: the most lateral vertex (max Z) of the proximal quarter of the femur (measured along
     // the hip-to-knee-centre line), i.e. the lateral prominence of the greater trochanter.
     let hjc_f = g.pose(&femur_body)?.point_to_local(&hjc);

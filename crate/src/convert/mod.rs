@@ -21,6 +21,7 @@ pub mod markers;
 pub mod muscles;
 pub mod osim;
 pub mod spline;
+pub mod strength;
 pub mod vtp;
 
 use crate::anatomy::SegmentKind;
@@ -39,7 +40,7 @@ pub const MARKER_FILE: &str = "gait2392_Scale_MarkerSet.xml";
 /// The provenance note (source repository commit) read from the gait2392 folder.
 pub const PROVENANCE_FILE: &str = "PROVENANCE.md";
 /// The bone meshes used, in `Geometry/`.
-pub const MESH_FILES: [&str; 5] = ["pelvis.vtp", "femur_r.vtp", "tibia_r.vtp", "fibula.vtp", "foot.vtp"];
+pub const MESH_FILES: [&str; 6] = ["pelvis.vtp", "sacrum.vtp", "femur_r.vtp", "tibia_r.vtp", "fibula.vtp", "foot.vtp"];
 
 /// gait2392 body -> database segment. Bodies folded into the foot are re-expressed in
 /// `calcn_r`.
@@ -218,6 +219,7 @@ fn model_authors(credits: &str) -> String {
 pub fn convert_gait2392(dir: &Path) -> Result<Database, String> {
     let g = Gait2392::load(dir)?;
     let (landmarks, keys) = landmarks::landmarks(&g)?;
+    let marker_set = landmarks::marker_set(&g)?;
     let muscles = muscles::muscles(&g, &keys)?;
 
     let knee_t = g.pose("tibia_r")?.origin - g.pose("femur_r")?.origin;
@@ -279,18 +281,21 @@ pub fn convert_gait2392(dir: &Path) -> Result<Database, String> {
         format: DATABASE_FORMAT.to_string(),
         format_version: DATABASE_FORMAT_VERSION,
         name: "gait2392 (KneeLoad default)".into(),
-        version: "1.0.0".into(),
+        version: "2.0.0".into(),
         description: format!(
             "Adult generic right leg and pelvis for KneeLoad, derived from OpenSim gait2392 (model {}) by kneeload convert-gait2392: 42 muscle \
-             components named as the study lists them, with Brand et al. (1982) PCSA; landmarks from the gait2392 marker set or located on the \
-             gait2392 bone meshes by the rules in their source notes. Points in metres in the gait2392 body frames (pelvis, femur_r, tibia_r, \
+             components named as the study lists them, with Brand et al. (1982) PCSA; bony landmarks located on the gait2392 bone meshes by the rules in \
+             their source notes, and the gait2392 marker set's virtual skin markers for scaling skin-marker data like for like. Points in metres in the gait2392 body frames (pelvis, femur_r, tibia_r, \
              calcn_r), rounded to 0.1 µm; angle ranges in degrees (0.001 deg), hip and knee flexion and ankle dorsiflexion positive.",
             g.model.name
         ),
         credits,
         length_unit: "m".into(),
+        body_mass_kg: Some((g.model.mass_kg * 1e4).round() / 1e4),
         reference_posture,
         landmarks,
+        marker_set: Some(marker_set),
+        strength_sets: strength::sets(&g.commit),
         muscles,
     };
     db.validate("converted gait2392").map_err(|e| e.to_string())?;

@@ -718,7 +718,11 @@ pub fn muscles(g: &Gait2392, keys: &KeyPoints) -> Result<Vec<DbMuscle>, String> 
             distal_site: spec.distal_site.map(String::from),
             path,
             source,
+            strength: BTreeMap::new(),
         });
+    }
+    for (m, values) in out.iter_mut().zip(super::strength::values(g)?) {
+        m.strength = values;
     }
     // Every gait2392 right-leg muscle is either used or deliberately omitted.
     let used: Vec<&str> = COMPONENTS

@@ -194,6 +194,8 @@ pub struct OsimMuscle {
     pub points: Vec<OsimPathPoint>,
     /// Number of wrap objects the path uses (none in gait2392).
     pub n_wraps: usize,
+    /// `max_isometric_force`, N.
+    pub max_isometric_force_n: f64,
 }
 
 /// The parts of an OpenSim model the converter uses.
@@ -205,6 +207,8 @@ pub struct OsimModel {
     pub credits: String,
     /// The `<publications>` text.
     pub publications: String,
+    /// Total mass of the bodies, kg.
+    pub mass_kg: f64,
     /// Body name -> attached meshes.
     pub bodies: BTreeMap<String, Vec<MeshRef>>,
     /// Joints in file order.
@@ -356,9 +360,11 @@ impl OsimModel {
         let publications = child(model, "publications").and_then(|c| c.text()).unwrap_or("").trim().to_string();
 
         let mut bodies = BTreeMap::new();
+        let mut mass_kg = 0.0;
         let bodyset = child(model, "BodySet").and_then(|b| child(b, "objects")).ok_or_else(|| format!("{file}: no <BodySet>"))?;
         for b in bodyset.children().filter(|c| c.has_tag_name("Body")) {
             let bname = b.attribute("name").unwrap_or("").to_string();
+            mass_kg += child(b, "mass").and_then(|c| c.text()).and_then(|t| t.trim().parse::<f64>().ok()).filter(|m| m.is_finite() && *m >= 0.0).ok_or_else(|| format!("{file}: body {bname}: no <mass>"))?;
             let mut meshes = Vec::new();
             if let Some(g) = child(b, "attached_geometry") {
                 for m in g.children().filter(|c| c.has_tag_name("Mesh")) {
@@ -403,9 +409,14 @@ impl OsimModel {
                 .and_then(|s| child(s, "objects"))
                 .map(|o| o.children().filter(|c| c.is_element()).count())
                 .unwrap_or(0);
-            muscles.insert(mname.clone(), OsimMuscle { name: mname, kind: m.tag_name().name().to_string(), points, n_wraps });
+            let fmax = child(m, "max_isometric_force")
+                .and_then(|c| c.text())
+                .and_then(|t| t.trim().parse::<f64>().ok())
+                .filter(|f| f.is_finite() && *f > 0.0)
+                .ok_or_else(|| format!("{file}: muscle {mname}: no positive <max_isometric_force>"))?;
+            muscles.insert(mname.clone(), OsimMuscle { name: mname, kind: m.tag_name().name().to_string(), points, n_wraps, max_isometric_force_n: fmax });
         }
-        Ok(OsimModel { name, credits, publications, bodies, joints, muscles })
+        Ok(OsimModel { name, credits, publications, mass_kg, bodies, joints, muscles })
     }
 
     /// The joint whose child is `body`.
@@ -459,8 +470,8 @@ mod tests {
  <Model name="two_links">
   <credits>Someone. Notes: none. License: CC BY 3.0</credits>
   <BodySet name="bodyset"><objects>
-   <Body name="a"><attached_geometry><Mesh name="g"><socket_frame>..</socket_frame><scale_factors>1 1 1</scale_factors><mesh_file>a.vtp</mesh_file></Mesh></attached_geometry></Body>
-   <Body name="b"/>
+   <Body name="a"><mass>2</mass><attached_geometry><Mesh name="g"><socket_frame>..</socket_frame><scale_factors>1 1 1</scale_factors><mesh_file>a.vtp</mesh_file></Mesh></attached_geometry></Body>
+   <Body name="b"><mass>1.5</mass></Body>
   </objects></BodySet>
   <JointSet name="jointset"><objects>
    <CustomJoint name="j">
@@ -482,7 +493,7 @@ mod tests {
    </CustomJoint>
   </objects></JointSet>
   <ForceSet name="forceset"><objects>
-   <Thelen2003Muscle name="m"><GeometryPath name="geometrypath"><PathPointSet><objects>
+   <Thelen2003Muscle name="m"><max_isometric_force>500</max_isometric_force><GeometryPath name="geometrypath"><PathPointSet><objects>
     <PathPoint name="m-P1"><socket_parent_frame>/bodyset/a</socket_parent_frame><location>0 0.1 0</location></PathPoint>
     <ConditionalPathPoint name="m-P2"><socket_parent_frame>/bodyset/b</socket_parent_frame><location>0 -0.1 0</location><socket_coordinate>/jointset/j/q</socket_coordinate><range>-0.5 0.2</range></ConditionalPathPoint>
     <MovingPathPoint name="m-P3"><socket_parent_frame>/bodyset/b</socket_parent_frame>
@@ -500,6 +511,8 @@ mod tests {
     fn reads_joints_offsets_and_path_points() {
         let m = OsimModel::parse(MODEL, "two_links.osim").unwrap();
         assert_eq!(m.name, "two_links");
+        assert_eq!(m.mass_kg, 3.5);
+        assert_eq!(m.muscles["m"].max_isometric_force_n, 500.0);
         assert_eq!(m.body_of_mesh("a.vtp").unwrap(), "a");
         let j = m.joint_to("b").unwrap();
         assert_eq!((j.parent_body.as_str(), j.child_body.as_str()), ("a", "b"));

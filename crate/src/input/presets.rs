@@ -10,6 +10,18 @@ use std::collections::BTreeMap;
 /// The preset names, for messages and the page's picker.
 pub const PRESETS: [&str; 4] = ["study", "opensim-gait2392", "plug-in-gait", "cast-ior"];
 
+/// How a preset's landmarks are measured (the defaults of `settings.markers`): skin markers
+/// for `opensim-gait2392` and `plug-in-gait` (14 mm markers, 5 mm of skin at the knee and
+/// ankle, the method's defaults), on the bone for `study` (palpated) and `cast-ior`
+/// (digitised with a pointer) and for any other name.
+pub fn marker_geometry(preset: &str) -> crate::model::landmarks::MarkerGeometry {
+    use crate::model::landmarks::MarkerGeometry;
+    match preset {
+        "opensim-gait2392" | "plug-in-gait" => MarkerGeometry::SKIN_MARKERS,
+        _ => MarkerGeometry::ON_BONE,
+    }
+}
+
 /// Role -> label for a preset, or `None` for an unknown preset name.
 pub fn preset(name: &str) -> Option<BTreeMap<Landmark, String>> {
     let mut m = BTreeMap::new();
@@ -25,7 +37,11 @@ pub fn preset(name: &str) -> Option<BTreeMap<Landmark, String>> {
             }
         }
         // OpenSim's gait2392 marker set (also the subject01 example): skin markers only; no
-        // PSIS, tibial tuberosity, fibular head, trochanter or navicular.
+        // PSIS, tibial tuberosity, fibular head, trochanter or navicular. Its lateral midfoot
+        // marker is a tracking marker on no named bony landmark (gait2392 puts it 22 mm distal
+        // of the 5th metatarsal's tuberosity; in OpenSim's subject01 it sits 30-45 mm further
+        // distal still, and not alike on the two feet), so it is not taken for MT5: the foot
+        // length falls back to CALC-mid(MT1, MT5H).
         "opensim-gait2392" => {
             m.insert(Landmark::SACRUM, "V.Sacral".into());
             for s in Side::BOTH {
@@ -41,7 +57,6 @@ pub fn preset(name: &str) -> Option<BTreeMap<Landmark, String>> {
                 put(LandmarkKind::CALC, "Heel");
                 put(LandmarkKind::MT1, "Toe.Med");
                 put(LandmarkKind::MT5H, "Toe.Lat");
-                put(LandmarkKind::MT5, "Midfoot.Lat");
             }
         }
         // Vicon Plug-in Gait lower body, with the common medial-marker extension (KNM, MED).

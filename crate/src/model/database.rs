@@ -14,6 +14,7 @@ use crate::anatomy::{JointKind, Landmark, LandmarkKind, SegmentKind, Side};
 use crate::error::{Error, Result};
 use crate::geom::{Frame, Mat3, Vec3, v3};
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// The value of the `format` field of every database file.
 pub const DATABASE_FORMAT: &str = "kneeload-database";
@@ -43,12 +44,52 @@ pub struct Database {
     pub credits: Vec<String>,
     /// Always `"m"`.
     pub length_unit: String,
+    /// Body mass of the person the database describes, kg (for `settings.pcsa_scaling =
+    /// body_mass`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub body_mass_kg: Option<f64>,
     /// Pose of each segment frame in the pelvis frame, in one reference posture.
     pub reference_posture: ReferencePosture,
-    /// Landmarks of the right leg and the pelvis, each in its segment's frame.
+    /// Bony landmarks of the right leg and the pelvis, each in its segment's frame (the study's
+    /// palpated landmarks, and the hip centre).
     pub landmarks: Vec<DbLandmark>,
+    /// The skin-marker set whose positions on this model are known (gait2392's virtual
+    /// markers), for scaling skin-marker data like for like (the method's "skin markers are not
+    /// bone").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub marker_set: Option<DbMarkerSet>,
+    /// The muscle strength sets beside the study's (`study`: each muscle's `pcsa_cm2`), whose
+    /// values every muscle carries in `strength`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub strength_sets: Vec<StrengthSet>,
     /// Muscle components of the right leg (42 in the default database).
     pub muscles: Vec<DbMuscle>,
+}
+
+/// The name of the strength set every database has: each muscle's own `pcsa_cm2` (in the
+/// default database, Brand et al. 1982 as the study lists them).
+pub const STUDY_STRENGTH: &str = "study";
+
+/// A muscle strength set: PCSA values (cm²) for every muscle, each with its source.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StrengthSet {
+    /// Name, as `settings.muscle_strength` selects it (`gait2392`).
+    pub name: String,
+    /// What the values are and how they were obtained.
+    pub description: String,
+    /// Credit that must travel with the values.
+    pub credit: String,
+}
+
+/// One muscle's PCSA in a strength set.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StrengthValue {
+    /// PCSA (or force-equivalent PCSA) of the database (adult) muscle, cm².
+    pub pcsa_cm2: f64,
+    /// Where the value comes from.
+    pub source: String,
 }
 
 /// Where each segment frame sits in the pelvis frame in the reference posture.
@@ -117,6 +158,32 @@ pub struct DbLandmark {
     pub source: String,
 }
 
+/// A skin-marker set placed on the database's bones.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DbMarkerSet {
+    /// Name (`gait2392`).
+    pub name: String,
+    /// Where the positions come from.
+    pub source: String,
+    /// The markers of the right leg and the pelvis. A left-limb marker is the mirror image of
+    /// the right-limb marker whose name differs only in its first letter, `L` for `R`
+    /// (`L.Heel` for `R.Heel`, `LHEE` for `RHEE`).
+    pub markers: Vec<DbMarker>,
+}
+
+/// A virtual marker of the database's marker set.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DbMarker {
+    /// The marker's label as a lab using this marker set names it (`R.Knee.Lat`).
+    pub name: String,
+    /// The segment whose frame `point` is given in.
+    pub segment: SegmentKind,
+    /// Position (the marker's centre), m.
+    pub point: [f64; 3],
+}
+
 /// Optional muscle wrapping surface.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -150,6 +217,17 @@ pub struct DbMuscle {
     pub path: Vec<DbPathPoint>,
     /// Where the component's geometry comes from.
     pub source: String,
+    /// The muscle's PCSA in each of the database's other strength sets (by set name).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub strength: BTreeMap<String, StrengthValue>,
+}
+
+impl DbMuscle {
+    /// PCSA in strength set `set`, cm² (`study`: `pcsa_cm2`); `None` when the muscle has no value
+    /// in that set.
+    pub fn pcsa_in(&self, set: &str) -> Option<f64> {
+        if set == STUDY_STRENGTH { Some(self.pcsa_cm2) } else { self.strength.get(set).map(|v| v.pcsa_cm2) }
+    }
 }
 
 /// A point of a muscle path.
@@ -207,11 +285,45 @@ impl Database {
         Ok(db)
     }
 
+    /// The names of the database's strength sets, `study` first.
+    pub fn strength_set_names(&self) -> Vec<&str> {
+        std::iter::once(STUDY_STRENGTH).chain(self.strength_sets.iter().map(|s| s.name.as_str())).collect()
+    }
+
+    /// Check that `set` is one of the database's strength sets.
+    pub fn check_strength_set(&self, set: &str) -> Result<()> {
+        if self.strength_set_names().contains(&set) {
+            Ok(())
+        } else {
+            Err(Error::Model(format!(
+                "settings.muscle_strength: \"{set}\" is not a strength set of database {} (expected one of: {})",
+                self.name,
+                self.strength_set_names().join(", ")
+            )))
+        }
+    }
+
     /// Pretty JSON, as written by the converter and the what-if "save database".
     pub fn to_json(&self) -> String {
         let mut s = serde_json::to_string_pretty(self).expect("database serialises");
         s.push('\n');
         s
+    }
+
+    /// The database position of the skin marker a lab labels `label`, in the pelvis frame of the
+    /// reference posture (m), for the subject's `side`: the marker of that name, or for a
+    /// left-limb label, the mirror image of the right-limb marker named with `R` for the
+    /// leading `L`. `None` when the database has no such marker.
+    pub fn marker_in_pelvis(&self, label: &str) -> Option<Vec3> {
+        let ms = self.marker_set.as_ref()?;
+        let find = |n: &str| ms.markers.iter().find(|m| m.name == n);
+        if let Some(m) = find(label) {
+            return Some(self.reference_posture.pose(m.segment).point_to_parent(&v3(m.point)));
+        }
+        let right = label.strip_prefix('L').map(|rest| format!("R{rest}"))?;
+        let m = find(&right).filter(|m| m.segment != SegmentKind::Pelvis)?;
+        let p = self.reference_posture.pose(m.segment).point_to_parent(&v3(m.point));
+        Some(Vec3::new(p.x, p.y, -p.z))
     }
 
     /// A landmark's position in its own segment's frame, m.
@@ -232,6 +344,10 @@ impl Database {
                 format!("expected {DATABASE_FORMAT_VERSION}, found {} (this build reads version {DATABASE_FORMAT_VERSION})", self.format_version),
             ));
         }
+        if let Some(m) = self.body_mass_kg
+            && !(m.is_finite() && m > 0.0) {
+                return Err(err("body_mass_kg".into(), format!("expected a positive mass in kg, found {m}")));
+            }
         if self.length_unit != "m" {
             return Err(err("length_unit".into(), format!("expected \"m\", found \"{}\"", self.length_unit)));
         }
@@ -281,8 +397,41 @@ impl Database {
         if !(seen.contains("SACRUM") || (seen.contains("LPSIS") && seen.contains("RPSIS"))) {
             return Err(err("landmarks".into(), "the pelvis frame needs SACRUM or both LPSIS and RPSIS".into()));
         }
+        if let Some(ms) = &self.marker_set {
+            let mut names = std::collections::BTreeSet::new();
+            for (i, m) in ms.markers.iter().enumerate() {
+                let path = format!("marker_set.markers[{i}]");
+                if m.name.trim().is_empty() {
+                    return Err(err(format!("{path}.name"), "expected a non-empty marker name".into()));
+                }
+                if !names.insert(m.name.clone()) {
+                    return Err(err(format!("{path}.name"), format!("marker {} is listed twice", m.name)));
+                }
+                if !m.point.iter().all(|x| x.is_finite()) {
+                    return Err(err(format!("{path}.point"), "expected three finite numbers (m)".into()));
+                }
+            }
+        }
         if self.muscles.is_empty() {
             return Err(err("muscles".into(), "expected at least one muscle".into()));
+        }
+        let mut sets = std::collections::BTreeSet::new();
+        for (i, set) in self.strength_sets.iter().enumerate() {
+            if set.name == STUDY_STRENGTH || set.name.trim().is_empty() || !sets.insert(set.name.clone()) {
+                return Err(err(format!("strength_sets[{i}].name"), format!("\"{}\" is empty, listed twice or the reserved name \"{STUDY_STRENGTH}\"", set.name)));
+            }
+        }
+        for (i, m) in self.muscles.iter().enumerate() {
+            for set in &sets {
+                match m.strength.get(set) {
+                    Some(v) if v.pcsa_cm2.is_finite() && v.pcsa_cm2 > 0.0 => {}
+                    Some(v) => return Err(err(format!("muscles[{i}].strength.{set}.pcsa_cm2"), format!("expected a positive PCSA in cm², found {}", v.pcsa_cm2))),
+                    None => return Err(err(format!("muscles[{i}].strength"), format!("muscle \"{}\" has no value for strength set \"{set}\"", m.name))),
+                }
+            }
+            if let Some(extra) = m.strength.keys().find(|k| !sets.contains(*k)) {
+                return Err(err(format!("muscles[{i}].strength.{extra}"), format!("\"{extra}\" is not listed in strength_sets")));
+            }
         }
         let mut names = std::collections::BTreeSet::new();
         for (i, m) in self.muscles.iter().enumerate() {

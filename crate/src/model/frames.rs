@@ -73,11 +73,14 @@ pub fn harrington_hjc_local(p: &Pelvis, side: Side) -> Vec3 {
     Vec3::new(-0.24 * pd - 9.9, -0.30 * pw - 10.9, side.sign() * (0.33 * pw + 7.3)) / 1000.0
 }
 
-/// The hip joint centre of one side, in the landmarks' frame.
-pub fn hip_centre(lm: &LandmarkSet, pelvis: &Pelvis, side: Side, method: HipCentreMethod) -> Result<Vec3> {
+/// The hip joint centre of one side, in the landmarks' frame. `scaled_database` is the
+/// database's hip centre carried into this pelvis by its per-axis scale factors, in the pelvis
+/// frame (m): the centre the `scaled_database` method uses.
+pub fn hip_centre(lm: &LandmarkSet, pelvis: &Pelvis, side: Side, method: HipCentreMethod, scaled_database: &Vec3) -> Result<Vec3> {
     match method {
         HipCentreMethod::Harrington2007 => Ok(pelvis.frame.point_to_parent(&harrington_hjc_local(pelvis, side))),
         HipCentreMethod::Landmarks => lm.need(Landmark::new(LandmarkKind::HJC, side), "the hip joint centre (settings.hip_centre = landmarks)"),
+        HipCentreMethod::ScaledDatabase => Ok(pelvis.frame.point_to_parent(scaled_database)),
     }
 }
 

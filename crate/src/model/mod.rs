@@ -1,9 +1,10 @@
 //! The musculoskeletal model: the database ([`database`]), segment frames and joint centres
-//! ([`frames`]), scaling to the child ([`scaling`]), muscle lines of action ([`paths`]) and the
+//! ([`frames`]), which subject and database landmarks are compared ([`landmarks`]), scaling to the child ([`scaling`]), muscle lines of action ([`paths`]) and the
 //! patellar cylinder wrap ([`wrap`]).
 
 pub mod database;
 pub mod frames;
+pub mod landmarks;
 pub mod paths;
 pub mod scaling;
 pub mod wrap;

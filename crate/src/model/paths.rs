@@ -68,19 +68,30 @@ pub struct MuscleLines {
 /// Why a leg's geometry could not be computed for a frame.
 #[derive(Clone, Debug, PartialEq)]
 pub enum PathError {
-    /// A wrapping muscle's end point lies inside the patellar cylinder.
-    InsideCylinder {
-        /// Muscle index.
-        muscle: usize,
-        /// `origin` or `insertion`.
-        end: &'static str,
-    },
     /// Two consecutive active path points coincide, so the line of action is undefined.
     Degenerate {
         /// Muscle index.
         muscle: usize,
     },
 }
+
+/// The patellar cylinder of one leg in one frame, when a wrapping muscle's end point lay inside
+/// the leg's cylinder: the radius was reduced for this frame to just inside that end point
+/// (model.md §7: the frame is kept and flagged, never skipped).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WrapReduction {
+    /// The leg's cylinder radius, m.
+    pub radius_m: f64,
+    /// The radius used in this frame, m (0 when the end point lay on the axis: no wrap).
+    pub reduced_to_m: f64,
+    /// The muscle whose end point was nearest the axis.
+    pub muscle: usize,
+    /// `origin` (the effective origin on the thigh) or `insertion` (on the tibia).
+    pub end: &'static str,
+}
+
+/// The fraction of the nearer end point's distance from the axis that a reduced radius takes.
+pub const REDUCED_RADIUS_FRACTION: f64 = 0.999;
 
 /// Reusable buffers for [`leg_lines`].
 #[derive(Clone, Debug, Default)]
@@ -94,35 +105,63 @@ pub fn cylinder_in_lab(leg: &ScaledLeg, thigh: &Frame) -> Cylinder {
     Cylinder { centre: thigh.point_to_parent(&c.centre), axis: thigh.vector_to_parent(&c.axis), anterior: thigh.vector_to_parent(&c.anterior), radius: c.radius }
 }
 
+/// The effective origin P (last active point on the thigh or proximal) and the next point S
+/// (the tibial insertion) of a wrapping muscle's active path in `pts`, by index.
+fn wrap_ends(pts: &[(SegmentKind, Vec3)]) -> Option<usize> {
+    pts.iter().rposition(|(s, _)| *s <= SegmentKind::Thigh).filter(|k| k + 1 < pts.len())
+}
+
+fn active_points(m: &crate::model::scaling::ScaledMuscle, poses: &LegPoses, angles: &JointAngles, pts: &mut Vec<(SegmentKind, Vec3)>) {
+    pts.clear();
+    for p in &m.points {
+        if let Some(r) = &p.active
+            && !r.contains(angles.of(r.joint)) {
+                continue;
+            }
+        pts.push((p.segment, poses.of(p.segment).point_to_parent(&p.local)));
+    }
+}
+
 /// Lines of action of every muscle of `leg`, written into `out` (resized to the muscle count).
-pub fn leg_lines(leg: &ScaledLeg, poses: &LegPoses, angles: &JointAngles, ws: &mut PathWorkspace, out: &mut Vec<MuscleLines>) -> Result<(), PathError> {
+/// Returns the frame's wrap reduction when a wrapping muscle's end point lay inside the
+/// cylinder: the radius of every wrapping muscle of the leg is then reduced, for this frame, to
+/// [`REDUCED_RADIUS_FRACTION`] of the smallest end-point distance from the axis.
+pub fn leg_lines(leg: &ScaledLeg, poses: &LegPoses, angles: &JointAngles, ws: &mut PathWorkspace, out: &mut Vec<MuscleLines>) -> Result<Option<WrapReduction>, PathError> {
     out.clear();
-    let cylinder = cylinder_in_lab(leg, &poses.thigh);
-    for (mi, m) in leg.muscles.iter().enumerate() {
-        ws.pts.clear();
-        for p in &m.points {
-            if let Some(r) = &p.active
-                && !r.contains(angles.of(r.joint)) {
-                    continue;
+    let mut cylinder = cylinder_in_lab(leg, &poses.thigh);
+    // First the wrapping muscles' end points: the smallest distance from the axis decides the
+    // frame's radius.
+    let mut nearest: Option<(f64, usize, &'static str)> = None;
+    for (mi, m) in leg.muscles.iter().enumerate().filter(|(_, m)| m.wraps) {
+        active_points(m, poses, angles, &mut ws.pts);
+        if let Some(k) = wrap_ends(&ws.pts) {
+            for (end, p) in [("origin", ws.pts[k].1), ("insertion", ws.pts[k + 1].1)] {
+                let d = cylinder.radial_distance(&p);
+                if nearest.is_none_or(|(n, _, _)| d < n) {
+                    nearest = Some((d, mi, end));
                 }
-            ws.pts.push((p.segment, poses.of(p.segment).point_to_parent(&p.local)));
+            }
         }
+    }
+    let reduction = match nearest {
+        Some((d, muscle, end)) if d <= cylinder.radius => {
+            let to = REDUCED_RADIUS_FRACTION * d;
+            let r = WrapReduction { radius_m: cylinder.radius, reduced_to_m: if to > 1e-6 { to } else { 0.0 }, muscle, end };
+            cylinder.radius = r.reduced_to_m;
+            Some(r)
+        }
+        _ => None,
+    };
+    for (mi, m) in leg.muscles.iter().enumerate() {
+        active_points(m, poses, angles, &mut ws.pts);
         let mut wrap_angle = 0.0;
-        if m.wraps {
-            // P: last point on the thigh or proximal; S: the next (the tibial insertion).
-            if let Some(k) = ws.pts.iter().rposition(|(s, _)| *s <= SegmentKind::Thigh)
-                && k + 1 < ws.pts.len() {
-                    match cylinder.wrap(&ws.pts[k].1, &ws.pts[k + 1].1) {
-                        Wrap::Straight => {}
-                        Wrap::Wrapped { q, t, angle } => {
-                            ws.pts.insert(k + 1, (SegmentKind::Thigh, t));
-                            ws.pts.insert(k + 1, (SegmentKind::Thigh, q));
-                            wrap_angle = angle;
-                        }
-                        Wrap::OriginInside => return Err(PathError::InsideCylinder { muscle: mi, end: "origin" }),
-                        Wrap::InsertionInside => return Err(PathError::InsideCylinder { muscle: mi, end: "insertion" }),
-                    }
-                }
+        if m.wraps && cylinder.radius > 0.0
+            && let Some(k) = wrap_ends(&ws.pts)
+            && let Wrap::Wrapped { q, t, angle } = cylinder.wrap(&ws.pts[k].1, &ws.pts[k + 1].1)
+        {
+            ws.pts.insert(k + 1, (SegmentKind::Thigh, t));
+            ws.pts.insert(k + 1, (SegmentKind::Thigh, q));
+            wrap_angle = angle;
         }
         let mut lines = MuscleLines { joints: [None; 3], wrap_angle };
         for j in JointKind::ALL {
@@ -136,5 +175,5 @@ pub fn leg_lines(leg: &ScaledLeg, poses: &LegPoses, angles: &JointAngles, ws: &m
         }
         out.push(lines);
     }
-    Ok(())
+    Ok(reduction)
 }

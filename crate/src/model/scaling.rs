@@ -16,16 +16,28 @@
 //! width MT1-MT5H; pelvis X uses the mean of both sides' PSIS-ASIS distances when both sides
 //! exist, one side when only one does, and SACRUM-RASIS when neither PSIS is present (a
 //! KneeLoad choice: model.md gives no pelvis fallback). A scaled point is
-//! p_child = diag(sx, sy, sz) p_db in the segment's anatomical frame; PCSA scales by the product
-//! of the belly segment's two transverse factors.
+//! p_child = diag(sx, sy, sz) p_db in the segment's anatomical frame. PCSA (of the strength set
+//! in force) scales by `settings.pcsa_scaling`: by (subject mass / database mass)^(2/3)
+//! (default), by the product of the belly segment's two transverse factors (the study's rule),
+//! or not at all.
+//!
+//! The pelvis is the exception (the method's "one hip centre"): its points are carried by the
+//! [`PelvisMap`], an affine map fitted so that the database's hip centres land exactly on the
+//! subject's, whatever method found those. The femur frame (origin at the subject's hip centre),
+//! the femoral and pelvic attachments and the inverse dynamics then share one hip centre, and
+//! the hip muscles keep their database relation to the joint.
+//!
+//! Every factor outside 0.5-2.0, and every pair of left and right factors more than 15 % apart,
+//! is reported with the segment, axis, landmarks and both distances ([`ScaledModel::warnings`]).
 
 use crate::anatomy::{Landmark, LandmarkKind, SegmentKind, Side};
 use crate::error::{Error, Result};
-use crate::geom::{Frame, Vec3, mirror_z, v3};
+use crate::geom::{Frame, Mat3, Vec3, mirror_z, v3};
 use crate::model::database::{AngleRange, Database};
 use crate::model::frames::{self, LandmarkSet, Leg, Pelvis};
+use crate::model::landmarks::LandmarkPairs;
 use crate::model::wrap::Cylinder;
-use crate::settings::{HipCentreMethod, Settings};
+use crate::settings::{PcsaScaling, Settings};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -66,6 +78,122 @@ pub struct LegScale {
     pub foot: Factors,
     /// Fallbacks used, in words.
     pub fallbacks: Vec<String>,
+    /// The distances behind the leg's factors (the pelvis's are in [`PelvisScale`]).
+    pub measures: Vec<Measure>,
+}
+
+/// One scaling distance: a landmark pair measured in the subject and in the database.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Measure {
+    /// What it measures (`left thigh length`).
+    pub name: String,
+    /// The segment.
+    pub segment: SegmentKind,
+    /// The anatomical axes it scales (`Y`, `X and Z` ...).
+    pub axes: &'static str,
+    /// The landmark pair (`GT-LE`, or the fallback's `HJC-KJC`).
+    pub pair: String,
+    /// The distance in the subject, mm.
+    pub subject_mm: f64,
+    /// The same distance in the database, mm.
+    pub database_mm: f64,
+}
+
+impl Measure {
+    /// Subject over database.
+    pub fn factor(&self) -> f64 {
+        self.subject_mm / self.database_mm
+    }
+}
+
+/// The pelvis's scaling: its per-axis factors and the map that carries its points.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PelvisScale {
+    /// Per-axis factors (Table 2.1).
+    pub factors: Factors,
+    /// The map's linear part, rows (dimensionless; `diag(factors)` when the hip centres need no
+    /// correction).
+    pub map_linear: [[f64; 3]; 3],
+    /// The map's offset, mm (pelvis anatomical frame).
+    pub map_offset_mm: [f64; 3],
+    /// RMS distance between the subject's pelvic landmarks and the database's carried by the
+    /// map, mm.
+    pub landmark_rms_mm: f64,
+    /// How far the per-axis factors alone would have put the database's hip centres from the
+    /// subject's, mm, left then right: the correction the map makes.
+    pub hip_centre_correction_mm: [f64; 2],
+    /// The distances behind the factors.
+    pub measures: Vec<Measure>,
+    /// Fallbacks used, in words.
+    pub fallbacks: Vec<String>,
+}
+
+/// The affine map of the database's pelvis onto the subject's, in the two pelvis anatomical
+/// frames: `p_subject = linear · p_database + offset` (m). Fitted so that the database's two hip
+/// centres land exactly on the subject's (constraints) and the pelvic landmarks both have (ASIS,
+/// PSIS, sacrum) in least squares, with a weight keeping `linear` near the per-axis scaling
+/// `diag(sx, sy, sz)` where the landmarks leave it free. Attachments near the hip centre
+/// move with it, those near the landmarks stay with them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PelvisMap {
+    /// Linear part.
+    pub linear: Mat3,
+    /// Offset, m.
+    pub offset: Vec3,
+}
+
+impl PelvisMap {
+    /// A database point (pelvis anatomical frame) in the subject's pelvis anatomical frame, m.
+    #[inline]
+    pub fn apply(&self, p: &Vec3) -> Vec3 {
+        self.linear * p + self.offset
+    }
+
+    /// Fit the map: `landmarks` are (database, subject) pairs, `hip_centres` the two (database,
+    /// subject) hip-centre pairs the map must honour exactly, `weight` (m²) the cost per unit
+    /// squared deviation of a coefficient of `linear` from `diag(scale)`. `None` when the system
+    /// is singular (the two database hip centres coincide).
+    pub fn fit(scale: &Factors, landmarks: &[(Vec3, Vec3)], hip_centres: &[(Vec3, Vec3); 2], weight: f64) -> Option<PelvisMap> {
+        use nalgebra::{SMatrix, SVector};
+        // The rows of the map are independent problems: row c maps p to q_c.
+        let mut linear = Mat3::zeros();
+        let mut offset = Vec3::zeros();
+        let s = scale.vec();
+        for c in 0..3 {
+            let mut k = SMatrix::<f64, 6, 6>::zeros();
+            let mut rhs = SVector::<f64, 6>::zeros();
+            for (p, q) in landmarks {
+                let row = [p.x, p.y, p.z, 1.0];
+                for i in 0..4 {
+                    for j in 0..4 {
+                        k[(i, j)] += row[i] * row[j];
+                    }
+                    rhs[i] += row[i] * q[c];
+                }
+            }
+            for i in 0..3 {
+                k[(i, i)] += weight;
+            }
+            rhs[c] += weight * s[c];
+            for (r, (h, target)) in hip_centres.iter().enumerate() {
+                let row = [h.x, h.y, h.z, 1.0];
+                for (i, v) in row.iter().enumerate() {
+                    k[(4 + r, i)] = *v;
+                    k[(i, 4 + r)] = *v;
+                }
+                rhs[4 + r] = target[c];
+            }
+            let u = k.lu().solve(&rhs)?;
+            if !u.iter().all(|v| v.is_finite()) {
+                return None;
+            }
+            for j in 0..3 {
+                linear[(c, j)] = u[j];
+            }
+            offset[c] = u[3];
+        }
+        Some(PelvisMap { linear, offset })
+    }
 }
 
 impl LegScale {
@@ -132,8 +260,19 @@ pub struct ScaledLeg {
 pub struct ScaledModel {
     /// The pelvis anatomical frame in the static trial (lab).
     pub static_pelvis: Pelvis,
+    /// The pelvis's factors and map, for the summary.
+    pub pelvis: PelvisScale,
+    /// The map carrying the database's pelvic points into the subject's pelvis frame.
+    pub pelvis_map: PelvisMap,
+    /// The database's anatomical frames the scaling used (pelvis, thigh, shank, foot; in its
+    /// pelvis frame): built from its bony landmarks, or from its virtual markers for the roles
+    /// compared like for like.
+    pub database_frames: [Frame; 4],
     /// Left, right.
     pub legs: [ScaledLeg; 2],
+    /// Scaling warnings: factors outside 0.5-2.0 and left-right differences over 15 %, each
+    /// naming the segment, axis, landmarks and both distances.
+    pub warnings: Vec<String>,
 }
 
 /// The database's landmarks in its pelvis frame (reference posture). Limb landmarks are the
@@ -162,12 +301,13 @@ pub fn database_landmarks(db: &Database) -> BTreeMap<Landmark, Vec3> {
 }
 
 /// The database's own hip centre when it has one (gait2392's hip joint), else Harrington's.
-fn database_hip_centre(db: &Database, set: &LandmarkSet) -> Result<Vec3> {
+fn database_hip_centre(set: &LandmarkSet) -> Result<Vec3> {
     match set.get(Landmark::new(LandmarkKind::HJC, Side::Right)) {
         Some(p) => Ok(p),
-        None => frames::hip_centre(set, &frames::pelvis(set)?, Side::Right, HipCentreMethod::Harrington2007).map_err(|e| {
-            Error::Model(format!("{} (database {})", e, db.name))
-        }),
+        None => {
+            let pelvis = frames::pelvis(set)?;
+            Ok(pelvis.frame.point_to_parent(&frames::harrington_hjc_local(&pelvis, Side::Right)))
+        }
     }
 }
 
@@ -179,7 +319,7 @@ pub fn database_frames(db: &Database) -> Result<[Frame; 4]> {
     let label = format!("database {}", db.name);
     let set = LandmarkSet { label: &label, get: &get };
     let pelvis = frames::pelvis(&set)?;
-    let leg = frames::leg(&set, Side::Right, database_hip_centre(db, &set)?)?;
+    let leg = frames::leg(&set, Side::Right, database_hip_centre(&set)?)?;
     Ok([pelvis.frame, leg.thigh, leg.shank, leg.foot])
 }
 
@@ -188,29 +328,21 @@ fn dist(a: Option<Vec3>, b: Option<Vec3>) -> Option<f64> {
     Some((a? - b?).norm())
 }
 
-/// The segment measures of Table 2.1 for one side, choosing fallbacks by what `child` has and
-/// computing the same measures on `db`.
-struct Measures {
-    child: [f64; 8],
-    db: [f64; 8],
+/// The measures of Table 2.1 for one leg (or the pelvis), choosing each pair by what the
+/// subject has and computing the same pair on the database.
+#[derive(Default)]
+struct Measured {
+    factors: Vec<f64>,
+    measures: Vec<Measure>,
     fallbacks: Vec<String>,
 }
 
-/// Indices into `Measures` arrays.
-const FOOT_L: usize = 0;
-const FOOT_W: usize = 1;
-const SHANK_L: usize = 2;
-const SHANK_W: usize = 3;
-const THIGH_L: usize = 4;
-const THIGH_W: usize = 5;
-const PELVIS_X: usize = 6;
-const PELVIS_Z: usize = 7;
-
+/// One side's landmark lookup (subject or database) with its hip centre and leg frames.
 struct Side3<'a> {
     lm: &'a LandmarkSet<'a>,
     side: Side,
     hjc: Vec3,
-    leg: &'a Leg,
+    leg: Option<&'a Leg>,
 }
 
 impl Side3<'_> {
@@ -222,97 +354,183 @@ impl Side3<'_> {
     }
 }
 
-fn measures(child: &Side3, db: &Side3) -> Result<Measures> {
-    use LandmarkKind::*;
-    let side = child.side;
-    let mut fallbacks = Vec::new();
-    let mut c = [0.0; 8];
-    let mut d = [0.0; 8];
-    // Each measure: the primary pair if the child has it, else the fallback.
-    type Getter<'b> = &'b dyn Fn(&Side3) -> Option<f64>;
-    let mut pick = |i: usize, name: &str, primary: Getter, primary_desc: &str, fallback: Getter, fallback_desc: &str| -> Result<()> {
-        let (cv, dv) = match (primary(child), primary(db)) {
-            (Some(cv), Some(dv)) => (cv, dv),
+type Getter<'b> = &'b dyn Fn(&Side3) -> Option<f64>;
+
+impl Measured {
+    /// The primary pair if both the subject and the database have it, else the fallback.
+    #[allow(clippy::too_many_arguments)]
+    fn pick(&mut self, child: &Side3, db: &Side3, name: &str, segment: SegmentKind, axes: &'static str, primary: (Getter, &str), fallback: (Getter, &str)) -> Result<()> {
+        let (cv, dv, pair) = match (primary.0(child), primary.0(db)) {
+            (Some(cv), Some(dv)) => (cv, dv, primary.1),
             _ => {
-                fallbacks.push(format!("{side} {name}: {fallback_desc} instead of {primary_desc}"));
-                match (fallback(child), fallback(db)) {
-                    (Some(cv), Some(dv)) => (cv, dv),
-                    _ => return Err(Error::Model(format!("{side} {name}: neither {primary_desc} nor {fallback_desc} can be measured"))),
+                self.fallbacks.push(format!("{name}: {} instead of {}", fallback.1, primary.1));
+                match (fallback.0(child), fallback.0(db)) {
+                    (Some(cv), Some(dv)) => (cv, dv, fallback.1),
+                    _ => return Err(Error::Model(format!("{name}: neither {} nor {} can be measured", primary.1, fallback.1))),
                 }
             }
         };
-        if !(cv > 1e-4 && dv > 1e-4) {
-            return Err(Error::Model(format!("{side} {name}: measured {:.1} mm in the child and {:.1} mm in the database; expected positive lengths", cv * 1e3, dv * 1e3)));
+        if !(cv > 1e-4 && dv > 1e-4 && cv.is_finite() && dv.is_finite()) {
+            return Err(Error::Model(format!("{name} ({pair}): measured {:.1} mm in the subject and {:.1} mm in the database; expected positive lengths", cv * 1e3, dv * 1e3)));
         }
-        c[i] = cv;
-        d[i] = dv;
+        self.factors.push(cv / dv);
+        self.measures.push(Measure { name: name.to_string(), segment, axes, pair: pair.to_string(), subject_mm: cv * 1e3, database_mm: dv * 1e3 });
         Ok(())
-    };
-    let kjc = |s: &Side3| Some(s.leg.shank.origin);
-    let ajc = |s: &Side3| Some(s.leg.foot.origin);
-    pick(FOOT_L, "foot length", &|s| dist(s.l(CALC), s.l(MT5)), "CALC-MT5", &|s| dist(s.l(CALC), Some((s.l(MT1)? + s.l(MT5H)?) / 2.0)), "CALC-mid(MT1, MT5H)")?;
-    pick(FOOT_W, "foot width", &|s| dist(s.l(NT), s.l(MT5)), "NT-MT5", &|s| dist(s.l(MT1), s.l(MT5H)), "MT1-MT5H")?;
-    pick(SHANK_L, "shank length", &|s| dist(s.l(TT), s.l(MM)), "TT-MM", &|s| dist(kjc(s), ajc(s)), "KJC-AJC")?;
-    pick(SHANK_W, "shank width", &|s| dist(s.l(LM), s.l(MM)), "LM-MM", &|s| dist(s.l(LM), s.l(MM)), "LM-MM")?;
-    pick(THIGH_L, "thigh length", &|s| dist(s.l(GT), s.l(LE)), "GT-LE", &|s| dist(Some(s.hjc), kjc(s)), "HJC-KJC")?;
-    pick(THIGH_W, "thigh width", &|s| dist(s.l(ME), s.l(LE)), "ME-LE", &|s| dist(s.l(ME), s.l(LE)), "ME-LE")?;
-    // Pelvis depth: PSIS-ASIS on the sides the child has, else SACRUM-RASIS.
-    let psis_asis = |s: &Side3, which: &[Side]| -> Option<f64> {
-        let v: Vec<f64> = which.iter().filter_map(|&sd| dist(s.l_side(PSIS, sd), s.l_side(ASIS, sd))).collect();
-        (v.len() == which.len()).then(|| v.iter().sum::<f64>() / v.len() as f64)
-    };
-    let have: Vec<Side> = Side::BOTH.into_iter().filter(|&sd| child.l_side(PSIS, sd).is_some() && child.l_side(ASIS, sd).is_some()).collect();
-    if have.is_empty() {
-        pick(
-            PELVIS_X,
-            "pelvis depth",
-            &|_| None,
-            "PSIS-ASIS",
-            &|s| dist(s.lm.get(Landmark::SACRUM), s.l_side(ASIS, Side::Right)),
-            "SACRUM-RASIS",
-        )?;
-    } else {
-        let desc = if have.len() == 2 { "mean of LPSIS-LASIS and RPSIS-RASIS".to_string() } else { format!("{}PSIS-{}ASIS", have[0].letter(), have[0].letter()) };
-        pick(PELVIS_X, "pelvis depth", &|s| psis_asis(s, &have), &desc, &|_| None, "(none)")?;
     }
-    pick(
-        PELVIS_Z,
-        "pelvis width",
-        &|s| dist(s.l_side(ASIS, Side::Left), s.l_side(ASIS, Side::Right)),
-        "LASIS-RASIS",
-        &|_| None,
-        "(none)",
-    )?;
-    Ok(Measures { child: c, db: d, fallbacks })
 }
 
-/// Build the scaled model of a child from the static-trial landmarks (`child`, lab frame).
-pub fn scale_model(child: &LandmarkSet, db: &Database, settings: &Settings) -> Result<ScaledModel> {
-    let db_frames = database_frames(db)?;
-    let db_lm = database_landmarks(db);
-    let db_get = |l: Landmark| db_lm.get(&l).copied();
-    let db_label = format!("database {}", db.name);
+/// The pelvis's two measured factors (X depth, Z width).
+fn pelvis_measures(child: &Side3, db: &Side3) -> Result<Measured> {
+    use LandmarkKind::*;
+    let mut m = Measured::default();
+    let none: Getter = &|_| None;
+    // Pelvis depth: PSIS-ASIS on the sides the child has, else SACRUM-RASIS.
+    let have: Vec<Side> = Side::BOTH.into_iter().filter(|&sd| child.l_side(PSIS, sd).is_some() && child.l_side(ASIS, sd).is_some()).collect();
+    let psis_asis = |s: &Side3| -> Option<f64> {
+        let v: Vec<f64> = have.iter().filter_map(|&sd| dist(s.l_side(PSIS, sd), s.l_side(ASIS, sd))).collect();
+        (!have.is_empty() && v.len() == have.len()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    };
+    let desc = match have.as_slice() {
+        [_, _] => "mean of LPSIS-LASIS and RPSIS-RASIS".to_string(),
+        [one] => format!("{}PSIS-{}ASIS", one.letter(), one.letter()),
+        _ => "PSIS-ASIS".to_string(),
+    };
+    let sacrum = |s: &Side3| dist(s.lm.get(Landmark::SACRUM), s.l_side(ASIS, Side::Right));
+    m.pick(child, db, "pelvis depth", SegmentKind::Pelvis, "X", (&psis_asis, &desc), (&sacrum, "SACRUM-RASIS"))?;
+    let width = |s: &Side3| dist(s.l_side(ASIS, Side::Left), s.l_side(ASIS, Side::Right));
+    m.pick(child, db, "pelvis width", SegmentKind::Pelvis, "Z", (&width, "LASIS-RASIS"), (none, "(none)"))?;
+    Ok(m)
+}
+
+/// One leg's six measured factors: foot length and width, shank length and width, thigh
+/// length and width.
+fn leg_measures(child: &Side3, db: &Side3) -> Result<Measured> {
+    use LandmarkKind::*;
+    let side = child.side;
+    let mut m = Measured::default();
+    let kjc = |s: &Side3| s.leg.map(|l| l.shank.origin);
+    let ajc = |s: &Side3| s.leg.map(|l| l.foot.origin);
+    let n = |what: &str| format!("{side} {what}");
+    m.pick(child, db, &n("foot length"), SegmentKind::Foot, "X", (&|s| dist(s.l(CALC), s.l(MT5)), "CALC-MT5"), (&|s| dist(s.l(CALC), Some((s.l(MT1)? + s.l(MT5H)?) / 2.0)), "CALC-mid(MT1, MT5H)"))?;
+    m.pick(child, db, &n("foot width"), SegmentKind::Foot, "Y and Z", (&|s| dist(s.l(NT), s.l(MT5)), "NT-MT5"), (&|s| dist(s.l(MT1), s.l(MT5H)), "MT1-MT5H"))?;
+    m.pick(child, db, &n("shank length"), SegmentKind::Shank, "Y", (&|s| dist(s.l(TT), s.l(MM)), "TT-MM"), (&|s| dist(kjc(s), ajc(s)), "KJC-AJC"))?;
+    let malleolar = |s: &Side3| dist(s.l(LM), s.l(MM));
+    m.pick(child, db, &n("shank width"), SegmentKind::Shank, "X and Z", (&malleolar, "LM-MM"), (&malleolar, "LM-MM"))?;
+    m.pick(child, db, &n("thigh length"), SegmentKind::Thigh, "Y", (&|s| dist(s.l(GT), s.l(LE)), "GT-LE"), (&|s| dist(Some(s.hjc), kjc(s)), "HJC-KJC"))?;
+    let epicondylar = |s: &Side3| dist(s.l(ME), s.l(LE));
+    m.pick(child, db, &n("thigh width"), SegmentKind::Thigh, "X and Z", (&epicondylar, "ME-LE"), (&epicondylar, "ME-LE"))?;
+    Ok(m)
+}
+
+/// Plausibility of the factors (the method's §5a): outside 0.5-2.0, or left and right more
+/// than 15 % apart.
+fn factor_warnings(pelvis: &[Measure], legs: [&[Measure]; 2]) -> Vec<String> {
+    let mut w = Vec::new();
+    let describe = |m: &Measure| format!("{} measures {:.1} mm in the subject and {:.1} mm in the database", m.pair, m.subject_mm, m.database_mm);
+    for m in pelvis.iter().chain(legs[0]).chain(legs[1]) {
+        let f = m.factor();
+        if !(0.5..=2.0).contains(&f) {
+            w.push(format!("scaling: {} ({}, axis {}) factor {f:.2} is outside 0.5-2.0: {}", m.name, m.segment, m.axes, describe(m)));
+        }
+    }
+    for (l, r) in legs[0].iter().zip(legs[1]) {
+        let (fl, fr) = (l.factor(), r.factor());
+        if (fl - fr).abs() > 0.15 * fl.min(fr) {
+            let what = l.name.trim_start_matches("left ");
+            w.push(format!(
+                "scaling: {what} ({}, axis {}) differs left to right by more than 15 %: left {fl:.2} ({}), right {fr:.2} ({})",
+                l.segment,
+                l.axes,
+                describe(l),
+                describe(r)
+            ));
+        }
+    }
+    w
+}
+
+/// Build the scaled model of a child of `mass_kg` from its static-trial landmarks paired with
+/// the database's ([`LandmarkPairs`]: lab frame and database pelvis frame).
+pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings: &Settings) -> Result<ScaledModel> {
+    use LandmarkKind::*;
+    db.check_strength_set(&settings.muscle_strength)?;
+    let mass_factor = match settings.pcsa_scaling {
+        PcsaScaling::BodyMass => {
+            let m_db = db.body_mass_kg.ok_or_else(|| {
+                Error::Model(format!(
+                    "settings.pcsa_scaling = body_mass needs the database's body mass, and database {} has no body_mass_kg: add it, or set pcsa_scaling to transverse or none",
+                    db.name
+                ))
+            })?;
+            (mass_kg / m_db).powf(2.0 / 3.0)
+        }
+        _ => 1.0,
+    };
+    let child_get = |l: Landmark| pairs.subject.get(&l).copied();
+    let child = &LandmarkSet { label: &pairs.label, get: &child_get };
+    let bone_get = |l: Landmark| pairs.subject_bone.get(&l).copied();
+    let bone = LandmarkSet { label: &pairs.label, get: &bone_get };
+    let db_get = |l: Landmark| pairs.database.get(&l).copied();
+    let db_label = if pairs.like_for_like.is_empty() { format!("database {}", db.name) } else { format!("database {} (with its marker set)", db.name) };
     let db_set = LandmarkSet { label: &db_label, get: &db_get };
-    let db_hjc = database_hip_centre(db, &db_set)?;
+    let db_pelvis_frame = frames::pelvis(&db_set)?.frame;
+    let db_hjc = database_hip_centre(&db_set)?;
     let db_leg = frames::leg(&db_set, Side::Right, db_hjc)?;
+    let db_frames = [db_pelvis_frame, db_leg.thigh, db_leg.shank, db_leg.foot];
     let db_frame = |seg: SegmentKind| db_frames[seg.chain_index()];
 
     let pelvis = frames::pelvis(child)?;
+    // Harrington's regression takes the bony pelvic width and depth (its landmarks were located
+    // on MRI), in the frame the scaling uses.
+    let bone_pelvis = frames::pelvis(&bone)?;
+    let regression_pelvis = Pelvis { frame: pelvis.frame, ..bone_pelvis };
+    let pm = pelvis_measures(&Side3 { lm: child, side: Side::Right, hjc: Vec3::zeros(), leg: None }, &Side3 { lm: &db_set, side: Side::Right, hjc: db_hjc, leg: None })?;
+    let (pelvis_x, pelvis_z) = (pm.factors[0], pm.factors[1]);
+    let pelvis_factors = Factors { x: pelvis_x, y: (pelvis_x + pelvis_z) / 2.0, z: pelvis_z };
+
+    // The hip centres, database (its pelvis anatomical frame) and subject (lab), left then right.
+    let db_pelvis = db_frame(SegmentKind::Pelvis);
+    let h_db_right = db_pelvis.point_to_local(&db_hjc);
+    let h_db = [mirror_z(&h_db_right), h_db_right];
+    let mut hjc_lab = [Vec3::zeros(); 2];
+    for side in Side::BOTH {
+        let scaled_db = h_db[side.index()].component_mul(&pelvis_factors.vec());
+        hjc_lab[side.index()] = frames::hip_centre(child, &regression_pelvis, side, settings.hip_centre, &scaled_db)?;
+    }
+    let h_sub = hjc_lab.map(|h| pelvis.frame.point_to_local(&h));
+    let pelvic: Vec<(Vec3, Vec3)> = [Landmark::new(ASIS, Side::Left), Landmark::new(ASIS, Side::Right), Landmark::new(PSIS, Side::Left), Landmark::new(PSIS, Side::Right), Landmark::SACRUM]
+        .into_iter()
+        .filter_map(|l| Some((db_pelvis.point_to_local(&db_set.get(l)?), pelvis.frame.point_to_local(&child.get(l)?))))
+        .collect();
+    let db_width = (db_set.need(Landmark::new(ASIS, Side::Right), "the pelvis map")? - db_set.need(Landmark::new(ASIS, Side::Left), "the pelvis map")?).norm();
+    let weight = settings.pelvis_map_regularisation * db_width * db_width;
+    let map = PelvisMap::fit(&pelvis_factors, &pelvic, &[(h_db[0], h_sub[0]), (h_db[1], h_sub[1])], weight)
+        .ok_or_else(|| Error::Model(format!("database {}: its two hip centres coincide, so its pelvis cannot be mapped onto the subject's", db.name)))?;
+    let landmark_rms = (pelvic.iter().map(|(p, q)| (map.apply(p) - q).norm_squared()).sum::<f64>() / pelvic.len().max(1) as f64).sqrt();
+    let pelvis_scale = PelvisScale {
+        factors: pelvis_factors,
+        map_linear: [0, 1, 2].map(|r| [map.linear[(r, 0)], map.linear[(r, 1)], map.linear[(r, 2)]]),
+        map_offset_mm: (map.offset * 1e3).into(),
+        landmark_rms_mm: landmark_rms * 1e3,
+        hip_centre_correction_mm: [0, 1].map(|i| (h_sub[i] - h_db[i].component_mul(&pelvis_factors.vec())).norm() * 1e3),
+        measures: pm.measures,
+        fallbacks: pm.fallbacks,
+    };
+
     let sigma_pa = settings.sigma_max_mpa * 1e6;
     let mut legs = Vec::with_capacity(2);
     for side in Side::BOTH {
-        let hjc = frames::hip_centre(child, &pelvis, side, settings.hip_centre)?;
+        let hjc = hjc_lab[side.index()];
         let leg = frames::leg(child, side, hjc)?;
-        let m = measures(&Side3 { lm: child, side, hjc, leg: &leg }, &Side3 { lm: &db_set, side: Side::Right, hjc: db_hjc, leg: &db_leg })?;
-        let f = |i: usize| m.child[i] / m.db[i];
-        let pelvis_x = f(PELVIS_X);
-        let pelvis_z = f(PELVIS_Z);
+        let m = leg_measures(&Side3 { lm: child, side, hjc, leg: Some(&leg) }, &Side3 { lm: &db_set, side: Side::Right, hjc: db_hjc, leg: Some(&db_leg) })?;
+        let f = |i: usize| m.factors[i];
         let scale = LegScale {
-            pelvis: Factors { x: pelvis_x, y: (pelvis_x + pelvis_z) / 2.0, z: pelvis_z },
-            thigh: Factors { x: f(THIGH_W), y: f(THIGH_L), z: f(THIGH_W) },
-            shank: Factors { x: f(SHANK_W), y: f(SHANK_L), z: f(SHANK_W) },
-            foot: Factors { x: f(FOOT_L), y: f(FOOT_W), z: f(FOOT_W) },
+            pelvis: pelvis_factors,
+            foot: Factors { x: f(0), y: f(1), z: f(1) },
+            shank: Factors { x: f(3), y: f(2), z: f(3) },
+            thigh: Factors { x: f(5), y: f(4), z: f(5) },
             fallbacks: m.fallbacks,
+            measures: m.measures,
         };
         let mut muscles = Vec::with_capacity(db.muscles.len());
         for (index, dm) in db.muscles.iter().enumerate() {
@@ -322,12 +540,25 @@ pub fn scale_model(child: &LandmarkSet, db: &Database, settings: &Settings) -> R
                 .map(|p| {
                     let in_pelvis = db.reference_posture.pose(p.segment).point_to_parent(&v3(p.point));
                     let anat = db_frame(p.segment).point_to_local(&in_pelvis);
-                    let scaled = anat.component_mul(&scale.of(p.segment).vec());
-                    let local = if side == Side::Left { mirror_z(&scaled) } else { scaled };
+                    let local = match (p.segment, side) {
+                        // The pelvis map covers both halves: mirror the database's (right) point first.
+                        (SegmentKind::Pelvis, Side::Left) => map.apply(&mirror_z(&anat)),
+                        (SegmentKind::Pelvis, Side::Right) => map.apply(&anat),
+                        (_, Side::Left) => mirror_z(&anat.component_mul(&scale.of(p.segment).vec())),
+                        (_, Side::Right) => anat.component_mul(&scale.of(p.segment).vec()),
+                    };
                     ScaledPoint { segment: p.segment, local, active: p.active }
                 })
                 .collect();
-            let pcsa = dm.pcsa_cm2 * scale.of(dm.belly_segment).transverse_product(dm.belly_segment);
+            let base = dm.pcsa_in(&settings.muscle_strength).ok_or_else(|| {
+                Error::Model(format!("database {}: muscle \"{}\" has no PCSA in strength set \"{}\"", db.name, dm.name, settings.muscle_strength))
+            })?;
+            let pcsa = base
+                * match settings.pcsa_scaling {
+                    PcsaScaling::BodyMass => mass_factor,
+                    PcsaScaling::Transverse => scale.of(dm.belly_segment).transverse_product(dm.belly_segment),
+                    PcsaScaling::None => 1.0,
+                };
             muscles.push(ScaledMuscle {
                 index,
                 pcsa_cm2: pcsa,
@@ -340,7 +571,9 @@ pub fn scale_model(child: &LandmarkSet, db: &Database, settings: &Settings) -> R
         let kjc_in_thigh = leg.thigh.point_to_local(&leg.shank.origin);
         let anterior = crate::geom::perpendicular_unit(&Vec3::x(), &knee_axis)
             .ok_or_else(|| Error::Model(format!("{side} thigh: the epicondylar axis is parallel to the thigh's anterior axis")))?;
-        let cylinder = Cylinder { centre: kjc_in_thigh, axis: knee_axis, anterior, radius: settings.wrap_radius_factor * leg.epicondylar_width_m };
+        // The radius follows the bone, never the skin markers (model.md §7, §5a).
+        let bony_width = pairs.bony_epicondylar_width_m(side).unwrap_or(leg.epicondylar_width_m);
+        let cylinder = Cylinder { centre: kjc_in_thigh, axis: knee_axis, anterior, radius: settings.wrap_radius_factor * bony_width };
         legs.push(ScaledLeg {
             side,
             static_frames: leg,
@@ -354,7 +587,8 @@ pub fn scale_model(child: &LandmarkSet, db: &Database, settings: &Settings) -> R
     }
     let right = legs.pop().expect("two legs");
     let left = legs.pop().expect("two legs");
-    Ok(ScaledModel { static_pelvis: pelvis, legs: [left, right] })
+    let warnings = factor_warnings(&pelvis_scale.measures, [&left.scale.measures, &right.scale.measures]);
+    Ok(ScaledModel { static_pelvis: pelvis, pelvis: pelvis_scale, pelvis_map: map, database_frames: db_frames, legs: [left, right], warnings })
 }
 
 impl ScaledLeg {

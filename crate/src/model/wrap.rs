@@ -41,9 +41,9 @@ pub enum Wrap {
         /// Wrap angle θ > 0, rad.
         angle: f64,
     },
-    /// P lies inside the cylinder (an error for the frame).
+    /// P lies inside the cylinder (the caller shrinks the radius: see `paths::leg_lines`).
     OriginInside,
-    /// S lies inside the cylinder (an error for the frame).
+    /// S lies inside the cylinder (likewise).
     InsertionInside,
 }
 
@@ -53,6 +53,12 @@ fn wrap_pi(a: f64) -> f64 {
 }
 
 impl Cylinder {
+    /// Distance of a point from the cylinder's axis, m.
+    pub fn radial_distance(&self, p: &Vec3) -> f64 {
+        let d = p - self.centre;
+        (d - self.axis * self.axis.dot(&d)).norm()
+    }
+
     /// The path from P to S (same frame as the cylinder).
     pub fn wrap(&self, p: &Vec3, s: &Vec3) -> Wrap {
         let ex = self.anterior;
