@@ -12,6 +12,11 @@
 #   bash build.sh bench      benchmark the native pipeline and both QP solvers on the demo child
 #   bash build.sh bench-web  benchmark the page in headless Chromium: worker us/frame, time to the
 #                            first plot, size of dist/kneeload.html
+#   bash build.sh validate   compare the model with OpenSim's static optimisation and joint reactions
+#                            of its subject01 walking example (../shared/data/subject01-walk beside
+#                            the clone): one table per muscle strength set, the defaults last; last
+#                            line: validate_knee_rmse_bw=<max of legs> validate_knee_r=<min>
+#                            validate_exact_pct=<min>
 #   bash build.sh bench-mas  time the 420-simulation attachment-site study on the demo child natively
 #                            (release CLI) and in the page (headless Chromium, the pool of workers);
 #                            last line: mas_native_seconds=<median> mas_page_seconds=<median>
@@ -142,6 +147,15 @@ case "${1:-build}" in
         "$TARGET_DIR/release/kneeload" bench fixtures/demo-child
         "$TARGET_DIR/release/kneeload" bench fixtures/demo-child/kneeload-plates.json
         ;;
+    validate)
+        build_native
+        reference=../shared/data/subject01-walk/reference_SO_JR
+        if [ ! -d "$reference" ]; then
+            echo "validate needs OpenSim's subject01 example at $reference (../shared beside the clone)" >&2
+            exit 1
+        fi
+        "$TARGET_DIR/release/kneeload" validate fixtures/subject01-walk --reference "$reference" --every-strength-set --out out/validate
+        ;;
     bench-web)
         build_page
         setup_browser
@@ -154,7 +168,7 @@ case "${1:-build}" in
         node tests/e2e/bench-mas.js "$TARGET_DIR/release/kneeload"
         ;;
     *)
-        echo "usage: bash build.sh [build|page|demo|test|bench|bench-web|bench-mas]" >&2
+        echo "usage: bash build.sh [build|page|demo|test|validate|bench|bench-web|bench-mas]" >&2
         exit 2
         ;;
 esac

@@ -1,30 +1,27 @@
-//! OpenSim's example adult walking trial (../shared/data/subject01-walk: markers and force plates,
-//! real data) runs through the force-plate path with no skipped frame, and the right leg's major
-//! muscles follow the same time courses as OpenSim's own static optimisation of that trial
-//! (reference_SO_JR, gait2392 with IK-registered segments). Magnitudes differ by design (KneeLoad
-//! uses PCSA x 1 MPa, OpenSim gait2392's maximal isometric forces), so the check is correlation.
-//!
-//! The left leg is not compared: in this trial's static pose the left knee markers make the left
-//! thigh frame 12° rotated about its long axis relative to the right, and with that femur
-//! geometry the muscles cannot produce the left hip's rotation moment during stance; those
-//! frames are flagged (reserve moments) rather than hidden.
+//! Validation against real gait data (the method's "what the loads are checked against"):
+//! OpenSim's example adult walking trial subject01 (../shared/data/subject01-walk: markers and
+//! force plates) through the force-plate path, compared with OpenSim 4.6's own static
+//! optimisation and joint reaction analysis of the same trial (knee, hip and ankle reactions of
+//! both legs; reference_SO_JR). `bash build.sh validate` prints the full table; the targets
+//! (knee total r >= 0.95, RMSE <= 0.4 ×BW, peak within 15 %, hip peak within 20 %, >= 95 % of
+//! frames balanced by muscles alone, each muscle group r >= 0.85) are reported there. This test
+//! asserts looser floors, each of which the model before the pelvis map and the like-for-like
+//! scaling failed (knee peaks 2.1 and 2.2 times OpenSim's, 40 % of the left leg's frames by
+//! muscles alone, knee r 0.73).
 
 mod common;
 
 use common::{fixture, shared};
+use kneeload::analysis::validation::{self, Agreement};
 use kneeload::pipeline::LegStatus;
 
-fn pearson(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len() as f64;
-    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
-    let cov: f64 = a.iter().zip(b).map(|(x, y)| (x - ma) * (y - mb)).sum();
-    let va: f64 = a.iter().map(|x| (x - ma).powi(2)).sum();
-    let vb: f64 = b.iter().map(|y| (y - mb).powi(2)).sum();
-    cov / (va * vb).sqrt()
+fn sto(path: &std::path::Path) -> kneeload::io::SignalFile {
+    let name = path.file_name().unwrap().to_string_lossy().into_owned();
+    kneeload::io::mot::parse(&std::fs::read_to_string(path).unwrap(), &name).unwrap()
 }
 
 #[test]
-fn subject01_walk_runs_without_skipped_frames_and_follows_opensim() {
+fn subject01_loads_follow_opensim() {
     let Some(dir) = shared("subject01-walk") else { return };
     let t = common::trial(&fixture("subject01-walk"));
     let r = common::run(&t, None);
@@ -32,58 +29,52 @@ fn subject01_walk_runs_without_skipped_frames_and_follows_opensim() {
     assert_eq!(s.frames, 151);
     assert_eq!(s.skipped, 0, "skipped frames: {:?}", s.flagged.iter().take(5).collect::<Vec<_>>());
     assert!(s.max_moment_residual_nm <= 1e-9, "residual {}", s.max_moment_residual_nm);
-    for pair in &r.frames {
-        for leg in pair {
-            if leg.status == LegStatus::Reserve {
-                assert!(leg.reserve_nm.iter().any(|v| v.abs() > 0.0), "a reserve frame says which moment was missing");
-            }
+    for leg in r.frames.iter().flatten() {
+        if leg.status == LegStatus::Reserve {
+            assert!(leg.reserve_nm.iter().any(|v| v.abs() > 0.0), "a reserve frame says which moment was missing");
         }
     }
-    println!(
-        "subject01: exact {} relaxed {} reserve {} (left {}, right {}); peak knee JCF left {:.2} right {:.2} xBW; peak hip JCF left {:.2} right {:.2} xBW (OpenSim's hip_r joint reaction: 3.75 BW)",
-        s.solved_exact,
-        s.relaxed_bounds,
-        s.reserve_used,
-        s.per_side.left.reserve_used,
-        s.per_side.right.reserve_used,
-        s.peaks.left.knee_total_bw,
-        s.peaks.right.knee_total_bw,
-        s.peaks.left.hip_total_bw,
-        s.peaks.right.hip_total_bw
-    );
-    // The right leg balances with muscles alone but for small hip-rotation shortfalls around
-    // foot contact (the gait2392-derived hip rotators are weak): reserves stay below 5 N·m.
-    let worst_right = r.frames.iter().flat_map(|p| p[1].reserve_nm).map(f64::abs).fold(0.0, f64::max);
-    assert!(worst_right < 5.0, "right leg reserve up to {worst_right} N·m");
+    let refdir = dir.join("reference_SO_JR");
+    let v = validation::compare(&r, &sto(&refdir.join("subject01_JointReaction_knee_hip_ankle.sto")), &sto(&refdir.join("subject01_StaticOptimization_force.sto")), "test")
+        .unwrap();
+    println!("{}", v.table());
+    for leg in &v.legs {
+        let side = leg.side;
+        assert_eq!(leg.status.frames, 151);
+        assert!(leg.status.muscles_alone_pct() >= 90.0, "{side}: {:.1} % of frames balanced by muscles alone", leg.status.muscles_alone_pct());
+        let check = |what: &str, a: &Agreement, r_min: f64, rmse_max: f64, ratio: (f64, f64)| {
+            assert!(a.frames >= 85, "{side} {what}: {} frames compared", a.frames);
+            assert!(a.r >= r_min, "{side} {what}: r {:.3} < {r_min}", a.r);
+            assert!(a.rmse <= rmse_max, "{side} {what}: RMSE {:.3} > {rmse_max}", a.rmse);
+            assert!((ratio.0..=ratio.1).contains(&a.peak_ratio), "{side} {what}: peak ratio {:.3} outside {ratio:?}", a.peak_ratio);
+        };
+        check("knee total", &leg.knee_total.solved, 0.93, 0.5, (0.8, 1.2));
+        check("knee compression", &leg.knee_compression.solved, 0.93, 0.5, (0.8, 1.2));
+        check("knee total, muscles alone", &leg.knee_total.muscles_alone, 0.93, 0.5, (0.8, 1.2));
+        check("hip total", &leg.hip_total.solved, 0.9, 1.0, (0.75, 1.25));
+        for g in &leg.muscles {
+            // The two groups whose time courses differ most from OpenSim's (the rectus femoris
+            // over the patellar cylinder, the hamstrings about the epicondylar knee centre) have
+            // their own floors; see the README's validation section.
+            let floor = match g.group.as_str() {
+                "rectus femoris" => 0.55,
+                "hamstrings" => 0.7,
+                _ => 0.8,
+            };
+            assert!(g.agreement.r >= floor, "{side} {}: r {:.3} < {floor}", g.group, g.agreement.r);
+            assert!((0.4..=2.0).contains(&g.agreement.peak_ratio), "{side} {}: peak ratio {:.3}", g.group, g.agreement.peak_ratio);
+        }
+    }
+    // The summary line the validation prints.
+    assert!(v.table().trim_end().ends_with(&format!("validate_knee_rmse_bw={:.3} validate_knee_r={:.3} validate_exact_pct={:.1}", v.knee_rmse_bw(), v.knee_r(), v.exact_pct())));
+}
 
-    // OpenSim's static optimisation forces, read with KneeLoad's own STO reader.
-    let path = dir.join("reference_SO_JR").join("subject01_StaticOptimization_force.sto");
-    let sto = kneeload::io::mot::parse(&std::fs::read_to_string(&path).unwrap(), "subject01_StaticOptimization_force.sto").unwrap();
-    let os_time = sto.time.clone().unwrap();
-    let n = r.muscles.len() / 2;
-    for (ours, theirs) in [
-        ("soleus", "soleus_r"),
-        ("gastrocnemius medial", "med_gas_r"),
-        ("vastus lateralis", "vas_lat_r"),
-        ("iliacus", "iliacus_r"),
-        ("gluteus medius anterior", "glut_med1_r"),
-    ] {
-        let i = r.muscles[n..].iter().position(|m| m.name == ours).unwrap() + n;
-        let col = &sto.find(theirs).unwrap().data[0];
-        let (mut a, mut b) = (Vec::new(), Vec::new());
-        for (f, pair) in r.frames.iter().enumerate() {
-            let t = r.time[f];
-            if !matches!(pair[1].status, LegStatus::Exact | LegStatus::RelaxedBounds) || t < os_time[0] || t > *os_time.last().unwrap() {
-                continue;
-            }
-            let k = os_time.partition_point(|x| *x < t).clamp(1, os_time.len() - 1);
-            let w = (t - os_time[k - 1]) / (os_time[k] - os_time[k - 1]);
-            a.push(r.frame_forces(f)[i]);
-            b.push(col[k - 1] * (1.0 - w) + col[k] * w);
-        }
-        assert!(a.len() > 60, "{ours}: {} comparable frames", a.len());
-        let rho = pearson(&a, &b);
-        println!("right {ours}: r = {rho:.2} over {} frames (peak {:.0} N here, {:.0} N in OpenSim)", a.len(), a.iter().cloned().fold(0.0, f64::max), b.iter().cloned().fold(0.0, f64::max));
-        assert!(rho >= 0.8, "right {ours}: correlation with OpenSim's static optimisation {rho:.2}");
-    }
+#[test]
+fn validation_statistics_are_the_textbook_ones() {
+    // Pearson r of a perfect line, of its mirror, and of a known pair (r = 0.8).
+    let x = [1.0, 2.0, 3.0, 4.0, 5.0];
+    assert!((validation::pearson(&x, &x.map(|v| 3.0 * v - 1.0)) - 1.0).abs() < 1e-15);
+    assert!((validation::pearson(&x, &x.map(|v| -v)) + 1.0).abs() < 1e-15);
+    assert!((validation::pearson(&x, &[1.0, 3.0, 2.0, 5.0, 4.0]) - 0.8).abs() < 1e-12);
+    assert!(validation::pearson(&x, &[2.0; 5]).is_nan());
 }

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Hip, knee and ankle moment arms of OpenSim's scaled subject01 model in its static trial.
 
-Writes tests/data/opensim_subject01_moment_arms.csv, the reference that tests/moment_arms.rs
+Writes tests/data/opensim_subject01_moment_arms.csv and tests/data/opensim_subject01_axes.csv,
+the references that tests/moment_arms.rs
 checks KneeLoad's scaled model against (the method's "one hip centre" check: in the reference
 posture the hip muscles' moment arms of a scaled subject stay within 15 % of OpenSim's scaled
 model of that subject).
@@ -15,6 +16,10 @@ Needs OpenSim 4.6 (`pip install opensim`) and ../shared/data/subject01-walk besi
    coordinates are averaged over the window: the static posture.
 2. In that posture, each muscle's moment arm (OpenSim's computeMomentArm, -dL/dq, m) about
    hip_flexion, hip_adduction, hip_rotation, knee_angle and ankle_angle of its side.
+3. Each of those coordinates' axis in the ground frame (the child body's angular velocity per
+   unit coordinate speed, by a finite difference of its orientation), a unit vector: the
+   second file. The ground frame is the trial's lab frame (X forward, Y up, Z right), which is
+   KneeLoad's canonical frame for this trial.
 
 Sign conventions are OpenSim gait2392's: hip flexion, adduction and internal rotation
 positive on both sides; knee_angle positive in EXTENSION (gait2392's knee angle is negative in
@@ -31,6 +36,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 DATA = os.path.join(ROOT, "..", "shared", "data", "subject01-walk")
 OUT = os.path.join(ROOT, "tests", "data", "opensim_subject01_moment_arms.csv")
+OUT_AXES = os.path.join(ROOT, "tests", "data", "opensim_subject01_axes.csv")
 COORDS = ["hip_flexion", "hip_adduction", "hip_rotation", "knee_angle", "ankle_angle"]
 WINDOW = (1.0, 2.0)
 
@@ -99,6 +105,26 @@ def main():
             coord = coords.get(f"{c}_{side}")
             arm = m.computeMomentArm(state, coord)
             rows.append((name, f"{c}_{side}", f"{arm:.6f}"))
+    axes = []
+    children = {"hip_flexion": "femur", "hip_adduction": "femur", "hip_rotation": "femur", "knee_angle": "tibia", "ankle_angle": "talus"}
+    for side in "rl":
+        for c in COORDS:
+            coord = coords.get(f"{c}_{side}")
+            body = model.getBodySet().get(f"{children[c]}_{side}")
+            q0 = coord.getValue(state)
+            mat = lambda r: [[r.get(i, j) for j in range(3)] for i in range(3)]
+            r0 = mat(body.getTransformInGround(state).R().asMat33())
+            h = 1e-6
+            coord.setValue(state, q0 + h, False)
+            model.realizePosition(state)
+            r1 = mat(body.getTransformInGround(state).R().asMat33())
+            coord.setValue(state, q0, False)
+            model.realizePosition(state)
+            # dR R^T ~ [w]x h for a small rotation: w from the skew part.
+            m = [[sum(r1[i][k] * r0[j][k] for k in range(3)) for j in range(3)] for i in range(3)]
+            w = [(m[2][1] - m[1][2]) / (2 * h), (m[0][2] - m[2][0]) / (2 * h), (m[1][0] - m[0][1]) / (2 * h)]
+            n = sum(v * v for v in w) ** 0.5
+            axes.append((f"{c}_{side}", [v / n for v in w]))
     with open(OUT, "w", newline="") as f:
         f.write("# OpenSim 4.6 moment arms (m) of subject01_simbody.osim in the static posture (tests/opensim/subject01_moment_arms.py)\n")
         f.write("# posture (IK of subject01_static.trc 1.0-2.0 s, mean): " + ", ".join(
@@ -106,7 +132,13 @@ def main():
         w = csv.writer(f, lineterminator="\n")
         w.writerow(["muscle", "coordinate", "moment_arm_m"])
         w.writerows(rows)
-    print(f"wrote {OUT} ({len(rows)} rows)")
+    with open(OUT_AXES, "w", newline="") as f:
+        f.write("# OpenSim 4.6 coordinate axes in ground, static posture of subject01_simbody.osim (tests/opensim/subject01_moment_arms.py)\n")
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(["coordinate", "x", "y", "z"])
+        for name, a in axes:
+            w.writerow([name] + [f"{v:.6f}" for v in a])
+    print(f"wrote {OUT} ({len(rows)} rows) and {OUT_AXES}")
 
 
 if __name__ == "__main__":

@@ -211,7 +211,9 @@ pub fn compare(r: &Results, jr: &SignalFile, so: &SignalFile, label: &str) -> Re
         let knee_total: Vec<f64> = (0..jr.frames).map(|i| mag(&knee, i)).collect();
         let knee_comp: Vec<f64> = (0..jr.frames).map(|i| -knee[1][i] / bw).collect();
         let hip_total: Vec<f64> = (0..jr.frames).map(|i| mag(&hip, i)).collect();
-        let groups: Vec<(MuscleGroup, Vec<usize>, Vec<&[f64]>)> = MUSCLE_GROUPS
+        // Per group: the run's muscle indices and the reference's force columns.
+        type Group<'a> = (MuscleGroup, Vec<usize>, Vec<&'a [f64]>);
+        let groups: Vec<Group> = MUSCLE_GROUPS
             .iter()
             .map(|g| {
                 let ours = g

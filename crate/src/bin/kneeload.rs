@@ -124,9 +124,14 @@ enum Cmd {
         /// A database file replacing the built-in one.
         #[arg(long)]
         model: Option<PathBuf>,
-        /// Also write frames.csv, muscles.csv, summary.json and validation.json here.
+        /// Also write frames.csv, muscles.csv, summary.json and validation.json here (of the
+        /// description's settings).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// First validate with each of the database's other muscle strength sets, one table
+        /// each; the description's own settings come last.
+        #[arg(long)]
+        every_strength_set: bool,
     },
     /// Time the whole pipeline and each solver on the same frames (build with --release).
     Bench {
@@ -163,7 +168,7 @@ fn main() -> ExitCode {
         Cmd::Analyse { input, out, model } => analyse(&input, &out, model.as_deref()),
         Cmd::Sensitivity { study, input, out, model, trials, fraction, delta_mm } => sensitivity(study, &input, &out, model.as_deref(), trials, fraction, delta_mm),
         Cmd::Whatif { input, out, preset, side, file, model } => whatif(&input, &out, preset.as_deref(), side, file.as_deref(), model.as_deref()),
-        Cmd::Validate { input, reference, model, out } => validate(&input, &reference, model.as_deref(), out.as_deref()),
+        Cmd::Validate { input, reference, model, out, every_strength_set } => validate(&input, &reference, model.as_deref(), out.as_deref(), every_strength_set),
         Cmd::Bench { input, model, repeats } => kneeload::bench::bench(&input, model.as_deref(), repeats).map(|lines| {
             for l in lines {
                 println!("{l}");
@@ -321,15 +326,24 @@ fn read_sto(dir: &Path, name: &str) -> kneeload::Result<kneeload::io::SignalFile
     Ok(kneeload::io::mot::parse(&text, &p.display().to_string())?)
 }
 
-fn validate(input: &Path, reference: &Path, model: Option<&Path>, out: Option<&Path>) -> kneeload::Result<()> {
+fn validate(input: &Path, reference: &Path, model: Option<&Path>, out: Option<&Path>, every_strength_set: bool) -> kneeload::Result<()> {
+    use kneeload::analysis::validation;
     let trial = kneeload::files::load_trial_path(input)?;
     let db = kneeload::files::load_database(model)?;
     let jr = read_sto(reference, "subject01_JointReaction_knee_hip_ankle.sto")?;
     let so = read_sto(reference, "subject01_StaticOptimization_force.sto")?;
     let settings = trial.description.settings.clone();
+    let id = trial.description.subject.id.as_deref().unwrap_or("trial");
+    let label = |s: &kneeload::settings::Settings| format!("{id}, database {}, muscle_strength {}, pcsa_scaling {}", db.name, s.muscle_strength, s.pcsa_scaling.name());
+    if every_strength_set {
+        for set in db.strength_set_names().into_iter().filter(|n| *n != settings.muscle_strength) {
+            let s = kneeload::settings::Settings { muscle_strength: set.to_string(), ..settings.clone() };
+            let results = kneeload::pipeline::run(&trial, &db, &s, Default::default())?;
+            println!("{}", validation::compare(&results, &jr, &so, &label(&s))?.table());
+        }
+    }
     let results = kneeload::pipeline::run(&trial, &db, &settings, Default::default())?;
-    let label = format!("{} ({})", trial.description.subject.id.as_deref().unwrap_or("trial"), db.name);
-    let v = kneeload::analysis::validation::compare(&results, &jr, &so, &label)?;
+    let v = validation::compare(&results, &jr, &so, &label(&settings))?;
     if let Some(out) = out {
         let summary = kneeload::report::summary(&results, 0.0);
         write_file(out, "frames.csv", &kneeload::report::frames_csv(&results))?;
