@@ -400,7 +400,7 @@ fn landmarks_lie_where_anatomy_puts_them_with_adult_dimensions() {
     assert!(lm(&db, "RCALC").x < lm(&db, "RMM").x && lm(&db, "RMT1").z < lm(&db, "RMT5H").z && lm(&db, "RNT").z < lm(&db, "RMT5").z);
     // Adult (gait2392 is a ~1.8 m adult) dimensions, m.
     for (a, b, lo, hi) in [
-        ("RLE", "RME", 0.07, 0.12),     // epicondylar width (skin markers)
+        ("RLE", "RME", 0.07, 0.12),     // epicondylar width (bone)
         ("RLM", "RMM", 0.06, 0.11),     // malleolar width
         ("RGT", "RLE", 0.33, 0.48),     // thigh length
         ("RTT", "RMM", 0.27, 0.40),     // shank length
@@ -565,4 +565,95 @@ fn a_wrong_format_version_and_a_duplicated_muscle_are_refused() {
 fn the_committed_file_is_the_pretty_form_the_converter_writes() {
     // Editing tools may reformat; the committed file must be exactly `to_json` of itself.
     assert_eq!(db().to_json(), DEFAULT_DATABASE_JSON);
+}
+
+#[test]
+fn the_marker_set_sits_one_marker_radius_and_the_skin_off_the_bony_landmarks() {
+    // gait2392's virtual knee and ankle markers lie 9-15 mm outside the epicondyles and
+    // malleoli located on the meshes, 12 mm on average: a 14 mm marker's radius plus 5 mm of
+    // skin, the method's defaults for skin markers (settings.markers).
+    let db = db();
+    let m = |n: &str| db.marker_in_pelvis(n).unwrap_or_else(|| panic!("marker {n}"));
+    let mut sum = 0.0;
+    for (marker, bone, lateral) in [("R.Knee.Lat", "RLE", 1.0), ("R.Knee.Med", "RME", -1.0), ("R.Ankle.Lat", "RLM", 1.0), ("R.Ankle.Med", "RMM", -1.0)] {
+        let off = (m(marker).z - lm(&db, bone).z) * lateral;
+        assert!((0.008..=0.016).contains(&off), "{marker} lies {:.1} mm outside {bone}", off * 1e3);
+        sum += off;
+    }
+    assert!((sum / 4.0 - 0.012).abs() < 0.001, "mean offset {:.1} mm", sum / 4.0 * 1e3);
+    // Left-limb labels mirror the right's; pelvic markers are their own; others are unknown.
+    let (l, r) = (m("L.Heel"), m("R.Heel"));
+    assert_eq!((l.x, l.y, l.z), (r.x, r.y, -r.z));
+    assert!(m("L.ASIS").z < 0.0 && m("R.ASIS").z > 0.0);
+    assert_eq!(db.marker_in_pelvis("L.Sternum"), None);
+    assert_eq!(db.marker_in_pelvis("LKNE"), None);
+}
+
+#[test]
+fn every_muscle_has_a_pcsa_in_every_strength_set_with_its_source() {
+    let db = db();
+    assert_eq!(db.strength_set_names(), ["study", "gait2392", "rajagopal2016"]);
+    for m in &db.muscles {
+        for set in db.strength_set_names() {
+            let v = m.pcsa_in(set).unwrap();
+            assert!(v > 0.5 && v < 120.0, "{} {set}: {v} cm²", m.name);
+        }
+        for v in m.strength.values() {
+            assert!(!v.source.is_empty());
+        }
+    }
+    // gait2392's maximal forces at 1 MPa, and Rajagopal et al.'s PCSA.
+    let soleus = muscle(&db, "soleus");
+    assert_eq!(soleus.pcsa_in("gait2392"), Some(35.49));
+    assert_eq!(soleus.pcsa_in("rajagopal2016"), Some(103.247));
+    // Vastus medialis shared with the oblique part in the study's proportion (half each).
+    assert_eq!(muscle(&db, "vastus medialis").pcsa_in("gait2392"), muscle(&db, "vastus medialis oblique").pcsa_in("gait2392"));
+    assert_eq!(muscle(&db, "vastus medialis").pcsa_in("gait2392"), Some(6.47));
+    // A gluteal part takes its middle part's share in proportion: 819 + 573 * 819 / (819 + 653).
+    let expected = ((819.0 + 573.0 * 819.0 / (819.0 + 653.0)) / 100.0 * 1000.0_f64).round() / 1000.0;
+    assert_eq!(muscle(&db, "gluteus medius anterior").pcsa_in("gait2392"), Some(expected));
+    assert!(muscle(&db, "obturator internus").strength["gait2392"].source.starts_with("not in the source: the study's PCSA 9.99 cm² times "));
+    assert_eq!(db.body_mass_kg, Some(75.1646));
+}
+
+#[test]
+fn bad_strength_values_and_markers_are_reported_at_their_paths() {
+    let mut v = default_value();
+    v["muscles"][2]["strength"]["gait2392"]["pcsa_cm2"] = json!(0.0);
+    assert_eq!(error_of(&v).1, "muscles[2].strength.gait2392.pcsa_cm2");
+    assert_eq!(error_of(&v).2, "expected a positive PCSA in cm², found 0");
+    let mut v = default_value();
+    v["muscles"][4]["strength"].as_object_mut().unwrap().remove("rajagopal2016");
+    assert_eq!(error_of(&v).1, "muscles[4].strength");
+    assert_eq!(error_of(&v).2, "muscle \"adductor magnus posterior-inferior\" has no value for strength set \"rajagopal2016\"");
+    let mut v = default_value();
+    v["muscles"][0]["strength"]["mine"] = json!({"pcsa_cm2": 3.0, "source": "x"});
+    assert_eq!(error_of(&v).1, "muscles[0].strength.mine");
+    assert_eq!(error_of(&v).2, "\"mine\" is not listed in strength_sets");
+    let mut v = default_value();
+    v["strength_sets"][0]["name"] = json!("study");
+    assert_eq!(error_of(&v).1, "strength_sets[0].name");
+    let mut v = default_value();
+    let first = v["marker_set"]["markers"][0].clone();
+    v["marker_set"]["markers"].as_array_mut().unwrap().push(first);
+    assert_eq!(error_of(&v).1, "marker_set.markers[19].name");
+    assert_eq!(error_of(&v).2, "marker R.ASIS is listed twice");
+    let mut v = default_value();
+    v["body_mass_kg"] = json!(-75.0);
+    assert_eq!((error_of(&v).1, error_of(&v).2), ("body_mass_kg".to_string(), "expected a positive mass in kg, found -75".to_string()));
+}
+
+#[test]
+fn an_unknown_strength_set_and_a_database_without_a_mass_are_refused_by_name() {
+    let t = kneeload::files::load_trial_path(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/demo-child")).unwrap();
+    let db = db();
+    let s = kneeload::settings::Settings { muscle_strength: "brand".into(), ..t.description.settings.clone() };
+    let e = kneeload::pipeline::run(&t, &db, &s, Default::default()).unwrap_err().to_string();
+    assert_eq!(e, "settings.muscle_strength: \"brand\" is not a strength set of database gait2392 (KneeLoad default) (expected one of: study, gait2392, rajagopal2016)");
+    let mut no_mass = db.clone();
+    no_mass.body_mass_kg = None;
+    let e = kneeload::pipeline::run(&t, &no_mass, &t.description.settings, Default::default()).unwrap_err().to_string();
+    assert!(e.starts_with("settings.pcsa_scaling = body_mass needs the database's body mass, and database gait2392 (KneeLoad default) has no body_mass_kg"), "{e}");
+    let s = kneeload::settings::Settings { pcsa_scaling: kneeload::settings::PcsaScaling::Transverse, ..t.description.settings.clone() };
+    assert!(kneeload::pipeline::run(&t, &no_mass, &s, Default::default()).is_ok());
 }

@@ -842,6 +842,8 @@
       pb.append(row([side + " scaling fallbacks", sc.fallbacks && sc.fallbacks.length ? sc.fallbacks.join("; ") : "none"]));
       pb.append(row([side + " patellar cylinder radius (mm)", fmt(s.model.wrap_radius_m[i] * 1000, 1)]));
     });
+    pb.append(row(["pelvis map: hip-centre correction (mm, left / right)", s.model.pelvis.hip_centre_correction_mm.map((v) => fmt(v, 1)).join(" / ")]));
+    pb.append(row(["landmarks scaled with the database's marker set", s.model.landmarks_like_for_like.length ? s.model.landmarks_like_for_like.join(", ") : "none (bony landmarks)"]));
     params.append(pb);
     box.append(el("div", { class: "tables" }, peaks, counts, run, params));
 

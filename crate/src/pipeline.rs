@@ -156,6 +156,9 @@ pub struct ModelInfo {
     pub wrap_radius_m: [f64; 2],
     /// Hip centres in the pelvis frame, m, left then right.
     pub hip_centre_in_pelvis_m: [[f64; 3]; 2],
+    /// The landmark roles scaled with the database's own marker set, like for like
+    /// (`LLE = L.Knee.Lat`); the others with its bony landmarks.
+    pub landmarks_like_for_like: Vec<String>,
 }
 
 /// Everything a run produced.
@@ -268,6 +271,9 @@ pub struct Prepared {
 
 /// Filter, scale, track and get the joint kinetics of a trial.
 pub fn prepare(trial: &Trial, db: &Database, settings: &Settings) -> Result<Prepared> {
+    // The marker geometry in force (the landmark preset's defaults filled in), as the summary
+    // lists it.
+    let settings = &Settings { markers: settings.markers.resolved(&trial.description.landmarks.preset), ..settings.clone() };
     let (motion, filter_warnings) = filtered_motion(&trial.motion, settings)?;
     let model = scaled_model(trial, db, settings)?;
     let poses = subject::segment_poses(trial, &motion, &model)?;
@@ -406,6 +412,7 @@ pub fn run_prepared(prep: &Prepared, db: &Database, mut hooks: RunHooks) -> Resu
         scale: [model.legs[0].scale.clone(), model.legs[1].scale.clone()],
         wrap_radius_m: [model.legs[0].cylinder_in_thigh.radius, model.legs[1].cylinder_in_thigh.radius],
         hip_centre_in_pelvis_m: [model.legs[0].hjc_in_pelvis.into(), model.legs[1].hjc_in_pelvis.into()],
+        landmarks_like_for_like: model.like_for_like.clone(),
     };
     Ok(Results { time: motion.time.clone(), body_weight_n: bw, frames, muscles, forces_n: forces, model: info, kinetics_source: prep.kinetics_source.clone(), warnings })
 }

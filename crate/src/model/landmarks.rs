@@ -69,6 +69,13 @@ pub struct MarkerSettings {
 }
 
 impl MarkerSettings {
+    /// These settings with every field the preset's default left out filled in (the values in
+    /// force, as the summary lists them).
+    pub fn resolved(&self, preset: &str) -> MarkerSettings {
+        let g = self.resolve(preset);
+        MarkerSettings { diameter_mm: Some(g.diameter_mm), skin_offset_mm: Some(g.skin_offset_mm), asis_skin_offset_mm: Some(g.asis_skin_offset_mm) }
+    }
+
     /// The geometry in force for a landmark preset.
     pub fn resolve(&self, preset: &str) -> MarkerGeometry {
         let d = crate::input::presets::marker_geometry(preset);

@@ -273,6 +273,9 @@ pub struct ScaledModel {
     /// Scaling warnings: factors outside 0.5-2.0 and left-right differences over 15 %, each
     /// naming the segment, axis, landmarks and both distances.
     pub warnings: Vec<String>,
+    /// The landmark roles compared with the database's own marker set, like for like
+    /// (`LLE = L.Knee.Lat`); the others were compared with its bony landmarks.
+    pub like_for_like: Vec<String>,
 }
 
 /// The database's landmarks in its pelvis frame (reference posture). Limb landmarks are the
@@ -588,7 +591,8 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
     let right = legs.pop().expect("two legs");
     let left = legs.pop().expect("two legs");
     let warnings = factor_warnings(&pelvis_scale.measures, [&left.scale.measures, &right.scale.measures]);
-    Ok(ScaledModel { static_pelvis: pelvis, pelvis: pelvis_scale, pelvis_map: map, database_frames: db_frames, legs: [left, right], warnings })
+    let like_for_like = pairs.like_for_like.iter().map(|(role, label)| format!("{role} = {label}")).collect();
+    Ok(ScaledModel { static_pelvis: pelvis, pelvis: pelvis_scale, pelvis_map: map, database_frames: db_frames, legs: [left, right], warnings, like_for_like })
 }
 
 impl ScaledLeg {
