@@ -34,6 +34,12 @@ fn subject01_loads_follow_opensim() {
             assert!(leg.reserve_nm.iter().any(|v| v.abs() > 0.0), "a reserve frame says which moment was missing");
         }
     }
+    // Harrington's centre and gait2392's pelvis disagree by 3.8 cm in this subject: said so.
+    assert!(
+        r.warnings.iter().any(|w| w.starts_with("pelvis map: the hip centres (harrington2007) lie 37.6 / 37.6 mm (left / right) from where the database's pelvis, scaled, puts them")),
+        "{:?}",
+        r.warnings
+    );
     let refdir = dir.join("reference_SO_JR");
     let v = validation::compare(&r, &sto(&refdir.join("subject01_JointReaction_knee_hip_ankle.sto")), &sto(&refdir.join("subject01_StaticOptimization_force.sto")), "test")
         .unwrap();

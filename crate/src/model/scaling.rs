@@ -255,6 +255,11 @@ pub struct ScaledLeg {
     pub scale: LegScale,
 }
 
+/// A hip-centre correction by the pelvis map beyond this, mm, is reported: the hip centre method
+/// and the database's pelvis then disagree by more than a regression's typical error
+/// (Harrington et al. 2007 report errors up to 26-31 mm).
+pub const PELVIS_CORRECTION_WARNING_MM: f64 = 20.0;
+
 /// The database scaled to the child.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ScaledModel {
@@ -590,7 +595,17 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
     }
     let right = legs.pop().expect("two legs");
     let left = legs.pop().expect("two legs");
-    let warnings = factor_warnings(&pelvis_scale.measures, [&left.scale.measures, &right.scale.measures]);
+    let mut warnings = factor_warnings(&pelvis_scale.measures, [&left.scale.measures, &right.scale.measures]);
+    let worst = pelvis_scale.hip_centre_correction_mm.iter().copied().fold(0.0, f64::max);
+    if worst > PELVIS_CORRECTION_WARNING_MM {
+        warnings.push(format!(
+            "pelvis map: the hip centres ({}) lie {:.1} / {:.1} mm (left / right) from where the database's pelvis, scaled, puts them; the map carries its pelvic attachments there, and its pelvic landmarks then lie {:.1} mm (RMS) from the subject's. The hip centre method and the database's pelvis disagree for this subject: check the pelvic landmarks, or compare settings.hip_centre = scaled_database",
+            settings.hip_centre.name(),
+            pelvis_scale.hip_centre_correction_mm[0],
+            pelvis_scale.hip_centre_correction_mm[1],
+            pelvis_scale.landmark_rms_mm
+        ));
+    }
     let like_for_like = pairs.like_for_like.iter().map(|(role, label)| format!("{role} = {label}")).collect();
     Ok(ScaledModel { static_pelvis: pelvis, pelvis: pelvis_scale, pelvis_map: map, database_frames: db_frames, legs: [left, right], warnings, like_for_like })
 }
