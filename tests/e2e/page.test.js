@@ -283,7 +283,11 @@ test("OpenSim's subject01 walk (from ../shared): flagged frames shaded, listed a
     return;
   }
   const { page, errors } = await openPage();
-  const desc = fs.readFileSync(path.join(ROOT, "fixtures", "subject01-walk", "kneeload.json"));
+  // With the defaults every frame of this trial balances by muscles alone; the study's own
+  // strength choices leave a few frames that need reserve moments, which the page must show.
+  const json = JSON.parse(fs.readFileSync(path.join(ROOT, "fixtures", "subject01-walk", "kneeload.json"), "utf8"));
+  json.settings = { muscle_strength: "study", pcsa_scaling: "transverse" };
+  const desc = Buffer.from(JSON.stringify(json));
   // The description names the files with folders; the page finds them by base name.
   const files = ["subject01_static.trc", "subject01_walk1.trc", "subject01_walk1_grf.mot"].map((n) => ({ name: n, mimeType: "text/plain", buffer: fs.readFileSync(path.join(dir, n)) }));
   await page.setInputFiles("#file-input", [{ name: "kneeload.json", mimeType: "application/json", buffer: desc }, ...files]);
