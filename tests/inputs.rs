@@ -269,3 +269,147 @@ fn force_plates_are_found_in_visual3d_and_opensim_exports() {
         assert_eq!(got, want);
     }
 }
+
+// ------------------------------------------------------------------ setting ranges ----
+
+/// The demo description with `settings.<path>` (a dotted path) set to `value`.
+fn with_setting(mut d: serde_json::Value, path: &str, value: serde_json::Value) -> serde_json::Value {
+    let mut v = &mut d["settings"];
+    for key in path.split('.') {
+        v = &mut v[key];
+    }
+    *v = value;
+    d
+}
+
+/// Every numeric setting out of its range, through a description: the description's error,
+/// naming the field as the description writes it, the value and the allowed range.
+#[test]
+fn every_setting_out_of_range_is_refused_with_its_path_and_range() {
+    use serde_json::json;
+    let files = demo_files();
+    let low_pass = |order: u32, hz: f64| json!({ "order": order, "band": { "low_pass": { "cutoff_hz": hz } } });
+    let cases = [
+        ("sigma_max_mpa", json!(0), "settings.sigma_max_mpa: 0 is out of range; expected 0.1 to 5 MPa"),
+        ("sigma_max_mpa", json!(10), "settings.sigma_max_mpa: 10 is out of range; expected 0.1 to 5 MPa"),
+        (
+            "muscle_strength",
+            json!(" "),
+            "settings.muscle_strength: expected the name of one of the database's strength sets (such as \"study\" or \"gait2392\"), found an empty name",
+        ),
+        ("activation.t_up_s", json!(0), "settings.activation.t_up_s: 0 is out of range; expected more than 0 and less than 1 s"),
+        ("activation.t_down_s", json!(1.5), "settings.activation.t_down_s: 1.5 is out of range; expected more than 0 and less than 1 s"),
+        ("wrap_radius_factor", json!(1.5), "settings.wrap_radius_factor: 1.5 is out of range; expected more than 0 and at most 1"),
+        ("wrap_radius_factor", json!(0), "settings.wrap_radius_factor: 0 is out of range; expected more than 0 and at most 1"),
+        ("pelvis_map_regularisation", json!(0), "settings.pelvis_map_regularisation: 0 is out of range; expected 0.001 to 1000"),
+        ("markers.diameter_mm", json!(60), "settings.markers.diameter_mm: 60 is out of range; expected 0 to 50 mm"),
+        ("markers.skin_offset_mm", json!(-1), "settings.markers.skin_offset_mm: -1 is out of range; expected 0 to 50 mm"),
+        ("markers.asis_skin_offset_mm", json!(51), "settings.markers.asis_skin_offset_mm: 51 is out of range; expected 0 to 50 mm"),
+        ("marker_filter.cutoff_hz", json!(0.5), "settings.marker_filter.cutoff_hz: 0.5 is out of range; expected 0 (no filtering) or 1 to 100 Hz"),
+        ("marker_filter.cutoff_hz", json!(-6), "settings.marker_filter.cutoff_hz: -6 is out of range; expected 0 (no filtering) or 1 to 100 Hz"),
+        ("marker_filter.order", json!(0), "settings.marker_filter.order: 0 is out of range; expected 1 to 8"),
+        ("inverse_dynamics.plates.filter", low_pass(9, 10.0), "settings.inverse_dynamics.plates.filter.order: 9 is out of range; expected 1 to 8"),
+        (
+            "inverse_dynamics.plates.filter",
+            low_pass(2, 0.0),
+            "settings.inverse_dynamics.plates.filter.band.low_pass.cutoff_hz: 0 is out of range; expected 1 to 500 Hz",
+        ),
+        ("inverse_dynamics.plates.contact_threshold_n", json!(0), "settings.inverse_dynamics.plates.contact_threshold_n: 0 is out of range; expected 1 to 200 N"),
+        (
+            "inverse_dynamics.plates.max_assign_distance_m",
+            json!(2),
+            "settings.inverse_dynamics.plates.max_assign_distance_m: 2 is out of range; expected more than 0 and at most 1 m",
+        ),
+        ("solver.reserve_weight", json!(0), "settings.solver.reserve_weight: 0 is out of range; expected 1 to 1e8"),
+        ("solver.tolerance_nm", json!(0), "settings.solver.tolerance_nm: 0 is out of range; expected 1e-12 to 0.001 N·m"),
+        ("solver.tolerance_nm", json!(1e-20), "settings.solver.tolerance_nm: 1e-20 is out of range; expected 1e-12 to 0.001 N·m"),
+        ("solver.max_iterations", json!(0), "settings.solver.max_iterations: 0 is out of range; expected 1 to 10000"),
+        ("gravity", json!(-9.81), "settings.gravity: -9.81 is out of range; expected 9.7 to 9.9 m/s²"),
+        ("gravity", json!(981), "settings.gravity: 981 is out of range; expected 9.7 to 9.9 m/s²"),
+        ("analysis.repetitions.smoothing_s", json!(2), "settings.analysis.repetitions.smoothing_s: 2 is out of range; expected 0 to 1 s"),
+        ("analysis.repetitions.enter", json!(0), "settings.analysis.repetitions.enter: 0 is out of range; expected more than 0 and less than 1"),
+        ("analysis.repetitions.exit", json!(0.5), "settings.analysis.repetitions.exit: 0.5 is out of range; expected 0 to 0.3 (at most enter)"),
+        ("analysis.repetitions.rest", json!(0.2), "settings.analysis.repetitions.rest: 0.2 is out of range; expected 0 to 0.15 (at most exit)"),
+        ("analysis.repetitions.full", json!(0.2), "settings.analysis.repetitions.full: 0.2 is out of range; expected 0.3 to 1 (at least enter)"),
+        ("analysis.repetitions.points", json!(2), "settings.analysis.repetitions.points: 2 is out of range; expected 3 to 1001"),
+        (
+            "analysis.emg.band_pass",
+            json!({ "order": 2, "band": { "band_pass": { "low_hz": 40, "high_hz": 30 } } }),
+            "settings.analysis.emg.band_pass.band.band_pass.high_hz: 30 is out of range; expected more than low_hz (40) and at most 5000 Hz",
+        ),
+        (
+            "analysis.emg.band_pass",
+            json!({ "order": 2, "band": { "band_pass": { "low_hz": 40, "high_hz": 450 } }, "cutoff": "double_pass_corrected" }),
+            "settings.analysis.emg.band_pass.cutoff: double_pass_corrected is defined for low_pass and high_pass filters only; expected per_pass for a band_pass",
+        ),
+        ("analysis.emg.envelope", low_pass(2, 0.0), "settings.analysis.emg.envelope.band.low_pass.cutoff_hz: 0 is out of range; expected 1 to 5000 Hz"),
+    ];
+    for (path, value, message) in cases {
+        let d = with_setting(demo_description(), path, value.clone());
+        assert_eq!(error_of(&d, &files), format!("kneeload.json: {message}"), "settings.{path} = {value}");
+    }
+}
+
+/// Gravity 0 gave infinite ×BW values; now the description is refused, and so are the same
+/// settings handed to the library directly (`pipeline::run`'s own check, the same message).
+#[test]
+fn zero_gravity_is_refused() {
+    let d = with_setting(demo_description(), "gravity", serde_json::json!(0));
+    assert_eq!(error_of(&d, &demo_files()), "kneeload.json: settings.gravity: 0 is out of range; expected 9.7 to 9.9 m/s²");
+    let t = load_trial(&serde_json::to_string(&demo_description()).unwrap(), "kneeload.json", &demo_files()).unwrap();
+    let db = Database::default_database();
+    for (g, shown) in [(0.0, "0"), (f64::INFINITY, "inf"), (f64::NAN, "NaN")] {
+        let s = kneeload::settings::Settings { gravity: g, ..t.description.settings.clone() };
+        let e = kneeload::pipeline::run(&t, &db, &s, Default::default()).unwrap_err().to_string();
+        assert_eq!(e, format!("settings.gravity: {shown} is out of range; expected 9.7 to 9.9 m/s²"));
+        let e = kneeload::pipeline::prepare(&t, &db, &s).unwrap_err().to_string();
+        assert_eq!(e, format!("settings.gravity: {shown} is out of range; expected 9.7 to 9.9 m/s²"));
+    }
+}
+
+/// Enumerated settings name their choices (serde's message at the field's path).
+#[test]
+fn an_unknown_setting_choice_is_refused_with_the_choices() {
+    for (path, value, tail) in [
+        ("pcsa_scaling", "mass", ": settings.pcsa_scaling: unknown variant `mass`, expected one of `body_mass`, `transverse`, `none`"),
+        ("hip_centre", "davis", ": settings.hip_centre: unknown variant `davis`, expected one of `harrington2007`, `landmarks`, `scaled_database`"),
+        ("solver.solver", "osqp", ": settings.solver.solver: unknown variant `osqp`, expected `fast` or `clarabel`"),
+        ("inverse_dynamics.plates.double_plate", "average", ": settings.inverse_dynamics.plates.double_plate: unknown variant `average`, expected `sum_and_warn` or `error`"),
+    ] {
+        let d = with_setting(demo_description(), path, serde_json::json!(value));
+        let e = error_of(&d, &demo_files());
+        assert!(e.starts_with("kneeload.json, row 1, column ") && e.ends_with(tail), "{e}");
+    }
+}
+
+/// The checks that need the data: a filter's frequencies against its data's Nyquist frequency,
+/// named by the setting's path and the file.
+#[test]
+fn a_filter_cutoff_at_or_above_the_nyquist_frequency_is_refused() {
+    let files = demo_files();
+    let d = with_setting(demo_description(), "marker_filter.cutoff_hz", serde_json::json!(60));
+    assert_eq!(error_of(&d, &files), "settings.marker_filter.cutoff_hz: 60 Hz is not below the Nyquist frequency of motion.txt (50 Hz: half its 100 Hz sampling rate)");
+    let plates: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(fixture("demo-child").join("kneeload-plates.json")).unwrap()).unwrap();
+    let d = with_setting(plates, "inverse_dynamics.plates.filter", serde_json::json!({ "order": 2, "band": { "low_pass": { "cutoff_hz": 500 } } }));
+    assert_eq!(
+        error_of(&d, &files),
+        "settings.inverse_dynamics.plates.filter.band.low_pass.cutoff_hz: 500 Hz is not below the Nyquist frequency of forceplates.txt (500 Hz: half its 1000 Hz sampling rate)"
+    );
+    // The sEMG filters are checked by the analyses, against the EMG's rate.
+    let d = with_setting(demo_description(), "analysis.emg.band_pass", serde_json::json!({ "order": 2, "band": { "band_pass": { "low_hz": 40, "high_hz": 600 } } }));
+    let t = load_trial(&serde_json::to_string(&d).unwrap(), "kneeload.json", &files).unwrap();
+    let s = &t.description.settings;
+    let r = kneeload::pipeline::run(&t, &Database::default_database(), s, Default::default()).unwrap();
+    let e = kneeload::analysis::study(&r, &t, s).unwrap_err().to_string();
+    assert_eq!(e, "settings.analysis.emg.band_pass.band.band_pass.high_hz: 600 Hz is not below the Nyquist frequency of emg.txt (500 Hz: half its 1000 Hz sampling rate)");
+}
+
+/// The strength set is checked against the database in use, by name, with the sets it has.
+#[test]
+fn a_strength_set_the_database_lacks_is_refused_with_its_sets() {
+    let d = with_setting(demo_description(), "muscle_strength", serde_json::json!("brand1982"));
+    assert_eq!(
+        error_of(&d, &demo_files()),
+        "settings.muscle_strength: \"brand1982\" is not a strength set of database gait2392 (KneeLoad default) (expected one of: study, gait2392, rajagopal2016)"
+    );
+}

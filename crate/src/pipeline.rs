@@ -204,6 +204,7 @@ pub fn filtered_motion(motion: &Motion, settings: &Settings) -> Result<(Motion, 
     if f.cutoff_hz <= 0.0 {
         return Ok((motion.clone(), warnings));
     }
+    crate::dynamics::filter::check_below_nyquist("settings.marker_filter.cutoff_hz", f.cutoff_hz, motion.rate_hz, &motion.file)?;
     let mut out = motion.clone();
     let spec = crate::dynamics::filter::ButterworthSettings::low_pass(f.order, f.cutoff_hz);
     let filter = crate::dynamics::filter::ZeroLagFilter::new(spec, motion.rate_hz)?;
@@ -266,8 +267,12 @@ pub struct Prepared {
     pub settings: Settings,
 }
 
-/// Filter, scale, track and get the joint kinetics of a trial.
+/// Filter, scale, track and get the joint kinetics of a trial. The settings are checked first
+/// ([`Settings::validate`], and the strength set against `db`): a caller's settings that never
+/// went through a description get the same messages.
 pub fn prepare(trial: &Trial, db: &Database, settings: &Settings) -> Result<Prepared> {
+    settings.validate()?;
+    db.check_strength_set(&settings.muscle_strength)?;
     let (motion, filter_warnings) = filtered_motion(&trial.motion, settings)?;
     let model = scaled_model(trial, db, settings)?;
     let poses = subject::segment_poses(trial, &motion, &model)?;

@@ -1,6 +1,12 @@
 //! Every model parameter, named, documented and changeable (model.md: "every default is a
 //! named, documented, user-changeable parameter"). A description file can override any of them
 //! under `"settings"`; the CLI overrides the solver. `summary.json` lists the values in force.
+//!
+//! Every numeric setting has an allowed range, given in its documentation and checked by
+//! [`Settings::validate`] wherever settings enter: after a description is read, after the CLI's
+//! or the page's overrides, and again by [`crate::pipeline::prepare`] for library callers. The
+//! message names the field as a description writes it, the value and the range:
+//! `settings.gravity: 0 is out of range; expected 9.7 to 9.9 m/s²`.
 
 use crate::dynamics::inertia::SegmentTable;
 use crate::dynamics::plates::PlateSettings;
@@ -65,9 +71,11 @@ impl PcsaScaling {
 pub struct ActivationBounds {
     /// Apply the bounds (otherwise every frame uses `[0, f_max]`). Default true.
     pub enabled: bool,
-    /// Activation time constant, s. Default 0.003 (the study's value).
+    /// Activation time constant, s. Default 0.003 (the study's value). Range: more than 0 and
+    /// less than 1 s (measured muscle time constants are a few to some hundred ms; 0 would
+    /// divide by zero).
     pub t_up_s: f64,
-    /// Deactivation time constant, s. Default 0.034 (the study's value).
+    /// Deactivation time constant, s. Default 0.034 (the study's value). Range as `t_up_s`.
     pub t_down_s: f64,
 }
 
@@ -83,10 +91,13 @@ impl Default for ActivationBounds {
 pub struct MarkerFilter {
     /// Low-pass cut-off for marker trajectories, Hz; 0 turns filtering off. Default 6 Hz (the
     /// study's value). Applied to the motion trial in both the joint-kinetics and the
-    /// force-plate paths, so moment arms and kinetics see the same kinematics.
+    /// force-plate paths, so moment arms and kinetics see the same kinematics. Range: 0, or 1
+    /// to 100 Hz (gait and squat kinematics lie below about 10 Hz; below 1 Hz the motion itself
+    /// is filtered away) and below the motion's Nyquist frequency (half its sampling rate).
     pub cutoff_hz: f64,
     /// Order of the Butterworth filter run once forward and once backward (zero lag). Default 2
-    /// (an effective 4th-order zero-lag filter, as in Winter 2009).
+    /// (an effective 4th-order zero-lag filter, as in Winter 2009). Range: 1 to 8 (higher
+    /// orders ring and lose precision in their second-order sections).
     pub order: usize,
 }
 
@@ -123,12 +134,13 @@ pub struct AnalysisSettings {
 #[serde(default, deny_unknown_fields)]
 pub struct Settings {
     /// Maximal muscle stress σ_max, MPa: `f_max = σ_max × PCSA`. Default 1.0 (Crowninshield &
-    /// Brand 1981).
+    /// Brand 1981). Range: 0.1 to 5 MPa (published values are about 0.2 to 1.5 MPa).
     pub sigma_max_mpa: f64,
     /// The database's muscle strength set whose PCSA the muscles take: `study` (each muscle's
     /// `pcsa_cm2`, Brand et al. 1982 in the default database) or one of the database's
     /// `strength_sets` (`gait2392`, `rajagopal2016` in the default database). Default
-    /// [`DEFAULT_MUSCLE_STRENGTH`].
+    /// [`DEFAULT_MUSCLE_STRENGTH`]. Must name a set of the database in use (checked where the
+    /// database is known).
     pub muscle_strength: String,
     /// How the PCSA is scaled to the subject. Default `body_mass`; the study's `transverse` and
     /// `none` are options.
@@ -142,7 +154,8 @@ pub struct Settings {
     pub activation: ActivationBounds,
     /// Patellar wrap cylinder radius as a fraction of the child's epicondylar width (LE-ME).
     /// Default 0.5 (model.md §7: an assumption that gives a wrapped knee moment arm of about
-    /// 4-5 cm in an adult, not a measured value).
+    /// 4-5 cm in an adult, not a measured value). Range: more than 0 and at most 1 (a
+    /// cylinder as wide as the knee's whole width already stands far out of the femur).
     pub wrap_radius_factor: f64,
     /// Hip joint centre method. Default Harrington 2007. Whatever the method, the database's
     /// pelvis is mapped so that its hip centres land on this one (see
@@ -151,11 +164,13 @@ pub struct Settings {
     /// Weight that keeps the pelvis map close to the pelvis's per-axis scaling where the
     /// pelvic landmarks leave it free (dimensionless: a 1 % change of a map coefficient costs
     /// as much as a landmark misfit of 1 % of the database's inter-ASIS width times the square
-    /// root of this weight). Default 1.
+    /// root of this weight). Default 1. Range: 0.001 (the map practically free) to 1000 (the
+    /// map practically the per-axis scaling); 0 would leave the map undetermined.
     pub pelvis_map_regularisation: f64,
     /// How the static trial's landmarks were measured: marker diameter and skin offsets (mm),
     /// each defaulting to the landmark preset's (14 mm and 5 mm at the knee and ankle for
-    /// skin-marker presets, 0 for palpated ones; see [`MarkerSettings`]).
+    /// skin-marker presets, 0 for palpated ones; see [`MarkerSettings`]). Range: each 0 to
+    /// 50 mm.
     pub markers: MarkerSettings,
     /// Marker filtering.
     pub marker_filter: MarkerFilter,
@@ -163,7 +178,9 @@ pub struct Settings {
     pub inverse_dynamics: InverseDynamicsSettings,
     /// Per-frame QP solver and fallback settings.
     pub solver: SolverSettings,
-    /// Gravitational acceleration, m/s² (body weight = mass × g). Default 9.81.
+    /// Gravitational acceleration, m/s² (body weight = mass × g). Default 9.81. Range: 9.7 to
+    /// 9.9 m/s² (Earth's surface gravity is 9.76 to 9.83 m/s² everywhere; 0 would give
+    /// infinite ×BW values, a sign or a unit slip a wrong body weight).
     pub gravity: f64,
     /// The analyses' settings (they do not change a run's results).
     pub analysis: AnalysisSettings,
@@ -191,5 +208,209 @@ impl Default for Settings {
             gravity: 9.81,
             analysis: AnalysisSettings::default(),
         }
+    }
+}
+
+/// The allowed values of a numeric setting: its bounds, each inclusive or not, and its unit, for
+/// the checks and their messages ([`Range::check`]). NaN and infinities are never in a range.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Range {
+    /// Lower bound.
+    pub min: f64,
+    /// Whether `min` itself is allowed.
+    pub min_inclusive: bool,
+    /// Upper bound.
+    pub max: f64,
+    /// Whether `max` itself is allowed.
+    pub max_inclusive: bool,
+    /// Unit as messages write it (`m/s²`; empty for a plain number).
+    pub unit: &'static str,
+}
+
+impl Range {
+    /// `min` to `max`, both allowed.
+    pub const fn closed(min: f64, max: f64, unit: &'static str) -> Range {
+        Range { min, min_inclusive: true, max, max_inclusive: true, unit }
+    }
+    /// More than `min` and at most `max`.
+    pub const fn above(min: f64, max: f64, unit: &'static str) -> Range {
+        Range { min, min_inclusive: false, max, max_inclusive: true, unit }
+    }
+    /// More than `min` and less than `max`.
+    pub const fn open(min: f64, max: f64, unit: &'static str) -> Range {
+        Range { min, min_inclusive: false, max, max_inclusive: false, unit }
+    }
+
+    /// Whether `v` is allowed (never for NaN or an infinity).
+    pub fn contains(&self, v: f64) -> bool {
+        v.is_finite()
+            && (if self.min_inclusive { v >= self.min } else { v > self.min })
+            && (if self.max_inclusive { v <= self.max } else { v < self.max })
+    }
+
+    /// The range in words: `9.7 to 9.9 m/s²`, `more than 0 and at most 1`.
+    pub fn describe(&self) -> String {
+        let (a, b) = (number(self.min), number(self.max));
+        let unit = if self.unit.is_empty() { String::new() } else { format!(" {}", self.unit) };
+        match (self.min_inclusive, self.max_inclusive) {
+            (true, true) => format!("{a} to {b}{unit}"),
+            (false, true) => format!("more than {a} and at most {b}{unit}"),
+            (false, false) => format!("more than {a} and less than {b}{unit}"),
+            (true, false) => format!("at least {a} and less than {b}{unit}"),
+        }
+    }
+
+    /// What is wrong with `v`: `0 is out of range; expected 9.7 to 9.9 m/s²`.
+    pub fn message(&self, v: f64) -> String {
+        format!("{} is out of range; expected {}", number(v), self.describe())
+    }
+
+    /// `Ok` if `v` is allowed, else the message with the field's path before it:
+    /// `settings.gravity: 0 is out of range; expected 9.7 to 9.9 m/s²`.
+    pub fn check(&self, path: &str, v: f64) -> Result<(), String> {
+        if self.contains(v) { Ok(()) } else { Err(format!("{path}: {}", self.message(v))) }
+    }
+}
+
+/// A number as the range messages write it: plainly (`0.05`, `10000`), in exponent notation
+/// when very small or large (`1e-12`, `1e8`).
+pub fn number(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e7).contains(&v.abs()) { format!("{v}") } else { format!("{v:e}") }
+}
+
+/// `Ok` if the whole number `v` is within `min..=max`, else `path: v is out of range; expected
+/// min to max`.
+pub fn check_count(path: &str, v: usize, min: usize, max: usize) -> Result<(), String> {
+    if (min..=max).contains(&v) { Ok(()) } else { Err(format!("{path}: {v} is out of range; expected {min} to {max}")) }
+}
+
+/// [`Settings::sigma_max_mpa`]'s range.
+pub const SIGMA_MAX_MPA: Range = Range::closed(0.1, 5.0, "MPa");
+/// [`ActivationBounds::t_up_s`]' and [`ActivationBounds::t_down_s`]' range.
+pub const TIME_CONSTANT_S: Range = Range::open(0.0, 1.0, "s");
+/// [`Settings::wrap_radius_factor`]'s range.
+pub const WRAP_RADIUS_FACTOR: Range = Range::above(0.0, 1.0, "");
+/// [`Settings::pelvis_map_regularisation`]'s range.
+pub const PELVIS_MAP_REGULARISATION: Range = Range::closed(1e-3, 1e3, "");
+/// [`MarkerFilter::cutoff_hz`]'s range when filtering (0 turns filtering off).
+pub const MARKER_CUTOFF_HZ: Range = Range::closed(1.0, 100.0, "Hz");
+/// The order of one pass of every Butterworth filter of the settings ([`MarkerFilter::order`],
+/// [`crate::dynamics::filter::ButterworthSettings::order`]).
+pub const FILTER_ORDER: (usize, usize) = (1, 8);
+/// [`Settings::gravity`]'s range.
+pub const GRAVITY: Range = Range::closed(9.7, 9.9, "m/s²");
+
+impl ActivationBounds {
+    /// Range-check the fields (`path` is this struct's, `settings.activation`).
+    pub fn check(&self, path: &str) -> Result<(), String> {
+        TIME_CONSTANT_S.check(&format!("{path}.t_up_s"), self.t_up_s)?;
+        TIME_CONSTANT_S.check(&format!("{path}.t_down_s"), self.t_down_s)
+    }
+}
+
+impl MarkerFilter {
+    /// Range-check the fields (`path` is this struct's, `settings.marker_filter`). The cutoff
+    /// must also lie below the motion's Nyquist frequency, checked where the rate is known
+    /// ([`crate::pipeline::filtered_motion`]).
+    pub fn check(&self, path: &str) -> Result<(), String> {
+        let c = self.cutoff_hz;
+        if c != 0.0 && !MARKER_CUTOFF_HZ.contains(c) {
+            return Err(format!("{path}.cutoff_hz: {} is out of range; expected 0 (no filtering) or {}", number(c), MARKER_CUTOFF_HZ.describe()));
+        }
+        check_count(&format!("{path}.order"), self.order, FILTER_ORDER.0, FILTER_ORDER.1)
+    }
+}
+
+impl Settings {
+    /// The first setting out of its range, as `settings.gravity: 0 is out of range; expected
+    /// 9.7 to 9.9 m/s²` (the field's path as a description writes it, the value, the range).
+    /// Checks that need the data (a filter cutoff against a sampling rate) or the database (the
+    /// strength set, [`crate::model::database::Database::check_strength_set`]) are made where
+    /// those are known.
+    pub fn check(&self) -> Result<(), String> {
+        SIGMA_MAX_MPA.check("settings.sigma_max_mpa", self.sigma_max_mpa)?;
+        if self.muscle_strength.trim().is_empty() {
+            return Err("settings.muscle_strength: expected the name of one of the database's strength sets (such as \"study\" or \"gait2392\"), found an empty name".into());
+        }
+        self.activation.check("settings.activation")?;
+        WRAP_RADIUS_FACTOR.check("settings.wrap_radius_factor", self.wrap_radius_factor)?;
+        PELVIS_MAP_REGULARISATION.check("settings.pelvis_map_regularisation", self.pelvis_map_regularisation)?;
+        self.markers.check("settings.markers")?;
+        self.marker_filter.check("settings.marker_filter")?;
+        self.inverse_dynamics.plates.check("settings.inverse_dynamics.plates")?;
+        self.solver.check("settings.solver")?;
+        GRAVITY.check("settings.gravity", self.gravity)?;
+        self.analysis.repetitions.check("settings.analysis.repetitions")?;
+        self.analysis.emg.check("settings.analysis.emg")
+    }
+
+    /// [`Settings::check`] as the library's error ([`Error::Model`](crate::Error::Model), the
+    /// same message).
+    pub fn validate(&self) -> crate::Result<()> {
+        self.check().map_err(crate::Error::Model)
+    }
+}
+
+/// The settings a run's caller overrides beside the description: the CLI's `run --solver`, the
+/// page's cost-function choice. [`Overrides::apply`] is the one place they meet the
+/// description's settings, and checks the result.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Overrides {
+    /// `settings.solver.solver` (the CLI's `--solver`).
+    pub solver: Option<crate::optimise::SolverKind>,
+    /// `settings.cost_function` (the page's criterion).
+    pub cost_function: Option<CostFunction>,
+}
+
+impl Overrides {
+    /// `settings` with these overrides, checked for the run with database `db`
+    /// ([`Settings::validate`], then [`Database::check_strength_set`](crate::model::database::Database::check_strength_set)).
+    pub fn apply(&self, settings: &Settings, db: &crate::model::database::Database) -> crate::Result<Settings> {
+        let mut s = settings.clone();
+        if let Some(k) = self.solver {
+            s.solver.solver = k;
+        }
+        if let Some(c) = self.cost_function {
+            s.cost_function = c;
+        }
+        s.validate()?;
+        db.check_strength_set(&s.muscle_strength)?;
+        Ok(s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_defaults_are_in_range() {
+        assert_eq!(Settings::default().check(), Ok(()));
+    }
+
+    #[test]
+    fn ranges_describe_their_bounds() {
+        assert_eq!(GRAVITY.message(0.0), "0 is out of range; expected 9.7 to 9.9 m/s²");
+        assert_eq!(WRAP_RADIUS_FACTOR.describe(), "more than 0 and at most 1");
+        assert_eq!(TIME_CONSTANT_S.describe(), "more than 0 and less than 1 s");
+        assert_eq!(Range { min_inclusive: true, ..TIME_CONSTANT_S }.describe(), "at least 0 and less than 1 s");
+        assert_eq!(number(1e-12), "1e-12");
+        assert_eq!(number(1e8), "1e8");
+        assert_eq!(number(0.05), "0.05");
+        assert_eq!(number(f64::NAN), "NaN");
+        assert_eq!(number(f64::NEG_INFINITY), "-inf");
+        assert!(!GRAVITY.contains(f64::NAN) && !GRAVITY.contains(f64::INFINITY) && GRAVITY.contains(9.7) && GRAVITY.contains(9.9));
+        assert!(!WRAP_RADIUS_FACTOR.contains(0.0) && WRAP_RADIUS_FACTOR.contains(1.0));
+    }
+
+    #[test]
+    fn the_first_bad_field_is_named() {
+        let mut s = Settings { gravity: 0.0, ..Settings::default() };
+        assert_eq!(s.check().unwrap_err(), "settings.gravity: 0 is out of range; expected 9.7 to 9.9 m/s²");
+        assert_eq!(s.validate().unwrap_err().to_string(), "settings.gravity: 0 is out of range; expected 9.7 to 9.9 m/s²");
+        s.gravity = f64::NAN;
+        assert_eq!(s.check().unwrap_err(), "settings.gravity: NaN is out of range; expected 9.7 to 9.9 m/s²");
+        s.sigma_max_mpa = f64::INFINITY;
+        assert_eq!(s.check().unwrap_err(), "settings.sigma_max_mpa: inf is out of range; expected 0.1 to 5 MPa");
     }
 }

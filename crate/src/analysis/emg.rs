@@ -19,10 +19,26 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct EmgSettings {
-    /// Band-pass before rectification. Default order 2 per pass (zero lag), 40–450 Hz.
+    /// Band-pass before rectification. Default order 2 per pass (zero lag), 40–450 Hz. Range:
+    /// order 1 to 8, frequencies 1 to 5000 Hz ([`EMG_FILTER_HZ`]) and below the EMG's Nyquist
+    /// frequency.
     pub band_pass: ButterworthSettings,
     /// Low-pass of the rectified signal (the linear envelope). Default order 2 per pass, 40 Hz.
+    /// Range as `band_pass`.
     pub envelope: ButterworthSettings,
+}
+
+/// The frequency range of the [`EmgSettings`] filters: surface EMG carries power up to about
+/// 500 Hz and is sampled at up to about 10 kHz.
+pub const EMG_FILTER_HZ: crate::settings::Range = crate::settings::Range::closed(1.0, 5000.0, "Hz");
+
+impl EmgSettings {
+    /// Range-check both filters (`path` is this struct's, `settings.analysis.emg`); against the
+    /// EMG's sampling rate they are checked in [`agreement`].
+    pub fn check(&self, path: &str) -> std::result::Result<(), String> {
+        self.band_pass.check(&format!("{path}.band_pass"), EMG_FILTER_HZ)?;
+        self.envelope.check(&format!("{path}.envelope"), EMG_FILTER_HZ)
+    }
 }
 
 impl Default for EmgSettings {
@@ -81,6 +97,8 @@ fn unit_max(v: &[f64]) -> Option<Vec<f64>> {
 /// The agreement of every mapped channel with the model's force of its muscle.
 pub fn agreement(r: &Results, emg: &Emg, reps: &[Repetition], s: &EmgSettings, points: usize) -> Result<Vec<Agreement>> {
     let complete: Vec<&Repetition> = reps.iter().filter(|r| r.complete).collect();
+    s.band_pass.check_rate("settings.analysis.emg.band_pass", emg.rate_hz, &emg.file)?;
+    s.envelope.check_rate("settings.analysis.emg.envelope", emg.rate_hz, &emg.file)?;
     let n = r.muscles.len();
     let mut out = Vec::new();
     for ch in &emg.channels {

@@ -181,6 +181,7 @@ pub struct StudyAnalyses {
 /// The study's analyses of a run of `trial` with `settings` (`settings.analysis`): the
 /// repetition analysis, the angle loops and, with an `emg` section, the sEMG agreement.
 pub fn study(r: &Results, trial: &crate::input::Trial, settings: &crate::settings::Settings) -> crate::error::Result<StudyAnalyses> {
+    settings.validate()?;
     let repetitions = analyse(r, trial.motion.rate_hz, &settings.analysis.repetitions);
     let loops = angle_loops(r, &repetitions.repetitions);
     let emg = match &trial.emg {

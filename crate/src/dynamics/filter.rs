@@ -123,6 +123,75 @@ impl ButterworthSettings {
     }
 }
 
+impl ButterworthSettings {
+    /// The band's frequencies with their JSON paths below the settings' (`band.low_pass.cutoff_hz`).
+    fn frequencies(&self) -> Vec<(&'static str, f64)> {
+        match self.band {
+            Band::LowPass { cutoff_hz } => vec![("band.low_pass.cutoff_hz", cutoff_hz)],
+            Band::HighPass { cutoff_hz } => vec![("band.high_pass.cutoff_hz", cutoff_hz)],
+            Band::BandPass { low_hz, high_hz } => vec![("band.band_pass.low_hz", low_hz), ("band.band_pass.high_hz", high_hz)],
+        }
+    }
+
+    /// Range-check a filter of the settings (`path` is its own, e.g.
+    /// `settings.inverse_dynamics.plates.filter`): the order of one pass 1 to 8
+    /// ([`crate::settings::FILTER_ORDER`]), every frequency in `hz`, a band-pass's `low_hz` below
+    /// its `high_hz`, and the double-pass correction only on low- and high-pass filters. The
+    /// frequencies must also lie below the Nyquist frequency of the data, checked where the
+    /// rate is known ([`ButterworthSettings::check_rate`]).
+    pub fn check(&self, path: &str, hz: crate::settings::Range) -> std::result::Result<(), String> {
+        let (lo, hi) = crate::settings::FILTER_ORDER;
+        crate::settings::check_count(&format!("{path}.order"), self.order, lo, hi)?;
+        for (field, f) in self.frequencies() {
+            hz.check(&format!("{path}.{field}"), f)?;
+        }
+        if let Band::BandPass { low_hz, high_hz } = self.band {
+            if high_hz <= low_hz {
+                return Err(format!(
+                    "{path}.band.band_pass.high_hz: {} is out of range; expected more than low_hz ({}) and at most {} {}",
+                    crate::settings::number(high_hz),
+                    crate::settings::number(low_hz),
+                    crate::settings::number(hz.max),
+                    hz.unit
+                ));
+            }
+            if self.cutoff == CutoffConvention::DoublePassCorrected {
+                return Err(format!("{path}.cutoff: double_pass_corrected is defined for low_pass and high_pass filters only; expected per_pass for a band_pass"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Check that every frequency lies below the Nyquist frequency of data sampled at
+    /// `sample_rate_hz` (`data` names them in the message: `motion.txt`):
+    /// `settings.marker_filter.cutoff_hz: 60 Hz is not below the Nyquist frequency of motion.txt
+    /// (50 Hz: half its 100 Hz sampling rate)`. `path` is the filter's, as for
+    /// [`ButterworthSettings::check`].
+    pub fn check_rate(&self, path: &str, sample_rate_hz: f64, data: &str) -> Result<()> {
+        for (field, f) in self.frequencies() {
+            check_below_nyquist(&format!("{path}.{field}"), f, sample_rate_hz, data)?;
+        }
+        Ok(())
+    }
+}
+
+/// Check that the frequency `f_hz` of the setting at `path` lies below the Nyquist frequency of
+/// `data`, sampled at `sample_rate_hz` (see [`ButterworthSettings::check_rate`]).
+pub fn check_below_nyquist(path: &str, f_hz: f64, sample_rate_hz: f64, data: &str) -> Result<()> {
+    let nyq = sample_rate_hz / 2.0;
+    if f_hz < nyq {
+        Ok(())
+    } else {
+        let n = crate::settings::number;
+        Err(Error::Model(format!(
+            "{path}: {} Hz is not below the Nyquist frequency of {data} ({} Hz: half its {} Hz sampling rate)",
+            n(f_hz),
+            n(nyq),
+            n(sample_rate_hz)
+        )))
+    }
+}
+
 /// A contiguous run of finite samples: `start..start + len` (sample indices).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Run {

@@ -126,6 +126,9 @@ pub fn from_plates(
             },
         })
         .collect();
+    if let (Some(p), Some(file)) = (raw.first(), trial.description.force_plates.as_ref().map(|f| f.file.as_str())) {
+        idset.plates.filter.check_rate("settings.inverse_dynamics.plates.filter", p.rate_hz, file)?;
+    }
     let out = plates::process_plates(&records, &motion.time, &foot_points, &idset.plates)?;
     warnings.extend(out.warnings.iter().cloned());
     let leg_poses: Vec<[newton_euler::LegPose; 2]> = (0..n)

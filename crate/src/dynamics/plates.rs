@@ -83,11 +83,17 @@ pub enum DoublePlate {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PlateSettings {
-    /// Low-pass filter of force and moment channels. Default 2nd order per pass, 10 Hz.
+    /// Low-pass filter of force and moment channels. Default 2nd order per pass, 10 Hz. Range:
+    /// order 1 to 8, frequencies 1 to 500 Hz ([`PLATE_FILTER_HZ`]) and below the plates'
+    /// Nyquist frequency.
     pub filter: ButterworthSettings,
-    /// Vertical force below which a plate gives no force, N. Default 20 N.
+    /// Vertical force below which a plate gives no force, N. Default 20 N. Range: 1 to 200 N
+    /// ([`CONTACT_THRESHOLD_N`]: below 1 N plate noise counts as contact and the COP, force
+    /// over force, is noise; 200 N is over half a small child's body weight).
     pub contact_threshold_n: f64,
     /// Largest mean horizontal COP-to-foot distance for an assignment, m. Default 0.20 m.
+    /// Range: more than 0 and at most 1 m ([`MAX_ASSIGN_DISTANCE_M`]: farther than a leg's
+    /// length the plate cannot be under that foot).
     pub max_assign_distance_m: f64,
     /// Two plates under one foot at once. Default [`DoublePlate::SumAndWarn`].
     pub double_plate: DoublePlate,
@@ -101,6 +107,24 @@ impl Default for PlateSettings {
             max_assign_distance_m: 0.20,
             double_plate: DoublePlate::SumAndWarn,
         }
+    }
+}
+
+/// [`PlateSettings::filter`]'s frequency range: force content of human movement lies below
+/// some tens of Hz (impacts reach a few hundred).
+pub const PLATE_FILTER_HZ: crate::settings::Range = crate::settings::Range::closed(1.0, 500.0, "Hz");
+/// [`PlateSettings::contact_threshold_n`]'s range.
+pub const CONTACT_THRESHOLD_N: crate::settings::Range = crate::settings::Range::closed(1.0, 200.0, "N");
+/// [`PlateSettings::max_assign_distance_m`]'s range.
+pub const MAX_ASSIGN_DISTANCE_M: crate::settings::Range = crate::settings::Range::above(0.0, 1.0, "m");
+
+impl PlateSettings {
+    /// Range-check the fields (`path` is this struct's, `settings.inverse_dynamics.plates`); the
+    /// filter against the plates' rate is checked when they are processed.
+    pub fn check(&self, path: &str) -> std::result::Result<(), String> {
+        self.filter.check(&format!("{path}.filter"), PLATE_FILTER_HZ)?;
+        CONTACT_THRESHOLD_N.check(&format!("{path}.contact_threshold_n"), self.contact_threshold_n)?;
+        MAX_ASSIGN_DISTANCE_M.check(&format!("{path}.max_assign_distance_m"), self.max_assign_distance_m)
     }
 }
 

@@ -498,19 +498,8 @@ impl Description {
                 ));
             }
         }
-        let s = &self.settings;
-        if !(s.sigma_max_mpa.is_finite() && s.sigma_max_mpa > 0.0) {
-            return Err(bad("settings.sigma_max_mpa", format!("expected a positive stress in MPa, found {}", s.sigma_max_mpa)));
-        }
-        if !(s.wrap_radius_factor.is_finite() && s.wrap_radius_factor > 0.0 && s.wrap_radius_factor < 2.0) {
-            return Err(bad("settings.wrap_radius_factor", format!("expected a fraction of the epicondylar width between 0 and 2, found {}", s.wrap_radius_factor)));
-        }
-        if !(s.activation.t_up_s > 0.0 && s.activation.t_down_s > 0.0) {
-            return Err(bad("settings.activation", "expected positive time constants in seconds".into()));
-        }
-        if !(s.marker_filter.cutoff_hz >= 0.0 && s.marker_filter.order >= 1 && s.marker_filter.order <= 8) {
-            return Err(bad("settings.marker_filter", "expected cutoff_hz >= 0 (0 = off) and order 1-8".into()));
-        }
+        // Every setting in its range ([`Settings::check`]), reported as this file's error.
+        self.settings.check().map_err(|m| Error::Input(InputError::file(file, m)))?;
         Ok(())
     }
 }

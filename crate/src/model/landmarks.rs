@@ -68,7 +68,22 @@ pub struct MarkerSettings {
     pub asis_skin_offset_mm: Option<f64>,
 }
 
+/// The range of every [`MarkerSettings`] field: 0 to 50 mm (a 50 mm marker or 5 cm of soft
+/// tissue over an epicondyle is already far beyond any lab's; the width pairs are then refused
+/// as too narrow anyway).
+pub const MARKER_MM: crate::settings::Range = crate::settings::Range::closed(0.0, 50.0, "mm");
+
 impl MarkerSettings {
+    /// Range-check the fields given ([`MARKER_MM`]; `path` is this struct's, `settings.markers`).
+    pub fn check(&self, path: &str) -> std::result::Result<(), String> {
+        for (what, v) in [("diameter_mm", self.diameter_mm), ("skin_offset_mm", self.skin_offset_mm), ("asis_skin_offset_mm", self.asis_skin_offset_mm)] {
+            if let Some(v) = v {
+                MARKER_MM.check(&format!("{path}.{what}"), v)?;
+            }
+        }
+        Ok(())
+    }
+
     /// The geometry in force for a landmark preset.
     pub fn resolve(&self, preset: &str) -> MarkerGeometry {
         let d = crate::input::presets::marker_geometry(preset);
@@ -103,13 +118,9 @@ pub struct LandmarkPairs {
 
 impl LandmarkPairs {
     /// Pair the subject's static landmarks (`subject`, lab frame, m; `labels`, each role's label
-    /// in the files) with the database's.
+    /// in the files) with the database's. The marker geometry is taken as given: the settings'
+    /// values are range-checked where they enter ([`MarkerSettings::check`]).
     pub fn new(label: &str, subject: &BTreeMap<Landmark, Vec3>, labels: &BTreeMap<Landmark, String>, markers: MarkerGeometry, db: &Database) -> Result<LandmarkPairs> {
-        for (what, v) in [("diameter_mm", markers.diameter_mm), ("skin_offset_mm", markers.skin_offset_mm), ("asis_skin_offset_mm", markers.asis_skin_offset_mm)] {
-            if !(v.is_finite() && (0.0..=50.0).contains(&v)) {
-                return Err(Error::Model(format!("settings.markers.{what}: {v} mm is out of range; expected 0 to 50 mm")));
-            }
-        }
         let bone = bony_estimates(label, subject, &markers)?;
         let mut database = database_landmarks(db);
         let mut like = BTreeMap::new();

@@ -297,16 +297,39 @@ pub struct SolverSettings {
     /// only where muscles cannot balance the moment: on an axis the muscles can balance the
     /// reserve is `λ_k / (2 reserve_weight)` with `λ_k` the cost per N·m of that axis, e.g.
     /// about `b_k / (reserve_weight Σ_i a_ki² / w_i)` for a quadratic cost: micro N·m. Must be
-    /// positive. Default `1e4`.
+    /// positive. Default `1e4`. Range in the settings: 1 to 1e8 ([`RESERVE_WEIGHT`]: below 1 a
+    /// reserve N·m costs less than a fully active muscle and reserves take load the muscles
+    /// could carry; above 1e8 the reserve rung's problem is badly scaled for the solvers).
     pub reserve_weight: f64,
     /// Moment balance an answer must meet, N·m: a solver reports [`QpStatus::Optimal`] only if
     /// `max_k |(A q + r - b)_k| <= tolerance_nm` (the fast solver iterates until then). Default
-    /// `1e-10`.
+    /// `1e-10`. Range in the settings: 1e-12 to 1e-3 N·m ([`TOLERANCE_NM`]: tighter than 1e-12
+    /// is below the round-off of moments of tens of N·m summed over 42 muscles; a looser balance
+    /// than a thousandth of a N·m is no longer a balance).
     pub tolerance_nm: f64,
     /// Newton iteration limit of the fast solver; a problem it cannot decide (optimal or proven
     /// infeasible) within it is [`QpStatus::Failed`], and the ladder hands it to Clarabel. Warm
-    /// started it needs 1-3 on realistic frames, cold 3-8. Default 100.
+    /// started it needs 1-3 on realistic frames, cold 3-8. Default 100. Range in the settings:
+    /// 1 to 10000 ([`MAX_ITERATIONS`]).
     pub max_iterations: usize,
+}
+
+/// [`SolverSettings::reserve_weight`]'s range in the settings.
+pub const RESERVE_WEIGHT: crate::settings::Range = crate::settings::Range::closed(1.0, 1e8, "");
+/// [`SolverSettings::tolerance_nm`]'s range in the settings.
+pub const TOLERANCE_NM: crate::settings::Range = crate::settings::Range::closed(1e-12, 1e-3, "N·m");
+/// [`SolverSettings::max_iterations`]' range in the settings.
+pub const MAX_ITERATIONS: (usize, usize) = (1, 10_000);
+
+impl SolverSettings {
+    /// Range-check the fields (`path` is this struct's, `settings.solver`). The solvers
+    /// themselves take any values (tests drive them to their limits); the settings a run uses
+    /// are checked ([`crate::settings::Settings::check`]).
+    pub fn check(&self, path: &str) -> Result<(), String> {
+        RESERVE_WEIGHT.check(&format!("{path}.reserve_weight"), self.reserve_weight)?;
+        TOLERANCE_NM.check(&format!("{path}.tolerance_nm"), self.tolerance_nm)?;
+        crate::settings::check_count(&format!("{path}.max_iterations"), self.max_iterations, MAX_ITERATIONS.0, MAX_ITERATIONS.1)
+    }
 }
 
 impl Default for SolverSettings {
