@@ -413,3 +413,80 @@ fn a_strength_set_the_database_lacks_is_refused_with_its_sets() {
         "settings.muscle_strength: \"brand1982\" is not a strength set of database gait2392 (KneeLoad default) (expected one of: study, gait2392, rajagopal2016)"
     );
 }
+
+/// The overrides of the CLI (`run --solver`) and the page (the cost function, a database file)
+/// meet the description's settings in `Overrides::apply`, which the CLI and the wasm `run`
+/// call: the result is checked, with the database the run will use.
+#[test]
+fn overridden_settings_are_checked() {
+    use kneeload::optimise::{CostFunction, SolverKind};
+    use kneeload::settings::{Overrides, Settings};
+    let db = Database::default_database();
+    let page = Overrides { cost_function: Some(CostFunction::CubedStresses), ..Overrides::default() };
+    let s = page.apply(&Settings::default(), &db).unwrap();
+    assert_eq!(s.cost_function, CostFunction::CubedStresses);
+    let cli = Overrides { solver: Some(SolverKind::Clarabel), ..Overrides::default() };
+    assert_eq!(cli.apply(&Settings::default(), &db).unwrap().solver.solver, SolverKind::Clarabel);
+    let bad = Settings { wrap_radius_factor: 3.0, ..Settings::default() };
+    assert_eq!(page.apply(&bad, &db).unwrap_err().to_string(), "settings.wrap_radius_factor: 3 is out of range; expected more than 0 and at most 1");
+    assert_eq!(cli.apply(&bad, &db).unwrap_err().to_string(), "settings.wrap_radius_factor: 3 is out of range; expected more than 0 and at most 1");
+    // A database the page loads without the description's strength set.
+    let mut v: serde_json::Value = serde_json::from_str(kneeload::model::database::DEFAULT_DATABASE_JSON).unwrap();
+    v.as_object_mut().unwrap().remove("strength_sets");
+    for m in v["muscles"].as_array_mut().unwrap() {
+        m.as_object_mut().unwrap().remove("strength");
+    }
+    v["name"] = serde_json::json!("plain");
+    let plain = Database::from_json(&v.to_string(), "plain.json").unwrap();
+    assert_eq!(
+        page.apply(&Settings::default(), &plain).unwrap_err().to_string(),
+        "settings.muscle_strength: \"gait2392\" is not a strength set of database plain (expected one of: study)"
+    );
+}
+
+/// The sensitivity studies' and the benchmark's parameters, from the CLI's flags (checked
+/// before any file is read) and through the library (the page's worker calls the same).
+#[test]
+fn study_parameters_out_of_range_are_refused() {
+    use kneeload::analysis::sensitivity;
+    let cli = env!("CARGO_BIN_EXE_kneeload");
+    let demo = fixture("demo-child");
+    let out = std::env::temp_dir().join(format!("kneeload-ranges-{}", std::process::id()));
+    let (demo, out) = (demo.to_str().unwrap(), out.to_str().unwrap());
+    for (args, message) in [
+        (vec!["sensitivity", "grf", demo, "--out", out, "--fraction", "5"], "--fraction: 5 is out of range; expected 0 to 0.5"),
+        (vec!["sensitivity", "mas", demo, "--out", out, "--trials", "0"], "--trials: 0 is out of range; expected 2 to 100"),
+        (vec!["sensitivity", "mas", demo, "--out", out, "--delta-mm", "100"], "--delta-mm: 100 is out of range; expected 0 to 50 mm"),
+        (vec!["bench", demo, "--repeats", "0"], "--repeats: 0 is out of range; expected 1 to 1000"),
+    ] {
+        let o = std::process::Command::new(cli).args(&args).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert_eq!(String::from_utf8_lossy(&o.stderr), format!("error: {message}\n"), "{args:?}");
+    }
+    assert!(!std::path::Path::new(out).exists(), "nothing written");
+    // A description's bad setting through the CLI, with a flag overriding another setting.
+    let dir = std::env::temp_dir().join(format!("kneeload-ranges-desc-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let d = with_setting(demo_description(), "gravity", serde_json::json!(0));
+    std::fs::write(dir.join("kneeload.json"), d.to_string()).unwrap();
+    let o = std::process::Command::new(cli).args(["run", dir.to_str().unwrap(), "--out", out, "--solver", "clarabel"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(String::from_utf8_lossy(&o.stderr), "error: kneeload.json: settings.gravity: 0 is out of range; expected 9.7 to 9.9 m/s²\n");
+    std::fs::remove_dir_all(&dir).ok();
+    // The library's own checks, which the page's worker reaches (`grf_sensitivity`,
+    // `mas_prepare`).
+    let t = load_trial(&serde_json::to_string(&demo_description()).unwrap(), "kneeload.json", &demo_files()).unwrap();
+    let db = Database::default_database();
+    let e = sensitivity::grf(&t, &db, &t.description.settings, &[], 5.0).unwrap_err().to_string();
+    assert_eq!(e, "GRF sensitivity fraction: 5 is out of range; expected 0 to 0.5");
+    assert_eq!(sensitivity::check_mas_trials("MAS sensitivity trials", 0).unwrap_err().to_string(), "MAS sensitivity trials: 0 is out of range; expected 2 to 100");
+    assert_eq!(
+        sensitivity::check_mas_delta_mm("MAS sensitivity displacement", f64::NAN).unwrap_err().to_string(),
+        "MAS sensitivity displacement: NaN is out of range; expected 0 to 50 mm"
+    );
+    let p = kneeload::pipeline::prepare(&t, &db, &t.description.settings).unwrap();
+    let e = sensitivity::mas(&p, &db, &[], 1, 0.01, &mut |_, _| true).unwrap_err().to_string();
+    assert_eq!(e, "MAS sensitivity trials: 1 is out of range; expected 2 to 100");
+    let e = sensitivity::mas(&p, &db, &[], 5, 0.1, &mut |_, _| true).unwrap_err().to_string();
+    assert_eq!(e, "MAS sensitivity displacement: 100 is out of range; expected 0 to 50 mm");
+}

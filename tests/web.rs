@@ -120,3 +120,42 @@ fn progress_reports_frames_and_can_cancel() {
     let last = js_sys::Array::from(&seen.get(seen.length() - 1));
     assert_eq!(last.get(0), last.get(1));
 }
+
+/// Settings out of range are refused wherever the page lets them in: the description (an input
+/// error on its file), a database the page loads (the strength set the description names),
+/// the sensitivity studies' parameters; with the library's messages.
+#[wasm_bindgen_test]
+fn bindings_refuse_settings_out_of_range() {
+    let files = fixture_object();
+    let mut d: serde_json::Value = serde_json::from_str(fixture_text("kneeload.json")).unwrap();
+    d["settings"] = serde_json::json!({ "gravity": 0 });
+    let err = kneeload::wasm::run(&d.to_string(), "kneeload.json", &files, &JsValue::UNDEFINED, None).unwrap_err();
+    assert_eq!(field(&err, "kind").as_string().unwrap(), "input");
+    assert_eq!(field(&err, "file").as_string().unwrap(), "kneeload.json");
+    assert_eq!(field(&err, "message").as_string().unwrap(), "kneeload.json: settings.gravity: 0 is out of range; expected 9.7 to 9.9 m/s²");
+    // A database without the strength set the settings name (the default, gait2392).
+    let mut db: serde_json::Value = serde_json::from_str(kneeload::model::database::DEFAULT_DATABASE_JSON).unwrap();
+    db.as_object_mut().unwrap().remove("strength_sets");
+    for m in db["muscles"].as_array_mut().unwrap() {
+        m.as_object_mut().unwrap().remove("strength");
+    }
+    db["name"] = serde_json::json!("plain");
+    let options = Object::new();
+    Reflect::set(&options, &JsValue::from_str("database"), &JsValue::from_str(&db.to_string())).unwrap();
+    Reflect::set(&options, &JsValue::from_str("cost_function"), &JsValue::from_str("sum_forces")).unwrap();
+    let err = kneeload::wasm::run(fixture_text("kneeload.json"), "kneeload.json", &files, &options, None).unwrap_err();
+    assert_eq!(
+        field(&err, "message").as_string().unwrap(),
+        "settings.muscle_strength: \"gait2392\" is not a strength set of database plain (expected one of: study)"
+    );
+    // The studies' parameters.
+    let mas = |trials: Option<u32>, delta_mm: Option<f64>| {
+        let err = kneeload::wasm::sensitivity::mas_prepare(fixture_text("kneeload.json"), "kneeload.json", &files, &JsValue::UNDEFINED, trials, delta_mm).unwrap_err();
+        field(&err, "message").as_string().unwrap()
+    };
+    assert_eq!(mas(Some(0), None), "MAS sensitivity trials: 0 is out of range; expected 2 to 100");
+    assert_eq!(mas(None, Some(100.0)), "MAS sensitivity displacement: 100 is out of range; expected 0 to 50 mm");
+    kneeload::wasm::run(fixture_text("kneeload.json"), "kneeload.json", &files, &JsValue::UNDEFINED, None).unwrap();
+    let err = kneeload::wasm::sensitivity::grf_sensitivity(Some(5.0)).unwrap_err();
+    assert_eq!(field(&err, "message").as_string().unwrap(), "GRF sensitivity fraction: 5 is out of range; expected 0 to 0.5");
+}

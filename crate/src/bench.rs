@@ -39,9 +39,13 @@ fn time_solver(problems: &[(Side, QpProblem)], kind: SolverKind, settings: &crat
     us
 }
 
-/// Run the benchmark; returns the lines to print.
+/// The range of `--repeats`: 1 to 1000 timed runs.
+pub const REPEATS: (usize, usize) = (1, 1000);
+
+/// Run the benchmark (`repeats` timed runs, `--repeats`, within [`REPEATS`]); returns the
+/// lines to print.
 pub fn bench(input: &Path, model: Option<&Path>, repeats: usize) -> Result<Vec<String>> {
-    let repeats = repeats.max(1);
+    crate::settings::check_count("--repeats", repeats, REPEATS.0, REPEATS.1).map_err(crate::Error::Model)?;
     let mut lines = Vec::new();
     let mut parse = Vec::new();
     let mut trial = None;

@@ -23,8 +23,33 @@ use crate::error::{Error, Result};
 use crate::input::Trial;
 use crate::model::database::Database;
 use crate::pipeline::{self, LegStatus, Prepared};
-use crate::settings::Settings;
+use crate::settings::{Range, Settings};
 use serde::{Deserialize, Serialize};
+
+/// [`grf`]'s `fraction` range: 0 (no deviation, every change 0: a check) to 0.5 (±50 %; at 1
+/// a component vanishes, beyond it reverses). The study's is 0.05.
+pub const GRF_FRACTION: Range = Range::closed(0.0, 0.5, "");
+/// The attachment displacement's range, mm ([`mas`]'s `delta_m` in mm): 0 to 50 mm (the width
+/// of a tendon's insertion area is about a centimetre or two). The study's is 10 mm.
+pub const MAS_DELTA_MM: Range = Range::closed(0.0, 50.0, "mm");
+/// [`mas`]'s `trials` range: 2 (a test needs two values a group) to 100 repetitions (8400
+/// simulations with the default database). The study's is 5.
+pub const MAS_TRIALS: (usize, usize) = (2, 100);
+
+/// Check a GRF deviation (`name` names it in the message: the CLI's `--fraction`).
+pub fn check_grf_fraction(name: &str, fraction: f64) -> Result<()> {
+    GRF_FRACTION.check(name, fraction).map_err(Error::Model)
+}
+
+/// Check an attachment displacement in mm (`name` names it in the message: `--delta-mm`).
+pub fn check_mas_delta_mm(name: &str, delta_mm: f64) -> Result<()> {
+    MAS_DELTA_MM.check(name, delta_mm).map_err(Error::Model)
+}
+
+/// Check the number of repetitions simulated per deviation (`name` names it: `--trials`).
+pub fn check_mas_trials(name: &str, trials: usize) -> Result<()> {
+    crate::settings::check_count(name, trials, MAS_TRIALS.0, MAS_TRIALS.1).map_err(Error::Model)
+}
 
 /// The knee contact-force components the studies report.
 pub const JCF_COMPONENTS: [&str; 4] = ["knee_jcf_dp", "knee_jcf_ap", "knee_jcf_ml", "knee_jcf_total"];
@@ -117,8 +142,10 @@ fn rep_peaks(r: &pipeline::Results, reps: &[Repetition], side: Side, c: usize) -
     reps.iter().map(|rep| super::peak(&r.frames[rep.start..=rep.end].iter().map(|p| jcf(&p[side.index()], c)).collect::<Vec<_>>())).collect()
 }
 
-/// The GRF sensitivity study. `trial` must give force plates.
+/// The GRF sensitivity study. `trial` must give force plates; `fraction` within
+/// [`GRF_FRACTION`].
 pub fn grf(trial: &Trial, db: &Database, settings: &Settings, reps: &[Repetition], fraction: f64) -> Result<Vec<Change>> {
+    check_grf_fraction("GRF sensitivity fraction", fraction)?;
     if trial.plates.is_none() {
         return Err(Error::Model("GRF sensitivity needs force plates (a description with \"force_plates\"); this one gives joint kinetics".into()));
     }
@@ -374,8 +401,11 @@ pub fn mas_summary(db: &Database, tasks: &[MasTask], outcomes: &[MasOutcome], ba
 }
 
 /// The whole MAS study on a prepared trial: plan, baseline, every simulation, summary.
+/// `trials` within [`MAS_TRIALS`], `delta_m` (m) within [`MAS_DELTA_MM`].
 /// `progress(done, total)` returns false to cancel.
 pub fn mas(p: &Prepared, db: &Database, reps: &[Repetition], trials: usize, delta_m: f64, progress: &mut dyn FnMut(usize, usize) -> bool) -> Result<(Vec<MasTask>, Vec<Change>)> {
+    check_mas_trials("MAS sensitivity trials", trials)?;
+    check_mas_delta_mm("MAS sensitivity displacement", delta_m * 1000.0)?;
     let complete: Vec<Repetition> = reps.iter().copied().filter(|r| r.complete).take(trials).collect();
     if complete.len() < 2 {
         return Err(Error::Model(format!("MAS sensitivity needs at least 2 complete repetitions; found {}", complete.len())));

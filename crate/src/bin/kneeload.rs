@@ -81,13 +81,13 @@ enum Cmd {
         /// A database file replacing the built-in one.
         #[arg(long)]
         model: Option<PathBuf>,
-        /// Repetitions simulated per deviation (MAS).
+        /// Repetitions simulated per deviation (MAS), 2 to 100.
         #[arg(long, default_value_t = 5)]
         trials: usize,
-        /// GRF deviation as a fraction (GRF).
+        /// GRF deviation as a fraction (GRF), 0 to 0.5.
         #[arg(long, default_value_t = 0.05)]
         fraction: f64,
-        /// Attachment displacement, mm (MAS).
+        /// Attachment displacement, mm (MAS), 0 to 50.
         #[arg(long, default_value_t = 10.0)]
         delta_mm: f64,
     },
@@ -135,7 +135,7 @@ enum Cmd {
         /// A database file replacing the built-in one.
         #[arg(long)]
         model: Option<PathBuf>,
-        /// Timed repetitions of the pipeline (after one warm-up).
+        /// Timed repetitions of the pipeline (after one warm-up), 1 to 1000.
         #[arg(long, default_value_t = 7)]
         repeats: usize,
     },
@@ -244,6 +244,14 @@ fn analyse(input: &Path, out: &Path, model: Option<&Path>) -> kneeload::Result<(
 
 fn sensitivity(study: Study, input: &Path, out: &Path, model: Option<&Path>, trials: usize, fraction: f64, delta_mm: f64) -> kneeload::Result<()> {
     use kneeload::analysis::{self, sensitivity};
+    // The flags first, before any file is read.
+    match study {
+        Study::Grf => sensitivity::check_grf_fraction("--fraction", fraction)?,
+        Study::Mas => {
+            sensitivity::check_mas_trials("--trials", trials)?;
+            sensitivity::check_mas_delta_mm("--delta-mm", delta_mm)?;
+        }
+    }
     let t0 = std::time::Instant::now();
     let trial = kneeload::files::load_trial_path(input)?;
     let db = kneeload::files::load_database(model)?;
@@ -345,13 +353,14 @@ fn run(input: &Path, out: &Path, solver: Option<Solver>, model: Option<&Path>) -
     let t0 = std::time::Instant::now();
     let trial = kneeload::files::load_trial_path(input)?;
     let db = kneeload::files::load_database(model)?;
-    let mut settings = trial.description.settings.clone();
-    if let Some(s) = solver {
-        settings.solver.solver = match s {
+    let overrides = kneeload::settings::Overrides {
+        solver: solver.map(|s| match s {
             Solver::Fast => SolverKind::Fast,
             Solver::Clarabel => SolverKind::Clarabel,
-        };
-    }
+        }),
+        ..Default::default()
+    };
+    let settings = overrides.apply(&trial.description.settings, &db)?;
     let results = kneeload::pipeline::run(&trial, &db, &settings, Default::default())?;
     let summary = kneeload::report::summary(&results, t0.elapsed().as_secs_f64());
     std::fs::create_dir_all(out).map_err(|e| kneeload::Error::Model(format!("cannot create {}: {e}", out.display())))?;

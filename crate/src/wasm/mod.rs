@@ -22,7 +22,7 @@ use crate::report;
 use js_sys::{Array, Float64Array, Function, Object, Reflect, Uint8Array};
 use crate::input::Trial;
 use crate::optimise::CostFunction;
-use crate::settings::Settings;
+use crate::settings::{Overrides, Settings};
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 use wasm_bindgen::prelude::*;
@@ -76,6 +76,13 @@ pub struct RunOptions {
 }
 
 impl RunOptions {
+    /// The settings in force: the description's `settings` with these overrides, checked
+    /// ([`Overrides::apply`]: every setting in range, the strength set one of `db`'s, the
+    /// database of the run).
+    pub fn apply(&self, settings: &Settings, db: &Database) -> crate::Result<Settings> {
+        Overrides { cost_function: self.cost_function, ..Overrides::default() }.apply(settings, db)
+    }
+
     /// From the page's options object (`undefined` or `null`: the defaults).
     pub fn from_js(v: &JsValue) -> Result<RunOptions, JsValue> {
         if v.is_undefined() || v.is_null() {
@@ -93,10 +100,7 @@ pub(crate) fn load_session_inputs(description_text: &str, description_name: &str
         Some(text) => Database::from_json(text, options.database_name.as_deref().unwrap_or("database.json")).map_err(|e| error_value(&e))?,
         None => Database::default_database(),
     };
-    let mut settings = trial.description.settings.clone();
-    if let Some(c) = options.cost_function {
-        settings.cost_function = c;
-    }
+    let settings = options.apply(&trial.description.settings, &db).map_err(|e| error_value(&e))?;
     Ok((trial, db, settings))
 }
 

@@ -70,24 +70,28 @@ fn changes_to_js(rows: &[Change]) -> Result<JsValue, JsValue> {
 /// the trial (`description_text` named `description_name`, its `files`, the page's
 /// [`RunOptions`] as for [`super::run`]), [`pipeline::prepare`], the baseline run, the
 /// repetitions ([`analysis::analyse`]), the first `trials` complete ones (default
-/// [`MAS_DEFAULT_TRIALS`]), displacement `delta_mm` (mm, default [`MAS_DEFAULT_DELTA_MM`]).
+/// [`MAS_DEFAULT_TRIALS`], within [`sensitivity::MAS_TRIALS`]), displacement `delta_mm` (mm,
+/// default [`MAS_DEFAULT_DELTA_MM`], within [`sensitivity::MAS_DELTA_MM`]).
 /// Returns `{tasks, repetitions, ms}`: the plan's size ([`sensitivity::mas_plan`]), the
 /// repetitions used and the time taken, ms. An error if fewer than 2 complete repetitions.
 #[wasm_bindgen]
 pub fn mas_prepare(description_text: &str, description_name: &str, files: &Object, options: &JsValue, trials: Option<u32>, delta_mm: Option<f64>) -> Result<JsValue, JsValue> {
     MAS.with(|m| m.borrow_mut().take());
     let t0 = super::performance_now();
+    let trials = trials.map_or(MAS_DEFAULT_TRIALS, |t| t as usize);
+    let delta_mm = delta_mm.unwrap_or(MAS_DEFAULT_DELTA_MM);
+    sensitivity::check_mas_trials("MAS sensitivity trials", trials).map_err(|e| error_value(&e))?;
+    sensitivity::check_mas_delta_mm("MAS sensitivity displacement", delta_mm).map_err(|e| error_value(&e))?;
     let options = RunOptions::from_js(options)?;
     let (trial, db, settings) = load_session_inputs(description_text, description_name, files, &options)?;
     let prepared = pipeline::prepare(&trial, &db, &settings).map_err(|e| error_value(&e))?;
     let base = pipeline::run_prepared(&prepared, &db, Default::default()).map_err(|e| error_value(&e))?;
-    let trials = trials.map_or(MAS_DEFAULT_TRIALS, |t| t as usize);
     let reps: Vec<Repetition> = analysis::analyse(&base, trial.motion.rate_hz, &settings.analysis.repetitions).repetitions.into_iter().filter(|r| r.complete).take(trials).collect();
     if reps.len() < 2 {
         return Err(error_value(&crate::Error::Model(format!("MAS sensitivity needs at least 2 complete repetitions; found {}", reps.len()))));
     }
     let plan = sensitivity::mas_plan(&db, reps.len());
-    let delta_m = delta_mm.unwrap_or(MAS_DEFAULT_DELTA_MM) / 1000.0;
+    let delta_m = delta_mm / 1000.0;
     let out = Object::new();
     set(&out, "tasks", &JsValue::from(plan.len() as u32));
     set(&out, "repetitions", &JsValue::from(reps.len() as u32));
