@@ -462,7 +462,7 @@ fn a_non_positive_pcsa_is_reported_at_its_path() {
     let (file, path, message) = error_of(&v);
     assert_eq!(file, "edited.json");
     assert_eq!(path, "muscles[3].pcsa_cm2");
-    assert_eq!(message, "expected a positive PCSA in cm², found -2.5");
+    assert_eq!(message, "-2.5 is out of range; expected more than 0 and at most 500 cm²");
 }
 
 #[test]
@@ -565,4 +565,42 @@ fn a_wrong_format_version_and_a_duplicated_muscle_are_refused() {
 fn the_committed_file_is_the_pretty_form_the_converter_writes() {
     // Editing tools may reformat; the committed file must be exactly `to_json` of itself.
     assert_eq!(db().to_json(), DEFAULT_DATABASE_JSON);
+}
+
+/// Every number of a database file within its range (`--model FILE`, the page's database):
+/// the path, the value and the range, as the settings' messages give them.
+#[test]
+fn numbers_out_of_range_are_refused_at_their_path() {
+    let check = |edit: &dyn Fn(&mut Value), want_path: &str, want: &str| {
+        let mut v = default_value();
+        edit(&mut v);
+        let (_, path, message) = error_of(&v);
+        assert_eq!((path.as_str(), message.as_str()), (want_path, want));
+    };
+    check(&|v| v["body_mass_kg"] = json!(0), "body_mass_kg", "0 is out of range; expected 5 to 250 kg");
+    check(&|v| v["muscles"][3]["pcsa_cm2"] = json!(2500), "muscles[3].pcsa_cm2", "2500 is out of range; expected more than 0 and at most 500 cm²");
+    check(
+        &|v| v["muscles"][3]["strength"]["gait2392"]["pcsa_cm2"] = json!(0),
+        "muscles[3].strength.gait2392.pcsa_cm2",
+        "0 is out of range; expected more than 0 and at most 500 cm²",
+    );
+    // A point in mm instead of m.
+    check(&|v| v["muscles"][3]["path"][0]["point"][1] = json!(-120.5), "muscles[3].path[0].point", "a coordinate of -120.5 is out of range; expected -1 to 1 m from the segment frame's origin");
+    check(&|v| v["landmarks"][0]["point"][0] = json!(1.5), "landmarks[0].point", "a coordinate of 1.5 is out of range; expected -1 to 1 m from the segment frame's origin");
+    check(&|v| v["marker_set"]["markers"][0]["point"][2] = json!(-30), "marker_set.markers[0].point", "a coordinate of -30 is out of range; expected -1 to 1 m from the segment frame's origin");
+    check(&|v| v["reference_posture"]["foot"]["origin"][1] = json!(-933.8), "reference_posture.foot.origin", "-933.8 is out of range; expected -2 to 2 m");
+    let (i, j) = {
+        let v = default_value();
+        let muscles = v["muscles"].as_array().unwrap();
+        muscles
+            .iter()
+            .enumerate()
+            .find_map(|(i, m)| m["path"].as_array().unwrap().iter().position(|p| p.get("active").is_some()).map(|j| (i, j)))
+            .unwrap()
+    };
+    check(&|v| v["muscles"][i]["path"][j]["active"]["max_deg"] = json!(400), &format!("muscles[{i}].path[{j}].active.max_deg"), "400 is out of range; expected -180 to 180 deg");
+    check(&|v| v["muscles"][i]["path"][j]["active"]["min_deg"] = json!(170), &format!("muscles[{i}].path[{j}].active"), &{
+        let v = default_value();
+        format!("expected min_deg < max_deg, found 170 and {}", v["muscles"][i]["path"][j]["active"]["max_deg"].as_f64().unwrap())
+    });
 }

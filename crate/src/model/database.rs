@@ -13,6 +13,7 @@
 use crate::anatomy::{JointKind, Landmark, LandmarkKind, SegmentKind, Side};
 use crate::error::{Error, Result};
 use crate::geom::{Frame, Mat3, Vec3, v3};
+use crate::settings::Range;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -263,6 +264,32 @@ impl AngleRange {
     }
 }
 
+/// `body_mass_kg`'s range, kg (as a description's `subject.mass_kg`).
+pub const BODY_MASS_KG: Range = Range::closed(5.0, 250.0, "kg");
+/// The range of every PCSA (`pcsa_cm2`, a strength set's values), cm²: the largest human
+/// muscles (soleus, vasti) measure some tens to about 200 cm²; a value in mm² fails here.
+pub const PCSA_CM2: Range = Range::above(0.0, 500.0, "cm²");
+/// The range of every coordinate of a point in its segment's frame (landmarks, markers, path
+/// points), m: a segment is well under 1 m long, so a point farther out (a file in mm, say) is
+/// refused.
+pub const POINT_COORDINATE_M: Range = Range::closed(-1.0, 1.0, "m");
+/// The range of every coordinate of a segment frame's origin in the pelvis frame (reference
+/// posture), m: the whole leg is under 2 m long.
+pub const POSTURE_COORDINATE_M: Range = Range::closed(-2.0, 2.0, "m");
+/// The range of a via point's joint-angle bounds (`active.min_deg`, `active.max_deg`), deg.
+pub const JOINT_ANGLE_DEG: Range = Range::closed(-180.0, 180.0, "deg");
+
+/// A point of a segment (m): three finite coordinates within [`POINT_COORDINATE_M`].
+fn check_point(p: &[f64; 3]) -> std::result::Result<(), String> {
+    if !p.iter().all(|x| x.is_finite()) {
+        return Err("expected three finite numbers (m)".into());
+    }
+    match p.iter().find(|c| !POINT_COORDINATE_M.contains(**c)) {
+        Some(c) => Err(format!("a coordinate of {} is out of range; expected {} from the segment frame's origin", crate::settings::number(*c), POINT_COORDINATE_M.describe())),
+        None => Ok(()),
+    }
+}
+
 impl Database {
     /// The embedded default database.
     pub fn default_database() -> Database {
@@ -345,8 +372,8 @@ impl Database {
             ));
         }
         if let Some(m) = self.body_mass_kg
-            && !(m.is_finite() && m > 0.0) {
-                return Err(err("body_mass_kg".into(), format!("expected a positive mass in kg, found {m}")));
+            && !BODY_MASS_KG.contains(m) {
+                return Err(err("body_mass_kg".into(), BODY_MASS_KG.message(m)));
             }
         if self.length_unit != "m" {
             return Err(err("length_unit".into(), format!("expected \"m\", found \"{}\"", self.length_unit)));
@@ -356,6 +383,9 @@ impl Database {
             let path = format!("reference_posture.{}", seg.name());
             if !f.origin.iter().chain(f.rot.iter()).all(|x| x.is_finite()) {
                 return Err(err(path, "expected finite numbers".into()));
+            }
+            if let Some(c) = f.origin.iter().find(|c| !POSTURE_COORDINATE_M.contains(**c)) {
+                return Err(err(format!("{path}.origin"), POSTURE_COORDINATE_M.message(*c)));
             }
             let ortho = (f.rot.transpose() * f.rot - Mat3::identity()).norm();
             if ortho > 1e-6 || (f.rot.determinant() - 1.0).abs() > 1e-6 {
@@ -382,9 +412,7 @@ impl Database {
             if !ok_segment {
                 return Err(err(format!("{path}.segment"), format!("{} is fixed to the {home}, found \"{}\"", l.name, l.segment)));
             }
-            if !l.point.iter().all(|x| x.is_finite()) {
-                return Err(err(format!("{path}.point"), "expected three finite numbers (m)".into()));
-            }
+            check_point(&l.point).map_err(|m| err(format!("{path}.point"), m))?;
             if !seen.insert(l.name.clone()) {
                 return Err(err(format!("{path}.name"), format!("landmark {} is listed twice", l.name)));
             }
@@ -407,9 +435,7 @@ impl Database {
                 if !names.insert(m.name.clone()) {
                     return Err(err(format!("{path}.name"), format!("marker {} is listed twice", m.name)));
                 }
-                if !m.point.iter().all(|x| x.is_finite()) {
-                    return Err(err(format!("{path}.point"), "expected three finite numbers (m)".into()));
-                }
+                check_point(&m.point).map_err(|m| err(format!("{path}.point"), m))?;
             }
         }
         if self.muscles.is_empty() {
@@ -424,8 +450,8 @@ impl Database {
         for (i, m) in self.muscles.iter().enumerate() {
             for set in &sets {
                 match m.strength.get(set) {
-                    Some(v) if v.pcsa_cm2.is_finite() && v.pcsa_cm2 > 0.0 => {}
-                    Some(v) => return Err(err(format!("muscles[{i}].strength.{set}.pcsa_cm2"), format!("expected a positive PCSA in cm², found {}", v.pcsa_cm2))),
+                    Some(v) if PCSA_CM2.contains(v.pcsa_cm2) => {}
+                    Some(v) => return Err(err(format!("muscles[{i}].strength.{set}.pcsa_cm2"), PCSA_CM2.message(v.pcsa_cm2))),
                     None => return Err(err(format!("muscles[{i}].strength"), format!("muscle \"{}\" has no value for strength set \"{set}\"", m.name))),
                 }
             }
@@ -442,8 +468,8 @@ impl Database {
             if !names.insert(m.name.clone()) {
                 return Err(err(format!("{path}.name"), format!("muscle \"{}\" is listed twice", m.name)));
             }
-            if !(m.pcsa_cm2.is_finite() && m.pcsa_cm2 > 0.0) {
-                return Err(err(format!("{path}.pcsa_cm2"), format!("expected a positive PCSA in cm², found {}", m.pcsa_cm2)));
+            if !PCSA_CM2.contains(m.pcsa_cm2) {
+                return Err(err(format!("{path}.pcsa_cm2"), PCSA_CM2.message(m.pcsa_cm2)));
             }
             if m.path.len() < 2 {
                 return Err(err(format!("{path}.path"), format!("muscle \"{}\" needs at least an origin and an insertion", m.name)));
@@ -451,9 +477,7 @@ impl Database {
             let mut last = SegmentKind::Pelvis;
             for (j, p) in m.path.iter().enumerate() {
                 let pp = format!("{path}.path[{j}]");
-                if !p.point.iter().all(|x| x.is_finite()) {
-                    return Err(err(format!("{pp}.point"), "expected three finite numbers (m)".into()));
-                }
+                check_point(&p.point).map_err(|m| err(format!("{pp}.point"), m))?;
                 if p.segment < last {
                     return Err(err(
                         format!("{pp}.segment"),
@@ -462,8 +486,14 @@ impl Database {
                 }
                 last = p.segment;
                 if let Some(r) = p.active {
-                    if !(r.min_deg.is_finite() && r.max_deg.is_finite() && r.min_deg < r.max_deg) {
-                        return Err(err(format!("{pp}.active"), "expected finite min_deg < max_deg".into()));
+                    if !JOINT_ANGLE_DEG.contains(r.min_deg) {
+                        return Err(err(format!("{pp}.active.min_deg"), JOINT_ANGLE_DEG.message(r.min_deg)));
+                    }
+                    if !JOINT_ANGLE_DEG.contains(r.max_deg) {
+                        return Err(err(format!("{pp}.active.max_deg"), JOINT_ANGLE_DEG.message(r.max_deg)));
+                    }
+                    if r.min_deg >= r.max_deg {
+                        return Err(err(format!("{pp}.active"), format!("expected min_deg < max_deg, found {} and {}", r.min_deg, r.max_deg)));
                     }
                     if j == 0 || j + 1 == m.path.len() {
                         return Err(err(format!("{pp}.active"), "the origin and insertion cannot be conditional; only via points can".into()));
