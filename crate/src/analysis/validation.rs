@@ -194,6 +194,9 @@ fn column<'a>(f: &'a SignalFile, name: &str) -> Result<&'a [f64]> {
     Ok(&s.data[0])
 }
 
+/// A muscle group, our muscles' indices in the results and OpenSim's force columns.
+type GroupColumns<'a> = (MuscleGroup, Vec<usize>, Vec<&'a [f64]>);
+
 /// Compare a run with OpenSim's joint reactions (`jr`: a JointReaction `.sto` with
 /// `knee_{r,l}_on_tibia_{r,l}_in_tibia_{r,l}_f{x,y,z}` and `hip_{r,l}_on_femur_{r,l}_in_femur_{r,l}_f{x,y,z}`)
 /// and static-optimisation forces (`so`: a `.sto` with gait2392 muscle columns, N).
@@ -211,7 +214,7 @@ pub fn compare(r: &Results, jr: &SignalFile, so: &SignalFile, label: &str) -> Re
         let knee_total: Vec<f64> = (0..jr.frames).map(|i| mag(&knee, i)).collect();
         let knee_comp: Vec<f64> = (0..jr.frames).map(|i| -knee[1][i] / bw).collect();
         let hip_total: Vec<f64> = (0..jr.frames).map(|i| mag(&hip, i)).collect();
-        let groups: Vec<(MuscleGroup, Vec<usize>, Vec<&[f64]>)> = MUSCLE_GROUPS
+        let groups: Vec<GroupColumns> = MUSCLE_GROUPS
             .iter()
             .map(|g| {
                 let ours = g
