@@ -213,9 +213,15 @@ fn an_end_point_inside_the_cylinder_shrinks_the_radius_for_the_frame_and_keeps_i
 
 #[test]
 fn a_run_whose_cylinder_swallows_the_tuberosity_skips_no_frame_and_says_so() {
+    // A cylinder three times the leg's (beyond what settings.wrap_radius_factor allows, so set
+    // on the prepared model): the tibial tuberosity lies inside it in every frame.
     let t = common::trial(&common::fixture("demo-child"));
-    let s = Settings { wrap_radius_factor: 1.5, ..t.description.settings.clone() };
-    let r = common::run(&t, Some(s));
+    let db = Database::default_database();
+    let mut prep = kneeload::pipeline::prepare(&t, &db, &t.description.settings).unwrap();
+    for leg in prep.model.legs.iter_mut() {
+        leg.cylinder_in_thigh.radius *= 3.0;
+    }
+    let r = kneeload::pipeline::run_prepared(&prep, &db, Default::default()).unwrap();
     assert!(r.frames.iter().flatten().all(|l| l.status.solved()), "no frame is skipped");
     let flagged: Vec<&String> = r.frames.iter().flatten().flat_map(|l| &l.flags).collect();
     assert!(!flagged.is_empty());
