@@ -136,6 +136,7 @@ case "${1:-build}" in
         # The page end to end against the CLI's files.
         "$TARGET_DIR/release/kneeload" run fixtures/demo-child --out out/e2e/cli
         "$TARGET_DIR/release/kneeload" run fixtures/demo-child/kneeload-plates.json --out out/e2e/cli-plates
+        "$TARGET_DIR/release/kneeload" run fixtures/demo-child --muscle-strength study --out out/e2e/cli-study
         "$TARGET_DIR/release/kneeload" sensitivity mas fixtures/demo-child --out out/e2e/cli-mas
         "$TARGET_DIR/release/kneeload" sensitivity grf fixtures/demo-child/kneeload-plates.json --out out/e2e/cli-grf
         "$TARGET_DIR/release/kneeload" analyse fixtures/demo-child --out out/e2e/cli-analyse

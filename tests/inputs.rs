@@ -490,3 +490,25 @@ fn study_parameters_out_of_range_are_refused() {
     let e = sensitivity::mas(&p, &db, &[], 5, 0.1, &mut |_, _| true).unwrap_err().to_string();
     assert_eq!(e, "MAS sensitivity displacement: 100 is out of range; expected 0 to 50 mm");
 }
+
+/// `kneeload run --muscle-strength`: the set run and stated in summary.json, an unknown one
+/// refused with the database's sets before anything is written.
+#[test]
+fn the_cli_runs_the_muscle_strength_set_it_is_given() {
+    let cli = env!("CARGO_BIN_EXE_kneeload");
+    let demo = fixture("demo-child");
+    let out = std::env::temp_dir().join(format!("kneeload-strength-{}", std::process::id()));
+    let o = std::process::Command::new(cli).args(["run", demo.to_str().unwrap(), "--out", out.to_str().unwrap(), "--muscle-strength", "brand"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(
+        String::from_utf8_lossy(&o.stderr),
+        "error: settings.muscle_strength: \"brand\" is not a strength set of database gait2392 (KneeLoad default) (expected one of: study, gait2392, rajagopal2016)\n"
+    );
+    assert!(!out.exists(), "nothing written");
+    let o = std::process::Command::new(cli).args(["run", demo.to_str().unwrap(), "--out", out.to_str().unwrap(), "--muscle-strength", "rajagopal2016"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["model"]["parameters"]["muscle_strength"], "rajagopal2016");
+    assert!(summary["model"]["credits"].as_array().unwrap().iter().any(|c| c.as_str().unwrap().starts_with("Rajagopal A., Dembia C.L.")));
+    std::fs::remove_dir_all(&out).ok();
+}

@@ -151,6 +151,18 @@ fn a_saved_whatif_database_runs_as_natively() {
     assert_eq!(summary["model"]["parameters"]["cost_function"], "squared_forces");
     let names: Vec<String> = json_of(&kneeload::wasm::cost_functions().unwrap()).as_array().unwrap().iter().map(|c| c["name"].as_str().unwrap().to_string()).collect();
     assert_eq!(names, ["sum_forces", "squared_forces", "sum_stresses", "squared_stresses", "cubed_stresses"]);
+    // So is a strength set, and the database's sets are offered with the default marked.
+    let out = run(&options(json!({"muscle_strength": "study"}))).unwrap();
+    let summary: Value = serde_json::from_str(&text(&out, "summary")).unwrap();
+    assert_eq!(summary["model"]["parameters"]["muscle_strength"], "study");
+    let sets = json_of(&kneeload::wasm::database_info().unwrap())["strength_sets"].clone();
+    let names: Vec<(String, bool)> = sets.as_array().unwrap().iter().map(|s| (s["name"].as_str().unwrap().to_string(), s["default"].as_bool().unwrap())).collect();
+    assert_eq!(names, [("study".to_string(), false), ("gait2392".to_string(), true), ("rajagopal2016".to_string(), false)]);
+    let err = run(&options(json!({"muscle_strength": "brand"}))).unwrap_err();
+    assert_eq!(
+        text(&err, "message"),
+        "settings.muscle_strength: \"brand\" is not a strength set of database gait2392 (KneeLoad default) (expected one of: study, gait2392, rajagopal2016)"
+    );
 }
 
 #[wasm_bindgen_test]

@@ -360,6 +360,8 @@ pub struct Overrides {
     pub solver: Option<crate::optimise::SolverKind>,
     /// `settings.cost_function` (the page's criterion).
     pub cost_function: Option<CostFunction>,
+    /// `settings.muscle_strength` (the CLI's `--muscle-strength`, the page's strength set).
+    pub muscle_strength: Option<String>,
 }
 
 impl Overrides {
@@ -372,6 +374,9 @@ impl Overrides {
         }
         if let Some(c) = self.cost_function {
             s.cost_function = c;
+        }
+        if let Some(m) = &self.muscle_strength {
+            s.muscle_strength = m.clone();
         }
         s.validate()?;
         db.check_strength_set(&s.muscle_strength)?;

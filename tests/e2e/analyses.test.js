@@ -16,6 +16,7 @@ const { ROOT, PAGE, launch } = shared;
 const OUT = path.join(ROOT, "out", "e2e");
 const CLI_ANALYSE = path.join(OUT, "cli-analyse");
 const CLI_WHATIF = path.join(OUT, "cli-whatif");
+const CLI_STUDY = path.join(OUT, "cli-study");
 const TT = "anteromedial tibial tubercle transfer";
 
 let browser;
@@ -153,6 +154,28 @@ test("a bad database file: the message names the file and the JSON path; a chose
   const params = await page.locator("#parameters tbody tr").evaluateAll((trs) => trs.map((tr) => [...tr.cells].map((c) => c.textContent)));
   assert.deepEqual(params.find((r) => r[0] === "cost_function"), ["cost_function", "squared_forces"]);
   assert.equal(await page.inputValue("#cost-function"), "squared_forces");
+  assert.deepEqual(networkRequests(), []);
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test("the muscle strength set: the database's sets offered, the default marked, a chosen one run and stated, the CLI's peaks", async () => {
+  requests = [];
+  const { page, errors } = await openPage();
+  await page.waitForFunction(() => document.querySelectorAll("#muscle-strength option").length === 3);
+  const options = await page.locator("#muscle-strength option").evaluateAll((os) => os.map((o) => o.textContent));
+  assert.deepEqual(options, ["study", "gait2392 (default)", "rajagopal2016"]);
+  assert.equal(await page.inputValue("#muscle-strength"), "gait2392");
+  await page.selectOption("#muscle-strength", "study");
+  await page.click("#demo");
+  await page.waitForSelector('#results:not(.hidden) figure[data-plot="knee"] svg', { timeout: 90000 });
+  const params = await page.locator("#parameters tbody tr").evaluateAll((trs) => trs.map((tr) => [...tr.cells].map((c) => c.textContent)));
+  assert.deepEqual(params.find((r) => r[0] === "muscle_strength"), ["muscle_strength", "study"]);
+  // `kneeload run fixtures/demo-child --muscle-strength study` (build.sh test writes it).
+  const cli = JSON.parse(fs.readFileSync(path.join(CLI_STUDY, "summary.json"), "utf8"));
+  assert.equal(cli.model.parameters.muscle_strength, "study");
+  assert.equal(await page.textContent("#peak-left-knee_total_bw"), cli.peaks.left.knee_total_bw.toFixed(3));
+  assert.equal(await page.textContent("#peak-right-knee_dp_bw"), cli.peaks.right.knee_dp_bw.toFixed(3));
   assert.deepEqual(networkRequests(), []);
   assert.deepEqual(errors, []);
   await page.close();

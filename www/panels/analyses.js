@@ -21,6 +21,7 @@
   const st = {
     database: null, // {text, name, info} of a loaded database file, null: the built-in one
     costTouched: false,
+    strengthTouched: false,
     analyses: null,
     figures: null, // wasm AnalysisFigures
     whatif: null,
@@ -52,6 +53,7 @@
       return;
     }
     st.database = { text, name: file.name, info };
+    fillStrengthSets(info);
     $("database").textContent = dbLabel(info);
     $("db-status").textContent = "In use from the next run: " + file.name + ".";
     $("db-builtin").disabled = false;
@@ -60,7 +62,9 @@
   async function useBuiltin() {
     await mainReady();
     st.database = null;
-    $("database").textContent = dbLabel(wasm_bindgen.database_info());
+    const info = wasm_bindgen.database_info();
+    fillStrengthSets(info);
+    $("database").textContent = dbLabel(info);
     $("db-status").textContent = "In use from the next run: the built-in database.";
     $("db-builtin").disabled = true;
   }
@@ -74,6 +78,29 @@
     if (d) sel.value = d.name;
   }
 
+  // The strength sets of the database in use. A chosen set the new database lacks is not
+  // silently replaced: the selector says so and the next run names the sets it has.
+  function fillStrengthSets(info) {
+    const sel = $("muscle-strength");
+    const chosen = st.strengthTouched ? sel.value : null;
+    const sets = info.strength_sets || [];
+    sel.replaceChildren(...sets.map((s) => el("option", { value: s.name, title: s.description, textContent: s.name + (s.default ? " (default)" : "") })));
+    const keep = chosen && sets.some((s) => s.name === chosen);
+    const d = sets.find((s) => s.default);
+    if (keep) sel.value = chosen;
+    else if (d) sel.value = d.name;
+    $("strength-status").textContent =
+      chosen && !keep
+        ? "This database has no strength set \u201c" + chosen + "\u201d; the description's settings.muscle_strength applies unless you choose one of its sets."
+        : "The description's settings.muscle_strength unless changed here.";
+    if (chosen && !keep) st.strengthTouched = false;
+  }
+
+  async function fillBuiltinStrengthSets() {
+    await mainReady();
+    fillStrengthSets(wasm_bindgen.database_info());
+  }
+
   function runOptions(o) {
     if (st.database) {
       o.database = st.database.text;
@@ -81,6 +108,7 @@
     }
     // Untouched, the description's setting (or the library's default) stands.
     if (st.costTouched && $("cost-function").value) o.cost_function = $("cost-function").value;
+    if (st.strengthTouched && $("muscle-strength").value) o.muscle_strength = $("muscle-strength").value;
   }
 
   // ---------- figures ----------
@@ -221,8 +249,9 @@
     const seq = ++st.seq;
     // What the run used, shown by the selector (the description may have set it).
     try {
-      const used = JSON.parse(result.summary).model.parameters.cost_function;
-      if (used && !st.costTouched) $("cost-function").value = used;
+      const params = JSON.parse(result.summary).model.parameters;
+      if (params.cost_function && !st.costTouched) $("cost-function").value = params.cost_function;
+      if (params.muscle_strength && !st.strengthTouched) $("muscle-strength").value = params.muscle_strength;
     } catch (e) {
       /* the summary is the library's; nothing to do */
     }
@@ -248,6 +277,9 @@
     $("cost-function").addEventListener("change", () => {
       st.costTouched = true;
     });
+    $("muscle-strength").addEventListener("change", () => {
+      st.strengthTouched = true;
+    });
     $("export-table-3-2").addEventListener("click", () => st.analyses && download("table_3_2.csv", st.analyses.table_csv, "text/csv"));
     $("export-repetitions").addEventListener("click", () => st.analyses && download("repetitions.csv", st.analyses.curves_csv, "text/csv"));
     $("export-emg").addEventListener("click", () => st.analyses && st.analyses.emg && download("emg_agreement.csv", st.analyses.emg.csv, "text/csv"));
@@ -258,6 +290,7 @@
     $("wi-save-db").addEventListener("click", () => st.whatif && download("whatif_database.json", st.whatif.database_json, "application/json"));
     $("wi-export").addEventListener("click", () => st.whatif && download("whatif_comparison.csv", st.whatif.comparison_csv, "text/csv"));
     fillCostFunctions().catch((e) => showError(e, "The optimisation criteria"));
+    fillBuiltinStrengthSets().catch((e) => showError(e, "The muscle strength sets"));
     // A failed or cleared run hides the results: the analyses of the run before go with them.
     new MutationObserver(() => {
       if ($("results").classList.contains("hidden")) $("analyses").classList.add("hidden");

@@ -1,6 +1,6 @@
 //! `kneeload`: the command line, a thin shell over the library.
 //!
-//! - `kneeload run <INPUT> --out <DIR> [--solver fast|clarabel] [--model FILE]`
+//! - `kneeload run <INPUT> --out <DIR> [--solver fast|clarabel] [--model FILE] [--muscle-strength SET]`
 //! - `kneeload bench <INPUT> [--model FILE]`
 //! - `kneeload demo --out <DIR>`: regenerate the synthetic demo child
 //! - `kneeload convert-gait2392 <DIR> --out <FILE>`: regenerate the default database
@@ -56,6 +56,10 @@ enum Cmd {
         /// A database file replacing the built-in one.
         #[arg(long)]
         model: Option<PathBuf>,
+        /// The muscle strength set (overrides the description's `settings.muscle_strength`):
+        /// `study`, `gait2392` or `rajagopal2016` with the built-in database.
+        #[arg(long)]
+        muscle_strength: Option<String>,
     },
     /// The study's repetition analysis: Table 3.2 and the normalised mean and SD curves.
     Analyse {
@@ -164,7 +168,7 @@ enum Cmd {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.cmd {
-        Cmd::Run { input, out, solver, model } => run(&input, &out, solver, model.as_deref()),
+        Cmd::Run { input, out, solver, model, muscle_strength } => run(&input, &out, solver, model.as_deref(), muscle_strength),
         Cmd::Analyse { input, out, model } => analyse(&input, &out, model.as_deref()),
         Cmd::Sensitivity { study, input, out, model, trials, fraction, delta_mm } => sensitivity(study, &input, &out, model.as_deref(), trials, fraction, delta_mm),
         Cmd::Whatif { input, out, preset, side, file, model } => whatif(&input, &out, preset.as_deref(), side, file.as_deref(), model.as_deref()),
@@ -363,7 +367,7 @@ fn validate(input: &Path, reference: &Path, model: Option<&Path>, out: Option<&P
     Ok(())
 }
 
-fn run(input: &Path, out: &Path, solver: Option<Solver>, model: Option<&Path>) -> kneeload::Result<()> {
+fn run(input: &Path, out: &Path, solver: Option<Solver>, model: Option<&Path>, muscle_strength: Option<String>) -> kneeload::Result<()> {
     let t0 = std::time::Instant::now();
     let trial = kneeload::files::load_trial_path(input)?;
     let db = kneeload::files::load_database(model)?;
@@ -372,6 +376,7 @@ fn run(input: &Path, out: &Path, solver: Option<Solver>, model: Option<&Path>) -
             Solver::Fast => SolverKind::Fast,
             Solver::Clarabel => SolverKind::Clarabel,
         }),
+        muscle_strength,
         ..Default::default()
     };
     let settings = overrides.apply(&trial.description.settings, &db)?;

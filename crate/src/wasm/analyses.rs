@@ -216,7 +216,7 @@ pub fn whatif_svg(baseline: &JsValue, modified: &JsValue, sides: &JsValue, width
 #[wasm_bindgen]
 pub fn inspect_database(text: &str, name: &str) -> Result<JsValue, JsValue> {
     let db = Database::from_json(text, name).map_err(|e| error_value(&e))?;
-    to_js(&super::DbInfo { muscles_per_leg: db.muscles.len(), name: db.name, version: db.version, description: db.description, credits: db.credits })
+    to_js(&super::DbInfo::of(db))
 }
 
 #[derive(Serialize)]

@@ -73,6 +73,10 @@ pub struct RunOptions {
     /// (`sum_forces`, `squared_forces`, `sum_stresses`, `squared_stresses`, `cubed_stresses`).
     #[serde(default)]
     pub cost_function: Option<CostFunction>,
+    /// The muscle strength set, overriding the description's `settings.muscle_strength` (one
+    /// of the database's: `study`, `gait2392`, `rajagopal2016` in the built-in one).
+    #[serde(default)]
+    pub muscle_strength: Option<String>,
 }
 
 impl RunOptions {
@@ -80,7 +84,7 @@ impl RunOptions {
     /// ([`Overrides::apply`]: every setting in range, the strength set one of `db`'s, the
     /// database of the run).
     pub fn apply(&self, settings: &Settings, db: &Database) -> crate::Result<Settings> {
-        Overrides { cost_function: self.cost_function, ..Overrides::default() }.apply(settings, db)
+        Overrides { cost_function: self.cost_function, muscle_strength: self.muscle_strength.clone(), ..Overrides::default() }.apply(settings, db)
     }
 
     /// From the page's options object (`undefined` or `null`: the defaults).
@@ -126,13 +130,38 @@ struct DbInfo {
     description: String,
     credits: Vec<String>,
     muscles_per_leg: usize,
+    /// The database's muscle strength sets, `study` first.
+    strength_sets: Vec<StrengthInfo>,
 }
 
-/// The built-in model database: `{name, version, description, credits, muscles_per_leg}`.
+/// A strength set of a database, for the page's selector.
+#[derive(Serialize)]
+struct StrengthInfo {
+    /// Its name, as `settings.muscle_strength` and the run options take it.
+    name: String,
+    /// What it is (empty for `study`: the database's own PCSA).
+    description: String,
+    /// Whether it is the library's default.
+    default: bool,
+}
+
+impl DbInfo {
+    pub(crate) fn of(db: Database) -> DbInfo {
+        let mut strength_sets = vec![StrengthInfo {
+            name: crate::model::database::STUDY_STRENGTH.into(),
+            description: "each muscle's own pcsa_cm2 (Brand et al. 1982 in the built-in database)".into(),
+            default: crate::model::database::STUDY_STRENGTH == crate::settings::DEFAULT_MUSCLE_STRENGTH,
+        }];
+        strength_sets.extend(db.strength_sets.iter().map(|s| StrengthInfo { name: s.name.clone(), description: s.description.clone(), default: s.name == crate::settings::DEFAULT_MUSCLE_STRENGTH }));
+        DbInfo { muscles_per_leg: db.muscles.len(), name: db.name, version: db.version, description: db.description, credits: db.credits, strength_sets }
+    }
+}
+
+/// The built-in model database: `{name, version, description, credits, muscles_per_leg,
+/// strength_sets: [{name, description, default}]}`.
 #[wasm_bindgen]
 pub fn database_info() -> Result<JsValue, JsValue> {
-    let db = Database::default_database();
-    to_js(&DbInfo { name: db.name, version: db.version, description: db.description, credits: db.credits, muscles_per_leg: db.muscles.len() })
+    to_js(&DbInfo::of(Database::default_database()))
 }
 
 /// An error as the page shows it.
