@@ -113,7 +113,8 @@ impl LegSolver {
     /// The result always balances the moments to the solver tolerance: either with muscles alone
     /// (rungs 1, 2) or with reserves (rung 3). Should every solver fail even on rung 3 (not
     /// observed with valid data; that problem is convex, bounded and always feasible), or the
-    /// data be invalid (NaN), the result is `q = 0`, `r = b`, with [`LegSolution::optimal`] false.
+    /// data be invalid (NaN), the result is `q = 0`, `r = b`, with [`LegSolution::optimal`] false
+    /// and [`LegSolution::failure`] saying what each solver of rung 3 reported.
     ///
     /// # Panics
     /// If `p` is not `m × n` as given to [`LegSolver::new`].
@@ -153,8 +154,8 @@ impl LegSolver {
             }
         }
         match self.reserve_rung(kind, settings) {
-            Rung::Solved(solver, iterations) => self.solution(Step::Reserve, p, solver, iterations),
-            _ => {
+            Ok((solver, iterations)) => self.solution(Step::Reserve, p, solver, iterations),
+            Err(failure) => {
                 let q = vec![0.0; self.n];
                 let reserve = p.b.clone();
                 LegSolution {
@@ -165,6 +166,7 @@ impl LegSolver {
                     solver: kind,
                     iterations: 0,
                     optimal: false,
+                    failure: Some(failure),
                 }
             }
         }
@@ -209,8 +211,9 @@ impl LegSolver {
     }
 
     /// Rung 3 on `self.relaxed`'s data with solver `kind`: with the fast solvers the dual one,
-    /// then the primal one, then Clarabel.
-    fn reserve_rung(&mut self, kind: SolverKind, settings: &SolverSettings) -> Rung {
+    /// then the primal one, then Clarabel. `Ok((solver, iterations))`, or what every solver tried
+    /// said, in the order tried (`"fast solver: ...; reserve solver: ...; clarabel: ..."`).
+    fn reserve_rung(&mut self, kind: SolverKind, settings: &SolverSettings) -> Result<(SolverKind, usize), String> {
         let (m, n) = (self.m, self.n);
         let nr = n + m;
         self.reserve_scale = settings.reserve_weight.sqrt();
@@ -226,39 +229,49 @@ impl LegSolver {
         self.reserve.w[n..].fill(1.0);
         self.reserve.cubic[..n].copy_from_slice(&self.relaxed.cubic);
         self.reserve.cubic[n..].fill(0.0);
+        // Only filled on the way to a failure (never seen with valid data).
+        let mut failed: Vec<String> = Vec::new();
         if kind == SolverKind::Fast {
-            if self.fast_reserve.solve(&self.reserve, settings) == QpStatus::Optimal {
-                self.reserve_source = ReserveSource::Dual;
-                return Rung::Solved(SolverKind::Fast, self.fast_reserve.iterations());
+            match self.fast_reserve.solve(&self.reserve, settings) {
+                QpStatus::Optimal => {
+                    self.reserve_source = ReserveSource::Dual;
+                    return Ok((SolverKind::Fast, self.fast_reserve.iterations()));
+                }
+                other => failed.push(failure_text(other, "fast solver")),
             }
-            if self.reserve_fast.solve(&self.relaxed, settings.reserve_weight, settings) == QpStatus::Optimal {
-                // Same multipliers λ = 2ρr in both formulations: the dual's next start.
-                self.fast_reserve.set_warm_start(self.reserve_fast.lambda());
-                self.reserve_source = ReserveSource::Primal;
-                return Rung::Solved(SolverKind::Fast, self.reserve_fast.iterations());
+            match self.reserve_fast.solve(&self.relaxed, settings.reserve_weight, settings) {
+                QpStatus::Optimal => {
+                    // Same multipliers λ = 2ρr in both formulations: the dual's next start.
+                    self.fast_reserve.set_warm_start(self.reserve_fast.lambda());
+                    self.reserve_source = ReserveSource::Primal;
+                    return Ok((SolverKind::Fast, self.reserve_fast.iterations()));
+                }
+                other => failed.push(failure_text(other, "reserve solver")),
             }
         }
         match self.clarabel_reserve.solve(&self.reserve, settings) {
             QpStatus::Optimal => {
                 self.fast_reserve.set_warm_start(self.clarabel_reserve.lambda());
                 self.reserve_source = ReserveSource::Clarabel;
-                Rung::Solved(SolverKind::Clarabel, self.clarabel_reserve.iterations())
+                return Ok((SolverKind::Clarabel, self.clarabel_reserve.iterations()));
             }
-            QpStatus::Infeasible => Rung::Infeasible,
             // A cubic cost: on this badly scaled problem (the reserves' ρ r² dwarfs the muscles'
             // cost) Clarabel's power cones can stall (7 of 300 real-shape reserve frames with its
             // default step settings, none seen with CONIC_MIN_SWITCH_STEP); the primal projected
             // Newton solver takes any strictly convex separable cost.
-            QpStatus::Failed(_) if self.relaxed.has_linear_or_cubic_terms() => {
-                if self.reserve_fast.solve(&self.relaxed, settings.reserve_weight, settings) == QpStatus::Optimal {
-                    self.reserve_source = ReserveSource::Primal;
-                    Rung::Solved(SolverKind::Fast, self.reserve_fast.iterations())
-                } else {
-                    Rung::Undecided
+            QpStatus::Failed(why) if self.relaxed.has_linear_or_cubic_terms() => {
+                failed.push(why);
+                match self.reserve_fast.solve(&self.relaxed, settings.reserve_weight, settings) {
+                    QpStatus::Optimal => {
+                        self.reserve_source = ReserveSource::Primal;
+                        return Ok((SolverKind::Fast, self.reserve_fast.iterations()));
+                    }
+                    other => failed.push(failure_text(other, "reserve solver")),
                 }
             }
-            QpStatus::Failed(_) => Rung::Undecided,
+            other => failed.push(failure_text(other, "clarabel")),
         }
+        Err(failed.join("; "))
     }
 
     /// The leg solution of a solved rung.
@@ -282,7 +295,7 @@ impl LegSolver {
             Step::Relaxed => Relaxation::ActivationBounds,
             Step::Reserve => Relaxation::Reserve,
         };
-        LegSolution { residual_nm: p.residual(&q, &reserve), q, reserve, relaxation, solver, iterations, optimal: true }
+        LegSolution { residual_nm: p.residual(&q, &reserve), q, reserve, relaxation, solver, iterations, optimal: true, failure: None }
     }
 
     /// The leg solution of rung 3 solved by [`ReserveSolver`].
@@ -296,6 +309,17 @@ impl LegSolver {
             solver: SolverKind::Fast,
             iterations,
             optimal: true,
+            failure: None,
         }
+    }
+}
+
+/// What a solver that did not reach an optimum on rung 3 said (its own message names it; an
+/// infeasibility verdict on that always-feasible problem gets `who`).
+fn failure_text(status: QpStatus, who: &str) -> String {
+    match status {
+        QpStatus::Failed(why) => why,
+        QpStatus::Infeasible => format!("{who}: reported the reserve problem (always feasible) infeasible"),
+        QpStatus::Optimal => format!("{who}: optimal"),
     }
 }

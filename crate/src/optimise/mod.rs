@@ -356,8 +356,12 @@ pub struct LegSolution {
     pub iterations: usize,
     /// True for every answer a solver produced. False only in the last resort of
     /// [`LegSolver::solve`] (every solver failed on the always-feasible reserve problem): then
-    /// `q = 0` and `reserve = b`, balanced but not optimal.
+    /// `q = 0` and `reserve = b`, balanced but not optimal: not a solution to report.
     pub optimal: bool,
+    /// Why the answer is not optimal (`Some` exactly when [`LegSolution::optimal`] is false):
+    /// what each solver tried on the last rung reported, in the order tried, separated by `"; "`
+    /// (`"fast solver: non-finite data or non-positive weight; reserve solver: ...; clarabel: ..."`).
+    pub failure: Option<String>,
 }
 
 /// The result of one solver call on one problem, without the ladder ([`LegSolver::solve_with`]).
