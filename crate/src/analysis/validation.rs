@@ -189,6 +189,9 @@ impl Interp<'_> {
     }
 }
 
+/// A muscle group with the run's muscle indices and OpenSim's force columns.
+type GroupColumns<'a> = (MuscleGroup, Vec<usize>, Vec<&'a [f64]>);
+
 fn column<'a>(f: &'a SignalFile, name: &str) -> Result<&'a [f64]> {
     let s = f.find(name).map_err(Error::Input)?;
     Ok(&s.data[0])
@@ -211,7 +214,7 @@ pub fn compare(r: &Results, jr: &SignalFile, so: &SignalFile, label: &str) -> Re
         let knee_total: Vec<f64> = (0..jr.frames).map(|i| mag(&knee, i)).collect();
         let knee_comp: Vec<f64> = (0..jr.frames).map(|i| -knee[1][i] / bw).collect();
         let hip_total: Vec<f64> = (0..jr.frames).map(|i| mag(&hip, i)).collect();
-        let groups: Vec<(MuscleGroup, Vec<usize>, Vec<&[f64]>)> = MUSCLE_GROUPS
+        let groups: Vec<GroupColumns> = MUSCLE_GROUPS
             .iter()
             .map(|g| {
                 let ours = g
