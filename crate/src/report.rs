@@ -7,6 +7,9 @@
 //! distal-proximal component (peak compression); `knee_ap_bw` and `knee_ml_bw` are the values of
 //! largest magnitude, with their signs; `knee_total_bw` the largest magnitude of the whole
 //! force; `knee_flexion_moment_bw_mm` the largest external knee flexion moment.
+//!
+//! Times in the CSVs are written at full precision ([`crate::io::exact`]), every other number
+//! with fixed decimals ([`crate::io::fixed`]).
 
 use crate::anatomy::{JointKind, Side};
 use crate::pipeline::{LegFrame, LegStatus, ModelInfo, Results};
@@ -16,10 +19,10 @@ fn num(v: f64, decimals: usize) -> String {
     crate::io::fixed(v, decimals)
 }
 
-/// `frames.csv`: time; per side the hip, knee and ankle contact force components (×BW, distal
-/// frames: AP anterior +, DP compression -, ML medial +) and magnitude, joint angles (deg), the
-/// external knee flexion, adduction and internal-rotation moments (×BW·mm), the frame status and,
-/// for flagged frames, why.
+/// `frames.csv`: time (s, full precision); per side the knee, hip and ankle contact force
+/// components (×BW, distal frames: AP anterior +, DP compression -, ML medial +) and magnitude,
+/// joint angles (deg), the external knee flexion, adduction and internal-rotation moments
+/// (×BW·mm), the frame status and, for flagged frames, why.
 pub fn frames_csv(r: &Results) -> String {
     let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
     let mut header = vec!["time_s".to_string()];
@@ -41,7 +44,7 @@ pub fn frames_csv(r: &Results) -> String {
     }
     w.write_record(&header).expect("in-memory CSV");
     for (f, pair) in r.frames.iter().enumerate() {
-        let mut row = vec![num(r.time[f], 4)];
+        let mut row = vec![crate::io::exact(r.time[f])];
         for leg in pair {
             for j in [JointKind::Knee, JointKind::Hip, JointKind::Ankle] {
                 let c = &leg.jcf[j.index()];
@@ -90,15 +93,15 @@ fn status_note(leg: &LegFrame) -> String {
     }
 }
 
-/// `muscles.csv`: time, then the 84 muscle forces in N (left leg's 42, then the right's),
-/// columns named `left_rectus_femoris_N`.
+/// `muscles.csv`: time (s, full precision), then the 84 muscle forces in N (left leg's 42, then
+/// the right's), columns named `left_rectus_femoris_N`.
 pub fn muscles_csv(r: &Results) -> String {
     let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
     let mut header = vec!["time_s".to_string()];
     header.extend(r.muscles.iter().map(|m| format!("{}_{}_N", m.side.name(), m.name.replace([' ', '-', '.'], "_"))));
     w.write_record(&header).expect("in-memory CSV");
     for f in 0..r.frames.len() {
-        let mut row = vec![num(r.time[f], 4)];
+        let mut row = vec![crate::io::exact(r.time[f])];
         row.extend(r.frame_forces(f).iter().map(|v| num(*v, 4)));
         w.write_record(&row).expect("in-memory CSV");
     }

@@ -335,8 +335,8 @@ pub fn peak_records(c: &Comparison) -> Vec<Vec<String>> {
     out
 }
 
-/// `whatif_comparison.csv`: time; per side the knee contact force components of the baseline,
-/// the what-if and their difference, ×BW.
+/// `whatif_comparison.csv`: time (s, full precision as in frames.csv); per side the knee contact
+/// force components of the baseline, the what-if and their difference, ×BW.
 pub fn comparison_csv(c: &Comparison) -> String {
     let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
     let mut header = vec!["time_s".to_string()];
@@ -350,7 +350,7 @@ pub fn comparison_csv(c: &Comparison) -> String {
     w.write_record(&header).expect("in-memory CSV");
     let f = |v: f64| crate::io::fixed(v, 6);
     for (k, t) in c.baseline.time.iter().enumerate() {
-        let mut row = vec![format!("{t:.4}")];
+        let mut row = vec![crate::io::exact(*t)];
         for side in Side::BOTH {
             let (b, m) = (&c.baseline.frames[k][side.index()].jcf[1], &c.modified.frames[k][side.index()].jcf[1]);
             for (x, y) in [(b.dp, m.dp), (b.ap, m.ap), (b.ml, m.ml), (b.total(), m.total())] {

@@ -619,3 +619,14 @@ pub fn fixed(v: f64, decimals: usize) -> String {
         _ => s,
     }
 }
+
+/// A number at full precision, as the CSVs write times: the shortest decimal text that reads
+/// back to the same `f64` (Rust's `Display`: `1/120` is `0.008333333333333333`, never an
+/// exponent), empty when not finite, `0` for `-0`.
+pub fn exact(v: f64) -> String {
+    if !v.is_finite() {
+        return String::new();
+    }
+    // `+ 0.0` turns -0 into +0 and leaves every other value as it is.
+    format!("{}", v + 0.0)
+}
