@@ -522,7 +522,7 @@ fn every_criterion_balances_every_demo_frame_with_correct_flags() {
                     LegStatus::Reserve => {
                         assert_ne!(feasible(p, &unit.0, &unit.1), QpStatus::Optimal, "{what}: reserve, but [0, 1] was feasible");
                     }
-                    LegStatus::Skipped(_) => unreachable!(),
+                    LegStatus::Skipped(_) | LegStatus::Unsolved(_) => unreachable!(),
                 }
                 // The linear and cubic optima are certified here (the quadratic ones by the
                 // fast = Clarabel agreement tests).

@@ -1,10 +1,15 @@
-//! Nothing hidden (issue 8 §4): the optimisation ladder says why it found no optimum; times
-//! are written at full precision.
+//! Nothing hidden (issue 8 §4): a leg-frame the optimisation ladder could not solve has status
+//! `unsolved` in frames.csv, summary.json, the terminal summary and the plots; times are written
+//! at full precision.
 
 mod common;
 
 use common::{fixture, run, trial};
+use kneeload::anatomy::Side;
+use kneeload::model::database::Database;
 use kneeload::optimise::{LegSolver, QpProblem, Relaxation, SolverSettings};
+use kneeload::pipeline::{self,  LegStatus, Results};
+use kneeload::plots::{self, RunSeries};
 use kneeload::report;
 
 /// frames.csv as a header and rows of cells.
@@ -13,6 +18,10 @@ fn table(csv: &str) -> (Vec<String>, Vec<Vec<String>>) {
     let header = r.headers().unwrap().iter().map(str::to_string).collect();
     let rows = r.records().map(|rec| rec.unwrap().iter().map(str::to_string).collect()).collect();
     (header, rows)
+}
+
+fn cell<'a>(header: &[String], row: &'a [String], name: &str) -> &'a str {
+    &row[header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name}"))]
 }
 
 /// What the solvers say on a problem whose moments are NaN (fast, reserve and Clarabel, in the
@@ -31,6 +40,88 @@ fn the_ladder_says_why_it_found_no_optimum() {
     p.b[0] = 10.0;
     let s = LegSolver::new(1, 2).solve(&p, &SolverSettings::default());
     assert!(s.optimal && s.failure.is_none(), "{s:?}");
+}
+
+/// The demo child with the left knee's net moment made NaN in frame `frame`: the QP of that
+/// leg-frame has a NaN right-hand side, which no solver takes.
+fn demo_with_nan_moment(frame: usize) -> (Results, Results) {
+    let t = trial(&fixture("demo-child"));
+    let db = Database::default_database();
+    let prep = pipeline::prepare(&t, &db, &t.description.settings).unwrap();
+    let baseline = pipeline::run_prepared(&prep, &db, Default::default()).unwrap();
+    let mut bad = prep.clone();
+    let knee = bad.kinetics.frames[frame][Side::Left.index()][1].as_mut().unwrap();
+    knee.moment = kneeload::geom::Vec3::repeat(f64::NAN);
+    (baseline, pipeline::run_prepared(&bad, &db, Default::default()).unwrap())
+}
+
+#[test]
+fn an_unsolved_leg_frame_is_shown_as_such_everywhere() {
+    // The frame of the left leg's peak knee contact force: the peak must move elsewhere.
+    let t = trial(&fixture("demo-child"));
+    let base = run(&t, None);
+    let peak_time = report::summary(&base, 0.0).peaks.left.knee_total_time_s;
+    let f = base.time.iter().position(|x| *x == peak_time).unwrap();
+    let (baseline, r) = demo_with_nan_moment(f);
+    assert_eq!(baseline, base);
+    let why = format!("no solver reached an optimum, even with reserve moments: the knee_flexion moment to balance is not finite; {NAN_FAILURE}");
+    let leg = &r.frames[f][0];
+    assert_eq!(leg.status, LegStatus::Unsolved(why.clone()));
+    assert_eq!((leg.status.label(), leg.status.severity(), leg.status.solved()), ("unsolved", 4, false));
+    // No forces, no contact forces, no reserves.
+    assert!(r.frame_forces(f)[..42].iter().all(|v| v.is_nan()));
+    assert!(r.frame_forces(f)[42..].iter().all(|v| v.is_finite()), "the right leg is solved");
+    assert!(leg.jcf.iter().all(|c| c.total().is_nan()) && leg.residual_nm.is_nan());
+    assert!(leg.reserve_nm.iter().all(|v| v.is_nan()));
+    // The other frames are as before (the bounds restart from [0, 1] after it).
+    assert_eq!(r.frames[f + 1][0].status, LegStatus::Exact);
+    assert_eq!(r.frames[f][1], baseline.frames[f][1]);
+    assert_eq!(r.frames[f - 1], baseline.frames[f - 1]);
+
+    // frames.csv: status `unsolved`, the reason as its note, empty forces.
+    let (header, rows) = table(&report::frames_csv(&r));
+    let row = &rows[f];
+    assert_eq!(cell(&header, row, "left_status"), "unsolved");
+    assert_eq!(cell(&header, row, "left_note"), why);
+    for name in ["left_knee_total_bw", "left_knee_dp_bw", "left_hip_total_bw"] {
+        assert_eq!(cell(&header, row, name), "", "{name}");
+    }
+    assert_eq!(cell(&header, row, "right_status"), "exact");
+    assert_eq!(rows.iter().filter(|row| cell(&header, row, "left_status") == "unsolved").count(), 1);
+
+    // summary.json: counted per side and for the whole trial, listed with its note, not in the peaks.
+    let s = report::summary(&r, 0.0);
+    assert_eq!((s.per_side.left.unsolved, s.per_side.left.reserve_used, s.per_side.left.solved_exact), (1, 0, r.frames.len() - 1));
+    assert_eq!((s.per_side.right.unsolved, s.unsolved, s.solved_exact, s.reserve_used, s.skipped), (0, 1, r.frames.len() - 1, 0, 0));
+    assert_eq!(s.flagged.len(), 1);
+    assert_eq!((s.flagged[0].frame, s.flagged[0].side, s.flagged[0].status.as_str(), s.flagged[0].note.as_str()), (f, Side::Left, "unsolved", why.as_str()));
+    assert_ne!(s.peaks.left.knee_total_time_s, peak_time, "the peak is not taken from the unsolved frame");
+    assert!(s.peaks.left.knee_total_bw < report::summary(&baseline, 0.0).peaks.left.knee_total_bw);
+    let json: serde_json::Value = serde_json::from_str(&report::summary_json(&s)).unwrap();
+    assert_eq!(json["unsolved"], 1);
+    assert_eq!(json["per_side"]["left"]["unsolved"], 1);
+    assert_eq!(json["per_side"]["right"]["unsolved"], 0);
+    assert_eq!(json["flagged"][0]["status"], "unsolved");
+    assert_eq!(json["max_moment_residual_nm"].as_f64().unwrap(), s.max_moment_residual_nm);
+    assert!(s.max_moment_residual_nm <= 1e-9, "the unsolved frame's residual is not counted");
+
+    // The terminal summary.
+    let text = report::summary_text(&s, Some("demo-child"));
+    assert!(text.starts_with(&format!("KneeLoad (demo-child): {} frames; exact {}, relaxed bounds 0, reserve 0, skipped 0, unsolved 1;", r.frames.len(), r.frames.len() - 1)), "{text}");
+    assert!(
+        text.contains("warning: 1 left leg-frame is unsolved: no solver reached an optimum, so there are no muscle or contact forces (status `unsolved` in frames.csv, the note says why)\n"),
+        "{text}"
+    );
+
+    // The plots: severity 4 in the status strip, shaded as flagged, named in the legend.
+    let series = RunSeries::from_results(&r);
+    assert_eq!(series.status[0][f], 4);
+    let half = 0.5 * (r.time[r.time.len() - 1] - r.time[0]) / (r.time.len() - 1) as f64;
+    assert_eq!(series.flagged_intervals(), vec![(r.time[f] - half, r.time[f] + half)]);
+    let svg = plots::status_svg(&series, 900, 200).unwrap();
+    assert!(svg.contains("unsolved"));
+    assert_eq!(plots::STATUS_NAMES[4], "unsolved");
+    assert!(plots::jcf_svg(&series, kneeload::anatomy::JointKind::Knee, 900, 720).unwrap().contains("flagged frames"));
 }
 
 #[test]

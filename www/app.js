@@ -820,7 +820,9 @@
     const counts = el("table", { id: "counts" }, el("caption", {}, "Frames"));
     counts.append(el("thead", {}, row(["", "left", "right", "both legs"], true)));
     const cb = el("tbody");
-    for (const [k, label] of [["solved_exact", "solved exactly"], ["relaxed_bounds", "activation bounds dropped"], ["reserve_used", "reserve moments needed"], ["skipped", "skipped"]]) {
+    // In severity order, as the status plot's legend; "unsolved": no solver reached an optimum.
+    const COUNTS = [["solved_exact", "solved exactly"], ["relaxed_bounds", "activation bounds dropped"], ["reserve_used", "reserve moments needed"], ["skipped", "skipped"], ["unsolved", "unsolved (no optimum, no forces)"]];
+    for (const [k, label] of COUNTS) {
       cb.append(row([label, s.per_side.left[k], s.per_side.right[k], s[k]]));
     }
     counts.append(cb);
@@ -848,7 +850,7 @@
     const fl = $("flagged");
     fl.replaceChildren();
     if (s.flagged.length) {
-      const t = el("table", { id: "flagged-list" }, el("caption", {}, "Flagged frames" + (s.flagged.length >= 200 ? " (the first 200)" : "")));
+      const t = el("table", { id: "flagged-list" }, el("caption", {}, "Flagged frames" + (s.flagged.length >= 200 ? " (the first 200, and every unsolved one)" : "")));
       t.append(el("thead", {}, row(["frame (first = 1)", "time (s)", "side", "status", "why"], true)));
       const b = el("tbody");
       for (const f of s.flagged) b.append(row([String(f.frame + 1), fmt(f.time_s, 3), f.side, f.status, f.note]));

@@ -40,30 +40,40 @@ pub enum LegStatus {
     Reserve,
     /// Not computed; the reason names the segment, muscle or missing data.
     Skipped(String),
+    /// The QP was set up but no solver reached an optimum on any rung of the fallback ladder,
+    /// reserve moments included ([`crate::optimise::LegSolution::optimal`] false): no muscle
+    /// forces or contact forces are reported (NaN). The reason says what each solver of the
+    /// last rung reported.
+    Unsolved(String),
 }
 
 impl LegStatus {
-    /// Short label for CSV files: `exact`, `relaxed_bounds`, `reserve`, `skipped`.
+    /// Short label for CSV files: `exact`, `relaxed_bounds`, `reserve`, `skipped`, `unsolved`.
     pub fn label(&self) -> &'static str {
         match self {
             LegStatus::Exact => "exact",
             LegStatus::RelaxedBounds => "relaxed_bounds",
             LegStatus::Reserve => "reserve",
             LegStatus::Skipped(_) => "skipped",
+            LegStatus::Unsolved(_) => "unsolved",
         }
     }
-    /// Severity for "worst of both legs": exact < relaxed < reserve < skipped.
+    /// Severity for "worst of both legs": exact 0 < relaxed 1 < reserve 2 < skipped 3 <
+    /// unsolved 4. Unsolved is the worst: a skipped leg lacks data (a routine gap), an unsolved
+    /// one means the always-feasible last rung failed (invalid data or a solver fault), which a
+    /// whole-frame count must not hide behind a skipped other leg.
     pub fn severity(&self) -> u8 {
         match self {
             LegStatus::Exact => 0,
             LegStatus::RelaxedBounds => 1,
             LegStatus::Reserve => 2,
             LegStatus::Skipped(_) => 3,
+            LegStatus::Unsolved(_) => 4,
         }
     }
-    /// Whether muscle forces were computed.
+    /// Whether muscle forces were computed (not for skipped or unsolved leg-frames).
     pub fn solved(&self) -> bool {
-        !matches!(self, LegStatus::Skipped(_))
+        !matches!(self, LegStatus::Skipped(_) | LegStatus::Unsolved(_))
     }
 }
 
@@ -89,9 +99,10 @@ pub struct LegFrame {
     /// External knee internal-rotation moment about the shank's long axis, ×BW·mm (positive
     /// when the external load would rotate the tibia internally).
     pub knee_rotation_moment_bw_mm: f64,
-    /// Max moment-balance residual of the QP, N·m.
+    /// Max moment-balance residual of the QP, N·m (NaN unless solved).
     pub residual_nm: f64,
-    /// Reserve moments per balanced component, N·m (zero unless status is `Reserve`).
+    /// Reserve moments per balanced component, N·m, in [`BALANCED_NAMES`] order: zero unless
+    /// status is `Reserve`; NaN where the leg was not solved (skipped or unsolved).
     pub reserve_nm: [f64; BALANCED],
     /// Solver that produced the answer.
     pub solver: Option<SolverKind>,
@@ -113,7 +124,7 @@ impl LegFrame {
             knee_adduction_moment_bw_mm: f64::NAN,
             knee_rotation_moment_bw_mm: f64::NAN,
             residual_nm: f64::NAN,
-            reserve_nm: [0.0; BALANCED],
+            reserve_nm: [f64::NAN; BALANCED],
             solver: None,
             flags: Vec::new(),
         }
@@ -510,28 +521,42 @@ fn solve_leg_frame(
         }
     }
     let sol = st.solver.solve(problem, &settings.solver);
+    let status = match (&sol.failure, sol.relaxation) {
+        (Some(why), _) => {
+            let bad: Vec<&str> = BALANCED_NAMES.iter().zip(&problem.b).filter(|(_, b)| !b.is_finite()).map(|(n, _)| *n).collect();
+            let data = match bad.len() {
+                0 => String::new(),
+                1 => format!("the {} moment to balance is not finite; ", bad[0]),
+                _ => format!("the {} moments to balance are not finite; ", bad.join(", ")),
+            };
+            LegStatus::Unsolved(format!("no solver reached an optimum, even with reserve moments: {data}{why}"))
+        }
+        (None, Relaxation::None) => LegStatus::Exact,
+        (None, Relaxation::ActivationBounds) => LegStatus::RelaxedBounds,
+        (None, Relaxation::Reserve) => LegStatus::Reserve,
+    };
+    // An unsolved frame's fallback (q = 0, r = b) balances the moments but is no answer: its
+    // forces, contact forces and reserves are not reported.
+    let solved = status.solved();
     for ((out, q), m) in forces_out.iter_mut().zip(&sol.q).zip(&leg.muscles) {
-        *out = q * m.f_max_n;
+        *out = if solved { q * m.f_max_n } else { f64::NAN };
     }
     let mut jcf = [ContactForce::NAN; 3];
-    for j in JointKind::ALL {
-        let c = contact_force_lab(&loads[j.index()].force, j.index(), forces_out, &st.lines);
-        jcf[j.index()] = ContactForce::from_lab(&c, p.of(j.distal()), side, bw);
+    if solved {
+        for j in JointKind::ALL {
+            let c = contact_force_lab(&loads[j.index()].force, j.index(), forces_out, &st.lines);
+            jcf[j.index()] = ContactForce::from_lab(&c, p.of(j.distal()), side, bw);
+        }
     }
     let knee_axis = p.thigh.vector_to_parent(&leg.knee_axis_in_thigh);
-    let status = match sol.relaxation {
-        Relaxation::None => LegStatus::Exact,
-        Relaxation::ActivationBounds => LegStatus::RelaxedBounds,
-        Relaxation::Reserve => LegStatus::Reserve,
-    };
-    let mut reserve = [0.0; BALANCED];
-    for (r, v) in reserve.iter_mut().zip(&sol.reserve) {
-        *r = *v;
+    let mut reserve = [f64::NAN; BALANCED];
+    if solved {
+        reserve.copy_from_slice(&sol.reserve);
     }
     // The next frame's activation bounds follow this one, unless reserves shaped it (their
-    // heavy weight drives the helpful muscles to full activation): then they restart from
-    // [0, 1], as after a skipped frame.
-    st.prev_q = (sol.relaxation != Relaxation::Reserve).then(|| sol.q.clone());
+    // heavy weight drives the helpful muscles to full activation) or it is unsolved: then they
+    // restart from [0, 1], as after a skipped frame.
+    st.prev_q = (sol.relaxation != Relaxation::Reserve && solved).then(|| sol.q.clone());
     LegFrame {
         status,
         hip_flexion_deg: angles.hip_flexion,
@@ -543,7 +568,7 @@ fn solve_leg_frame(
         // negative rotations about +X and +Y for the right leg, positive for the left.
         knee_adduction_moment_bw_mm: -side.sign() * loads[1].moment.dot(&p.shank.x()) / bw * 1000.0,
         knee_rotation_moment_bw_mm: -side.sign() * loads[1].moment.dot(&p.shank.y()) / bw * 1000.0,
-        residual_nm: sol.residual_nm,
+        residual_nm: if solved { sol.residual_nm } else { f64::NAN },
         reserve_nm: reserve,
         solver: Some(sol.solver),
         flags,

@@ -8,7 +8,8 @@
 //!
 //! Readability: left is blue and solid, right is vermillion and dashed (Okabe & Ito's palette,
 //! which readers with any common colour-vision deficiency can tell apart; the dash keeps them
-//! apart in grey print too). Flagged frames (not `exact`) are shaded grey on every time axis.
+//! apart in grey print too). Flagged frames (any status but `exact`: relaxed bounds, reserve,
+//! skipped, unsolved) are shaded grey on every time axis.
 
 use crate::anatomy::{JointKind, Side};
 use crate::error::{Error, Result};
@@ -33,10 +34,12 @@ pub const MUSCLE_COLORS: [RGBColor; 7] = [
 ];
 /// Shading of flagged frames.
 const FLAG_COLOR: RGBColor = RGBColor(0xD0, 0xD0, 0xD0);
-/// Frame status colours: exact, relaxed bounds, reserve, skipped (Okabe-Ito).
-pub const STATUS_COLORS: [RGBColor; 4] = [RGBColor(0x00, 0x9E, 0x73), RGBColor(0xE6, 0x9F, 0x00), RGBColor(0xCC, 0x79, 0xA7), RGBColor(0x00, 0x00, 0x00)];
+/// Frame status colours, indexed by [`crate::pipeline::LegStatus::severity`]: exact, relaxed
+/// bounds, reserve, skipped, unsolved (Okabe-Ito; unsolved vermillion, the alarm).
+pub const STATUS_COLORS: [RGBColor; 5] =
+    [RGBColor(0x00, 0x9E, 0x73), RGBColor(0xE6, 0x9F, 0x00), RGBColor(0xCC, 0x79, 0xA7), RGBColor(0x00, 0x00, 0x00), RGBColor(0xD5, 0x5E, 0x00)];
 /// Frame status names, indexed by [`crate::pipeline::LegStatus::severity`].
-pub const STATUS_NAMES: [&str; 4] = ["exact", "relaxed bounds", "reserve moments", "skipped"];
+pub const STATUS_NAMES: [&str; 5] = ["exact", "relaxed bounds", "reserve moments", "skipped", "unsolved"];
 
 /// The contact force components of [`RunSeries::jcf`], in order.
 pub const COMPONENTS: [&str; 4] = ["dp", "ap", "ml", "total"];
@@ -66,7 +69,8 @@ pub struct RunSeries {
     pub jcf: [Vec<f64>; 2],
     /// Knee flexion per side, deg.
     pub knee_flexion_deg: [Vec<f64>; 2],
-    /// Frame status per side: [`crate::pipeline::LegStatus::severity`] (0 exact ... 3 skipped).
+    /// Frame status per side: [`crate::pipeline::LegStatus::severity`] (0 exact, 1 relaxed
+    /// bounds, 2 reserve, 3 skipped, 4 unsolved).
     pub status: [Vec<u8>; 2],
     /// The muscles, left then right.
     pub muscles: Vec<MuscleLabel>,
@@ -400,7 +404,7 @@ pub fn status_svg(s: &RunSeries, width: u32, height: u32) -> Result<String> {
                 while f + 1 < n && st[f + 1] == st[start] {
                     f += 1;
                 }
-                let c = STATUS_COLORS[usize::from(st[start].min(3))];
+                let c = STATUS_COLORS[usize::from(st[start]).min(STATUS_COLORS.len() - 1)];
                 chart
                     .draw_series(std::iter::once(Rectangle::new([(t[start] - half, row + 0.15), (t[f] + half, row + 0.65)], c.filled())))
                     .map_err(plot_error)?;
@@ -409,7 +413,7 @@ pub fn status_svg(s: &RunSeries, width: u32, height: u32) -> Result<String> {
         }
         // The legend in a strip above the rows (a boxed legend would hide frames).
         for (k, name) in STATUS_NAMES.iter().enumerate() {
-            let x = t0 - half + span * (0.01 + 0.2 * k as f64);
+            let x = t0 - half + span * (0.01 + 0.19 * k as f64);
             let c = STATUS_COLORS[k];
             chart.draw_series(std::iter::once(Rectangle::new([(x, 2.25), (x + span * 0.025, 2.6)], c.filled()))).map_err(plot_error)?;
             chart.draw_series(std::iter::once(text(name.to_string(), x + span * 0.035, 2.62))).map_err(plot_error)?;

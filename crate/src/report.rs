@@ -3,16 +3,17 @@
 //!
 //! Peaks (per side, over the frames the muscles balanced alone, i.e. status `exact` or
 //! `relaxed_bounds`; frames that needed reserve moments have muscle forces distorted by the
-//! reserves' weight and are left out of the peaks, and counted in `reserve_used`): `knee_dp_bw` is the most negative
-//! distal-proximal component (peak compression); `knee_ap_bw` and `knee_ml_bw` are the values of
-//! largest magnitude, with their signs; `knee_total_bw` the largest magnitude of the whole
-//! force; `knee_flexion_moment_bw_mm` the largest external knee flexion moment.
+//! reserves' weight and are left out of the peaks, and counted in `reserve_used`; `unsolved` and
+//! `skipped` frames have no forces): `knee_dp_bw` is the most negative distal-proximal component
+//! (peak compression); `knee_ap_bw` and `knee_ml_bw` are the values of largest magnitude, with
+//! their signs; `knee_total_bw` the largest magnitude of the whole force;
+//! `knee_flexion_moment_bw_mm` the largest external knee flexion moment.
 //!
 //! Times in the CSVs are written at full precision ([`crate::io::exact`]), every other number
 //! with fixed decimals ([`crate::io::fixed`]).
 
 use crate::anatomy::{JointKind, Side};
-use crate::pipeline::{LegFrame, LegStatus, ModelInfo, Results};
+use crate::pipeline::{BALANCED_NAMES, LegFrame, LegStatus, ModelInfo, Results};
 use serde::Serialize;
 
 fn num(v: f64, decimals: usize) -> String {
@@ -22,7 +23,8 @@ fn num(v: f64, decimals: usize) -> String {
 /// `frames.csv`: time (s, full precision); per side the knee, hip and ankle contact force
 /// components (×BW, distal frames: AP anterior +, DP compression -, ML medial +) and magnitude,
 /// joint angles (deg), the external knee flexion, adduction and internal-rotation moments
-/// (×BW·mm), the frame status and, for flagged frames, why.
+/// (×BW·mm), the frame status and, for flagged frames, why. Cells are empty where a value does
+/// not exist (a skipped or unsolved leg's forces).
 pub fn frames_csv(r: &Results) -> String {
     let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
     let mut header = vec!["time_s".to_string()];
@@ -81,7 +83,7 @@ fn status_note(leg: &LegFrame) -> String {
         LegStatus::Exact => String::new(),
         LegStatus::RelaxedBounds => "activation bounds dropped for this frame".into(),
         LegStatus::Reserve => {
-            let parts: Vec<String> = crate::pipeline::BALANCED_NAMES
+            let parts: Vec<String> = BALANCED_NAMES
                 .iter()
                 .zip(&leg.reserve_nm)
                 .filter(|(_, v)| v.abs() > 1e-9)
@@ -89,12 +91,13 @@ fn status_note(leg: &LegFrame) -> String {
                 .collect();
             format!("reserve moments: {}", parts.join("; "))
         }
-        LegStatus::Skipped(why) => why.clone(),
+        LegStatus::Skipped(why) | LegStatus::Unsolved(why) => why.clone(),
     }
 }
 
 /// `muscles.csv`: time (s, full precision), then the 84 muscle forces in N (left leg's 42, then
-/// the right's), columns named `left_rectus_femoris_N`.
+/// the right's), columns named `left_rectus_femoris_N`; empty where the leg was skipped or
+/// unsolved.
 pub fn muscles_csv(r: &Results) -> String {
     let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
     let mut header = vec!["time_s".to_string()];
@@ -142,6 +145,8 @@ pub struct Counts {
     pub reserve_used: usize,
     /// Not computed.
     pub skipped: usize,
+    /// No optimum on any rung of the ladder: no forces.
+    pub unsolved: usize,
 }
 
 /// A flagged leg-frame, for the summary's list.
@@ -179,8 +184,10 @@ pub struct Summary {
     pub relaxed_bounds: usize,
     /// Frames where the worst leg needed reserve moments.
     pub reserve_used: usize,
-    /// Frames where a leg was skipped.
+    /// Frames where the worst leg was skipped.
     pub skipped: usize,
+    /// Frames where a leg was unsolved (the worst status).
+    pub unsolved: usize,
     /// The same counts per leg.
     pub per_side: BySide<Counts>,
     /// Largest moment-balance residual over solved leg-frames, N·m.
@@ -201,7 +208,8 @@ pub struct Summary {
     pub peaks: BySide<SidePeaks>,
     /// Warnings.
     pub warnings: Vec<String>,
-    /// The first 200 flagged leg-frames.
+    /// The first 200 flagged leg-frames (any status but `exact`, or a flag), and every unsolved
+    /// one, in frame order.
     pub flagged: Vec<Flagged>,
 }
 
@@ -264,7 +272,8 @@ pub fn summary(r: &Results, runtime_s: f64) -> Summary {
             if l.solver == Some(crate::optimise::SolverKind::Clarabel) && r.model.parameters.solver.solver == crate::optimise::SolverKind::Fast {
                 fallbacks += 1;
             }
-            if (l.status != LegStatus::Exact || !l.flags.is_empty()) && flagged.len() < 200 {
+            let unsolved = matches!(l.status, LegStatus::Unsolved(_));
+            if ((l.status != LegStatus::Exact || !l.flags.is_empty()) && flagged.len() < 200) || unsolved {
                 flagged.push(Flagged { frame: f, time_s: r.time[f], side: Side::BOTH[s], status: l.status.label().into(), note: note(l) });
             }
         }
@@ -278,6 +287,7 @@ pub fn summary(r: &Results, runtime_s: f64) -> Summary {
         relaxed_bounds: whole.relaxed_bounds,
         reserve_used: whole.reserve_used,
         skipped: whole.skipped,
+        unsolved: whole.unsolved,
         per_side: BySide { left, right },
         max_moment_residual_nm: max_res,
         solver: r.model.parameters.solver.solver.name().into(),
@@ -298,6 +308,7 @@ fn bump(c: &mut Counts, s: &LegStatus) {
         LegStatus::RelaxedBounds => c.relaxed_bounds += 1,
         LegStatus::Reserve => c.reserve_used += 1,
         LegStatus::Skipped(_) => c.skipped += 1,
+        LegStatus::Unsolved(_) => c.unsolved += 1,
     }
 }
 
@@ -314,8 +325,8 @@ pub fn summary_text(s: &Summary, subject: Option<&str>) -> String {
     let mut t = String::new();
     let who = subject.map(|id| format!(" ({id})")).unwrap_or_default();
     t += &format!(
-        "KneeLoad{who}: {} frames; exact {}, relaxed bounds {}, reserve {}, skipped {}; max moment residual {:.2e} N·m; solver {}; {:.2} s\n",
-        s.frames, s.solved_exact, s.relaxed_bounds, s.reserve_used, s.skipped, s.max_moment_residual_nm, s.solver, s.runtime_s
+        "KneeLoad{who}: {} frames; exact {}, relaxed bounds {}, reserve {}, skipped {}, unsolved {}; max moment residual {:.2e} N·m; solver {}; {:.2} s\n",
+        s.frames, s.solved_exact, s.relaxed_bounds, s.reserve_used, s.skipped, s.unsolved, s.max_moment_residual_nm, s.solver, s.runtime_s
     );
     t += &format!("model: {} {}; kinetics: {}\n", s.model.name, s.model.version, s.kinetics_source);
     t += "peak knee JCF (xBW)      left     right    study (left / right)\n";
@@ -328,6 +339,14 @@ pub fn summary_text(s: &Summary, subject: Option<&str>) -> String {
     t += &row("knee flex. moment xBW-mm", l.knee_flexion_moment_bw_mm, r.knee_flexion_moment_bw_mm, "56.7 / 49.0");
     t += &row("hip JCF total", l.hip_total_bw, r.hip_total_bw, "");
     t += &row("ankle JCF total", l.ankle_total_bw, r.ankle_total_bw, "");
+    for (side, c) in [(Side::Left, &s.per_side.left), (Side::Right, &s.per_side.right)] {
+        if c.unsolved > 0 {
+            let (n, what) = if c.unsolved == 1 { (1, "leg-frame is") } else { (c.unsolved, "leg-frames are") };
+            t += &format!(
+                "warning: {n} {side} {what} unsolved: no solver reached an optimum, so there are no muscle or contact forces (status `unsolved` in frames.csv, the note says why)\n"
+            );
+        }
+    }
     for w in &s.warnings {
         t += &format!("warning: {w}\n");
     }

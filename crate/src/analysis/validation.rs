@@ -245,7 +245,7 @@ pub fn compare(r: &Results, jr: &SignalFile, so: &SignalFile, label: &str) -> Re
                 LegStatus::Exact => status.exact += 1,
                 LegStatus::RelaxedBounds => status.relaxed_bounds += 1,
                 LegStatus::Reserve => status.reserve += 1,
-                _ => status.not_solved += 1,
+                LegStatus::Skipped(_) | LegStatus::Unsolved(_) => status.not_solved += 1,
             }
             let t = r.time[f];
             if !leg.status.solved() || !ij.covers(t) {
