@@ -1,6 +1,6 @@
 //! Nothing hidden (issue 8 §4): a leg-frame the optimisation ladder could not solve has status
-//! `unsolved` in frames.csv, summary.json, the terminal summary and the plots; times are written
-//! at full precision.
+//! `unsolved` in frames.csv, summary.json, the terminal summary and the plots; frames.csv carries
+//! the balanced moments and the reserves; times are written at full precision.
 
 mod common;
 
@@ -8,9 +8,10 @@ use common::{fixture, run, trial};
 use kneeload::anatomy::Side;
 use kneeload::model::database::Database;
 use kneeload::optimise::{LegSolver, QpProblem, Relaxation, SolverSettings};
-use kneeload::pipeline::{self,  LegStatus, Results};
+use kneeload::pipeline::{self, BALANCED_NAMES, LegStatus, Results};
 use kneeload::plots::{self, RunSeries};
 use kneeload::report;
+use kneeload::settings::Settings;
 
 /// frames.csv as a header and rows of cells.
 fn table(csv: &str) -> (Vec<String>, Vec<Vec<String>>) {
@@ -68,11 +69,13 @@ fn an_unsolved_leg_frame_is_shown_as_such_everywhere() {
     let leg = &r.frames[f][0];
     assert_eq!(leg.status, LegStatus::Unsolved(why.clone()));
     assert_eq!((leg.status.label(), leg.status.severity(), leg.status.solved()), ("unsolved", 4, false));
-    // No forces, no contact forces, no reserves.
+    // No forces, no contact forces, no reserves; the input moments stay.
     assert!(r.frame_forces(f)[..42].iter().all(|v| v.is_nan()));
     assert!(r.frame_forces(f)[42..].iter().all(|v| v.is_finite()), "the right leg is solved");
     assert!(leg.jcf.iter().all(|c| c.total().is_nan()) && leg.residual_nm.is_nan());
     assert!(leg.reserve_nm.iter().all(|v| v.is_nan()));
+    assert!(leg.balanced_moments_nm[1].is_nan());
+    assert_eq!(leg.balanced_moments_nm[0], baseline.frames[f][0].balanced_moments_nm[0]);
     // The other frames are as before (the bounds restart from [0, 1] after it).
     assert_eq!(r.frames[f + 1][0].status, LegStatus::Exact);
     assert_eq!(r.frames[f][1], baseline.frames[f][1]);
@@ -83,9 +86,10 @@ fn an_unsolved_leg_frame_is_shown_as_such_everywhere() {
     let row = &rows[f];
     assert_eq!(cell(&header, row, "left_status"), "unsolved");
     assert_eq!(cell(&header, row, "left_note"), why);
-    for name in ["left_knee_total_bw", "left_knee_dp_bw", "left_hip_total_bw"] {
+    for name in ["left_knee_total_bw", "left_knee_dp_bw", "left_hip_total_bw", "left_moment_knee_flexion_nm", "left_reserve_knee_flexion_nm"] {
         assert_eq!(cell(&header, row, name), "", "{name}");
     }
+    assert_eq!(cell(&header, row, "left_moment_ankle_flexion_nm"), kneeload::io::fixed(leg.balanced_moments_nm[0], 6));
     assert_eq!(cell(&header, row, "right_status"), "exact");
     assert_eq!(rows.iter().filter(|row| cell(&header, row, "left_status") == "unsolved").count(), 1);
 
@@ -122,6 +126,50 @@ fn an_unsolved_leg_frame_is_shown_as_such_everywhere() {
     assert!(svg.contains("unsolved"));
     assert_eq!(plots::STATUS_NAMES[4], "unsolved");
     assert!(plots::jcf_svg(&series, kneeload::anatomy::JointKind::Knee, 900, 720).unwrap().contains("flagged frames"));
+}
+
+#[test]
+fn frames_csv_has_the_balanced_moments_and_the_reserves() {
+    // σ_max 0.2 MPa: the weak muscles need reserves in some frames.
+    let t = trial(&fixture("demo-child"));
+    let r = run(&t, Some(Settings { sigma_max_mpa: 0.2, ..t.description.settings.clone() }));
+    let (header, rows) = table(&report::frames_csv(&r));
+    for side in ["left", "right"] {
+        for (k, name) in BALANCED_NAMES.iter().enumerate() {
+            let m = header.iter().position(|h| *h == format!("{side}_moment_{name}_nm")).unwrap();
+            assert_eq!(header[m + BALANCED_NAMES.len()], format!("{side}_reserve_{name}_nm"));
+            assert_eq!(header[m - k - 1], format!("{side}_knee_rotation_moment_bw_mm"));
+        }
+        assert_eq!(header.iter().position(|h| *h == format!("{side}_reserve_hip_rotation_nm")).unwrap() + 1, header.iter().position(|h| *h == format!("{side}_status")).unwrap());
+    }
+    assert_eq!(header.len(), 1 + 2 * (12 + 6 + 10 + 2));
+    let bw = r.body_weight_n;
+    let mut reserve_frames = 0;
+    for (f, pair) in r.frames.iter().enumerate() {
+        for (side, leg) in Side::BOTH.iter().zip(pair) {
+            let s = side.name();
+            for (k, name) in BALANCED_NAMES.iter().enumerate() {
+                assert_eq!(cell(&header, &rows[f], &format!("{s}_moment_{name}_nm")), kneeload::io::fixed(leg.balanced_moments_nm[k], 6));
+                assert_eq!(cell(&header, &rows[f], &format!("{s}_reserve_{name}_nm")), kneeload::io::fixed(leg.reserve_nm[k], 6));
+            }
+            // The knee row is the internal knee flexion moment, the external one of the knee columns.
+            let ext = leg.knee_flexion_moment_bw_mm * bw / 1000.0;
+            assert!((leg.balanced_moments_nm[1] - ext).abs() <= 1e-9 * ext.abs().max(1.0), "frame {f} {s}: {} vs {ext}", leg.balanced_moments_nm[1]);
+            match leg.status {
+                LegStatus::Reserve => {
+                    reserve_frames += 1;
+                    assert!(leg.reserve_nm.iter().any(|v| v.abs() > 1e-9));
+                    // The note names the same reserves, to 3 decimals.
+                    for (name, v) in BALANCED_NAMES.iter().zip(&leg.reserve_nm).filter(|(_, v)| v.abs() > 1e-9) {
+                        assert!(report::note(leg).contains(&format!("{name} {v:.3} N·m")));
+                    }
+                }
+                _ => assert_eq!(leg.reserve_nm, [0.0; 5], "frame {f} {s}: {:?}", leg.status),
+            }
+        }
+    }
+    assert!(reserve_frames > 100, "{reserve_frames} reserve leg-frames");
+    assert_eq!(cell(&header, &rows[0], "left_reserve_knee_flexion_nm"), "0.000000");
 }
 
 #[test]

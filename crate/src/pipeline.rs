@@ -101,6 +101,13 @@ pub struct LegFrame {
     pub knee_rotation_moment_bw_mm: f64,
     /// Max moment-balance residual of the QP, N·m (NaN unless solved).
     pub residual_nm: f64,
+    /// The QP's right-hand side `b`: the net internal joint moment (on the distal segment)
+    /// projected on each balanced axis, N·m, in [`BALANCED_NAMES`] order (ankle flexion about
+    /// the malleolar axis, knee flexion about the epicondylar axis, hip flexion, ab/adduction and
+    /// rotation about the pelvis's Z, X and Y axes; see [`balanced_axes`], [`fill_problem`]),
+    /// positive by the right-hand rule about the axis as it points in those segment frames.
+    /// NaN when skipped.
+    pub balanced_moments_nm: [f64; BALANCED],
     /// Reserve moments per balanced component, N·m, in [`BALANCED_NAMES`] order: zero unless
     /// status is `Reserve`; NaN where the leg was not solved (skipped or unsolved).
     pub reserve_nm: [f64; BALANCED],
@@ -124,6 +131,7 @@ impl LegFrame {
             knee_adduction_moment_bw_mm: f64::NAN,
             knee_rotation_moment_bw_mm: f64::NAN,
             residual_nm: f64::NAN,
+            balanced_moments_nm: [f64::NAN; BALANCED],
             reserve_nm: [f64::NAN; BALANCED],
             solver: None,
             flags: Vec::new(),
@@ -521,6 +529,8 @@ fn solve_leg_frame(
         }
     }
     let sol = st.solver.solve(problem, &settings.solver);
+    let mut balanced_moments_nm = [f64::NAN; BALANCED];
+    balanced_moments_nm.copy_from_slice(&problem.b);
     let status = match (&sol.failure, sol.relaxation) {
         (Some(why), _) => {
             let bad: Vec<&str> = BALANCED_NAMES.iter().zip(&problem.b).filter(|(_, b)| !b.is_finite()).map(|(n, _)| *n).collect();
@@ -569,6 +579,7 @@ fn solve_leg_frame(
         knee_adduction_moment_bw_mm: -side.sign() * loads[1].moment.dot(&p.shank.x()) / bw * 1000.0,
         knee_rotation_moment_bw_mm: -side.sign() * loads[1].moment.dot(&p.shank.y()) / bw * 1000.0,
         residual_nm: if solved { sol.residual_nm } else { f64::NAN },
+        balanced_moments_nm,
         reserve_nm: reserve,
         solver: Some(sol.solver),
         flags,

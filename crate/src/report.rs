@@ -23,8 +23,11 @@ fn num(v: f64, decimals: usize) -> String {
 /// `frames.csv`: time (s, full precision); per side the knee, hip and ankle contact force
 /// components (×BW, distal frames: AP anterior +, DP compression -, ML medial +) and magnitude,
 /// joint angles (deg), the external knee flexion, adduction and internal-rotation moments
-/// (×BW·mm), the frame status and, for flagged frames, why. Cells are empty where a value does
-/// not exist (a skipped or unsolved leg's forces).
+/// (×BW·mm), the 5 balanced moment components the QP balances (`left_moment_knee_flexion_nm`
+/// ...: the net internal joint moment on each balanced axis, N·m, [`LegFrame::balanced_moments_nm`]),
+/// the reserve moment per component (`left_reserve_knee_flexion_nm` ..., N·m, zero unless the
+/// frame needed reserves), the frame status and, for flagged frames, why. Cells are empty where
+/// a value does not exist (a skipped or unsolved leg's forces and reserves).
 pub fn frames_csv(r: &Results) -> String {
     let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
     let mut header = vec!["time_s".to_string()];
@@ -41,6 +44,12 @@ pub fn frames_csv(r: &Results) -> String {
         header.push(format!("{s}_knee_flexion_moment_bw_mm"));
         header.push(format!("{s}_knee_adduction_moment_bw_mm"));
         header.push(format!("{s}_knee_rotation_moment_bw_mm"));
+        for name in BALANCED_NAMES {
+            header.push(format!("{s}_moment_{name}_nm"));
+        }
+        for name in BALANCED_NAMES {
+            header.push(format!("{s}_reserve_{name}_nm"));
+        }
         header.push(format!("{s}_status"));
         header.push(format!("{s}_note"));
     }
@@ -58,6 +67,8 @@ pub fn frames_csv(r: &Results) -> String {
             row.push(num(leg.knee_flexion_moment_bw_mm, 3));
             row.push(num(leg.knee_adduction_moment_bw_mm, 3));
             row.push(num(leg.knee_rotation_moment_bw_mm, 3));
+            row.extend(leg.balanced_moments_nm.iter().map(|v| num(*v, 6)));
+            row.extend(leg.reserve_nm.iter().map(|v| num(*v, 6)));
             row.push(leg.status.label().to_string());
             row.push(note(leg));
         }
