@@ -1,5 +1,6 @@
 //! Nothing hidden (issue 8 §4): a leg-frame the optimisation ladder could not solve has status
-//! `unsolved` in frames.csv, summary.json, the terminal summary and the plots; frames.csv carries
+//! `unsolved` in frames.csv, summary.json, the terminal summary and the plots; muscles at
+//! capacity are counted per leg-frame and flagged on the peaks they shape; frames.csv carries
 //! the balanced moments and the reserves; times are written at full precision.
 
 mod common;
@@ -69,11 +70,11 @@ fn an_unsolved_leg_frame_is_shown_as_such_everywhere() {
     let leg = &r.frames[f][0];
     assert_eq!(leg.status, LegStatus::Unsolved(why.clone()));
     assert_eq!((leg.status.label(), leg.status.severity(), leg.status.solved()), ("unsolved", 4, false));
-    // No forces, no contact forces, no reserves; the input moments stay.
+    // No forces, no contact forces, no reserves, no count; the input moments stay.
     assert!(r.frame_forces(f)[..42].iter().all(|v| v.is_nan()));
     assert!(r.frame_forces(f)[42..].iter().all(|v| v.is_finite()), "the right leg is solved");
     assert!(leg.jcf.iter().all(|c| c.total().is_nan()) && leg.residual_nm.is_nan());
-    assert!(leg.reserve_nm.iter().all(|v| v.is_nan()));
+    assert!(leg.reserve_nm.iter().all(|v| v.is_nan()) && leg.muscles_at_capacity.is_none());
     assert!(leg.balanced_moments_nm[1].is_nan());
     assert_eq!(leg.balanced_moments_nm[0], baseline.frames[f][0].balanced_moments_nm[0]);
     // The other frames are as before (the bounds restart from [0, 1] after it).
@@ -86,7 +87,7 @@ fn an_unsolved_leg_frame_is_shown_as_such_everywhere() {
     let row = &rows[f];
     assert_eq!(cell(&header, row, "left_status"), "unsolved");
     assert_eq!(cell(&header, row, "left_note"), why);
-    for name in ["left_knee_total_bw", "left_knee_dp_bw", "left_hip_total_bw", "left_moment_knee_flexion_nm", "left_reserve_knee_flexion_nm"] {
+    for name in ["left_knee_total_bw", "left_knee_dp_bw", "left_hip_total_bw", "left_moment_knee_flexion_nm", "left_reserve_knee_flexion_nm", "left_muscles_at_capacity"] {
         assert_eq!(cell(&header, row, name), "", "{name}");
     }
     assert_eq!(cell(&header, row, "left_moment_ankle_flexion_nm"), kneeload::io::fixed(leg.balanced_moments_nm[0], 6));
@@ -128,6 +129,73 @@ fn an_unsolved_leg_frame_is_shown_as_such_everywhere() {
     assert!(plots::jcf_svg(&series, kneeload::anatomy::JointKind::Knee, 900, 720).unwrap().contains("flagged frames"));
 }
 
+/// The demo child with weaker muscles (σ_max 0.4 MPa instead of 1): every frame still balances
+/// with muscles alone, but some left-leg muscles reach their capacity.
+fn weak_demo() -> Results {
+    let t = trial(&fixture("demo-child"));
+    run(&t, Some(Settings { sigma_max_mpa: 0.4, ..t.description.settings.clone() }))
+}
+
+#[test]
+fn muscles_at_capacity_are_counted_and_flag_the_peaks_they_shape() {
+    let r = weak_demo();
+    let (header, rows) = table(&report::frames_csv(&r));
+    let mut frames_with = 0;
+    for (f, pair) in r.frames.iter().enumerate() {
+        for (side, leg) in Side::BOTH.iter().zip(pair) {
+            // The count is the muscles whose activation is within 1e-6 of full.
+            let n = r.muscles.len() / 2;
+            let q = |i: usize| r.frame_forces(f)[side.index() * n + i] / r.muscles[side.index() * n + i].f_max_n;
+            let full = (0..n).filter(|&i| q(i) >= 1.0 - 1e-6).count();
+            assert_eq!(leg.muscles_at_capacity, Some(full), "frame {f} {side}");
+            assert_eq!(r.muscles_at_capacity(f, *side).len(), full);
+            assert_eq!(cell(&header, &rows[f], &format!("{}_muscles_at_capacity", side.name())), full.to_string());
+            frames_with += usize::from(full > 0);
+        }
+    }
+    assert!(frames_with > 100, "{frames_with} leg-frames with muscles at capacity");
+
+    let s = report::summary(&r, 0.0);
+    assert_eq!(s.solved_exact, r.frames.len());
+    let names: Vec<&str> = s.peaks.left.at_capacity.iter().map(|p| p.peak.as_str()).collect();
+    assert_eq!(names, ["knee_dp_bw", "knee_ap_bw", "knee_ml_bw", "knee_total_bw", "knee_flexion_moment_bw_mm", "hip_total_bw", "ankle_total_bw", "knee_flexion_max_deg"]);
+    assert!(s.peaks.right.at_capacity.is_empty(), "{:?}", s.peaks.right.at_capacity);
+    let text = report::summary_text(&s, None);
+    for p in &s.peaks.left.at_capacity {
+        assert_eq!(p.time_s, r.time[p.frame]);
+        let names: Vec<String> = r.muscles_at_capacity(p.frame, Side::Left).iter().map(|m| m.name.clone()).collect();
+        assert_eq!(p.muscles, names);
+        assert!(!p.muscles.is_empty());
+        assert!(text.contains(&format!("warning: {}\n", p.note)), "{text}");
+    }
+    // The peak's value and frame: the knee total's is the summary's peak and time.
+    let k = &s.peaks.left.at_capacity[3];
+    assert_eq!((k.value, k.time_s), (s.peaks.left.knee_total_bw, s.peaks.left.knee_total_time_s));
+    assert_eq!(r.frames[k.frame][0].jcf[1].total(), k.value);
+    assert_eq!(
+        k.note,
+        format!(
+            "left peak knee contact force total {:.3} xBW (at {:.3} s) comes from a frame with {} muscles at capacity (force = f_max): {}; the solution there was limited by muscle strength",
+            k.value,
+            k.time_s,
+            k.muscles.len(),
+            k.muscles.join(", ")
+        )
+    );
+    let m = &s.peaks.left.at_capacity[4];
+    assert!(m.note.starts_with(&format!("left peak external knee flexion moment {:.1} xBW-mm (at ", s.peaks.left.knee_flexion_moment_bw_mm)), "{}", m.note);
+    let json: serde_json::Value = serde_json::from_str(&report::summary_json(&s)).unwrap();
+    assert_eq!(json["peaks"]["left"]["at_capacity"][3]["peak"], "knee_total_bw");
+    assert_eq!(json["peaks"]["left"]["at_capacity"][3]["muscles"].as_array().unwrap().len(), k.muscles.len());
+    assert_eq!(json["peaks"]["right"]["at_capacity"], serde_json::json!([]));
+
+    // At the default strength no muscle of the demo reaches capacity: nothing is flagged.
+    let t = trial(&fixture("demo-child"));
+    let d = report::summary(&run(&t, None), 0.0);
+    assert!(d.peaks.left.at_capacity.is_empty() && d.peaks.right.at_capacity.is_empty());
+    assert!(!report::summary_text(&d, None).contains("at capacity"));
+}
+
 #[test]
 fn frames_csv_has_the_balanced_moments_and_the_reserves() {
     // σ_max 0.2 MPa: the weak muscles need reserves in some frames.
@@ -140,9 +208,9 @@ fn frames_csv_has_the_balanced_moments_and_the_reserves() {
             assert_eq!(header[m + BALANCED_NAMES.len()], format!("{side}_reserve_{name}_nm"));
             assert_eq!(header[m - k - 1], format!("{side}_knee_rotation_moment_bw_mm"));
         }
-        assert_eq!(header.iter().position(|h| *h == format!("{side}_reserve_hip_rotation_nm")).unwrap() + 1, header.iter().position(|h| *h == format!("{side}_status")).unwrap());
+        assert_eq!(header.iter().position(|h| *h == format!("{side}_muscles_at_capacity")).unwrap() + 1, header.iter().position(|h| *h == format!("{side}_status")).unwrap());
     }
-    assert_eq!(header.len(), 1 + 2 * (12 + 6 + 10 + 2));
+    assert_eq!(header.len(), 1 + 2 * (12 + 6 + 10 + 1 + 2));
     let bw = r.body_weight_n;
     let mut reserve_frames = 0;
     for (f, pair) in r.frames.iter().enumerate() {

@@ -846,6 +846,11 @@
     });
     params.append(pb);
     box.append(el("div", { class: "tables" }, peaks, counts, run, params));
+    // Peaks taken from a frame where muscles were at capacity: the sentences the CLI prints.
+    const capacity = [...s.peaks.left.at_capacity, ...s.peaks.right.at_capacity];
+    if (capacity.length) {
+      box.append(el("div", { id: "at-capacity" }, el("h3", {}, "Peaks from frames with muscles at capacity (force = f_max)"), el("ul", {}, ...capacity.map((p) => el("li", {}, p.note)))));
+    }
 
     const fl = $("flagged");
     fl.replaceChildren();

@@ -77,6 +77,18 @@ impl LegStatus {
     }
 }
 
+/// Tolerance of "at capacity", in activation: a muscle is at capacity when its force is at
+/// least `(1 - CAPACITY_TOLERANCE) f_max` (activation `q >= 1 - 1e-6`).
+pub const CAPACITY_TOLERANCE: f64 = 1e-6;
+
+/// Whether a muscle force (N) is at the muscle's capacity `f_max_n` (N, `σ_max × PCSA`): full
+/// activation to [`CAPACITY_TOLERANCE`]. Only full activation counts, not a frame's lower
+/// activation upper bound (model.md §8): a muscle at `f_max` cannot help more whatever the
+/// bounds, which is what limits the solution clinically. False for NaN.
+pub fn at_capacity(force_n: f64, f_max_n: f64) -> bool {
+    force_n >= (1.0 - CAPACITY_TOLERANCE) * f_max_n
+}
+
 /// One leg in one frame.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct LegFrame {
@@ -111,6 +123,9 @@ pub struct LegFrame {
     /// Reserve moments per balanced component, N·m, in [`BALANCED_NAMES`] order: zero unless
     /// status is `Reserve`; NaN where the leg was not solved (skipped or unsolved).
     pub reserve_nm: [f64; BALANCED],
+    /// Muscles at capacity: how many of the leg's muscles have a force equal to their `f_max`
+    /// ([`at_capacity`]: activation `>= 1 - 1e-6`). `None` where the leg was not solved.
+    pub muscles_at_capacity: Option<usize>,
     /// Solver that produced the answer.
     pub solver: Option<SolverKind>,
     /// What this frame needed that did not change its status, in words (a patellar cylinder
@@ -133,6 +148,7 @@ impl LegFrame {
             residual_nm: f64::NAN,
             balanced_moments_nm: [f64::NAN; BALANCED],
             reserve_nm: [f64::NAN; BALANCED],
+            muscles_at_capacity: None,
             solver: None,
             flags: Vec::new(),
         }
@@ -203,6 +219,11 @@ impl Results {
     pub fn frame_forces(&self, f: usize) -> &[f64] {
         let n = self.muscles.len();
         &self.forces_n[f * n..(f + 1) * n]
+    }
+    /// The muscles of `side` at capacity in frame `f` ([`at_capacity`]; none where the leg was
+    /// not solved): those [`LegFrame::muscles_at_capacity`] counts.
+    pub fn muscles_at_capacity(&self, f: usize, side: Side) -> Vec<&MuscleInfo> {
+        self.muscles.iter().zip(self.frame_forces(f)).filter(|(m, force)| m.side == side && at_capacity(**force, m.f_max_n)).map(|(m, _)| m).collect()
     }
 }
 
@@ -581,6 +602,7 @@ fn solve_leg_frame(
         residual_nm: if solved { sol.residual_nm } else { f64::NAN },
         balanced_moments_nm,
         reserve_nm: reserve,
+        muscles_at_capacity: solved.then(|| forces_out.iter().zip(&leg.muscles).filter(|(f, m)| at_capacity(**f, m.f_max_n)).count()),
         solver: Some(sol.solver),
         flags,
     }

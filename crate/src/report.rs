@@ -7,7 +7,10 @@
 //! `skipped` frames have no forces): `knee_dp_bw` is the most negative distal-proximal component
 //! (peak compression); `knee_ap_bw` and `knee_ml_bw` are the values of largest magnitude, with
 //! their signs; `knee_total_bw` the largest magnitude of the whole force;
-//! `knee_flexion_moment_bw_mm` the largest external knee flexion moment.
+//! `knee_flexion_moment_bw_mm` the largest external knee flexion moment. A peak taken from a
+//! frame where muscles of that leg were at capacity (force = f_max, [`crate::pipeline::at_capacity`])
+//! is listed in [`SidePeaks::at_capacity`] with those muscles, and the terminal summary warns
+//! of it: the solution there was limited by muscle strength.
 //!
 //! Times in the CSVs are written at full precision ([`crate::io::exact`]), every other number
 //! with fixed decimals ([`crate::io::fixed`]).
@@ -26,8 +29,9 @@ fn num(v: f64, decimals: usize) -> String {
 /// (×BW·mm), the 5 balanced moment components the QP balances (`left_moment_knee_flexion_nm`
 /// ...: the net internal joint moment on each balanced axis, N·m, [`LegFrame::balanced_moments_nm`]),
 /// the reserve moment per component (`left_reserve_knee_flexion_nm` ..., N·m, zero unless the
-/// frame needed reserves), the frame status and, for flagged frames, why. Cells are empty where
-/// a value does not exist (a skipped or unsolved leg's forces and reserves).
+/// frame needed reserves), the number of muscles at capacity (force = f_max,
+/// [`LegFrame::muscles_at_capacity`]), the frame status and, for flagged frames, why. Cells are
+/// empty where a value does not exist (a skipped or unsolved leg's forces, reserves and count).
 pub fn frames_csv(r: &Results) -> String {
     let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
     let mut header = vec!["time_s".to_string()];
@@ -50,6 +54,7 @@ pub fn frames_csv(r: &Results) -> String {
         for name in BALANCED_NAMES {
             header.push(format!("{s}_reserve_{name}_nm"));
         }
+        header.push(format!("{s}_muscles_at_capacity"));
         header.push(format!("{s}_status"));
         header.push(format!("{s}_note"));
     }
@@ -69,6 +74,7 @@ pub fn frames_csv(r: &Results) -> String {
             row.push(num(leg.knee_rotation_moment_bw_mm, 3));
             row.extend(leg.balanced_moments_nm.iter().map(|v| num(*v, 6)));
             row.extend(leg.reserve_nm.iter().map(|v| num(*v, 6)));
+            row.push(leg.muscles_at_capacity.map(|n| n.to_string()).unwrap_or_default());
             row.push(leg.status.label().to_string());
             row.push(note(leg));
         }
@@ -143,7 +149,42 @@ pub struct SidePeaks {
     pub knee_flexion_max_deg: f64,
     /// Time of the peak knee contact force, s.
     pub knee_total_time_s: f64,
+    /// The peaks above (all but the time) taken from a frame where muscles of this leg were at
+    /// capacity, in field order; empty when none was.
+    pub at_capacity: Vec<PeakAtCapacity>,
 }
+
+/// A peak of [`SidePeaks`] that comes from a frame where muscles were at capacity (force =
+/// f_max, [`crate::pipeline::at_capacity`]): the optimisation there was limited by muscle
+/// strength, so the peak depends on the strength assumed (σ_max, PCSA) more than elsewhere.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PeakAtCapacity {
+    /// The [`SidePeaks`] field (`knee_total_bw`, `knee_dp_bw`, ...).
+    pub peak: String,
+    /// The peak's value, in that field's unit (×BW, ×BW·mm or deg).
+    pub value: f64,
+    /// Frame the peak comes from (0-based).
+    pub frame: usize,
+    /// Its time, s.
+    pub time_s: f64,
+    /// That leg's muscles at capacity in that frame, database names (as many as
+    /// [`LegFrame::muscles_at_capacity`] counts).
+    pub muscles: Vec<String>,
+    /// The warning in words, as the terminal summary and the page show it.
+    pub note: String,
+}
+
+/// The peaks of [`SidePeaks`] (the field, words, unit, decimals), in field order.
+const PEAKS: [(&str, &str, &str, usize); 8] = [
+    ("knee_dp_bw", "knee contact force DP", "xBW", 3),
+    ("knee_ap_bw", "knee contact force AP", "xBW", 3),
+    ("knee_ml_bw", "knee contact force ML", "xBW", 3),
+    ("knee_total_bw", "knee contact force total", "xBW", 3),
+    ("knee_flexion_moment_bw_mm", "external knee flexion moment", "xBW-mm", 1),
+    ("hip_total_bw", "hip contact force total", "xBW", 3),
+    ("ankle_total_bw", "ankle contact force total", "xBW", 3),
+    ("knee_flexion_max_deg", "knee flexion", "deg", 1),
+];
 
 /// Per-side frame counts.
 #[derive(Clone, Debug, PartialEq, Serialize, Default)]
@@ -225,46 +266,60 @@ pub struct Summary {
 }
 
 fn peaks(r: &Results, side: Side) -> SidePeaks {
-    let mut p = SidePeaks {
-        knee_dp_bw: f64::NAN,
-        knee_ap_bw: f64::NAN,
-        knee_ml_bw: f64::NAN,
-        knee_total_bw: f64::NAN,
-        knee_flexion_moment_bw_mm: f64::NAN,
-        hip_total_bw: f64::NAN,
-        ankle_total_bw: f64::NAN,
-        knee_flexion_max_deg: f64::NAN,
-        knee_total_time_s: f64::NAN,
-    };
+    // Per peak (PEAKS order): value and frame.
+    let mut best: [(f64, Option<usize>); 8] = [(f64::NAN, None); 8];
     let bigger = |a: f64, b: f64| a.is_nan() || b.abs() > a.abs();
+    // The largest; a NaN value never replaces a number (as f64::max).
+    let larger = |a: f64, b: f64| !b.is_nan() && (a.is_nan() || b > a);
     for (f, pair) in r.frames.iter().enumerate() {
         let l = &pair[side.index()];
         if !matches!(l.status, LegStatus::Exact | LegStatus::RelaxedBounds) {
             continue;
         }
         let k = &l.jcf[1];
-        if p.knee_dp_bw.is_nan() || k.dp < p.knee_dp_bw {
-            p.knee_dp_bw = k.dp;
+        let values = [k.dp, k.ap, k.ml, k.total(), l.knee_flexion_moment_bw_mm, l.jcf[0].total(), l.jcf[2].total(), l.knee_flexion_deg];
+        for (i, v) in values.into_iter().enumerate() {
+            let now = best[i].0;
+            let better = match i {
+                0 => now.is_nan() || v < now, // compression: the most negative
+                1 | 2 => bigger(now, v),      // signed components: the largest magnitude
+                3 | 4 => now.is_nan() || v > now,
+                _ => larger(now, v),
+            };
+            if better {
+                best[i] = (v, Some(f));
+            }
         }
-        if bigger(p.knee_ap_bw, k.ap) {
-            p.knee_ap_bw = k.ap;
-        }
-        if bigger(p.knee_ml_bw, k.ml) {
-            p.knee_ml_bw = k.ml;
-        }
-        if p.knee_total_bw.is_nan() || k.total() > p.knee_total_bw {
-            p.knee_total_bw = k.total();
-            p.knee_total_time_s = r.time[f];
-        }
-        if p.knee_flexion_moment_bw_mm.is_nan() || l.knee_flexion_moment_bw_mm > p.knee_flexion_moment_bw_mm {
-            p.knee_flexion_moment_bw_mm = l.knee_flexion_moment_bw_mm;
-        }
-        // f64::max ignores a NaN operand, so the NaN start value drops out.
-        p.hip_total_bw = p.hip_total_bw.max(l.jcf[0].total());
-        p.ankle_total_bw = p.ankle_total_bw.max(l.jcf[2].total());
-        p.knee_flexion_max_deg = p.knee_flexion_max_deg.max(l.knee_flexion_deg);
     }
-    p
+    let mut at_capacity = Vec::new();
+    for ((name, words, unit, decimals), (value, frame)) in PEAKS.iter().zip(best) {
+        let Some(f) = frame else { continue };
+        let muscles: Vec<String> = r.muscles_at_capacity(f, side).into_iter().map(|m| m.name.clone()).collect();
+        if muscles.is_empty() {
+            continue;
+        }
+        let n = muscles.len();
+        let note = format!(
+            "{side} peak {words} {} {unit} (at {:.3} s) comes from a frame with {n} muscle{} at capacity (force = f_max): {}; the solution there was limited by muscle strength",
+            num(value, *decimals),
+            r.time[f],
+            if n == 1 { "" } else { "s" },
+            muscles.join(", ")
+        );
+        at_capacity.push(PeakAtCapacity { peak: name.to_string(), value, frame: f, time_s: r.time[f], muscles, note });
+    }
+    SidePeaks {
+        knee_dp_bw: best[0].0,
+        knee_ap_bw: best[1].0,
+        knee_ml_bw: best[2].0,
+        knee_total_bw: best[3].0,
+        knee_flexion_moment_bw_mm: best[4].0,
+        hip_total_bw: best[5].0,
+        ankle_total_bw: best[6].0,
+        knee_flexion_max_deg: best[7].0,
+        knee_total_time_s: best[3].1.map_or(f64::NAN, |f| r.time[f]),
+        at_capacity,
+    }
 }
 
 /// Build the summary of a run.
@@ -350,6 +405,9 @@ pub fn summary_text(s: &Summary, subject: Option<&str>) -> String {
     t += &row("knee flex. moment xBW-mm", l.knee_flexion_moment_bw_mm, r.knee_flexion_moment_bw_mm, "56.7 / 49.0");
     t += &row("hip JCF total", l.hip_total_bw, r.hip_total_bw, "");
     t += &row("ankle JCF total", l.ankle_total_bw, r.ankle_total_bw, "");
+    for p in l.at_capacity.iter().chain(&r.at_capacity) {
+        t += &format!("warning: {}\n", p.note);
+    }
     for (side, c) in [(Side::Left, &s.per_side.left), (Side::Right, &s.per_side.right)] {
         if c.unsolved > 0 {
             let (n, what) = if c.unsolved == 1 { (1, "leg-frame is") } else { (c.unsolved, "leg-frames are") };

@@ -10,9 +10,10 @@ use serde_json::{Value, json};
 /// Every this many frames, the per-frame values are kept.
 pub const STRIDE: usize = 50;
 
-/// The numbers compared: frame counts, peaks, the largest residual and, every [`STRIDE`]
-/// frames, both legs' contact forces (hip, knee, ankle: DP, AP, ML), joint angles, knee moment
-/// and all 84 muscle forces.
+/// The numbers compared: frame counts, peaks (with the peaks from frames with muscles at
+/// capacity), the largest residual and, every [`STRIDE`] frames, both legs' status, contact
+/// forces (hip, knee, ankle: DP, AP, ML), joint angles, knee moment, the 5 balanced moments, the
+/// number of muscles at capacity and all 84 muscle forces.
 pub fn reference(r: &Results, s: &Summary) -> Value {
     let mut frames = Vec::new();
     for f in (0..r.frames.len()).step_by(STRIDE) {
@@ -24,6 +25,8 @@ pub fn reference(r: &Results, s: &Summary) -> Value {
                     "jcf": l.jcf.iter().flat_map(|c| [c.dp, c.ap, c.ml]).collect::<Vec<f64>>(),
                     "angles_deg": [l.hip_flexion_deg, l.knee_flexion_deg, l.ankle_dorsiflexion_deg],
                     "knee_flexion_moment_bw_mm": l.knee_flexion_moment_bw_mm,
+                    "balanced_moments_nm": l.balanced_moments_nm,
+                    "muscles_at_capacity": l.muscles_at_capacity,
                 })
             })
             .collect();
