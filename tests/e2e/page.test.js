@@ -57,6 +57,12 @@ test("the demo child: shown peaks and exported frames.csv equal the CLI's", asyn
     }
   }
   assert.equal(await page.textContent("#counts tbody tr:first-child td:nth-child(4)"), String(cli.solved_exact));
+  // Every status has its row, unsolved last (the worst); the peaks from frames with muscles at
+  // capacity are listed as the CLI's summary lists them (none for the demo at default strength).
+  assert.equal(await page.textContent("#counts tbody tr:nth-child(5) th"), "unsolved (no optimum, no forces)");
+  assert.equal(await page.textContent("#counts tbody tr:nth-child(5) td:nth-child(4)"), String(cli.unsolved));
+  const atCapacity = [...cli.peaks.left.at_capacity, ...cli.peaks.right.at_capacity].map((p) => p.note);
+  assert.deepEqual(await page.locator("#at-capacity li").allTextContents(), atCapacity);
 
   // Exports: frames.csv byte for byte, muscles.csv too.
   await page.waitForFunction(() => !document.getElementById("export-frames").disabled);
@@ -295,6 +301,10 @@ test("OpenSim's subject01 walk (from ../shared): flagged frames shaded, listed a
   const reserve = Number(await page.textContent("#counts tbody tr:nth-child(3) td:nth-child(4)"));
   assert.ok(reserve > 0);
   assert.match(await page.innerHTML('figure[data-plot="knee"] .svg'), /flagged frames/);
+  // The status strip names every status; subject01's muscles reach capacity at some peaks.
+  assert.match(await page.innerHTML('figure[data-plot="status"] .svg'), /unsolved/);
+  const capacity = await page.locator("#at-capacity li").allTextContents();
+  assert.ok(capacity.length > 0 && capacity.every((t) => /comes from a frame with \d+ muscles? at capacity \(force = f_max\)/.test(t)), capacity.join("\n"));
   await page.screenshot({ path: path.join(OUT, "subject01.png"), fullPage: true });
   assert.deepEqual(errors, []);
   await page.close();
