@@ -40,31 +40,53 @@ pub enum LegStatus {
     Reserve,
     /// Not computed; the reason names the segment, muscle or missing data.
     Skipped(String),
+    /// The QP was set up but no solver reached an optimum on any rung of the fallback ladder,
+    /// reserve moments included ([`crate::optimise::LegSolution::optimal`] false): no muscle
+    /// forces or contact forces are reported (NaN). The reason says what each solver of the
+    /// last rung reported.
+    Unsolved(String),
 }
 
 impl LegStatus {
-    /// Short label for CSV files: `exact`, `relaxed_bounds`, `reserve`, `skipped`.
+    /// Short label for CSV files: `exact`, `relaxed_bounds`, `reserve`, `skipped`, `unsolved`.
     pub fn label(&self) -> &'static str {
         match self {
             LegStatus::Exact => "exact",
             LegStatus::RelaxedBounds => "relaxed_bounds",
             LegStatus::Reserve => "reserve",
             LegStatus::Skipped(_) => "skipped",
+            LegStatus::Unsolved(_) => "unsolved",
         }
     }
-    /// Severity for "worst of both legs": exact < relaxed < reserve < skipped.
+    /// Severity for "worst of both legs": exact 0 < relaxed 1 < reserve 2 < skipped 3 <
+    /// unsolved 4. Unsolved is the worst: a skipped leg lacks data (a routine gap), an unsolved
+    /// one means the always-feasible last rung failed (invalid data or a solver fault), which a
+    /// whole-frame count must not hide behind a skipped other leg.
     pub fn severity(&self) -> u8 {
         match self {
             LegStatus::Exact => 0,
             LegStatus::RelaxedBounds => 1,
             LegStatus::Reserve => 2,
             LegStatus::Skipped(_) => 3,
+            LegStatus::Unsolved(_) => 4,
         }
     }
-    /// Whether muscle forces were computed.
+    /// Whether muscle forces were computed (not for skipped or unsolved leg-frames).
     pub fn solved(&self) -> bool {
-        !matches!(self, LegStatus::Skipped(_))
+        !matches!(self, LegStatus::Skipped(_) | LegStatus::Unsolved(_))
     }
+}
+
+/// Tolerance of "at capacity", in activation: a muscle is at capacity when its force is at
+/// least `(1 - CAPACITY_TOLERANCE) f_max` (activation `q >= 1 - 1e-6`).
+pub const CAPACITY_TOLERANCE: f64 = 1e-6;
+
+/// Whether a muscle force (N) is at the muscle's capacity `f_max_n` (N, `σ_max × PCSA`): full
+/// activation to [`CAPACITY_TOLERANCE`]. Only full activation counts, not a frame's lower
+/// activation upper bound (model.md §8): a muscle at `f_max` cannot help more whatever the
+/// bounds, which is what limits the solution clinically. False for NaN.
+pub fn at_capacity(force_n: f64, f_max_n: f64) -> bool {
+    force_n >= (1.0 - CAPACITY_TOLERANCE) * f_max_n
 }
 
 /// One leg in one frame.
@@ -89,10 +111,21 @@ pub struct LegFrame {
     /// External knee internal-rotation moment about the shank's long axis, ×BW·mm (positive
     /// when the external load would rotate the tibia internally).
     pub knee_rotation_moment_bw_mm: f64,
-    /// Max moment-balance residual of the QP, N·m.
+    /// Max moment-balance residual of the QP, N·m (NaN unless solved).
     pub residual_nm: f64,
-    /// Reserve moments per balanced component, N·m (zero unless status is `Reserve`).
+    /// The QP's right-hand side `b`: the net internal joint moment (on the distal segment)
+    /// projected on each balanced axis, N·m, in [`BALANCED_NAMES`] order (ankle flexion about
+    /// the malleolar axis, knee flexion about the epicondylar axis, hip flexion, ab/adduction and
+    /// rotation about the pelvis's Z, X and Y axes; see [`balanced_axes`], [`fill_problem`]),
+    /// positive by the right-hand rule about the axis as it points in those segment frames.
+    /// NaN when skipped.
+    pub balanced_moments_nm: [f64; BALANCED],
+    /// Reserve moments per balanced component, N·m, in [`BALANCED_NAMES`] order: zero unless
+    /// status is `Reserve`; NaN where the leg was not solved (skipped or unsolved).
     pub reserve_nm: [f64; BALANCED],
+    /// Muscles at capacity: how many of the leg's muscles have a force equal to their `f_max`
+    /// ([`at_capacity`]: activation `>= 1 - 1e-6`). `None` where the leg was not solved.
+    pub muscles_at_capacity: Option<usize>,
     /// Solver that produced the answer.
     pub solver: Option<SolverKind>,
     /// What this frame needed that did not change its status, in words (a patellar cylinder
@@ -113,7 +146,9 @@ impl LegFrame {
             knee_adduction_moment_bw_mm: f64::NAN,
             knee_rotation_moment_bw_mm: f64::NAN,
             residual_nm: f64::NAN,
-            reserve_nm: [0.0; BALANCED],
+            balanced_moments_nm: [f64::NAN; BALANCED],
+            reserve_nm: [f64::NAN; BALANCED],
+            muscles_at_capacity: None,
             solver: None,
             flags: Vec::new(),
         }
@@ -187,6 +222,11 @@ impl Results {
     pub fn frame_forces(&self, f: usize) -> &[f64] {
         let n = self.muscles.len();
         &self.forces_n[f * n..(f + 1) * n]
+    }
+    /// The muscles of `side` at capacity in frame `f` ([`at_capacity`]; none where the leg was
+    /// not solved): those [`LegFrame::muscles_at_capacity`] counts.
+    pub fn muscles_at_capacity(&self, f: usize, side: Side) -> Vec<&MuscleInfo> {
+        self.muscles.iter().zip(self.frame_forces(f)).filter(|(m, force)| m.side == side && at_capacity(**force, m.f_max_n)).map(|(m, _)| m).collect()
     }
 }
 
@@ -522,28 +562,44 @@ fn solve_leg_frame(
         }
     }
     let sol = st.solver.solve(problem, &settings.solver);
+    let mut balanced_moments_nm = [f64::NAN; BALANCED];
+    balanced_moments_nm.copy_from_slice(&problem.b);
+    let status = match (&sol.failure, sol.relaxation) {
+        (Some(why), _) => {
+            let bad: Vec<&str> = BALANCED_NAMES.iter().zip(&problem.b).filter(|(_, b)| !b.is_finite()).map(|(n, _)| *n).collect();
+            let data = match bad.len() {
+                0 => String::new(),
+                1 => format!("the {} moment to balance is not finite; ", bad[0]),
+                _ => format!("the {} moments to balance are not finite; ", bad.join(", ")),
+            };
+            LegStatus::Unsolved(format!("no solver reached an optimum, even with reserve moments: {data}{why}"))
+        }
+        (None, Relaxation::None) => LegStatus::Exact,
+        (None, Relaxation::ActivationBounds) => LegStatus::RelaxedBounds,
+        (None, Relaxation::Reserve) => LegStatus::Reserve,
+    };
+    // An unsolved frame's fallback (q = 0, r = b) balances the moments but is no answer: its
+    // forces, contact forces and reserves are not reported.
+    let solved = status.solved();
     for ((out, q), m) in forces_out.iter_mut().zip(&sol.q).zip(&leg.muscles) {
-        *out = q * m.f_max_n;
+        *out = if solved { q * m.f_max_n } else { f64::NAN };
     }
     let mut jcf = [ContactForce::NAN; 3];
-    for j in JointKind::ALL {
-        let c = contact_force_lab(&loads[j.index()].force, j.index(), forces_out, &st.lines);
-        jcf[j.index()] = ContactForce::from_lab(&c, p.of(j.distal()), side, bw);
+    if solved {
+        for j in JointKind::ALL {
+            let c = contact_force_lab(&loads[j.index()].force, j.index(), forces_out, &st.lines);
+            jcf[j.index()] = ContactForce::from_lab(&c, p.of(j.distal()), side, bw);
+        }
     }
     let knee_axis = p.thigh.vector_to_parent(&leg.knee_axis_in_thigh);
-    let status = match sol.relaxation {
-        Relaxation::None => LegStatus::Exact,
-        Relaxation::ActivationBounds => LegStatus::RelaxedBounds,
-        Relaxation::Reserve => LegStatus::Reserve,
-    };
-    let mut reserve = [0.0; BALANCED];
-    for (r, v) in reserve.iter_mut().zip(&sol.reserve) {
-        *r = *v;
+    let mut reserve = [f64::NAN; BALANCED];
+    if solved {
+        reserve.copy_from_slice(&sol.reserve);
     }
     // The next frame's activation bounds follow this one, unless reserves shaped it (their
-    // heavy weight drives the helpful muscles to full activation): then they restart from
-    // [0, 1], as after a skipped frame.
-    st.prev_q = (sol.relaxation != Relaxation::Reserve).then(|| sol.q.clone());
+    // heavy weight drives the helpful muscles to full activation) or it is unsolved: then they
+    // restart from [0, 1], as after a skipped frame.
+    st.prev_q = (sol.relaxation != Relaxation::Reserve && solved).then(|| sol.q.clone());
     LegFrame {
         status,
         hip_flexion_deg: angles.hip_flexion,
@@ -555,8 +611,10 @@ fn solve_leg_frame(
         // negative rotations about +X and +Y for the right leg, positive for the left.
         knee_adduction_moment_bw_mm: -side.sign() * loads[1].moment.dot(&p.shank.x()) / bw * 1000.0,
         knee_rotation_moment_bw_mm: -side.sign() * loads[1].moment.dot(&p.shank.y()) / bw * 1000.0,
-        residual_nm: sol.residual_nm,
+        residual_nm: if solved { sol.residual_nm } else { f64::NAN },
+        balanced_moments_nm,
         reserve_nm: reserve,
+        muscles_at_capacity: solved.then(|| forces_out.iter().zip(&leg.muscles).filter(|(f, m)| at_capacity(**f, m.f_max_n)).count()),
         solver: Some(sol.solver),
         flags,
     }

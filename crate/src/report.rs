@@ -3,23 +3,35 @@
 //!
 //! Peaks (per side, over the frames the muscles balanced alone, i.e. status `exact` or
 //! `relaxed_bounds`; frames that needed reserve moments have muscle forces distorted by the
-//! reserves' weight and are left out of the peaks, and counted in `reserve_used`): `knee_dp_bw` is the most negative
-//! distal-proximal component (peak compression); `knee_ap_bw` and `knee_ml_bw` are the values of
-//! largest magnitude, with their signs; `knee_total_bw` the largest magnitude of the whole
-//! force; `knee_flexion_moment_bw_mm` the largest external knee flexion moment.
+//! reserves' weight and are left out of the peaks, and counted in `reserve_used`; `unsolved` and
+//! `skipped` frames have no forces): `knee_dp_bw` is the most negative distal-proximal component
+//! (peak compression); `knee_ap_bw` and `knee_ml_bw` are the values of largest magnitude, with
+//! their signs; `knee_total_bw` the largest magnitude of the whole force;
+//! `knee_flexion_moment_bw_mm` the largest external knee flexion moment. A peak taken from a
+//! frame where muscles of that leg were at capacity (force = f_max, [`crate::pipeline::at_capacity`])
+//! is listed in [`SidePeaks::at_capacity`] with those muscles, and the terminal summary warns
+//! of it: the solution there was limited by muscle strength.
+//!
+//! Times in the CSVs are written at full precision ([`crate::io::exact`]), every other number
+//! with fixed decimals ([`crate::io::fixed`]).
 
 use crate::anatomy::{JointKind, Side};
-use crate::pipeline::{LegFrame, LegStatus, ModelInfo, Results};
+use crate::pipeline::{BALANCED_NAMES, LegFrame, LegStatus, ModelInfo, Results};
 use serde::Serialize;
 
 fn num(v: f64, decimals: usize) -> String {
     crate::io::fixed(v, decimals)
 }
 
-/// `frames.csv`: time; per side the hip, knee and ankle contact force components (×BW, distal
-/// frames: AP anterior +, DP compression -, ML medial +) and magnitude, joint angles (deg), the
-/// external knee flexion, adduction and internal-rotation moments (×BW·mm), the frame status and,
-/// for flagged frames, why.
+/// `frames.csv`: time (s, full precision); per side the knee, hip and ankle contact force
+/// components (×BW, distal frames: AP anterior +, DP compression -, ML medial +) and magnitude,
+/// joint angles (deg), the external knee flexion, adduction and internal-rotation moments
+/// (×BW·mm), the 5 balanced moment components the QP balances (`left_moment_knee_flexion_nm`
+/// ...: the net internal joint moment on each balanced axis, N·m, [`LegFrame::balanced_moments_nm`]),
+/// the reserve moment per component (`left_reserve_knee_flexion_nm` ..., N·m, zero unless the
+/// frame needed reserves), the number of muscles at capacity (force = f_max,
+/// [`LegFrame::muscles_at_capacity`]), the frame status and, for flagged frames, why. Cells are
+/// empty where a value does not exist (a skipped or unsolved leg's forces, reserves and count).
 pub fn frames_csv(r: &Results) -> String {
     let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
     let mut header = vec!["time_s".to_string()];
@@ -36,12 +48,19 @@ pub fn frames_csv(r: &Results) -> String {
         header.push(format!("{s}_knee_flexion_moment_bw_mm"));
         header.push(format!("{s}_knee_adduction_moment_bw_mm"));
         header.push(format!("{s}_knee_rotation_moment_bw_mm"));
+        for name in BALANCED_NAMES {
+            header.push(format!("{s}_moment_{name}_nm"));
+        }
+        for name in BALANCED_NAMES {
+            header.push(format!("{s}_reserve_{name}_nm"));
+        }
+        header.push(format!("{s}_muscles_at_capacity"));
         header.push(format!("{s}_status"));
         header.push(format!("{s}_note"));
     }
     w.write_record(&header).expect("in-memory CSV");
     for (f, pair) in r.frames.iter().enumerate() {
-        let mut row = vec![num(r.time[f], 4)];
+        let mut row = vec![crate::io::exact(r.time[f])];
         for leg in pair {
             for j in [JointKind::Knee, JointKind::Hip, JointKind::Ankle] {
                 let c = &leg.jcf[j.index()];
@@ -53,6 +72,9 @@ pub fn frames_csv(r: &Results) -> String {
             row.push(num(leg.knee_flexion_moment_bw_mm, 3));
             row.push(num(leg.knee_adduction_moment_bw_mm, 3));
             row.push(num(leg.knee_rotation_moment_bw_mm, 3));
+            row.extend(leg.balanced_moments_nm.iter().map(|v| num(*v, 6)));
+            row.extend(leg.reserve_nm.iter().map(|v| num(*v, 6)));
+            row.push(leg.muscles_at_capacity.map(|n| n.to_string()).unwrap_or_default());
             row.push(leg.status.label().to_string());
             row.push(note(leg));
         }
@@ -78,7 +100,7 @@ fn status_note(leg: &LegFrame) -> String {
         LegStatus::Exact => String::new(),
         LegStatus::RelaxedBounds => "activation bounds dropped for this frame".into(),
         LegStatus::Reserve => {
-            let parts: Vec<String> = crate::pipeline::BALANCED_NAMES
+            let parts: Vec<String> = BALANCED_NAMES
                 .iter()
                 .zip(&leg.reserve_nm)
                 .filter(|(_, v)| v.abs() > 1e-9)
@@ -86,19 +108,20 @@ fn status_note(leg: &LegFrame) -> String {
                 .collect();
             format!("reserve moments: {}", parts.join("; "))
         }
-        LegStatus::Skipped(why) => why.clone(),
+        LegStatus::Skipped(why) | LegStatus::Unsolved(why) => why.clone(),
     }
 }
 
-/// `muscles.csv`: time, then the 84 muscle forces in N (left leg's 42, then the right's),
-/// columns named `left_rectus_femoris_N`.
+/// `muscles.csv`: time (s, full precision), then the 84 muscle forces in N (left leg's 42, then
+/// the right's), columns named `left_rectus_femoris_N`; empty where the leg was skipped or
+/// unsolved.
 pub fn muscles_csv(r: &Results) -> String {
     let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
     let mut header = vec!["time_s".to_string()];
     header.extend(r.muscles.iter().map(|m| format!("{}_{}_N", m.side.name(), m.name.replace([' ', '-', '.'], "_"))));
     w.write_record(&header).expect("in-memory CSV");
     for f in 0..r.frames.len() {
-        let mut row = vec![num(r.time[f], 4)];
+        let mut row = vec![crate::io::exact(r.time[f])];
         row.extend(r.frame_forces(f).iter().map(|v| num(*v, 4)));
         w.write_record(&row).expect("in-memory CSV");
     }
@@ -126,7 +149,42 @@ pub struct SidePeaks {
     pub knee_flexion_max_deg: f64,
     /// Time of the peak knee contact force, s.
     pub knee_total_time_s: f64,
+    /// The peaks above (all but the time) taken from a frame where muscles of this leg were at
+    /// capacity, in field order; empty when none was.
+    pub at_capacity: Vec<PeakAtCapacity>,
 }
+
+/// A peak of [`SidePeaks`] that comes from a frame where muscles were at capacity (force =
+/// f_max, [`crate::pipeline::at_capacity`]): the optimisation there was limited by muscle
+/// strength, so the peak depends on the strength assumed (σ_max, PCSA) more than elsewhere.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PeakAtCapacity {
+    /// The [`SidePeaks`] field (`knee_total_bw`, `knee_dp_bw`, ...).
+    pub peak: String,
+    /// The peak's value, in that field's unit (×BW, ×BW·mm or deg).
+    pub value: f64,
+    /// Frame the peak comes from (0-based).
+    pub frame: usize,
+    /// Its time, s.
+    pub time_s: f64,
+    /// That leg's muscles at capacity in that frame, database names (as many as
+    /// [`LegFrame::muscles_at_capacity`] counts).
+    pub muscles: Vec<String>,
+    /// The warning in words, as the terminal summary and the page show it.
+    pub note: String,
+}
+
+/// The peaks of [`SidePeaks`] (the field, words, unit, decimals), in field order.
+const PEAKS: [(&str, &str, &str, usize); 8] = [
+    ("knee_dp_bw", "knee contact force DP", "xBW", 3),
+    ("knee_ap_bw", "knee contact force AP", "xBW", 3),
+    ("knee_ml_bw", "knee contact force ML", "xBW", 3),
+    ("knee_total_bw", "knee contact force total", "xBW", 3),
+    ("knee_flexion_moment_bw_mm", "external knee flexion moment", "xBW-mm", 1),
+    ("hip_total_bw", "hip contact force total", "xBW", 3),
+    ("ankle_total_bw", "ankle contact force total", "xBW", 3),
+    ("knee_flexion_max_deg", "knee flexion", "deg", 1),
+];
 
 /// Per-side frame counts.
 #[derive(Clone, Debug, PartialEq, Serialize, Default)]
@@ -139,6 +197,8 @@ pub struct Counts {
     pub reserve_used: usize,
     /// Not computed.
     pub skipped: usize,
+    /// No optimum on any rung of the ladder: no forces.
+    pub unsolved: usize,
 }
 
 /// A flagged leg-frame, for the summary's list.
@@ -176,8 +236,10 @@ pub struct Summary {
     pub relaxed_bounds: usize,
     /// Frames where the worst leg needed reserve moments.
     pub reserve_used: usize,
-    /// Frames where a leg was skipped.
+    /// Frames where the worst leg was skipped.
     pub skipped: usize,
+    /// Frames where a leg was unsolved (the worst status).
+    pub unsolved: usize,
     /// The same counts per leg.
     pub per_side: BySide<Counts>,
     /// Largest moment-balance residual over solved leg-frames, N·m.
@@ -198,51 +260,66 @@ pub struct Summary {
     pub peaks: BySide<SidePeaks>,
     /// Warnings.
     pub warnings: Vec<String>,
-    /// The first 200 flagged leg-frames.
+    /// The first 200 flagged leg-frames (any status but `exact`, or a flag), and every unsolved
+    /// one, in frame order.
     pub flagged: Vec<Flagged>,
 }
 
 fn peaks(r: &Results, side: Side) -> SidePeaks {
-    let mut p = SidePeaks {
-        knee_dp_bw: f64::NAN,
-        knee_ap_bw: f64::NAN,
-        knee_ml_bw: f64::NAN,
-        knee_total_bw: f64::NAN,
-        knee_flexion_moment_bw_mm: f64::NAN,
-        hip_total_bw: f64::NAN,
-        ankle_total_bw: f64::NAN,
-        knee_flexion_max_deg: f64::NAN,
-        knee_total_time_s: f64::NAN,
-    };
+    // Per peak (PEAKS order): value and frame.
+    let mut best: [(f64, Option<usize>); 8] = [(f64::NAN, None); 8];
     let bigger = |a: f64, b: f64| a.is_nan() || b.abs() > a.abs();
+    // The largest; a NaN value never replaces a number (as f64::max).
+    let larger = |a: f64, b: f64| !b.is_nan() && (a.is_nan() || b > a);
     for (f, pair) in r.frames.iter().enumerate() {
         let l = &pair[side.index()];
         if !matches!(l.status, LegStatus::Exact | LegStatus::RelaxedBounds) {
             continue;
         }
         let k = &l.jcf[1];
-        if p.knee_dp_bw.is_nan() || k.dp < p.knee_dp_bw {
-            p.knee_dp_bw = k.dp;
+        let values = [k.dp, k.ap, k.ml, k.total(), l.knee_flexion_moment_bw_mm, l.jcf[0].total(), l.jcf[2].total(), l.knee_flexion_deg];
+        for (i, v) in values.into_iter().enumerate() {
+            let now = best[i].0;
+            let better = match i {
+                0 => now.is_nan() || v < now, // compression: the most negative
+                1 | 2 => bigger(now, v),      // signed components: the largest magnitude
+                3 | 4 => now.is_nan() || v > now,
+                _ => larger(now, v),
+            };
+            if better {
+                best[i] = (v, Some(f));
+            }
         }
-        if bigger(p.knee_ap_bw, k.ap) {
-            p.knee_ap_bw = k.ap;
-        }
-        if bigger(p.knee_ml_bw, k.ml) {
-            p.knee_ml_bw = k.ml;
-        }
-        if p.knee_total_bw.is_nan() || k.total() > p.knee_total_bw {
-            p.knee_total_bw = k.total();
-            p.knee_total_time_s = r.time[f];
-        }
-        if p.knee_flexion_moment_bw_mm.is_nan() || l.knee_flexion_moment_bw_mm > p.knee_flexion_moment_bw_mm {
-            p.knee_flexion_moment_bw_mm = l.knee_flexion_moment_bw_mm;
-        }
-        // f64::max ignores a NaN operand, so the NaN start value drops out.
-        p.hip_total_bw = p.hip_total_bw.max(l.jcf[0].total());
-        p.ankle_total_bw = p.ankle_total_bw.max(l.jcf[2].total());
-        p.knee_flexion_max_deg = p.knee_flexion_max_deg.max(l.knee_flexion_deg);
     }
-    p
+    let mut at_capacity = Vec::new();
+    for ((name, words, unit, decimals), (value, frame)) in PEAKS.iter().zip(best) {
+        let Some(f) = frame else { continue };
+        let muscles: Vec<String> = r.muscles_at_capacity(f, side).into_iter().map(|m| m.name.clone()).collect();
+        if muscles.is_empty() {
+            continue;
+        }
+        let n = muscles.len();
+        let note = format!(
+            "{side} peak {words} {} {unit} (at {:.3} s) comes from a frame with {n} muscle{} at capacity (force = f_max): {}; the solution there was limited by muscle strength",
+            num(value, *decimals),
+            r.time[f],
+            if n == 1 { "" } else { "s" },
+            muscles.join(", ")
+        );
+        at_capacity.push(PeakAtCapacity { peak: name.to_string(), value, frame: f, time_s: r.time[f], muscles, note });
+    }
+    SidePeaks {
+        knee_dp_bw: best[0].0,
+        knee_ap_bw: best[1].0,
+        knee_ml_bw: best[2].0,
+        knee_total_bw: best[3].0,
+        knee_flexion_moment_bw_mm: best[4].0,
+        hip_total_bw: best[5].0,
+        ankle_total_bw: best[6].0,
+        knee_flexion_max_deg: best[7].0,
+        knee_total_time_s: best[3].1.map_or(f64::NAN, |f| r.time[f]),
+        at_capacity,
+    }
 }
 
 /// Build the summary of a run.
@@ -261,7 +338,8 @@ pub fn summary(r: &Results, runtime_s: f64) -> Summary {
             if l.solver == Some(crate::optimise::SolverKind::Clarabel) && r.model.parameters.solver.solver == crate::optimise::SolverKind::Fast {
                 fallbacks += 1;
             }
-            if (l.status != LegStatus::Exact || !l.flags.is_empty()) && flagged.len() < 200 {
+            let unsolved = matches!(l.status, LegStatus::Unsolved(_));
+            if ((l.status != LegStatus::Exact || !l.flags.is_empty()) && flagged.len() < 200) || unsolved {
                 flagged.push(Flagged { frame: f, time_s: r.time[f], side: Side::BOTH[s], status: l.status.label().into(), note: note(l) });
             }
         }
@@ -275,6 +353,7 @@ pub fn summary(r: &Results, runtime_s: f64) -> Summary {
         relaxed_bounds: whole.relaxed_bounds,
         reserve_used: whole.reserve_used,
         skipped: whole.skipped,
+        unsolved: whole.unsolved,
         per_side: BySide { left, right },
         max_moment_residual_nm: max_res,
         solver: r.model.parameters.solver.solver.name().into(),
@@ -295,6 +374,7 @@ fn bump(c: &mut Counts, s: &LegStatus) {
         LegStatus::RelaxedBounds => c.relaxed_bounds += 1,
         LegStatus::Reserve => c.reserve_used += 1,
         LegStatus::Skipped(_) => c.skipped += 1,
+        LegStatus::Unsolved(_) => c.unsolved += 1,
     }
 }
 
@@ -311,8 +391,8 @@ pub fn summary_text(s: &Summary, subject: Option<&str>) -> String {
     let mut t = String::new();
     let who = subject.map(|id| format!(" ({id})")).unwrap_or_default();
     t += &format!(
-        "KneeLoad{who}: {} frames; exact {}, relaxed bounds {}, reserve {}, skipped {}; max moment residual {:.2e} N·m; solver {}; {:.2} s\n",
-        s.frames, s.solved_exact, s.relaxed_bounds, s.reserve_used, s.skipped, s.max_moment_residual_nm, s.solver, s.runtime_s
+        "KneeLoad{who}: {} frames; exact {}, relaxed bounds {}, reserve {}, skipped {}, unsolved {}; max moment residual {:.2e} N·m; solver {}; {:.2} s\n",
+        s.frames, s.solved_exact, s.relaxed_bounds, s.reserve_used, s.skipped, s.unsolved, s.max_moment_residual_nm, s.solver, s.runtime_s
     );
     t += &format!("model: {} {}; kinetics: {}\n", s.model.name, s.model.version, s.kinetics_source);
     t += "peak knee JCF (xBW)      left     right    study (left / right)\n";
@@ -325,6 +405,17 @@ pub fn summary_text(s: &Summary, subject: Option<&str>) -> String {
     t += &row("knee flex. moment xBW-mm", l.knee_flexion_moment_bw_mm, r.knee_flexion_moment_bw_mm, "56.7 / 49.0");
     t += &row("hip JCF total", l.hip_total_bw, r.hip_total_bw, "");
     t += &row("ankle JCF total", l.ankle_total_bw, r.ankle_total_bw, "");
+    for p in l.at_capacity.iter().chain(&r.at_capacity) {
+        t += &format!("warning: {}\n", p.note);
+    }
+    for (side, c) in [(Side::Left, &s.per_side.left), (Side::Right, &s.per_side.right)] {
+        if c.unsolved > 0 {
+            let (n, what) = if c.unsolved == 1 { (1, "leg-frame is") } else { (c.unsolved, "leg-frames are") };
+            t += &format!(
+                "warning: {n} {side} {what} unsolved: no solver reached an optimum, so there are no muscle or contact forces (status `unsolved` in frames.csv, the note says why)\n"
+            );
+        }
+    }
     for w in &s.warnings {
         t += &format!("warning: {w}\n");
     }

@@ -189,6 +189,9 @@ impl Interp<'_> {
     }
 }
 
+/// A muscle group with the run's muscle indices and OpenSim's force columns.
+type GroupColumns<'a> = (MuscleGroup, Vec<usize>, Vec<&'a [f64]>);
+
 fn column<'a>(f: &'a SignalFile, name: &str) -> Result<&'a [f64]> {
     let s = f.find(name).map_err(Error::Input)?;
     Ok(&s.data[0])
@@ -245,7 +248,7 @@ pub fn compare(r: &Results, jr: &SignalFile, so: &SignalFile, label: &str) -> Re
                 LegStatus::Exact => status.exact += 1,
                 LegStatus::RelaxedBounds => status.relaxed_bounds += 1,
                 LegStatus::Reserve => status.reserve += 1,
-                _ => status.not_solved += 1,
+                LegStatus::Skipped(_) | LegStatus::Unsolved(_) => status.not_solved += 1,
             }
             let t = r.time[f];
             if !leg.status.solved() || !ij.covers(t) {
