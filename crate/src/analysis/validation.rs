@@ -197,9 +197,6 @@ fn column<'a>(f: &'a SignalFile, name: &str) -> Result<&'a [f64]> {
     Ok(&s.data[0])
 }
 
-/// A muscle group, our muscles' indices in the results and OpenSim's force columns.
-type GroupColumns<'a> = (MuscleGroup, Vec<usize>, Vec<&'a [f64]>);
-
 /// Compare a run with OpenSim's joint reactions (`jr`: a JointReaction `.sto` with
 /// `knee_{r,l}_on_tibia_{r,l}_in_tibia_{r,l}_f{x,y,z}` and `hip_{r,l}_on_femur_{r,l}_in_femur_{r,l}_f{x,y,z}`)
 /// and static-optimisation forces (`so`: a `.sto` with gait2392 muscle columns, N).
