@@ -10,7 +10,7 @@ use crate::anatomy::{JointKind, Segment, SegmentKind, Side};
 use crate::dynamics::JointLoad;
 use crate::error::{Error, Result};
 use crate::geom::Vec3;
-use crate::input::{Motion, Trial};
+use crate::input::{InputFlag, Motion, Trial};
 use crate::loads::{ContactForce, contact_force_lab};
 use crate::model::database::Database;
 use crate::model::frames::{self, JointAngles};
@@ -215,9 +215,26 @@ pub struct Results {
     pub kinetics_source: String,
     /// Warnings to show the user.
     pub warnings: Vec<String>,
+    /// Input problems that flag frames or the whole run (body mass against the plates, marker
+    /// jumps, kinetics outliers, frozen joints).
+    pub input_flags: Vec<InputFlag>,
 }
 
 impl Results {
+    /// Per frame, whether an input flag that excludes frames ([`crate::input::InputFlagKind::excludes_frames`])
+    /// covers it: such frames are marked in `frames.csv` and left out of the peaks.
+    pub fn input_outliers(&self) -> Vec<bool> {
+        let mut out = vec![false; self.frames.len()];
+        for flag in self.input_flags.iter().filter(|f| f.kind.excludes_frames()) {
+            for &f in &flag.frames {
+                if let Some(o) = out.get_mut(f) {
+                    *o = true;
+                }
+            }
+        }
+        out
+    }
+
     /// Forces of one frame, 84 values.
     pub fn frame_forces(&self, f: usize) -> &[f64] {
         let n = self.muscles.len();
@@ -304,6 +321,8 @@ pub struct Prepared {
     pub kinetics_source: String,
     /// Warnings so far (inputs, filtering, scaling fallbacks, plates).
     pub warnings: Vec<String>,
+    /// Input flags so far (the trial's, and those found while tracking).
+    pub input_flags: Vec<InputFlag>,
     /// Body weight, N.
     pub body_weight_n: f64,
     /// The parameters in force.
@@ -338,7 +357,8 @@ pub fn prepare(trial: &Trial, db: &Database, settings: &Settings) -> Result<Prep
         }
         (None, None) => return Err(Error::Model("no joint kinetics and no force plates".into())),
     };
-    Ok(Prepared { body_weight_n: trial.mass_kg * settings.gravity, motion, model, poses, kinetics, kinetics_source, warnings, settings: settings.clone() })
+    let input_flags = trial.input_flags.clone();
+    Ok(Prepared { body_weight_n: trial.mass_kg * settings.gravity, motion, model, poses, kinetics, kinetics_source, warnings, input_flags, settings: settings.clone() })
 }
 
 /// Per-frame activation-bound steps (model.md §8): the largest rise and fall of an activation
@@ -459,7 +479,7 @@ pub fn run_prepared(prep: &Prepared, db: &Database, mut hooks: RunHooks) -> Resu
         hip_centre_in_pelvis_m: [model.legs[0].hjc_in_pelvis.into(), model.legs[1].hjc_in_pelvis.into()],
         landmarks_like_for_like: model.like_for_like.clone(),
     };
-    Ok(Results { time: motion.time.clone(), body_weight_n: bw, frames, muscles, forces_n: forces, model: info, kinetics_source: prep.kinetics_source.clone(), warnings })
+    Ok(Results { time: motion.time.clone(), body_weight_n: bw, frames, muscles, forces_n: forces, model: info, kinetics_source: prep.kinetics_source.clone(), warnings, input_flags: prep.input_flags.clone() })
 }
 
 /// The poses of one leg in one frame, or the name of the first missing segment.

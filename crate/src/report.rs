@@ -2,7 +2,7 @@
 //! write them with these same functions, so their files are identical.
 //!
 //! Peaks (per side, over the frames the muscles balanced alone, i.e. status `exact` or
-//! `relaxed_bounds`; frames that needed reserve moments have muscle forces distorted by the
+//! `relaxed_bounds`, and not marked as input outliers ([`Results::input_outliers`]); frames that needed reserve moments have muscle forces distorted by the
 //! reserves' weight and are left out of the peaks, and counted in `reserve_used`; `unsolved` and
 //! `skipped` frames have no forces): `knee_dp_bw` is the most negative distal-proximal component
 //! (peak compression); `knee_ap_bw` and `knee_ml_bw` are the values of largest magnitude, with
@@ -30,8 +30,11 @@ fn num(v: f64, decimals: usize) -> String {
 /// ...: the net internal joint moment on each balanced axis, N·m, [`LegFrame::balanced_moments_nm`]),
 /// the reserve moment per component (`left_reserve_knee_flexion_nm` ..., N·m, zero unless the
 /// frame needed reserves), the number of muscles at capacity (force = f_max,
-/// [`LegFrame::muscles_at_capacity`]), the frame status and, for flagged frames, why. Cells are
-/// empty where a value does not exist (a skipped or unsolved leg's forces, reserves and count).
+/// [`LegFrame::muscles_at_capacity`]), the frame status and, for flagged frames, why; last,
+/// `input_outliers`: for a frame an input flag leaves out of the peaks (a marker jump, a
+/// kinetics value beyond the physical), which flags (`marker_jump: motion.trc: marker LKNE`,
+/// separated by " | "). Cells are empty where a value does not exist (a skipped or unsolved
+/// leg's forces, reserves and count).
 pub fn frames_csv(r: &Results) -> String {
     let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
     let mut header = vec!["time_s".to_string()];
@@ -58,7 +61,9 @@ pub fn frames_csv(r: &Results) -> String {
         header.push(format!("{s}_status"));
         header.push(format!("{s}_note"));
     }
+    header.push("input_outliers".to_string());
     w.write_record(&header).expect("in-memory CSV");
+    let outliers = outlier_notes(r);
     for (f, pair) in r.frames.iter().enumerate() {
         let mut row = vec![crate::io::exact(r.time[f])];
         for leg in pair {
@@ -78,9 +83,24 @@ pub fn frames_csv(r: &Results) -> String {
             row.push(leg.status.label().to_string());
             row.push(note(leg));
         }
+        row.push(outliers[f].join(" | "));
         w.write_record(&row).expect("in-memory CSV");
     }
     String::from_utf8(w.into_inner().expect("in-memory CSV")).expect("UTF-8")
+}
+
+/// Per frame, the input flags that exclude it from the peaks, as `kind: signal`.
+fn outlier_notes(r: &Results) -> Vec<Vec<String>> {
+    let mut out = vec![Vec::new(); r.frames.len()];
+    for flag in r.input_flags.iter().filter(|f| f.kind.excludes_frames()) {
+        let words = format!("{}: {}", serde_json::to_value(flag.kind).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default(), flag.signal);
+        for &f in &flag.frames {
+            if let Some(o) = out.get_mut(f) {
+                o.push(words.clone());
+            }
+        }
+    }
+    out
 }
 
 /// Why a leg-frame is flagged (empty for an exact frame with nothing to report): what was
@@ -263,9 +283,14 @@ pub struct Summary {
     /// The first 200 flagged leg-frames (any status but `exact`, or a flag), and every unsolved
     /// one, in frame order.
     pub flagged: Vec<Flagged>,
+    /// Input problems that flag frames or the run (body mass against the plates, marker jumps,
+    /// kinetics outliers, frozen joints), each with its frames and why.
+    pub input_flags: Vec<crate::input::InputFlag>,
+    /// Frames an input flag leaves out of the peaks (they count in the status counts as usual).
+    pub input_outlier_frames: usize,
 }
 
-fn peaks(r: &Results, side: Side) -> SidePeaks {
+fn peaks(r: &Results, side: Side, outliers: &[bool]) -> SidePeaks {
     // Per peak (PEAKS order): value and frame.
     let mut best: [(f64, Option<usize>); 8] = [(f64::NAN, None); 8];
     let bigger = |a: f64, b: f64| a.is_nan() || b.abs() > a.abs();
@@ -273,7 +298,7 @@ fn peaks(r: &Results, side: Side) -> SidePeaks {
     let larger = |a: f64, b: f64| !b.is_nan() && (a.is_nan() || b > a);
     for (f, pair) in r.frames.iter().enumerate() {
         let l = &pair[side.index()];
-        if !matches!(l.status, LegStatus::Exact | LegStatus::RelaxedBounds) {
+        if !matches!(l.status, LegStatus::Exact | LegStatus::RelaxedBounds) || outliers[f] {
             continue;
         }
         let k = &l.jcf[1];
@@ -324,6 +349,7 @@ fn peaks(r: &Results, side: Side) -> SidePeaks {
 
 /// Build the summary of a run.
 pub fn summary(r: &Results, runtime_s: f64) -> Summary {
+    let outliers = r.input_outliers();
     let mut per = [Counts::default(), Counts::default()];
     let mut whole = Counts::default();
     let mut max_res = 0.0f64;
@@ -362,9 +388,11 @@ pub fn summary(r: &Results, runtime_s: f64) -> Summary {
         kinetics_source: r.kinetics_source.clone(),
         body_weight_n: r.body_weight_n,
         model: r.model.clone(),
-        peaks: BySide { left: peaks(r, Side::Left), right: peaks(r, Side::Right) },
+        peaks: BySide { left: peaks(r, Side::Left, &outliers), right: peaks(r, Side::Right, &outliers) },
         warnings: r.warnings.clone(),
         flagged,
+        input_flags: r.input_flags.clone(),
+        input_outlier_frames: r.input_outliers().iter().filter(|o| **o).count(),
     }
 }
 
@@ -418,6 +446,12 @@ pub fn summary_text(s: &Summary, subject: Option<&str>) -> String {
     }
     for w in &s.warnings {
         t += &format!("warning: {w}\n");
+    }
+    for flag in &s.input_flags {
+        t += &format!("input flag: {}\n", flag.message);
+    }
+    if s.input_outlier_frames > 0 {
+        t += &format!("input flag: {} frame(s) with input outliers are left out of the peaks (input_outliers in frames.csv)\n", s.input_outlier_frames);
     }
     t
 }

@@ -126,6 +126,44 @@ pub struct Emg {
     pub channels: Vec<EmgChannel>,
 }
 
+/// What an input flag is about ([`InputFlag`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InputFlagKind {
+    /// The stated body mass disagrees with the force plates' mean vertical force (whole run).
+    BodyMass,
+    /// A marker moved further in one frame than a body can (frames flagged, out of the peaks).
+    MarkerJump,
+    /// A joint force or moment, or a plate force, beyond what walking or squatting can produce
+    /// (frames flagged, out of the peaks).
+    KineticsOutlier,
+    /// A joint angle that never changes while the neighbouring segments move (whole run): a
+    /// cluster that probably tracks the wrong segment.
+    FrozenJoint,
+}
+
+impl InputFlagKind {
+    /// Whether the flagged frames are left out of the peaks (their values are input errors).
+    pub fn excludes_frames(self) -> bool {
+        matches!(self, InputFlagKind::MarkerJump | InputFlagKind::KineticsOutlier)
+    }
+}
+
+/// A problem with readable, consistent-looking input that does not stop the run but must be
+/// seen: it is listed in `summary.json` (`input_flags`), the terminal summary and the page, and
+/// its frames are marked in `frames.csv` (`input_outliers`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct InputFlag {
+    /// What kind of problem.
+    pub kind: InputFlagKind,
+    /// The file, signal or marker concerned (`motion.trc: marker LKNE`).
+    pub signal: String,
+    /// Motion frames concerned, 0-based; empty when the flag is about the whole run.
+    pub frames: Vec<usize>,
+    /// In words, with the numbers that triggered it.
+    pub message: String,
+}
+
 /// Everything the model needs, read and converted.
 #[derive(Clone, Debug)]
 pub struct Trial {
@@ -155,6 +193,8 @@ pub struct Trial {
     pub emg: Option<Emg>,
     /// Things the user should know (unit assumptions checked, axis claims that look wrong ...).
     pub warnings: Vec<String>,
+    /// Input problems that flag frames or the run ([`InputFlag`]).
+    pub input_flags: Vec<InputFlag>,
 }
 
 impl Trial {
@@ -382,6 +422,7 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
         plates,
         emg,
         warnings,
+        input_flags: Vec::new(),
     })
 }
 
