@@ -1,6 +1,8 @@
 //! Inverse-dynamics stage: filters against scipy, inertia tables, Newton–Euler physics
 //! (statics, analytic free flight with convergence order, sign convention) and force plates.
 
+mod common;
+
 use kneeload::anatomy::SegmentKind;
 use kneeload::dynamics::filter::{filtfilt, ButterworthSettings, CutoffConvention, Run, ZeroLagFilter};
 use kneeload::dynamics::inertia::{scale_fractions, segment_inertia, SegmentFractions, SegmentInertia, SegmentTable, JENSEN_MASS_PERCENT};
@@ -531,11 +533,24 @@ fn missing_poses_and_unknown_ground_give_none() {
 #[test]
 fn rotation_log_recovers_axis_angles() {
     let axis = Vec3::new(0.3, -0.5, 0.8).normalize();
-    for angle in [1e-9, 1e-4, 0.1, 1.5, 2.9, 3.1] {
-        let v = rotation_log(&rot(axis, angle));
-        assert!((v - axis * angle).norm() < 1e-12 * angle.max(1.0), "{angle}: {v}");
+    for angle in [1e-9, 1e-4, 0.1, 1.5, 2.9, 3.0, 3.1, 3.14, std::f64::consts::PI - 1e-6] {
+        for axis in [axis, -axis, Vec3::x(), -Vec3::z(), Vec3::new(-0.9, 0.1, 0.2).normalize()] {
+            let v = rotation_log(&rot(axis, angle));
+            // Near a half turn the angle is limited by the skew part's precision (~1e-16 / sin θ).
+            assert!((v - axis * angle).norm() < 1e-9 * angle.max(1.0), "{angle} about {axis}: {v}");
+        }
     }
     assert_eq!(rotation_log(&Mat3::identity()), Vec3::zeros());
+}
+
+/// Not a rotation (a corrupt marker makes the fitted "rotation" garbage): an answer, at once,
+/// never a hang (nalgebra's iterative `Rotation3::from_matrix` never converged on these).
+#[test]
+fn rotation_log_of_a_non_rotation_is_bounded() {
+    for m in [Mat3::from_element(1e29), -Mat3::identity(), Mat3::from_diagonal(&Vec3::new(-1.0, -1.0, -5.0)), Mat3::from_element(f64::NAN), Mat3::zeros()] {
+        let v = common::with_time_limit(10, move || rotation_log(&m));
+        assert_eq!(v.len(), 3);
+    }
 }
 
 // ---------------------------------------------------------------------------------------------

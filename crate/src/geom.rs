@@ -135,7 +135,9 @@ pub fn rigid_fit(reference: &[Vec3], current: &[Vec3]) -> Option<(Frame, f64)> {
         let dr = r - c_ref;
         cov += dr * dr.transpose();
     }
-    let ev = cov.symmetric_eigenvalues();
+    // Bounded: nalgebra's plain `symmetric_eigenvalues` iterates until convergence, which a
+    // non-finite or astronomically large input never reaches.
+    let ev = nalgebra::SymmetricEigen::try_new(cov, f64::EPSILON, MAX_DECOMPOSITION_ITERATIONS)?.eigenvalues;
     let mut ev = [ev[0], ev[1], ev[2]];
     ev.sort_by(|a, b| b.total_cmp(a));
     if ev[1] <= 1e-8 * ev[0] {
@@ -152,9 +154,18 @@ pub fn rigid_fit(reference: &[Vec3], current: &[Vec3]) -> Option<(Frame, f64)> {
     Some((frame, (ss * inv_n).sqrt()))
 }
 
-/// The rotation maximising tr(Rᵀ H) (Kabsch, with the reflection guard).
+/// Iteration cap of the 3×3 SVD and eigen decompositions: they converge in under 20 sweeps for
+/// any finite, sensibly scaled matrix; the cap turns a pathological input into `None` instead of
+/// a hang.
+pub const MAX_DECOMPOSITION_ITERATIONS: usize = 200;
+
+/// The rotation maximising tr(Rᵀ H) (Kabsch, with the reflection guard); `None` when the SVD
+/// does not converge within [`MAX_DECOMPOSITION_ITERATIONS`].
 fn svd_rotation(h: &Mat3) -> Option<Mat3> {
-    let svd = h.svd(true, true);
+    if !h.iter().all(|x| x.is_finite()) {
+        return None;
+    }
+    let svd = nalgebra::SVD::try_new(*h, true, true, 5.0 * f64::EPSILON, MAX_DECOMPOSITION_ITERATIONS)?;
     let (u, v_t) = (svd.u?, svd.v_t?);
     let d = (u * v_t).determinant().signum();
     Some(u * Mat3::from_diagonal(&Vec3::new(1.0, 1.0, d)) * v_t)

@@ -184,6 +184,52 @@ pub struct Settings {
     pub gravity: f64,
     /// The analyses' settings (they do not change a run's results).
     pub analysis: AnalysisSettings,
+    /// Limits of the consistency checks on the input ([`crate::input::checks`]).
+    pub input_checks: InputChecks,
+}
+
+/// Limits of the input consistency checks: values beyond them are physically impossible for a
+/// walking or squatting subject, so the frames are flagged as input outliers (left out of the
+/// peaks) or the run is flagged.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct InputChecks {
+    /// Largest displacement of a marker between two frames at 100 Hz, mm; at other rates it is
+    /// scaled by 100 / rate (a marker speed of 5 m/s). Default 50. Range: 5 to 500 mm.
+    pub marker_jump_mm_at_100_hz: f64,
+    /// Largest joint force believed, ×BW. Default 20. Range: 2 to 100.
+    pub max_force_bw: f64,
+    /// Largest joint moment believed, ×BW·m. Default 10. Range: 0.5 to 100.
+    pub max_moment_bw_m: f64,
+    /// Largest relative difference between the stated body mass and the plates' mean vertical
+    /// force over g (quiet standing, or the whole trial on the plates). Default 0.10. Range:
+    /// 0.01 to 0.5.
+    pub body_mass_tolerance: f64,
+}
+
+impl Default for InputChecks {
+    fn default() -> Self {
+        InputChecks { marker_jump_mm_at_100_hz: 50.0, max_force_bw: 20.0, max_moment_bw_m: 10.0, body_mass_tolerance: 0.10 }
+    }
+}
+
+/// [`InputChecks::marker_jump_mm_at_100_hz`]'s range.
+pub const MARKER_JUMP_MM: Range = Range::closed(5.0, 500.0, "mm");
+/// [`InputChecks::max_force_bw`]'s range.
+pub const MAX_FORCE_BW: Range = Range::closed(2.0, 100.0, "xBW");
+/// [`InputChecks::max_moment_bw_m`]'s range.
+pub const MAX_MOMENT_BW_M: Range = Range::closed(0.5, 100.0, "xBW·m");
+/// [`InputChecks::body_mass_tolerance`]'s range.
+pub const BODY_MASS_TOLERANCE: Range = Range::closed(0.01, 0.5, "");
+
+impl InputChecks {
+    /// Range-check the fields (`path` is this struct's, `settings.input_checks`).
+    pub fn check(&self, path: &str) -> Result<(), String> {
+        MARKER_JUMP_MM.check(&format!("{path}.marker_jump_mm_at_100_hz"), self.marker_jump_mm_at_100_hz)?;
+        MAX_FORCE_BW.check(&format!("{path}.max_force_bw"), self.max_force_bw)?;
+        MAX_MOMENT_BW_M.check(&format!("{path}.max_moment_bw_m"), self.max_moment_bw_m)?;
+        BODY_MASS_TOLERANCE.check(&format!("{path}.body_mass_tolerance"), self.body_mass_tolerance)
+    }
 }
 
 /// The strength set used unless a description chooses another (see the README's validation
@@ -207,6 +253,7 @@ impl Default for Settings {
             solver: SolverSettings::default(),
             gravity: 9.81,
             analysis: AnalysisSettings::default(),
+            input_checks: InputChecks::default(),
         }
     }
 }
@@ -341,7 +388,8 @@ impl Settings {
         self.solver.check("settings.solver")?;
         GRAVITY.check("settings.gravity", self.gravity)?;
         self.analysis.repetitions.check("settings.analysis.repetitions")?;
-        self.analysis.emg.check("settings.analysis.emg")
+        self.analysis.emg.check("settings.analysis.emg")?;
+        self.input_checks.check("settings.input_checks")
     }
 
     /// [`Settings::check`] as the library's error ([`Error::Model`](crate::Error::Model), the

@@ -44,3 +44,17 @@ pub fn rms(v: impl Iterator<Item = f64>) -> f64 {
     let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x * x, n + 1));
     (s / n.max(1) as f64).sqrt()
 }
+
+/// Run `f` on its own thread and return its result, failing the test if it takes longer than
+/// `seconds`: a cap on a hang (bad input must be refused in bounded time), not a speed check.
+pub fn with_time_limit<T: Send + 'static>(seconds: u64, f: impl FnOnce() -> T + Send + 'static) -> T {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(f());
+    });
+    match rx.recv_timeout(std::time::Duration::from_secs(seconds)) {
+        Ok(v) => v,
+        Err(std::sync::mpsc::RecvTimeoutError::Timeout) => panic!("still running after {seconds} s: a hang"),
+        Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => panic!("the guarded code panicked"),
+    }
+}

@@ -109,9 +109,19 @@ pub fn rotation_log(r: &Mat3) -> Vec3 {
     // rotations with this, natively and in the browser).
     let theta = libm::atan2(s, c);
     if theta > 3.0 {
-        // Near a half turn the skew part vanishes; use the symmetric part (never reached at
-        // motion-capture rates, kept for completeness).
-        return nalgebra::Rotation3::from_matrix(r).scaled_axis();
+        // Near a half turn the skew part vanishes: the axis is the dominant column of the
+        // symmetric part R + Rᵀ - (tr R - 1) I = 2 (1 - cos θ) a aᵀ, its sign from the skew part.
+        // Closed form, so bounded for any input (nalgebra's `from_matrix` iterates until it
+        // converges, which a non-rotation never does).
+        let sym = r + r.transpose() - Mat3::identity() * (r.trace() - 1.0);
+        let col = (0..3).max_by(|&i, &j| sym[(i, i)].total_cmp(&sym[(j, j)])).unwrap_or(0);
+        let Some(mut axis) = sym.column(col).into_owned().try_normalize(1e-300) else {
+            return Vec3::from_element(f64::NAN);
+        };
+        if axis.dot(&v) < 0.0 {
+            axis = -axis;
+        }
+        return axis * theta;
     }
     if s < 1e-300 {
         return v;

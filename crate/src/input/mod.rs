@@ -4,6 +4,7 @@
 //! Files are read through a [`FileSource`], so the same code serves the CLI (a folder on disk)
 //! and the web page (files dropped into the browser).
 
+pub mod checks;
 pub mod description;
 pub mod presets;
 
@@ -240,6 +241,7 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
     let st = &desc.static_trial;
     let static_sf = st.format.parse(&source.read(&st.file)?, &st.file)?;
     let static_scale = length_scale(&static_sf, st.length_unit, description_file, "static.length_unit")?;
+    checks::coordinates(&static_sf, static_scale, "static.length_unit")?;
     let frame_range = match st.frames {
         None => 0..static_sf.frames,
         Some([a, b]) => {
@@ -270,6 +272,24 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
             static_markers.insert(s.name.clone(), rot * (sum / n as f64) * static_scale);
         }
     }
+    // The static trial's unit against the subject's size: its markers span, from the feet to
+    // the pelvis (or the head), about half the body height.
+    if let Some(extent) = vertical_extent(&static_markers) {
+        let (expected, against) = match desc.subject.height_m {
+            Some(h) => (0.55 * h, format!("about half the subject's height of {h} m (subject.height_m)")),
+            None => (0.5, "the half metre or more that markers from the feet to the pelvis span".to_string()),
+        };
+        let unit = unit_of(static_scale);
+        checks::length_unit(
+            &[extent / expected],
+            unit,
+            &checks::unit_source(&static_sf, "static.length_unit", unit),
+            &format!("the markers of {} span a height of", st.file),
+            &against,
+            (extent, extent),
+            description_file,
+        )?;
+    }
     let mut static_landmarks = BTreeMap::new();
     let mut landmark_labels = BTreeMap::new();
     for (role, label) in &labels {
@@ -285,11 +305,13 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
     let mo = &desc.motion;
     let motion_sf = mo.format.parse(&source.read(&mo.file)?, &mo.file)?;
     let motion_scale = length_scale(&motion_sf, mo.length_unit, description_file, "motion.length_unit")?;
+    checks::coordinates(&motion_sf, motion_scale, "motion.length_unit")?;
     let rate = rate_of(&motion_sf, mo.rate_hz, description_file, "motion.rate_hz")?;
     if motion_sf.frames < 3 {
         return Err(Error::Input(InputError::file(&mo.file, format!("the motion trial has {} frames; at least 3 are needed", motion_sf.frames))));
     }
-    let time = times_of(&motion_sf, rate);
+    let time = times_of(&motion_sf, rate)?;
+    let motion_duration = time.last().copied().unwrap_or(0.0) - time.first().copied().unwrap_or(0.0);
     let mut markers = BTreeMap::new();
     for s in motion_sf.signals.iter().filter(|s| s.data.len() == 3) {
         let traj: Vec<Vec3> = (0..motion_sf.frames).map(|f| rot * Vec3::new(s.data[0][f], s.data[1][f], s.data[2][f]) * motion_scale).collect();
@@ -298,6 +320,7 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
     let motion = Motion { file: mo.file.clone(), rate_hz: rate, time, markers };
 
     // Tracking markers per segment.
+    checks::tracking_lists(&desc.tracking, description_file)?;
     let mut tracking: [Vec<String>; 7] = Default::default();
     for seg in Segment::ALL {
         let list = match desc.tracking.get(&seg.key()) {
@@ -327,13 +350,41 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
         tracking[seg.index()] = list;
     }
 
+    // The motion's length unit against the static trial's: distances within each segment's
+    // marker cluster are the same in both.
+    let (ratios, lengths) = checks::cluster_ratios(&static_markers, &motion.markers, &tracking);
+    let span = lengths.iter().fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(*x), b.max(*x)));
+    let motion_unit = unit_of(motion_scale);
+    checks::length_unit(
+        &ratios,
+        motion_unit,
+        &checks::unit_source(&motion_sf, "motion.length_unit", motion_unit),
+        &format!("distances between markers of one segment in {} are", mo.file),
+        &format!("the same distances in the static trial {}", st.file),
+        span,
+        description_file,
+    )?;
+
+    // Marker jumps, on the markers the model uses (tracking markers and landmarks).
+    let settings = &desc.settings;
+    let mut input_flags = Vec::new();
+    let mut used: Vec<&str> = tracking.iter().flatten().map(String::as_str).chain(landmark_labels.values().map(String::as_str)).collect();
+    used.sort_unstable();
+    used.dedup();
+    let spread = checks::filter_spread(rate, settings.marker_filter.cutoff_hz);
+    input_flags.extend(checks::marker_jumps(&motion_sf, &motion.markers, &used, rate, &settings.input_checks, spread));
+    let body_weight = desc.subject.mass_kg * settings.gravity;
+
     // Joint kinetics.
     let kinetics = match &desc.kinetics {
         None => None,
         Some(k) => {
             let sf = k.format.parse(&source.read(&k.file)?, &k.file)?;
             let krate = rate_of(&sf, k.rate_hz, description_file, "kinetics.rate_hz")?;
-            let ktime = times_of(&sf, krate);
+            checks::record_duration(&sf, krate, motion_duration, &mo.file, "kinetics.rate_hz", description_file)?;
+            let ktime = times_of(&sf, krate)?;
+            let mut refs: BTreeMap<(usize, usize, &str), String> = BTreeMap::new();
+            let mut moments_nm = Vec::new();
             let sign = match k.moments {
                 MomentConvention::Internal => 1.0,
                 MomentConvention::External => -1.0,
@@ -345,6 +396,9 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
                     let mref = k.signals.reference(side, joint, "moment")?;
                     let force = sf.vector3(&fref).map_err(|e| mapping_error(e, "kinetics", &fref, side, joint, "force"))?;
                     let moment = sf.vector3(&mref).map_err(|e| mapping_error(e, "kinetics", &mref, side, joint, "moment"))?;
+                    moments_nm.extend(moment.iter().map(|m| m.norm() * k.moment_unit.to_nm()));
+                    refs.insert((side.index(), joint.index(), "force"), fref);
+                    refs.insert((side.index(), joint.index(), "moment"), mref);
                     for (f, t) in motion.time.iter().enumerate() {
                         let fv = interpolate(&ktime, &force, *t);
                         let mv = interpolate(&ktime, &moment, *t);
@@ -355,6 +409,10 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
                     }
                 }
             }
+            checks::moment_unit(&moments_nm, desc.subject.mass_kg, k.moment_unit, &k.file, description_file)?;
+            let pairs: Vec<[[Option<(Vec3, Vec3)>; 3]; 2]> = series.iter().map(|fr| fr.map(|j| j.map(|l| l.map(|l| (l.force, l.moment))))).collect();
+            let names = |side: Side, joint: JointKind, q: &str| format!("the {side} {joint} {q} ({})", refs[&(side.index(), joint.index(), q)]);
+            input_flags.extend(checks::kinetics_outliers(&pairs, body_weight, &settings.input_checks, &k.file, &names));
             Some(JointKinetics { frames: series })
         }
     };
@@ -365,8 +423,9 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
         Some(p) => {
             let sf = p.format.parse(&source.read(&p.file)?, &p.file)?;
             let prate = rate_of(&sf, p.rate_hz, description_file, "force_plates.rate_hz")?;
+            checks::record_duration(&sf, prate, motion_duration, &mo.file, "force_plates.rate_hz", description_file)?;
             let cop_scale = length_scale(&sf, p.length_unit, description_file, "force_plates.length_unit")?;
-            let ptime: Vec<f64> = times_of(&sf, prate).iter().map(|t| t + p.offset_s).collect();
+            let ptime: Vec<f64> = times_of(&sf, prate)?.iter().map(|t| t + p.offset_s).collect();
             let sign = match p.force_on {
                 ForceOn::Subject => 1.0,
                 ForceOn::Plate => -1.0,
@@ -396,13 +455,16 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
                 });
             }
             check_vertical(&out, &p.file, &mut warnings);
+            let feet = |side: Side, t: f64| foot_centre(&motion, &tracking, side, t);
+            input_flags.extend(checks::plates(&out, &p.file, desc.subject.mass_kg, settings.gravity, settings.inverse_dynamics.plates.contact_threshold_n, &settings.input_checks, &feet, &mut warnings)?);
+            input_flags.extend(plate_outliers(&out, &p.file, &motion.time, body_weight, &settings.input_checks, spread));
             Some(out)
         }
     };
 
     let emg = match &desc.emg {
         None => None,
-        Some(e) => Some(load_emg(e, &source.read(&e.file)?, description_file)?),
+        Some(e) => Some(load_emg(e, &source.read(&e.file)?, description_file, motion_duration, &mo.file)?),
     };
 
     check_forward(&static_landmarks, &st.file, &mut warnings);
@@ -422,12 +484,12 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
         plates,
         emg,
         warnings,
-        input_flags: Vec::new(),
+        input_flags,
     })
 }
 
 /// Read the EMG file a description names and map its channels to muscles.
-fn load_emg(e: &description::EmgFile, text: &str, description_file: &str) -> Result<Emg> {
+fn load_emg(e: &description::EmgFile, text: &str, description_file: &str, motion_duration: f64, motion_file: &str) -> Result<Emg> {
     use description::EmgFormat;
     let sf = match e.format {
         EmgFormat::V3d => crate::io::v3d::parse(text, &e.file)?,
@@ -435,7 +497,8 @@ fn load_emg(e: &description::EmgFile, text: &str, description_file: &str) -> Res
         EmgFormat::Csv => csv_signals(text, &e.file)?,
     };
     let rate = rate_of(&sf, e.rate_hz, description_file, "emg.rate_hz")?;
-    let time: Vec<f64> = times_of(&sf, rate).iter().map(|t| t + e.offset_s).collect();
+    checks::record_duration(&sf, rate, motion_duration, motion_file, "emg.rate_hz", description_file)?;
+    let time: Vec<f64> = times_of(&sf, rate)?.iter().map(|t| t + e.offset_s).collect();
     let mut channels = Vec::new();
     for (key, label) in &e.channels {
         let bad = |m: String| Error::Input(InputError::file(description_file, format!("emg.channels.{key}: {m}")));
@@ -525,8 +588,28 @@ fn length_scale(sf: &SignalFile, given: Option<LengthUnit>, description_file: &s
     }
 }
 
-/// Sampling rate: the file's own, else the description's; they must agree when both exist.
+/// Sampling rate: the file's own, else the description's; they must agree when both exist, and a
+/// stated rate must agree with the file's own time column (TRC `DataRate` against `Time`).
 fn rate_of(sf: &SignalFile, given: Option<f64>, description_file: &str, field: &str) -> Result<f64> {
+    if let (Some(stated), Some(t)) = (sf.rate_hz, &sf.time)
+        && t.len() > 2
+    {
+        // Over the whole record: times are often rounded (1/60 s written 0.017).
+        let from_time = (t.len() - 1) as f64 / (t[t.len() - 1] - t[0]);
+        if !(from_time.is_finite() && (from_time / stated - 1.0).abs() <= 0.01) {
+            return Err(Error::Input(InputError::file(
+                &sf.file,
+                format!(
+                    "the file states a rate of {} Hz, but its time column runs from {} to {} s over {} samples, i.e. {} Hz: correct the stated rate or the times",
+                    crate::settings::number(stated),
+                    t[0],
+                    t[t.len() - 1],
+                    t.len(),
+                    crate::settings::number((from_time * 1000.0).round() / 1000.0)
+                ),
+            )));
+        }
+    }
     match (sf.rate_hz, given) {
         (Some(s), Some(g)) if (s - g).abs() > 1e-6 * g.max(1.0) => Err(Error::Input(InputError::file(
             description_file,
@@ -540,15 +623,92 @@ fn rate_of(sf: &SignalFile, given: Option<f64>, description_file: &str, field: &
     }
 }
 
-/// Sample times: the file's time column, else from frame numbers (first frame at t = 0).
-fn times_of(sf: &SignalFile, rate: f64) -> Vec<f64> {
+/// Sample times: the file's time column, else from its frame numbers (frame 1 at t = 0, so
+/// files exported over the same frames align by frame number, not by row), else from the row.
+/// Times and frame numbers must increase strictly (refused with the row otherwise).
+fn times_of(sf: &SignalFile, rate: f64) -> Result<Vec<f64>> {
+    let increasing = |v: &[f64], what: &str| -> Result<()> {
+        for i in 1..v.len() {
+            if !(v[i] > v[i - 1]) {
+                return Err(Error::Input(InputError::cell(
+                    &sf.file,
+                    sf.line_of(i),
+                    1,
+                    format!("{what} {} follows {} on the row before: {what}s must increase strictly (a repeated, reordered or spliced row)", v[i], v[i - 1]),
+                )));
+            }
+        }
+        Ok(())
+    };
     if let Some(t) = &sf.time {
-        return t.clone();
+        increasing(t, "time")?;
+        return Ok(t.clone());
     }
-    match &sf.items {
-        Some(items) if !items.is_empty() => items.iter().map(|i| (i - items[0]) / rate).collect(),
+    Ok(match &sf.items {
+        Some(items) if !items.is_empty() => {
+            increasing(items, "frame number")?;
+            items.iter().map(|i| (i - 1.0) / rate).collect()
+        }
         _ => (0..sf.frames).map(|i| i as f64 / rate).collect(),
+    })
+}
+
+/// How far the markers spread along the vertical (canonical Y), m; `None` with fewer than 3.
+fn vertical_extent(markers: &BTreeMap<String, Vec3>) -> Option<f64> {
+    (markers.len() >= 3).then(|| {
+        let (lo, hi) = markers.values().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.y), b.max(p.y)));
+        hi - lo
+    })
+}
+
+/// The length unit of `scale` m per file unit.
+fn unit_of(scale: f64) -> LengthUnit {
+    [LengthUnit::Mm, LengthUnit::Cm, LengthUnit::M].into_iter().find(|u| u.to_m() == scale).unwrap_or(LengthUnit::M)
+}
+
+/// The centre of a foot's tracking markers (lab frame, m) at the motion frame nearest `t`.
+fn foot_centre(motion: &Motion, tracking: &[Vec<String>; 7], side: Side, t: f64) -> Option<Vec3> {
+    let f = motion.time.partition_point(|x| *x < t).min(motion.frames().saturating_sub(1));
+    let seg = Segment::new(SegmentKind::Foot, side);
+    let pts: Vec<Vec3> = tracking[seg.index()].iter().filter_map(|m| motion.markers.get(m).map(|tr| tr[f])).filter(|p| p.iter().all(|x| x.is_finite())).collect();
+    (!pts.is_empty()).then(|| pts.iter().fold(Vec3::zeros(), |a, p| a + p) / pts.len() as f64)
+}
+
+/// Plate force samples beyond [`crate::settings::InputChecks::max_force_bw`] flag the motion
+/// frames they fall in (spread by the marker filter, as the kinetics computed from them are).
+fn plate_outliers(plates: &[PlateSamples], file: &str, motion_time: &[f64], body_weight: f64, checks: &crate::settings::InputChecks, spread: usize) -> Vec<InputFlag> {
+    let limit = checks.max_force_bw * body_weight;
+    let mut flags = Vec::new();
+    for p in plates {
+        let mut frames = Vec::new();
+        let mut worst = 0.0f64;
+        for (k, f) in p.force.iter().enumerate() {
+            let v = f.norm();
+            if v > limit {
+                worst = worst.max(v);
+                let mf = motion_time.partition_point(|x| *x < p.time[k]).min(motion_time.len().saturating_sub(1));
+                frames.extend(mf.saturating_sub(spread + 1)..(mf + spread + 1).min(motion_time.len()));
+            }
+        }
+        if frames.is_empty() {
+            continue;
+        }
+        frames.sort_unstable();
+        frames.dedup();
+        flags.push(InputFlag {
+            kind: InputFlagKind::KineticsOutlier,
+            signal: format!("{file}: {} force", p.name),
+            message: format!(
+                "{file}: {} force reaches {} xBW, beyond the {} xBW a body can bear (settings.input_checks.max_force_bw): frames {} are input outliers, left out of the peaks",
+                p.name,
+                crate::settings::number((worst / body_weight * 100.0).round() / 100.0),
+                crate::settings::number(checks.max_force_bw),
+                checks::frame_list(&frames)
+            ),
+            frames,
+        });
     }
+    flags
 }
 
 /// Linear interpolation of a vector series at time `t`; `None` outside the series, at a gap, or
