@@ -232,7 +232,7 @@ fn regenerating_from_gait2392_gives_the_committed_file_byte_for_byte() {
 fn regenerate_default_database() {
     let dir = shared("data/gait2392").expect("../shared/data/gait2392 is needed to regenerate");
     let out = Path::new(env!("CARGO_MANIFEST_DIR")).join("crate/data/gait2392-kneeload.json");
-    kneeload::convert::write_default(&dir, &out).unwrap();
+    kneeload::convert::write_default(&dir, &out, true).unwrap();
 }
 
 /// The .osim reader against the convenience tables re-tabulated from the same files

@@ -41,8 +41,6 @@ use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
-#[cfg(not(target_arch = "wasm32"))]
-use std::path::{Path, PathBuf};
 
 /// Body mass, kg.
 pub const MASS_KG: f64 = 35.0;
@@ -492,6 +490,10 @@ fn instant(sk: &Skeleton, t: f64) -> Result<Instant> {
     Ok(Instant { poses, grf, kinetics, ub_acc: d.point_acc(0, &sk.upper_body.com) })
 }
 
+/// The files [`generate`] makes, in its order (`kneeload demo` may replace a folder holding only
+/// these).
+pub const FILES: [&str; 8] = ["README.md", "emg.txt", "forceplates.txt", "kinetics.txt", "kneeload-plates.json", "kneeload.json", "motion.txt", "static.txt"];
+
 /// The generated trial in memory: file name -> text.
 pub fn generate() -> Result<BTreeMap<String, String>> {
     generate_with(true)
@@ -758,19 +760,6 @@ force plates (FP1 left, FP2 right), hands behind the neck. Lab frame: Z up, Y fo
 Noise: markers 0.7 mm, forces 1.5 N, centres of pressure 1 mm, free moments 0.05 N·m (Gaussian, seed {SEED}).\n",
         duration_s()
     )
-}
-
-/// Write the demo child into `dir`; returns the files written.
-#[cfg(not(target_arch = "wasm32"))]
-pub fn write_demo(dir: &Path) -> Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::Model(format!("cannot create {}: {e}", dir.display())))?;
-    let mut out = Vec::new();
-    for (name, text) in generate()? {
-        let p = dir.join(&name);
-        std::fs::write(&p, text).map_err(|e| Error::Model(format!("cannot write {}: {e}", p.display())))?;
-        out.push(p);
-    }
-    Ok(out)
 }
 
 /// The generator's exact ground reactions and joint kinetics at time `t` (canonical lab frame),

@@ -69,6 +69,16 @@ pub enum Error {
     /// landmark, segment, muscle or frame.
     #[error("{0}")]
     Model(String),
+    /// A command's `--out` cannot receive its results (a file where a folder is needed, results
+    /// already there without `--force`, another command's or a user's files) or could not be
+    /// written; see [`crate::output`].
+    #[error("--out {path}: {message}")]
+    Output {
+        /// `--out` as given.
+        path: String,
+        /// What is wrong and what to do, or the file that could not be written and why.
+        message: String,
+    },
 }
 
 /// Library result type.

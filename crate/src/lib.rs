@@ -37,6 +37,8 @@ pub mod bench;
 pub mod convert;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod files;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod output;
 
 #[cfg(target_arch = "wasm32")]
 pub mod wasm;

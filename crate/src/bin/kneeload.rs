@@ -7,6 +7,7 @@
 
 use clap::{Parser, Subcommand, ValueEnum};
 use kneeload::optimise::SolverKind;
+use kneeload::output::{OutputDir, Results};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -47,9 +48,12 @@ enum Cmd {
     Run {
         /// A folder holding kneeload.json, or a description file.
         input: PathBuf,
-        /// Output folder (created if needed).
+        /// Output folder: new or empty, or this command's earlier results with --force.
         #[arg(long)]
         out: PathBuf,
+        /// Replace the results already in --out (never a folder holding other files).
+        #[arg(long)]
+        force: bool,
         /// QP solver (overrides the description's settings).
         #[arg(long, value_enum)]
         solver: Option<Solver>,
@@ -65,9 +69,12 @@ enum Cmd {
     Analyse {
         /// A folder holding kneeload.json, or a description file.
         input: PathBuf,
-        /// Output folder (created if needed).
+        /// Output folder: new or empty, or this command's earlier results with --force.
         #[arg(long)]
         out: PathBuf,
+        /// Replace the results already in --out (never a folder holding other files).
+        #[arg(long)]
+        force: bool,
         /// A database file replacing the built-in one.
         #[arg(long)]
         model: Option<PathBuf>,
@@ -79,9 +86,12 @@ enum Cmd {
         study: Study,
         /// A folder holding kneeload.json, or a description file.
         input: PathBuf,
-        /// Output folder (created if needed).
+        /// Output folder: new or empty, or this command's earlier results with --force.
         #[arg(long)]
         out: PathBuf,
+        /// Replace the results already in --out (never a folder holding other files).
+        #[arg(long)]
+        force: bool,
         /// A database file replacing the built-in one.
         #[arg(long)]
         model: Option<PathBuf>,
@@ -99,9 +109,12 @@ enum Cmd {
     Whatif {
         /// A folder holding kneeload.json, or a description file.
         input: PathBuf,
-        /// Output folder (created if needed).
+        /// Output folder: new or empty, or this command's earlier results with --force.
         #[arg(long)]
         out: PathBuf,
+        /// Replace the results already in --out (never a folder holding other files).
+        #[arg(long)]
+        force: bool,
         /// A preset (`anteromedial tibial tubercle transfer`, `rectus femoris transfer to the sartorius insertion`).
         #[arg(long, conflicts_with = "file")]
         preset: Option<String>,
@@ -129,9 +142,12 @@ enum Cmd {
         #[arg(long)]
         model: Option<PathBuf>,
         /// Also write frames.csv, muscles.csv, summary.json and validation.json here (of the
-        /// description's settings).
+        /// description's settings): new or empty, or earlier validate results with --force.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace the results already in --out (never a folder holding other files).
+        #[arg(long, requires = "out")]
+        force: bool,
         /// First validate with each of the database's other muscle strength sets, one table
         /// each; the description's own settings come last.
         #[arg(long)]
@@ -150,40 +166,42 @@ enum Cmd {
     },
     /// Write the synthetic demo child (fixtures/demo-child) into a folder.
     Demo {
-        /// Output folder.
+        /// Output folder: new or empty, or the demo child's files with --force.
         #[arg(long)]
         out: PathBuf,
+        /// Replace the demo child's files already in --out (never a folder holding other files).
+        #[arg(long)]
+        force: bool,
     },
     /// Regenerate the default database from OpenSim gait2392 (../shared/data/gait2392).
     #[command(name = "convert-gait2392")]
     ConvertGait2392 {
         /// The gait2392 folder.
         dir: PathBuf,
-        /// The database file to write.
+        /// The database file to write (written whole or not at all).
         #[arg(long)]
         out: PathBuf,
+        /// Replace an existing file.
+        #[arg(long)]
+        force: bool,
     },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.cmd {
-        Cmd::Run { input, out, solver, model, muscle_strength } => run(&input, &out, solver, model.as_deref(), muscle_strength),
-        Cmd::Analyse { input, out, model } => analyse(&input, &out, model.as_deref()),
-        Cmd::Sensitivity { study, input, out, model, trials, fraction, delta_mm } => sensitivity(study, &input, &out, model.as_deref(), trials, fraction, delta_mm),
-        Cmd::Whatif { input, out, preset, side, file, model } => whatif(&input, &out, preset.as_deref(), side, file.as_deref(), model.as_deref()),
-        Cmd::Validate { input, reference, model, out, every_strength_set } => validate(&input, &reference, model.as_deref(), out.as_deref(), every_strength_set),
+        Cmd::Run { input, out, force, solver, model, muscle_strength } => run(&input, &out, force, solver, model.as_deref(), muscle_strength),
+        Cmd::Analyse { input, out, force, model } => analyse(&input, &out, force, model.as_deref()),
+        Cmd::Sensitivity { study, input, out, force, model, trials, fraction, delta_mm } => sensitivity(study, &input, &out, force, model.as_deref(), trials, fraction, delta_mm),
+        Cmd::Whatif { input, out, force, preset, side, file, model } => whatif(&input, &out, force, preset.as_deref(), side, file.as_deref(), model.as_deref()),
+        Cmd::Validate { input, reference, model, out, force, every_strength_set } => validate(&input, &reference, model.as_deref(), out.as_deref(), force, every_strength_set),
         Cmd::Bench { input, model, repeats } => kneeload::bench::bench(&input, model.as_deref(), repeats).map(|lines| {
             for l in lines {
                 println!("{l}");
             }
         }),
-        Cmd::Demo { out } => kneeload::demo::write_demo(&out).map(|files| {
-            for f in files {
-                println!("wrote {}", f.display());
-            }
-        }),
-        Cmd::ConvertGait2392 { dir, out } => kneeload::convert::write_default(&dir, &out).map_err(kneeload::Error::Model).map(|()| println!("wrote {}", out.display())),
+        Cmd::Demo { out, force } => demo(&out, force),
+        Cmd::ConvertGait2392 { dir, out, force } => kneeload::convert::write_default(&dir, &out, force).map_err(kneeload::Error::Model).map(|()| println!("wrote {}", out.display())),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -197,29 +215,30 @@ fn main() -> ExitCode {
 /// Width of the figures the CLI writes, px.
 const FIGURE_WIDTH: u32 = 1000;
 
-fn write_file(dir: &Path, name: &str, text: &str) -> kneeload::Result<()> {
-    std::fs::create_dir_all(dir).map_err(|e| kneeload::Error::Model(format!("cannot create {}: {e}", dir.display())))?;
-    let p = dir.join(name);
-    std::fs::write(&p, text).map_err(|e| kneeload::Error::Model(format!("cannot write {}: {e}", p.display())))
+/// A command's output files, name and text, committed at once.
+type Files = Vec<(String, String)>;
+
+fn demo(out: &Path, force: bool) -> kneeload::Result<()> {
+    let dir = OutputDir::check(out, force, Results::Demo)?;
+    let files: Files = kneeload::demo::generate()?.into_iter().collect();
+    dir.commit(&files)?;
+    for (name, _) in &files {
+        println!("wrote {}", out.join(name).display());
+    }
+    Ok(())
 }
 
-fn analyse(input: &Path, out: &Path, model: Option<&Path>) -> kneeload::Result<()> {
+fn analyse(input: &Path, out: &Path, force: bool, model: Option<&Path>) -> kneeload::Result<()> {
+    let dir = OutputDir::check(out, force, Results::Analyse)?;
     let trial = kneeload::files::load_trial_path(input)?;
     let db = kneeload::files::load_database(model)?;
     let settings = trial.description.settings.clone();
     let results = kneeload::pipeline::run(&trial, &db, &settings, Default::default())?;
     let study = kneeload::analysis::study(&results, &trial, &settings)?;
     let a = &study.repetitions;
-    write_file(out, "table_3_2.csv", &kneeload::analysis::table_csv(a))?;
-    write_file(out, "repetitions.csv", &kneeload::analysis::curves_csv(a))?;
+    let mut files: Files = vec![("table_3_2.csv".into(), kneeload::analysis::table_csv(a)), ("repetitions.csv".into(), kneeload::analysis::curves_csv(a))];
     if let Some(ag) = &study.emg {
-        write_file(out, "emg_agreement.csv", &kneeload::analysis::emg::agreement_csv(ag))?;
-        for g in ag {
-            match &g.note {
-                None => println!("  EMG {} {:<24} R = {:.2}, %SEE = {:.1} ({} repetitions)", g.side.name(), g.muscle, g.mean_r, g.mean_see_pct, g.repetitions.len()),
-                Some(note) => println!("  EMG {} {:<24} {note}", g.side.name(), g.muscle),
-            }
-        }
+        files.push(("emg_agreement.csv".into(), kneeload::analysis::emg::agreement_csv(ag)));
     }
     // The study's figures (Fig. 3.1-3.3 and, with sEMG, 3.5).
     use kneeload::figures;
@@ -233,8 +252,16 @@ fn analyse(input: &Path, out: &Path, model: Option<&Path>) -> kneeload::Result<(
     if let Some(ag) = study.emg.as_ref().filter(|ag| !ag.is_empty()) {
         svgs.push(("emg_agreement.svg", figures::emg_svg(ag, FIGURE_WIDTH, figures::emg_height(ag.len()))?));
     }
-    for (name, text) in &svgs {
-        write_file(out, name, text)?;
+    let svg_names = svgs.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ");
+    files.extend(svgs.into_iter().map(|(n, text)| (n.to_string(), text)));
+    dir.commit(&files)?;
+    if let Some(ag) = &study.emg {
+        for g in ag {
+            match &g.note {
+                None => println!("  EMG {} {:<24} R = {:.2}, %SEE = {:.1} ({} repetitions)", g.side.name(), g.muscle, g.mean_r, g.mean_see_pct, g.repetitions.len()),
+                Some(note) => println!("  EMG {} {:<24} {note}", g.side.name(), g.muscle),
+            }
+        }
     }
     let complete = a.repetitions.iter().filter(|r| r.complete).count();
     println!("{} repetitions found ({complete} complete)", a.repetitions.len());
@@ -246,12 +273,13 @@ fn analyse(input: &Path, out: &Path, model: Option<&Path>) -> kneeload::Result<(
             println!("  {:<24} left vs right: t = {:.2}, p = {:.3}", l.quantity.name(), t.t, t.p);
         }
     }
-    println!("wrote {}/{}", out.display(), svgs.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", "));
+    println!("wrote {}/{svg_names}", out.display());
     println!("wrote {}/table_3_2.csv, repetitions.csv", out.display());
     Ok(())
 }
 
-fn sensitivity(study: Study, input: &Path, out: &Path, model: Option<&Path>, trials: usize, fraction: f64, delta_mm: f64) -> kneeload::Result<()> {
+#[allow(clippy::too_many_arguments)]
+fn sensitivity(study: Study, input: &Path, out: &Path, force: bool, model: Option<&Path>, trials: usize, fraction: f64, delta_mm: f64) -> kneeload::Result<()> {
     use kneeload::analysis::{self, sensitivity};
     // The flags first, before any file is read.
     match study {
@@ -261,6 +289,7 @@ fn sensitivity(study: Study, input: &Path, out: &Path, model: Option<&Path>, tri
             sensitivity::check_mas_delta_mm("--delta-mm", delta_mm)?;
         }
     }
+    let dir = OutputDir::check(out, force, if matches!(study, Study::Grf) { Results::GrfSensitivity } else { Results::MasSensitivity })?;
     let t0 = std::time::Instant::now();
     let trial = kneeload::files::load_trial_path(input)?;
     let db = kneeload::files::load_database(model)?;
@@ -271,7 +300,7 @@ fn sensitivity(study: Study, input: &Path, out: &Path, model: Option<&Path>, tri
     match study {
         Study::Grf => {
             let rows = sensitivity::grf(&trial, &db, &settings, &reps, fraction)?;
-            write_file(out, "grf_sensitivity.csv", &sensitivity::changes_csv(&rows))?;
+            dir.commit(&[("grf_sensitivity.csv", sensitivity::changes_csv(&rows))])?;
             for r in rows.iter().filter(|r| r.outcome == "knee_jcf_dp peak") {
                 println!("  {:<40} {:<5} peak compression change {:+.3} xBW ({:+.2} %), p = {:.3}", r.deviation, r.side.name(), r.change, r.change_pct, r.p);
             }
@@ -281,14 +310,15 @@ fn sensitivity(study: Study, input: &Path, out: &Path, model: Option<&Path>, tri
             let t1 = std::time::Instant::now();
             let (tasks, rows) = sensitivity::mas(&prep, &db, &reps, trials, delta_mm / 1000.0, &mut |_, _| true)?;
             let secs = t1.elapsed().as_secs_f64();
-            write_file(out, "mas_sensitivity.csv", &sensitivity::changes_csv(&rows))?;
+            let mut files: Files = vec![("mas_sensitivity.csv".into(), sensitivity::changes_csv(&rows))];
             // Fig. 4.1-4.4: the mean (SD) change of each peak knee contact-force component.
             let mut names = Vec::new();
             for c in sensitivity::JCF_COMPONENTS {
                 let name = format!("mas_{c}.svg");
-                write_file(out, &name, &kneeload::figures::mas_bars_svg(&rows, &format!("{c} peak"), FIGURE_WIDTH, 760)?)?;
+                files.push((name.clone(), kneeload::figures::mas_bars_svg(&rows, &format!("{c} peak"), FIGURE_WIDTH, 760)?));
                 names.push(name);
             }
+            dir.commit(&files)?;
             println!("wrote {}/{}", out.display(), names.join(", "));
             let significant = rows.iter().filter(|r| r.p < 0.05).count();
             println!("{} deviations x outcomes, {significant} with p < 0.05; wrote {}/mas_sensitivity.csv", rows.len(), out.display());
@@ -298,13 +328,14 @@ fn sensitivity(study: Study, input: &Path, out: &Path, model: Option<&Path>, tri
     Ok(())
 }
 
-fn whatif(input: &Path, out: &Path, preset: Option<&str>, side: Leg, file: Option<&Path>, model: Option<&Path>) -> kneeload::Result<()> {
+fn whatif(input: &Path, out: &Path, force: bool, preset: Option<&str>, side: Leg, file: Option<&Path>, model: Option<&Path>) -> kneeload::Result<()> {
     use kneeload::analysis::whatif;
     use kneeload::anatomy::Side;
     let side = match side {
         Leg::Left => Side::Left,
         Leg::Right => Side::Right,
     };
+    let dir = OutputDir::check(out, force, Results::WhatIf)?;
     let trial = kneeload::files::load_trial_path(input)?;
     let db = kneeload::files::load_database(model)?;
     let w: whatif::WhatIf = match (preset, file) {
@@ -317,12 +348,14 @@ fn whatif(input: &Path, out: &Path, preset: Option<&str>, side: Leg, file: Optio
     };
     let settings = trial.description.settings.clone();
     let cmp = whatif::compare(&trial, &db, &settings, &w)?;
-    write_file(out, "baseline_frames.csv", &kneeload::report::frames_csv(&cmp.baseline))?;
-    write_file(out, "whatif_frames.csv", &kneeload::report::frames_csv(&cmp.modified))?;
-    write_file(out, "whatif_comparison.csv", &whatif::comparison_csv(&cmp))?;
-    write_file(out, "whatif_database.json", &cmp.saved_database(&db)?.to_json())?;
     let (sb, sm) = (kneeload::plots::RunSeries::from_results(&cmp.baseline), kneeload::plots::RunSeries::from_results(&cmp.modified));
-    write_file(out, "whatif_knee.svg", &kneeload::plots::whatif_svg(&sb, &sm, &w.sides, FIGURE_WIDTH, 900)?)?;
+    dir.commit(&[
+        ("baseline_frames.csv", kneeload::report::frames_csv(&cmp.baseline)),
+        ("whatif_frames.csv", kneeload::report::frames_csv(&cmp.modified)),
+        ("whatif_comparison.csv", whatif::comparison_csv(&cmp)),
+        ("whatif_database.json", cmp.saved_database(&db)?.to_json()),
+        ("whatif_knee.svg", kneeload::plots::whatif_svg(&sb, &sm, &w.sides, FIGURE_WIDTH, 900)?),
+    ])?;
     println!("what-if \"{}\" on the {} leg(s):", w.name, w.sides.iter().map(|s| s.name()).collect::<Vec<_>>().join(" and "));
     for row in &cmp.peaks {
         println!("  {:<5} {:<28} baseline {:>8.3}  what-if {:>8.3}  change {:>+8.3}", row.side.name(), row.outcome, row.baseline, row.modified, row.modified - row.baseline);
@@ -338,8 +371,9 @@ fn read_sto(dir: &Path, name: &str) -> kneeload::Result<kneeload::io::SignalFile
     Ok(kneeload::io::mot::parse(&text, &p.display().to_string())?)
 }
 
-fn validate(input: &Path, reference: &Path, model: Option<&Path>, out: Option<&Path>, every_strength_set: bool) -> kneeload::Result<()> {
+fn validate(input: &Path, reference: &Path, model: Option<&Path>, out: Option<&Path>, force: bool, every_strength_set: bool) -> kneeload::Result<()> {
     use kneeload::analysis::validation;
+    let dir = out.map(|o| OutputDir::check(o, force, Results::Validate)).transpose()?;
     let trial = kneeload::files::load_trial_path(input)?;
     let db = kneeload::files::load_database(model)?;
     let jr = read_sto(reference, "subject01_JointReaction_knee_hip_ankle.sto")?;
@@ -356,19 +390,22 @@ fn validate(input: &Path, reference: &Path, model: Option<&Path>, out: Option<&P
     }
     let results = kneeload::pipeline::run(&trial, &db, &settings, Default::default())?;
     let v = validation::compare(&results, &jr, &so, &label(&settings))?;
-    if let Some(out) = out {
+    if let Some(dir) = dir {
         let summary = kneeload::report::summary(&results, 0.0);
-        write_file(out, "frames.csv", &kneeload::report::frames_csv(&results))?;
-        write_file(out, "muscles.csv", &kneeload::report::muscles_csv(&results))?;
-        write_file(out, "summary.json", &kneeload::report::summary_json(&summary))?;
-        write_file(out, "validation.json", &(serde_json::to_string_pretty(&v).expect("validation serialises") + "\n"))?;
+        dir.commit(&[
+            ("frames.csv", kneeload::report::frames_csv(&results)),
+            ("muscles.csv", kneeload::report::muscles_csv(&results)),
+            ("summary.json", kneeload::report::summary_json(&summary)),
+            ("validation.json", serde_json::to_string_pretty(&v).expect("validation serialises") + "\n"),
+        ])?;
     }
     print!("{}", v.table());
     Ok(())
 }
 
-fn run(input: &Path, out: &Path, solver: Option<Solver>, model: Option<&Path>, muscle_strength: Option<String>) -> kneeload::Result<()> {
+fn run(input: &Path, out: &Path, force: bool, solver: Option<Solver>, model: Option<&Path>, muscle_strength: Option<String>) -> kneeload::Result<()> {
     let t0 = std::time::Instant::now();
+    let dir = OutputDir::check(out, force, Results::Run)?;
     let trial = kneeload::files::load_trial_path(input)?;
     let db = kneeload::files::load_database(model)?;
     let overrides = kneeload::settings::Overrides {
@@ -382,14 +419,11 @@ fn run(input: &Path, out: &Path, solver: Option<Solver>, model: Option<&Path>, m
     let settings = overrides.apply(&trial.description.settings, &db)?;
     let results = kneeload::pipeline::run(&trial, &db, &settings, Default::default())?;
     let summary = kneeload::report::summary(&results, t0.elapsed().as_secs_f64());
-    std::fs::create_dir_all(out).map_err(|e| kneeload::Error::Model(format!("cannot create {}: {e}", out.display())))?;
-    let write = |name: &str, text: &str| {
-        let p = out.join(name);
-        std::fs::write(&p, text).map_err(|e| kneeload::Error::Model(format!("cannot write {}: {e}", p.display())))
-    };
-    write("frames.csv", &kneeload::report::frames_csv(&results))?;
-    write("muscles.csv", &kneeload::report::muscles_csv(&results))?;
-    write("summary.json", &kneeload::report::summary_json(&summary))?;
+    dir.commit(&[
+        ("frames.csv", kneeload::report::frames_csv(&results)),
+        ("muscles.csv", kneeload::report::muscles_csv(&results)),
+        ("summary.json", kneeload::report::summary_json(&summary)),
+    ])?;
     print!("{}", kneeload::report::summary_text(&summary, trial.description.subject.id.as_deref()));
     println!("wrote {}/frames.csv, muscles.csv, summary.json", out.display());
     Ok(())

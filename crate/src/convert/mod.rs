@@ -302,8 +302,11 @@ pub fn convert_gait2392(dir: &Path) -> Result<Database, String> {
     Ok(db)
 }
 
-/// Convert `dir` (see [`convert_gait2392`]) and write the pretty JSON to `out_path`.
-pub fn write_default(dir: &Path, out_path: &Path) -> Result<(), String> {
+/// Convert `dir` (see [`convert_gait2392`]) and write the pretty JSON to `out_path`, which is
+/// checked first and replaced only when complete ([`crate::output::OutputFile`]); an existing
+/// file only with `force`.
+pub fn write_default(dir: &Path, out_path: &Path, force: bool) -> Result<(), String> {
+    let file = crate::output::OutputFile::check(out_path, force).map_err(|e| e.to_string())?;
     let db = convert_gait2392(dir)?;
-    std::fs::write(out_path, db.to_json()).map_err(|e| format!("cannot write {}: {e}", out_path.display()))
+    file.commit(db.to_json()).map_err(|e| e.to_string())
 }

@@ -188,6 +188,8 @@ pub fn error_value(e: &Error) -> JsValue {
             ErrorInfo { message: e.to_string(), detail: message.clone(), kind: "database", file: Some(file.clone()), row: None, column: None, path: Some(path.clone()) }
         }
         Error::Model(m) => ErrorInfo { message: m.clone(), detail: m.clone(), kind: "model", file: None, row: None, column: None, path: None },
+        // The CLI's --out only; never raised in the page.
+        Error::Output { path, message } => ErrorInfo { message: e.to_string(), detail: message.clone(), kind: "output", file: Some(path.clone()), row: None, column: None, path: None },
     };
     serde_wasm_bindgen::to_value(&info).unwrap_or_else(|_| JsValue::from_str(&e.to_string()))
 }
