@@ -120,7 +120,7 @@ case "${1:-build}" in
         ;;
     demo)
         build_native
-        "$TARGET_DIR/release/kneeload" run fixtures/demo-child --out out/demo-child
+        "$TARGET_DIR/release/kneeload" run fixtures/demo-child --out out/demo-child --force
         build_page
         serve
         ;;
@@ -134,13 +134,13 @@ case "${1:-build}" in
             cargo test --locked --release --target "$WASM_TARGET" --no-default-features --test web --test web_sensitivity --test web_analyses
         build_page
         # The page end to end against the CLI's files.
-        "$TARGET_DIR/release/kneeload" run fixtures/demo-child --out out/e2e/cli
-        "$TARGET_DIR/release/kneeload" run fixtures/demo-child/kneeload-plates.json --out out/e2e/cli-plates
-        "$TARGET_DIR/release/kneeload" run fixtures/demo-child --muscle-strength study --out out/e2e/cli-study
-        "$TARGET_DIR/release/kneeload" sensitivity mas fixtures/demo-child --out out/e2e/cli-mas
-        "$TARGET_DIR/release/kneeload" sensitivity grf fixtures/demo-child/kneeload-plates.json --out out/e2e/cli-grf
-        "$TARGET_DIR/release/kneeload" analyse fixtures/demo-child --out out/e2e/cli-analyse
-        "$TARGET_DIR/release/kneeload" whatif fixtures/demo-child --out out/e2e/cli-whatif --preset "anteromedial tibial tubercle transfer" --side right
+        "$TARGET_DIR/release/kneeload" run fixtures/demo-child --out out/e2e/cli --force
+        "$TARGET_DIR/release/kneeload" run fixtures/demo-child/kneeload-plates.json --out out/e2e/cli-plates --force
+        "$TARGET_DIR/release/kneeload" run fixtures/demo-child --muscle-strength study --out out/e2e/cli-study --force
+        "$TARGET_DIR/release/kneeload" sensitivity mas fixtures/demo-child --out out/e2e/cli-mas --force
+        "$TARGET_DIR/release/kneeload" sensitivity grf fixtures/demo-child/kneeload-plates.json --out out/e2e/cli-grf --force
+        "$TARGET_DIR/release/kneeload" analyse fixtures/demo-child --out out/e2e/cli-analyse --force
+        "$TARGET_DIR/release/kneeload" whatif fixtures/demo-child --out out/e2e/cli-whatif --force --preset "anteromedial tibial tubercle transfer" --side right
         node --test tests/e2e/
         ;;
     bench)
@@ -155,7 +155,7 @@ case "${1:-build}" in
             echo "validate needs OpenSim's subject01 example at $reference (../shared beside the clone)" >&2
             exit 1
         fi
-        "$TARGET_DIR/release/kneeload" validate fixtures/subject01-walk --reference "$reference" --every-strength-set --out out/validate
+        "$TARGET_DIR/release/kneeload" validate fixtures/subject01-walk --reference "$reference" --every-strength-set --out out/validate --force
         ;;
     bench-web)
         build_page

@@ -267,6 +267,8 @@ fn the_cli_writes_the_figures_and_keeps_its_last_lines() {
             assert!(std::fs::read_to_string(&p).unwrap().starts_with("<svg"), "{f}");
         }
     }
+    // Another command's results go to a folder of their own (--out refuses a folder of analyse's).
+    std::fs::remove_dir_all(&out).ok();
     let o = std::process::Command::new(cli).args(["sensitivity", "mas", demo.to_str().unwrap(), "--out", out.to_str().unwrap(), "--trials", "2"]).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = String::from_utf8(o.stdout).unwrap();

@@ -30,7 +30,7 @@ function native() {
   const secs = [];
   try {
     for (let i = 0; i <= REPEATS; i++) {
-      const text = execFileSync(CLI, ["sensitivity", "mas", path.join(ROOT, "fixtures", "demo-child"), "--out", out], { encoding: "utf8" });
+      const text = execFileSync(CLI, ["sensitivity", "mas", path.join(ROOT, "fixtures", "demo-child"), "--out", out, "--force"], { encoding: "utf8" });
       const m = /mas_simulations=(\d+) mas_seconds=([0-9.]+)/.exec(text);
       if (!m) throw new Error("the CLI printed no mas_seconds:\n" + text);
       if (Number(m[1]) !== 420) throw new Error("expected 420 simulations, the CLI ran " + m[1]);
