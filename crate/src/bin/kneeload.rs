@@ -1,9 +1,15 @@
 //! `kneeload`: the command line, a thin shell over the library.
 //!
-//! - `kneeload run <INPUT> --out <DIR> [--solver fast|clarabel] [--model FILE] [--muscle-strength SET]`
+//! - `kneeload run <INPUT> --out <DIR> [--force] [--solver fast|clarabel] [--model FILE] [--muscle-strength SET]`
+//! - `kneeload analyse | sensitivity grf|mas | whatif <INPUT> --out <DIR> [--force] ...`
+//! - `kneeload validate <INPUT> --reference <DIR> [--out <DIR> [--force]]`
 //! - `kneeload bench <INPUT> [--model FILE]`
-//! - `kneeload demo --out <DIR>`: regenerate the synthetic demo child
-//! - `kneeload convert-gait2392 <DIR> --out <FILE>`: regenerate the default database
+//! - `kneeload demo --out <DIR> [--force]`: regenerate the synthetic demo child
+//! - `kneeload convert-gait2392 <DIR> --out <FILE> [--force]`: regenerate the default database
+//!
+//! Every `--out` is checked before the run and written only when complete, through
+//! [`kneeload::output`]: an existing one is replaced only with `--force`, and never when it
+//! holds files the command does not write.
 
 use clap::{Parser, Subcommand, ValueEnum};
 use kneeload::optimise::SolverKind;
