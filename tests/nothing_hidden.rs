@@ -210,7 +210,9 @@ fn frames_csv_has_the_balanced_moments_and_the_reserves() {
         }
         assert_eq!(header.iter().position(|h| *h == format!("{side}_muscles_at_capacity")).unwrap() + 1, header.iter().position(|h| *h == format!("{side}_status")).unwrap());
     }
-    assert_eq!(header.len(), 1 + 2 * (12 + 6 + 10 + 1 + 2));
+    // Time, per side 31 columns, and the frame's input outliers last.
+    assert_eq!(header.len(), 1 + 2 * (12 + 6 + 10 + 1 + 2) + 1);
+    assert_eq!(header.last().map(String::as_str), Some("input_outliers"));
     let bw = r.body_weight_n;
     let mut reserve_frames = 0;
     for (f, pair) in r.frames.iter().enumerate() {

@@ -340,7 +340,10 @@ pub fn prepare(trial: &Trial, db: &Database, settings: &Settings) -> Result<Prep
     let settings = &Settings { markers: settings.markers.resolved(&trial.description.landmarks.preset), ..settings.clone() };
     let (motion, filter_warnings) = filtered_motion(&trial.motion, settings)?;
     let model = scaled_model(trial, db, settings)?;
+    subject::check_cluster_placement(trial, &model)?;
     let poses = subject::segment_poses(trial, &motion, &model)?;
+    let mut input_flags = trial.input_flags.clone();
+    input_flags.extend(subject::frozen_joints(&poses, &motion));
     let mut warnings = trial.warnings.clone();
     warnings.extend(filter_warnings);
     warnings.extend(model.pelvis.fallbacks.iter().map(|f| format!("scaling fallback: {f}")));
@@ -353,11 +356,13 @@ pub fn prepare(trial: &Trial, db: &Database, settings: &Settings) -> Result<Prep
         (None, Some(_)) => {
             let (k, w) = crate::dynamics::from_plates(trial, &motion, &model, &poses, settings)?;
             warnings.extend(w);
+            let pairs: Vec<[[Option<(Vec3, Vec3)>; 3]; 2]> = k.frames.iter().map(|fr| fr.map(|j| j.map(|l| l.map(|l| (l.force, l.moment))))).collect();
+            let names = |side: Side, joint: JointKind, q: &str| format!("the {side} {joint} {q}");
+            input_flags.extend(crate::input::checks::kinetics_outliers(&pairs, trial.mass_kg * settings.gravity, &settings.input_checks, "inverse dynamics from the force plates", &names));
             (k, "inverse dynamics from force plates".to_string())
         }
         (None, None) => return Err(Error::Model("no joint kinetics and no force plates".into())),
     };
-    let input_flags = trial.input_flags.clone();
     Ok(Prepared { body_weight_n: trial.mass_kg * settings.gravity, motion, model, poses, kinetics, kinetics_source, warnings, input_flags, settings: settings.clone() })
 }
 
