@@ -533,7 +533,7 @@ fn missing_poses_and_unknown_ground_give_none() {
 #[test]
 fn rotation_log_recovers_axis_angles() {
     let axis = Vec3::new(0.3, -0.5, 0.8).normalize();
-    for angle in [1e-9, 1e-4, 0.1, 1.5, 2.9, 3.0, 3.1, 3.14, std::f64::consts::PI - 1e-6] {
+    for angle in [1e-9, 1e-4, 0.1, 1.5, 2.9, 3.0, 3.1, 3.135, PI - 1e-6] {
         for axis in [axis, -axis, Vec3::x(), -Vec3::z(), Vec3::new(-0.9, 0.1, 0.2).normalize()] {
             let v = rotation_log(&rot(axis, angle));
             // Near a half turn the angle is limited by the skew part's precision (~1e-16 / sin θ).

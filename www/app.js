@@ -866,6 +866,15 @@
     } else {
       fl.append(el("p", { id: "no-flagged" }, "No flagged frames: every frame of both legs was solved exactly."));
     }
+    // Input flags first and in the open: the numbers below depend on inputs that look wrong.
+    const inf = $("input-flags");
+    inf.replaceChildren();
+    if (s.input_flags.length) {
+      const head = s.input_outlier_frames
+        ? `Input flags: ${s.input_outlier_frames} of ${s.frames} frames are input outliers, left out of the peaks`
+        : "Input flags";
+      inf.append(el("h3", {}, head), el("ul", { id: "input-flag-list" }, ...s.input_flags.map((f) => el("li", { "data-kind": f.kind }, f.message))));
+    }
     const wn = $("warnings");
     wn.replaceChildren();
     if (s.warnings.length) wn.append(el("h3", {}, "Warnings"), el("ul", {}, ...s.warnings.map((w) => el("li", {}, w))));

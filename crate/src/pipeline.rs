@@ -356,9 +356,8 @@ pub fn prepare(trial: &Trial, db: &Database, settings: &Settings) -> Result<Prep
         (None, Some(_)) => {
             let (k, w) = crate::dynamics::from_plates(trial, &motion, &model, &poses, settings)?;
             warnings.extend(w);
-            let pairs: Vec<[[Option<(Vec3, Vec3)>; 3]; 2]> = k.frames.iter().map(|fr| fr.map(|j| j.map(|l| l.map(|l| (l.force, l.moment))))).collect();
             let names = |side: Side, joint: JointKind, q: &str| format!("the {side} {joint} {q}");
-            input_flags.extend(crate::input::checks::kinetics_outliers(&pairs, trial.mass_kg * settings.gravity, &settings.input_checks, "inverse dynamics from the force plates", &names));
+            input_flags.extend(crate::input::checks::kinetics_outliers(&k.frames, trial.mass_kg * settings.gravity, &settings.input_checks, "inverse dynamics from the force plates", &names));
             (k, "inverse dynamics from force plates".to_string())
         }
         (None, None) => return Err(Error::Model("no joint kinetics and no force plates".into())),

@@ -313,3 +313,25 @@ test("OpenSim's subject01 walk (from ../shared): flagged frames shaded, listed a
   assert.deepEqual(errors, []);
   await page.close();
 });
+
+test("a marker spike in the demo child: the input flag is shown above the results, with its frames counted", async () => {
+  const { page, errors } = await openPage();
+  // LTH1's X on line 1005 (frame 1000) moved by 0.3 m, as tests/input_checks.rs does.
+  const lines = fs.readFileSync(path.join(DEMO, "motion.txt"), "utf8").split("\n");
+  const cells = lines[1004].split("\t");
+  cells[1] = String(Number(cells[1]) + 0.3);
+  lines[1004] = cells.join("\t");
+  const files = ["kneeload.json", "static.txt", "kinetics.txt", "emg.txt"].map((n) => ({ name: n, mimeType: "text/plain", buffer: fs.readFileSync(path.join(DEMO, n)) }));
+  files.push({ name: "motion.txt", mimeType: "text/plain", buffer: Buffer.from(lines.join("\n")) });
+  await page.setInputFiles("#file-input", files);
+  await page.waitForFunction(() => document.querySelectorAll("#files tbody tr").length === 5);
+  await page.click("#run");
+  await page.waitForSelector("#input-flag-list li", { timeout: 120000 });
+  assert.equal(await page.textContent("#input-flags h3"), "Input flags: 21 of 2301 frames are input outliers, left out of the peaks");
+  const items = await page.locator("#input-flag-list li").allTextContents();
+  assert.equal(items.length, 1);
+  assert.match(items[0], /^motion\.txt: marker LTH1 jumps 301 mm between frames 1000 and 1001 \(rows 1005 and 1006\)/);
+  assert.equal(await page.getAttribute("#input-flag-list li", "data-kind"), "marker_jump");
+  assert.deepEqual(errors, []);
+  await page.close();
+});

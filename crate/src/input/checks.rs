@@ -10,10 +10,11 @@
 use super::description::LengthUnit;
 use super::{InputFlag, InputFlagKind, PlateSamples};
 use crate::anatomy::{JointKind, Side};
+use crate::dynamics::JointLoad;
 use crate::error::{Error, InputError, Result};
 use crate::geom::Vec3;
 use crate::io::SignalFile;
-use crate::settings::{InputChecks, number};
+use crate::settings::{InputChecks, Settings, number};
 use std::collections::BTreeMap;
 
 /// Largest lab coordinate believed, m: capture volumes are tens of metres, so a coordinate of
@@ -293,9 +294,9 @@ pub fn marker_jumps(sf: &SignalFile, markers: &BTreeMap<String, Vec<Vec3>>, used
 
 /// Flag frames whose joint force or moment exceeds what a body can bear
 /// ([`InputChecks::max_force_bw`], [`InputChecks::max_moment_bw_m`]). `series[f][side][joint]`
-/// holds (force N, moment N·m); `source` names where they come from (`kinetics.txt`, or
+/// holds the joint force (N) and moment (N·m); `source` names where they come from (`kinetics.txt`, or
 /// `inverse dynamics from force plates`), `names` each side's and joint's signal.
-pub fn kinetics_outliers(series: &[[[Option<(Vec3, Vec3)>; 3]; 2]], body_weight_n: f64, checks: &InputChecks, source: &str, names: &dyn Fn(Side, JointKind, &str) -> String) -> Vec<InputFlag> {
+pub fn kinetics_outliers(series: &[[[Option<JointLoad>; 3]; 2]], body_weight_n: f64, checks: &InputChecks, source: &str, names: &dyn Fn(Side, JointKind, &str) -> String) -> Vec<InputFlag> {
     let mut flags = Vec::new();
     for side in Side::BOTH {
         for joint in JointKind::ALL {
@@ -303,8 +304,8 @@ pub fn kinetics_outliers(series: &[[[Option<(Vec3, Vec3)>; 3]; 2]], body_weight_
                 let mut frames = Vec::new();
                 let mut worst = 0.0f64;
                 for (f, fr) in series.iter().enumerate() {
-                    if let Some((force, moment)) = fr[side.index()][joint.index()] {
-                        let v = if q == "force" { force.norm() } else { moment.norm() };
+                    if let Some(load) = fr[side.index()][joint.index()] {
+                        let v = if q == "force" { load.force.norm() } else { load.moment.norm() };
                         // NaN or infinite from the file is a gap elsewhere; here only magnitudes.
                         if v > limit {
                             frames.push(f);
@@ -345,17 +346,9 @@ pub fn kinetics_outliers(series: &[[[Option<(Vec3, Vec3)>; 3]; 2]], body_weight_
 ///   than [`InputChecks::body_mass_tolerance`] off.
 ///
 /// `feet(side, t)`: the foot's centre (lab frame, m) at time `t`, when known.
-pub fn plates(
-    plates: &[PlateSamples],
-    file: &str,
-    mass_kg: f64,
-    gravity: f64,
-    threshold_n: f64,
-    checks: &InputChecks,
-    feet: &dyn Fn(Side, f64) -> Option<Vec3>,
-    warnings: &mut Vec<String>,
-) -> Result<Vec<InputFlag>> {
+pub fn plates(plates: &[PlateSamples], file: &str, mass_kg: f64, settings: &Settings, feet: &dyn Fn(Side, f64) -> Option<Vec3>, warnings: &mut Vec<String>) -> Result<Vec<InputFlag>> {
     use super::description::PlateFoot;
+    let (gravity, threshold_n, checks) = (settings.gravity, settings.inverse_dynamics.plates.contact_threshold_n, &settings.input_checks);
     let bw = mass_kg * gravity;
     let refuse = |m: String| Err(Error::Input(InputError::file(file, m)));
     if threshold_n >= bw {

@@ -410,9 +410,8 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
                 }
             }
             checks::moment_unit(&moments_nm, desc.subject.mass_kg, k.moment_unit, &k.file, description_file)?;
-            let pairs: Vec<[[Option<(Vec3, Vec3)>; 3]; 2]> = series.iter().map(|fr| fr.map(|j| j.map(|l| l.map(|l| (l.force, l.moment))))).collect();
             let names = |side: Side, joint: JointKind, q: &str| format!("the {side} {joint} {q} ({})", refs[&(side.index(), joint.index(), q)]);
-            input_flags.extend(checks::kinetics_outliers(&pairs, body_weight, &settings.input_checks, &k.file, &names));
+            input_flags.extend(checks::kinetics_outliers(&series, body_weight, &settings.input_checks, &k.file, &names));
             Some(JointKinetics { frames: series })
         }
     };
@@ -456,7 +455,7 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
             }
             check_vertical(&out, &p.file, &mut warnings);
             let feet = |side: Side, t: f64| foot_centre(&motion, &tracking, side, t);
-            input_flags.extend(checks::plates(&out, &p.file, desc.subject.mass_kg, settings.gravity, settings.inverse_dynamics.plates.contact_threshold_n, &settings.input_checks, &feet, &mut warnings)?);
+            input_flags.extend(checks::plates(&out, &p.file, desc.subject.mass_kg, settings, &feet, &mut warnings)?);
             input_flags.extend(plate_outliers(&out, &p.file, &motion.time, body_weight, &settings.input_checks, spread));
             Some(out)
         }
@@ -629,7 +628,7 @@ fn rate_of(sf: &SignalFile, given: Option<f64>, description_file: &str, field: &
 fn times_of(sf: &SignalFile, rate: f64) -> Result<Vec<f64>> {
     let increasing = |v: &[f64], what: &str| -> Result<()> {
         for i in 1..v.len() {
-            if !(v[i] > v[i - 1]) {
+            if v[i].partial_cmp(&v[i - 1]) != Some(std::cmp::Ordering::Greater) {
                 return Err(Error::Input(InputError::cell(
                     &sf.file,
                     sf.line_of(i),
