@@ -101,7 +101,9 @@ impl JsonProblem {
 }
 
 /// Parse `text` as `T`, reporting the first bad field by its JSON path.
+/// A leading UTF-8 BOM (Windows editors write one) is skipped, as the data readers skip it.
 pub(crate) fn parse_json<T: serde::de::DeserializeOwned>(text: &str) -> std::result::Result<T, JsonProblem> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let de = &mut serde_json::Deserializer::from_str(text);
     serde_path_to_error::deserialize(de).map_err(|e| {
         let path = e.path().to_string();

@@ -49,9 +49,14 @@ impl Default for EmgSettings {
 
 /// The linear envelope of a raw EMG signal sampled at `rate_hz` (same units as the input).
 pub fn envelope(raw: &[f64], rate_hz: f64, s: &EmgSettings) -> Result<Vec<f64>> {
-    let band = ZeroLagFilter::new(s.band_pass, rate_hz)?.filter(raw);
+    envelope_of(raw, rate_hz, s, "sEMG")
+}
+
+/// [`envelope`] of a channel of `data` (a file name), errors naming the setting and the file.
+fn envelope_of(raw: &[f64], rate_hz: f64, s: &EmgSettings, data: &str) -> Result<Vec<f64>> {
+    let band = ZeroLagFilter::for_setting(s.band_pass, rate_hz, "settings.analysis.emg.band_pass", data)?.filter(raw);
     let rectified: Vec<f64> = band.values.iter().map(|v| v.abs()).collect();
-    Ok(ZeroLagFilter::new(s.envelope, rate_hz)?.filter(&rectified).values)
+    Ok(ZeroLagFilter::for_setting(s.envelope, rate_hz, "settings.analysis.emg.envelope", data)?.filter(&rectified).values)
 }
 
 /// One muscle's agreement over one repetition.
@@ -105,7 +110,7 @@ pub fn agreement(r: &Results, emg: &Emg, reps: &[Repetition], s: &EmgSettings, p
         let mi = r.muscles.iter().position(|m| m.side == ch.side && m.name == ch.muscle).ok_or_else(|| {
             Error::Model(format!("{}: emg.channels maps \"{}\" to \"{} {}\", which is not a muscle of the model", emg.file, ch.label, ch.side, ch.muscle))
         })?;
-        let env = envelope(&ch.samples, emg.rate_hz, s)?;
+        let env = envelope_of(&ch.samples, emg.rate_hz, s, &emg.file)?;
         let env_pts: Vec<crate::geom::Vec3> = env.iter().map(|v| crate::geom::Vec3::new(*v, 0.0, 0.0)).collect();
         let at_frames: Vec<f64> = r.time.iter().map(|t| interpolate(&emg.time, &env_pts, *t).map_or(f64::NAN, |p| p.x)).collect();
         let force: Vec<f64> = (0..r.frames.len()).map(|f| r.forces_n[f * n + mi]).collect();

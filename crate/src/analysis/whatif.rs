@@ -102,12 +102,14 @@ pub fn move_attachment(db: &Database, target: &str, sides: &[Side], displacement
     }
     let segment = distal_segment(db, target)?;
     let [a, p, m] = displacement_mm;
-    Ok(WhatIf {
+    let w = WhatIf {
         name: format!("{target} moved {a} mm anterior, {p} mm proximal, {m} mm medial"),
         description: format!("The distal attachment of {target} on the {segment} moved {a} mm anteriorly, {p} mm proximally and {m} mm medially (child's segment frame)"),
         sides: sides.to_vec(),
         changes: vec![Change::Move { muscles: vec![target.to_string()], segment, displacement_mm }],
-    })
+    };
+    w.check_with(db).map_err(|m| Error::Model(format!("what-if: {m}")))?;
+    Ok(w)
 }
 
 /// The database muscle indices a name stands for: a muscle name or a shared distal site.
@@ -118,9 +120,51 @@ pub fn resolve(db: &Database, name: &str) -> Result<Vec<usize>> {
     }
     let by_site: Vec<usize> = db.muscles.iter().enumerate().filter(|(_, m)| m.distal_site.as_deref() == Some(name)).map(|(i, _)| i).collect();
     if by_site.is_empty() {
-        return Err(Error::Model(format!("what-if: \"{name}\" is neither a muscle nor a distal attachment site of the database")));
+        let names = db.muscles.iter().map(|m| m.name.as_str()).chain(db.muscles.iter().filter_map(|m| m.distal_site.as_deref()));
+        return Err(Error::Model(format!("what-if: \"{name}\" is neither a muscle nor a distal attachment site of the database{}", did_you_mean(name, names))));
     }
     Ok(by_site)
+}
+
+/// How many near names an unknown name's message lists.
+const NEAR_NAMES: usize = 5;
+
+/// ` (did you mean "rectus femoris", ...?)`: up to [`NEAR_NAMES`] of `names` close to `name`
+/// (one contains the other, ignoring case, or at most a third of its letters differ), closest
+/// first; empty when none is close. A misspelt muscle is the usual cause.
+fn did_you_mean<'a>(name: &str, names: impl Iterator<Item = &'a str>) -> String {
+    let key = name.trim().to_lowercase();
+    let mut near: Vec<(usize, &str)> = Vec::new();
+    for n in names {
+        let low = n.to_lowercase();
+        let d = edit_distance(&key, &low);
+        let contains = !key.is_empty() && (low.contains(&key) || key.contains(&low));
+        if (contains || d <= (key.chars().count() / 3).max(2)) && !near.iter().any(|(_, m)| *m == n) {
+            near.push((if contains { 0 } else { d }, n));
+        }
+    }
+    near.sort();
+    near.truncate(NEAR_NAMES);
+    if near.is_empty() {
+        return String::new();
+    }
+    format!(" (did you mean {}?)", near.iter().map(|(_, n)| format!("\"{n}\"")).collect::<Vec<_>>().join(", "))
+}
+
+/// Levenshtein distance in characters.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = (prev + usize::from(ca != *cb)).min(row[j] + 1).min(cur + 1);
+            prev = cur;
+        }
+    }
+    row[b.len()]
 }
 
 /// An anatomical displacement (anterior, proximal, medial; m) as a vector in a `side` segment
@@ -144,8 +188,9 @@ pub fn move_points(leg: &mut ScaledLeg, i: usize, segment: SegmentKind, d: &Vec3
     Ok(())
 }
 
-/// Apply a what-if's changes to the legs it names.
+/// Apply a what-if's changes to the legs it names (checked first, [`WhatIf::check_with`]).
 pub fn apply(model: &ScaledModel, db: &Database, w: &WhatIf) -> Result<ScaledModel> {
+    w.check_with(db).map_err(|m| Error::Model(format!("what-if \"{}\": {m}", w.name)))?;
     let mut out = model.clone();
     for side in &w.sides {
         let leg = &mut out.legs[side.index()];
@@ -175,8 +220,15 @@ pub fn apply(model: &ScaledModel, db: &Database, w: &WhatIf) -> Result<ScaledMod
 }
 
 fn single(db: &Database, name: &str) -> Result<usize> {
-    db.muscles.iter().position(|m| m.name == name).ok_or_else(|| Error::Model(format!("what-if: no muscle \"{name}\" in the database")))
+    db.muscles.iter().position(|m| m.name == name).ok_or_else(|| {
+        Error::Model(format!("what-if: no muscle \"{name}\" in the database{}", did_you_mean(name, db.muscles.iter().map(|m| m.name.as_str()))))
+    })
 }
+
+/// The largest displacement a what-if may make, mm (the length of the anterior, proximal,
+/// medial vector): osteotomies and transfers move attachments by millimetres to a few
+/// centimetres; more is a unit slip (cm or m read as mm).
+pub const MAX_DISPLACEMENT_MM: f64 = 50.0;
 
 /// The database with the what-if's changes as made on `side` of this child (displacements
 /// converted back through that side's scaling into the database's own segment frames), so
@@ -249,13 +301,85 @@ fn change_muscles(c: &Change) -> Vec<String> {
 }
 
 impl WhatIf {
-    /// Parse a what-if file; the first bad field is reported by its JSON path.
+    /// Parse a what-if file; the first bad field is reported by its JSON path, then
+    /// [`WhatIf::check`]'s problems (a leading UTF-8 BOM is skipped).
     pub fn from_json(text: &str, file: &str) -> Result<WhatIf> {
         let w: WhatIf = crate::error::parse_json(text).map_err(|p| Error::Input(p.into_input_error(file)))?;
-        if w.sides.is_empty() {
-            return Err(Error::Input(crate::error::InputError::file(file, "sides: expected at least one of \"left\", \"right\"")));
-        }
+        w.check().map_err(|m| Error::Input(crate::error::InputError::file(file, m)))?;
         Ok(w)
+    }
+
+    /// The checks that need no database, as `path: message` with the field's path in a what-if
+    /// file (`changes[0].displacement_mm`): at least one leg, each once; at least one change;
+    /// every displacement three finite numbers, not zero (that moves the attachment onto
+    /// itself) and at most [`MAX_DISPLACEMENT_MM`] long; no muscle transferred to itself (its
+    /// own insertion: nothing would change). A what-if that changes nothing would give a
+    /// comparison of zeros that looks like a finding.
+    pub fn check(&self) -> Result<(), String> {
+        if self.sides.is_empty() {
+            return Err("sides: expected at least one of \"left\", \"right\"".into());
+        }
+        for (i, side) in self.sides.iter().enumerate() {
+            if let Some(j) = self.sides[..i].iter().position(|s| s == side) {
+                return Err(format!("sides[{i}]: the {side} leg is listed twice (also sides[{j}]); list each leg once"));
+            }
+        }
+        if self.changes.is_empty() {
+            return Err("changes: expected at least one change (a move or a transfer)".into());
+        }
+        for (k, c) in self.changes.iter().enumerate() {
+            match c {
+                Change::Move { muscles, displacement_mm, .. } => {
+                    if muscles.is_empty() {
+                        return Err(format!("changes[{k}].muscles: expected at least one muscle or distal attachment site"));
+                    }
+                    let path = format!("changes[{k}].displacement_mm");
+                    let n = crate::settings::number;
+                    let shown = displacement_mm.map(n).join(", ");
+                    if displacement_mm.iter().any(|v| !v.is_finite()) {
+                        return Err(format!("{path}: [{shown}] is not three finite numbers (expected mm anterior, proximal, medial)"));
+                    }
+                    let length = displacement_mm.iter().map(|v| v * v).sum::<f64>().sqrt();
+                    if length == 0.0 {
+                        return Err(format!("{path}: [{shown}] moves the attachment onto itself (expected a displacement other than zero)"));
+                    }
+                    if length > MAX_DISPLACEMENT_MM {
+                        return Err(format!("{path}: [{shown}] is {} mm long; expected at most {} mm", n((length * 1000.0).round() / 1000.0), n(MAX_DISPLACEMENT_MM)));
+                    }
+                }
+                Change::Transfer { muscle, to } => {
+                    if muscle == to {
+                        return Err(format!("changes[{k}].to: \"{to}\" is the transferred muscle itself (a transfer onto its own insertion changes nothing)"));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// [`WhatIf::check`], then the names against database `db`: every moved name a muscle or a
+    /// distal attachment site with points on the segment, every transferred muscle and target a
+    /// muscle (an unknown name's message lists the near names).
+    pub fn check_with(&self, db: &Database) -> Result<(), String> {
+        self.check()?;
+        let strip = |e: Error| e.to_string().trim_start_matches("what-if: ").to_string();
+        for (k, c) in self.changes.iter().enumerate() {
+            match c {
+                Change::Move { muscles, segment, .. } => {
+                    for (j, name) in muscles.iter().enumerate() {
+                        let idx = resolve(db, name).map_err(|e| format!("changes[{k}].muscles[{j}]: {}", strip(e)))?;
+                        if let Some(&i) = idx.iter().find(|&&i| !db.muscles[i].path.iter().any(|p| p.segment == *segment)) {
+                            return Err(format!("changes[{k}].segment: muscle \"{}\" has no point on the {segment}", db.muscles[i].name));
+                        }
+                    }
+                }
+                Change::Transfer { muscle, to } => {
+                    single(db, muscle).map_err(|e| format!("changes[{k}].muscle: {}", strip(e)))?;
+                    single(db, to).map_err(|e| format!("changes[{k}].to: {}", strip(e)))?;
+                }
+            }
+        }
+        Ok(())
     }
 }
 

@@ -177,12 +177,19 @@ impl ButterworthSettings {
 
 /// Check that the frequency `f_hz` of the setting at `path` lies below the Nyquist frequency of
 /// `data`, sampled at `sample_rate_hz` (see [`ButterworthSettings::check_rate`]).
+/// A rate that is not a positive number is refused first, naming the setting and the data.
 pub fn check_below_nyquist(path: &str, f_hz: f64, sample_rate_hz: f64, data: &str) -> Result<()> {
+    let n = crate::settings::number;
+    if !(sample_rate_hz.is_finite() && sample_rate_hz > 0.0) {
+        return Err(Error::Model(format!(
+            "{path}: cannot filter {data}: its sampling rate is {} Hz (expected a positive number of Hz)",
+            n(sample_rate_hz)
+        )));
+    }
     let nyq = sample_rate_hz / 2.0;
     if f_hz < nyq {
         Ok(())
     } else {
-        let n = crate::settings::number;
         Err(Error::Model(format!(
             "{path}: {} Hz is not below the Nyquist frequency of {data} ({} Hz: half its {} Hz sampling rate)",
             n(f_hz),
@@ -281,6 +288,18 @@ impl ZeroLagFilter {
         let az = sos.iter().filter(|s| s.a[2] == 0.0).count();
         let pad = 3 * (2 * sos.len() + 1 - bz.min(az));
         Ok(ZeroLagFilter { sos, pad, settings, sample_rate_hz })
+    }
+
+    /// [`ZeroLagFilter::new`] for the filter of the settings at `path`
+    /// (`settings.marker_filter`) applied to `data` (a file name), every error naming both:
+    /// `settings.marker_filter: Butterworth filter for motion.txt: order 0 must be between 1
+    /// and 20`. The design's own messages name neither, and a user must know which setting or
+    /// file to change.
+    pub fn for_setting(settings: ButterworthSettings, sample_rate_hz: f64, path: &str, data: &str) -> Result<Self> {
+        ZeroLagFilter::new(settings, sample_rate_hz).map_err(|e| match e {
+            Error::Model(m) => Error::Model(format!("{path}: {}", m.replacen("Butterworth filter:", &format!("Butterworth filter for {data}:"), 1))),
+            other => other,
+        })
     }
 
     /// The settings it was designed from.

@@ -436,7 +436,8 @@ impl Default for LandmarkNames {
 }
 
 impl Description {
-    /// Parse a description; the first bad field is reported by its JSON path.
+    /// Parse a description; the first bad field is reported by its JSON path. A leading UTF-8
+    /// BOM is skipped, as in the data files.
     pub fn from_json(text: &str, file: &str) -> Result<Description> {
         let d: Description = crate::error::parse_json(text).map_err(|p| Error::Input(p.into_input_error(file)))?;
         d.validate(file)?;
@@ -469,6 +470,7 @@ impl Description {
         for (path, r) in [("motion.rate_hz", self.motion.rate_hz), ("kinetics.rate_hz", self.kinetics.as_ref().and_then(|k| k.rate_hz))]
             .into_iter()
             .chain(std::iter::once(("force_plates.rate_hz", self.force_plates.as_ref().and_then(|p| p.rate_hz))))
+            .chain(std::iter::once(("emg.rate_hz", self.emg.as_ref().and_then(|e| e.rate_hz))))
         {
             if let Some(r) = r
                 && !(r.is_finite() && r > 0.0) {
