@@ -44,3 +44,33 @@ pub fn rms(v: impl Iterator<Item = f64>) -> f64 {
     let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x * x, n + 1));
     (s / n.max(1) as f64).sqrt()
 }
+
+/// How a guarded call ended ([`within`]).
+#[derive(Debug)]
+pub enum Guarded<T> {
+    /// It returned.
+    Done(T),
+    /// It panicked, with the panic's message.
+    Panicked(String),
+    /// It did not return within the limit (its thread is left running: a thread cannot be
+    /// stopped, and the test fails anyway).
+    TimedOut,
+}
+
+/// Run `f` on its own thread and wait at most `limit` for it: a cap on a hang, not a speed
+/// assertion. Panics are caught and reported, not propagated.
+pub fn within<T: Send + 'static>(limit: std::time::Duration, f: impl FnOnce() -> T + Send + 'static) -> Guarded<T> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::Builder::new()
+        .stack_size(16 << 20)
+        .spawn(move || {
+            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+            let _ = tx.send(r);
+        })
+        .expect("spawn a guarded thread");
+    match rx.recv_timeout(limit) {
+        Ok(Ok(v)) => Guarded::Done(v),
+        Ok(Err(p)) => Guarded::Panicked(p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_else(|| "a panic without a message".into())),
+        Err(_) => Guarded::TimedOut,
+    }
+}

@@ -309,6 +309,15 @@ impl WhatIf {
         Ok(w)
     }
 
+    /// [`WhatIf::from_json`], then the names against the database in use
+    /// ([`WhatIf::check_with`]), every problem reported as the file's: what the CLI's `whatif
+    /// --file` reads.
+    pub fn from_json_for(text: &str, file: &str, db: &Database) -> Result<WhatIf> {
+        let w = WhatIf::from_json(text, file)?;
+        w.check_with(db).map_err(|m| Error::Input(crate::error::InputError::file(file, m)))?;
+        Ok(w)
+    }
+
     /// The checks that need no database, as `path: message` with the field's path in a what-if
     /// file (`changes[0].displacement_mm`): at least one leg, each once; at least one change;
     /// every displacement three finite numbers, not zero (that moves the attachment onto

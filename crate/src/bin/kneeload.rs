@@ -311,7 +311,7 @@ fn whatif(input: &Path, out: &Path, preset: Option<&str>, side: Leg, file: Optio
         (Some(name), _) => whatif::preset(name, side)?,
         (None, Some(f)) => {
             let text = std::fs::read_to_string(f).map_err(|e| kneeload::Error::Model(format!("cannot read {}: {e}", f.display())))?;
-            whatif::WhatIf::from_json(&text, &f.display().to_string())?
+            whatif::WhatIf::from_json_for(&text, &f.display().to_string(), &db)?
         }
         (None, None) => return Err(kneeload::Error::Model("give --preset NAME or --file WHATIF.json".into())),
     };

@@ -297,6 +297,40 @@ impl Default for KineticsSignals {
 }
 
 impl KineticsSignals {
+    /// The roles a map must give: `left_ankle_force` ... `right_hip_moment`.
+    pub fn roles() -> Vec<String> {
+        let mut out = Vec::new();
+        for side in Side::BOTH {
+            for joint in JointKind::ALL {
+                for q in ["force", "moment"] {
+                    out.push(format!("{}_{}_{q}", side.name(), joint.name()));
+                }
+            }
+        }
+        out
+    }
+
+    /// A known preset, or a map giving every role and nothing else (as `path: message`), so
+    /// that the description's error names the field.
+    pub fn check(&self) -> std::result::Result<(), String> {
+        match self {
+            KineticsSignals::Preset(p) if p == "v3d" => Ok(()),
+            KineticsSignals::Preset(p) => Err(format!(
+                "kinetics.signals: unknown preset \"{p}\" (expected \"v3d\", or a map from roles such as left_knee_moment to signal names)"
+            )),
+            KineticsSignals::Map(m) => {
+                let roles = Self::roles();
+                if let Some(k) = m.keys().find(|k| !roles.contains(k)) {
+                    return Err(format!("kinetics.signals.{k}: unknown role (expected {} ... {})", roles[0], roles[roles.len() - 1]));
+                }
+                match roles.iter().find(|r| !m.contains_key(*r)) {
+                    Some(r) => Err(format!("kinetics.signals: no entry \"{r}\" (every side, joint and force/moment needs one)")),
+                    None => Ok(()),
+                }
+            }
+        }
+    }
+
     /// The signal reference for a side, joint and quantity (`force` / `moment`).
     pub fn reference(&self, side: Side, joint: JointKind, quantity: &str) -> Result<String> {
         match self {
@@ -452,15 +486,15 @@ impl Description {
         }
         let m = self.subject.mass_kg;
         if !(m.is_finite() && (5.0..=250.0).contains(&m)) {
-            return Err(bad("subject.mass_kg", format!("expected a body mass in kg between 5 and 250, found {m}")));
+            return Err(bad("subject.mass_kg", format!("expected a body mass in kg between 5 and 250, found {}", crate::settings::number(m))));
         }
         if let Some(h) = self.subject.height_m
             && !(h.is_finite() && (0.5..=2.5).contains(&h)) {
-                return Err(bad("subject.height_m", format!("expected a height in metres between 0.5 and 2.5, found {h}")));
+                return Err(bad("subject.height_m", format!("expected a height in metres between 0.5 and 2.5, found {}", crate::settings::number(h))));
             }
         if let Some(a) = self.subject.age_years
             && !(a.is_finite() && (0.0..=120.0).contains(&a)) {
-                return Err(bad("subject.age_years", format!("expected an age in years, found {a}")));
+                return Err(bad("subject.age_years", format!("expected an age in years, found {}", crate::settings::number(a))));
             }
         let (iu, _) = self.lab.up.index_sign();
         let (if_, _) = self.lab.forward.index_sign();
@@ -474,11 +508,14 @@ impl Description {
         {
             if let Some(r) = r
                 && !(r.is_finite() && r > 0.0) {
-                    return Err(bad(path, format!("expected a positive sampling rate in Hz, found {r}")));
+                    return Err(bad(path, format!("expected a positive sampling rate in Hz, found {}", crate::settings::number(r))));
                 }
         }
         if self.kinetics.is_none() && self.force_plates.is_none() {
             return Err(bad("kinetics", "give joint kinetics (\"kinetics\") or force plates (\"force_plates\")".into()));
+        }
+        if let Some(k) = &self.kinetics {
+            k.signals.check().map_err(|m| Error::Input(InputError::file(file, m)))?;
         }
         if let Some(p) = &self.force_plates
             && p.plates.is_empty() {

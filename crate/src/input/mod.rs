@@ -476,6 +476,17 @@ fn csv_signals(text: &str, file: &str) -> Result<SignalFile> {
     }
     let frames = cols.first().map_or(0, Vec::len);
     let time_col = headers.iter().position(|h| h.eq_ignore_ascii_case("time"));
+    // The rate comes from the times: a gap or a step back would give a wrong or negative rate.
+    if let Some(j) = time_col {
+        for (i, w) in cols[j].windows(2).enumerate() {
+            if w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater) {
+                return Err(Error::Input(InputError::cell(file, i + 3, j + 1, format!("time {} s is not after the previous row's {} s (expected strictly increasing times)", w[1], w[0]))));
+            }
+        }
+        if cols[j].first().is_some_and(|t| t.is_nan()) {
+            return Err(Error::Input(InputError::cell(file, 2, j + 1, "found a gap where the time in s was expected (this column cannot have gaps)")));
+        }
+    }
     let time = time_col.map(|i| cols[i].clone());
     let signals = headers
         .iter()

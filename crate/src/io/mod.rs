@@ -178,6 +178,10 @@ impl SignalFile {
     /// a 3-component signal, or a prefix `P` of three scalar columns `Px`, `Py`, `Pz` (also
     /// `P_x` ..., `P.X` ..., case of the suffix ignored), as in OpenSim's `ground_force_v`.
     pub fn vector3(&self, reference: &str) -> Result<Vec<Vec3>, InputError> {
+        // An ambiguous name is reported as such, not as a missing signal.
+        if self.signals.iter().filter(|s| s.name == reference).count() > 1 {
+            self.find(reference)?;
+        }
         if let Ok(s) = self.find(reference) {
             if s.data.len() == 3 {
                 return Ok((0..self.frames).map(|i| Vec3::new(s.data[0][i], s.data[1][i], s.data[2][i])).collect());
