@@ -131,7 +131,7 @@ case "${1:-build}" in
         setup_browser
         # The library through wasm in headless Chrome (flags in webdriver.json).
         CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER=wasm-bindgen-test-runner CHROMEDRIVER=/usr/bin/chromedriver \
-            cargo test --locked --release --target "$WASM_TARGET" --no-default-features --test web --test web_sensitivity --test web_analyses
+            cargo test --locked --release --target "$WASM_TARGET" --no-default-features --test web --test web_sensitivity --test web_analyses --test web_bad_inputs
         build_page
         # The page end to end against the CLI's files.
         "$TARGET_DIR/release/kneeload" run fixtures/demo-child --out out/e2e/cli
