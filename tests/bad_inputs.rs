@@ -58,3 +58,48 @@ fn every_catalogued_bad_input_has_its_outcome() {
     assert!(any_failed_bases.is_empty(), "{any_failed_bases:#?}");
     assert!(failures.is_empty(), "{} catalogue case(s) failed:\n{}", failures.len(), failures.join("\n"));
 }
+
+/// The filter design's own errors, which the range and Nyquist checks normally pre-empt, still
+/// name the setting and the data (a library caller's settings, a rate no file states).
+#[test]
+fn butterworth_errors_name_their_setting_and_data() {
+    use kneeload::dynamics::filter::{ButterworthSettings, CutoffConvention, ZeroLagFilter, check_below_nyquist};
+    let named = |s: ButterworthSettings, rate: f64| ZeroLagFilter::for_setting(s, rate, "settings.marker_filter", "motion.txt").unwrap_err().to_string();
+    assert_eq!(named(ButterworthSettings::low_pass(0, 6.0), 100.0), "settings.marker_filter: Butterworth filter for motion.txt: order 0 must be between 1 and 20");
+    assert_eq!(named(ButterworthSettings::low_pass(2, 6.0), 0.0), "settings.marker_filter: Butterworth filter for motion.txt: sampling rate 0 Hz must be positive");
+    assert_eq!(
+        named(ButterworthSettings::low_pass(2, 50.0), 100.0),
+        "settings.marker_filter: Butterworth filter for motion.txt: cutoff 50 Hz must be between 0 and the Nyquist frequency 50 Hz"
+    );
+    assert_eq!(
+        named(ButterworthSettings::emg_band_pass().with_cutoff(CutoffConvention::DoublePassCorrected), 1000.0),
+        "settings.marker_filter: Butterworth filter for motion.txt: the double-pass cutoff correction is defined here for low- and high-pass filters only"
+    );
+    assert!(ZeroLagFilter::for_setting(ButterworthSettings::markers(), 100.0, "settings.marker_filter", "motion.txt").is_ok());
+    assert_eq!(
+        check_below_nyquist("settings.analysis.emg.band_pass.band.band_pass.low_hz", 40.0, -1000.0, "emg.txt").unwrap_err().to_string(),
+        "settings.analysis.emg.band_pass.band.band_pass.low_hz: cannot filter emg.txt: its sampling rate is -1000 Hz (expected a positive number of Hz)"
+    );
+}
+
+/// A database file with a BOM reads as without; the page's custom what-if (`move_attachment`)
+/// gets the what-if file's checks.
+#[test]
+fn database_bom_and_the_pages_custom_whatif() {
+    use kneeload::analysis::whatif;
+    use kneeload::anatomy::Side;
+    use kneeload::model::database::{DEFAULT_DATABASE_JSON, Database};
+    let db = Database::default_database();
+    assert_eq!(Database::from_json(&format!("\u{feff}{DEFAULT_DATABASE_JSON}"), "db.json").unwrap(), db);
+    let e = whatif::move_attachment(&db, "quadriceps tendon", &[Side::Right], [60.0, 0.0, 0.0]).unwrap_err().to_string();
+    assert_eq!(e, "what-if: changes[0].displacement_mm: [60, 0, 0] is 60 mm long; expected at most 50 mm");
+    let e = whatif::move_attachment(&db, "quadriceps tendon", &[Side::Left, Side::Left], [6.0, 0.0, 0.0]).unwrap_err().to_string();
+    assert_eq!(e, "what-if: sides[1]: the left leg is listed twice (also sides[0]); list each leg once");
+    let e = whatif::move_attachment(&db, "quadriceps tendon", &[Side::Left], [0.0, 0.0, 0.0]).unwrap_err().to_string();
+    assert_eq!(e, "what-if: changes[0].displacement_mm: [0, 0, 0] moves the attachment onto itself (expected a displacement other than zero)");
+    let e = whatif::move_attachment(&db, "gastrocnemius", &[Side::Left], [5.0, 0.0, 0.0]).unwrap_err().to_string();
+    assert_eq!(
+        e,
+        "what-if: \"gastrocnemius\" is neither a muscle nor a distal attachment site of the database (did you mean \"gastrocnemius lateral\", \"gastrocnemius medial\", \"gastrocnemii\"?)"
+    );
+}

@@ -27,7 +27,7 @@ const DEFAULT_CASES: usize = 300;
 const DEFAULT_SEED: u64 = 9;
 /// The cap on one call (a hang, not a speed check).
 const CALL_LIMIT: Duration = Duration::from_secs(60);
-/// Every how many mutations that read the pipeline runs too.
+/// The pipeline runs on every this-many-th mutation, when it reads.
 const PIPELINE_EVERY: usize = 4;
 /// The pipeline runs only on trials whose every number lies within ±this (SI units).
 /// TODO(lead): widen to f64::MAX once the hang on huge coordinates (newton_euler's
@@ -103,7 +103,7 @@ fn mutate_text(text: &str, rng: &mut ChaCha8Rng) -> String {
             let i = line_at(rng);
             lines.iter().enumerate().flat_map(|(j, l)| if j == i { vec![*l, *l] } else { vec![*l] }).collect()
         }
-        4 | 5 | 6 => {
+        4..=6 => {
             // A hostile cell (or a very long one) in a random field of a random line.
             let i = line_at(rng);
             let cell = if rng.random_range(0..8) == 0 { "7".repeat(rng.random_range(100..5000)) } else { HOSTILE[rng.random_range(0..HOSTILE.len())].to_string() };
@@ -246,12 +246,11 @@ fn seed() -> u64 {
 }
 
 /// Mutate `file` of `base` `n` times, load each as the CLI does, and run the pipeline on every
-/// [`PIPELINE_EVERY`]-th that reads. Returns the failures and the counts.
+/// [`PIPELINE_EVERY`]-th when it reads. Returns the failures and the counts.
 fn fuzz_trial(target: &str, base: &catalogue::Base, file: &str, json: bool, n: usize, rng: &mut ChaCha8Rng) -> (Vec<String>, BTreeMap<Outcome, usize>) {
     let mut failures = Vec::new();
     let mut counts = BTreeMap::new();
     let db = Arc::new(Database::default_database());
-    let mut read = 0usize;
     for k in 0..n {
         let text = if json { mutate_json(&base.files[file], rng) } else { mutate_text(&base.files[file], rng) };
         let mut files = base.files.clone();
@@ -259,8 +258,7 @@ fn fuzz_trial(target: &str, base: &catalogue::Base, file: &str, json: bool, n: u
         let names: Vec<String> = files.keys().cloned().collect();
         let desc = files.remove(&base.description).unwrap();
         let (desc_name, db2) = (base.description.clone(), db.clone());
-        read += 1;
-        let run_pipeline = read % PIPELINE_EVERY == 0;
+        let run_pipeline = k.is_multiple_of(PIPELINE_EVERY);
         // Err((in the pipeline, error)).
         let out = common::within(CALL_LIMIT, move || -> Result<Outcome, (bool, Error)> {
             let trial = load_trial(&desc, &desc_name, &MemorySource { files }).map_err(|e| (false, e))?;
