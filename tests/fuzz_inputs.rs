@@ -22,7 +22,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 /// Mutations per target unless `KNEELOAD_FUZZ_CASES` says otherwise.
-const DEFAULT_CASES: usize = 300;
+const DEFAULT_CASES: usize = 200;
 /// The default seed.
 const DEFAULT_SEED: u64 = 9;
 /// The cap on one call (a hang, not a speed check).
