@@ -267,7 +267,7 @@ pub fn filtered_motion(motion: &Motion, settings: &Settings) -> Result<(Motion, 
     crate::dynamics::filter::check_below_nyquist("settings.marker_filter.cutoff_hz", f.cutoff_hz, motion.rate_hz, &motion.file)?;
     let mut out = motion.clone();
     let spec = crate::dynamics::filter::ButterworthSettings::low_pass(f.order, f.cutoff_hz);
-    let filter = crate::dynamics::filter::ZeroLagFilter::for_setting(spec, motion.rate_hz, "settings.marker_filter", &motion.file)?;
+    let filter = crate::dynamics::filter::ZeroLagFilter::for_setting(spec, motion.rate_hz, "settings.marker_filter", &motion.file, "motion.rate_hz")?;
     let t0 = motion.time.first().copied().unwrap_or(0.0);
     let mut series = vec![0.0; motion.frames()];
     for (name, traj) in out.markers.iter_mut() {

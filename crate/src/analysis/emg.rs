@@ -54,9 +54,9 @@ pub fn envelope(raw: &[f64], rate_hz: f64, s: &EmgSettings) -> Result<Vec<f64>> 
 
 /// [`envelope`] of a channel of `data` (a file name), errors naming the setting and the file.
 fn envelope_of(raw: &[f64], rate_hz: f64, s: &EmgSettings, data: &str) -> Result<Vec<f64>> {
-    let band = ZeroLagFilter::for_setting(s.band_pass, rate_hz, "settings.analysis.emg.band_pass", data)?.filter(raw);
+    let band = ZeroLagFilter::for_setting(s.band_pass, rate_hz, "settings.analysis.emg.band_pass", data, "emg.rate_hz")?.filter(raw);
     let rectified: Vec<f64> = band.values.iter().map(|v| v.abs()).collect();
-    Ok(ZeroLagFilter::for_setting(s.envelope, rate_hz, "settings.analysis.emg.envelope", data)?.filter(&rectified).values)
+    Ok(ZeroLagFilter::for_setting(s.envelope, rate_hz, "settings.analysis.emg.envelope", data, "emg.rate_hz")?.filter(&rectified).values)
 }
 
 /// One muscle's agreement over one repetition.

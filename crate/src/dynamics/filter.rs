@@ -227,6 +227,11 @@ pub struct ZeroLagFilter {
     sample_rate_hz: f64,
 }
 
+/// The lowest cutoff, as a fraction of the Nyquist frequency, a filter is designed for: at
+/// 1e-5 an order-8 low-pass still passes DC within 2e-7 (measured), and sEMG at 20 kHz with a
+/// 1 Hz edge is 1e-4.
+pub const MIN_NORMALISED_CUTOFF: f64 = 1e-5;
+
 /// `C = (√2 − 1)^(1/(2n))`: the ratio of the two-pass to the one-pass −3 dB analogue frequency
 /// of an order-`n` Butterworth low-pass.
 fn double_pass_factor(order: usize) -> f64 {
@@ -236,8 +241,9 @@ fn double_pass_factor(order: usize) -> f64 {
 impl ZeroLagFilter {
     /// Design the filter for samples at `sample_rate_hz` (Hz).
     ///
-    /// Errors (never panics) on order 0, a non-positive or non-finite rate, or frequencies not
-    /// strictly between 0 and the Nyquist frequency (also after the double-pass correction).
+    /// Errors (never panics) on order 0, a non-positive or non-finite rate, frequencies not
+    /// strictly between 0 and the Nyquist frequency (also after the double-pass correction), or
+    /// below [`MIN_NORMALISED_CUTOFF`] of it.
     pub fn new(settings: ButterworthSettings, sample_rate_hz: f64) -> Result<Self> {
         let bad = |m: String| Err(Error::Model(format!("Butterworth filter: {m}")));
         if settings.order == 0 || settings.order > 20 {
@@ -278,6 +284,17 @@ impl ZeroLagFilter {
         if wn.iter().any(|&f| !(f > 0.0 && f < nyq)) {
             return bad(format!("corrected cutoff {:?} Hz falls outside 0..{nyq} Hz", wn));
         }
+        // Second-order sections lose precision as the cutoff nears 0 Hz relative to the rate
+        // (a 6 Hz low-pass at 1 GHz passes DC with a gain of 1.14; sci-rs panics near 1e-15).
+        if let Some(f) = wn.iter().find(|&&f| f < MIN_NORMALISED_CUTOFF * nyq) {
+            let n = crate::settings::number;
+            return bad(format!(
+                "cutoff {} Hz is less than {} of the Nyquist frequency {} Hz, too narrow to design in double precision (check the sampling rate)",
+                n(*f),
+                n(MIN_NORMALISED_CUTOFF),
+                n(nyq)
+            ));
+        }
         let sos = match butter_dyn(settings.order, wn, Some(btype), Some(false), Some(FilterOutputType::Sos), Some(sample_rate_hz)) {
             DigitalFilter::Sos(s) => s.sos,
             _ => return bad("the design did not return second-order sections".into()),
@@ -291,13 +308,17 @@ impl ZeroLagFilter {
     }
 
     /// [`ZeroLagFilter::new`] for the filter of the settings at `path`
-    /// (`settings.marker_filter`) applied to `data` (a file name), every error naming both:
-    /// `settings.marker_filter: Butterworth filter for motion.txt: order 0 must be between 1
-    /// and 20`. The design's own messages name neither, and a user must know which setting or
-    /// file to change.
-    pub fn for_setting(settings: ButterworthSettings, sample_rate_hz: f64, path: &str, data: &str) -> Result<Self> {
+    /// (`settings.marker_filter`) applied to `data` (a file name) sampled at the rate
+    /// `rate_field` gives (`motion.rate_hz`), every error naming all three:
+    /// `settings.marker_filter: Butterworth filter for motion.txt at 0 Hz (motion.rate_hz):
+    /// sampling rate 0 Hz must be positive`. The design's own messages name none of them, and a
+    /// user must know which setting or file to change.
+    pub fn for_setting(settings: ButterworthSettings, sample_rate_hz: f64, path: &str, data: &str, rate_field: &str) -> Result<Self> {
         ZeroLagFilter::new(settings, sample_rate_hz).map_err(|e| match e {
-            Error::Model(m) => Error::Model(format!("{path}: {}", m.replacen("Butterworth filter:", &format!("Butterworth filter for {data}:"), 1))),
+            Error::Model(m) => Error::Model(format!(
+                "{path}: {}",
+                m.replacen("Butterworth filter:", &format!("Butterworth filter for {data} at {} Hz ({rate_field}):", crate::settings::number(sample_rate_hz)), 1)
+            )),
             other => other,
         })
     }

@@ -244,7 +244,7 @@ fn process_plate(p: &PlateRecord, times: &[f64], s: &PlateSettings, warnings: &m
             ch[3 + k].push(if ok { m0[k] } else { f64::NAN });
         }
     }
-    let filter = ZeroLagFilter::for_setting(s.filter, p.sample_rate_hz, "settings.inverse_dynamics.plates.filter", &p.name)?;
+    let filter = ZeroLagFilter::for_setting(s.filter, p.sample_rate_hz, "settings.inverse_dynamics.plates.filter", &p.name, "force_plates.rate_hz")?;
     let names = ["Fx", "Fy", "Fz", "M0x", "M0y", "M0z"];
     let mut filt: [Vec<f64>; 6] = std::array::from_fn(|_| Vec::new());
     for k in 0..6 {
