@@ -12,7 +12,7 @@ mod common;
 
 use kneeload::Error;
 use kneeload::analysis::whatif::WhatIf;
-use kneeload::input::{MemorySource, Trial, load_trial};
+use kneeload::input::{MemorySource, load_trial};
 use kneeload::model::database::{DEFAULT_DATABASE_JSON, Database};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -57,6 +57,8 @@ fn located(e: &Error, names: &[&str]) -> bool {
         }
         Error::Database { file, path, .. } => names.contains(&file.as_str()) && !path.is_empty(),
         Error::Model(m) => names.iter().any(|n| m.contains(n)) || m.contains("settings."),
+        // Nothing here writes results: an output error would be a fault.
+        Error::Output { .. } => false,
     }
 }
 

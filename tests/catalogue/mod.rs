@@ -14,11 +14,12 @@ use serde_json::Value;
 use std::collections::BTreeMap;
 
 /// The catalogue files, compiled in (so that the wasm runner has them too).
-pub const CATALOGUE: [(&str, &str); 4] = [
+pub const CATALOGUE: [(&str, &str); 5] = [
     ("readers.json", include_str!("../bad_inputs/readers.json")),
     ("description.json", include_str!("../bad_inputs/description.json")),
     ("mapping.json", include_str!("../bad_inputs/mapping.json")),
     ("whatif.json", include_str!("../bad_inputs/whatif.json")),
+    ("checks.json", include_str!("../bad_inputs/checks.json")),
 ];
 
 /// Motion frames the `-short` bases keep (1.5 s of the demo; the plates and the sEMG keep the

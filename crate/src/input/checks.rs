@@ -202,7 +202,7 @@ pub fn record_duration(sf: &SignalFile, rate_hz: f64, motion_duration_s: f64, mo
     Err(Error::Input(InputError::file(
         description_file,
         format!(
-            "{field} is {} Hz, so the {} samples of {} last {} s, but the motion ({motion_file}) lasts {} s; at {} Hz they would match: check {field}",
+            "{field} is {} Hz, so the {} samples of {} last {} s, but the motion ({motion_file}) lasts {} s; at {} Hz they would match: check {field} (and the motion's rate)",
             number(rate_hz),
             sf.frames,
             sf.file,
