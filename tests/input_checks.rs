@@ -199,7 +199,7 @@ fn a_plate_rate_that_stretches_the_record_is_refused() {
     d["force_plates"]["rate_hz"] = json!(100.0);
     assert_eq!(
         error_of(&d, &demo_files()),
-        "kneeload.json: force_plates.rate_hz is 100 Hz, so the 23001 samples of forceplates.txt last 230 s, but the motion (motion.txt) lasts 23 s; at 1000 Hz they would match: check force_plates.rate_hz"
+        "kneeload.json: force_plates.rate_hz is 100 Hz, so the 23001 samples of forceplates.txt last 230 s, but the motion (motion.txt) lasts 23 s; at 1000 Hz they would match: check force_plates.rate_hz (and the motion's rate)"
     );
 }
 

@@ -139,7 +139,7 @@ pub fn tracking_lists(tracking: &BTreeMap<String, Vec<String>>, description_file
                 )));
             }
             if list.iter().filter(|x| *x == m).count() > 1 {
-                return Err(Error::Input(InputError::file(description_file, format!("tracking.{seg} lists marker \"{m}\" twice"))));
+                return Err(Error::Input(InputError::file(description_file, format!("tracking.{seg}: marker \"{m}\" is listed twice; list each marker once"))));
             }
         }
     }
