@@ -473,3 +473,40 @@ fn body_mass(plates: &[PlateSamples], file: &str, mass_kg: f64, gravity: f64, th
         ),
     })
 }
+
+/// Plate force samples beyond [`crate::settings::InputChecks::max_force_bw`] flag the motion
+/// frames they fall in (spread by the marker filter, as the kinetics computed from them are).
+pub fn plate_outliers(plates: &[PlateSamples], file: &str, motion_time: &[f64], body_weight: f64, checks: &InputChecks, spread: usize) -> Vec<InputFlag> {
+    let limit = checks.max_force_bw * body_weight;
+    let mut flags = Vec::new();
+    for p in plates {
+        let mut hit = Vec::new();
+        let mut worst = 0.0f64;
+        for (k, f) in p.force.iter().enumerate() {
+            let v = f.norm();
+            if v > limit {
+                worst = worst.max(v);
+                // The two motion frames around the sample.
+                let mf = motion_time.partition_point(|x| *x < p.time[k]).min(motion_time.len().saturating_sub(1));
+                hit.extend([mf.saturating_sub(1), mf]);
+            }
+        }
+        if hit.is_empty() {
+            continue;
+        }
+        let frames = widened(&hit, spread, motion_time.len());
+        flags.push(InputFlag {
+            kind: InputFlagKind::KineticsOutlier,
+            signal: format!("{file}: {} force", p.name),
+            message: format!(
+                "{file}: {} force reaches {} xBW, beyond the {} xBW a body can bear (settings.input_checks.max_force_bw): frames {} are input outliers, left out of the peaks",
+                p.name,
+                number((worst / body_weight * 100.0).round() / 100.0),
+                number(checks.max_force_bw),
+                frame_list(&frames)
+            ),
+            frames,
+        });
+    }
+    flags
+}

@@ -240,7 +240,8 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
     // Static trial.
     let st = &desc.static_trial;
     let static_sf = st.format.parse(&source.read(&st.file)?, &st.file)?;
-    let static_scale = length_scale(&static_sf, st.length_unit, description_file, "static.length_unit")?;
+    let static_unit = length_unit(&static_sf, st.length_unit, description_file, "static.length_unit")?;
+    let static_scale = static_unit.to_m();
     checks::coordinates(&static_sf, static_scale, "static.length_unit")?;
     let frame_range = match st.frames {
         None => 0..static_sf.frames,
@@ -279,7 +280,7 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
             Some(h) => (0.55 * h, format!("about half the subject's height of {h} m (subject.height_m)")),
             None => (0.5, "the half metre or more that markers from the feet to the pelvis span".to_string()),
         };
-        let unit = unit_of(static_scale);
+        let unit = static_unit;
         checks::length_unit(
             &[extent / expected],
             unit,
@@ -304,7 +305,8 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
     // Motion trial.
     let mo = &desc.motion;
     let motion_sf = mo.format.parse(&source.read(&mo.file)?, &mo.file)?;
-    let motion_scale = length_scale(&motion_sf, mo.length_unit, description_file, "motion.length_unit")?;
+    let motion_unit = length_unit(&motion_sf, mo.length_unit, description_file, "motion.length_unit")?;
+    let motion_scale = motion_unit.to_m();
     checks::coordinates(&motion_sf, motion_scale, "motion.length_unit")?;
     let rate = rate_of(&motion_sf, mo.rate_hz, description_file, "motion.rate_hz")?;
     if motion_sf.frames < 3 {
@@ -354,7 +356,6 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
     // marker cluster are the same in both.
     let (ratios, lengths) = checks::cluster_ratios(&static_markers, &motion.markers, &tracking);
     let span = lengths.iter().fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(*x), b.max(*x)));
-    let motion_unit = unit_of(motion_scale);
     checks::length_unit(
         &ratios,
         motion_unit,
@@ -423,7 +424,7 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
             let sf = p.format.parse(&source.read(&p.file)?, &p.file)?;
             let prate = rate_of(&sf, p.rate_hz, description_file, "force_plates.rate_hz")?;
             checks::record_duration(&sf, prate, motion_duration, &mo.file, "force_plates.rate_hz", description_file)?;
-            let cop_scale = length_scale(&sf, p.length_unit, description_file, "force_plates.length_unit")?;
+            let cop_scale = length_unit(&sf, p.length_unit, description_file, "force_plates.length_unit")?.to_m();
             let ptime: Vec<f64> = times_of(&sf, prate)?.iter().map(|t| t + p.offset_s).collect();
             let sign = match p.force_on {
                 ForceOn::Subject => 1.0,
@@ -456,7 +457,7 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
             check_vertical(&out, &p.file, &mut warnings);
             let feet = |side: Side, t: f64| foot_centre(&motion, &tracking, side, t);
             input_flags.extend(checks::plates(&out, &p.file, desc.subject.mass_kg, settings, &feet, &mut warnings)?);
-            input_flags.extend(plate_outliers(&out, &p.file, &motion.time, body_weight, &settings.input_checks, spread));
+            input_flags.extend(checks::plate_outliers(&out, &p.file, &motion.time, body_weight, &settings.input_checks, spread));
             Some(out)
         }
     };
@@ -577,8 +578,8 @@ fn mapping_error(e: InputError, section: &str, reference: &str, side: Side, join
     Error::Input(InputError { message: format!("{section}: the {side} {joint} {q} (\"{reference}\"): {}", e.message), ..e })
 }
 
-/// Metres per file unit: the file's own statement, else the description's, never a guess.
-fn length_scale(sf: &SignalFile, given: Option<LengthUnit>, description_file: &str, field: &str) -> Result<f64> {
+/// A file's length unit: the file's own statement, else the description's, never a guess.
+fn length_unit(sf: &SignalFile, given: Option<LengthUnit>, description_file: &str, field: &str) -> Result<LengthUnit> {
     let stated = match &sf.length_unit {
         Some(u) => Some(LengthUnit::parse(u).ok_or_else(|| {
             Error::Input(InputError::file(&sf.file, format!("unknown length unit \"{u}\" (expected mm, cm or m)")))
@@ -590,7 +591,7 @@ fn length_scale(sf: &SignalFile, given: Option<LengthUnit>, description_file: &s
             description_file,
             format!("{field} is \"{}\" but {} states \"{}\"; remove one or make them agree", g.name(), sf.file, s.name()),
         ))),
-        (Some(u), _) | (None, Some(u)) => Ok(u.to_m()),
+        (Some(u), _) | (None, Some(u)) => Ok(u),
         (None, None) => Err(Error::Input(InputError::file(
             description_file,
             format!("{field}: {} does not state its length unit; add \"length_unit\": \"m\" (or \"mm\", \"cm\")", sf.file),
@@ -671,54 +672,12 @@ fn vertical_extent(markers: &BTreeMap<String, Vec3>) -> Option<f64> {
     })
 }
 
-/// The length unit of `scale` m per file unit.
-fn unit_of(scale: f64) -> LengthUnit {
-    [LengthUnit::Mm, LengthUnit::Cm, LengthUnit::M].into_iter().find(|u| u.to_m() == scale).unwrap_or(LengthUnit::M)
-}
-
 /// The centre of a foot's tracking markers (lab frame, m) at the motion frame nearest `t`.
 fn foot_centre(motion: &Motion, tracking: &[Vec<String>; 7], side: Side, t: f64) -> Option<Vec3> {
     let f = motion.time.partition_point(|x| *x < t).min(motion.frames().saturating_sub(1));
     let seg = Segment::new(SegmentKind::Foot, side);
     let pts: Vec<Vec3> = tracking[seg.index()].iter().filter_map(|m| motion.markers.get(m).map(|tr| tr[f])).filter(|p| p.iter().all(|x| x.is_finite())).collect();
     (!pts.is_empty()).then(|| pts.iter().fold(Vec3::zeros(), |a, p| a + p) / pts.len() as f64)
-}
-
-/// Plate force samples beyond [`crate::settings::InputChecks::max_force_bw`] flag the motion
-/// frames they fall in (spread by the marker filter, as the kinetics computed from them are).
-fn plate_outliers(plates: &[PlateSamples], file: &str, motion_time: &[f64], body_weight: f64, checks: &crate::settings::InputChecks, spread: usize) -> Vec<InputFlag> {
-    let limit = checks.max_force_bw * body_weight;
-    let mut flags = Vec::new();
-    for p in plates {
-        let mut frames = Vec::new();
-        let mut worst = 0.0f64;
-        for (k, f) in p.force.iter().enumerate() {
-            let v = f.norm();
-            if v > limit {
-                worst = worst.max(v);
-                let mf = motion_time.partition_point(|x| *x < p.time[k]).min(motion_time.len().saturating_sub(1));
-                frames.extend(mf.saturating_sub(spread + 1)..(mf + spread + 1).min(motion_time.len()));
-            }
-        }
-        if frames.is_empty() {
-            continue;
-        }
-        frames.sort_unstable();
-        frames.dedup();
-        flags.push(InputFlag {
-            kind: InputFlagKind::KineticsOutlier,
-            signal: format!("{file}: {} force", p.name),
-            message: format!(
-                "{file}: {} force reaches {} xBW, beyond the {} xBW a body can bear (settings.input_checks.max_force_bw): frames {} are input outliers, left out of the peaks",
-                p.name,
-                crate::settings::number((worst / body_weight * 100.0).round() / 100.0),
-                crate::settings::number(checks.max_force_bw),
-                checks::frame_list(&frames)
-            ),
-            frames,
-        });
-    }
-    flags
 }
 
 /// Linear interpolation of a vector series at time `t`; `None` outside the series, at a gap, or
