@@ -118,28 +118,59 @@
 
   // ---------- messages ----------
 
+  // Messages go next to what caused them (a control, a file's row, a panel's button) when the
+  // caller names it, else to the page's message area; either way they are scrolled to and
+  // focused, so a keyboard or screen-reader user lands on them. clearMessages removes both kinds.
   function clearMessages() {
     $("messages").replaceChildren();
+    for (const m of document.querySelectorAll(".message-at")) m.remove();
   }
 
   function el(tag, attrs, ...children) {
     const e = document.createElement(tag);
     for (const [k, v] of Object.entries(attrs || {})) {
       if (k === "class") e.className = v;
-      else if (k.startsWith("data-")) e.setAttribute(k, v);
+      else if (k.startsWith("data-") || k.startsWith("aria-") || k === "role") e.setAttribute(k, v);
       else e[k] = v;
     }
     for (const c of children) if (c !== null && c !== undefined) e.append(c);
     return e;
   }
 
-  // An error from the library names its place (file, row, column, JSON path): show the place
-  // first, then what is wrong, in its words.
-  function showError(err, context) {
+  // Where a message about `at` goes: after the smallest block holding it.
+  function messageAnchor(at) {
+    return at.closest("tr, p, fieldset, .toolbar, .grid, figure, details, table") || at;
+  }
+
+  function place(box, at) {
+    if (!at) {
+      $("messages").append(box);
+    } else {
+      box.classList.add("message-at");
+      const anchor = messageAnchor(at);
+      if (anchor.tagName === "TR") {
+        const cells = anchor.cells.length || 1;
+        const tr = el("tr", { class: "message-at" }, el("td", { colSpan: cells }, box));
+        box.classList.remove("message-at");
+        anchor.after(tr);
+      } else {
+        anchor.after(box);
+      }
+    }
+    box.tabIndex = -1;
+    box.scrollIntoView({ block: "nearest" });
+    box.focus({ preventScroll: true });
+    return box;
+  }
+
+  // An error from the library names its place (file, row, column, field): the place first, then
+  // what is wrong, in its words, once. `at`: the control or row the message belongs next to.
+  function showError(err, context, at) {
     const e = err || {};
-    const box = el("div", { class: "error" });
+    const box = el("div", { class: "error", role: "alert" });
     if (e.kind === "cancelled") {
       box.className = "info";
+      box.setAttribute("role", "status");
       box.append(el("p", {}, e.message));
     } else if (e.kind === "panic" || e.kind === "internal") {
       box.append(el("p", {}, el("strong", {}, "The model stopped with an internal error.")));
@@ -150,17 +181,16 @@
       if (e.file) where.push("file " + e.file);
       if (e.row) where.push("row " + e.row);
       if (e.column) where.push("column " + e.column);
-      if (e.path) where.push("field " + e.path);
+      if (e.path && e.path !== "?" && e.path !== ".") where.push("field " + e.path);
       const head = (context ? context + ": " : "") + (where.length ? "problem in " + where.join(", ") : "problem");
       box.append(el("p", {}, el("strong", { class: "where" }, head)));
       box.append(el("p", { class: "detail" }, e.detail || e.message || String(e)));
-      if (e.message && e.detail && e.message !== e.detail) box.append(el("p", { class: "muted full" }, e.message));
     }
-    $("messages").append(box);
+    return place(box, at);
   }
 
-  function showInfo(text) {
-    $("messages").append(el("div", { class: "info" }, el("p", {}, text)));
+  function showInfo(text, at) {
+    return place(el("div", { class: "info", role: "status" }, el("p", {}, text)), at);
   }
 
   // ---------- files ----------
@@ -1078,6 +1108,7 @@
     request,
     el,
     showError,
+    showInfo,
     clearMessages,
     download,
     downloadPng,
