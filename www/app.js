@@ -8,6 +8,8 @@
   const MAPPING_KEY = "kneeload.mapping.v1";
   const AXES = ["+X", "-X", "+Y", "-Y", "+Z", "-Z"];
   const UNITS = ["m", "cm", "mm"];
+  // The hip centres are computed (model.md §5) unless the lab labels its own: never missing.
+  const optionalRole = (role) => /HJC$/.test(role);
   const SEGMENTS = ["pelvis", "left_thigh", "left_shank", "left_foot", "right_thigh", "right_shank", "right_foot"];
   // A first guess at technical clusters (CAST) from common marker names; the user checks it.
   const CLUSTER_NAMES = { pelvis: /^(SAC|PEL|PV)/i, thigh: /^(TH|THI|THIGH|FEM)[_.\s-]?\d*$/i, shank: /^(SH|SK|SHK|SHANK|TIB)[_.\s-]?\d*$/i, foot: /^(FT|FOOT|FO|FM|FF)[_.\s-]?\d*$/i };
@@ -17,6 +19,9 @@
     descName: null, // chosen description file, or null for the form
     desc: null, // parsed description object (file or form)
     descEdited: false,
+    mapping: null, // {preset, names: {role: label}, tracking: {segment: [markers]}, kinetics: {role: signal} | null}
+    detected: null, // what the library found in the files (lab axes, landmark preset, task)
+    lastRun: null, // {description: {text, name}, files: [names], date}
     formSourceChosen: false, // the user picked the form's "Joint loads from" (else it is guessed)
     roles: null,
     worker: null,
@@ -230,18 +235,26 @@
       let format = isJsonName(name) ? "description (JSON)" : info ? info.format || "not recognised" : "…";
       if (info && info.error) format += " (cannot be read)";
       const sig = info && info.signals ? info.signals.length + " (" + info.signals.slice(0, 6).join(", ") + (info.signals.length > 6 ? ", …" : "") + ")" : "";
-      body.append(el("tr", {}, el("td", {}, name), el("td", {}, (f.size / 1024).toFixed(0) + " KB"), el("td", {}, format), el("td", {}, info && info.frames ? String(info.frames) : ""), el("td", {}, sig)));
+      const tr = el("tr", { "data-file": name }, el("td", {}, name), el("td", {}, (f.size / 1024).toFixed(0) + " KB"), el("td", {}, format), el("td", {}, info && info.frames ? String(info.frames) : ""), el("td", {}, sig));
+      body.append(tr);
     }
     $("files").classList.toggle("hidden", state.files.size === 0);
     $("clear").classList.toggle("hidden", state.files.size === 0);
   }
 
+  function fileRow(name) {
+    return [...$("files").tBodies[0].rows].find((r) => r.dataset.file === name) || null;
+  }
+
   function filesChanged() {
     fileRows();
+    // A file that cannot be read: its message under its own row, the first one focused.
+    const problems = [];
     for (const [name, f] of state.files) {
-      if (f.info && f.info.error) showError(f.info.error, "Reading " + name);
-      else if (f.info && !f.info.format && !isJsonName(name)) showError({ file: name, detail: "this is not a Visual3D ASCII export, a TRC file or a MOT/STO table (its header does not match any of them)" });
+      if (f.info && f.info.error) problems.push([f.info.error, name]);
+      else if (f.info && !f.info.format && !isJsonName(name)) problems.push([{ file: name, detail: "this is not a Visual3D ASCII export, a TRC file or a MOT/STO table (its header does not match any of them)" }, name]);
     }
+    for (const [e, name] of problems.reverse()) showError(e, "Reading " + name, fileRow(name));
     const descs = [...state.files.keys()].filter(isJsonName);
     $("describe").classList.toggle("hidden", state.files.size === 0);
     const sel = $("desc-select");
@@ -254,25 +267,32 @@
     } else {
       chooseDescription(null);
     }
+    updateNav();
   }
 
+  // The mapping (landmark preset and names, tracking markers, kinetics signals) is kept in
+  // state.mapping, apart from the form: the description sent to a run is always the form's (or
+  // the file's) with the mapping applied, so what the user typed there is what runs.
   function chooseDescription(name) {
     state.descName = name;
     state.descEdited = false;
     $("form").classList.toggle("hidden", name !== null);
-    // A description file states the names already: the mapping is there to check or change them.
-    $("mapping").open = name === null;
     if (name === null) {
       fillForm();
+      state.mapping = initialMapping();
       state.desc = descriptionFromForm();
+      detectFromData();
     } else {
       try {
         state.desc = JSON.parse(state.files.get(name).text);
       } catch (e) {
         state.desc = null; // the library reports the problem with its line and column on Run
       }
+      state.mapping = mappingOf(state.desc);
     }
+    // A description file states the names already: the mapping is there to check or change them.
     fillMapping();
+    $("mapping").open = name === null && !mappingComplete();
   }
 
   // ---------- the form (no description file) ----------
@@ -304,29 +324,35 @@
       if (names.includes(old)) s.value = old;
     }
     if (!formFilled) {
-      options($("f-up"), AXES);
-      options($("f-forward"), AXES);
-      $("f-up").value = "+Z";
-      $("f-forward").value = "+Y";
+      // Axes and units: taken from the data unless the user says otherwise.
+      options($("f-up"), ["auto", ...AXES], ["detect from the data", ...AXES]);
+      options($("f-forward"), ["auto", ...AXES], ["detect from the data", ...AXES]);
       for (const s of document.querySelectorAll("select.unit")) options(s, ["", ...UNITS], ["as the file states", ...UNITS]);
-      $("f-static-unit").value = "m";
-      $("f-motion-unit").value = "m";
-      $("f-plates-unit").value = "m";
       formFilled = true;
     }
     // Force plates: the first file that names any (the library reads the signal names).
     const platesFile = names.find((n) => plateEntries(n).length) || "";
     if (platesFile) $("f-plates").value = platesFile;
-    const kineticsNamed = names.some((n) => /kinetic|moment|joint/i.test(n));
+    const kineticsNamed = names.some((n) => /kinetic|moment|joint|inverse|_id\b/i.test(n));
     if (!state.formSourceChosen) $("f-source").value = platesFile && !kineticsNamed ? "plates" : "kinetics";
     $("f-static").value = guessFile([/static|stand|cal/i], 0);
-    $("f-motion").value = guessFile([/motion|walk|squat|trial|dyn/i], 1);
-    $("f-kinetics").value = guessFile([/kinetic|moment|joint/i], 2);
+    $("f-motion").value = guessFile([/motion|walk|squat|trial|dyn/i, /\.trc$/i], 1);
+    $("f-kinetics").value = guessFile([/kinetic|moment|joint|inverse/i], 2);
     const rate = (n) => (state.files.get(n) && state.files.get(n).info && state.files.get(n).info.rate_hz) || "";
     if (!$("f-motion-rate").value) $("f-motion-rate").value = rate($("f-motion").value) || 100;
     if (!$("f-kinetics-rate").value) $("f-kinetics-rate").value = rate($("f-kinetics").value) || 100;
     if (!$("f-plates-rate").value) $("f-plates-rate").value = rate($("f-plates").value) || 1000;
     showSource();
+    showUnits();
+  }
+
+  // "as the file states": say what the file states, or that it states nothing.
+  function showUnits() {
+    for (const [sel, file] of [["f-static-unit", "f-static"], ["f-motion-unit", "f-motion"], ["f-plates-unit", "f-plates"]]) {
+      const info = infoOf($(file).value);
+      const stated = info && info.length_unit;
+      $(sel).options[0].textContent = stated ? "as the file states (" + stated + ")" : "as the file states (it states none: choose one)";
+    }
   }
 
   // The plates a file names ({force, cop, free_moment, foot}), as the library found them.
@@ -351,15 +377,14 @@
     return v === "" ? undefined : Number(v);
   }
 
+  // The form's description, with the mapping applied.
   function descriptionFromForm() {
-    const saved = loadMapping();
     const d = {
       kneeload: 1,
       subject: { mass_kg: num("f-mass") },
       lab: { up: $("f-up").value, forward: $("f-forward").value },
       static: { file: $("f-static").value, format: formatOf($("f-static").value) },
       motion: { file: $("f-motion").value, format: formatOf($("f-motion").value), rate_hz: num("f-motion-rate") },
-      landmarks: { preset: "study" },
     };
     if ($("f-source").value === "plates") {
       const file = $("f-plates").value;
@@ -372,35 +397,36 @@
     if (num("f-age") !== undefined) d.subject.age_years = num("f-age");
     if ($("f-static-unit").value) d.static.length_unit = $("f-static-unit").value;
     if ($("f-motion-unit").value) d.motion.length_unit = $("f-motion-unit").value;
-    if (saved) {
-      d.landmarks = { preset: saved.preset || "study" };
-      if (saved.names && Object.keys(saved.names).length) d.landmarks.names = saved.names;
-      if (d.kinetics && saved.kinetics && Object.keys(saved.kinetics).length) d.kinetics.signals = saved.kinetics;
-    }
-    const motion = infoOf(d.motion.file);
-    const stat = infoOf(d.static.file);
-    const known = saved && saved.tracking && Object.keys(saved.tracking).length ? saved.tracking : motion && stat ? guessTracking(motion.vectors, stat.vectors) : {};
-    // Only markers both trials have can be registered (CAST).
-    const tracking = {};
-    for (const [seg, list] of Object.entries(known)) {
-      const ok = motion ? list.filter((m) => motion.vectors.includes(m)) : list;
-      if (ok.length) tracking[seg] = ok;
-    }
-    if (Object.keys(tracking).length) d.tracking = tracking;
-    return d;
+    return applyMapping(d);
   }
 
+  // A first guess at each segment's technical cluster: markers both trials have, named after the
+  // side and the segment (CAST clusters "LTH1", OpenSim's "L.Thigh.Upper", "R.Heel" ...).
+  const SEGMENT_WORDS = { pelvis: /sacr|asis|psis|pelv|^v\.?sac/i, thigh: /thigh|femur|^\W?(th|thi|fem)\W?\d*$/i, shank: /shank|tibia|shin|^\W?(sh|sk|shk|tib)\W?\d*$/i, foot: /foot|heel|toe|calc|^\W?(ft|fo|fm|ff)\W?\d*$/i };
   function guessTracking(motionMarkers, staticMarkers) {
     const out = {};
+    const both = motionMarkers.filter((m) => staticMarkers.includes(m));
+    // The marker's name without its side: "LTH1" -> "TH1", "L.Thigh.Upper" -> "Thigh.Upper".
+    const unsided = (m, side) => {
+      let rest = null;
+      if (m.toLowerCase().startsWith(side)) rest = m.slice(side.length);
+      else if (m[0].toUpperCase() === side[0].toUpperCase()) rest = m.slice(1);
+      return rest === null ? null : rest.replace(/^[_.\s-]/, "");
+    };
     for (const seg of SEGMENTS) {
       const [side, kind] = seg.includes("_") ? seg.split("_") : [null, seg];
-      const letter = side ? side[0].toUpperCase() : "";
-      const hits = motionMarkers.filter((m) => {
-        if (!staticMarkers.includes(m)) return false;
-        if (!side) return CLUSTER_NAMES.pelvis.test(m);
-        return m[0].toUpperCase() === letter && CLUSTER_NAMES[kind].test(m.slice(1));
-      });
-      if (hits.length >= 3) out[seg] = hits;
+      // Cluster names first (a CAST cluster), else any marker named after the segment.
+      for (const names of [CLUSTER_NAMES, SEGMENT_WORDS]) {
+        const hits = both.filter((m) => {
+          if (!side) return names.pelvis.test(m);
+          const rest = unsided(m, side);
+          return rest !== null && rest !== "" && names[kind].test(rest);
+        });
+        if (hits.length >= 3) {
+          out[seg] = hits;
+          break;
+        }
+      }
     }
     return out;
   }
@@ -420,16 +446,97 @@
     }
   }
 
-  // Only names are stored: the landmark preset, role -> label overrides, kinetics role -> signal.
+  // Only names are stored: the landmark preset, role -> label overrides, kinetics role -> signal,
+  // segment -> tracking markers.
   function saveMapping() {
-    if (!state.desc) return;
-    const k = state.desc.kinetics && typeof state.desc.kinetics.signals === "object" ? state.desc.kinetics.signals : {};
-    const m = { preset: (state.desc.landmarks && state.desc.landmarks.preset) || "study", names: (state.desc.landmarks && state.desc.landmarks.names) || {}, kinetics: k, tracking: state.desc.tracking || {} };
+    const m = state.mapping;
+    if (!m) return;
     try {
-      localStorage.setItem(MAPPING_KEY, JSON.stringify(m));
+      localStorage.setItem(MAPPING_KEY, JSON.stringify({ preset: m.preset, names: m.names, kinetics: m.kinetics || {}, tracking: m.tracking }));
     } catch (e) {
       /* storage may be disabled on locked-down PCs: the mapping is then not remembered */
     }
+  }
+
+  // The form's mapping: the remembered names (those the files have), else the preset detected
+  // from the static trial and clusters guessed from the marker names.
+  function initialMapping() {
+    const saved = loadMapping() || {};
+    const st = infoOf($("f-static").value);
+    const mo = infoOf($("f-motion").value);
+    const labels = st ? st.vectors : [];
+    const names = {};
+    for (const [role, label] of Object.entries(saved.names || {})) if (labels.includes(label)) names[role] = label;
+    const tracking = {};
+    const known = saved.tracking && Object.keys(saved.tracking).length ? saved.tracking : mo && st ? guessTracking(mo.vectors, st.vectors) : {};
+    for (const [seg, list] of Object.entries(known)) {
+      // Only markers both trials have can be registered (CAST).
+      const ok = mo ? list.filter((m) => mo.vectors.includes(m) && labels.includes(m)) : list;
+      if (ok.length >= 3) tracking[seg] = ok;
+    }
+    const kin = infoOf($("f-kinetics").value);
+    const kinetics = saved.kinetics && Object.keys(saved.kinetics).length && kin && Object.values(saved.kinetics).every((v) => kin.vectors.includes(v)) ? saved.kinetics : null;
+    const savedPresetFits = saved.preset && saved.preset !== "auto" && presetMatches(saved.preset, labels) > 0.8;
+    return { preset: savedPresetFits ? saved.preset : "auto", names, tracking, kinetics };
+  }
+
+  function mappingOf(d) {
+    const lm = (d && d.landmarks) || {};
+    const sig = d && d.kinetics && typeof d.kinetics.signals === "object" ? d.kinetics.signals : null;
+    return { preset: lm.preset || "study", names: Object.assign({}, lm.names || {}), tracking: Object.assign({}, (d && d.tracking) || {}), kinetics: sig };
+  }
+
+  // A description with the mapping's preset, names, tracking and kinetics signals.
+  function applyMapping(d) {
+    const m = state.mapping;
+    if (!m || !d) return d;
+    d.landmarks = { preset: m.preset };
+    if (Object.keys(m.names).length) d.landmarks.names = Object.assign({}, m.names);
+    if (Object.keys(m.tracking).length) d.tracking = Object.assign({}, m.tracking);
+    else delete d.tracking;
+    if (d.kinetics) d.kinetics.signals = m.kinetics || "v3d";
+    return d;
+  }
+
+  // The labels a preset names for the roles that need one (the hip centres left out).
+  function presetLabels(preset) {
+    const p = (state.roles && state.roles.presets[preset]) || {};
+    return Object.entries(p).filter(([r]) => !optionalRole(r)).map(([, l]) => l);
+  }
+
+  // The share of a preset's labels the static trial has (0-1).
+  function presetMatches(preset, labels) {
+    const want = presetLabels(preset);
+    const have = new Set(labels.map((l) => l.toLowerCase()));
+    return want.length ? want.filter((l) => have.has(l.toLowerCase())).length / want.length : 0;
+  }
+
+  // The preset in force: the chosen one, or for "auto" the one the library detected (else the
+  // best match by the page's own count, before the library has answered).
+  function effectivePreset() {
+    const m = state.mapping;
+    if (!m || m.preset !== "auto") return m ? m.preset : "study";
+    const st = state.desc && state.desc.static && infoOf(state.desc.static.file);
+    if (st && st.landmark_preset && st.landmark_preset.preset) return st.landmark_preset.preset;
+    const labels = st ? st.vectors : [];
+    let best = "study";
+    for (const p of Object.keys((state.roles && state.roles.presets) || {})) if (presetMatches(p, labels) > presetMatches(best, labels)) best = p;
+    return best;
+  }
+
+  // The roles the preset in force names whose label the static trial lacks (and no override).
+  function missingRoles() {
+    const d = state.desc;
+    const st = d && d.static && infoOf(d.static.file);
+    if (!st || !state.roles) return null;
+    const p = state.roles.presets[effectivePreset()] || {};
+    const have = new Set(st.vectors.map((l) => l.toLowerCase()));
+    return state.roles.landmarks.filter((r) => p[r.role] && !optionalRole(r.role) && !have.has(p[r.role].toLowerCase()) && !state.mapping.names[r.role]);
+  }
+
+  function mappingComplete() {
+    const missing = missingRoles();
+    return missing !== null && missing.length === 0;
   }
 
   function infoOf(name) {
@@ -437,33 +544,43 @@
     return f && f.info && f.info.vectors ? f.info : null;
   }
 
+  // The mapping tables, drawn from state.mapping; redrawn only when the files change (never
+  // under the user's mouse while they type).
   function fillMapping() {
     const roles = state.roles;
     const d = state.desc;
+    const m = state.mapping;
     const lmBody = $("landmark-map").tBodies[0];
     const kBody = $("kinetics-map").tBodies[0];
     lmBody.replaceChildren();
     kBody.replaceChildren();
-    if (!roles || !d || !d.static) return;
-    d.landmarks = d.landmarks || { preset: "study" };
-    const preset = d.landmarks.preset || "study";
-    options($("preset"), Object.keys(roles.presets));
-    $("preset").value = preset;
+    if (!roles || !d || !d.static || !m) return;
+    const presetNames = Object.keys(roles.presets);
     const st = infoOf(d.static.file);
     const labels = st ? st.vectors : [];
-    const names = d.landmarks.names || {};
+    const used = effectivePreset();
+    const share = (p) => Math.round(presetMatches(p, labels) * presetLabels(p).length) + " of " + presetLabels(p).length + " labels found";
+    options($("preset"), ["auto", ...presetNames], ["detect from the static trial (" + used + ", " + share(used) + ")", ...presetNames.map((p) => p + " (" + share(p) + ")")]);
+    $("preset").value = m.preset;
+    const p = roles.presets[used] || {};
+    const have = new Set(labels.map((l) => l.toLowerCase()));
+    const missing = missingRoles() || [];
+    $("preset-status").textContent = !st
+      ? ""
+      : missing.length
+        ? "Preset " + used + ": " + missing.length + " of its labels are not in " + d.static.file + " (" + missing.map((r) => p[r.role]).join(", ") + "); the model uses the documented fallbacks where it can, or choose the labels below."
+        : "Preset " + used + ": every label it names is in " + d.static.file + ".";
+    $("mapping-summary-state").textContent = st ? (missing.length ? " (" + missing.length + " labels to check)" : " (preset " + used + ", complete)") : "";
     for (const r of roles.landmarks) {
-      const p = roles.presets[preset] ? roles.presets[preset][r.role] : undefined;
+      const pl = p[r.role];
       const s = el("select", { id: "lm-" + r.role });
-      const presetText = p ? "preset: " + p + (labels.includes(p) ? "" : " (not in the file)") : "preset: none (fallback used)";
+      const presetText = pl ? "preset: " + pl + (have.has(pl.toLowerCase()) ? "" : " (not in the file)") : "preset: none (fallback used)";
       s.append(el("option", { value: "", textContent: presetText }));
       for (const l of labels) s.append(el("option", { value: l, textContent: l }));
-      s.value = names[r.role] && labels.includes(names[r.role]) ? names[r.role] : "";
+      s.value = m.names[r.role] && labels.includes(m.names[r.role]) ? m.names[r.role] : "";
       s.addEventListener("change", () => {
-        d.landmarks.names = d.landmarks.names || {};
-        if (s.value) d.landmarks.names[r.role] = s.value;
-        else delete d.landmarks.names[r.role];
-        if (!Object.keys(d.landmarks.names).length) delete d.landmarks.names;
+        if (s.value) m.names[r.role] = s.value;
+        else delete m.names[r.role];
         mappingEdited();
       });
       lmBody.append(el("tr", {}, el("th", { scope: "row" }, el("label", { htmlFor: "lm-" + r.role, textContent: r.role + " (" + r.description + ")" })), el("td", {}, s)));
@@ -471,14 +588,13 @@
     const trBody = $("tracking-map").tBodies[0];
     trBody.replaceChildren();
     for (const seg of SEGMENTS) {
-      const input = el("input", { type: "text", id: "tr-" + seg, size: 36, value: ((d.tracking || {})[seg] || []).join(", ") });
+      const input = el("input", { type: "text", id: "tr-" + seg, size: 36, value: (m.tracking[seg] || []).join(", ") });
       input.setAttribute("list", "motion-markers");
-      input.addEventListener("change", () => {
+      // On every keystroke: the value is in the mapping even if the next thing is a Run.
+      input.addEventListener("input", () => {
         const list = input.value.split(/[,\s]+/).filter(Boolean);
-        d.tracking = d.tracking || {};
-        if (list.length) d.tracking[seg] = list;
-        else delete d.tracking[seg];
-        if (!Object.keys(d.tracking).length) delete d.tracking;
+        if (list.length) m.tracking[seg] = list;
+        else delete m.tracking[seg];
         mappingEdited();
       });
       trBody.append(el("tr", {}, el("th", { scope: "row" }, el("label", { htmlFor: "tr-" + seg, textContent: seg.replace("_", " ") })), el("td", {}, input)));
@@ -489,9 +605,8 @@
     const kin = d.kinetics && infoOf(d.kinetics.file);
     $("kinetics-map").classList.toggle("hidden", !kin);
     if (kin) {
-      const sig = d.kinetics.signals;
       for (const [role, v3dName] of roles.kinetics) {
-        const current = sig && typeof sig === "object" ? sig[role] : v3dName;
+        const current = m.kinetics ? m.kinetics[role] : v3dName;
         const s = el("select", { id: "ks-" + role });
         if (!kin.vectors.includes(current)) s.append(el("option", { value: current || "", textContent: (current || "(none)") + " (not in the file)" }));
         for (const l of kin.vectors) s.append(el("option", { value: l, textContent: l }));
@@ -500,7 +615,7 @@
           const map = {};
           for (const [r2, v] of roles.kinetics) map[r2] = $("ks-" + r2).value || v;
           // The v3d preset when every name is the preset's.
-          d.kinetics.signals = roles.kinetics.every(([r2, v]) => map[r2] === v) ? "v3d" : map;
+          m.kinetics = roles.kinetics.every(([r2, v]) => map[r2] === v) ? null : map;
           mappingEdited();
         });
         kBody.append(el("tr", {}, el("th", { scope: "row" }, el("label", { htmlFor: "ks-" + role, textContent: role.replace(/_/g, " ") })), el("td", {}, s)));
@@ -510,32 +625,50 @@
 
   function mappingEdited() {
     state.descEdited = true;
+    if (state.descName === null) state.desc = descriptionFromForm();
     saveMapping();
+  }
+
+  // What the data show (lab axes, landmark preset, task), asked of the library after the files
+  // change: shown beside the form's "detect from the data" choices.
+  async function detectFromData() {
+    const line = $("f-axes-detected");
+    line.textContent = "";
+    if (state.descName !== null || !state.desc) return;
+    const d = descriptionFromForm();
+    const text = JSON.stringify(d);
+    try {
+      const m = await request("detect", { description: text, name: "the form", files: filesObject(text) });
+      const x = m.detected || {};
+      state.detected = x;
+      const lab = x.lab || {};
+      const parts = [];
+      if (lab.up) parts.push(lab.up + " up (" + (lab.up_evidence || "from the data") + ")");
+      if (lab.forward) parts.push(lab.forward + " forward (" + (lab.forward_evidence || "from the data") + ")");
+      line.textContent = parts.length ? "The data show " + parts.join("; ") + "." : "The axes could not be told from these files: choose them.";
+      if (x.landmarks && x.landmarks.preset) {
+        const st = infoOf(d.static.file);
+        if (st && !st.landmark_preset) st.landmark_preset = x.landmarks;
+        fillMapping();
+        $("mapping").open = !mappingComplete();
+      }
+    } catch (e) {
+      // Detection is advice: a file the library cannot read is reported on Run, in its place.
+      if (e && e.kind !== "cancelled") line.textContent = "";
+    }
   }
 
   // ---------- running ----------
 
   function descriptionToRun() {
     if (state.descName === null) {
-      const edited = state.desc || {};
-      state.desc = Object.assign(descriptionFromForm(), { landmarks: edited.landmarks || { preset: "study" } });
-      if (edited.tracking) state.desc.tracking = edited.tracking;
-      if (state.desc && state.desc.kinetics) {
-        const sig = currentKineticsSignals();
-        if (sig) state.desc.kinetics.signals = sig;
-      }
+      state.desc = descriptionFromForm();
       return { text: JSON.stringify(state.desc, null, 2) + "\n", name: "kneeload.json (from the form)" };
     }
     const original = state.files.get(state.descName).text;
     if (!state.descEdited || !state.desc) return { text: original, name: state.descName };
-    return { text: JSON.stringify(state.desc, null, 2) + "\n", name: state.descName + " (with the names chosen on the page)" };
-  }
-
-  function currentKineticsSignals() {
-    if (!state.roles || !$("ks-" + state.roles.kinetics[0][0])) return null;
-    const map = {};
-    for (const [r, v] of state.roles.kinetics) map[r] = $("ks-" + r).value || v;
-    return state.roles.kinetics.every(([r, v]) => map[r] === v) ? "v3d" : map;
+    const d = applyMapping(JSON.parse(JSON.stringify(state.desc)));
+    return { text: JSON.stringify(d, null, 2) + "\n", name: state.descName + " (with the names chosen on the page)" };
   }
 
   // The loaded files by name; a description naming a file with a folder
@@ -557,12 +690,74 @@
     return o;
   }
 
+  // The control a library error is about: a form field named by the JSON path its message
+  // starts with, a segment's tracking markers, the landmark mapping, or a data file's row.
+  const FIELD_CONTROLS = [
+    [/^subject\.mass_kg/, "f-mass"],
+    [/^subject\.height_m/, "f-height"],
+    [/^subject\.age_years/, "f-age"],
+    [/^lab\.up/, "f-up"],
+    [/^lab\.forward/, "f-forward"],
+    [/^static\.length_unit/, "f-static-unit"],
+    [/^static\./, "f-static"],
+    [/^motion\.length_unit/, "f-motion-unit"],
+    [/^motion\.rate_hz/, "f-motion-rate"],
+    [/^motion\./, "f-motion"],
+    [/^kinetics\.signals/, "kinetics-map"],
+    [/^kinetics\.rate_hz/, "f-kinetics-rate"],
+    [/^kinetics\.moment_unit/, "f-moment-unit"],
+    [/^kinetics\.moments/, "f-moments"],
+    [/^kinetics\./, "f-kinetics"],
+    [/^force_plates\.length_unit/, "f-plates-unit"],
+    [/^force_plates\.rate_hz/, "f-plates-rate"],
+    [/^force_plates\.force_on/, "f-force-on"],
+    [/^force_plates\./, "f-plates"],
+    [/^landmarks/, "preset"],
+  ];
+  function controlFor(e) {
+    const text = String((e && (e.detail || e.message)) || "");
+    const seg = /^tracking\.(\w+)/.exec(text) || /^(pelvis|left thigh|left shank|left foot|right thigh|right shank|right foot)\b.*tracking/i.exec(text);
+    if (seg && $("tr-" + seg[1].replace(" ", "_").toLowerCase())) {
+      $("mapping").open = true;
+      return $("tr-" + seg[1].replace(" ", "_").toLowerCase());
+    }
+    if (/^landmarks|landmark/i.test(text) && !/^lab\./.test(text)) {
+      $("mapping").open = true;
+      return $("preset");
+    }
+    if (state.descName === null) {
+      for (const [re, id] of FIELD_CONTROLS) {
+        if (re.test(text)) {
+          if (id === "kinetics-map" || id === "preset") $("mapping").open = true;
+          return $(id);
+        }
+      }
+    }
+    if (e && e.file && state.files.has(e.file)) return fileRow(e.file);
+    return $("run");
+  }
+
+  // A run stopped by the lab axes: offer the fix (the axes the data show) as one button.
+  function offerAxesFix(box) {
+    const button = el("button", { type: "button", textContent: "Take the axes from the data and run again" });
+    button.addEventListener("click", () => {
+      if (state.descName === null) {
+        $("f-up").value = "auto";
+        $("f-forward").value = "auto";
+      } else if (state.desc) {
+        state.desc.lab = { up: "auto", forward: "auto" };
+        state.descEdited = true;
+      }
+      runModel();
+    });
+    box.append(el("p", {}, button));
+  }
+
   async function runModel() {
     if (state.running) return;
     clearMessages();
     if (state.descName === null && !(num("f-mass") > 0)) {
-      showError({ detail: "enter the subject's body mass (kg) in the form: the model needs it for body weight" });
-      $("f-mass").focus();
+      showError({ detail: "enter the subject's body mass (kg): the model needs it for body weight" }, null, $("f-mass"));
       return;
     }
     const desc = descriptionToRun();
@@ -581,19 +776,23 @@
       });
       perf.lastRunMs = performance.now() - t0;
       await state.mainReady; // the plots are drawn by the page's own instance
+      state.lastRun = { description: desc, files: Object.keys(files), date: new Date() };
       showResults(m.result);
       for (const p of panels) if (p.onResults) p.onResults(m.result, { description: desc, files, options });
+      updateNav();
       $("results-h").focus({ preventScroll: true });
       $("results").scrollIntoView({ block: "start" });
       request("exports").then((x) => {
         state.exports = x;
         setExportsEnabled(true);
       }, (e) => {
-        if (!e || e.kind !== "cancelled") showError(e, "Preparing the exports");
+        if (!e || e.kind !== "cancelled") showError(e, "Preparing the exports", $("export-frames"));
       });
     } catch (e) {
-      showError(e);
       $("results").classList.add("hidden");
+      updateNav();
+      const box = showError(e, null, e && e.kind === "cancelled" ? $("run") : controlFor(e));
+      if (/^lab\.(up|forward)/.test(String((e && (e.detail || e.message)) || ""))) offerAxesFix(box);
     } finally {
       state.running = false;
       setBusy(false);
@@ -652,10 +851,18 @@
       });
       await run;
     } catch (e) {
-      showError(e, "Making the demo child");
+      showError(e, "Making the demo child", $("demo"));
     } finally {
       $("demo").disabled = state.running;
       $("demo-plates").disabled = state.running;
+    }
+  }
+
+  // The section navigation lists the sections there are.
+  function updateNav() {
+    for (const a of document.querySelectorAll("#section-nav a[data-needs]")) {
+      const s = $(a.dataset.needs);
+      a.classList.toggle("hidden", !s || s.classList.contains("hidden"));
     }
   }
 
@@ -685,7 +892,7 @@
     }
     renderSummary(state.summary);
     buildMuscleChooser();
-    const rest = ["knee_flexion", "hip", "ankle", "status", "muscles"];
+    const rest = ["hip", "knee_flexion", "ankle", "status", "muscles", "print-knee", "print-hip"];
     const next = () => {
       if (!rest.length) return;
       drawPlot(rest.shift());
@@ -695,7 +902,9 @@
   }
 
   function plotWidth() {
-    return Math.max(600, Math.min(1000, Math.floor($("plots").clientWidth || 900)));
+    // The width of one plot's figure (two columns of plots on a wide screen).
+    const fig = document.querySelector("#plots figure");
+    return Math.max(600, Math.min(1000, Math.floor((fig && fig.clientWidth) || $("plots").clientWidth || 900)));
   }
 
   function drawPlot(which) {
@@ -706,7 +915,12 @@
         case "knee":
         case "hip":
         case "ankle":
-          svg = state.plots.jcf_svg(which, w, 720);
+          svg = state.plots.jcf_svg(which, w, 720, 1);
+          break;
+        // The printed report's: 2 × 2 panels at A4 text width, so that 12 px text prints at ~9 pt.
+        case "print-knee":
+        case "print-hip":
+          svg = state.plots.jcf_svg(which.slice(6), 760, 470, 2);
           break;
         case "knee_flexion":
           svg = state.plots.knee_flexion_svg(w, 260);
@@ -823,14 +1037,66 @@
     return span;
   }
 
+  // Parameter names as a reader says them: "inverse_dynamics.plates.filter.cutoff_hz" ->
+  // "inverse dynamics › plates › filter › cutoff (Hz)". The raw names stay in summary.json.
+  const UNIT_SUFFIXES = [["_bw_mm", "×BW·mm"], ["_bw_m", "×BW·m"], ["_bw", "×BW"], ["_hz", "Hz"], ["_mm", "mm"], ["_cm2", "cm²"], ["_cm", "cm"], ["_m", "m"], ["_kg", "kg"], ["_deg", "deg"], ["_nm", "N·m"], ["_n", "N"], ["_s", "s"], ["_pct", "%"], ["_at_100_hz", "at 100 Hz"]];
+  function humanKey(key) {
+    return key
+      .split(".")
+      .map((part) => {
+        let unit = "";
+        for (const [suffix, u] of UNIT_SUFFIXES) {
+          if (part.endsWith(suffix) && part.length > suffix.length) {
+            part = part.slice(0, -suffix.length);
+            unit = " (" + u + ")";
+            break;
+          }
+        }
+        return part.replace(/_/g, " ") + unit;
+      })
+      .join(" › ");
+  }
+
+  const COST_NAMES = { sum_forces: "sum of muscle forces", squared_forces: "sum of squared muscle forces", sum_stresses: "sum of muscle stresses", squared_stresses: "sum of squared muscle stresses", cubed_stresses: "sum of cubed muscle stresses" };
+
+  // What was run, on what and when: the report's head (on screen, the line under "Results").
+  function renderFacts(s) {
+    const subject = state.desc && state.desc.subject ? state.desc.subject : {};
+    const who = [subject.id, subject.mass_kg && subject.mass_kg + " kg", subject.height_m && subject.height_m + " m", subject.age_years !== undefined && subject.age_years + " years", subject.sex].filter(Boolean).join(", ");
+    const run = state.lastRun || {};
+    const d = (() => {
+      try {
+        return JSON.parse((run.description && run.description.text) || "null") || {};
+      } catch (e) {
+        return {};
+      }
+    })();
+    const files = ["static", "motion", "kinetics", "force_plates", "emg"].filter((k) => d[k] && d[k].file).map((k) => k.replace("_", " ") + ": " + String(d[k].file).split(/[\\/]/).pop());
+    const p = s.model.parameters || {};
+    const method = [s.model.name + " " + s.model.version, "criterion: " + (COST_NAMES[p.cost_function] || String(p.cost_function).replace(/_/g, " ")), "strength set: " + p.muscle_strength, s.model.patella && "knee mechanism: " + s.model.patella, "solver: " + s.solver].filter(Boolean).join("; ");
+    const lab = s.lab ? s.lab.up + " up" + (s.lab.up_detected ? " (detected)" : "") + ", " + s.lab.forward + " forward" + (s.lab.forward_detected ? " (detected)" : "") : null;
+    const date = run.date || new Date();
+    const facts = [
+      ["Subject", who || "not given"],
+      ["Trial", (s.task ? s.task + (s.task_detected ? " (detected)" : "") + "; " : "") + s.frames + " frames, " + fmt(s.frames > 1 && state.result ? state.result.series.time_s[s.frames - 1] - state.result.series.time_s[0] : 0, 2) + " s; joint loads from " + s.kinetics_source],
+      ["Files", [run.description && run.description.name, ...files].filter(Boolean).join("; ")],
+      ["Model and method", method],
+      ["Lab axes", lab],
+      ["Run", date.toISOString().slice(0, 16).replace("T", " ") + " UTC (" + date.toLocaleString() + "), KneeLoad " + ($("version").textContent.replace("version ", "") || "")],
+    ].filter((f) => f[1]);
+    $("report-facts").replaceChildren(...facts.flatMap(([k, v]) => [el("dt", {}, k), el("dd", { "data-fact": k.toLowerCase() }, v)]));
+  }
+
   function renderSummary(s) {
+    renderFacts(s);
     const box = $("summary");
     box.replaceChildren();
-    const subject = state.desc && state.desc.subject ? state.desc.subject : {};
-    const who = [subject.id, subject.mass_kg && subject.mass_kg + " kg", subject.height_m && subject.height_m + " m", subject.age_years && subject.age_years + " years", subject.sex].filter(Boolean).join(", ");
-    $("report-subject").textContent = "Subject: " + (who || "not given") + ". Model: " + s.model.name + " " + s.model.version + "; kinetics: " + s.kinetics_source + ".";
-    const peaks = el("table", { id: "peaks" }, el("caption", {}, "Peaks per side (frames the muscles balanced alone)"));
-    peaks.append(el("thead", {}, row(["", "left", "right"], true)));
+    // The study's values only for what the study measured (a child's squat), labelled as its.
+    const ref = s.study_reference || null;
+    const refRow = {};
+    if (ref) for (const r of ref.rows || []) refRow[r.key] = r;
+    const peaks = el("table", { id: "peaks" }, el("caption", {}, "Peaks per side, over the frames the muscles balanced alone" + (s.input_outlier_frames ? " (input outliers left out)" : "")));
+    peaks.append(el("thead", {}, row(["", "left", "right", ...(ref ? ["the study's squat (children)"] : [])], true)));
     const tb = el("tbody");
     const P = [
       ["knee_total_bw", "knee contact force, total (×BW)", 3],
@@ -844,10 +1110,15 @@
       ["knee_total_time_s", "time of the peak knee force (s)", 2],
     ];
     for (const [k, label, d] of P) {
-      tb.append(row([label, valueCell(s.peaks.left[k], d, "peak-left-" + k), valueCell(s.peaks.right[k], d, "peak-right-" + k)]));
+      const cells = [label, valueCell(s.peaks.left[k], d, "peak-left-" + k), valueCell(s.peaks.right[k], d, "peak-right-" + k)];
+      if (ref) {
+        const r = refRow[k];
+        cells.push(!r ? "" : r.low !== undefined ? fmt(r.low, 1) + "–" + fmt(r.high, 1) : fmt(r.left, 2) + " / " + fmt(r.right, 2));
+      }
+      tb.append(row(cells));
     }
     peaks.append(tb);
-    const counts = el("table", { id: "counts" }, el("caption", {}, "Frames"));
+    const counts = el("table", { id: "counts" }, el("caption", {}, "Frames, by how they were solved"));
     counts.append(el("thead", {}, row(["", "left", "right", "both legs"], true)));
     const cb = el("tbody");
     // In severity order, as the status plot's legend; "unsolved": no solver reached an optimum.
@@ -856,19 +1127,33 @@
       cb.append(row([label, s.per_side.left[k], s.per_side.right[k], s[k]]));
     }
     counts.append(cb);
+    const tables = el("div", { class: "tables" }, peaks, counts);
+    if (ref) tables.append(el("p", { id: "study-note", class: "muted" }, "The study's column: " + ref.source + ". A plausibility anchor, not a norm."));
+    box.append(tables);
+    // Peaks taken from a frame where muscles were at capacity: the sentences the CLI prints.
+    const capacity = [...s.peaks.left.at_capacity, ...s.peaks.right.at_capacity];
+    if (capacity.length) {
+      box.append(el("div", { id: "at-capacity" }, el("h3", {}, "Peaks from frames with muscles at capacity (force = f_max)"), el("ul", {}, ...capacity.map((p) => el("li", {}, p.note)))));
+    }
+
+    // The run in detail, folded: solver, residual, the parameters in force with readable names.
     const run = el("table", { id: "run-info" }, el("caption", {}, "Run"));
     const rb = el("tbody");
     rb.append(row(["frames", s.frames]));
-    rb.append(row(["max moment residual (N·m)", Number(s.max_moment_residual_nm).toExponential(2)]));
+    rb.append(row(["largest moment residual (N·m)", Number(s.max_moment_residual_nm).toExponential(2)]));
     rb.append(row(["solver", s.solver + (s.clarabel_fallbacks ? " (" + s.clarabel_fallbacks + " leg-frames handed to Clarabel)" : "")]));
-    rb.append(row(["kinetics", s.kinetics_source]));
+    rb.append(row(["joint loads from", s.kinetics_source]));
     rb.append(row(["body weight (N)", fmt(s.body_weight_n, 1)]));
     rb.append(row(["model", s.model.name + " " + s.model.version]));
-    rb.append(row(["run time in the browser (s)", fmt(s.runtime_s, 2)]));
+    rb.append(row(["run time in this browser (s)", fmt(s.runtime_s, 2)]));
     run.append(rb);
     const params = el("table", { id: "parameters" }, el("caption", {}, "Model parameters in force"));
     const pb = el("tbody");
-    for (const [k, v] of flatten(s.model.parameters, "")) pb.append(row([k, v]));
+    for (const [k, v] of flatten(s.model.parameters, "")) {
+      const tr = row([humanKey(k), v]);
+      tr.title = k; // the name in summary.json and kneeload.json
+      pb.append(tr);
+    }
     ["left", "right"].forEach((side, i) => {
       const sc = s.model.scale[i];
       pb.append(row([side + " scaling fallbacks", sc.fallbacks && sc.fallbacks.length ? sc.fallbacks.join("; ") : "none"]));
@@ -877,24 +1162,23 @@
     pb.append(row(["pelvis map: hip-centre correction (mm, left / right)", s.model.pelvis.hip_centre_correction_mm.map((v) => fmt(v, 1)).join(" / ")]));
     pb.append(row(["landmarks scaled with the database's marker set", s.model.landmarks_like_for_like.length ? s.model.landmarks_like_for_like.join(", ") : "none (bony landmarks)"]));
     params.append(pb);
-    box.append(el("div", { class: "tables" }, peaks, counts, run, params));
-    // Peaks taken from a frame where muscles were at capacity: the sentences the CLI prints.
-    const capacity = [...s.peaks.left.at_capacity, ...s.peaks.right.at_capacity];
-    if (capacity.length) {
-      box.append(el("div", { id: "at-capacity" }, el("h3", {}, "Peaks from frames with muscles at capacity (force = f_max)"), el("ul", {}, ...capacity.map((p) => el("li", {}, p.note)))));
-    }
+    $("run-detail-tables").replaceChildren(run, params);
 
     const fl = $("flagged");
     fl.replaceChildren();
+    const flaggedLegFrames = s.frames * 2 - s.per_side.left.solved_exact - s.per_side.right.solved_exact;
     if (s.flagged.length) {
-      const t = el("table", { id: "flagged-list" }, el("caption", {}, "Flagged frames" + (s.flagged.length >= 200 ? " (the first 200, and every unsolved one)" : "")));
+      const shown = s.flagged.length;
+      const head = flaggedLegFrames + " of " + s.frames * 2 + " leg-frames flagged (" + s.frames + " frames × 2 legs)" + (shown < flaggedLegFrames ? "; the list shows " + shown + (shown >= 200 ? ", every unsolved one among them" : "") : "");
+      const t = el("table", { id: "flagged-list" }, el("caption", {}, "Flagged frames: " + head));
       t.append(el("thead", {}, row(["frame (first = 1)", "time (s)", "side", "status", "why"], true)));
       const b = el("tbody");
       for (const f of s.flagged) b.append(row([String(f.frame + 1), fmt(f.time_s, 3), f.side, f.status, f.note]));
       t.append(b);
       fl.append(t);
+      fl.append(el("p", { class: "print-only", id: "flagged-print-note" }, "The printed list shows the first 5 of " + flaggedLegFrames + " flagged leg-frames; frames.csv has every frame's status and note."));
     } else {
-      fl.append(el("p", { id: "no-flagged" }, "No flagged frames: every frame of both legs was solved exactly."));
+      fl.append(el("p", { id: "no-flagged" }, "No flagged frames: all " + s.frames + " frames of both legs were solved exactly."));
     }
     // Input flags first and in the open: the numbers below depend on inputs that look wrong.
     const inf = $("input-flags");
@@ -907,7 +1191,8 @@
     }
     const wn = $("warnings");
     wn.replaceChildren();
-    if (s.warnings.length) wn.append(el("h3", {}, "Warnings"), el("ul", {}, ...s.warnings.map((w) => el("li", {}, w))));
+    if (s.warnings.length) wn.append(el("h3", {}, "Warnings (" + s.warnings.length + ")"), el("ul", {}, ...s.warnings.map((w) => el("li", {}, w))));
+    $("report-foot").textContent = "KneeLoad computes muscle and joint contact forces from a musculoskeletal model and static optimisation; the numbers are model estimates, to be read with the frame status and the warnings above. Method: docs/method.md of KneeLoad " + ($("version").textContent.replace("version ", "") || "") + ".";
   }
 
   function flatten(o, prefix) {
@@ -977,12 +1262,6 @@
       drop.classList.remove("over");
       if (e.dataTransfer && e.dataTransfer.files.length) addFiles(e.dataTransfer.files);
     });
-    drop.addEventListener("keydown", (e) => {
-      if ((e.key === "Enter" || e.key === " ") && e.target === drop) {
-        e.preventDefault();
-        $("file-input").click();
-      }
-    });
     $("file-input").addEventListener("change", (e) => {
       if (e.target.files.length) addFiles(e.target.files);
       e.target.value = "";
@@ -997,19 +1276,36 @@
       $("results").classList.add("hidden");
     });
     $("desc-select").addEventListener("change", (e) => chooseDescription(e.target.value));
+    // A form change rebuilds the description; the mapping tables are redrawn only when the chosen
+    // files change (a redraw under the mouse would eat the click that caused the change).
+    const FILE_FIELDS = ["f-static", "f-motion", "f-kinetics", "f-plates", "f-source"];
     $("form").addEventListener("change", (e) => {
       if (e.target.id === "f-source") state.formSourceChosen = true;
       if (e.target.id === "f-source" || e.target.id === "f-plates") showSource();
-      const before = state.desc || {};
-      state.desc = descriptionFromForm();
-      if (before.landmarks) state.desc.landmarks = before.landmarks;
-      if (state.descEdited && before.tracking) state.desc.tracking = before.tracking;
-      fillMapping();
+      showUnits();
+      if (FILE_FIELDS.includes(e.target.id)) {
+        const m = state.mapping;
+        const fresh = initialMapping();
+        if (m && !Object.keys(m.tracking).length) m.tracking = fresh.tracking;
+        state.mapping = m || fresh;
+        state.desc = descriptionFromForm();
+        fillMapping();
+      } else {
+        state.desc = descriptionFromForm();
+      }
+      if (FILE_FIELDS.includes(e.target.id) || e.target.id === "f-force-on") detectFromData();
+    });
+    // Enter in a field of the form or the mapping runs the model (selects keep Enter for themselves).
+    $("describe").addEventListener("keydown", (e) => {
+      if (e.key === "Enter" && e.target.tagName === "INPUT" && !e.isComposing) {
+        e.preventDefault();
+        runModel();
+      }
     });
     // The mapping's own inputs are not part of the form: their changes stay as edited.
     $("preset").addEventListener("change", (e) => {
-      if (!state.desc) return;
-      state.desc.landmarks = Object.assign({}, state.desc.landmarks, { preset: e.target.value });
+      if (!state.mapping) return;
+      state.mapping.preset = e.target.value;
       mappingEdited();
       fillMapping();
     });
@@ -1019,7 +1315,7 @@
       } catch (e) {
         /* nothing stored */
       }
-      showInfo("The remembered names are forgotten.");
+      showInfo("The remembered names are forgotten.", $("forget-mapping"));
     });
     $("run").addEventListener("click", runModel);
     $("cancel").addEventListener("click", cancelRun);
@@ -1051,7 +1347,7 @@
     const p = new wasm_bindgen.Plots(series);
     const box = el("div", { class: "warm-up" });
     box.setAttribute("aria-hidden", "true");
-    box.innerHTML = p.jcf_svg("knee", 1000, 720) + p.knee_flexion_svg(1000, 260) + p.status_svg(1000, 230) + p.muscles_svg(Uint32Array.of(0), 1000, 340);
+    box.innerHTML = p.jcf_svg("knee", 1000, 720, 1) + p.knee_flexion_svg(1000, 260) + p.status_svg(1000, 230) + p.muscles_svg(Uint32Array.of(0), 1000, 340);
     document.body.append(box);
     box.getBoundingClientRect();
     box.remove();

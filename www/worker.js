@@ -56,6 +56,10 @@ self.onmessage = (ev) => {
       case "inspect":
         reply(m.id, true, { info: w.inspect_file(m.name, m.text) });
         break;
+      // What the files show (lab axes, landmark preset, task), for the page's form before a run.
+      case "detect":
+        reply(m.id, true, { detected: w.detect(m.description, m.name, m.files) });
+        break;
       case "run": {
         const result = w.run(m.description, m.name, m.files, m.options, (done, total) => {
           self.postMessage({ id: m.id, progress: true, done, total });

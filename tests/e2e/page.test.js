@@ -36,6 +36,9 @@ const openPage = () => shared.openPage(browser);
 
 const networkRequests = () => shared.networkRequests(requests);
 
+// Every message the page shows (next to its control or in the message area), as text.
+const messages = (page) => page.evaluate(() => [...document.querySelectorAll("div.error, div.info")].map((e) => e.textContent).join("\n"));
+
 test("the demo child: shown peaks and exported frames.csv equal the CLI's", async () => {
   requests = [];
   const { page, errors } = await openPage();
@@ -107,16 +110,20 @@ test("a malformed export: the message names the file, row and column", async () 
     { name: "motion.txt", mimeType: "text/plain", buffer: Buffer.from(motion.join("\n")) },
     { name: "kinetics.txt", mimeType: "text/plain", buffer: Buffer.from(read("kinetics.txt")) },
   ]);
-  // The file table and the message from reading the file.
-  await page.waitForSelector("#messages .error", { timeout: 30000 });
-  const shown = await page.textContent("#messages .error");
+  // The file table and the message from reading the file, under the file's own row, focused.
+  await page.waitForSelector("#files tr.message-at div.error", { timeout: 30000 });
+  const shown = await page.textContent("#files tr.message-at div.error");
   assert.match(shown, /file motion\.txt, row 20, column 4/);
   assert.match(shown, /"12,5" is not a number/);
   assert.match(shown, /decimal separator must be a point/);
-  // Running says the same.
+  assert.equal(await page.evaluate(() => document.querySelector("#files tr.message-at").previousElementSibling.dataset.file), "motion.txt");
+  assert.equal(await page.evaluate(() => document.activeElement.classList.contains("error")), true);
+  // Running says the same, once, in the same place.
   await page.click("#run");
-  await page.waitForSelector("#messages .error .where", { timeout: 30000 });
-  assert.match(await page.textContent("#messages"), /motion\.txt, row 20, column 4/);
+  await page.waitForSelector("#files tr.message-at div.error .where", { timeout: 30000 });
+  const again = await messages(page);
+  assert.match(again, /motion\.txt, row 20, column 4/);
+  assert.equal(again.split("decimal separator must be a point").length - 1, 1, "the message is printed once: " + again);
   await page.screenshot({ path: path.join(OUT, "malformed.png"), fullPage: true });
   assert.deepEqual(networkRequests(), []);
   await page.close();
@@ -126,7 +133,7 @@ test("a panic in the worker is reported and the page stays usable", async () => 
   const { page } = await openPage();
   await page.evaluate(() => window.kneeload.panicTest());
   await page.waitForSelector("#messages .error", { timeout: 30000 });
-  const shown = await page.textContent("#messages");
+  const shown = await messages(page);
   assert.match(shown, /internal error/);
   assert.match(shown, /panic_for_test: a deliberate panic/);
   // The next run works on a fresh worker.
@@ -150,10 +157,14 @@ test("no description: the form and the mapping step describe the trial, and the 
   assert.equal(await page.inputValue("#f-static"), "standing.txt");
   assert.equal(await page.inputValue("#f-motion"), "squat-markers.txt");
   assert.equal(await page.inputValue("#f-kinetics"), "joint-kinetics.txt");
-  // Without a body mass the page asks for it.
+  // Without a body mass the page asks for it, next to the field.
   await page.click("#run");
-  await page.waitForSelector("#messages .error");
-  assert.match(await page.textContent("#messages"), /body mass/);
+  await page.waitForSelector("div.error.message-at");
+  assert.match(await messages(page), /body mass/);
+  assert.equal(await page.evaluate(() => document.querySelector("div.error.message-at").previousElementSibling.contains(document.getElementById("f-mass"))), true, "the message follows the body-mass field's block");
+  // Visual3D exports state no length unit: the form says so and asks for one.
+  assert.match(await page.textContent("#f-static-unit option:first-child"), /states none/);
+  for (const id of ["#f-static-unit", "#f-motion-unit"]) await page.selectOption(id, "m");
   // The demo child's description, given by hand; the clusters are guessed from their names.
   await page.fill("#f-mass", "35");
   await page.fill("#f-age", "9");
@@ -161,7 +172,10 @@ test("no description: the form and the mapping step describe the trial, and the 
   await page.selectOption("#f-forward", "+Y");
   await page.fill("#f-motion-rate", "100");
   await page.fill("#f-kinetics-rate", "100");
-  assert.equal(await page.evaluate(() => document.getElementById("mapping").open), true, "the mapping step is open without a description");
+  // The study's names are all there: the preset is detected and the mapping step stays folded.
+  assert.equal(await page.evaluate(() => document.getElementById("mapping").open), false, "a complete mapping is folded");
+  assert.match(await page.textContent("#mapping summary"), /preset study, complete/);
+  await page.click("#mapping summary");
   assert.equal(await page.inputValue("#tr-left_thigh"), "LTH1, LTH2, LTH3, LTH4");
   assert.equal(await page.inputValue("#tr-pelvis"), "SACR1, SACR2, SACR3");
   // A mapping change: the right lateral epicondyle named explicitly (the same label).
@@ -176,7 +190,7 @@ test("no description: the form and the mapping step describe the trial, and the 
   // The saved mapping holds names only.
   const saved = await page.evaluate(() => JSON.parse(localStorage.getItem("kneeload.mapping.v1")));
   assert.deepEqual(saved.names, { RLE: "RLE" });
-  assert.equal(saved.preset, "study");
+  assert.equal(saved.preset, "auto");
   assert.deepEqual(Object.keys(saved).sort(), ["kinetics", "names", "preset", "tracking"]);
   assert.deepEqual(saved.tracking.right_foot, ["RFT1", "RFT2", "RFT3"]);
   for (const v of Object.values(saved.tracking).flat().concat(Object.values(saved.names))) assert.equal(typeof v, "string");
@@ -207,6 +221,7 @@ test("no description, force plates: the form finds the plates and the page's inv
   await page.fill("#f-age", "9");
   await page.fill("#f-motion-rate", "100");
   await page.fill("#f-plates-rate", "1000");
+  for (const id of ["#f-static-unit", "#f-motion-unit", "#f-plates-unit"]) await page.selectOption(id, "m");
   await page.click("#run");
   await page.waitForSelector("figure[data-plot=knee] svg", { timeout: 120000 });
   const cli = JSON.parse(fs.readFileSync(path.join(ROOT, "out", "e2e", "cli-plates", "summary.json"), "utf8"));
@@ -271,8 +286,8 @@ test("cancel stops a run at once; the files stay loaded and the next run works",
     window.kneeload.runModel();
     document.getElementById("cancel").click();
   });
-  await page.waitForSelector("#messages .info", { timeout: 30000 });
-  assert.match(await page.textContent("#messages"), /Run cancelled/);
+  await page.waitForSelector("div.info", { timeout: 30000 });
+  assert.match(await messages(page), /Run cancelled/);
   assert.equal(await page.isHidden("#progress-panel"), true);
   // Keyboard: the Run button is reachable and runs again on the fresh worker.
   await page.focus("#run");

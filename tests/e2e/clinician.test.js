@@ -1,0 +1,355 @@
+// The page as a clinician meets it (issue 10): real trials without a description, messages next
+// to what caused them, the keyboard, plain words, the printed report, an accessibility scan.
+// dist/kneeload.html through file:// in headless Chromium; `bash build.sh test` builds dist/ and
+// the CLI first. Tests on OpenSim's subject01 read ../shared/data/subject01-walk and skip
+// without it; the rest use the demo child's files (fixtures/demo-child) under other names.
+"use strict";
+const test = require("node:test");
+const assert = require("node:assert/strict");
+const fs = require("fs");
+const os = require("os");
+const path = require("path");
+const { execFileSync } = require("child_process");
+const shared = require("./browser.js");
+const { ROOT, PAGE, launch } = shared;
+
+const DEMO = path.join(ROOT, "fixtures", "demo-child");
+const S01 = path.join(ROOT, "..", "shared", "data", "subject01-walk");
+const S01_FILES = ["subject01_static.trc", "subject01_walk1.trc", "subject01_walk1_grf.mot"];
+const CLI_BIN = path.join(process.env.CARGO_TARGET_DIR || path.join(ROOT, "target"), "release", "kneeload");
+const OUT = path.join(ROOT, "out", "e2e");
+
+let browser;
+test.before(async () => {
+  assert.ok(fs.existsSync(PAGE), PAGE + " is missing: run bash build.sh page");
+  fs.mkdirSync(OUT, { recursive: true });
+  browser = await launch();
+});
+test.after(async () => {
+  if (browser) await browser.close();
+});
+
+async function openPage(viewport) {
+  const r = await shared.openPage(browser);
+  // Names remembered by an earlier test would change what the form guesses.
+  await r.page.evaluate(() => localStorage.clear());
+  if (viewport) await r.page.setViewportSize(viewport);
+  return r;
+}
+
+const messages = (page) => page.evaluate(() => [...document.querySelectorAll("div.error, div.info")].map((e) => e.textContent).join("\n"));
+
+// The demo child's files under other names and no description: the page shows its form.
+async function dropDemoWithoutDescription(page) {
+  const files = { "standing.txt": "static.txt", "squat-markers.txt": "motion.txt", "joint-kinetics.txt": "kinetics.txt" };
+  await page.setInputFiles("#file-input", Object.entries(files).map(([name, demo]) => ({ name, mimeType: "text/plain", buffer: fs.readFileSync(path.join(DEMO, demo)) })));
+  await page.waitForSelector("#form:not(.hidden)");
+  await page.fill("#f-mass", "35");
+  await page.fill("#f-age", "9");
+  // Visual3D exports state no length unit.
+  for (const id of ["#f-static-unit", "#f-motion-unit"]) await page.selectOption(id, "m");
+}
+
+async function dropSubject01(page) {
+  await page.setInputFiles("#file-input", S01_FILES.map((n) => ({ name: n, mimeType: "text/plain", buffer: fs.readFileSync(path.join(S01, n)) })));
+  await page.waitForSelector("#form:not(.hidden)");
+  // The library's detection answers after the files are read.
+  await page.waitForFunction(() => /up/.test(document.getElementById("f-axes-detected").textContent), null, { timeout: 30000 });
+}
+
+const results = (page, timeout) => page.waitForSelector('#results:not(.hidden) figure[data-plot="knee"] svg', { timeout: timeout || 120000 });
+
+// The message box that follows `selector`'s block, and whether it has the focus.
+async function messageAfter(page, selector) {
+  return page.evaluate((sel) => {
+    const c = document.querySelector(sel);
+    const box = [...document.querySelectorAll("div.error.message-at, div.info.message-at, tr.message-at div.error")].find((b) => {
+      const prev = (b.closest("tr.message-at") || b).previousElementSibling;
+      return prev && (prev === c || prev.contains(c));
+    });
+    return box ? { text: box.textContent, focused: document.activeElement === box } : null;
+  }, selector);
+}
+
+test("subject01 without a description: the files, units, preset, axes and clusters are detected; Enter runs; the CLI's peaks", async (t) => {
+  if (!fs.existsSync(S01)) return t.skip("../shared/data/subject01-walk is absent");
+  const { page, errors } = await openPage({ width: 1366, height: 768 });
+  await dropSubject01(page);
+  assert.equal(await page.inputValue("#f-static"), "subject01_static.trc");
+  assert.equal(await page.inputValue("#f-motion"), "subject01_walk1.trc");
+  assert.equal(await page.inputValue("#f-source"), "plates");
+  assert.equal(await page.inputValue("#f-plates"), "subject01_walk1_grf.mot");
+  // Length units as the files state them (the TRCs say mm).
+  assert.equal(await page.inputValue("#f-static-unit"), "");
+  assert.match(await page.textContent("#f-static-unit option:first-child"), /as the file states \(mm\)/);
+  // The axes from the data: the plates push up along +Y, the walk goes along +X.
+  const axes = await page.textContent("#f-axes-detected");
+  assert.match(axes, /\+Y up/);
+  assert.match(axes, /\+X forward/);
+  assert.equal(await page.inputValue("#f-up"), "auto");
+  // The naming preset detected from the labels, the mapping folded as complete.
+  assert.match(await page.textContent("#mapping summary"), /opensim-gait2392/);
+  assert.equal(await page.inputValue("#preset"), "auto");
+  assert.equal(await page.inputValue("#tr-left_thigh"), "L.Thigh.Upper, L.Thigh.Front, L.Thigh.Rear");
+  await page.fill("#f-mass", "72.6");
+  await page.fill("#f-height", "1.803");
+  await page.press("#f-height", "Enter");
+  await results(page);
+  // Not a child's squat: no study column.
+  assert.equal(await page.locator("#peaks thead th").count(), 3);
+  assert.doesNotMatch(await page.textContent("#summary"), /study/i);
+  // The form's description run by the CLI gives the page's peaks.
+  const [download] = await Promise.all([page.waitForEvent("download"), page.click("#download-desc")]);
+  const dir = fs.mkdtempSync(path.join(os.tmpdir(), "kneeload-s01-"));
+  fs.copyFileSync(await download.path(), path.join(dir, "kneeload.json"));
+  for (const n of S01_FILES) fs.copyFileSync(path.join(S01, n), path.join(dir, n));
+  execFileSync(CLI_BIN, ["run", path.join(dir, "kneeload.json"), "--out", path.join(dir, "out")], { stdio: "pipe" });
+  const cli = JSON.parse(fs.readFileSync(path.join(dir, "out", "summary.json"), "utf8"));
+  for (const side of ["left", "right"]) {
+    for (const key of ["knee_total_bw", "knee_dp_bw", "knee_ap_bw", "knee_ml_bw", "hip_total_bw", "ankle_total_bw"]) {
+      const value = Number(await page.getAttribute("#peak-" + side + "-" + key, "data-value"));
+      const want = cli.peaks[side][key];
+      assert.ok(Math.abs(value - want) <= 1e-12 * Math.max(1, Math.abs(want)), side + " " + key + ": page " + value + " vs CLI " + want);
+    }
+  }
+  assert.equal(cli.lab.up, "+Y");
+  assert.equal(cli.lab.forward, "+X");
+  assert.equal(cli.landmark_preset.name, "opensim-gait2392");
+  fs.rmSync(dir, { recursive: true, force: true });
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test("the mapping is what runs: a corrected cluster runs, and survives later form changes", async () => {
+  const { page, errors } = await openPage();
+  await dropDemoWithoutDescription(page);
+  await page.selectOption("#f-up", "+Z");
+  await page.selectOption("#f-forward", "+Y");
+  await page.click("#mapping summary");
+  await page.fill("#tr-left_thigh", "LTH1, LTH2, NOPE3");
+  await page.click("#run");
+  // The message sits under the left thigh's row of the mapping, focused.
+  await page.waitForSelector("div.error", { timeout: 60000 });
+  const m = await messageAfter(page, "#tr-left_thigh");
+  assert.ok(m, "a message next to the left thigh's tracking markers: " + (await messages(page)));
+  assert.match(m.text, /NOPE3/);
+  assert.equal(m.focused, true);
+  // Typed into a form field, then a click on a mapping field: the click lands, the text stays.
+  await page.fill("#f-height", "1.32");
+  await page.click("#tr-left_thigh");
+  assert.equal(await page.evaluate(() => document.activeElement.id), "tr-left_thigh");
+  await page.fill("#tr-left_thigh", "LTH1, LTH2, LTH3, LTH4");
+  await page.fill("#f-age", "9.0");
+  await page.selectOption("#f-moments", "internal");
+  assert.equal(await page.inputValue("#tr-left_thigh"), "LTH1, LTH2, LTH3, LTH4");
+  await page.click("#run");
+  await results(page);
+  const desc = await page.evaluate(() => JSON.parse(window.kneeload.state.lastRun.description.text));
+  assert.deepEqual(desc.tracking.left_thigh, ["LTH1", "LTH2", "LTH3", "LTH4"]);
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test("wrong lab axes stop the run next to the axes, with the fix one click away", async () => {
+  const { page, errors } = await openPage();
+  await dropDemoWithoutDescription(page);
+  // The demo child's lab is +Z up, +Y forward.
+  await page.selectOption("#f-up", "+Y");
+  await page.selectOption("#f-forward", "+X");
+  await page.click("#run");
+  await page.waitForSelector("div.error", { timeout: 60000 });
+  const m = await messageAfter(page, "#f-up");
+  assert.ok(m, "a message after the lab axes: " + (await messages(page)));
+  assert.match(m.text, /lab\.up/);
+  assert.match(m.text, /\+Z/);
+  assert.equal(m.focused, true);
+  assert.equal(await page.isHidden("#results"), true, "no result from wrong axes");
+  await page.click("text=Take the axes from the data and run again");
+  await results(page);
+  const desc = await page.evaluate(() => JSON.parse(window.kneeload.state.lastRun.description.text));
+  assert.deepEqual(desc.lab, { up: "auto", forward: "auto" });
+  const summary = await page.evaluate(() => window.kneeload.state.summary.lab);
+  assert.equal(summary.up, "+Z");
+  assert.equal(summary.forward, "+Y");
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test("plain words: a description's bad field names the field and says what was expected, once, next to its file", async () => {
+  const { page } = await openPage();
+  const d = JSON.parse(fs.readFileSync(path.join(DEMO, "kneeload.json"), "utf8"));
+  d.subject.mass_kg = "seventy";
+  const files = ["static.txt", "motion.txt", "kinetics.txt", "emg.txt"].map((n) => ({ name: n, mimeType: "text/plain", buffer: fs.readFileSync(path.join(DEMO, n)) }));
+  await page.setInputFiles("#file-input", [{ name: "kneeload.json", mimeType: "application/json", buffer: Buffer.from(JSON.stringify(d, null, 2)) }, ...files]);
+  await page.waitForFunction(() => document.querySelectorAll("#files tbody tr").length === 5);
+  await page.click("#run");
+  await page.waitForSelector("div.error", { timeout: 60000 });
+  const m = await messageAfter(page, '#files tr[data-file="kneeload.json"]');
+  assert.ok(m, "the message under the description's row: " + (await messages(page)));
+  assert.match(m.text, /subject\.mass_kg/);
+  assert.match(m.text, /a number/);
+  assert.match(m.text, /seventy/);
+  assert.doesNotMatch(m.text, /invalid type|f64/);
+  assert.equal(m.text.split("seventy").length - 1, 1, "printed once: " + m.text);
+  await page.close();
+});
+
+test("a missing landmark: every missing role in one message, with the label looked for and the nearest in the file", async () => {
+  const { page } = await openPage();
+  // Two of the study's landmarks renamed in the static trial.
+  const st = fs.readFileSync(path.join(DEMO, "static.txt"), "utf8").replace(/\bLLE\b/g, "L_LE").replace(/\bRME\b/g, "RMEX");
+  const files = [["standing.txt", st], ["squat-markers.txt", fs.readFileSync(path.join(DEMO, "motion.txt"), "utf8")], ["joint-kinetics.txt", fs.readFileSync(path.join(DEMO, "kinetics.txt"), "utf8")]];
+  await page.setInputFiles("#file-input", files.map(([name, text]) => ({ name, mimeType: "text/plain", buffer: Buffer.from(text) })));
+  await page.waitForSelector("#form:not(.hidden)");
+  await page.fill("#f-mass", "35");
+  for (const id of ["#f-static-unit", "#f-motion-unit"]) await page.selectOption(id, "m");
+  await page.selectOption("#f-up", "+Z");
+  await page.selectOption("#f-forward", "+Y");
+  // The mapping says so before the run, and is open.
+  assert.equal(await page.evaluate(() => document.getElementById("mapping").open), true);
+  assert.match(await page.textContent("#preset-status"), /LLE/);
+  assert.match(await page.textContent("#preset-status"), /RME/);
+  await page.click("#run");
+  await page.waitForSelector("div.error", { timeout: 60000 });
+  const text = await messages(page);
+  assert.match(text, /LLE/);
+  assert.match(text, /RME/);
+  assert.match(text, /L_LE/, "the nearest label in the file: " + text);
+  assert.match(text, /RMEX/);
+  await page.close();
+});
+
+test("keyboard: skip links, Enter runs, few Tabs to Run, a focus ring with contrast", async () => {
+  const { page } = await openPage();
+  // The first Tab on the page reaches the skip link to Run.
+  await page.keyboard.press("Tab");
+  assert.equal(await page.evaluate(() => document.activeElement.textContent), "Skip to Run the model");
+  await dropDemoWithoutDescription(page);
+  await page.selectOption("#f-up", "+Z");
+  await page.selectOption("#f-forward", "+Y");
+  await page.focus(".skip-link");
+  await page.keyboard.press("Enter");
+  await page.waitForFunction(() => location.hash === "#run");
+  // Tabs from "Choose files…" to Run (the mapping folded: its names are complete).
+  await page.focus("#file-input");
+  let tabs = 0;
+  while (tabs < 80 && (await page.evaluate(() => document.activeElement.id)) !== "run") {
+    await page.keyboard.press("Tab");
+    tabs++;
+  }
+  assert.ok(tabs <= 30, tabs + " Tabs from Choose files to Run");
+  // The focus ring against white: WCAG 2.2 non-text contrast 3:1.
+  const ring = await page.evaluate(() => getComputedStyle(document.activeElement).outlineColor);
+  assert.ok(contrast(ring, "rgb(255, 255, 255)") >= 3, "focus ring " + ring);
+  // Enter in a number field runs.
+  await page.press("#f-mass", "Enter");
+  await results(page);
+  await page.close();
+});
+
+// WCAG relative-luminance contrast of two CSS rgb() colours.
+function contrast(a, b) {
+  const lum = (c) => {
+    const [r, g, bl] = c.match(/\d+(\.\d+)?/g).slice(0, 3).map((v) => {
+      const x = Number(v) / 255;
+      return x <= 0.03928 ? x / 12.92 : Math.pow((x + 0.055) / 1.055, 2.4);
+    });
+    return 0.2126 * r + 0.7152 * g + 0.0722 * bl;
+  };
+  const [l1, l2] = [lum(a), lum(b)].sort((x, y) => y - x);
+  return (l1 + 0.05) / (l2 + 0.05);
+}
+
+test("the demo child (a 9-year-old's squat): the study's values beside the peaks, labelled as the study's", async () => {
+  const { page } = await openPage();
+  await page.click("#demo");
+  await results(page);
+  const head = await page.locator("#peaks thead th").allTextContents();
+  assert.equal(head.length, 4);
+  assert.match(head[3], /the study's squat \(children\)/);
+  assert.match(await page.textContent("#study-note"), /study/);
+  await page.close();
+});
+
+test("the table's peaks are marked on the plot, where they are", async () => {
+  const { page } = await openPage();
+  await page.click("#demo");
+  await results(page);
+  const svg = await page.innerHTML('figure[data-plot="knee"] .svg');
+  for (const side of ["left", "right"]) {
+    const v = Number(await page.getAttribute("#peak-" + side + "-knee_total_bw", "data-value"));
+    assert.ok(svg.includes("peak " + v.toFixed(2)), side + " peak " + v.toFixed(2) + " marked on the knee plot");
+  }
+  await page.close();
+});
+
+test("results first: at 1366×768 the subject, the peaks and the knee plot come before anything else", async () => {
+  const { page } = await openPage({ width: 1366, height: 768 });
+  await page.click("#demo");
+  await results(page);
+  await page.waitForTimeout(300);
+  const top = (sel) => page.evaluate((s) => document.querySelector(s).getBoundingClientRect().top + window.scrollY, sel);
+  const start = await top("#results-h");
+  assert.ok((await top("#report-facts")) - start < 120, "the subject right under the heading");
+  assert.ok((await top("#peaks")) - start < 400, "the peaks within the first screen");
+  assert.ok((await top('figure[data-plot="knee"]')) - start < 800, "the knee plot within about a screen");
+  // The parameters are folded, with readable names.
+  assert.equal(await page.evaluate(() => document.getElementById("run-details").open), false);
+  const names = await page.locator("#parameters tbody th").allTextContents();
+  assert.ok(names.some((n) => n === "inverse dynamics › plates › filter › band › low pass › cutoff (Hz)"), names.slice(0, 5).join(" | "));
+  assert.ok(names.every((n) => !/_/.test(n) || /f_max/.test(n)), names.filter((n) => /_/.test(n)).join(" | "));
+  // A section navigation.
+  const nav = await page.locator("#section-nav a:visible").allTextContents();
+  assert.ok(nav.includes("3. Results"));
+  // At 1920 the page uses the width: two plots side by side.
+  await page.setViewportSize({ width: 1920, height: 1080 });
+  await page.waitForTimeout(300);
+  const [k, h] = await page.evaluate(() => ["knee", "hip"].map((p) => document.querySelector('figure[data-plot="' + p + '"]').getBoundingClientRect().top));
+  assert.ok(Math.abs(k - h) < 2, "knee and hip plots side by side at 1920");
+  await page.close();
+});
+
+test("the printed report: at most two A4 pages with subject, files, date, model, peaks, counts and the knee and hip plots", async () => {
+  const { page } = await openPage();
+  await page.click("#demo");
+  await results(page);
+  await page.waitForSelector('figure[data-plot="print-hip"] svg', { state: "attached", timeout: 30000 });
+  await page.emulateMedia({ media: "print" });
+  const visible = (sel) => page.isVisible(sel);
+  for (const sel of ["#report-facts", "#peaks", "#counts", 'figure[data-plot="print-knee"] svg', 'figure[data-plot="print-hip"] svg']) assert.ok(await visible(sel), sel + " prints");
+  for (const sel of ["#load", "#describe", "#plots", "#run-details", "#section-nav", "#sensitivity .toolbar"]) assert.equal(await visible(sel), false, sel + " does not print");
+  const facts = await page.textContent("#report-facts");
+  for (const f of ["Subject", "demo-child", "Files", "static.txt", "motion.txt", "Model and method", "gait2392", "Run", "UTC"]) assert.ok(facts.includes(f), f + " in the report's head");
+  assert.match(facts, /\d{4}-\d{2}-\d{2} \d{2}:\d{2} UTC/);
+  // The printed plots' text is readable: their SVG's 12 px labels at no less than 75 % scale.
+  const scale = await page.evaluate(() => {
+    const s = document.querySelector('figure[data-plot="print-knee"] svg');
+    return s.getBoundingClientRect().width / Number(s.getAttribute("viewBox").split(" ")[2]);
+  });
+  assert.ok(scale >= 0.75, "print plot scale " + scale);
+  const pdf = await page.pdf({ format: "A4", path: path.join(OUT, "report.pdf") });
+  const pages = (pdf.toString("latin1").match(/\/Type\s*\/Page[^s]/g) || []).length;
+  assert.ok(pages >= 1 && pages <= 2, pages + " pages");
+  await page.close();
+});
+
+test("accessibility: axe-core finds no serious or critical violation (form, results)", async () => {
+  const axe = fs.readFileSync(require.resolve("axe-core/axe.min.js"), "utf8");
+  const { page } = await openPage();
+  const scan = async (what) => {
+    // Evaluated, not injected as a script tag: the page's Content-Security-Policy forbids that.
+    await page.evaluate(axe);
+    const r = await page.evaluate(async () => {
+      const out = await window.axe.run(document, { resultTypes: ["violations"] });
+      return out.violations.filter((v) => v.impact === "serious" || v.impact === "critical").map((v) => v.id + ": " + v.help + " (" + v.nodes.map((n) => n.target.join(" ")).slice(0, 3).join("; ") + ")");
+    });
+    assert.deepEqual(r, [], what);
+  };
+  await dropDemoWithoutDescription(page);
+  await scan("the form");
+  await page.click("#demo");
+  await results(page);
+  await page.waitForSelector('figure[data-plot="muscles"] svg', { timeout: 30000 });
+  await scan("the results");
+  await page.close();
+});
