@@ -17,6 +17,7 @@
 #                            the clone): one table per muscle strength set, the defaults last; last
 #                            line: validate_knee_rmse_bw=<max of legs> validate_knee_r=<min>
 #                            validate_exact_pct=<min>
+#   bash build.sh screenshots  the README's pictures of the page (docs/img/results-*.png)
 #   bash build.sh bench-mas  time the 420-simulation attachment-site study on the demo child natively
 #                            (release CLI) and in the page (headless Chromium, the pool of workers);
 #                            last line: mas_native_seconds=<median> mas_page_seconds=<median>
@@ -161,6 +162,11 @@ case "${1:-build}" in
         build_page
         setup_browser
         node tests/e2e/bench.js
+        ;;
+    screenshots)
+        build_page
+        setup_browser
+        node tests/e2e/screenshots.js
         ;;
     bench-mas)
         build_native
