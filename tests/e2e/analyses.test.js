@@ -62,11 +62,14 @@ test("analyses: Table 3.2, repetitions and sEMG exports equal the CLI's; the fig
   }
   assert.match(await page.innerHTML('figure[data-plot="fig-3-1"] .svg'), /squat cycle/);
   assert.match(await page.innerHTML('figure[data-plot="fig-3-3"] .svg'), /knee flexion \(deg\)/);
-  // The table shows the CLI's strings.
+  // The table shows the CLI's numbers, its quantities in words with their units.
   const cliTable = fs.readFileSync(path.join(CLI_ANALYSE, "table_3_2.csv"), "utf8").trim().split("\n");
   assert.equal(await page.locator("#table-3-2 tbody tr").count(), cliTable.length - 1);
   const first = await page.locator("#table-3-2 tbody tr:first-child td").allTextContents();
-  assert.equal(first.join(","), cliTable[1]);
+  const cliFirst = cliTable[1].split(",");
+  assert.equal(cliFirst[0], "knee_flexion_moment");
+  assert.equal(first[0], "external knee flexion moment (×BW·mm)");
+  assert.deepEqual(first.slice(1), [cliFirst[2], ...cliFirst.slice(3)]);
   sameBytes(await saveDownload(page, "#export-table-3-2", "table_3_2.csv"), path.join(CLI_ANALYSE, "table_3_2.csv"), "table_3_2.csv");
   sameBytes(await saveDownload(page, "#export-repetitions", "repetitions.csv"), path.join(CLI_ANALYSE, "repetitions.csv"), "repetitions.csv");
   sameBytes(await saveDownload(page, "#export-emg", "emg_agreement.csv"), path.join(CLI_ANALYSE, "emg_agreement.csv"), "emg_agreement.csv");
@@ -118,12 +121,13 @@ test("what-if: the tibial tubercle transfer's saved database is the CLI's, and i
   const custom = await page.locator("#whatif-peaks tbody tr").evaluateAll((trs) => trs.map((tr) => [...tr.cells].map((c) => c.textContent)));
   assert.deepEqual(custom, rows);
   // Loaded back as the model database: the header names it, the next run uses it.
+  await page.click("#model-details > summary"); // the expert settings are folded
   await page.setInputFiles("#db-file", savedDb);
   await page.waitForFunction(() => /tibial tubercle/.test(document.getElementById("database").textContent));
   await page.click("#run");
   await page.waitForFunction(() => /tibial tubercle/.test((document.getElementById("run-info") || {}).textContent || ""), null, { timeout: 90000 });
   // With the changes on both legs, the right knee's peaks are the what-if's.
-  const rightTotal = rows.find((r) => r[0] === "right" && r[1] === "knee_total_bw");
+  const rightTotal = rows.find((r) => r[0] === "right" && r[1] === "knee contact force, total (×BW)");
   assert.equal(await page.textContent("#peak-right-knee_total_bw"), rightTotal[3]);
   // Back to the built-in one.
   await page.click("#db-builtin");
@@ -140,8 +144,8 @@ test("a bad database file: the message names the file and the JSON path; a chose
   good.muscles[3].pcsa_cm2 = "large";
   const text = JSON.stringify(good, null, 2);
   await page.setInputFiles("#db-file", { name: "broken-db.json", mimeType: "application/json", buffer: Buffer.from(text) });
-  await page.waitForSelector("#messages .error", { timeout: 30000 });
-  const shown = await page.textContent("#messages .error");
+  await page.waitForSelector("#model-panel .error", { timeout: 30000 });
+  const shown = await page.textContent("#model-panel .error");
   assert.match(shown, /broken-db\.json/);
   assert.match(shown, /muscles\[3\]/);
   assert.match(await page.textContent("#database"), /^gait2392/, "the built-in database stays in use");
@@ -163,6 +167,7 @@ test("the muscle strength set: the database's sets offered, the default marked, 
   requests = [];
   const { page, errors } = await openPage();
   await page.waitForFunction(() => document.querySelectorAll("#muscle-strength option").length === 3);
+  await page.click("#model-details > summary"); // the expert settings are folded
   const options = await page.locator("#muscle-strength option").evaluateAll((os) => os.map((o) => o.textContent));
   assert.deepEqual(options, ["study", "gait2392 (default)", "rajagopal2016"]);
   assert.equal(await page.inputValue("#muscle-strength"), "gait2392");

@@ -100,8 +100,8 @@ test("Cancel and a panic in a pool worker leave the page usable", async () => {
   await page.click("#mas-run");
   await page.waitForFunction(() => window.KneeLoadSensitivity.state.progress.done > 0, null, { timeout: 60000 });
   await page.click("#mas-cancel");
-  await page.waitForSelector("#messages .info", { timeout: 10000 });
-  assert.match(await page.textContent("#messages"), /Attachment-site study cancelled/);
+  await page.waitForSelector("#sensitivity .info", { timeout: 10000 });
+  assert.match(await page.textContent("#sensitivity .info"), /Attachment-site study cancelled/);
   assert.equal(await page.isDisabled("#mas-run"), false);
   assert.equal(await page.isHidden("#mas-progress-panel"), true);
   for (let i = 0; i < 50 && page.workers().length > 1; i++) await page.waitForTimeout(100);
@@ -110,15 +110,15 @@ test("Cancel and a panic in a pool worker leave the page usable", async () => {
   // A panic inside one pool worker: reported, the pool gone, the page still runs.
   const r = await page.evaluate(() => window.KneeLoadSensitivity.runMas({ panicTest: true }));
   assert.equal(r, null);
-  assert.match(await page.textContent("#messages"), /internal error/);
-  assert.match(await page.textContent("#messages"), /panic_for_test: a deliberate panic/);
+  assert.match(await page.textContent("#sensitivity .error"), /internal error/);
+  assert.match(await page.textContent("#sensitivity .error"), /panic_for_test: a deliberate panic/);
   for (let i = 0; i < 50 && page.workers().length > 1; i++) await page.waitForTimeout(100);
   assert.equal(page.workers().length, 1, "the pool's workers are terminated on an error");
 
   // A joint-kinetics trial has no ground reactions to scale: a clear message.
   await page.click("#grf-run");
-  await page.waitForSelector("#messages .error", { timeout: 30000 });
-  assert.match(await page.textContent("#messages"), /GRF sensitivity needs force plates/);
+  await page.waitForSelector("#sensitivity .error", { timeout: 30000 });
+  assert.match(await page.textContent("#sensitivity .error"), /GRF sensitivity needs force plates/);
 
   // The page's worker and a new, shorter study still work.
   await page.click("#run");

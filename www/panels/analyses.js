@@ -9,6 +9,11 @@
   const K = window.KneeLoadPanels;
   const { el, request, showError, download } = K;
   const $ = (id) => document.getElementById(id);
+  // Plain labels (www/panels/common.js, loaded after this file: looked up when used).
+  const L = {
+    quantity: (...a) => window.KneeLoadLabels.quantity(...a),
+    peak: (...a) => window.KneeLoadLabels.peak(...a),
+  };
   // Readable names of the optimisation criteria (the library's snake-case names are the values).
   const COST_LABELS = {
     sum_forces: "sum of forces, Σ F",
@@ -41,6 +46,47 @@
     return info.name + " " + info.version + " (" + info.muscles_per_leg + " muscles per leg)";
   }
 
+  // A control of the folded model settings, opened so that a message placed next to it is seen.
+  function modelControl(id) {
+    $("model-details").open = true;
+    return $(id);
+  }
+
+  // serde's wording of a JSON problem (the library passes it on) in plain words; the field
+  // path and the line and column stay as the library gives them.
+  const JSON_WORDS = [
+    [/^EOF while parsing (a|an) (\w+)/, () => "the file ends before the JSON is complete (a closing bracket or brace is missing: is the file cut short?)"],
+    [/^EOF while parsing/, () => "the file ends before the JSON is complete (is the file cut short?)"],
+    [/^expected value|^expected ident|^key must be a string/, () => "this is not valid JSON here (a database file is a JSON object such as one saved by the what-if)"],
+    [/^trailing characters/, () => "there is text after the end of the JSON"],
+    [/^invalid type: (.+?), expected (.+)$/, (m) => "found " + typeWords(m[1]) + " where " + typeWords(m[2]) + " was expected"],
+    [/^missing field `([^`]+)`/, (m) => "the field \u201c" + m[1] + "\u201d is missing"],
+  ];
+  const typeWords = (t) =>
+    t
+      .replace(/\bf64\b|\bf32\b|floating point/g, "a number")
+      .replace(/\busize\b|\bu32\b|\bi64\b|integer/g, "a whole number")
+      .replace(/\ba sequence\b/g, "a list")
+      .replace(/\ba string\b/g, "text")
+      .replace(/`([^`]*)`/g, "$1")
+      .replace(/\ba map\b|struct \w+/g, "an object")
+      .replace(/string "/g, "the text \u201c")
+      .replace(/\u201c([^"]*)"/g, "\u201c$1\u201d");
+
+  function plainJson(e) {
+    if (!e || typeof e.detail !== "string") return e;
+    const pos = /\s*\((line \d+, column \d+)\)$/.exec(e.detail);
+    const text = pos ? e.detail.slice(0, pos.index) : e.detail;
+    // The library prefixes the field path ("muscles[3].pcsa_cm2: ..."): the path is shown apart.
+    const colon = e.path && text.startsWith(e.path + ": ") ? e.path.length + 2 : 0;
+    const body = text.slice(colon);
+    for (const [re, say] of JSON_WORDS) {
+      const m = re.exec(body);
+      if (m) return Object.assign({}, e, { detail: text.slice(0, colon) + say(m) + (pos ? " (" + pos[1] + ")" : "") });
+    }
+    return e;
+  }
+
   async function loadDatabase(file) {
     K.clearMessages();
     const text = await file.text();
@@ -49,7 +95,7 @@
     try {
       info = wasm_bindgen.inspect_database(text, file.name);
     } catch (e) {
-      showError(e, "Loading the database " + file.name);
+      showError(plainJson(e), "The database file " + file.name + " cannot be used; the database in use is unchanged", modelControl("db-file"));
       return;
     }
     st.database = { text, name: file.name, info };
@@ -57,6 +103,7 @@
     $("database").textContent = dbLabel(info);
     $("db-status").textContent = "In use from the next run: " + file.name + ".";
     $("db-builtin").disabled = false;
+    modelChanged();
   }
 
   async function useBuiltin() {
@@ -67,6 +114,19 @@
     $("database").textContent = dbLabel(info);
     $("db-status").textContent = "In use from the next run: the built-in database.";
     $("db-builtin").disabled = true;
+    modelChanged();
+  }
+
+  // The settings in force, in one line of the folded panel's summary.
+  function modelChanged() {
+    const db = $("database").textContent;
+    const cost = $("cost-function").selectedOptions[0];
+    const strength = $("muscle-strength").selectedOptions[0];
+    const known = db && db !== "loading…";
+    const parts = ["database: " + (known ? db : "") + (st.database ? (known ? ", " : "") + "from " + st.database.name : known ? ", built in" : "built in")];
+    if (cost) parts.push("criterion: " + cost.textContent);
+    if (strength) parts.push("muscle strength: " + strength.textContent);
+    $("model-in-force").textContent = "In force: " + parts.join("; ") + ".";
   }
 
   async function fillCostFunctions() {
@@ -76,6 +136,7 @@
     sel.replaceChildren(...list.map((c) => el("option", { value: c.name, textContent: (COST_LABELS[c.name] || c.name) + (c.default ? " (default)" : "") })));
     const d = list.find((c) => c.default);
     if (d) sel.value = d.name;
+    modelChanged();
   }
 
   // The strength sets of the database in use. A chosen set the new database lacks is not
@@ -94,6 +155,7 @@
         ? "This database has no strength set \u201c" + chosen + "\u201d; the description's settings.muscle_strength applies unless you choose one of its sets."
         : "The description's settings.muscle_strength unless changed here.";
     if (chosen && !keep) st.strengthTouched = false;
+    modelChanged();
   }
 
   async function fillBuiltinStrengthSets() {
@@ -120,20 +182,59 @@
   }
 
   function draw(which, make) {
+    const fig = document.querySelector('figure[data-plot="' + which + '"]');
     try {
       showFigure(which, make());
     } catch (e) {
-      showError(e, "Drawing " + which);
+      fig.classList.remove("hidden");
+      showError(e, "Drawing " + fig.querySelector("figcaption").textContent, fig);
     }
   }
 
-  // Text records (header first) as a table: the library's strings as they are.
-  function fillTable(table, records) {
-    const [head, ...rows] = records;
-    table.tHead.replaceChildren(el("tr", {}, ...head.map((h) => el("th", { scope: "col" }, h))));
-    table.tBodies[0].replaceChildren(...rows.map((r) => el("tr", {}, ...r.map((c) => el("td", {}, c)))));
+  // Text records (header first) as a table, in plain words: `columns` lists, per shown column,
+  // its heading and how its cell is made from the record (an index: the library's string as it
+  // is; a function: a label). The CSV exports keep the library's names.
+  function fillTable(table, records, columns) {
+    const rows = records.slice(1);
+    table.tHead.replaceChildren(el("tr", {}, ...columns.map(([h]) => el("th", { scope: "col" }, h))));
+    table.tBodies[0].replaceChildren(...rows.map((r) => el("tr", {}, ...columns.map(([, c]) => el("td", {}, typeof c === "function" ? c(r) : r[c])))));
     table.classList.remove("hidden");
   }
+
+  // Table 3.2's columns: quantity, unit, side, mean_peak, sd_peak, cv_peak_pct, min_sd, max_sd,
+  // n, limbs_t, limbs_df, limbs_p (the unit goes into the quantity's label).
+  const TABLE_COLUMNS = [
+    ["quantity", (r) => L.quantity(r[0], r[1])],
+    ["side", 2],
+    ["mean peak", 3],
+    ["SD of the peak", 4],
+    ["CV of the peak (%)", 5],
+    ["smallest SD over the cycle", 6],
+    ["largest SD over the cycle", 7],
+    ["repetitions", 8],
+    ["t, left vs right (paired t)", 9],
+    ["degrees of freedom", 10],
+    ["p, left vs right (paired t)", 11],
+  ];
+  // emg_agreement.csv: side, muscle, channel, repetition, r, see_pct, p, note.
+  const EMG_COLUMNS = [
+    ["side", 0],
+    ["muscle", 1],
+    ["sEMG channel", 2],
+    ["repetition", 3],
+    ["R", 4],
+    ["%SEE", 5],
+    ["p of R", 6],
+    ["note", 7],
+  ];
+  // The what-if's peaks: side, outcome, baseline, whatif, change.
+  const WHATIF_COLUMNS = [
+    ["side", 0],
+    ["peak", (r) => L.peak(r[1])],
+    ["baseline", 2],
+    ["what-if", 3],
+    ["change (what-if − baseline)", 4],
+  ];
 
   // ---------- analyses ----------
 
@@ -146,13 +247,13 @@
     if (st.figures) st.figures.free();
     st.figures = new wasm_bindgen.AnalysisFigures(a.figures);
     $("analyses").classList.remove("hidden");
+    $("an-results").classList.remove("hidden");
     $("an-reps").textContent = a.repetitions + " repetitions found (" + a.complete + " complete, used for the curves and Table 3.2).";
-    fillTable($("table-3-2"), a.table);
+    fillTable($("table-3-2"), a.table, TABLE_COLUMNS);
     $("export-table-3-2").disabled = false;
     $("export-repetitions").disabled = false;
-    $("export-emg").classList.toggle("hidden", !a.emg);
-    if (a.emg) fillTable($("emg-table"), a.emg.records);
-    else $("emg-table").classList.add("hidden");
+    $("emg-results").classList.toggle("hidden", !a.emg);
+    if (a.emg) fillTable($("emg-table"), a.emg.records, EMG_COLUMNS);
     const w = K.plotWidth();
     const f = st.figures;
     draw("fig-3-1", () => f.mean_sd_svg(1, w, 640));
@@ -209,38 +310,49 @@
 
   async function runWhatif() {
     K.clearMessages();
+    if ($("wi-run").disabled) return; // one at a time (Enter in a field while one runs)
     const c = choice();
+    // A refused or failed what-if says so; the comparison shown, if any, is the previous one.
+    const refuse = (detail, at) => {
+      whatifFailed();
+      showError({ detail }, "What-if not run", at);
+    };
     if (c.kind === "move") {
-      if (!c.sides.length) {
-        showError({ detail: "choose at least one leg for the what-if" }, "What-if");
-        $("wi-left").focus();
-        return;
-      }
+      if (!c.sides.length) return refuse("choose at least one leg (left, right or both) to move the attachment on", $("wi-left"));
       const bad = ["wi-anterior", "wi-proximal", "wi-medial"].find((id) => !Number.isFinite(mm(id)));
-      if (bad) {
-        showError({ detail: "the displacement must be a number of mm" }, "What-if");
-        $(bad).focus();
-        return;
-      }
+      if (bad) return refuse("the " + $(bad).labels[0].textContent + " displacement must be a number", $(bad));
     }
     $("wi-run").disabled = true;
-    $("wi-status").textContent = "running the baseline and the what-if…";
+    $("wi-status").textContent = "Running the baseline and the what-if…";
     try {
       const m = await request("whatif", { choice: c });
       const r = m.whatif;
       st.whatif = r;
-      fillTable($("whatif-peaks"), r.peaks);
+      const what = whatifName(r);
+      $("wi-results").classList.remove("hidden");
+      $("wi-shown").textContent = "What-if: " + what + ", compared with the baseline.";
+      fillTable($("whatif-peaks"), r.peaks, WHATIF_COLUMNS);
       await mainReady();
       draw("whatif", () => wasm_bindgen.whatif_svg(r.baseline, r.modified, r.sides, K.plotWidth(), 900));
       $("wi-save-db").disabled = false;
       $("wi-export").disabled = false;
-      $("wi-status").textContent = "Done: " + JSON.parse(r.whatif).name + " (" + r.sides.join(" and ") + ").";
+      $("wi-status").textContent = "Done: " + what + ".";
     } catch (e) {
-      $("wi-status").textContent = "";
-      showError(e, "What-if");
+      whatifFailed();
+      showError(e, "What-if failed", $("wi-run"));
     } finally {
       $("wi-run").disabled = false;
     }
+  }
+
+  function whatifName(r) {
+    return JSON.parse(r.whatif).name + " (" + r.sides.join(" and ") + (r.sides.length > 1 ? " legs" : " leg") + ")";
+  }
+
+  function whatifFailed() {
+    $("wi-status").textContent = st.whatif
+      ? "The what-if failed; the comparison shown below is still the previous one: " + whatifName(st.whatif) + "."
+      : "The what-if failed; no comparison to show.";
   }
 
   // ---------- wiring ----------
@@ -255,17 +367,26 @@
     } catch (e) {
       /* the summary is the library's; nothing to do */
     }
+    modelChanged();
     st.whatif = null;
     $("wi-save-db").disabled = true;
     $("wi-export").disabled = true;
+    $("wi-results").classList.add("hidden");
     $("whatif-peaks").classList.add("hidden");
     document.querySelector('figure[data-plot="whatif"]').classList.add("hidden");
     $("wi-status").textContent = "";
-    const fail = (what) => (e) => {
-      if (!e || e.kind !== "cancelled") showError(e, what);
-    };
-    showAnalyses(seq).catch(fail("The analyses"));
-    loadChoices(seq).catch(fail("The what-if choices"));
+    // The analyses fail alone: the section shows the message under its heading, the what-if
+    // stays usable.
+    showAnalyses(seq).catch((e) => {
+      if (e && e.kind === "cancelled") return;
+      $("analyses").classList.remove("hidden");
+      $("an-results").classList.add("hidden");
+      $("emg-results").classList.add("hidden");
+      showError(e, "The analyses of this run", $("analyses-h"));
+    });
+    loadChoices(seq).catch((e) => {
+      if (!e || e.kind !== "cancelled") showError(e, "The what-if choices", $("wi-run"));
+    });
   }
 
   function wire() {
@@ -276,9 +397,11 @@
     $("db-builtin").addEventListener("click", useBuiltin);
     $("cost-function").addEventListener("change", () => {
       st.costTouched = true;
+      modelChanged();
     });
     $("muscle-strength").addEventListener("change", () => {
       st.strengthTouched = true;
+      modelChanged();
     });
     $("export-table-3-2").addEventListener("click", () => st.analyses && download("table_3_2.csv", st.analyses.table_csv, "text/csv"));
     $("export-repetitions").addEventListener("click", () => st.analyses && download("repetitions.csv", st.analyses.curves_csv, "text/csv"));
@@ -287,10 +410,21 @@
     $("wi-mode-custom").addEventListener("change", modeChanged);
     $("wi-preset").addEventListener("change", presetChanged);
     $("wi-run").addEventListener("click", runWhatif);
+    // Enter in a displacement field runs the what-if, as a form's submit would.
+    for (const id of ["wi-anterior", "wi-proximal", "wi-medial"]) {
+      $(id).addEventListener("keydown", (ev) => {
+        if (ev.key === "Enter" && !ev.isComposing) {
+          ev.preventDefault();
+          runWhatif();
+        }
+      });
+    }
     $("wi-save-db").addEventListener("click", () => st.whatif && download("whatif_database.json", st.whatif.database_json, "application/json"));
     $("wi-export").addEventListener("click", () => st.whatif && download("whatif_comparison.csv", st.whatif.comparison_csv, "text/csv"));
-    fillCostFunctions().catch((e) => showError(e, "The optimisation criteria"));
-    fillBuiltinStrengthSets().catch((e) => showError(e, "The muscle strength sets"));
+    fillCostFunctions().catch((e) => showError(e, "The optimisation criteria", modelControl("cost-function")));
+    fillBuiltinStrengthSets().catch((e) => showError(e, "The muscle strength sets", modelControl("muscle-strength")));
+    // The header's database name is app.js's: the summary line follows it.
+    new MutationObserver(modelChanged).observe($("database"), { childList: true, characterData: true, subtree: true });
     // A failed or cleared run hides the results: the analyses of the run before go with them.
     new MutationObserver(() => {
       if ($("results").classList.contains("hidden")) $("analyses").classList.add("hidden");

@@ -15,6 +15,7 @@
   const P = window.KneeLoadPanels;
   const $ = (id) => document.getElementById(id);
   const el = P.el;
+  const L = () => window.KneeLoadLabels; // www/panels/common.js
   const COMPONENTS = ["knee_jcf_dp", "knee_jcf_ap", "knee_jcf_ml", "knee_jcf_total"];
   const FIGURES = { knee_jcf_dp: "Fig. 4.1: peak knee contact force, DP (compression)", knee_jcf_ap: "Fig. 4.2: peak knee contact force, AP", knee_jcf_ml: "Fig. 4.3: peak knee contact force, ML", knee_jcf_total: "Fig. 4.4: peak knee contact force magnitude" };
   const MAX_POOL = 8;
@@ -125,7 +126,7 @@
     const pool = new Pool();
     state.pool = pool;
     setMasBusy(true);
-    $("mas-results").classList.add("hidden");
+    // The previous study's results stay shown until this one is done (Cancel says so).
     try {
       const wasm = P.wasmBytes();
       const n = poolSize();
@@ -173,8 +174,8 @@
       return { ms, prepare_ms: tPrepared - t0, workers: n, tasks: total, chunk };
     } catch (e) {
       pool.terminate(e);
-      if (e && e.kind === "cancelled") P.showError(e);
-      else P.showError(e, "The attachment-site study");
+      if (e && e.kind === "cancelled") P.showError(e, null, $("mas-run"));
+      else P.showError(e, "The attachment-site study" + (state.mas ? " (the results shown are the previous study's)" : ""), $("mas-run"));
       return null;
     } finally {
       if (state.pool === pool) state.pool = null;
@@ -184,12 +185,18 @@
 
   function cancelMas() {
     if (!state.pool) return;
-    state.pool.terminate({ kind: "cancelled", message: "Attachment-site study cancelled. The results of the run are still shown; you can start the study again." });
+    // What the message says is what the page shows: the previous study's results, or none.
+    const shown = state.mas && !$("mas-results").classList.contains("hidden");
+    const message = shown
+      ? "Attachment-site study cancelled. The results shown below are those of the previous study; you can start the study again."
+      : "Attachment-site study cancelled: it has no results to show. The run's results are unchanged; you can start the study again.";
+    state.pool.terminate({ kind: "cancelled", message });
   }
 
   const isSignificant = (row) => Number.isFinite(row.p) && row.p < 0.05;
 
   function showMas(summary) {
+    $("mas-results").classList.remove("hidden");
     const box = $("mas-figures");
     box.replaceChildren();
     const w = P.plotWidth();
@@ -198,7 +205,7 @@
       try {
         svg = wasm_bindgen.mas_bars_svg(summary.rows, c + " peak", w, 760);
       } catch (e) {
-        P.showError(e, "Drawing " + FIGURES[c]);
+        P.showError(e, "Drawing " + FIGURES[c], box);
         continue;
       }
       const fig = el("figure", { class: "plot", "data-plot": "mas_" + c }, el("figcaption", {}, FIGURES[c]), el("div", { class: "svg" }));
@@ -208,7 +215,6 @@
     renderMasTable();
     const sig = summary.rows.filter(isSignificant).length;
     $("mas-note").textContent = summary.rows.length + " deviation × outcome rows; " + sig + " with p < 0.05 (Kruskal–Wallis against the baseline), highlighted.";
-    $("mas-results").classList.remove("hidden");
   }
 
   function renderMasTable() {
@@ -226,11 +232,13 @@
     s.rows.forEach((row, i) => {
       if (!keep(row)) return;
       const r = s.records[i + 1]; // the CLI's strings: deviation, side, outcome, unit, baseline, deviated, change, change_sd, change_pct, p
-      const tr = el("tr", isSignificant(row) ? { class: "significant" } : {}, el("td", {}, r[0]), el("td", {}, r[1]), el("td", {}, r[2]), el("td", {}, r[6] + (r[6] ? " ± " + r[7] + " " + r[3] : "")), el("td", {}, r[8]), el("td", {}, r[9]));
+      const tr = el("tr", isSignificant(row) ? { class: "significant" } : {}, el("td", {}, r[0]), el("td", {}, r[1]), el("td", {}, L().outcome(r[2], r[3])), el("td", {}, r[6] + (r[6] ? " ± " + r[7] : "")), el("td", {}, r[8]), el("td", {}, r[9]));
       body.append(tr);
     });
-    const head = el("thead", {}, el("tr", {}, ...["deviation", "side", "outcome", "change, mean ± SD", "change (%)", "p"].map((h) => el("th", { scope: "col" }, h))));
-    const table = el("table", { id: "mas-table-rows" }, el("caption", {}, "Attachment-site sensitivity (Tables 4.1-4.3): change from the baseline over the repetitions"), head, body);
+    const head = el("thead", {}, el("tr", {}, ...["attachment moved", "side", "outcome", "change, mean ± SD", "change (%)", "p (Kruskal–Wallis)"].map((h) => el("th", { scope: "col" }, h))));
+    // The caption names the rows shown (the filter does not print).
+    const rows = $("mas-filter").selectedOptions[0].textContent;
+    const table = el("table", { id: "mas-table-rows" }, el("caption", {}, "Attachment-site sensitivity (Tables 4.1-4.3): change from the baseline over the repetitions; rows: " + rows), head, body);
     $("mas-table").replaceChildren(table);
   }
 
@@ -249,7 +257,7 @@
       showGrf(m.grf);
       return { ms: performance.now() - t0 };
     } catch (e) {
-      P.showError(e, "The ground-reaction sensitivity");
+      P.showError(e, "The ground-reaction sensitivity was not run", $("grf-run"));
       return null;
     } finally {
       state.grfBusy = false;
@@ -268,11 +276,14 @@
         { id },
         el("caption", {}, caption),
         el("thead", {}, el("tr", {}, ...cols.map(([h]) => el("th", { scope: "col" }, h)))),
-        el("tbody", {}, ...list.map((r) => el("tr", r[9] !== "" && Number(r[9]) < 0.05 ? { class: "significant" } : {}, ...cols.map(([, k]) => el("td", {}, r[k]))))),
+        el("tbody", {}, ...list.map((r) => el("tr", r[9] !== "" && Number(r[9]) < 0.05 ? { class: "significant" } : {}, ...cols.map(([, k]) => el("td", {}, typeof k === "function" ? k(r) : r[k]))))),
       );
+    // The CSV's columns: deviation, side, outcome, unit, baseline, deviated, change, change_sd,
+    // change_pct, p; the tables' caption gives the unit, the component its sign convention.
+    const component = (r) => L().quantity(r[2].replace(/ (peak|mean profile)$/, ""));
     $("grf-tables").replaceChildren(
-      table("Table 3.4: change in the peak knee contact force (×BW; paired t test over the repetitions)", [["deviation", 0], ["side", 1], ["outcome", 2], ["baseline", 4], ["deviated", 5], ["change", 6], ["SD", 7], ["change (%)", 8], ["p", 9]], peak, "grf-peaks"),
-      table("Table 3.5: change in the mean profile (×BW; mean absolute difference over the cycle, % of the baseline peak)", [["deviation", 0], ["side", 1], ["outcome", 2], ["baseline peak", 4], ["change", 6], ["change (%)", 8]], profile, "grf-profiles"),
+      table("Table 3.4: change in the peak knee contact force (×BW; paired t test over the repetitions)", [["ground reaction changed", 0], ["side", 1], ["knee contact force", component], ["baseline peak", 4], ["changed peak", 5], ["change", 6], ["SD of the change", 7], ["change (%)", 8], ["p (paired t)", 9]], peak, "grf-peaks"),
+      table("Table 3.5: change in the mean profile (×BW; mean absolute difference over the cycle, % of the baseline peak)", [["ground reaction changed", 0], ["side", 1], ["knee contact force", component], ["baseline peak", 4], ["mean absolute change", 6], ["change (%)", 8]], profile, "grf-profiles"),
     );
     $("grf-results").classList.remove("hidden");
   }

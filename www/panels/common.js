@@ -1,0 +1,63 @@
+// Shared by the panels (appended after analyses.js, before sensitivity.js, by build-page.js):
+// - plain labels with units for the library's column names and outcome keys (the tables show
+//   these; the CSV exports keep the library's names, byte for byte the CLI's);
+// - the optional sections of the printed report: each result section (.report-section) has a
+//   checkbox "Include in the printed report", unchecked by default; unchecked, the section
+//   carries `no-print`.
+"use strict";
+(() => {
+  const UNITS = { xBW: "×BW", "xBW-mm": "×BW·mm", deg: "deg", N: "N", mm: "mm" };
+  const unit = (u) => UNITS[u] || u;
+  // Table 3.2's quantities (analysis::Quantity::name), the knee contact force components of the
+  // GRF and MAS studies, with their sign conventions (tibia frame).
+  const QUANTITIES = {
+    knee_flexion_moment: "external knee flexion moment",
+    knee_adduction_moment: "external knee adduction moment",
+    knee_rotation_moment: "external knee internal-rotation moment",
+    knee_jcf_dp: "knee DP, compression −",
+    knee_jcf_ap: "knee AP, anterior +",
+    knee_jcf_ml: "knee ML, medial +",
+    knee_jcf_total: "knee contact force, total",
+    knee_flexion: "knee flexion",
+  };
+  // The summary's peak fields (report::SidePeaks), as the results' peaks table names them.
+  const PEAKS = {
+    knee_dp_bw: "knee DP, compression − (×BW)",
+    knee_ap_bw: "knee AP, anterior + (×BW)",
+    knee_ml_bw: "knee ML, medial + (×BW)",
+    knee_total_bw: "knee contact force, total (×BW)",
+    knee_flexion_moment_bw_mm: "external knee flexion moment (×BW·mm)",
+    hip_total_bw: "hip contact force, total (×BW)",
+    ankle_total_bw: "ankle contact force, total (×BW)",
+    knee_flexion_max_deg: "peak knee flexion (deg)",
+  };
+  // A key not listed here still reads as words.
+  const words = (key) => key.replace(/_/g, " ");
+
+  const quantity = (name, u) => (QUANTITIES[name] || words(name)) + (u ? " (" + unit(u) + ")" : "");
+  const peak = (key) => PEAKS[key] || words(key);
+
+  // A GRF or MAS outcome: `knee_jcf_dp peak`, `knee_jcf_dp mean profile`, `<muscle> peak force`,
+  // `<muscle> knee moment arm`; with its unit.
+  function outcome(text, u) {
+    const m = /^(knee_jcf_\w+) (peak|mean profile)$/.exec(text);
+    if (m) return (m[2] === "peak" ? "peak " : "mean profile, ") + quantity(m[1], u);
+    return text + (u ? " (" + unit(u) + ")" : "");
+  }
+
+  window.KneeLoadLabels = { unit, quantity, peak, outcome };
+
+  // ---------- the optional report sections ----------
+
+  function wireReportSections() {
+    for (const section of document.querySelectorAll(".report-section")) {
+      const box = section.querySelector(".report-include input[type=checkbox]");
+      if (!box) continue;
+      const sync = () => section.classList.toggle("no-print", !box.checked);
+      box.checked = false;
+      sync();
+      box.addEventListener("change", sync);
+    }
+  }
+  wireReportSections();
+})();
