@@ -195,6 +195,20 @@ test("the GRF tables in words; printed, only the chosen result sections and none
   assert.equal(model.last, "model-panel");
   assert.match(model.summary, /^Model and method \(expert settings\) In force: database: gait2392 .*, built in; criterion: sum of squared stresses.*; muscle strength: gait2392/);
 
+  // Every control of the panels has a name and is in the tab order.
+  await page.click("#model-details > summary");
+  const unnamed = await page.evaluate(() =>
+    [...document.querySelectorAll("#model-panel, #analyses, #sensitivity")]
+      .flatMap((s) => [...s.querySelectorAll("input, select, button, summary")])
+      .filter((c) => {
+        const name = (c.labels && [...c.labels].map((l) => l.textContent).join(" ").trim()) || c.getAttribute("aria-label") || (/^(BUTTON|SUMMARY)$/.test(c.tagName) && c.textContent.trim());
+        return !name || c.tabIndex < 0;
+      })
+      .map((c) => c.id || c.outerHTML.slice(0, 80)),
+  );
+  assert.deepEqual(unnamed, [], "controls without a name or out of the tab order");
+  await page.click("#model-details > summary");
+
   // Every optional section unchecked by default; choose Table 3.2 and the GRF study.
   const boxes = await page.locator(".report-include input[type=checkbox]").evaluateAll((bs) => bs.map((b) => [b.id, b.checked, b.labels[0].textContent.trim()]));
   assert.deepEqual(boxes.map((b) => b[0]), ["print-repetitions", "print-emg", "print-whatif", "print-grf", "print-mas"]);
