@@ -187,7 +187,7 @@
       if (e.row) where.push("row " + e.row);
       if (e.column) where.push("column " + e.column);
       if (e.path && e.path !== "?" && e.path !== ".") where.push("field " + e.path);
-      const head = (context ? context + ": " : "") + (where.length ? "problem in " + where.join(", ") : "problem");
+      const head = where.length ? (context ? context + ": " : "") + "problem in " + where.join(", ") : context || "Problem";
       box.append(el("p", {}, el("strong", { class: "where" }, head)));
       box.append(el("p", { class: "detail" }, e.detail || e.message || String(e)));
     }
