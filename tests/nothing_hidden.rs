@@ -126,7 +126,7 @@ fn an_unsolved_leg_frame_is_shown_as_such_everywhere() {
     let svg = plots::status_svg(&series, 900, 200).unwrap();
     assert!(svg.contains("unsolved"));
     assert_eq!(plots::STATUS_NAMES[4], "unsolved");
-    assert!(plots::jcf_svg(&series, kneeload::anatomy::JointKind::Knee, 900, 720).unwrap().contains("flagged frames"));
+    assert!(plots::jcf_svg(&series, kneeload::anatomy::JointKind::Knee, 900, 720, 1).unwrap().contains("flagged frames"));
 }
 
 /// The demo child with weaker muscles (σ_max 0.4 MPa instead of 1): every frame still balances

@@ -69,11 +69,13 @@ fn bindings_run_export_and_plot() {
     assert_eq!(muscles.lines().next().unwrap().split(',').count(), 85);
     // Plots on the main thread (plotters measures text through the document).
     let plots = kneeload::wasm::Plots::new(&field(&out, "series")).unwrap();
-    let svg = plots.jcf_svg("knee", 900, 700).unwrap();
+    let svg = plots.jcf_svg("knee", 900, 700, 1).unwrap();
     for text in ["<svg", "time (s)", "DP (×BW), compression −", "left", "right", "#0072B2", "#D55E00"] {
         assert!(svg.contains(text), "knee plot lacks {text:?}");
     }
-    assert!(plots.jcf_svg("elbow", 900, 700).is_err());
+    assert!(plots.jcf_svg("elbow", 900, 700, 1).is_err());
+    assert!(plots.jcf_svg("knee", 1000, 720, 2).unwrap().contains("table peak, left"));
+    assert!(plots.jcf_svg("knee", 1000, 720, 3).is_err());
     let m = plots.muscles_svg(&[0, 42], 900, 300).unwrap();
     assert!(m.contains("force (N)") && m.contains("left ") && m.contains("right "));
     assert!(plots.status_svg(900, 200).unwrap().contains("frame status"));

@@ -676,7 +676,7 @@
         case "knee":
         case "hip":
         case "ankle":
-          svg = state.plots.jcf_svg(which, w, 720);
+          svg = state.plots.jcf_svg(which, w, 720, 1);
           break;
         case "knee_flexion":
           svg = state.plots.knee_flexion_svg(w, 260);
@@ -1017,11 +1017,12 @@
       status: [new Uint8Array(n), Uint8Array.of(0, 2, 0)],
       muscles: [{ side: "left", name: "warm-up", short: "W", group: "warm-up" }],
       forces_n: new Float64Array(n),
+      input_outliers: new Uint8Array(n),
     };
     const p = new wasm_bindgen.Plots(series);
     const box = el("div", { class: "warm-up" });
     box.setAttribute("aria-hidden", "true");
-    box.innerHTML = p.jcf_svg("knee", 1000, 720) + p.knee_flexion_svg(1000, 260) + p.status_svg(1000, 230) + p.muscles_svg(Uint32Array.of(0), 1000, 340);
+    box.innerHTML = p.jcf_svg("knee", 1000, 720, 1) + p.knee_flexion_svg(1000, 260) + p.status_svg(1000, 230) + p.muscles_svg(Uint32Array.of(0), 1000, 340);
     document.body.append(box);
     box.getBoundingClientRect();
     box.remove();

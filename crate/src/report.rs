@@ -290,32 +290,70 @@ pub struct Summary {
     pub input_outlier_frames: usize,
 }
 
-fn peaks(r: &Results, side: Side, outliers: &[bool]) -> SidePeaks {
-    // Per peak (PEAKS order): value and frame.
-    let mut best: [(f64, Option<usize>); 8] = [(f64::NAN, None); 8];
-    let bigger = |a: f64, b: f64| a.is_nan() || b.abs() > a.abs();
-    // The largest; a NaN value never replaces a number (as f64::max).
-    let larger = |a: f64, b: f64| !b.is_nan() && (a.is_nan() || b > a);
-    for (f, pair) in r.frames.iter().enumerate() {
-        let l = &pair[side.index()];
-        if !matches!(l.status, LegStatus::Exact | LegStatus::RelaxedBounds) || outliers[f] {
+/// How a series' peak is chosen (the module docs' definitions).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PeakRule {
+    /// The most negative value (DP: peak compression).
+    MostNegative,
+    /// The value of largest magnitude, with its sign (AP, ML).
+    LargestMagnitude,
+    /// The largest value (magnitudes, the flexion moment, knee flexion).
+    Largest,
+}
+
+/// The rule of each contact force component of [`crate::plots::COMPONENTS`] (DP, AP, ML, total).
+pub const COMPONENT_RULES: [PeakRule; 4] = [PeakRule::MostNegative, PeakRule::LargestMagnitude, PeakRule::LargestMagnitude, PeakRule::Largest];
+
+/// Whether a leg-frame counts for the peaks: the muscles balanced it alone (status `exact` or
+/// `relaxed_bounds`, by [`LegStatus::severity`]) and no input flag marks the frame as an outlier.
+pub fn in_peaks(status_severity: u8, input_outlier: bool) -> bool {
+    status_severity <= LegStatus::RelaxedBounds.severity() && !input_outlier
+}
+
+/// The frame of the peak of `values` (one per frame) under `rule`, over the frames where
+/// `counts(frame)`; the first of equal values; `None` when no counted frame has a number. The
+/// summary's peaks and the plots' peak markers both come from here.
+pub fn peak_frame(values: &[f64], counts: impl Fn(usize) -> bool, rule: PeakRule) -> Option<usize> {
+    let mut best: Option<usize> = None;
+    for (f, v) in values.iter().enumerate() {
+        if v.is_nan() || !counts(f) {
             continue;
         }
-        let k = &l.jcf[1];
-        let values = [k.dp, k.ap, k.ml, k.total(), l.knee_flexion_moment_bw_mm, l.jcf[0].total(), l.jcf[2].total(), l.knee_flexion_deg];
-        for (i, v) in values.into_iter().enumerate() {
-            let now = best[i].0;
-            let better = match i {
-                0 => now.is_nan() || v < now, // compression: the most negative
-                1 | 2 => bigger(now, v),      // signed components: the largest magnitude
-                3 | 4 => now.is_nan() || v > now,
-                _ => larger(now, v),
-            };
-            if better {
-                best[i] = (v, Some(f));
-            }
+        let better = match best.map(|b| values[b]) {
+            None => true,
+            Some(now) => match rule {
+                PeakRule::MostNegative => *v < now,
+                PeakRule::LargestMagnitude => v.abs() > now.abs(),
+                PeakRule::Largest => *v > now,
+            },
+        };
+        if better {
+            best = Some(f);
         }
     }
+    best
+}
+
+fn peaks(r: &Results, side: Side, outliers: &[bool]) -> SidePeaks {
+    let legs: Vec<&LegFrame> = r.frames.iter().map(|p| &p[side.index()]).collect();
+    let counts = |f: usize| in_peaks(legs[f].status.severity(), outliers[f]);
+    let column = |v: fn(&LegFrame) -> f64| legs.iter().map(|l| v(l)).collect::<Vec<f64>>();
+    // Per peak (PEAKS order): the values per frame and the rule.
+    let columns: [(Vec<f64>, PeakRule); 8] = [
+        (column(|l| l.jcf[1].dp), COMPONENT_RULES[0]),
+        (column(|l| l.jcf[1].ap), COMPONENT_RULES[1]),
+        (column(|l| l.jcf[1].ml), COMPONENT_RULES[2]),
+        (column(|l| l.jcf[1].total()), COMPONENT_RULES[3]),
+        (column(|l| l.knee_flexion_moment_bw_mm), PeakRule::Largest),
+        (column(|l| l.jcf[0].total()), COMPONENT_RULES[3]),
+        (column(|l| l.jcf[2].total()), COMPONENT_RULES[3]),
+        (column(|l| l.knee_flexion_deg), PeakRule::Largest),
+    ];
+    // Per peak: value and frame.
+    let best: [(f64, Option<usize>); 8] = columns.map(|(v, rule)| {
+        let f = peak_frame(&v, counts, rule);
+        (f.map_or(f64::NAN, |f| v[f]), f)
+    });
     let mut at_capacity = Vec::new();
     for ((name, words, unit, decimals), (value, frame)) in PEAKS.iter().zip(best) {
         let Some(f) = frame else { continue };

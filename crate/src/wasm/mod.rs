@@ -410,6 +410,7 @@ fn series_to_js(s: &RunSeries) -> Result<JsValue, JsValue> {
     set(&o, "status", &Array::of2(&Uint8Array::from(s.status[0].as_slice()), &Uint8Array::from(s.status[1].as_slice())));
     set(&o, "muscles", &to_js(&s.muscles)?);
     set(&o, "forces_n", &Float64Array::from(s.forces_n.as_slice()));
+    set(&o, "input_outliers", &Uint8Array::from(s.input_outliers.as_slice()));
     Ok(o.into())
 }
 
@@ -428,6 +429,7 @@ fn series_from_js(v: &JsValue) -> Result<RunSeries, JsValue> {
         status: [Uint8Array::from(status.get(0)).to_vec(), Uint8Array::from(status.get(1)).to_vec()],
         muscles,
         forces_n: f64s(get(v, "forces_n")?),
+        input_outliers: Uint8Array::from(get(v, "input_outliers")?).to_vec(),
     };
     s.validate().map_err(|e| error_value(&e))?;
     Ok(s)
@@ -447,10 +449,11 @@ impl Plots {
         Ok(Plots { series: series_from_js(series)? })
     }
 
-    /// A joint's (`hip`, `knee`, `ankle`) contact force components against time, both legs.
-    pub fn jcf_svg(&self, joint: &str, width: u32, height: u32) -> Result<String, JsValue> {
+    /// A joint's (`hip`, `knee`, `ankle`) contact force components against time, both legs,
+    /// the four panels in `columns` columns (1: stacked, 2: a 2 × 2 grid for the printed report).
+    pub fn jcf_svg(&self, joint: &str, width: u32, height: u32, columns: u32) -> Result<String, JsValue> {
         let j = JointKind::ALL.into_iter().find(|j| j.name() == joint).ok_or_else(|| JsValue::from_str(&format!("unknown joint {joint}")))?;
-        plots::jcf_svg(&self.series, j, width, height).map_err(|e| error_value(&e))
+        plots::jcf_svg(&self.series, j, width, height, columns).map_err(|e| error_value(&e))
     }
 
     /// Knee flexion against time.
