@@ -302,11 +302,8 @@ impl Database {
     pub fn from_json(text: &str, file: &str) -> Result<Database> {
         let db: Database = crate::error::parse_json(text).map_err(|p| Error::Database {
             file: file.to_string(),
-            path: p.path.unwrap_or_else(|| "(top level)".into()),
-            message: match p.position {
-                Some((l, c)) => format!("{} (line {l}, column {c})", p.message),
-                None => p.message,
-            },
+            message: p.message_with_position(),
+            path: p.path.unwrap_or_default(),
         })?;
         db.validate(file)?;
         Ok(db)
