@@ -473,7 +473,7 @@ fn a_wrong_segment_name_is_reported_with_the_expected_names() {
     assert_eq!(path, "muscles[7].path[1].segment");
     let line = line_of(&v, "\"tibia\"");
     let col = serde_json::to_string_pretty(&v).unwrap().lines().nth(line - 1).unwrap().find("\"tibia\"").unwrap() + "\"tibia\"".len();
-    assert_eq!(message, format!("unknown variant `tibia`, expected one of `pelvis`, `thigh`, `shank`, `foot` (line {line}, column {col})"));
+    assert_eq!(message, format!("\"tibia\" is not one of pelvis, thigh, shank, foot (line {line}, column {col})"));
 }
 
 #[test]
@@ -511,10 +511,10 @@ fn an_unknown_field_is_refused() {
     let mut v = default_value();
     v["muscles"][5]["colour"] = json!("red");
     let (_, path, message) = error_of(&v);
-    assert_eq!(path, "muscles[5].colour");
+    assert_eq!(path, "muscles[5]", "the path of the object the field is in");
     let line = line_of(&v, "\"colour\"");
     assert!(
-        message.starts_with("unknown field `colour`, expected one of `name`, `short`, `group`, `pcsa_cm2`, `belly_segment`, `wrap`, `distal_site`, `path`, `source`")
+        message.starts_with("\"colour\" is not a field here; the fields are name, short, group, pcsa_cm2, belly_segment, wrap, distal_site, path, source")
             && message.ends_with(&format!("(line {line}, column 14)")),
         "{message}"
     );

@@ -37,7 +37,7 @@ fn missing_body_mass() {
     d["subject"].as_object_mut().unwrap().remove("mass_kg");
     let e = error_of(&d, &demo_files());
     assert!(e.starts_with("kneeload.json, row 1, column "), "{e}");
-    assert!(e.ends_with(": subject: missing field `mass_kg`"), "{e}");
+    assert!(e.ends_with(": subject: the field \"mass_kg\" is missing"), "{e}");
 }
 
 #[test]
@@ -52,7 +52,7 @@ fn unknown_lab_axis() {
     let mut d = demo_description();
     d["lab"]["up"] = serde_json::json!("up");
     let e = error_of(&d, &demo_files());
-    assert!(e.contains(": lab.up: unknown variant `up`, expected one of `+X`, `-X`, `+Y`, `-Y`, `+Z`, `-Z`"), "{e}");
+    assert!(e.contains(": lab.up: \"up\" is not one of +X, -X, +Y, -Y, +Z, -Z"), "{e}");
 }
 
 #[test]
@@ -177,7 +177,7 @@ fn unknown_setting() {
     let mut d = demo_description();
     d["settings"] = serde_json::json!({ "sigma_max": 1.0 });
     let e = error_of(&d, &demo_files());
-    assert!(e.contains(": settings.sigma_max: unknown field `sigma_max`, expected one of `sigma_max_mpa`"), "{e}");
+    assert!(e.contains(": settings: \"sigma_max\" is not a field here; the fields are sigma_max_mpa, "), "{e}");
 }
 
 /// The warnings of loading and running `desc` over `files`.
@@ -371,10 +371,10 @@ fn zero_gravity_is_refused() {
 #[test]
 fn an_unknown_setting_choice_is_refused_with_the_choices() {
     for (path, value, tail) in [
-        ("pcsa_scaling", "mass", ": settings.pcsa_scaling: unknown variant `mass`, expected one of `body_mass`, `transverse`, `none`"),
-        ("hip_centre", "davis", ": settings.hip_centre: unknown variant `davis`, expected one of `harrington2007`, `landmarks`, `scaled_database`"),
-        ("solver.solver", "osqp", ": settings.solver.solver: unknown variant `osqp`, expected `fast` or `clarabel`"),
-        ("inverse_dynamics.plates.double_plate", "average", ": settings.inverse_dynamics.plates.double_plate: unknown variant `average`, expected `sum_and_warn` or `error`"),
+        ("pcsa_scaling", "mass", ": settings.pcsa_scaling: \"mass\" is not one of body_mass, transverse, none"),
+        ("hip_centre", "davis", ": settings.hip_centre: \"davis\" is not one of harrington2007, landmarks, scaled_database"),
+        ("solver.solver", "osqp", ": settings.solver.solver: \"osqp\" is not one of fast, clarabel"),
+        ("inverse_dynamics.plates.double_plate", "average", ": settings.inverse_dynamics.plates.double_plate: \"average\" is not one of sum_and_warn, error"),
     ] {
         let d = with_setting(demo_description(), path, serde_json::json!(value));
         let e = error_of(&d, &demo_files());

@@ -119,7 +119,7 @@ fn whatif_file_and_database_round_trip() {
     }
     let bad = whatif::WhatIf::from_json(r#"{"name": "x", "description": "", "sides": ["right"], "changes": [{"kind": "move", "muscles": ["vastus lateralis"], "segment": "tibia", "displacement_mm": [1, 0, 0]}]}"#, "w.json").unwrap_err().to_string();
     // (serde reports internally tagged enums at the list entry.)
-    assert!(bad.contains("changes[0]: unknown variant `tibia`, expected one of `pelvis`, `thigh`, `shank`, `foot`"), "{bad}");
+    assert!(bad.contains("changes[0]: \"tibia\" is not one of pelvis, thigh, shank, foot"), "{bad}");
 }
 
 #[test]

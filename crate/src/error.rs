@@ -190,7 +190,7 @@ fn syntax_advice(msg: &str) -> String {
         "expected `,` or `]`" => "a comma or the list's closing ] was expected (is a comma missing between two values?)".into(),
         "expected `:`" => "a colon was expected after the field's name".into(),
         "expected ident" => "a word that is not true, false or null (text goes in double quotes)".into(),
-        "key must be a string" => "a field's name must be text in double quotes".into(),
+        "key must be a string" => "a field's name in double quotes was expected (a stray comma, or a name without quotes?)".into(),
         "invalid escape" => "a backslash in text must start an escape such as \\\\ or \\n (write a Windows path with / or \\\\)".into(),
         "trailing characters" => "there is more after the end of the JSON (a second object, or a stray character?)".into(),
         "trailing comma" => "a comma before a closing } or ] (remove it)".into(),
@@ -216,7 +216,7 @@ fn data_words(msg: &str) -> (String, Option<String>, Option<String>) {
     }
     if let Some((name, rest)) = msg.strip_prefix("unknown variant ").and_then(ticked) {
         return plain(match names(rest) {
-            Some(list) => format!("\"{name}\" is not one of {list}"),
+            Some(list) => format!("\"{name}\" is not one of {}", list.replace(" or ", ", ")),
             None => format!("\"{name}\" is not allowed here"),
         });
     }
@@ -245,7 +245,8 @@ fn ticked(s: &str) -> Option<(&str, &str)> {
 }
 
 /// serde's list of allowed names after an unknown one (`, expected one of `a`, `b``,
-/// `, expected `a` or `b``, `, expected `a``), without backticks; `None` for "there are none".
+/// `, expected `a` or `b``, `, expected `a``), without backticks (two names stay joined by
+/// "or"); `None` for "there are none".
 fn names(rest: &str) -> Option<String> {
     let list = rest.strip_prefix(", expected ")?;
     let list = list.strip_prefix("one of ").unwrap_or(list);
@@ -383,7 +384,7 @@ mod tests {
             ("{\"subject\": {\"mass_kg\": 35,", "subject: the file ends before the JSON is complete (line 1, column 27): is it cut short?", "EOF"),
             ("{\"subject\": {\"mass_kg\": 35}}\n}", "the JSON is malformed here (line 2, column 1): there is more after the end of the JSON (a second object, or a stray character?)", "trailing"),
             ("{\"subject\": {\"mass_kg\": 35,}}", "subject: the JSON is malformed here (line 1, column 28): a comma before a closing } or ] (remove it)", "trailing"),
-            ("{\"subject\": {mass_kg: 35}}", "subject: the JSON is malformed here (line 1, column 14): a field's name must be text in double quotes", "key must"),
+            ("{\"subject\": {mass_kg: 35}}", "subject: the JSON is malformed here (line 1, column 14): a field's name in double quotes was expected (a stray comma, or a name without quotes?)", "key must"),
             ("{\"subject\": {\"mass_kg\": 35 \"id\": \"a\"}}", "subject: the JSON is malformed here (line 1, column 28): a comma or the object's closing } was expected (is a comma missing between two fields?)", "`"),
             ("{\"subject\": {\"mass_kg\": }}", "subject.mass_kg: the JSON is malformed here (line 1, column 25): a value was expected (a number, text in double quotes, true, false, null, an object { } or a list [ ])", "expected value"),
             ("{\"subject\": {\"mass_kg\": 35, \"id\": \"C:\\data\"}}", "subject.id: the JSON is malformed here (line 1, column 39): a backslash in text must start an escape such as \\\\ or \\n (write a Windows path with / or \\\\)", "invalid escape"),
