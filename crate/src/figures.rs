@@ -17,7 +17,7 @@ use crate::analysis::sensitivity::{Change, MAS_DIRECTIONS, parse_mas_deviation};
 use crate::analysis::{AngleLoop, Curve, Quantity, RepetitionAnalysis};
 use crate::anatomy::Side;
 use crate::error::{Error, Result};
-use crate::plots::{GRID_COLOR, plot_error, side_color, svg, tick_label, y_range};
+use crate::plots::{Entry, GRID_COLOR, Key, Scale, plot_error, side_color, svg, tick_label, with_legend, y_range};
 use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
@@ -93,17 +93,10 @@ fn finite_stretches<T: Copy>(points: &[T], ok: impl Fn(&T) -> bool) -> Vec<Vec<T
     out
 }
 
-/// A line through `points` in `c`, solid or dashed; `label` adds a legend entry.
-fn draw_line<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, points: Vec<(f64, f64)>, c: RGBColor, dashed: bool, label: Option<(String, bool)>) -> Result<()> {
+/// A line through `points` in `c`, solid or dashed (the legend is [`with_legend`]'s).
+fn draw_line<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, points: Vec<(f64, f64)>, c: RGBColor, dashed: bool) -> Result<()> {
     let style = line_style(c);
-    let anno = if dashed { chart.draw_series(DashedLineSeries::new(points, 7, 4, style)) } else { chart.draw_series(LineSeries::new(points, style)) }.map_err(plot_error)?;
-    if let Some((text, band)) = label {
-        anno.label(text).legend(move |(x, y)| {
-            let dash = if dashed { 7 } else { 20 };
-            let swatch = if band { c.mix(BAND_OPACITY).filled() } else { TRANSPARENT.filled() };
-            EmptyElement::at((x, y)) + Rectangle::new([(0, -6), (20, 6)], swatch) + plotters::element::DashedPathElement::new(vec![(0, 0), (20, 0)], dash, 4, line_style(c))
-        });
-    }
+    if dashed { chart.draw_series(DashedLineSeries::new(points, 7, 4, style)) } else { chart.draw_series(LineSeries::new(points, style)) }.map_err(plot_error)?;
     Ok(())
 }
 
@@ -136,40 +129,6 @@ macro_rules! panel_chart {
     }};
 }
 
-fn draw_legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, pos: SeriesLabelPosition) -> Result<()> {
-    chart
-        .configure_series_labels()
-        .position(pos)
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(0x99, 0x99, 0x99))
-        .label_font(("sans-serif", 14))
-        .draw()
-        .map_err(plot_error)
-}
-
-/// Where a legend of about `w` × `h` (fractions of the plotting area) hides the fewest of
-/// `points` (data coordinates in the ranges `x`, `y`): the upper or lower left, middle or right.
-fn legend_position(points: &[(f64, f64)], x: (f64, f64), y: (f64, f64), w: f64, h: f64) -> SeriesLabelPosition {
-    let frac = |v: f64, (lo, hi): (f64, f64)| (v - lo) / (hi - lo);
-    let candidates = [
-        (SeriesLabelPosition::UpperRight, 1.0 - w, 1.0 - h),
-        (SeriesLabelPosition::UpperLeft, 0.0, 1.0 - h),
-        (SeriesLabelPosition::UpperMiddle, 0.5 - w / 2.0, 1.0 - h),
-        (SeriesLabelPosition::LowerRight, 1.0 - w, 0.0),
-        (SeriesLabelPosition::LowerLeft, 0.0, 0.0),
-        (SeriesLabelPosition::LowerMiddle, 0.5 - w / 2.0, 0.0),
-    ];
-    let hidden = |(x0, y0): (f64, f64)| points.iter().filter(|(px, py)| (x0..=x0 + w).contains(&frac(*px, x)) && (y0..=y0 + h).contains(&frac(*py, y))).count();
-    let mut best = (usize::MAX, SeriesLabelPosition::UpperRight);
-    for (pos, x0, y0) in candidates {
-        let n = hidden((x0, y0));
-        if n < best.0 {
-            best = (n, pos);
-        }
-    }
-    best.1
-}
-
 /// One mean ± SD panel: both sides' bands, then their means on top.
 fn mean_sd_panel(area: &Area<'_>, percent: &[f64], q: Quantity, curves: &[&Curve]) -> Result<()> {
     let upper: Vec<Vec<f64>> = curves.iter().map(|c| c.mean.iter().zip(&c.sd).map(|(m, s)| m + s).collect()).collect();
@@ -188,13 +147,11 @@ fn mean_sd_panel(area: &Area<'_>, percent: &[f64], q: Quantity, curves: &[&Curve
     }
     for c in curves {
         let pts: Vec<(f64, f64)> = percent.iter().zip(&c.mean).map(|(p, m)| (*p, *m)).collect();
-        let mut label = Some((format!("{}: mean ± SD (n = {})", c.side, c.n), true));
         for run in finite_stretches(&pts, |(_, m)| m.is_finite()) {
-            draw_line(&mut chart, run, side_color(c.side), c.side == Side::Right, label.take())?;
+            draw_line(&mut chart, run, side_color(c.side), c.side == Side::Right)?;
         }
     }
-    let pts: Vec<(f64, f64)> = curves.iter().flat_map(|c| percent.iter().zip(c.mean.iter().zip(&c.sd)).flat_map(|(p, (m, s))| [(*p, m + s), (*p, *m), (*p, m - s)])).collect();
-    draw_legend(&mut chart, legend_position(&pts, (0.0, 100.0), y, 0.45, 0.22))
+    Ok(())
 }
 
 /// Normalised mean curves with a shaded ±1 SD band per side (the study's Fig. 3.1 and 3.2): one
@@ -210,7 +167,14 @@ pub fn mean_sd_svg(a: &RepetitionAnalysis, quantities: &[Quantity], columns: usi
         }
         panels.push((*q, curves));
     }
+    // One legend for the figure, beside the panels: the sides of the first panel.
+    let legend: Vec<Entry> = panels[0]
+        .1
+        .iter()
+        .map(|c| Entry::new(format!("{}: mean ± SD (n = {})", c.side, c.n), Key::LineOverFill { color: side_color(c.side), dashed: c.side == Side::Right, opacity: BAND_OPACITY }))
+        .collect();
     svg(width, height, |root| {
+        let root = with_legend(root, &legend, Scale::of(width))?;
         for (area, (q, curves)) in root.split_evenly((rows, columns)).iter().zip(&panels) {
             mean_sd_panel(area, &a.percent, *q, curves)?;
         }
@@ -229,7 +193,13 @@ pub fn jcf_angle_svg(loops: &[AngleLoop], width: u32, height: u32) -> Result<Str
     let angles: Vec<f64> = loops.iter().flat_map(points).map(|p| p.knee_flexion_deg).collect();
     let x = y_range(std::iter::once(angles.as_slice()));
     let components = [Quantity::KneeDp, Quantity::KneeAp, Quantity::KneeMl, Quantity::KneeTotal];
+    let mut legend = Vec::new();
+    for side in Side::BOTH.into_iter().filter(|s| loops.iter().any(|l| l.side == *s)) {
+        legend.push(Entry::new(format!("{side}: descent (flexing)"), Key::Line { color: side_color(side), dashed: false }));
+        legend.push(Entry::new(format!("{side}: ascent (extending)"), Key::Line { color: side_color(side), dashed: true }));
+    }
     svg(width, height, |root| {
+        let root = with_legend(root, &legend, Scale::of(width))?;
         let areas = root.split_evenly((4, 2));
         for (c, q) in components.iter().enumerate() {
             // One y range per component, shared by both legs, so that they compare at a glance.
@@ -240,19 +210,14 @@ pub fn jcf_angle_svg(loops: &[AngleLoop], width: u32, height: u32) -> Result<Str
                 let caption = format!("{side} knee: {}", axis_label(*q).split(" (").next().unwrap_or(""));
                 let mut chart = panel_chart!(area, caption, x, y, "knee flexion (deg)", axis_label(*q));
                 let color = side_color(side);
-                let mut first = true;
                 for l in loops.iter().filter(|l| l.side == side) {
-                    for (phase, dashed, name) in [(&l.descent, false, "descent (flexing)"), (&l.ascent, true, "ascent (extending)")] {
+                    for (phase, dashed) in [(&l.descent, false), (&l.ascent, true)] {
                         let pts: Vec<(f64, f64)> = phase.iter().map(|p| (p.knee_flexion_deg, p.jcf[c])).collect();
-                        let mut label = first.then(|| (name.to_string(), false));
                         for run in finite_stretches(&pts, |(a, v)| a.is_finite() && v.is_finite()) {
-                            draw_line(&mut chart, run, color, dashed, label.take())?;
+                            draw_line(&mut chart, run, color, dashed)?;
                         }
                     }
-                    first = false;
                 }
-                let pts: Vec<(f64, f64)> = loops.iter().filter(|l| l.side == side).flat_map(points).map(|p| (p.knee_flexion_deg, p.jcf[c])).collect();
-                draw_legend(&mut chart, legend_position(&pts, x, y, 0.4, 0.3))?;
             }
         }
         Ok(())
@@ -273,7 +238,12 @@ pub fn emg_svg(agreements: &[Agreement], width: u32, height: u32) -> Result<Stri
     }
     let columns = agreements.len().min(3);
     let rows = agreements.len().div_ceil(columns);
+    let mut legend = vec![Entry::new("sEMG envelope", Key::Line { color: EMG_COLOR, dashed: false })];
+    for side in Side::BOTH.into_iter().filter(|s| agreements.iter().any(|a| a.side == *s)) {
+        legend.push(Entry::new(format!("model force, {side}"), Key::Line { color: side_color(side), dashed: side == Side::Right }));
+    }
     svg(width, height, |root| {
+        let root = with_legend(root, &legend, Scale::of(width))?;
         for (area, ag) in root.split_evenly((rows, columns)).iter().zip(agreements) {
             let n = ag.envelope_curve.len().max(2);
             let pct = |k: usize| 100.0 * k as f64 / (n - 1) as f64;
@@ -282,18 +252,17 @@ pub fn emg_svg(agreements: &[Agreement], width: u32, height: u32) -> Result<Stri
                 Some(_) if ag.force_curve.is_empty() => format!("{} {}: no predicted force", ag.side, ag.muscle),
                 Some(_) => format!("{} {}: no agreement", ag.side, ag.muscle),
             };
-            let mut chart = panel_chart!(area, caption, (0.0, 100.0), (0.0, 1.1), "squat cycle (%)", "normalised (max = 1)");
+            // The channel under the axis (the legend is the figure's).
+            let x_label = format!("squat cycle (%); sEMG envelope ({})", ag.channel);
+            let mut chart = panel_chart!(area, caption, (0.0, 100.0), (0.0, 1.1), x_label.as_str(), "normalised (max = 1)");
             let env: Vec<(f64, f64)> = ag.envelope_curve.iter().enumerate().map(|(k, v)| (pct(k), *v)).collect();
             let force: Vec<(f64, f64)> = ag.force_curve.iter().enumerate().map(|(k, v)| (pct(k), *v)).collect();
-            let mut label = Some((format!("sEMG envelope ({})", ag.channel), false));
             for run in finite_stretches(&env, |(_, v)| v.is_finite()) {
-                draw_line(&mut chart, run, EMG_COLOR, false, label.take())?;
+                draw_line(&mut chart, run, EMG_COLOR, false)?;
             }
-            let mut label = Some(("model force".to_string(), false));
             for run in finite_stretches(&force, |(_, v)| v.is_finite()) {
-                draw_line(&mut chart, run, side_color(ag.side), ag.side == Side::Right, label.take())?;
+                draw_line(&mut chart, run, side_color(ag.side), ag.side == Side::Right)?;
             }
-            draw_legend(&mut chart, legend_position(&env.iter().chain(&force).copied().collect::<Vec<_>>(), (0.0, 100.0), (0.0, 1.1), 0.75, 0.25))?;
         }
         Ok(())
     })
