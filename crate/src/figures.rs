@@ -17,7 +17,7 @@ use crate::analysis::sensitivity::{Change, MAS_DIRECTIONS, parse_mas_deviation};
 use crate::analysis::{AngleLoop, Curve, Quantity, RepetitionAnalysis};
 use crate::anatomy::Side;
 use crate::error::{Error, Result};
-use crate::plots::{Entry, GRID_COLOR, Key, Scale, plot_error, side_color, svg, tick_label, with_legend, y_range};
+use crate::plots::{Entry, GRID_COLOR, Key, Scale, plot_error, side_color, svg, tick_label, with_legend_below, y_range};
 use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
@@ -167,14 +167,14 @@ pub fn mean_sd_svg(a: &RepetitionAnalysis, quantities: &[Quantity], columns: usi
         }
         panels.push((*q, curves));
     }
-    // One legend for the figure, beside the panels: the sides of the first panel.
+    // One legend for the figure, below the panels: the sides of the first panel.
     let legend: Vec<Entry> = panels[0]
         .1
         .iter()
         .map(|c| Entry::new(format!("{}: mean ± SD (n = {})", c.side, c.n), Key::LineOverFill { color: side_color(c.side), dashed: c.side == Side::Right, opacity: BAND_OPACITY }))
         .collect();
     svg(width, height, |root| {
-        let root = with_legend(root, &legend, Scale::of(width))?;
+        let root = with_legend_below(root, &legend, Scale::of(width))?;
         for (area, (q, curves)) in root.split_evenly((rows, columns)).iter().zip(&panels) {
             mean_sd_panel(area, &a.percent, *q, curves)?;
         }
@@ -199,7 +199,7 @@ pub fn jcf_angle_svg(loops: &[AngleLoop], width: u32, height: u32) -> Result<Str
         legend.push(Entry::new(format!("{side}: ascent (extending)"), Key::Line { color: side_color(side), dashed: true }));
     }
     svg(width, height, |root| {
-        let root = with_legend(root, &legend, Scale::of(width))?;
+        let root = with_legend_below(root, &legend, Scale::of(width))?;
         let areas = root.split_evenly((4, 2));
         for (c, q) in components.iter().enumerate() {
             // One y range per component, shared by both legs, so that they compare at a glance.
@@ -243,7 +243,7 @@ pub fn emg_svg(agreements: &[Agreement], width: u32, height: u32) -> Result<Stri
         legend.push(Entry::new(format!("model force, {side}"), Key::Line { color: side_color(side), dashed: side == Side::Right }));
     }
     svg(width, height, |root| {
-        let root = with_legend(root, &legend, Scale::of(width))?;
+        let root = with_legend_below(root, &legend, Scale::of(width))?;
         for (area, ag) in root.split_evenly((rows, columns)).iter().zip(agreements) {
             let n = ag.envelope_curve.len().max(2);
             let pct = |k: usize| 100.0 * k as f64 / (n - 1) as f64;
@@ -252,7 +252,7 @@ pub fn emg_svg(agreements: &[Agreement], width: u32, height: u32) -> Result<Stri
                 Some(_) if ag.force_curve.is_empty() => format!("{} {}: no predicted force", ag.side, ag.muscle),
                 Some(_) => format!("{} {}: no agreement", ag.side, ag.muscle),
             };
-            // The channel under the axis (the legend is the figure's).
+            // The channel under the axis (the legend is the figure's, below the panels).
             let x_label = format!("squat cycle (%); sEMG envelope ({})", ag.channel);
             let mut chart = panel_chart!(area, caption, (0.0, 100.0), (0.0, 1.1), x_label.as_str(), "normalised (max = 1)");
             let env: Vec<(f64, f64)> = ag.envelope_curve.iter().enumerate().map(|(k, v)| (pct(k), *v)).collect();

@@ -249,22 +249,42 @@ pub const LEGEND_BORDER: RGBColor = RGBColor(0x99, 0x99, 0x99);
 /// ever covers data. Without entries the whole area is the plotting part. The one legend of
 /// every plot and figure.
 pub(crate) fn with_legend<'a>(area: &Area<'a>, entries: &[Entry], sc: Scale) -> Result<Area<'a>> {
+    legend_strip(area, entries, sc, false)
+}
+
+/// [`with_legend`] with the strip below the area, the entries in rows (for figures whose
+/// panels are in columns, where a strip on the right would narrow every one of them).
+pub(crate) fn with_legend_below<'a>(area: &Area<'a>, entries: &[Entry], sc: Scale) -> Result<Area<'a>> {
+    legend_strip(area, entries, sc, true)
+}
+
+fn legend_strip<'a>(area: &Area<'a>, entries: &[Entry], sc: Scale, below: bool) -> Result<Area<'a>> {
     if entries.is_empty() {
         return Ok(area.clone());
     }
     let (w, h) = area.dim_in_pixel();
     let (pad, row, key_w, gap) = (sc.px(8.0), sc.px(LEGEND_PX * 1.45), sc.px(24.0), sc.px(6.0));
-    let top = sc.px(TITLE_PX * 1.2); // level with the first panel's plotting area
-    let (strip, rows, col_w) = legend_layout(entries, h, sc);
-    let strip = strip.min(w as i32 / 2);
-    let (plot, legend) = area.split_horizontally(w as i32 - strip);
-    let (x0, y0) = (pad, top);
-    let (x1, y1) = (strip - pad, top + rows as i32 * row + pad);
+    let (plot, legend, rows, columns, col_w, (x0, y0)) = if below {
+        let (_, _, col_w) = legend_layout(entries, h, sc);
+        let columns = (((w as i32 - 3 * pad) / col_w).max(1) as usize).min(entries.len());
+        let rows = entries.len().div_ceil(columns);
+        let strip = rows as i32 * row + 3 * pad;
+        let (plot, legend) = area.split_vertically(h as i32 - strip);
+        (plot, legend, rows, columns, col_w, (pad, pad))
+    } else {
+        let top = sc.px(TITLE_PX * 1.2); // level with the first panel's plotting area
+        let (strip, rows, col_w) = legend_layout(entries, h, sc);
+        let strip = strip.min(w as i32 / 2);
+        let (plot, legend) = area.split_horizontally(w as i32 - strip);
+        (plot, legend, rows, entries.len().div_ceil(rows), col_w, (pad, top))
+    };
+    let (x1, y1) = (x0 + columns as i32 * col_w + pad, y0 + rows as i32 * row + pad);
     legend.draw(&Rectangle::new([(x0, y0), (x1, y1)], WHITE.filled())).map_err(plot_error)?;
     legend.draw(&Rectangle::new([(x0, y0), (x1, y1)], LEGEND_BORDER.stroke_width(1))).map_err(plot_error)?;
     let style = TextStyle::from(sc.font(LEGEND_PX)).pos(Pos::new(HPos::Left, VPos::Center));
     for (k, e) in entries.iter().enumerate() {
-        let (c, r) = ((k / rows) as i32, (k % rows) as i32);
+        // Down the columns on the right, along the rows below.
+        let (c, r) = if below { ((k % columns) as i32, (k / columns) as i32) } else { ((k / rows) as i32, (k % rows) as i32) };
         let (x, y) = (x0 + pad + c * col_w, y0 + pad / 2 + r * row + row / 2);
         let key_h = sc.px(6.0);
         let line = |color: RGBColor, dashed: bool| {
