@@ -1343,6 +1343,7 @@
       status: [new Uint8Array(n), Uint8Array.of(0, 2, 0)],
       muscles: [{ side: "left", name: "warm-up", short: "W", group: "warm-up" }],
       forces_n: new Float64Array(n),
+      input_outliers: new Uint8Array(n),
     };
     const p = new wasm_bindgen.Plots(series);
     const box = el("div", { class: "warm-up" });
