@@ -52,41 +52,6 @@
     return $(id);
   }
 
-  // serde's wording of a JSON problem (the library passes it on) in plain words; the field
-  // path and the line and column stay as the library gives them.
-  const JSON_WORDS = [
-    [/^EOF while parsing (a|an) (\w+)/, () => "the file ends before the JSON is complete (a closing bracket or brace is missing: is the file cut short?)"],
-    [/^EOF while parsing/, () => "the file ends before the JSON is complete (is the file cut short?)"],
-    [/^expected value|^expected ident|^key must be a string/, () => "this is not valid JSON here (a database file is a JSON object such as one saved by the what-if)"],
-    [/^trailing characters/, () => "there is text after the end of the JSON"],
-    [/^invalid type: (.+?), expected (.+)$/, (m) => "found " + typeWords(m[1]) + " where " + typeWords(m[2]) + " was expected"],
-    [/^missing field `([^`]+)`/, (m) => "the field \u201c" + m[1] + "\u201d is missing"],
-  ];
-  const typeWords = (t) =>
-    t
-      .replace(/\bf64\b|\bf32\b|floating point/g, "a number")
-      .replace(/\busize\b|\bu32\b|\bi64\b|integer/g, "a whole number")
-      .replace(/\ba sequence\b/g, "a list")
-      .replace(/\ba string\b/g, "text")
-      .replace(/`([^`]*)`/g, "$1")
-      .replace(/\ba map\b|struct \w+/g, "an object")
-      .replace(/string "/g, "the text \u201c")
-      .replace(/\u201c([^"]*)"/g, "\u201c$1\u201d");
-
-  function plainJson(e) {
-    if (!e || typeof e.detail !== "string") return e;
-    const pos = /\s*\((line \d+, column \d+)\)$/.exec(e.detail);
-    const text = pos ? e.detail.slice(0, pos.index) : e.detail;
-    // The library prefixes the field path ("muscles[3].pcsa_cm2: ..."): the path is shown apart.
-    const colon = e.path && text.startsWith(e.path + ": ") ? e.path.length + 2 : 0;
-    const body = text.slice(colon);
-    for (const [re, say] of JSON_WORDS) {
-      const m = re.exec(body);
-      if (m) return Object.assign({}, e, { detail: text.slice(0, colon) + say(m) + (pos ? " (" + pos[1] + ")" : "") });
-    }
-    return e;
-  }
-
   async function loadDatabase(file) {
     K.clearMessages();
     const text = await file.text();
@@ -95,7 +60,7 @@
     try {
       info = wasm_bindgen.inspect_database(text, file.name);
     } catch (e) {
-      showError(plainJson(e), "The database file " + file.name + " cannot be used; the database in use is unchanged", modelControl("db-file"));
+      showError(e, "The database file " + file.name + " cannot be used; the database in use is unchanged", modelControl("db-file"));
       return;
     }
     st.database = { text, name: file.name, info };
