@@ -218,6 +218,11 @@ pub struct Results {
     /// Input problems that flag frames or the whole run (body mass against the plates, marker
     /// jumps, kinetics outliers, frozen joints).
     pub input_flags: Vec<InputFlag>,
+    /// The lab axes, landmark preset and task in force, stated or detected.
+    pub detection: crate::input::detect::Detection,
+    /// The subject's age, years, when given: with the task, whether the study's squat values
+    /// of children apply ([`crate::report::study_reference`]).
+    pub age_years: Option<f64>,
 }
 
 impl Results {
@@ -291,7 +296,7 @@ pub fn filtered_motion(motion: &Motion, settings: &Settings) -> Result<(Motion, 
 /// Scale the database to the child of `trial`.
 pub fn scaled_model(trial: &Trial, db: &Database, settings: &Settings) -> Result<ScaledModel> {
     let label = format!("static trial {}", trial.static_file);
-    let markers = settings.markers.resolve(&trial.description.landmarks.preset);
+    let markers = settings.markers.resolve(&trial.detection.landmark_preset.name);
     let pairs = LandmarkPairs::new(&label, &trial.static_landmarks, &trial.landmark_labels, markers, db)?;
     scaling::scale_model(&pairs, trial.mass_kg, db, settings)
 }
@@ -327,6 +332,10 @@ pub struct Prepared {
     pub body_weight_n: f64,
     /// The parameters in force.
     pub settings: Settings,
+    /// The lab axes, landmark preset and task in force.
+    pub detection: crate::input::detect::Detection,
+    /// The subject's age, years, when given (`subject.age_years`).
+    pub age_years: Option<f64>,
 }
 
 /// Filter, scale, track and get the joint kinetics of a trial. The settings are checked first
@@ -337,7 +346,7 @@ pub fn prepare(trial: &Trial, db: &Database, settings: &Settings) -> Result<Prep
     db.check_strength_set(&settings.muscle_strength)?;
     // The marker geometry in force (the landmark preset's defaults filled in), as the summary
     // lists it.
-    let settings = &Settings { markers: settings.markers.resolved(&trial.description.landmarks.preset), ..settings.clone() };
+    let settings = &Settings { markers: settings.markers.resolved(&trial.detection.landmark_preset.name), ..settings.clone() };
     let (motion, filter_warnings) = filtered_motion(&trial.motion, settings)?;
     let model = scaled_model(trial, db, settings)?;
     subject::check_cluster_placement(trial, &model)?;
@@ -362,7 +371,19 @@ pub fn prepare(trial: &Trial, db: &Database, settings: &Settings) -> Result<Prep
         }
         (None, None) => return Err(Error::Model("no joint kinetics and no force plates".into())),
     };
-    Ok(Prepared { body_weight_n: trial.mass_kg * settings.gravity, motion, model, poses, kinetics, kinetics_source, warnings, input_flags, settings: settings.clone() })
+    Ok(Prepared {
+        body_weight_n: trial.mass_kg * settings.gravity,
+        motion,
+        model,
+        poses,
+        kinetics,
+        kinetics_source,
+        warnings,
+        input_flags,
+        settings: settings.clone(),
+        detection: trial.detection.clone(),
+        age_years: trial.description.subject.age_years,
+    })
 }
 
 /// Per-frame activation-bound steps (model.md §8): the largest rise and fall of an activation
@@ -483,7 +504,19 @@ pub fn run_prepared(prep: &Prepared, db: &Database, mut hooks: RunHooks) -> Resu
         hip_centre_in_pelvis_m: [model.legs[0].hjc_in_pelvis.into(), model.legs[1].hjc_in_pelvis.into()],
         landmarks_like_for_like: model.like_for_like.clone(),
     };
-    Ok(Results { time: motion.time.clone(), body_weight_n: bw, frames, muscles, forces_n: forces, model: info, kinetics_source: prep.kinetics_source.clone(), warnings, input_flags: prep.input_flags.clone() })
+    Ok(Results {
+        time: motion.time.clone(),
+        body_weight_n: bw,
+        frames,
+        muscles,
+        forces_n: forces,
+        model: info,
+        kinetics_source: prep.kinetics_source.clone(),
+        warnings,
+        input_flags: prep.input_flags.clone(),
+        detection: prep.detection.clone(),
+        age_years: prep.age_years,
+    })
 }
 
 /// The poses of one leg in one frame, or the name of the first missing segment.

@@ -288,6 +288,85 @@ pub struct Summary {
     pub input_flags: Vec<crate::input::InputFlag>,
     /// Frames an input flag leaves out of the peaks (they count in the status counts as usual).
     pub input_outlier_frames: usize,
+    /// The task of the motion trial: `squat`, `gait` or `other`.
+    pub task: crate::input::detect::Task,
+    /// Whether the task was detected from the motion (the description's `task` absent or
+    /// `"auto"`), not stated.
+    pub task_detected: bool,
+    /// What the motion shows about the task.
+    pub task_evidence: String,
+    /// The lab axes in force: `{up, forward, up_detected, forward_detected, up_evidence,
+    /// forward_evidence}`.
+    pub lab: crate::input::detect::LabInfo,
+    /// The landmark preset in force: `{name, detected, matched, of}`.
+    pub landmark_preset: crate::input::detect::PresetInfo,
+    /// The study's values to read the peaks beside ([`study_reference`]): only for a squat of a
+    /// child (`subject.age_years` < 18); `null` otherwise.
+    pub study_reference: Option<StudyReference>,
+}
+
+/// Values the study reported, to read a run's peaks beside (model.md §12: plausibility anchors
+/// for a comparable child and task, not test oracles).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StudyReference {
+    /// Where the values come from.
+    pub source: String,
+    /// One row per peak.
+    pub rows: Vec<ReferenceRow>,
+}
+
+/// One reported value: per side (`left`, `right`) or a range (`low`, `high`), in the unit of
+/// the [`SidePeaks`] field `key`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ReferenceRow {
+    /// The [`SidePeaks`] field (`knee_dp_bw`).
+    pub key: String,
+    /// In words, with the sign convention.
+    pub label: String,
+    /// Left leg's value.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub left: Option<f64>,
+    /// Right leg's value.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub right: Option<f64>,
+    /// Low end of a range (both legs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub low: Option<f64>,
+    /// High end of a range.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub high: Option<f64>,
+}
+
+impl ReferenceRow {
+    fn sides(key: &str, label: &str, left: f64, right: f64) -> ReferenceRow {
+        ReferenceRow { key: key.into(), label: label.into(), left: Some(left), right: Some(right), low: None, high: None }
+    }
+    /// As the terminal summary prints it (`-2.50 / -1.94`, `2.7-3.5`).
+    pub fn text(&self) -> String {
+        let d = if self.key.ends_with("_bw_mm") { 1 } else { 2 };
+        match (self.left, self.right, self.low, self.high) {
+            (Some(l), Some(r), _, _) => format!("{l:.d$} / {r:.d$}"),
+            (_, _, Some(lo), Some(hi)) => format!("{lo}-{hi}"),
+            _ => String::new(),
+        }
+    }
+}
+
+/// The study's squat values of its child (model.md §12), when they apply: the task is a squat
+/// and the subject a child (`age_years` given and under 18). `None` otherwise: the study's
+/// squat is no reference for walking, nor for an adult or a subject of unknown age.
+pub fn study_reference(task: crate::input::detect::Task, age_years: Option<f64>) -> Option<StudyReference> {
+    let child = age_years.is_some_and(|a| a < 18.0);
+    (task == crate::input::detect::Task::Squat && child).then(|| StudyReference {
+        source: "the study's squats of one typically developing child (model.md §12: a boy of 9 years, 132 cm, 35 kg): mean peaks over his trials per leg, and the range of the total's peaks; a plausibility anchor for a comparable child and task, not a test oracle".into(),
+        rows: vec![
+            ReferenceRow::sides("knee_dp_bw", "knee DP, compression −", -2.50, -1.94),
+            ReferenceRow::sides("knee_ap_bw", "knee AP, anterior +", 1.58, 1.05),
+            ReferenceRow::sides("knee_ml_bw", "knee ML, medial +", 0.13, 0.30),
+            ReferenceRow { key: "knee_total_bw".into(), label: "knee contact force, total".into(), left: None, right: None, low: Some(2.7), high: Some(3.5) },
+            ReferenceRow::sides("knee_flexion_moment_bw_mm", "external knee flexion moment, xBW-mm", 56.7, 49.0),
+        ],
+    })
 }
 
 fn peaks(r: &Results, side: Side, outliers: &[bool]) -> SidePeaks {
@@ -393,6 +472,12 @@ pub fn summary(r: &Results, runtime_s: f64) -> Summary {
         flagged,
         input_flags: r.input_flags.clone(),
         input_outlier_frames: r.input_outliers().iter().filter(|o| **o).count(),
+        task: r.detection.task.task,
+        task_detected: r.detection.task.detected,
+        task_evidence: r.detection.task.evidence.clone(),
+        lab: r.detection.lab.clone(),
+        landmark_preset: r.detection.landmark_preset.clone(),
+        study_reference: study_reference(r.detection.task.task, r.age_years),
     }
 }
 
@@ -413,8 +498,9 @@ pub fn summary_json(s: &Summary) -> String {
     out
 }
 
-/// The summary as a few lines for a terminal, beside the study's reference values (model.md
-/// §12: plausibility anchors for a comparable child and task, not test oracles).
+/// The summary as a few lines for a terminal; the study's values (model.md §12: plausibility
+/// anchors for a comparable child and task, not test oracles) in a column only when they apply
+/// ([`Summary::study_reference`]).
 pub fn summary_text(s: &Summary, subject: Option<&str>) -> String {
     let mut t = String::new();
     let who = subject.map(|id| format!(" ({id})")).unwrap_or_default();
@@ -423,14 +509,37 @@ pub fn summary_text(s: &Summary, subject: Option<&str>) -> String {
         s.frames, s.solved_exact, s.relaxed_bounds, s.reserve_used, s.skipped, s.unsolved, s.max_moment_residual_nm, s.solver, s.runtime_s
     );
     t += &format!("model: {} {}; kinetics: {}\n", s.model.name, s.model.version, s.kinetics_source);
-    t += "peak knee JCF (xBW)      left     right    study (left / right)\n";
-    let row = |name: &str, l: f64, r: f64, study: &str| format!("  {name:<22}{l:>7.2}  {r:>7.2}    {study}\n");
+    let det = |d: bool| if d { "detected" } else { "stated" };
+    let lab = &s.lab;
+    t += &format!(
+        "lab: up {} ({}: {}), forward {} ({}: {}); landmarks: preset {} ({}, {} of {} labels); task: {} ({}: {})\n",
+        lab.up.name(),
+        det(lab.up_detected),
+        lab.up_evidence,
+        lab.forward.name(),
+        det(lab.forward_detected),
+        lab.forward_evidence,
+        s.landmark_preset.name,
+        det(s.landmark_preset.detected),
+        s.landmark_preset.matched,
+        s.landmark_preset.of,
+        s.task.name(),
+        det(s.task_detected),
+        s.task_evidence
+    );
+    let study = |key: &str| s.study_reference.as_ref().and_then(|r| r.rows.iter().find(|row| row.key == key)).map(ReferenceRow::text).unwrap_or_default();
+    t += "peak knee JCF (xBW)      left     right";
+    t += if s.study_reference.is_some() { "    the study's squat (children)\n" } else { "\n" };
+    let row = |name: &str, l: f64, r: f64, study: &str| {
+        let line = format!("  {name:<22}{l:>7.2}  {r:>7.2}    {study}");
+        format!("{}\n", line.trim_end())
+    };
     let (l, r) = (&s.peaks.left, &s.peaks.right);
-    t += &row("DP (compression -)", l.knee_dp_bw, r.knee_dp_bw, "-2.50 / -1.94");
-    t += &row("AP (anterior +)", l.knee_ap_bw, r.knee_ap_bw, "1.58 / 1.05");
-    t += &row("ML (medial +)", l.knee_ml_bw, r.knee_ml_bw, "0.13 / 0.30");
-    t += &row("total", l.knee_total_bw, r.knee_total_bw, "2.7-3.5");
-    t += &row("knee flex. moment xBW-mm", l.knee_flexion_moment_bw_mm, r.knee_flexion_moment_bw_mm, "56.7 / 49.0");
+    t += &row("DP (compression -)", l.knee_dp_bw, r.knee_dp_bw, &study("knee_dp_bw"));
+    t += &row("AP (anterior +)", l.knee_ap_bw, r.knee_ap_bw, &study("knee_ap_bw"));
+    t += &row("ML (medial +)", l.knee_ml_bw, r.knee_ml_bw, &study("knee_ml_bw"));
+    t += &row("total", l.knee_total_bw, r.knee_total_bw, &study("knee_total_bw"));
+    t += &row("knee flex. moment xBW-mm", l.knee_flexion_moment_bw_mm, r.knee_flexion_moment_bw_mm, &study("knee_flexion_moment_bw_mm"));
     t += &row("hip JCF total", l.hip_total_bw, r.hip_total_bw, "");
     t += &row("ankle JCF total", l.ankle_total_bw, r.ankle_total_bw, "");
     for p in l.at_capacity.iter().chain(&r.at_capacity) {

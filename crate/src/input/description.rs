@@ -33,7 +33,7 @@ pub struct Description {
     pub kneeload: u32,
     /// The subject.
     pub subject: SubjectInfo,
-    /// Which lab axes point up and forward.
+    /// Which lab axes point up and forward (each a signed axis or `"auto"`).
     pub lab: LabAxes,
     /// The static (standing) trial with the landmarks; all or some frames are averaged.
     #[serde(rename = "static")]
@@ -57,9 +57,33 @@ pub struct Description {
     /// tracked by its own landmarks found in the motion file.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub tracking: BTreeMap<String, Vec<String>>,
+    /// The task the motion trial records: `squat`, `gait` or `auto` (default: detected from the
+    /// motion, [`crate::input::detect::task`]).
+    #[serde(default, skip_serializing_if = "TaskSetting::is_auto")]
+    pub task: TaskSetting,
     /// Overrides of the model parameters (see [`Settings`]).
     #[serde(default)]
     pub settings: Settings,
+}
+
+/// The description's `task`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum TaskSetting {
+    /// Detected from the motion (default).
+    #[default]
+    Auto,
+    /// A squat (the study's task).
+    Squat,
+    /// Walking.
+    Gait,
+}
+
+impl TaskSetting {
+    /// Whether the task is left to detection.
+    pub fn is_auto(&self) -> bool {
+        *self == TaskSetting::Auto
+    }
 }
 
 /// Subject anthropometry.
@@ -116,6 +140,19 @@ pub enum LabAxis {
 }
 
 impl LabAxis {
+    /// The six signed axes.
+    pub const ALL: [LabAxis; 6] = [LabAxis::PosX, LabAxis::NegX, LabAxis::PosY, LabAxis::NegY, LabAxis::PosZ, LabAxis::NegZ];
+    /// The signed axis of index 0..3 and sign.
+    pub fn from_index_sign(i: usize, positive: bool) -> LabAxis {
+        LabAxis::ALL[2 * i.min(2) + usize::from(!positive)]
+    }
+    /// The unit vector of the axis, lab frame.
+    pub fn unit(self) -> crate::geom::Vec3 {
+        let (i, s) = self.index_sign();
+        let mut v = crate::geom::Vec3::zeros();
+        v[i] = s;
+        v
+    }
     /// (axis index 0..3, sign).
     pub fn index_sign(self) -> (usize, f64) {
         match self {
@@ -140,15 +177,64 @@ impl LabAxis {
     }
 }
 
+/// A stated lab axis, or `"auto"`: found from the data ([`crate::input::detect`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AxisSetting {
+    /// This signed axis (checked against the data: a clear contradiction is refused).
+    Axis(LabAxis),
+    /// Detected from the force plates, the static trial or the motion.
+    Auto,
+}
+
+impl AxisSetting {
+    /// The stated axis, `None` for `auto`.
+    pub fn stated(self) -> Option<LabAxis> {
+        match self {
+            AxisSetting::Axis(a) => Some(a),
+            AxisSetting::Auto => None,
+        }
+    }
+    /// As written in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            AxisSetting::Axis(a) => a.name(),
+            AxisSetting::Auto => "auto",
+        }
+    }
+}
+
+impl From<LabAxis> for AxisSetting {
+    fn from(a: LabAxis) -> Self {
+        AxisSetting::Axis(a)
+    }
+}
+
+impl Serialize for AxisSetting {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for AxisSetting {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        const NAMES: [&str; 7] = ["+X", "-X", "+Y", "-Y", "+Z", "-Z", "auto"];
+        let s = String::deserialize(d)?;
+        if s == "auto" {
+            return Ok(AxisSetting::Auto);
+        }
+        LabAxis::ALL.into_iter().find(|a| a.name() == s).map(AxisSetting::Axis).ok_or_else(|| serde::de::Error::unknown_variant(&s, &NAMES))
+    }
+}
+
 /// The lab's axes. The pipeline works in a canonical frame: X forward, Y up, Z to the
 /// subject's right; the lab data are rotated into it on reading.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LabAxes {
-    /// The lab axis pointing up (against gravity).
-    pub up: LabAxis,
-    /// The lab axis pointing in the subject's forward (walking/facing) direction.
-    pub forward: LabAxis,
+    /// The lab axis pointing up (against gravity), or `auto`.
+    pub up: AxisSetting,
+    /// The lab axis pointing in the subject's forward (walking/facing) direction, or `auto`.
+    pub forward: AxisSetting,
 }
 
 /// A length unit stated for a file.
@@ -451,7 +537,8 @@ pub enum EmgFormat {
 #[serde(deny_unknown_fields)]
 pub struct LandmarkNames {
     /// Preset: `study` (the study's names, LASIS ... RGT), `opensim-gait2392`, `plug-in-gait`,
-    /// `cast-ior`. Default `study`.
+    /// `cast-ior`, or `auto` (default: the preset naming most of the static trial's labels,
+    /// [`crate::input::detect::best_preset`]).
     #[serde(default = "default_preset")]
     pub preset: String,
     /// Role (canonical name, e.g. `LLE`) -> the name used in the files. Overrides the preset.
@@ -460,7 +547,7 @@ pub struct LandmarkNames {
 }
 
 fn default_preset() -> String {
-    "study".into()
+    crate::input::detect::AUTO.into()
 }
 
 impl Default for LandmarkNames {
@@ -496,10 +583,10 @@ impl Description {
             && !(a.is_finite() && (0.0..=120.0).contains(&a)) {
                 return Err(bad("subject.age_years", format!("expected an age in years, found {}", crate::settings::number(a))));
             }
-        let (iu, _) = self.lab.up.index_sign();
-        let (if_, _) = self.lab.forward.index_sign();
-        if iu == if_ {
-            return Err(bad("lab", format!("up ({}) and forward ({}) must be different axes", self.lab.up.name(), self.lab.forward.name())));
+        if let (Some(up), Some(forward)) = (self.lab.up.stated(), self.lab.forward.stated())
+            && up.index_sign().0 == forward.index_sign().0
+        {
+            return Err(bad("lab", format!("up ({}) and forward ({}) must be different axes", up.name(), forward.name())));
         }
         for (path, r) in [("motion.rate_hz", self.motion.rate_hz), ("kinetics.rate_hz", self.kinetics.as_ref().and_then(|k| k.rate_hz))]
             .into_iter()

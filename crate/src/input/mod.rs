@@ -6,6 +6,7 @@
 
 pub mod checks;
 pub mod description;
+pub mod detect;
 pub mod presets;
 
 use crate::anatomy::{JointKind, Landmark, Segment, SegmentKind, Side};
@@ -196,6 +197,8 @@ pub struct Trial {
     pub warnings: Vec<String>,
     /// Input problems that flag frames or the run ([`InputFlag`]).
     pub input_flags: Vec<InputFlag>,
+    /// The lab axes, landmark preset and task in force, stated or detected.
+    pub detection: detect::Detection,
 }
 
 impl Trial {
@@ -219,25 +222,15 @@ pub fn lab_rotation(up: description::LabAxis, forward: description::LabAxis) -> 
     Mat3::from_rows(&[f.transpose(), u.transpose(), r.transpose()])
 }
 
-/// Read a description and the files it names.
+/// Read a description and the files it names. The landmark preset, the lab axes and the task
+/// are the stated ones checked against the data, or (`"auto"`) found from them
+/// ([`detect`]); a stated value the data clearly contradict is refused with the field's path.
 pub fn load_trial(description_text: &str, description_file: &str, source: &dyn FileSource) -> Result<Trial> {
     let desc = Description::from_json(description_text, description_file)?;
-    let rot = lab_rotation(desc.lab.up, desc.lab.forward);
     let mut warnings = Vec::new();
+    let in_description = |m: String| Error::Input(InputError::file(description_file, m));
 
-    // Landmark labels: preset, then overrides.
-    let mut labels = presets::preset(&desc.landmarks.preset).ok_or_else(|| {
-        Error::Input(InputError::file(
-            description_file,
-            format!("landmarks.preset: unknown preset \"{}\" (expected one of: {})", desc.landmarks.preset, presets::PRESETS.join(", ")),
-        ))
-    })?;
-    for (role, label) in &desc.landmarks.names {
-        let l = Landmark::from_name(role).expect("validated");
-        labels.insert(l, label.clone());
-    }
-
-    // Static trial.
+    // Static trial, averaged, in the lab frame (m).
     let st = &desc.static_trial;
     let static_sf = st.format.parse(&source.read(&st.file)?, &st.file)?;
     let static_unit = length_unit(&static_sf, st.length_unit, description_file, "static.length_unit")?;
@@ -258,7 +251,7 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
     if frame_range.is_empty() {
         return Err(Error::Input(InputError::file(&st.file, "the static trial has no data rows")));
     }
-    let mut static_markers = BTreeMap::new();
+    let mut lab_static = BTreeMap::new();
     for s in static_sf.signals.iter().filter(|s| s.data.len() == 3) {
         let mut sum = Vec3::zeros();
         let mut n = 0usize;
@@ -270,9 +263,82 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
             }
         }
         if n > 0 {
-            static_markers.insert(s.name.clone(), rot * (sum / n as f64) * static_scale);
+            lab_static.insert(s.name.clone(), (sum / n as f64) * static_scale);
         }
     }
+
+    // Landmark labels: the preset (stated or detected), then the overrides; every landmark the
+    // model needs and the static trial lacks is reported at once.
+    let static_labels: Vec<String> = static_sf.signals.iter().filter(|s| s.data.len() == 3).map(|s| s.name.clone()).collect();
+    let overrides: BTreeMap<Landmark, String> = desc.landmarks.names.iter().map(|(role, label)| (Landmark::from_name(role).expect("validated"), label.clone())).collect();
+    let (preset, preset_detected) = detect::resolve_preset(&desc.landmarks.preset, &static_labels, &overrides, &st.file).map_err(in_description)?;
+    let mut landmark_labels = BTreeMap::new();
+    let mut looked_for = preset.missing.clone();
+    for (role, label) in &preset.found {
+        if lab_static.contains_key(label) {
+            landmark_labels.insert(*role, label.clone());
+        } else {
+            warnings.push(format!("{}: landmark {role} (\"{label}\") has no valid sample in the averaged frames; it is treated as missing", st.file));
+            looked_for.insert(*role, label.clone());
+        }
+    }
+    let hip_landmarks = desc.settings.hip_centre == crate::settings::HipCentreMethod::Landmarks;
+    let missing = detect::missing_required(&landmark_labels, &looked_for, &static_labels, hip_landmarks);
+    if !missing.is_empty() {
+        return Err(Error::Model(detect::missing_message(&st.file, &preset.preset, &missing)));
+    }
+
+    // Motion trial, in the lab frame (m).
+    let mo = &desc.motion;
+    let motion_sf = mo.format.parse(&source.read(&mo.file)?, &mo.file)?;
+    let motion_unit = length_unit(&motion_sf, mo.length_unit, description_file, "motion.length_unit")?;
+    let motion_scale = motion_unit.to_m();
+    checks::coordinates(&motion_sf, motion_scale, "motion.length_unit")?;
+    let rate = rate_of(&motion_sf, mo.rate_hz, description_file, "motion.rate_hz")?;
+    if motion_sf.frames < 3 {
+        return Err(Error::Input(InputError::file(&mo.file, format!("the motion trial has {} frames; at least 3 are needed", motion_sf.frames))));
+    }
+    let time = times_of(&motion_sf, rate)?;
+    let motion_duration = time.last().copied().unwrap_or(0.0) - time.first().copied().unwrap_or(0.0);
+    let mut lab_motion = BTreeMap::new();
+    for s in motion_sf.signals.iter().filter(|s| s.data.len() == 3) {
+        let traj: Vec<Vec3> = (0..motion_sf.frames).map(|f| Vec3::new(s.data[0][f], s.data[1][f], s.data[2][f]) * motion_scale).collect();
+        lab_motion.insert(s.name.clone(), traj);
+    }
+
+    // The plates' forces on the subject, lab frame, for the up axis (read again below with
+    // every check; a force signal that cannot be read is reported there).
+    let plates_sf = match &desc.force_plates {
+        Some(p) => Some(p.format.parse(&source.read(&p.file)?, &p.file)?),
+        None => None,
+    };
+    let force_on_plate = desc.force_plates.as_ref().is_some_and(|p| p.force_on == ForceOn::Plate);
+    let plate_forces: Vec<Vec<Vec3>> = match (&desc.force_plates, &plates_sf) {
+        (Some(p), Some(sf)) => p.plates.iter().filter_map(|ps| sf.vector3(&ps.force).ok()).map(|v| v.iter().map(|f| if force_on_plate { -f } else { *f }).collect()).collect(),
+        _ => Vec::new(),
+    };
+
+    // Lab axes and task: stated and checked, or detected.
+    let data = detect::LabData { static_markers: &lab_static, landmarks: &landmark_labels, tracking: &desc.tracking, motion: &lab_motion, plate_forces: &plate_forces };
+    let (up, up_detected, up_evidence) = detect::resolve_up(desc.lab.up, &data.up(), force_on_plate).map_err(in_description)?;
+    let (walk, feet) = data.forward(up);
+    let (forward, forward_detected, forward_evidence) = detect::resolve_forward(desc.lab.forward, walk, feet, up).map_err(in_description)?;
+    let lab = detect::LabInfo { up, forward, up_detected, forward_detected, up_evidence, forward_evidence };
+    let (found_task, task_evidence) = data.task(up);
+    let task = match desc.task {
+        description::TaskSetting::Auto => detect::TaskInfo { task: found_task, detected: true, evidence: task_evidence },
+        stated => {
+            let t = if stated == description::TaskSetting::Squat { detect::Task::Squat } else { detect::Task::Gait };
+            if found_task != t && found_task != detect::Task::Other {
+                warnings.push(format!("task: stated \"{}\", but the motion looks like {} ({task_evidence})", t.name(), found_task.name()));
+            }
+            detect::TaskInfo { task: t, detected: false, evidence: task_evidence }
+        }
+    };
+    let rot = lab_rotation(up, forward);
+    let static_markers: BTreeMap<String, Vec3> = lab_static.iter().map(|(k, p)| (k.clone(), rot * p)).collect();
+    let markers: BTreeMap<String, Vec<Vec3>> = lab_motion.into_iter().map(|(k, t)| (k, t.iter().map(|p| rot * p).collect())).collect();
+
     // The static trial's unit against the subject's size: its markers span, from the feet to
     // the pelvis (or the head), about half the body height.
     if let Some(extent) = vertical_extent(&static_markers) {
@@ -291,34 +357,7 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
             description_file,
         )?;
     }
-    let mut static_landmarks = BTreeMap::new();
-    let mut landmark_labels = BTreeMap::new();
-    for (role, label) in &labels {
-        if let Some(p) = static_markers.get(label) {
-            static_landmarks.insert(*role, *p);
-            landmark_labels.insert(*role, label.clone());
-        } else if static_sf.signals.iter().any(|s| &s.name == label) {
-            warnings.push(format!("{}: landmark {role} (\"{label}\") has no valid sample in the averaged frames; it is treated as missing", st.file));
-        }
-    }
-
-    // Motion trial.
-    let mo = &desc.motion;
-    let motion_sf = mo.format.parse(&source.read(&mo.file)?, &mo.file)?;
-    let motion_unit = length_unit(&motion_sf, mo.length_unit, description_file, "motion.length_unit")?;
-    let motion_scale = motion_unit.to_m();
-    checks::coordinates(&motion_sf, motion_scale, "motion.length_unit")?;
-    let rate = rate_of(&motion_sf, mo.rate_hz, description_file, "motion.rate_hz")?;
-    if motion_sf.frames < 3 {
-        return Err(Error::Input(InputError::file(&mo.file, format!("the motion trial has {} frames; at least 3 are needed", motion_sf.frames))));
-    }
-    let time = times_of(&motion_sf, rate)?;
-    let motion_duration = time.last().copied().unwrap_or(0.0) - time.first().copied().unwrap_or(0.0);
-    let mut markers = BTreeMap::new();
-    for s in motion_sf.signals.iter().filter(|s| s.data.len() == 3) {
-        let traj: Vec<Vec3> = (0..motion_sf.frames).map(|f| rot * Vec3::new(s.data[0][f], s.data[1][f], s.data[2][f]) * motion_scale).collect();
-        markers.insert(s.name.clone(), traj);
-    }
+    let static_landmarks: BTreeMap<Landmark, Vec3> = landmark_labels.iter().map(|(role, label)| (*role, static_markers[label])).collect();
     let motion = Motion { file: mo.file.clone(), rate_hz: rate, time, markers };
 
     // Tracking markers per segment.
@@ -421,11 +460,11 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
     let plates = match &desc.force_plates {
         None => None,
         Some(p) => {
-            let sf = p.format.parse(&source.read(&p.file)?, &p.file)?;
-            let prate = rate_of(&sf, p.rate_hz, description_file, "force_plates.rate_hz")?;
-            checks::record_duration(&sf, prate, motion_duration, &mo.file, "force_plates.rate_hz", description_file)?;
-            let cop_scale = length_unit(&sf, p.length_unit, description_file, "force_plates.length_unit")?.to_m();
-            let ptime: Vec<f64> = times_of(&sf, prate)?.iter().map(|t| t + p.offset_s).collect();
+            let sf = plates_sf.as_ref().expect("parsed above");
+            let prate = rate_of(sf, p.rate_hz, description_file, "force_plates.rate_hz")?;
+            checks::record_duration(sf, prate, motion_duration, &mo.file, "force_plates.rate_hz", description_file)?;
+            let cop_scale = length_unit(sf, p.length_unit, description_file, "force_plates.length_unit")?.to_m();
+            let ptime: Vec<f64> = times_of(sf, prate)?.iter().map(|t| t + p.offset_s).collect();
             let sign = match p.force_on {
                 ForceOn::Subject => 1.0,
                 ForceOn::Plate => -1.0,
@@ -454,7 +493,6 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
                     foot: ps.foot,
                 });
             }
-            check_vertical(&out, &p.file, &mut warnings);
             let feet = |side: Side, t: f64| foot_centre(&motion, &tracking, side, t);
             input_flags.extend(checks::plates(&out, &p.file, desc.subject.mass_kg, settings, &feet, &mut warnings)?);
             input_flags.extend(checks::plate_outliers(&out, &p.file, &motion.time, body_weight, &settings.input_checks, spread));
@@ -467,7 +505,6 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
         Some(e) => Some(load_emg(e, &source.read(&e.file)?, description_file, motion_duration, &mo.file)?),
     };
 
-    check_forward(&static_landmarks, &st.file, &mut warnings);
     let static_file = st.file.clone();
 
     Ok(Trial {
@@ -485,6 +522,7 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
         emg,
         warnings,
         input_flags,
+        detection: detect::Detection { lab, landmark_preset: detect::PresetInfo::of_match(&preset, preset_detected), task },
     })
 }
 
@@ -705,39 +743,6 @@ pub fn interpolate(time: &[f64], v: &[Vec3], t: f64) -> Option<Vec3> {
     }
     let w = (t - time[j - 1]) / (time[j] - time[j - 1]);
     Some(a + (b - a) * w)
-}
-
-/// The lab's "up" claim: ground reactions on the subject push upward.
-fn check_vertical(plates: &[PlateSamples], file: &str, warnings: &mut Vec<String>) {
-    for p in plates {
-        let loaded: Vec<f64> = p.force.iter().filter(|f| f.norm() > 50.0).map(|f| f.y).collect();
-        if loaded.len() > 10 {
-            let mean = loaded.iter().sum::<f64>() / loaded.len() as f64;
-            if mean < 0.0 {
-                warnings.push(format!(
-                    "{file}: {} pushes DOWN on the subject while loaded (mean vertical {mean:.0} N): check lab.up and force_plates.force_on",
-                    p.name
-                ));
-            }
-        }
-    }
-}
-
-/// The lab's "forward" claim: heel-to-toe points forward.
-fn check_forward(lm: &BTreeMap<Landmark, Vec3>, file: &str, warnings: &mut Vec<String>) {
-    use crate::anatomy::LandmarkKind::{CALC, MT1, MT5H};
-    for side in Side::BOTH {
-        let get = |k| lm.get(&Landmark::new(k, side));
-        if let (Some(c), Some(a), Some(b)) = (get(CALC), get(MT1), get(MT5H)) {
-            let dir = (a + b) / 2.0 - c;
-            if dir.x < 0.0 {
-                warnings.push(format!(
-                    "{file}: the {side} foot points backward in the lab frame (heel-to-toe {:.0} mm along the stated forward axis): check lab.forward",
-                    dir.x * 1000.0
-                ));
-            }
-        }
-    }
 }
 
 /// The segment kinds each side's leg needs, for messages.
