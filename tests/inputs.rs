@@ -218,22 +218,18 @@ fn external_moments_read_as_internal_are_flagged() {
 }
 
 #[test]
-fn wrong_lab_axes_are_flagged() {
+fn wrong_lab_axes_are_refused() {
     let files = demo_files();
     let mut d: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(fixture("demo-child").join("kneeload-plates.json")).unwrap()).unwrap();
     d["force_plates"]["force_on"] = serde_json::json!("plate");
     let text = serde_json::to_string(&d).unwrap();
-    let t = load_trial(&text, "kneeload.json", &files).unwrap();
-    assert!(
-        t.warnings.iter().any(|w| w.starts_with("forceplates.txt: plate 1 (FORCE:FP1) pushes DOWN on the subject while loaded")),
-        "{:?}",
-        t.warnings
-    );
+    let e = load_trial(&text, "kneeload.json", &files).unwrap_err().to_string();
+    assert!(e.starts_with("kneeload.json: force_plates.force_on: with force_on \"plate\" the plates push the subject DOWN"), "{e}");
     let mut d = demo_description();
     d["lab"]["forward"] = serde_json::json!("-Y");
     let text = serde_json::to_string(&d).unwrap();
-    let t = load_trial(&text, "kneeload.json", &files).unwrap();
-    assert!(t.warnings.iter().any(|w| w.starts_with("static.txt: the left foot points backward in the lab frame")), "{:?}", t.warnings);
+    let e = load_trial(&text, "kneeload.json", &files).unwrap_err().to_string();
+    assert!(e.starts_with("kneeload.json: lab.forward: \"-Y\" is contradicted by the data: static trial: heel to toe points along +Y"), "{e}");
 }
 
 /// The page's form finds the plates a force-plate export names: the demo's Visual3D file (two

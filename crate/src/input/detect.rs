@@ -340,7 +340,7 @@ pub fn resolve_up(stated: AxisSetting, e: &UpEvidence, force_on_plate: bool) -> 
     let found = e.plates.as_ref().or(e.statics.as_ref());
     match (stated.stated(), found) {
         (Some(a), Some(f)) if a != f.axis => Err(format!(
-            "lab.up is \"{}\", but {}: up is {} in this lab ({} {}); set lab.up to \"{}\" (or \"auto\")",
+            "lab.up: \"{}\" is contradicted by the data: {}, so up is {} in this lab ({} {}); set lab.up to \"{}\" (or \"auto\")",
             a.name(),
             f.evidence,
             f.axis.name(),
@@ -364,12 +364,12 @@ pub fn resolve_forward(stated: AxisSetting, walk: Option<AxisFinding>, feet: Opt
     if let Some(a) = stated.stated()
         && a.index_sign().0 == up.index_sign().0
     {
-        return Err(format!("lab.forward is \"{}\", along the up axis {}: set lab.forward to a horizontal axis (or \"auto\")", a.name(), up.name()));
+        return Err(format!("lab.forward: \"{}\" lies along the up axis {}: set lab.forward to a horizontal axis (or \"auto\")", a.name(), up.name()));
     }
     let found = walk.or(feet);
     match (stated.stated(), found) {
         (Some(a), Some(f)) if a != f.axis => Err(format!(
-            "lab.forward is \"{}\", but {}: forward is {} in this lab ({} {}); set lab.forward to \"{}\" (or \"auto\")",
+            "lab.forward: \"{}\" is contradicted by the data: {}, so forward is {} in this lab ({} {}); set lab.forward to \"{}\" (or \"auto\")",
             a.name(),
             f.evidence,
             f.axis.name(),

@@ -232,40 +232,7 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
 
     // Static trial, averaged, in the lab frame (m).
     let st = &desc.static_trial;
-    let static_sf = st.format.parse(&source.read(&st.file)?, &st.file)?;
-    let static_unit = length_unit(&static_sf, st.length_unit, description_file, "static.length_unit")?;
-    let static_scale = static_unit.to_m();
-    checks::coordinates(&static_sf, static_scale, "static.length_unit")?;
-    let frame_range = match st.frames {
-        None => 0..static_sf.frames,
-        Some([a, b]) => {
-            if a < 1 || b < a || b > static_sf.frames {
-                return Err(Error::Input(InputError::file(
-                    description_file,
-                    format!("static.frames: [{a}, {b}] is not a range of frames in {} (it has frames 1 to {})", st.file, static_sf.frames),
-                )));
-            }
-            (a - 1)..b
-        }
-    };
-    if frame_range.is_empty() {
-        return Err(Error::Input(InputError::file(&st.file, "the static trial has no data rows")));
-    }
-    let mut lab_static = BTreeMap::new();
-    for s in static_sf.signals.iter().filter(|s| s.data.len() == 3) {
-        let mut sum = Vec3::zeros();
-        let mut n = 0usize;
-        for f in frame_range.clone() {
-            let p = Vec3::new(s.data[0][f], s.data[1][f], s.data[2][f]);
-            if p.iter().all(|x| x.is_finite()) {
-                sum += p;
-                n += 1;
-            }
-        }
-        if n > 0 {
-            lab_static.insert(s.name.clone(), (sum / n as f64) * static_scale);
-        }
-    }
+    let (static_sf, static_unit, lab_static) = read_static(&desc, description_file, source)?;
 
     // Landmark labels: the preset (stated or detected), then the overrides; every landmark the
     // model needs and the static trial lacks is reported at once.
@@ -290,21 +257,8 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
 
     // Motion trial, in the lab frame (m).
     let mo = &desc.motion;
-    let motion_sf = mo.format.parse(&source.read(&mo.file)?, &mo.file)?;
-    let motion_unit = length_unit(&motion_sf, mo.length_unit, description_file, "motion.length_unit")?;
-    let motion_scale = motion_unit.to_m();
-    checks::coordinates(&motion_sf, motion_scale, "motion.length_unit")?;
-    let rate = rate_of(&motion_sf, mo.rate_hz, description_file, "motion.rate_hz")?;
-    if motion_sf.frames < 3 {
-        return Err(Error::Input(InputError::file(&mo.file, format!("the motion trial has {} frames; at least 3 are needed", motion_sf.frames))));
-    }
-    let time = times_of(&motion_sf, rate)?;
+    let (motion_sf, motion_unit, rate, time, lab_motion) = read_motion(&desc, description_file, source)?;
     let motion_duration = time.last().copied().unwrap_or(0.0) - time.first().copied().unwrap_or(0.0);
-    let mut lab_motion = BTreeMap::new();
-    for s in motion_sf.signals.iter().filter(|s| s.data.len() == 3) {
-        let traj: Vec<Vec3> = (0..motion_sf.frames).map(|f| Vec3::new(s.data[0][f], s.data[1][f], s.data[2][f]) * motion_scale).collect();
-        lab_motion.insert(s.name.clone(), traj);
-    }
 
     // The plates' forces on the subject, lab frame, for the up axis (read again below with
     // every check; a force signal that cannot be read is reported there).
@@ -313,10 +267,7 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
         None => None,
     };
     let force_on_plate = desc.force_plates.as_ref().is_some_and(|p| p.force_on == ForceOn::Plate);
-    let plate_forces: Vec<Vec<Vec3>> = match (&desc.force_plates, &plates_sf) {
-        (Some(p), Some(sf)) => p.plates.iter().filter_map(|ps| sf.vector3(&ps.force).ok()).map(|v| v.iter().map(|f| if force_on_plate { -f } else { *f }).collect()).collect(),
-        _ => Vec::new(),
-    };
+    let plate_forces = plate_forces(&desc, plates_sf.as_ref());
 
     // Lab axes and task: stated and checked, or detected.
     let data = detect::LabData { static_markers: &lab_static, landmarks: &landmark_labels, tracking: &desc.tracking, motion: &lab_motion, plate_forces: &plate_forces };
@@ -605,6 +556,158 @@ fn csv_signals(text: &str, file: &str) -> Result<SignalFile> {
         .collect();
     let rate_hz = time.as_ref().and_then(|t| (t.len() > 1).then(|| (t.len() - 1) as f64 / (t[t.len() - 1] - t[0])));
     Ok(SignalFile { file: file.to_string(), format: crate::io::FileFormat::Mot, frames, rate_hz, time, items: None, length_unit: None, first_data_line: 2, signals, header: BTreeMap::new() })
+}
+
+/// The static trial a description names: the parsed file, its length unit, and every marker
+/// averaged over the chosen frames, lab frame, m (markers with no valid sample left out).
+fn read_static(desc: &Description, description_file: &str, source: &dyn FileSource) -> Result<(SignalFile, LengthUnit, BTreeMap<String, Vec3>)> {
+    let st = &desc.static_trial;
+    let static_sf = st.format.parse(&source.read(&st.file)?, &st.file)?;
+    let static_unit = length_unit(&static_sf, st.length_unit, description_file, "static.length_unit")?;
+    let static_scale = static_unit.to_m();
+    checks::coordinates(&static_sf, static_scale, "static.length_unit")?;
+    let frame_range = match st.frames {
+        None => 0..static_sf.frames,
+        Some([a, b]) => {
+            if a < 1 || b < a || b > static_sf.frames {
+                return Err(Error::Input(InputError::file(
+                    description_file,
+                    format!("static.frames: [{a}, {b}] is not a range of frames in {} (it has frames 1 to {})", st.file, static_sf.frames),
+                )));
+            }
+            (a - 1)..b
+        }
+    };
+    if frame_range.is_empty() {
+        return Err(Error::Input(InputError::file(&st.file, "the static trial has no data rows")));
+    }
+    let mut lab_static = BTreeMap::new();
+    for s in static_sf.signals.iter().filter(|s| s.data.len() == 3) {
+        let mut sum = Vec3::zeros();
+        let mut n = 0usize;
+        for f in frame_range.clone() {
+            let p = Vec3::new(s.data[0][f], s.data[1][f], s.data[2][f]);
+            if p.iter().all(|x| x.is_finite()) {
+                sum += p;
+                n += 1;
+            }
+        }
+        if n > 0 {
+            lab_static.insert(s.name.clone(), (sum / n as f64) * static_scale);
+        }
+    }
+    Ok((static_sf, static_unit, lab_static))
+}
+
+/// The motion trial a description names: the parsed file, its length unit, rate (Hz), frame
+/// times (s) and marker trajectories, lab frame, m.
+#[allow(clippy::type_complexity)]
+fn read_motion(desc: &Description, description_file: &str, source: &dyn FileSource) -> Result<(SignalFile, LengthUnit, f64, Vec<f64>, BTreeMap<String, Vec<Vec3>>)> {
+    let mo = &desc.motion;
+    let motion_sf = mo.format.parse(&source.read(&mo.file)?, &mo.file)?;
+    let motion_unit = length_unit(&motion_sf, mo.length_unit, description_file, "motion.length_unit")?;
+    let motion_scale = motion_unit.to_m();
+    checks::coordinates(&motion_sf, motion_scale, "motion.length_unit")?;
+    let rate = rate_of(&motion_sf, mo.rate_hz, description_file, "motion.rate_hz")?;
+    if motion_sf.frames < 3 {
+        return Err(Error::Input(InputError::file(&mo.file, format!("the motion trial has {} frames; at least 3 are needed", motion_sf.frames))));
+    }
+    let time = times_of(&motion_sf, rate)?;
+    let mut lab_motion = BTreeMap::new();
+    for s in motion_sf.signals.iter().filter(|s| s.data.len() == 3) {
+        let traj: Vec<Vec3> = (0..motion_sf.frames).map(|f| Vec3::new(s.data[0][f], s.data[1][f], s.data[2][f]) * motion_scale).collect();
+        lab_motion.insert(s.name.clone(), traj);
+    }
+    Ok((motion_sf, motion_unit, rate, time, lab_motion))
+}
+
+/// Each plate's force on the subject (`force_plates.force_on` applied), lab frame, N: for the up
+/// axis only (a force signal that cannot be read is left out here and reported by the reader).
+fn plate_forces(desc: &Description, sf: Option<&SignalFile>) -> Vec<Vec<Vec3>> {
+    let (Some(p), Some(sf)) = (&desc.force_plates, sf) else { return Vec::new() };
+    let sign = if p.force_on == ForceOn::Plate { -1.0 } else { 1.0 };
+    p.plates.iter().filter_map(|ps| sf.vector3(&ps.force).ok()).map(|v| v.iter().map(|f| f * sign).collect()).collect()
+}
+
+/// What the data of a description's files show, whatever the description states about the
+/// lab axes, the preset and the task: for the page's form before a run. Entries are `None`
+/// when the data cannot tell. Errors only for files that cannot be read.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Detected {
+    /// `{up, forward, up_evidence, forward_evidence}`.
+    pub lab: DetectedLab,
+    /// The best preset for the static trial's labels, and the landmarks the model needs that it
+    /// leaves missing.
+    pub landmarks: DetectedLandmarks,
+    /// The task, when up is known.
+    pub task: Option<detect::Task>,
+}
+
+/// The lab axes the data show.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct DetectedLab {
+    /// Up, when found.
+    pub up: Option<description::LabAxis>,
+    /// Forward, when found.
+    pub forward: Option<description::LabAxis>,
+    /// The evidence (or why up cannot be told).
+    pub up_evidence: Option<String>,
+    /// The evidence (or why forward cannot be told).
+    pub forward_evidence: Option<String>,
+}
+
+/// The best landmark preset for a static trial.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct DetectedLandmarks {
+    /// Its name.
+    pub preset: String,
+    /// Roles whose labels the file has.
+    pub matched: usize,
+    /// Roles the preset names.
+    pub of: usize,
+    /// The landmarks the model needs that are missing with it.
+    pub missing: Vec<detect::MissingLandmark>,
+}
+
+/// [`Detected`] for a description and its files (the description's own `lab`, `landmarks.preset`
+/// and `task` are not used; its `landmarks.names` and `tracking` are).
+pub fn detect_files(description_text: &str, description_file: &str, source: &dyn FileSource) -> Result<Detected> {
+    let desc = Description::from_json(description_text, description_file)?;
+    let (static_sf, _, lab_static) = read_static(&desc, description_file, source)?;
+    let (_, _, _, _, lab_motion) = read_motion(&desc, description_file, source)?;
+    let plates_sf = match &desc.force_plates {
+        Some(p) => Some(p.format.parse(&source.read(&p.file)?, &p.file)?),
+        None => None,
+    };
+    let forces = plate_forces(&desc, plates_sf.as_ref());
+    let labels: Vec<String> = static_sf.signals.iter().filter(|s| s.data.len() == 3).map(|s| s.name.clone()).collect();
+    let overrides: BTreeMap<Landmark, String> = desc.landmarks.names.iter().filter_map(|(r, l)| Some((Landmark::from_name(r)?, l.clone()))).collect();
+    let preset = detect::best_preset(&labels, &overrides);
+    let found: BTreeMap<Landmark, String> = preset.found.iter().filter(|(_, l)| lab_static.contains_key(*l)).map(|(r, l)| (*r, l.clone())).collect();
+    let hip = desc.settings.hip_centre == crate::settings::HipCentreMethod::Landmarks;
+    let missing = detect::missing_required(&found, &preset.missing, &labels, hip);
+    let data = detect::LabData { static_markers: &lab_static, landmarks: &found, tracking: &desc.tracking, motion: &lab_motion, plate_forces: &forces };
+    let force_on_plate = desc.force_plates.as_ref().is_some_and(|p| p.force_on == ForceOn::Plate);
+    let (up, up_evidence) = match detect::resolve_up(description::AxisSetting::Auto, &data.up(), force_on_plate) {
+        Ok((a, _, e)) => (Some(a), Some(e)),
+        Err(m) => (None, Some(m)),
+    };
+    let (forward, forward_evidence) = match up {
+        None => (None, None),
+        Some(up) => {
+            let (walk, feet) = data.forward(up);
+            match detect::resolve_forward(description::AxisSetting::Auto, walk, feet, up) {
+                Ok((a, _, e)) => (Some(a), Some(e)),
+                Err(m) => (None, Some(m)),
+            }
+        }
+    };
+    let task = up.map(|u| data.task(u).0);
+    Ok(Detected {
+        lab: DetectedLab { up, forward, up_evidence, forward_evidence },
+        landmarks: DetectedLandmarks { preset: preset.preset.clone(), matched: preset.matched(), of: preset.of(), missing },
+        task,
+    })
 }
 
 /// Whether landmark `l` can track segment `seg` by default (it is fixed to it).

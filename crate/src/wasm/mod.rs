@@ -238,19 +238,47 @@ struct FileInfo {
     vectors: Vec<String>,
     /// The force plates the file names ([`presets::plates_in`]), as description entries.
     plates: Vec<crate::input::description::PlateSignals>,
+    /// For a marker file: the landmark preset naming most of its labels
+    /// ([`crate::input::detect::best_preset`]); `None` for a file of no 3-component signals.
+    landmark_preset: Option<FilePreset>,
     /// The reading error, when the file is recognised but cannot be read (set on the JS
     /// object after serialising).
     #[serde(skip)]
     error: Option<JsValue>,
 }
 
+/// The best landmark preset for a marker file's labels.
+#[derive(Serialize)]
+struct FilePreset {
+    /// Its name.
+    preset: String,
+    /// Roles whose labels the file has.
+    matched: usize,
+    /// Roles the preset names.
+    of: usize,
+    /// The roles it names that the file lacks (`LLE` ...).
+    missing: Vec<String>,
+}
+
+impl FilePreset {
+    fn of(sf: &crate::io::SignalFile) -> Option<FilePreset> {
+        let labels: Vec<String> = sf.signals.iter().filter(|s| s.data.len() == 3).map(|s| s.name.clone()).collect();
+        if labels.is_empty() || !presets::plates_in(sf).is_empty() {
+            return None;
+        }
+        let m = crate::input::detect::best_preset(&labels, &Default::default());
+        Some(FilePreset { preset: m.preset.clone(), matched: m.matched(), of: m.of(), missing: m.missing.keys().map(|l| l.name()).collect() })
+    }
+}
+
 /// What a dropped export holds, for the page's "which file is what" and mapping steps:
-/// `{format, frames, rate_hz, length_unit, signals, vectors, plates, error}`. The format is detected from
+/// `{format, frames, rate_hz, length_unit, signals, vectors, plates, landmark_preset, error}`
+/// (`landmark_preset`: `{preset, matched, of, missing: [role]}` for a marker file, else null). The format is detected from
 /// the header ([`FileFormat::detect`]); `format: null` when it is none of the three.
 #[wasm_bindgen]
 pub fn inspect_file(name: &str, text: &str) -> Result<JsValue, JsValue> {
     let Some(format) = FileFormat::detect(text) else {
-        return to_js(&FileInfo { format: None, frames: 0, rate_hz: None, length_unit: None, signals: vec![], vectors: vec![], plates: vec![], error: None });
+        return to_js(&FileInfo { format: None, frames: 0, rate_hz: None, length_unit: None, signals: vec![], vectors: vec![], plates: vec![], landmark_preset: None, error: None });
     };
     let info = match format.parse(text, name) {
         Ok(sf) => FileInfo {
@@ -261,6 +289,7 @@ pub fn inspect_file(name: &str, text: &str) -> Result<JsValue, JsValue> {
             signals: sf.references(),
             vectors: sf.references_with_components(3),
             plates: presets::plates_in(&sf),
+            landmark_preset: FilePreset::of(&sf),
             error: None,
         },
         Err(e) => FileInfo {
@@ -271,12 +300,24 @@ pub fn inspect_file(name: &str, text: &str) -> Result<JsValue, JsValue> {
             signals: vec![],
             vectors: vec![],
             plates: vec![],
+            landmark_preset: None,
             error: Some(error_value(&Error::Input(e))),
         },
     };
     let v = to_js(&info)?;
     Reflect::set(&v, &JsValue::from_str("error"), info.error.as_ref().unwrap_or(&JsValue::NULL))?;
     Ok(v)
+}
+
+/// What the files of a description show, for the page's form before Run (whatever the
+/// description's own `lab`, `landmarks.preset` and `task` say): `{lab: {up, forward,
+/// up_evidence, forward_evidence}, landmarks: {preset, matched, of, missing: [{role,
+/// description, needed_for, label, nearest}]}, task}` ([`crate::input::detect_files`]); an entry
+/// is null when the data cannot tell. Errors (a file that cannot be read) as [`run`]'s.
+#[wasm_bindgen]
+pub fn detect(description_text: &str, description_name: &str, files: &Object) -> Result<JsValue, JsValue> {
+    let d = crate::input::detect_files(description_text, description_name, &memory_source(files)?).map_err(|e| error_value(&e))?;
+    to_js(&d)
 }
 
 #[derive(Serialize)]
