@@ -68,7 +68,7 @@ fn unknown_landmark_preset() {
     d["landmarks"]["preset"] = serde_json::json!("vicon");
     assert_eq!(
         error_of(&d, &demo_files()),
-        "kneeload.json: landmarks.preset: unknown preset \"vicon\" (expected one of: study, opensim-gait2392, plug-in-gait, cast-ior)"
+        "kneeload.json: landmarks.preset: unknown preset \"vicon\" (expected one of: study, opensim-gait2392, plug-in-gait, cast-ior, or \"auto\")"
     );
 }
 
@@ -129,7 +129,7 @@ fn landmark_needed_for_a_frame_is_missing() {
     *s = lines.join("\n") + "\n";
     assert_eq!(
         error_of(&demo_description(), &files),
-        "static trial static.txt: landmark RLE (lateral femoral epicondyle) is missing; it is needed for the thigh frame and knee centre"
+        "static trial static.txt: landmark RLE (lateral femoral epicondyle) is missing; it is needed for the thigh frame and knee centre (looked for \"RLE\", nearest label in the file \"RLEX\"); map it with landmarks.names (role -> label) or choose landmarks.preset"
     );
 }
 

@@ -170,11 +170,14 @@ pub fn missing_required(found: &BTreeMap<Landmark, String>, looked_for: &BTreeMa
             need.push((Landmark::new(k, side), what));
         }
     }
+    // The nearest label among those no role took (any label when all were taken).
+    let free: Vec<String> = labels.iter().filter(|l| !found.values().any(|f| f == *l)).cloned().collect();
+    let candidates = if free.is_empty() { labels } else { &free };
     need.into_iter()
         .filter(|(l, _)| !found.contains_key(l))
         .map(|(l, what)| {
             let label = looked_for.get(&l).cloned();
-            let nearest = nearest_label(label.as_deref().map_or_else(|| l.name(), String::from).as_str(), labels);
+            let nearest = nearest_label(label.as_deref().map_or_else(|| l.name(), String::from).as_str(), candidates);
             MissingLandmark {
                 role: l.name(),
                 description: format!("{}{}", l.side.map(|s| format!("{s} ")).unwrap_or_default(), l.kind.description()),
@@ -186,11 +189,17 @@ pub fn missing_required(found: &BTreeMap<Landmark, String>, looked_for: &BTreeMa
         .collect()
 }
 
-/// The label of `labels` nearest to `wanted` by edit distance (any case); `None` when there
-/// are no labels.
+/// The label of `labels` nearest to `wanted` by edit distance (any case; at equal distance, one
+/// containing `wanted` first: `RLEX` for `RLE`); `None` when there are no labels.
 pub fn nearest_label(wanted: &str, labels: &[String]) -> Option<String> {
     let w = wanted.to_ascii_lowercase();
-    labels.iter().min_by_key(|l| strsim::levenshtein(&w, &l.to_ascii_lowercase())).cloned()
+    labels
+        .iter()
+        .min_by_key(|l| {
+            let l = l.to_ascii_lowercase();
+            (strsim::levenshtein(&w, &l), !l.contains(&w))
+        })
+        .cloned()
 }
 
 /// The refusal of a run whose static trial lacks landmarks the model needs: every one, with

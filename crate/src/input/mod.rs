@@ -234,6 +234,25 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
     let st = &desc.static_trial;
     let (static_sf, static_unit, lab_static) = read_static(&desc, description_file, source)?;
 
+    // The static trial's unit against the subject's size: its markers span, from the feet to
+    // the pelvis (or the head), about half the body height (the largest extent along a lab
+    // axis: the vertical one for a standing subject, known before the lab axes are).
+    if let Some(extent) = vertical_extent(&lab_static) {
+        let (expected, against) = match desc.subject.height_m {
+            Some(h) => (0.55 * h, format!("about half the subject's height of {h} m (subject.height_m)")),
+            None => (0.5, "the half metre or more that markers from the feet to the pelvis span".to_string()),
+        };
+        let unit = static_unit;
+        checks::length_unit(
+            &[extent / expected],
+            unit,
+            &checks::unit_source(&static_sf, "static.length_unit", unit),
+            &format!("the markers of {} span a height of", st.file),
+            &against,
+            (extent, extent),
+            description_file,
+        )?;
+    }
     // Landmark labels: the preset (stated or detected), then the overrides; every landmark the
     // model needs and the static trial lacks is reported at once.
     let static_labels: Vec<String> = static_sf.signals.iter().filter(|s| s.data.len() == 3).map(|s| s.name.clone()).collect();
@@ -259,6 +278,52 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
     let mo = &desc.motion;
     let (motion_sf, motion_unit, rate, time, lab_motion) = read_motion(&desc, description_file, source)?;
     let motion_duration = time.last().copied().unwrap_or(0.0) - time.first().copied().unwrap_or(0.0);
+
+    // Tracking markers per segment (the motion's length unit is checked with them, before the
+    // lab axes are looked for in the motion).
+    checks::tracking_lists(&desc.tracking, description_file)?;
+    let mut tracking: [Vec<String>; 7] = Default::default();
+    for seg in Segment::ALL {
+        let list = match desc.tracking.get(&seg.key()) {
+            Some(list) => {
+                for name in list {
+                    if !lab_motion.contains_key(name) {
+                        return Err(Error::Input(InputError::file(
+                            &mo.file,
+                            format!("tracking.{}: marker \"{name}\" is not in the motion file (it has: {})", seg.key(), motion_sf.signal_list(12)),
+                        )));
+                    }
+                    if !lab_static.contains_key(name) {
+                        return Err(Error::Input(InputError::file(
+                            &st.file,
+                            format!("tracking.{}: marker \"{name}\" is not in the static trial, so it cannot be registered to the {seg} (CAST)", seg.key()),
+                        )));
+                    }
+                }
+                list.clone()
+            }
+            None => landmark_labels
+                .iter()
+                .filter(|(l, lab)| tracks(**l, seg) && lab_motion.contains_key(*lab) && lab_static.contains_key(*lab))
+                .map(|(_, lab)| lab.clone())
+                .collect(),
+        };
+        tracking[seg.index()] = list;
+    }
+
+    // The motion's length unit against the static trial's: distances within each segment's
+    // marker cluster are the same in both.
+    let (ratios, lengths) = checks::cluster_ratios(&lab_static, &lab_motion, &tracking);
+    let span = lengths.iter().fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(*x), b.max(*x)));
+    checks::length_unit(
+        &ratios,
+        motion_unit,
+        &checks::unit_source(&motion_sf, "motion.length_unit", motion_unit),
+        &format!("distances between markers of one segment in {} are", mo.file),
+        &format!("the same distances in the static trial {}", st.file),
+        span,
+        description_file,
+    )?;
 
     // The plates' forces on the subject, lab frame, for the up axis (read again below with
     // every check; a force signal that cannot be read is reported there).
@@ -290,71 +355,8 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
     let static_markers: BTreeMap<String, Vec3> = lab_static.iter().map(|(k, p)| (k.clone(), rot * p)).collect();
     let markers: BTreeMap<String, Vec<Vec3>> = lab_motion.into_iter().map(|(k, t)| (k, t.iter().map(|p| rot * p).collect())).collect();
 
-    // The static trial's unit against the subject's size: its markers span, from the feet to
-    // the pelvis (or the head), about half the body height.
-    if let Some(extent) = vertical_extent(&static_markers) {
-        let (expected, against) = match desc.subject.height_m {
-            Some(h) => (0.55 * h, format!("about half the subject's height of {h} m (subject.height_m)")),
-            None => (0.5, "the half metre or more that markers from the feet to the pelvis span".to_string()),
-        };
-        let unit = static_unit;
-        checks::length_unit(
-            &[extent / expected],
-            unit,
-            &checks::unit_source(&static_sf, "static.length_unit", unit),
-            &format!("the markers of {} span a height of", st.file),
-            &against,
-            (extent, extent),
-            description_file,
-        )?;
-    }
     let static_landmarks: BTreeMap<Landmark, Vec3> = landmark_labels.iter().map(|(role, label)| (*role, static_markers[label])).collect();
     let motion = Motion { file: mo.file.clone(), rate_hz: rate, time, markers };
-
-    // Tracking markers per segment.
-    checks::tracking_lists(&desc.tracking, description_file)?;
-    let mut tracking: [Vec<String>; 7] = Default::default();
-    for seg in Segment::ALL {
-        let list = match desc.tracking.get(&seg.key()) {
-            Some(list) => {
-                for name in list {
-                    if !motion.markers.contains_key(name) {
-                        return Err(Error::Input(InputError::file(
-                            &mo.file,
-                            format!("tracking.{}: marker \"{name}\" is not in the motion file (it has: {})", seg.key(), motion_sf.signal_list(12)),
-                        )));
-                    }
-                    if !static_markers.contains_key(name) {
-                        return Err(Error::Input(InputError::file(
-                            &st.file,
-                            format!("tracking.{}: marker \"{name}\" is not in the static trial, so it cannot be registered to the {seg} (CAST)", seg.key()),
-                        )));
-                    }
-                }
-                list.clone()
-            }
-            None => landmark_labels
-                .iter()
-                .filter(|(l, lab)| tracks(**l, seg) && motion.markers.contains_key(*lab) && static_markers.contains_key(*lab))
-                .map(|(_, lab)| lab.clone())
-                .collect(),
-        };
-        tracking[seg.index()] = list;
-    }
-
-    // The motion's length unit against the static trial's: distances within each segment's
-    // marker cluster are the same in both.
-    let (ratios, lengths) = checks::cluster_ratios(&static_markers, &motion.markers, &tracking);
-    let span = lengths.iter().fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(*x), b.max(*x)));
-    checks::length_unit(
-        &ratios,
-        motion_unit,
-        &checks::unit_source(&motion_sf, "motion.length_unit", motion_unit),
-        &format!("distances between markers of one segment in {} are", mo.file),
-        &format!("the same distances in the static trial {}", st.file),
-        span,
-        description_file,
-    )?;
 
     // Marker jumps, on the markers the model uses (tracking markers and landmarks).
     let settings = &desc.settings;
@@ -805,11 +807,16 @@ fn times_of(sf: &SignalFile, rate: f64) -> Result<Vec<f64>> {
     })
 }
 
-/// How far the markers spread along the vertical (canonical Y), m; `None` with fewer than 3.
+/// How far the markers spread along the lab axis they spread most along (the vertical for a
+/// standing subject), m; `None` with fewer than 3.
 fn vertical_extent(markers: &BTreeMap<String, Vec3>) -> Option<f64> {
     (markers.len() >= 3).then(|| {
-        let (lo, hi) = markers.values().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.y), b.max(p.y)));
-        hi - lo
+        (0..3)
+            .map(|i| {
+                let (lo, hi) = markers.values().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p[i]), b.max(p[i])));
+                hi - lo
+            })
+            .fold(0.0, f64::max)
     })
 }
 
