@@ -6,6 +6,7 @@
 
 pub mod checks;
 pub mod description;
+pub mod detect;
 pub mod presets;
 
 use crate::anatomy::{JointKind, Landmark, Segment, SegmentKind, Side};
@@ -196,6 +197,8 @@ pub struct Trial {
     pub warnings: Vec<String>,
     /// Input problems that flag frames or the run ([`InputFlag`]).
     pub input_flags: Vec<InputFlag>,
+    /// The lab axes, landmark preset and task in force, stated or detected.
+    pub detection: detect::Detection,
 }
 
 impl Trial {
@@ -219,63 +222,22 @@ pub fn lab_rotation(up: description::LabAxis, forward: description::LabAxis) -> 
     Mat3::from_rows(&[f.transpose(), u.transpose(), r.transpose()])
 }
 
-/// Read a description and the files it names.
+/// Read a description and the files it names. The landmark preset, the lab axes and the task
+/// are the stated ones checked against the data, or (`"auto"`) found from them
+/// ([`detect`]); a stated value the data clearly contradict is refused with the field's path.
 pub fn load_trial(description_text: &str, description_file: &str, source: &dyn FileSource) -> Result<Trial> {
     let desc = Description::from_json(description_text, description_file)?;
-    let rot = lab_rotation(desc.lab.up, desc.lab.forward);
     let mut warnings = Vec::new();
+    let in_description = |m: String| Error::Input(InputError::file(description_file, m));
 
-    // Landmark labels: preset, then overrides.
-    let mut labels = presets::preset(&desc.landmarks.preset).ok_or_else(|| {
-        Error::Input(InputError::file(
-            description_file,
-            format!("landmarks.preset: unknown preset \"{}\" (expected one of: {})", desc.landmarks.preset, presets::PRESETS.join(", ")),
-        ))
-    })?;
-    for (role, label) in &desc.landmarks.names {
-        let l = Landmark::from_name(role).expect("validated");
-        labels.insert(l, label.clone());
-    }
-
-    // Static trial.
+    // Static trial, averaged, in the lab frame (m).
     let st = &desc.static_trial;
-    let static_sf = st.format.parse(&source.read(&st.file)?, &st.file)?;
-    let static_unit = length_unit(&static_sf, st.length_unit, description_file, "static.length_unit")?;
-    let static_scale = static_unit.to_m();
-    checks::coordinates(&static_sf, static_scale, "static.length_unit")?;
-    let frame_range = match st.frames {
-        None => 0..static_sf.frames,
-        Some([a, b]) => {
-            if a < 1 || b < a || b > static_sf.frames {
-                return Err(Error::Input(InputError::file(
-                    description_file,
-                    format!("static.frames: [{a}, {b}] is not a range of frames in {} (it has frames 1 to {})", st.file, static_sf.frames),
-                )));
-            }
-            (a - 1)..b
-        }
-    };
-    if frame_range.is_empty() {
-        return Err(Error::Input(InputError::file(&st.file, "the static trial has no data rows")));
-    }
-    let mut static_markers = BTreeMap::new();
-    for s in static_sf.signals.iter().filter(|s| s.data.len() == 3) {
-        let mut sum = Vec3::zeros();
-        let mut n = 0usize;
-        for f in frame_range.clone() {
-            let p = Vec3::new(s.data[0][f], s.data[1][f], s.data[2][f]);
-            if p.iter().all(|x| x.is_finite()) {
-                sum += p;
-                n += 1;
-            }
-        }
-        if n > 0 {
-            static_markers.insert(s.name.clone(), rot * (sum / n as f64) * static_scale);
-        }
-    }
+    let (static_sf, static_unit, lab_static) = read_static(&desc, description_file, source)?;
+
     // The static trial's unit against the subject's size: its markers span, from the feet to
-    // the pelvis (or the head), about half the body height.
-    if let Some(extent) = vertical_extent(&static_markers) {
+    // the pelvis (or the head), about half the body height (the largest extent along a lab
+    // axis: the vertical one for a standing subject, known before the lab axes are).
+    if let Some(extent) = vertical_extent(&lab_static) {
         let (expected, against) = match desc.subject.height_m {
             Some(h) => (0.55 * h, format!("about half the subject's height of {h} m (subject.height_m)")),
             None => (0.5, "the half metre or more that markers from the feet to the pelvis span".to_string()),
@@ -291,50 +253,47 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
             description_file,
         )?;
     }
-    let mut static_landmarks = BTreeMap::new();
+    // Landmark labels: the preset (stated or detected), then the overrides; every landmark the
+    // model needs and the static trial lacks is reported at once.
+    let static_labels: Vec<String> = static_sf.signals.iter().filter(|s| s.data.len() == 3).map(|s| s.name.clone()).collect();
+    let overrides: BTreeMap<Landmark, String> = desc.landmarks.names.iter().map(|(role, label)| (Landmark::from_name(role).expect("validated"), label.clone())).collect();
+    let (preset, preset_detected) = detect::resolve_preset(&desc.landmarks.preset, &static_labels, &overrides, &st.file).map_err(in_description)?;
     let mut landmark_labels = BTreeMap::new();
-    for (role, label) in &labels {
-        if let Some(p) = static_markers.get(label) {
-            static_landmarks.insert(*role, *p);
+    let mut looked_for = preset.missing.clone();
+    for (role, label) in &preset.found {
+        if lab_static.contains_key(label) {
             landmark_labels.insert(*role, label.clone());
-        } else if static_sf.signals.iter().any(|s| &s.name == label) {
+        } else {
             warnings.push(format!("{}: landmark {role} (\"{label}\") has no valid sample in the averaged frames; it is treated as missing", st.file));
+            looked_for.insert(*role, label.clone());
         }
     }
+    let hip_landmarks = desc.settings.hip_centre == crate::settings::HipCentreMethod::Landmarks;
+    let missing = detect::missing_required(&landmark_labels, &looked_for, &static_labels, hip_landmarks);
+    if !missing.is_empty() {
+        return Err(Error::Model(detect::missing_message(&st.file, &preset.preset, &missing)));
+    }
 
-    // Motion trial.
+    // Motion trial, in the lab frame (m).
     let mo = &desc.motion;
-    let motion_sf = mo.format.parse(&source.read(&mo.file)?, &mo.file)?;
-    let motion_unit = length_unit(&motion_sf, mo.length_unit, description_file, "motion.length_unit")?;
-    let motion_scale = motion_unit.to_m();
-    checks::coordinates(&motion_sf, motion_scale, "motion.length_unit")?;
-    let rate = rate_of(&motion_sf, mo.rate_hz, description_file, "motion.rate_hz")?;
-    if motion_sf.frames < 3 {
-        return Err(Error::Input(InputError::file(&mo.file, format!("the motion trial has {} frames; at least 3 are needed", motion_sf.frames))));
-    }
-    let time = times_of(&motion_sf, rate)?;
+    let (motion_sf, motion_unit, rate, time, lab_motion) = read_motion(&desc, description_file, source)?;
     let motion_duration = time.last().copied().unwrap_or(0.0) - time.first().copied().unwrap_or(0.0);
-    let mut markers = BTreeMap::new();
-    for s in motion_sf.signals.iter().filter(|s| s.data.len() == 3) {
-        let traj: Vec<Vec3> = (0..motion_sf.frames).map(|f| rot * Vec3::new(s.data[0][f], s.data[1][f], s.data[2][f]) * motion_scale).collect();
-        markers.insert(s.name.clone(), traj);
-    }
-    let motion = Motion { file: mo.file.clone(), rate_hz: rate, time, markers };
 
-    // Tracking markers per segment.
+    // Tracking markers per segment (the motion's length unit is checked with them, before the
+    // lab axes are looked for in the motion).
     checks::tracking_lists(&desc.tracking, description_file)?;
     let mut tracking: [Vec<String>; 7] = Default::default();
     for seg in Segment::ALL {
         let list = match desc.tracking.get(&seg.key()) {
             Some(list) => {
                 for name in list {
-                    if !motion.markers.contains_key(name) {
+                    if !lab_motion.contains_key(name) {
                         return Err(Error::Input(InputError::file(
                             &mo.file,
                             format!("tracking.{}: marker \"{name}\" is not in the motion file (it has: {})", seg.key(), motion_sf.signal_list(12)),
                         )));
                     }
-                    if !static_markers.contains_key(name) {
+                    if !lab_static.contains_key(name) {
                         return Err(Error::Input(InputError::file(
                             &st.file,
                             format!("tracking.{}: marker \"{name}\" is not in the static trial, so it cannot be registered to the {seg} (CAST)", seg.key()),
@@ -345,7 +304,7 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
             }
             None => landmark_labels
                 .iter()
-                .filter(|(l, lab)| tracks(**l, seg) && motion.markers.contains_key(*lab) && static_markers.contains_key(*lab))
+                .filter(|(l, lab)| tracks(**l, seg) && lab_motion.contains_key(*lab) && lab_static.contains_key(*lab))
                 .map(|(_, lab)| lab.clone())
                 .collect(),
         };
@@ -354,7 +313,7 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
 
     // The motion's length unit against the static trial's: distances within each segment's
     // marker cluster are the same in both.
-    let (ratios, lengths) = checks::cluster_ratios(&static_markers, &motion.markers, &tracking);
+    let (ratios, lengths) = checks::cluster_ratios(&lab_static, &lab_motion, &tracking);
     let span = lengths.iter().fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(*x), b.max(*x)));
     checks::length_unit(
         &ratios,
@@ -365,6 +324,39 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
         span,
         description_file,
     )?;
+
+    // The plates' forces on the subject, lab frame, for the up axis (read again below with
+    // every check; a force signal that cannot be read is reported there).
+    let plates_sf = match &desc.force_plates {
+        Some(p) => Some(p.format.parse(&source.read(&p.file)?, &p.file)?),
+        None => None,
+    };
+    let force_on_plate = desc.force_plates.as_ref().is_some_and(|p| p.force_on == ForceOn::Plate);
+    let plate_forces = plate_forces(&desc, plates_sf.as_ref());
+
+    // Lab axes and task: stated and checked, or detected.
+    let data = detect::LabData { static_markers: &lab_static, landmarks: &landmark_labels, tracking: &desc.tracking, motion: &lab_motion, plate_forces: &plate_forces };
+    let (up, up_detected, up_evidence) = detect::resolve_up(desc.lab.up, &data.up(), force_on_plate).map_err(in_description)?;
+    let (walk, feet) = data.forward(up);
+    let (forward, forward_detected, forward_evidence) = detect::resolve_forward(desc.lab.forward, walk, feet, up).map_err(in_description)?;
+    let lab = detect::LabInfo { up, forward, up_detected, forward_detected, up_evidence, forward_evidence };
+    let (found_task, task_evidence) = data.task(up);
+    let task = match desc.task {
+        description::TaskSetting::Auto => detect::TaskInfo { task: found_task, detected: true, evidence: task_evidence },
+        stated => {
+            let t = if stated == description::TaskSetting::Squat { detect::Task::Squat } else { detect::Task::Gait };
+            if found_task != t && found_task != detect::Task::Other {
+                warnings.push(format!("task: stated \"{}\", but the motion looks like {} ({task_evidence})", t.name(), found_task.name()));
+            }
+            detect::TaskInfo { task: t, detected: false, evidence: task_evidence }
+        }
+    };
+    let rot = lab_rotation(up, forward);
+    let static_markers: BTreeMap<String, Vec3> = lab_static.iter().map(|(k, p)| (k.clone(), rot * p)).collect();
+    let markers: BTreeMap<String, Vec<Vec3>> = lab_motion.into_iter().map(|(k, t)| (k, t.iter().map(|p| rot * p).collect())).collect();
+
+    let static_landmarks: BTreeMap<Landmark, Vec3> = landmark_labels.iter().map(|(role, label)| (*role, static_markers[label])).collect();
+    let motion = Motion { file: mo.file.clone(), rate_hz: rate, time, markers };
 
     // Marker jumps, on the markers the model uses (tracking markers and landmarks).
     let settings = &desc.settings;
@@ -421,11 +413,11 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
     let plates = match &desc.force_plates {
         None => None,
         Some(p) => {
-            let sf = p.format.parse(&source.read(&p.file)?, &p.file)?;
-            let prate = rate_of(&sf, p.rate_hz, description_file, "force_plates.rate_hz")?;
-            checks::record_duration(&sf, prate, motion_duration, &mo.file, "force_plates.rate_hz", description_file)?;
-            let cop_scale = length_unit(&sf, p.length_unit, description_file, "force_plates.length_unit")?.to_m();
-            let ptime: Vec<f64> = times_of(&sf, prate)?.iter().map(|t| t + p.offset_s).collect();
+            let sf = plates_sf.as_ref().expect("parsed above");
+            let prate = rate_of(sf, p.rate_hz, description_file, "force_plates.rate_hz")?;
+            checks::record_duration(sf, prate, motion_duration, &mo.file, "force_plates.rate_hz", description_file)?;
+            let cop_scale = length_unit(sf, p.length_unit, description_file, "force_plates.length_unit")?.to_m();
+            let ptime: Vec<f64> = times_of(sf, prate)?.iter().map(|t| t + p.offset_s).collect();
             let sign = match p.force_on {
                 ForceOn::Subject => 1.0,
                 ForceOn::Plate => -1.0,
@@ -454,7 +446,6 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
                     foot: ps.foot,
                 });
             }
-            check_vertical(&out, &p.file, &mut warnings);
             let feet = |side: Side, t: f64| foot_centre(&motion, &tracking, side, t);
             input_flags.extend(checks::plates(&out, &p.file, desc.subject.mass_kg, settings, &feet, &mut warnings)?);
             input_flags.extend(checks::plate_outliers(&out, &p.file, &motion.time, body_weight, &settings.input_checks, spread));
@@ -467,7 +458,6 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
         Some(e) => Some(load_emg(e, &source.read(&e.file)?, description_file, motion_duration, &mo.file)?),
     };
 
-    check_forward(&static_landmarks, &st.file, &mut warnings);
     let static_file = st.file.clone();
 
     Ok(Trial {
@@ -485,6 +475,7 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
         emg,
         warnings,
         input_flags,
+        detection: detect::Detection { lab, landmark_preset: detect::PresetInfo::of_match(&preset, preset_detected), task },
     })
 }
 
@@ -567,6 +558,158 @@ fn csv_signals(text: &str, file: &str) -> Result<SignalFile> {
         .collect();
     let rate_hz = time.as_ref().and_then(|t| (t.len() > 1).then(|| (t.len() - 1) as f64 / (t[t.len() - 1] - t[0])));
     Ok(SignalFile { file: file.to_string(), format: crate::io::FileFormat::Mot, frames, rate_hz, time, items: None, length_unit: None, first_data_line: 2, signals, header: BTreeMap::new() })
+}
+
+/// The static trial a description names: the parsed file, its length unit, and every marker
+/// averaged over the chosen frames, lab frame, m (markers with no valid sample left out).
+fn read_static(desc: &Description, description_file: &str, source: &dyn FileSource) -> Result<(SignalFile, LengthUnit, BTreeMap<String, Vec3>)> {
+    let st = &desc.static_trial;
+    let static_sf = st.format.parse(&source.read(&st.file)?, &st.file)?;
+    let static_unit = length_unit(&static_sf, st.length_unit, description_file, "static.length_unit")?;
+    let static_scale = static_unit.to_m();
+    checks::coordinates(&static_sf, static_scale, "static.length_unit")?;
+    let frame_range = match st.frames {
+        None => 0..static_sf.frames,
+        Some([a, b]) => {
+            if a < 1 || b < a || b > static_sf.frames {
+                return Err(Error::Input(InputError::file(
+                    description_file,
+                    format!("static.frames: [{a}, {b}] is not a range of frames in {} (it has frames 1 to {})", st.file, static_sf.frames),
+                )));
+            }
+            (a - 1)..b
+        }
+    };
+    if frame_range.is_empty() {
+        return Err(Error::Input(InputError::file(&st.file, "the static trial has no data rows")));
+    }
+    let mut lab_static = BTreeMap::new();
+    for s in static_sf.signals.iter().filter(|s| s.data.len() == 3) {
+        let mut sum = Vec3::zeros();
+        let mut n = 0usize;
+        for f in frame_range.clone() {
+            let p = Vec3::new(s.data[0][f], s.data[1][f], s.data[2][f]);
+            if p.iter().all(|x| x.is_finite()) {
+                sum += p;
+                n += 1;
+            }
+        }
+        if n > 0 {
+            lab_static.insert(s.name.clone(), (sum / n as f64) * static_scale);
+        }
+    }
+    Ok((static_sf, static_unit, lab_static))
+}
+
+/// The motion trial a description names: the parsed file, its length unit, rate (Hz), frame
+/// times (s) and marker trajectories, lab frame, m.
+#[allow(clippy::type_complexity)]
+fn read_motion(desc: &Description, description_file: &str, source: &dyn FileSource) -> Result<(SignalFile, LengthUnit, f64, Vec<f64>, BTreeMap<String, Vec<Vec3>>)> {
+    let mo = &desc.motion;
+    let motion_sf = mo.format.parse(&source.read(&mo.file)?, &mo.file)?;
+    let motion_unit = length_unit(&motion_sf, mo.length_unit, description_file, "motion.length_unit")?;
+    let motion_scale = motion_unit.to_m();
+    checks::coordinates(&motion_sf, motion_scale, "motion.length_unit")?;
+    let rate = rate_of(&motion_sf, mo.rate_hz, description_file, "motion.rate_hz")?;
+    if motion_sf.frames < 3 {
+        return Err(Error::Input(InputError::file(&mo.file, format!("the motion trial has {} frames; at least 3 are needed", motion_sf.frames))));
+    }
+    let time = times_of(&motion_sf, rate)?;
+    let mut lab_motion = BTreeMap::new();
+    for s in motion_sf.signals.iter().filter(|s| s.data.len() == 3) {
+        let traj: Vec<Vec3> = (0..motion_sf.frames).map(|f| Vec3::new(s.data[0][f], s.data[1][f], s.data[2][f]) * motion_scale).collect();
+        lab_motion.insert(s.name.clone(), traj);
+    }
+    Ok((motion_sf, motion_unit, rate, time, lab_motion))
+}
+
+/// Each plate's force on the subject (`force_plates.force_on` applied), lab frame, N: for the up
+/// axis only (a force signal that cannot be read is left out here and reported by the reader).
+fn plate_forces(desc: &Description, sf: Option<&SignalFile>) -> Vec<Vec<Vec3>> {
+    let (Some(p), Some(sf)) = (&desc.force_plates, sf) else { return Vec::new() };
+    let sign = if p.force_on == ForceOn::Plate { -1.0 } else { 1.0 };
+    p.plates.iter().filter_map(|ps| sf.vector3(&ps.force).ok()).map(|v| v.iter().map(|f| f * sign).collect()).collect()
+}
+
+/// What the data of a description's files show, whatever the description states about the
+/// lab axes, the preset and the task: for the page's form before a run. Entries are `None`
+/// when the data cannot tell. Errors only for files that cannot be read.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Detected {
+    /// `{up, forward, up_evidence, forward_evidence}`.
+    pub lab: DetectedLab,
+    /// The best preset for the static trial's labels, and the landmarks the model needs that it
+    /// leaves missing.
+    pub landmarks: DetectedLandmarks,
+    /// The task, when up is known.
+    pub task: Option<detect::Task>,
+}
+
+/// The lab axes the data show.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct DetectedLab {
+    /// Up, when found.
+    pub up: Option<description::LabAxis>,
+    /// Forward, when found.
+    pub forward: Option<description::LabAxis>,
+    /// The evidence (or why up cannot be told).
+    pub up_evidence: Option<String>,
+    /// The evidence (or why forward cannot be told).
+    pub forward_evidence: Option<String>,
+}
+
+/// The best landmark preset for a static trial.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct DetectedLandmarks {
+    /// Its name.
+    pub preset: String,
+    /// Roles whose labels the file has.
+    pub matched: usize,
+    /// Roles the preset names.
+    pub of: usize,
+    /// The landmarks the model needs that are missing with it.
+    pub missing: Vec<detect::MissingLandmark>,
+}
+
+/// [`Detected`] for a description and its files (the description's own `lab`, `landmarks.preset`
+/// and `task` are not used; its `landmarks.names` and `tracking` are).
+pub fn detect_files(description_text: &str, description_file: &str, source: &dyn FileSource) -> Result<Detected> {
+    let desc = Description::from_json(description_text, description_file)?;
+    let (static_sf, _, lab_static) = read_static(&desc, description_file, source)?;
+    let (_, _, _, _, lab_motion) = read_motion(&desc, description_file, source)?;
+    let plates_sf = match &desc.force_plates {
+        Some(p) => Some(p.format.parse(&source.read(&p.file)?, &p.file)?),
+        None => None,
+    };
+    let forces = plate_forces(&desc, plates_sf.as_ref());
+    let labels: Vec<String> = static_sf.signals.iter().filter(|s| s.data.len() == 3).map(|s| s.name.clone()).collect();
+    let overrides: BTreeMap<Landmark, String> = desc.landmarks.names.iter().filter_map(|(r, l)| Some((Landmark::from_name(r)?, l.clone()))).collect();
+    let preset = detect::best_preset(&labels, &overrides);
+    let found: BTreeMap<Landmark, String> = preset.found.iter().filter(|(_, l)| lab_static.contains_key(*l)).map(|(r, l)| (*r, l.clone())).collect();
+    let hip = desc.settings.hip_centre == crate::settings::HipCentreMethod::Landmarks;
+    let missing = detect::missing_required(&found, &preset.missing, &labels, hip);
+    let data = detect::LabData { static_markers: &lab_static, landmarks: &found, tracking: &desc.tracking, motion: &lab_motion, plate_forces: &forces };
+    let force_on_plate = desc.force_plates.as_ref().is_some_and(|p| p.force_on == ForceOn::Plate);
+    let (up, up_evidence) = match detect::resolve_up(description::AxisSetting::Auto, &data.up(), force_on_plate) {
+        Ok((a, _, e)) => (Some(a), Some(e)),
+        Err(m) => (None, Some(m)),
+    };
+    let (forward, forward_evidence) = match up {
+        None => (None, None),
+        Some(up) => {
+            let (walk, feet) = data.forward(up);
+            match detect::resolve_forward(description::AxisSetting::Auto, walk, feet, up) {
+                Ok((a, _, e)) => (Some(a), Some(e)),
+                Err(m) => (None, Some(m)),
+            }
+        }
+    };
+    let task = up.map(|u| data.task(u).0);
+    Ok(Detected {
+        lab: DetectedLab { up, forward, up_evidence, forward_evidence },
+        landmarks: DetectedLandmarks { preset: preset.preset.clone(), matched: preset.matched(), of: preset.of(), missing },
+        task,
+    })
 }
 
 /// Whether landmark `l` can track segment `seg` by default (it is fixed to it).
@@ -664,11 +807,16 @@ fn times_of(sf: &SignalFile, rate: f64) -> Result<Vec<f64>> {
     })
 }
 
-/// How far the markers spread along the vertical (canonical Y), m; `None` with fewer than 3.
+/// How far the markers spread along the lab axis they spread most along (the vertical for a
+/// standing subject), m; `None` with fewer than 3.
 fn vertical_extent(markers: &BTreeMap<String, Vec3>) -> Option<f64> {
     (markers.len() >= 3).then(|| {
-        let (lo, hi) = markers.values().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.y), b.max(p.y)));
-        hi - lo
+        (0..3)
+            .map(|i| {
+                let (lo, hi) = markers.values().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p[i]), b.max(p[i])));
+                hi - lo
+            })
+            .fold(0.0, f64::max)
     })
 }
 
@@ -705,39 +853,6 @@ pub fn interpolate(time: &[f64], v: &[Vec3], t: f64) -> Option<Vec3> {
     }
     let w = (t - time[j - 1]) / (time[j] - time[j - 1]);
     Some(a + (b - a) * w)
-}
-
-/// The lab's "up" claim: ground reactions on the subject push upward.
-fn check_vertical(plates: &[PlateSamples], file: &str, warnings: &mut Vec<String>) {
-    for p in plates {
-        let loaded: Vec<f64> = p.force.iter().filter(|f| f.norm() > 50.0).map(|f| f.y).collect();
-        if loaded.len() > 10 {
-            let mean = loaded.iter().sum::<f64>() / loaded.len() as f64;
-            if mean < 0.0 {
-                warnings.push(format!(
-                    "{file}: {} pushes DOWN on the subject while loaded (mean vertical {mean:.0} N): check lab.up and force_plates.force_on",
-                    p.name
-                ));
-            }
-        }
-    }
-}
-
-/// The lab's "forward" claim: heel-to-toe points forward.
-fn check_forward(lm: &BTreeMap<Landmark, Vec3>, file: &str, warnings: &mut Vec<String>) {
-    use crate::anatomy::LandmarkKind::{CALC, MT1, MT5H};
-    for side in Side::BOTH {
-        let get = |k| lm.get(&Landmark::new(k, side));
-        if let (Some(c), Some(a), Some(b)) = (get(CALC), get(MT1), get(MT5H)) {
-            let dir = (a + b) / 2.0 - c;
-            if dir.x < 0.0 {
-                warnings.push(format!(
-                    "{file}: the {side} foot points backward in the lab frame (heel-to-toe {:.0} mm along the stated forward axis): check lab.forward",
-                    dir.x * 1000.0
-                ));
-            }
-        }
-    }
 }
 
 /// The segment kinds each side's leg needs, for messages.
