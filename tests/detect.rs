@@ -83,11 +83,14 @@ fn the_demo_child_detects_the_study_preset_its_axes_and_a_squat() {
 }
 
 #[test]
-fn subject01_detects_gait2392_its_axes_and_gait_and_runs_the_same() {
+fn subject01_detects_gait2392_its_axes_and_gait_and_runs_the_same_with_its_mot_in_metres() {
     let Some((d, source)) = subject01() else { return };
     let mut a = d.clone();
     a["lab"] = json!({"up": "auto", "forward": "auto"});
     a["landmarks"] = json!({"preset": "auto"});
+    // A MOT file states no length unit: OpenSim's storage files are in metres by definition.
+    assert_eq!(d["force_plates"]["length_unit"], "m");
+    a["force_plates"].as_object_mut().unwrap().remove("length_unit");
     let auto = load(&a, &source).unwrap();
     let stated = load(&d, &source).unwrap();
     let det = &auto.detection;

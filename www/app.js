@@ -351,7 +351,9 @@
     for (const [sel, file] of [["f-static-unit", "f-static"], ["f-motion-unit", "f-motion"], ["f-plates-unit", "f-plates"]]) {
       const info = infoOf($(file).value);
       const stated = info && info.length_unit;
-      $(sel).options[0].textContent = stated ? "as the file states (" + stated + ")" : "as the file states (it states none: choose one)";
+      // OpenSim's MOT/STO are in metres by definition (the library's rule).
+      const text = stated ? "as the file states (" + stated + ")" : info && info.format === "mot" ? "as the file states (OpenSim's MOT/STO: m)" : "as the file states (it states none: choose one)";
+      $(sel).options[0].textContent = text;
     }
   }
 
@@ -636,6 +638,9 @@
     line.textContent = "";
     if (state.descName !== null || !state.desc) return;
     const d = descriptionFromForm();
+    // Detection reads no body mass: before the user has entered one, any mass the description
+    // reader accepts (5-250 kg) lets the form's description parse. No result is made from it.
+    if (!(d.subject.mass_kg >= 5 && d.subject.mass_kg <= 250)) d.subject.mass_kg = 50;
     const text = JSON.stringify(d);
     try {
       const m = await request("detect", { description: text, name: "the form", files: filesObject(text) });

@@ -277,8 +277,9 @@ test("the table's peaks are marked on the plot, where they are", async () => {
   await results(page);
   const svg = await page.innerHTML('figure[data-plot="knee"] .svg');
   for (const side of ["left", "right"]) {
-    const v = Number(await page.getAttribute("#peak-" + side + "-knee_total_bw", "data-value"));
-    assert.ok(svg.includes("peak " + v.toFixed(2)), side + " peak " + v.toFixed(2) + " marked on the knee plot");
+    // The label carries the table's value as the table prints it.
+    const shown = await page.textContent("#peak-" + side + "-knee_total_bw");
+    assert.ok(new RegExp(">\\s*peak " + shown.replace(".", "\\.") + "\\s*<").test(svg), side + " peak " + shown + " marked on the knee plot");
   }
   await page.close();
 });

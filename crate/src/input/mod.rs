@@ -721,7 +721,8 @@ fn mapping_error(e: InputError, section: &str, reference: &str, side: Side, join
     Error::Input(InputError { message: format!("{section}: the {side} {joint} {q} (\"{reference}\"): {}", e.message), ..e })
 }
 
-/// A file's length unit: the file's own statement, else the description's, never a guess.
+/// A file's length unit: the file's own statement, else the description's, else the format's
+/// definition (MOT/STO: metres), never a guess.
 fn length_unit(sf: &SignalFile, given: Option<LengthUnit>, description_file: &str, field: &str) -> Result<LengthUnit> {
     let stated = match &sf.length_unit {
         Some(u) => Some(LengthUnit::parse(u).ok_or_else(|| {
@@ -735,6 +736,9 @@ fn length_unit(sf: &SignalFile, given: Option<LengthUnit>, description_file: &st
             format!("{field} is \"{}\" but {} states \"{}\"; remove one or make them agree", g.name(), sf.file, s.name()),
         ))),
         (Some(u), _) | (None, Some(u)) => Ok(u),
+        // OpenSim's storage files (MOT/STO) are in SI units by the format's definition: their
+        // lengths are metres. A description may still state another unit for one.
+        (None, None) if sf.format == crate::io::FileFormat::Mot => Ok(LengthUnit::M),
         (None, None) => Err(Error::Input(InputError::file(
             description_file,
             format!("{field}: {} does not state its length unit; add \"length_unit\": \"m\" (or \"mm\", \"cm\")", sf.file),
