@@ -209,7 +209,7 @@ fn the_study_reference_is_for_a_squat_of_a_child_only() {
     assert_eq!((row("knee_dp_bw")["left"].as_f64(), row("knee_dp_bw")["right"].as_f64()), (Some(-2.50), Some(-1.94)));
     assert_eq!((row("knee_total_bw")["low"].as_f64(), row("knee_total_bw")["high"].as_f64()), (Some(2.7), Some(3.5)));
     assert_eq!(row("knee_flexion_moment_bw_mm")["right"].as_f64(), Some(49.0));
-    assert!(v["study_reference"]["source"].as_str().unwrap().contains("model.md §12"));
+    assert!(v["study_reference"]["source"].as_str().unwrap().contains("a boy of 9 years, 132 cm, 35 kg"));
     let text = report::summary_text(&s, None);
     assert!(text.contains("the study's squat (children)") && text.contains("-2.50 / -1.94") && text.contains("2.7-3.5"), "{text}");
     // No age, an adult, or a stated gait: none.

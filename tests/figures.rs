@@ -6,6 +6,7 @@
 mod common;
 
 use common::{fixture, run, trial};
+use common::svg::{attr, elements, points};
 use kneeload::analysis::{self, Quantity, RepetitionAnalysis, sensitivity};
 use kneeload::anatomy::Side;
 use kneeload::figures;
@@ -19,29 +20,6 @@ fn demo() -> (kneeload::input::Trial, kneeload::pipeline::Results, RepetitionAna
     (t, r, a)
 }
 
-/// The value of an SVG attribute inside one element's text.
-fn attr<'a>(element: &'a str, name: &str) -> Option<&'a str> {
-    let key = format!(" {name}=\"");
-    let start = element.find(&key)? + key.len();
-    element[start..].find('"').map(|end| &element[start..start + end])
-}
-
-/// Every element `<tag ...>` of an SVG, as its text.
-fn elements<'a>(svg: &'a str, tag: &str) -> Vec<&'a str> {
-    let open = format!("<{tag} ");
-    svg.match_indices(&open).map(|(i, _)| &svg[i..i + svg[i..].find('>').expect("closed")]).collect()
-}
-
-fn points(element: &str) -> Vec<(f64, f64)> {
-    attr(element, "points")
-        .expect("points")
-        .split_whitespace()
-        .map(|p| {
-            let (x, y) = p.split_once(',').expect("x,y");
-            (x.parse().unwrap(), y.parse().unwrap())
-        })
-        .collect()
-}
 
 /// Least-squares line y = a + b x.
 fn fit(x: &[f64], y: &[f64]) -> (f64, f64) {

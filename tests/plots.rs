@@ -6,6 +6,7 @@
 mod common;
 
 use common::{fixture, run, trial};
+use common::svg::{attr, elements, points};
 use kneeload::anatomy::{JointKind, Side};
 use kneeload::input::{InputFlag, InputFlagKind};
 use kneeload::loads::ContactForce;
@@ -96,29 +97,6 @@ fn muscle_and_flexion_plots() {
 }
 
 
-/// The value of an SVG attribute inside one element's text.
-fn attr<'a>(element: &'a str, name: &str) -> Option<&'a str> {
-    let key = format!(" {name}=\"");
-    let start = element.find(&key)? + key.len();
-    element[start..].find('"').map(|end| &element[start..start + end])
-}
-
-/// Every element `<tag ...>` of an SVG, as its text, in drawing order.
-fn elements<'a>(svg: &'a str, tag: &str) -> Vec<&'a str> {
-    let open = format!("<{tag} ");
-    svg.match_indices(&open).map(|(i, _)| &svg[i..i + svg[i..].find('>').expect("closed")]).collect()
-}
-
-fn points(element: &str) -> Vec<(f64, f64)> {
-    attr(element, "points")
-        .expect("points")
-        .split_whitespace()
-        .map(|p| {
-            let (x, y) = p.split_once(',').expect("x,y");
-            (x.parse().unwrap(), y.parse().unwrap())
-        })
-        .collect()
-}
 
 fn num(element: &str, name: &str) -> f64 {
     attr(element, name).unwrap_or_else(|| panic!("{name} in {element}")).parse().unwrap()
@@ -333,4 +311,23 @@ fn two_columns_make_a_2_by_2_grid() {
     assert!(stacked.iter().all(|r| r.0 == stacked[0].0) && stacked.len() == 4);
     assert!(plots::jcf_svg(&s, JointKind::Knee, 1000, 720, 3).is_err());
     assert!(plots::jcf_svg(&s, JointKind::Knee, 1000, 720, 0).is_err());
+}
+
+/// WCAG 2.2 relative-luminance contrast of an sRGB colour against white.
+fn contrast_on_white(c: plotters::style::RGBColor) -> f64 {
+    let lin = |v: u8| {
+        let x = f64::from(v) / 255.0;
+        if x <= 0.03928 { x / 12.92 } else { ((x + 0.055) / 1.055).powf(2.4) }
+    };
+    let l = 0.2126 * lin(c.0) + 0.7152 * lin(c.1) + 0.0722 * lin(c.2);
+    1.05 / (l + 0.05)
+}
+
+#[test]
+fn every_line_and_status_colour_has_3_to_1_contrast_on_white() {
+    // WCAG 2.2 1.4.11 (non-text contrast): lines and status bars a reader must tell from the page.
+    for c in plots::MUSCLE_COLORS.iter().chain(&plots::STATUS_COLORS).chain(&[plots::LEFT_COLOR, plots::RIGHT_COLOR]) {
+        let k = contrast_on_white(*c);
+        assert!(k >= 3.0, "#{:02X}{:02X}{:02X}: {k:.2}:1", c.0, c.1, c.2);
+    }
 }

@@ -1118,7 +1118,7 @@
       const cells = [label, valueCell(s.peaks.left[k], d, "peak-left-" + k), valueCell(s.peaks.right[k], d, "peak-right-" + k)];
       if (ref) {
         const r = refRow[k];
-        cells.push(!r ? "" : r.low !== undefined ? fmt(r.low, 1) + "–" + fmt(r.high, 1) : fmt(r.left, 2) + " / " + fmt(r.right, 2));
+        cells.push(!r ? "" : r.low !== undefined ? fmt(r.low, 1) + "–" + fmt(r.high, 1) : fmt(r.left, Math.min(d, 2)) + " / " + fmt(r.right, Math.min(d, 2)));
       }
       tb.append(row(cells));
     }
@@ -1132,9 +1132,8 @@
       cb.append(row([label, s.per_side.left[k], s.per_side.right[k], s[k]]));
     }
     counts.append(cb);
-    const tables = el("div", { class: "tables" }, peaks, counts);
-    if (ref) tables.append(el("p", { id: "study-note", class: "muted" }, "The study's column: " + ref.source + ". A plausibility anchor, not a norm."));
-    box.append(tables);
+    box.append(el("div", { class: "tables" }, peaks, counts));
+    if (ref) box.append(el("p", { id: "study-note", class: "muted" }, "The study's column: " + ref.source));
     // Peaks taken from a frame where muscles were at capacity: the sentences the CLI prints.
     const capacity = [...s.peaks.left.at_capacity, ...s.peaks.right.at_capacity];
     if (capacity.length) {
@@ -1197,7 +1196,7 @@
     const wn = $("warnings");
     wn.replaceChildren();
     if (s.warnings.length) wn.append(el("h3", {}, "Warnings (" + s.warnings.length + ")"), el("ul", {}, ...s.warnings.map((w) => el("li", {}, w))));
-    $("report-foot").textContent = "KneeLoad computes muscle and joint contact forces from a musculoskeletal model and static optimisation; the numbers are model estimates, to be read with the frame status and the warnings above. Method: docs/method.md of KneeLoad " + ($("version").textContent.replace("version ", "") || "") + ".";
+    $("report-foot").textContent = "KneeLoad computes muscle and joint contact forces from a musculoskeletal model and static optimisation; the numbers are model estimates, to be read with the frame status and the warnings above. The method and its sources: the README of KneeLoad " + ($("version").textContent.replace("version ", "") || "") + ".";
   }
 
   function flatten(o, prefix) {

@@ -34,9 +34,10 @@ pub const FIGURE_3_2: [Quantity; 4] = [Quantity::KneeDp, Quantity::KneeAp, Quant
 
 /// The sEMG envelope's colour (Okabe-Ito black: neither side's colour).
 const EMG_COLOR: RGBColor = RGBColor(0x00, 0x00, 0x00);
-/// Bar colours per anatomical axis (Okabe-Ito sky blue, bluish green, reddish purple); the
-/// positive direction (anterior, proximal, medial) solid, the negative one pale.
-const AXIS_COLORS: [RGBColor; 3] = [RGBColor(0x56, 0xB4, 0xE9), RGBColor(0x00, 0x9E, 0x73), RGBColor(0xCC, 0x79, 0xA7)];
+/// Bar colours per anatomical axis (Okabe-Ito sky blue darkened to 3.9:1 on white, bluish
+/// green, reddish purple); the positive direction (anterior, proximal, medial) solid, the
+/// negative one pale.
+const AXIS_COLORS: [RGBColor; 3] = [RGBColor(0x3A, 0x87, 0xC0), RGBColor(0x00, 0x9E, 0x73), RGBColor(0xCC, 0x79, 0xA7)];
 /// Opacity of a negative direction's bar.
 const NEGATIVE_OPACITY: f64 = 0.4;
 /// Opacity of a ±1 SD band.

@@ -31,22 +31,26 @@ use serde::{Deserialize, Serialize};
 pub const LEFT_COLOR: RGBColor = RGBColor(0x00, 0x72, 0xB2);
 /// Right side: Okabe-Ito vermillion.
 pub const RIGHT_COLOR: RGBColor = RGBColor(0xD5, 0x5E, 0x00);
-/// Colours for several muscles (Okabe-Ito, yellow left out: too pale on white).
+/// Colours for several muscles: Okabe-Ito's, each with at least 3:1 contrast on white (WCAG
+/// 2.2 non-text contrast): yellow left out, orange darkened to ochre (#AD7A00, 3.8:1), sky blue
+/// (2.3:1) replaced by a purple (#7A5195, 6.1:1).
 pub const MUSCLE_COLORS: [RGBColor; 7] = [
     RGBColor(0x00, 0x72, 0xB2),
     RGBColor(0xD5, 0x5E, 0x00),
     RGBColor(0x00, 0x9E, 0x73),
     RGBColor(0xCC, 0x79, 0xA7),
-    RGBColor(0xE6, 0x9F, 0x00),
-    RGBColor(0x56, 0xB4, 0xE9),
+    OCHRE,
+    RGBColor(0x7A, 0x51, 0x95),
     RGBColor(0x00, 0x00, 0x00),
 ];
+/// Okabe-Ito orange (#E69F00, 2.3:1 on white) darkened to 3.8:1.
+const OCHRE: RGBColor = RGBColor(0xAD, 0x7A, 0x00);
 /// Shading of flagged frames.
 const FLAG_COLOR: RGBColor = RGBColor(0xD0, 0xD0, 0xD0);
 /// Frame status colours, indexed by [`crate::pipeline::LegStatus::severity`]: exact, relaxed
-/// bounds, reserve, skipped, unsolved (Okabe-Ito; unsolved vermillion, the alarm).
-pub const STATUS_COLORS: [RGBColor; 5] =
-    [RGBColor(0x00, 0x9E, 0x73), RGBColor(0xE6, 0x9F, 0x00), RGBColor(0xCC, 0x79, 0xA7), RGBColor(0x00, 0x00, 0x00), RGBColor(0xD5, 0x5E, 0x00)];
+/// bounds, reserve, skipped, unsolved (Okabe-Ito, orange darkened to ochre; unsolved
+/// vermillion, the alarm). Each has at least 3:1 contrast on white.
+pub const STATUS_COLORS: [RGBColor; 5] = [RGBColor(0x00, 0x9E, 0x73), OCHRE, RGBColor(0xCC, 0x79, 0xA7), RGBColor(0x00, 0x00, 0x00), RGBColor(0xD5, 0x5E, 0x00)];
 /// Frame status names, indexed by [`crate::pipeline::LegStatus::severity`].
 pub const STATUS_NAMES: [&str; 5] = ["exact", "relaxed bounds", "reserve moments", "skipped", "unsolved"];
 

@@ -358,7 +358,7 @@ impl ReferenceRow {
 pub fn study_reference(task: crate::input::detect::Task, age_years: Option<f64>) -> Option<StudyReference> {
     let child = age_years.is_some_and(|a| a < 18.0);
     (task == crate::input::detect::Task::Squat && child).then(|| StudyReference {
-        source: "the study's squats of one typically developing child (model.md §12: a boy of 9 years, 132 cm, 35 kg): mean peaks over his trials per leg, and the range of the total's peaks; a plausibility anchor for a comparable child and task, not a test oracle".into(),
+        source: "the study's squats of one typically developing child (a boy of 9 years, 132 cm, 35 kg): mean peaks over his trials per leg, and the range of the total's peaks; a plausibility anchor for a comparable child and task, not a test oracle".into(),
         rows: vec![
             ReferenceRow::sides("knee_dp_bw", "knee DP, compression −", -2.50, -1.94),
             ReferenceRow::sides("knee_ap_bw", "knee AP, anterior +", 1.58, 1.05),

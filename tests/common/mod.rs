@@ -1,6 +1,8 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
+pub mod svg;
+
 use kneeload::input::Trial;
 use kneeload::model::database::Database;
 use kneeload::pipeline::{self, Results, RunHooks};
