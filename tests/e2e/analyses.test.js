@@ -155,7 +155,8 @@ test("a bad database file: the message names the file and the JSON path; a chose
   await page.selectOption("#cost-function", "squared_forces");
   await page.click("#demo");
   await page.waitForSelector('#analyses:not(.hidden) figure[data-plot="fig-3-1"] svg', { timeout: 90000 });
-  const params = await page.locator("#parameters tbody tr").evaluateAll((trs) => trs.map((tr) => [...tr.cells].map((c) => c.textContent)));
+  // Rows by their raw name (the row's tooltip; the row shows a readable one) and value.
+  const params = await page.locator("#parameters tbody tr").evaluateAll((trs) => trs.map((tr) => [tr.title, tr.cells[tr.cells.length - 1].textContent]));
   assert.deepEqual(params.find((r) => r[0] === "cost_function"), ["cost_function", "squared_forces"]);
   assert.equal(await page.inputValue("#cost-function"), "squared_forces");
   assert.deepEqual(networkRequests(), []);
@@ -174,7 +175,8 @@ test("the muscle strength set: the database's sets offered, the default marked, 
   await page.selectOption("#muscle-strength", "study");
   await page.click("#demo");
   await page.waitForSelector('#results:not(.hidden) figure[data-plot="knee"] svg', { timeout: 90000 });
-  const params = await page.locator("#parameters tbody tr").evaluateAll((trs) => trs.map((tr) => [...tr.cells].map((c) => c.textContent)));
+  // Rows by their raw name (the row's tooltip; the row shows a readable one) and value.
+  const params = await page.locator("#parameters tbody tr").evaluateAll((trs) => trs.map((tr) => [tr.title, tr.cells[tr.cells.length - 1].textContent]));
   assert.deepEqual(params.find((r) => r[0] === "muscle_strength"), ["muscle_strength", "study"]);
   // `kneeload run fixtures/demo-child --muscle-strength study` (build.sh test writes it).
   const cli = JSON.parse(fs.readFileSync(path.join(CLI_STUDY, "summary.json"), "utf8"));
