@@ -20,7 +20,6 @@
     desc: null, // parsed description object (file or form)
     descEdited: false,
     mapping: null, // {preset, names: {role: label}, tracking: {segment: [markers]}, kinetics: {role: signal} | null}
-    detected: null, // what the library found in the files (lab axes, landmark preset, task)
     lastRun: null, // {description: {text, name}, files: [names], date}
     formSourceChosen: false, // the user picked the form's "Joint loads from" (else it is guessed)
     roles: null,
@@ -478,7 +477,8 @@
     }
     const kin = infoOf($("f-kinetics").value);
     const kinetics = saved.kinetics && Object.keys(saved.kinetics).length && kin && Object.values(saved.kinetics).every((v) => kin.vectors.includes(v)) ? saved.kinetics : null;
-    const savedPresetFits = saved.preset && saved.preset !== "auto" && presetMatches(saved.preset, labels) > 0.8;
+    const score = presetScore(saved.preset, st);
+    const savedPresetFits = saved.preset && saved.preset !== "auto" && score && score.matched > 0.8 * score.of;
     return { preset: savedPresetFits ? saved.preset : "auto", names, tracking, kinetics };
   }
 
@@ -500,40 +500,27 @@
     return d;
   }
 
-  // The labels a preset names for the roles that need one (the hip centres left out).
-  function presetLabels(preset) {
-    const p = (state.roles && state.roles.presets[preset]) || {};
-    return Object.entries(p).filter(([r]) => !optionalRole(r)).map(([, l]) => l);
+  // How a preset matches the static trial's labels, as the library found it when it read the
+  // file (inspect_file's landmark_presets: {preset, matched, of, missing: [role]}), or null.
+  // `st`: the static trial's file info (default: the description's static trial).
+  function presetScore(preset, st) {
+    st = st || (state.desc && state.desc.static && infoOf(state.desc.static.file));
+    return (st && (st.landmark_presets || []).find((x) => x.preset === preset)) || null;
   }
 
-  // The share of a preset's labels the static trial has (0-1).
-  function presetMatches(preset, labels) {
-    const want = presetLabels(preset);
-    const have = new Set(labels.map((l) => l.toLowerCase()));
-    return want.length ? want.filter((l) => have.has(l.toLowerCase())).length / want.length : 0;
-  }
-
-  // The preset in force: the chosen one, or for "auto" the one the library detected (else the
-  // best match by the page's own count, before the library has answered).
+  // The preset in force: the chosen one, or for "auto" the one the library found best.
   function effectivePreset() {
     const m = state.mapping;
     if (!m || m.preset !== "auto") return m ? m.preset : "study";
     const st = state.desc && state.desc.static && infoOf(state.desc.static.file);
-    if (st && st.landmark_preset && st.landmark_preset.preset) return st.landmark_preset.preset;
-    const labels = st ? st.vectors : [];
-    let best = "study";
-    for (const p of Object.keys((state.roles && state.roles.presets) || {})) if (presetMatches(p, labels) > presetMatches(best, labels)) best = p;
-    return best;
+    return (st && st.landmark_preset && st.landmark_preset.preset) || "study";
   }
 
   // The roles the preset in force names whose label the static trial lacks (and no override).
   function missingRoles() {
-    const d = state.desc;
-    const st = d && d.static && infoOf(d.static.file);
-    if (!st || !state.roles) return null;
-    const p = state.roles.presets[effectivePreset()] || {};
-    const have = new Set(st.vectors.map((l) => l.toLowerCase()));
-    return state.roles.landmarks.filter((r) => p[r.role] && !optionalRole(r.role) && !have.has(p[r.role].toLowerCase()) && !state.mapping.names[r.role]);
+    const score = presetScore(effectivePreset());
+    if (!score || !state.roles) return null;
+    return state.roles.landmarks.filter((r) => score.missing.includes(r.role) && !optionalRole(r.role) && !state.mapping.names[r.role]);
   }
 
   function mappingComplete() {
@@ -561,11 +548,15 @@
     const st = infoOf(d.static.file);
     const labels = st ? st.vectors : [];
     const used = effectivePreset();
-    const share = (p) => Math.round(presetMatches(p, labels) * presetLabels(p).length) + " of " + presetLabels(p).length + " labels found";
+    const share = (p) => {
+      const x = presetScore(p);
+      return x ? x.matched + " of " + x.of + " labels found" : "labels not read";
+    };
     options($("preset"), ["auto", ...presetNames], ["detect from the static trial (" + used + ", " + share(used) + ")", ...presetNames.map((p) => p + " (" + share(p) + ")")]);
     $("preset").value = m.preset;
     const p = roles.presets[used] || {};
-    const have = new Set(labels.map((l) => l.toLowerCase()));
+    const usedScore = presetScore(used);
+    const absent = new Set(usedScore ? usedScore.missing : []);
     const missing = missingRoles() || [];
     $("preset-status").textContent = !st
       ? ""
@@ -576,7 +567,7 @@
     for (const r of roles.landmarks) {
       const pl = p[r.role];
       const s = el("select", { id: "lm-" + r.role });
-      const presetText = pl ? "preset: " + pl + (have.has(pl.toLowerCase()) ? "" : " (not in the file)") : "preset: none (fallback used)";
+      const presetText = pl ? "preset: " + pl + (absent.has(r.role) ? " (not in the file)" : "") : "preset: none (fallback used)";
       s.append(el("option", { value: "", textContent: presetText }));
       for (const l of labels) s.append(el("option", { value: l, textContent: l }));
       s.value = m.names[r.role] && labels.includes(m.names[r.role]) ? m.names[r.role] : "";
@@ -645,18 +636,11 @@
     try {
       const m = await request("detect", { description: text, name: "the form", files: filesObject(text) });
       const x = m.detected || {};
-      state.detected = x;
       const lab = x.lab || {};
       const parts = [];
       if (lab.up) parts.push(lab.up + " up (" + (lab.up_evidence || "from the data") + ")");
       if (lab.forward) parts.push(lab.forward + " forward (" + (lab.forward_evidence || "from the data") + ")");
       line.textContent = parts.length ? "The data show " + parts.join("; ") + "." : "The axes could not be told from these files: choose them.";
-      if (x.landmarks && x.landmarks.preset) {
-        const st = infoOf(d.static.file);
-        if (st && !st.landmark_preset) st.landmark_preset = x.landmarks;
-        fillMapping();
-        $("mapping").open = !mappingComplete();
-      }
     } catch (e) {
       // Detection is advice: a file the library cannot read is reported on Run, in its place.
       if (e && e.kind !== "cancelled") line.textContent = "";

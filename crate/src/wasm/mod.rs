@@ -241,13 +241,16 @@ struct FileInfo {
     /// For a marker file: the landmark preset naming most of its labels
     /// ([`crate::input::detect::best_preset`]); `None` for a file of no 3-component signals.
     landmark_preset: Option<FilePreset>,
+    /// For a marker file: how every preset of [`presets::PRESETS`] matches its labels, in that
+    /// order ([`crate::input::detect::match_preset`]); empty for other files.
+    landmark_presets: Vec<FilePreset>,
     /// The reading error, when the file is recognised but cannot be read (set on the JS
     /// object after serialising).
     #[serde(skip)]
     error: Option<JsValue>,
 }
 
-/// The best landmark preset for a marker file's labels.
+/// How a landmark preset matches a marker file's labels.
 #[derive(Serialize)]
 struct FilePreset {
     /// Its name.
@@ -261,37 +264,59 @@ struct FilePreset {
 }
 
 impl FilePreset {
-    fn of(sf: &crate::io::SignalFile) -> Option<FilePreset> {
-        let labels: Vec<String> = sf.signals.iter().filter(|s| s.data.len() == 3).map(|s| s.name.clone()).collect();
-        if labels.is_empty() || !presets::plates_in(sf).is_empty() {
-            return None;
+    fn from_match(m: &crate::input::detect::PresetMatch) -> FilePreset {
+        FilePreset { preset: m.preset.clone(), matched: m.matched(), of: m.of(), missing: m.missing.keys().map(|l| l.name()).collect() }
+    }
+
+    /// A file's marker labels; none for a file of no markers or of force plates.
+    fn labels(sf: &crate::io::SignalFile) -> Vec<String> {
+        if !presets::plates_in(sf).is_empty() {
+            return Vec::new();
         }
-        let m = crate::input::detect::best_preset(&labels, &Default::default());
-        Some(FilePreset { preset: m.preset.clone(), matched: m.matched(), of: m.of(), missing: m.missing.keys().map(|l| l.name()).collect() })
+        sf.signals.iter().filter(|s| s.data.len() == 3).map(|s| s.name.clone()).collect()
+    }
+
+    /// The best preset for a marker file ([`crate::input::detect::best_preset`]).
+    fn best(labels: &[String]) -> Option<FilePreset> {
+        (!labels.is_empty()).then(|| FilePreset::from_match(&crate::input::detect::best_preset(labels, &Default::default())))
+    }
+
+    /// Every preset's match, in [`presets::PRESETS`] order.
+    fn every(labels: &[String]) -> Vec<FilePreset> {
+        if labels.is_empty() {
+            return Vec::new();
+        }
+        presets::PRESETS.iter().filter_map(|p| crate::input::detect::match_preset(p, labels, &Default::default())).map(|m| FilePreset::from_match(&m)).collect()
     }
 }
 
 /// What a dropped export holds, for the page's "which file is what" and mapping steps:
-/// `{format, frames, rate_hz, length_unit, signals, vectors, plates, landmark_preset, error}`
-/// (`landmark_preset`: `{preset, matched, of, missing: [role]}` for a marker file, else null). The format is detected from
+/// `{format, frames, rate_hz, length_unit, signals, vectors, plates, landmark_preset,
+/// landmark_presets, error}`
+/// (`landmark_preset`: `{preset, matched, of, missing: [role]}` for a marker file, else null;
+/// `landmark_presets`: the same for every preset, empty for other files). The format is detected from
 /// the header ([`FileFormat::detect`]); `format: null` when it is none of the three.
 #[wasm_bindgen]
 pub fn inspect_file(name: &str, text: &str) -> Result<JsValue, JsValue> {
     let Some(format) = FileFormat::detect(text) else {
-        return to_js(&FileInfo { format: None, frames: 0, rate_hz: None, length_unit: None, signals: vec![], vectors: vec![], plates: vec![], landmark_preset: None, error: None });
+        return to_js(&FileInfo { format: None, frames: 0, rate_hz: None, length_unit: None, signals: vec![], vectors: vec![], plates: vec![], landmark_preset: None, landmark_presets: vec![], error: None });
     };
     let info = match format.parse(text, name) {
-        Ok(sf) => FileInfo {
-            format: Some(format.name()),
-            frames: sf.frames,
-            rate_hz: sf.rate_hz,
-            length_unit: sf.length_unit.clone(),
-            signals: sf.references(),
-            vectors: sf.references_with_components(3),
-            plates: presets::plates_in(&sf),
-            landmark_preset: FilePreset::of(&sf),
-            error: None,
-        },
+        Ok(sf) => {
+            let labels = FilePreset::labels(&sf);
+            FileInfo {
+                format: Some(format.name()),
+                frames: sf.frames,
+                rate_hz: sf.rate_hz,
+                length_unit: sf.length_unit.clone(),
+                signals: sf.references(),
+                vectors: sf.references_with_components(3),
+                plates: presets::plates_in(&sf),
+                landmark_preset: FilePreset::best(&labels),
+                landmark_presets: FilePreset::every(&labels),
+                error: None,
+            }
+        }
         Err(e) => FileInfo {
             format: Some(format.name()),
             frames: 0,
@@ -301,6 +326,7 @@ pub fn inspect_file(name: &str, text: &str) -> Result<JsValue, JsValue> {
             vectors: vec![],
             plates: vec![],
             landmark_preset: None,
+            landmark_presets: vec![],
             error: Some(error_value(&Error::Input(e))),
         },
     };
