@@ -33,11 +33,12 @@ fn cli(tag: &str, args: &[&str]) -> (String, String, String) {
     files
 }
 
-const HEADER: &str = "mechanism,side,knee_flexion_deg,patellar_tendon_angle_deg,patellar_force_ratio,effective_quadriceps_moment_arm_mm";
+const HEADER: &str = "mechanism,knee,side,knee_flexion_deg,patellar_tendon_angle_deg,patellar_force_ratio,effective_quadriceps_moment_arm_mm";
 
 /// The CSV's rows as (mechanism, side, numbers); checks the header: the fixed columns, then one
-/// `<short>_knee_flexion_moment_arm_mm` per knee-crossing muscle of the database.
-fn rows(csv: &str) -> Vec<(String, String, Vec<f64>)> {
+/// `<short>_knee_flexion_moment_arm_mm` per knee-crossing muscle of the database, and that every
+/// row's knee kinematics are `knee`.
+fn rows_with(csv: &str, knee: &str) -> Vec<(String, String, Vec<f64>)> {
     let mut lines = csv.lines();
     let header = lines.next().unwrap();
     assert!(header.starts_with(HEADER), "{header}");
@@ -47,10 +48,16 @@ fn rows(csv: &str) -> Vec<(String, String, Vec<f64>)> {
     lines
         .map(|l| {
             let f: Vec<&str> = l.split(',').collect();
-            assert_eq!(f.len(), 6 + muscles.len(), "{l}");
-            (f[0].to_string(), f[1].to_string(), f[2..].iter().map(|v| v.parse::<f64>().unwrap_or_else(|e| panic!("{v}: {e}"))).collect())
+            assert_eq!(f.len(), 7 + muscles.len(), "{l}");
+            assert_eq!(f[1], knee, "{l}");
+            (f[0].to_string(), f[2].to_string(), f[3..].iter().map(|v| v.parse::<f64>().unwrap_or_else(|e| panic!("{v}: {e}"))).collect())
         })
         .collect()
+}
+
+/// [`rows_with`] the default knee, the hinge.
+fn rows(csv: &str) -> Vec<(String, String, Vec<f64>)> {
+    rows_with(csv, "hinge")
 }
 
 /// The rows of one mechanism and side, which must run 0 to 120 deg in 1 deg steps.
@@ -77,12 +84,30 @@ fn the_command_writes_the_csv_and_the_figure_of_a_neutral_subject() {
     check_svg(&svg);
     assert!(svg.contains("right leg") && !svg.contains("left leg"), "the subtitle names the one leg drawn");
     for m in ["cylinder", "tendon"] {
-        let line = stdout.lines().find(|l| l.starts_with(&format!("curves_{m}: tendon_angle_zero_deg="))).unwrap_or_else(|| panic!("no curves_{m} line in\n{stdout}"));
+        let line = stdout.lines().find(|l| l.starts_with(&format!("curves_{m}: knee=hinge tendon_angle_zero_deg="))).unwrap_or_else(|| panic!("no curves_{m} line in\n{stdout}"));
         let eqma = line.split("eqma_mm@0/30/60/90=").nth(1).unwrap();
         let values: Vec<f64> = eqma.split('/').map(|v| v.parse().unwrap()).collect();
         assert_eq!(values.len(), 4, "{line}");
         assert!(values.iter().all(|v| *v > 0.0), "the quadriceps extend the knee: {line}");
     }
+}
+
+#[test]
+fn the_command_s_knee_option_draws_the_rolling_knee() {
+    let eqma = |stdout: &str, knee: &str| -> Vec<f64> {
+        let line = stdout.lines().find(|l| l.starts_with(&format!("curves_cylinder: knee={knee} "))).unwrap_or_else(|| panic!("no cylinder line with knee={knee} in\n{stdout}"));
+        line.split("eqma_mm@0/30/60/90=").nth(1).unwrap().split('/').map(|v| v.parse().unwrap()).collect()
+    };
+    let (hinge_csv, _, hinge) = cli("hinge", &["--knee", "hinge"]);
+    let (rolling_csv, svg, rolling) = cli("rolling", &["--knee", "rolling"]);
+    assert_eq!(rows(&hinge_csv).len(), rows_with(&rolling_csv, "rolling").len());
+    check_svg(&svg);
+    // About the rolling knee's instantaneous centre, which moves with flexion, the quadriceps'
+    // moment arm is no longer the hinge's near constant (tests/knee.rs checks the values against
+    // OpenSim's).
+    let (h, r) = (eqma(&hinge, "hinge"), eqma(&rolling, "rolling"));
+    let spread = |v: &[f64]| v.iter().cloned().fold(f64::MIN, f64::max) - v.iter().cloned().fold(f64::MAX, f64::min);
+    assert!(spread(&r) > 5.0 && spread(&r) > 3.0 * spread(&h), "hinge {h:?} and rolling {r:?} at 0/30/60/90 deg");
 }
 
 #[test]

@@ -218,7 +218,7 @@ fn frames_csv_and_the_summary_carry_the_patellofemoral_force() {
         assert_eq!(peak, largest, "{side}");
     }
     let text = kneeload::report::summary_text(&s, None);
-    assert!(text.contains("; patella: tendon (ligament ratio published); kinetics: "), "{text}");
+    assert!(text.contains("; patella: tendon (ligament ratio published); knee: hinge; kinetics: "), "{text}");
     assert!(text.lines().any(|l| l.starts_with("  patellofemoral total ")), "{text}");
     // The mechanism in words, with the database's sources.
     let info = &s.model.patella;
@@ -234,5 +234,5 @@ fn frames_csv_and_the_summary_carry_the_patellofemoral_force() {
     assert_eq!(json["model"]["patella"]["mechanism"], "cylinder");
     assert!(json["model"]["patella"]["force_ratio"].is_null() && json["model"]["patella"]["ligament_length_m"].is_null());
     assert_eq!(s.model.patella.label, "cylinder (the study's)");
-    assert!(kneeload::report::summary_text(&s, None).contains("; patella: cylinder; kinetics: "));
+    assert!(kneeload::report::summary_text(&s, None).contains("; patella: cylinder; knee: hinge; kinetics: "));
 }

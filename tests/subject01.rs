@@ -15,6 +15,7 @@ use common::{fixture, shared};
 use kneeload::analysis::curves::interpolate;
 use kneeload::analysis::validation::{self, Agreement};
 use kneeload::pipeline::LegStatus;
+use kneeload::settings::{HipCentreMethod, KneeKinematics, Settings};
 
 fn sto(path: &std::path::Path) -> kneeload::io::SignalFile {
     let name = path.file_name().unwrap().to_string_lossy().into_owned();
@@ -86,6 +87,26 @@ fn validation_statistics_are_the_textbook_ones() {
     assert!(validation::pearson(&x, &[2.0; 5]).is_nan());
 }
 
+/// r and RMSE (N·m) of the balanced moment `row` (OpenSim coordinate `coordinate`, sign fixed by
+/// its convention) against OpenSim's inverse dynamics, per leg, left then right.
+fn moments_against_id(r: &kneeload::pipeline::Results, id: &kneeload::io::SignalFile, row: usize, coordinate: &str) -> [(f64, f64, usize); 2] {
+    let t_id = id.time.clone().unwrap();
+    [(kneeload::anatomy::Side::Left, "l"), (kneeload::anatomy::Side::Right, "r")].map(|(side, s)| {
+        let sign = if coordinate == "hip_adduction" && s == "l" { -1.0 } else { 1.0 };
+        let theirs = &id.find(&format!("{coordinate}_{s}_moment")).unwrap().data[0];
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        for (f, t) in r.time.iter().enumerate() {
+            let (ours, o) = (sign * r.frames[f][side.index()].balanced_moments_nm[row], interpolate(&t_id, theirs, *t));
+            if ours.is_finite() && o.is_finite() {
+                a.push(ours);
+                b.push(o);
+            }
+        }
+        let rmse = (a.iter().zip(&b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / a.len().max(1) as f64).sqrt();
+        (validation::pearson(&a, &b), rmse, a.len())
+    })
+}
+
 #[test]
 fn subject01_joint_moments_follow_opensim_inverse_dynamics() {
     // The moments the optimisation balances, from KneeLoad's own inverse dynamics of the force
@@ -97,39 +118,57 @@ fn subject01_joint_moments_follow_opensim_inverse_dynamics() {
     // OpenSim's axis is the femur's long axis after flexion and adduction, KneeLoad's the
     // pelvis's Y.
     //
-    // Not a match by construction. The ankle agrees closely. The knee differs by the moment of
-    // the joint force about gait2392's rolling knee centre, about 11 mm behind the epicondylar
-    // axis near extension: with that moment added (an exploration, not the model) r rose to
-    // 0.985 / 0.964. The hip flexion moment differs most (r 0.76 / 0.68, RMSE 19 / 21 N·m),
-    // not yet explained: one candidate is the 38 mm between the two hip centres (the pelvis-map
-    // warning of the test above). The floors are today's figures less a margin.
+    // Not a match by construction, and the two differences are explained by the two models'
+    // geometry, each checked here by switching to OpenSim's choice:
+    // - the knee: OpenSim's knee_angle moment is about gait2392's rolling knee's instantaneous
+    //   centre, about 11 mm behind the epicondylar axis near extension: with `knee: rolling`
+    //   (the joint force's moment about that centre added) r rises from 0.96 / 0.95 to
+    //   0.985 / 0.964;
+    // - the hip flexion moment (r 0.76 / 0.68, RMSE 19 / 21 N·m with Harrington's hip centre):
+    //   the 38 mm between Harrington's hip centre and gait2392's in this subject (the pelvis-map
+    //   warning of the test above). With `hip_centre: scaled_database` r rises to 0.93 / 0.85.
+    // The floors are today's figures less a margin.
     let Some(dir) = shared("subject01-walk") else { return };
     let id = sto(&dir.join("InverseDynamicsOutput.sto"));
-    let t_id = id.time.clone().unwrap();
-    let r = common::run(&common::trial(&fixture("subject01-walk")), None);
-    for (side, s) in [(kneeload::anatomy::Side::Left, "l"), (kneeload::anatomy::Side::Right, "r")] {
-        let abduction_sign = if s == "l" { -1.0 } else { 1.0 };
-        for (row, coordinate, sign, r_min, rmse_max) in [
-            (0, "ankle_angle", 1.0, 0.99, 7.0),
-            (1, "knee_angle", 1.0, 0.94, 12.0),
-            (2, "hip_flexion", 1.0, 0.6, 25.0),
-            (3, "hip_adduction", abduction_sign, 0.9, 10.0),
-        ] {
-            let theirs = &id.find(&format!("{coordinate}_{s}_moment")).unwrap().data[0];
-            let (mut a, mut b) = (Vec::new(), Vec::new());
-            for (f, t) in r.time.iter().enumerate() {
-                let (ours, o) = (sign * r.frames[f][side.index()].balanced_moments_nm[row], interpolate(&t_id, theirs, *t));
-                if ours.is_finite() && o.is_finite() {
-                    a.push(ours);
-                    b.push(o);
-                }
-            }
-            let corr = validation::pearson(&a, &b);
-            let rmse = (a.iter().zip(&b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / a.len() as f64).sqrt();
-            println!("{side} {coordinate}: {} frames, r {corr:.3}, RMSE {rmse:.2} N·m", a.len());
-            assert!(a.len() >= 70, "{side} {coordinate}: {} frames compared", a.len());
-            assert!(corr >= r_min, "{side} {coordinate}: r {corr:.3} < {r_min}");
-            assert!(rmse <= rmse_max, "{side} {coordinate}: RMSE {rmse:.2} N·m > {rmse_max}");
+    let t = common::trial(&fixture("subject01-walk"));
+    let defaults = common::run(&t, None);
+    let rows: [(usize, &str, [f64; 2], [f64; 2]); 4] =
+        [(0, "ankle_angle", [0.99, 0.99], [7.0, 7.0]), (1, "knee_angle", [0.94, 0.94], [12.0, 12.0]), (2, "hip_flexion", [0.6, 0.6], [25.0, 25.0]), (3, "hip_adduction", [0.9, 0.9], [10.0, 10.0])];
+    let check = |label: &str, r: &kneeload::pipeline::Results, row: usize, coordinate: &str, r_min: [f64; 2], rmse_max: [f64; 2]| {
+        for (leg, (corr, rmse, n)) in moments_against_id(r, &id, row, coordinate).into_iter().enumerate() {
+            let side = if leg == 0 { "left" } else { "right" };
+            println!("{label}: {side} {coordinate}: {n} frames, r {corr:.3}, RMSE {rmse:.2} N·m");
+            assert!(n >= 70, "{label}: {side} {coordinate}: {n} frames compared");
+            assert!(corr >= r_min[leg], "{label}: {side} {coordinate}: r {corr:.3} < {}", r_min[leg]);
+            assert!(rmse <= rmse_max[leg], "{label}: {side} {coordinate}: RMSE {rmse:.2} N·m > {}", rmse_max[leg]);
         }
+    };
+    for (row, coordinate, r_min, rmse_max) in rows {
+        check("defaults", &defaults, row, coordinate, r_min, rmse_max);
+    }
+    let rolling = common::run(&t, Some(Settings { knee: KneeKinematics::Rolling, ..t.description.settings.clone() }));
+    check("knee: rolling", &rolling, 1, "knee_angle", [0.98, 0.96], [7.0, 8.5]);
+    let hip = common::run(&t, Some(Settings { hip_centre: HipCentreMethod::ScaledDatabase, ..t.description.settings.clone() }));
+    check("hip_centre: scaled_database", &hip, 2, "hip_flexion", [0.9, 0.8], [11.0, 17.0]);
+}
+
+#[test]
+fn subject01_like_for_like_meets_the_validation_targets() {
+    // model.md §13's targets with OpenSim's own two geometric choices, the rolling knee and the
+    // scaled database's hip centre, beside KneeLoad's defaults (the hinge and Harrington's hip
+    // centre, the test above): knee total r >= 0.95, RMSE <= 0.4 xBW, peak within 15 %, >= 95 %
+    // of frames by muscles alone. Today: peaks 0.91 / 1.14, RMSE 0.32 / 0.31, r 0.979 / 0.975.
+    let Some(dir) = shared("subject01-walk") else { return };
+    let t = common::trial(&fixture("subject01-walk"));
+    let s = Settings { knee: KneeKinematics::Rolling, hip_centre: HipCentreMethod::ScaledDatabase, ..t.description.settings.clone() };
+    let r = common::run(&t, Some(s));
+    assert_eq!(r.model.knee.kinematics, KneeKinematics::Rolling);
+    let refdir = dir.join("reference_SO_JR");
+    let v = validation::compare(&r, &sto(&refdir.join("subject01_JointReaction_knee_hip_ankle.sto")), &sto(&refdir.join("subject01_StaticOptimization_force.sto")), "test").unwrap();
+    println!("{}", v.table());
+    for leg in &v.legs {
+        let (side, a) = (leg.side, &leg.knee_total.solved);
+        assert!(leg.status.muscles_alone_pct() >= 95.0, "{side}: {:.1} % by muscles alone", leg.status.muscles_alone_pct());
+        assert!(a.r >= 0.95 && a.rmse <= 0.4 && (0.85..=1.15).contains(&a.peak_ratio), "{side}: knee total r {:.3}, RMSE {:.3}, peak ratio {:.3}", a.r, a.rmse, a.peak_ratio);
     }
 }

@@ -554,7 +554,11 @@ pub fn knee_curves_svg(curves: &[KneeCurves], width: u32, height: u32) -> Result
         // (a) Every knee-crossing muscle.
         let area = with_legend(&areas[0], &muscle_legend, sc)?;
         let arms: Vec<&[f64]> = main.muscles.iter().chain(cylinder_quads.iter().copied()).map(|m| m.moment_arm_mm.as_slice()).chain(std::iter::once([0.0].as_slice())).collect();
-        let title = format!("{} ({})", KNEE_CURVES_TITLES[0], main.mechanism.name());
+        let knee = match main.knee {
+            crate::settings::KneeKinematics::Hinge => String::new(),
+            k => format!(", {} knee", k.name()),
+        };
+        let title = format!("{} ({}{knee})", KNEE_CURVES_TITLES[0], main.mechanism.name());
         let mut chart = knee_angle_chart(&area, &title, y_range(arms.into_iter()), "moment arm (mm), flexor +", Some(0.0), sc)?;
         for m in &cylinder_quads {
             draw_curve(&mut chart, &cylinder.expect("drawn with the cylinder").knee_flexion_deg, &m.moment_arm_mm, mechanism_style(PatellaMechanism::Cylinder), 1.0, sc)?;

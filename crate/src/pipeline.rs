@@ -18,7 +18,7 @@ use crate::model::landmarks::LandmarkPairs;
 use crate::model::paths::{self, LegPoses, MuscleLines, PathError, PathWorkspace};
 use crate::model::scaling::{self, LegScale, PelvisScale, ScaledLeg, ScaledModel};
 use crate::optimise::{LegSolver, QpProblem, Relaxation, SolverKind};
-use crate::settings::{PatellaMechanism, PatellarForceRatio, Settings};
+use crate::settings::{KneeKinematics, PatellaMechanism, PatellarForceRatio, Settings};
 use crate::subject::{self, SegmentPoses};
 use serde::Serialize;
 
@@ -201,6 +201,43 @@ pub struct ModelInfo {
     pub landmarks_like_for_like: Vec<String>,
     /// The patellar mechanism in force (`settings.patella`), in words with its sources.
     pub patella: PatellaInfo,
+    /// The knee's kinematics in force (`settings.knee`), in words with its source.
+    pub knee: KneeInfo,
+}
+
+/// The knee's kinematics a run used ([`ModelInfo::knee`]): what the summary and the printed
+/// report name.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct KneeInfo {
+    /// `hinge` or `rolling` (`settings.knee`).
+    pub kinematics: KneeKinematics,
+    /// In a few words: `hinge (the study's)`, `rolling (gait2392's, about its instantaneous
+    /// centre)`.
+    pub label: String,
+    /// One sentence naming the kinematics and, for `rolling`, the source of its table (the
+    /// database's `knee_kinematics` block).
+    pub description: String,
+}
+
+impl KneeInfo {
+    /// The knee of a run with `settings` on `db`.
+    pub fn of(settings: &Settings, db: &Database) -> KneeInfo {
+        match (settings.knee, &db.knee_kinematics) {
+            (KneeKinematics::Rolling, Some(k)) => KneeInfo {
+                kinematics: KneeKinematics::Rolling,
+                label: "rolling (gait2392's, about its instantaneous centre)".into(),
+                description: format!(
+                    "A rolling knee: the tibia's attachments follow its translation on the femur with flexion, and the knee's flexion moment is balanced about the knee's instantaneous centre of rotation, the net joint force's moment about it added ({}).",
+                    gist(&k.source)
+                ),
+            },
+            _ => KneeInfo {
+                kinematics: KneeKinematics::Hinge,
+                label: "hinge (the study's)".into(),
+                description: "The study's: a hinge about the epicondylar axis through the knee joint centre (the epicondyles' midpoint); the knee's moments are balanced about that centre.".into(),
+            },
+        }
+    }
 }
 
 /// The patellar mechanism a run used ([`ModelInfo::patella`]): what the summary and the printed
@@ -531,7 +568,7 @@ pub fn simulate_leg(p: &Prepared, leg: &ScaledLeg, frames: std::ops::Range<usize
         if knee_arms && lf.status.solved() {
             let poses = leg_poses(&p.poses, f, leg.side).expect("solved frames have poses");
             let axis = poses.thigh.vector_to_parent(&leg.knee_axis_in_thigh);
-            let c = poses.joint_centre(JointKind::Knee);
+            let c = paths::balance_centre(leg, &poses, lf.knee_flexion_deg, JointKind::Knee);
             for (i, l) in st.lines.iter().enumerate() {
                 if let Some(line) = &l.joints[JointKind::Knee.index()] {
                     out.knee_moment_arms_m[k * n + i] = line.moment_arm(&c).dot(&axis);
@@ -599,6 +636,7 @@ pub fn run_prepared(prep: &Prepared, db: &Database, mut hooks: RunHooks) -> Resu
         hip_centre_in_pelvis_m: [model.legs[0].hjc_in_pelvis.into(), model.legs[1].hjc_in_pelvis.into()],
         landmarks_like_for_like: model.like_for_like.clone(),
         patella: PatellaInfo::of(settings, db, model),
+        knee: KneeInfo::of(settings, db),
     };
     Ok(Results {
         time: motion.time.clone(),
@@ -635,12 +673,15 @@ pub fn balanced_axes(leg: &ScaledLeg, p: &LegPoses) -> [(JointKind, Vec3); BALAN
     ]
 }
 
-/// Fill the QP's matrix (N·m per unit activation about each balanced axis) and right-hand side.
-pub fn fill_problem(leg: &ScaledLeg, p: &LegPoses, lines: &[MuscleLines], loads: &[JointLoad; 3], problem: &mut QpProblem) {
+/// Fill the QP's matrix (N·m per unit activation about each balanced axis) and right-hand side,
+/// each row about its joint's [`paths::balance_centre`] at knee flexion `knee_deg`: the net joint
+/// load, given about the joint centre (the distal segment's origin), is carried there with its
+/// force's moment, `M_c = M + (origin − c) × F` (zero but with the rolling knee).
+pub fn fill_problem(leg: &ScaledLeg, p: &LegPoses, knee_deg: f64, lines: &[MuscleLines], loads: &[JointLoad; 3], problem: &mut QpProblem) {
     let n = leg.muscles.len();
     let axes = balanced_axes(leg, p);
     for (k, (joint, axis)) in axes.iter().enumerate() {
-        let c = p.joint_centre(*joint);
+        let c = paths::balance_centre(leg, p, knee_deg, *joint);
         let row = &mut problem.a[k * n..(k + 1) * n];
         for (i, (m, l)) in leg.muscles.iter().zip(lines).enumerate() {
             row[i] = match &l.joints[joint.index()] {
@@ -648,7 +689,8 @@ pub fn fill_problem(leg: &ScaledLeg, p: &LegPoses, lines: &[MuscleLines], loads:
                 None => 0.0,
             };
         }
-        problem.b[k] = loads[joint.index()].moment.dot(axis);
+        let load = &loads[joint.index()];
+        problem.b[k] = (load.moment + (p.joint_centre(*joint) - c).cross(&load.force)).dot(axis);
     }
 }
 
@@ -700,7 +742,7 @@ fn solve_leg_frame(
         }
     }
     let problem = &mut st.problem;
-    fill_problem(leg, &p, &st.lines, &loads, problem);
+    fill_problem(leg, &p, angles.knee_flexion, &st.lines, &loads, problem);
     // Activation bounds from the previous frame (model.md §8), in activation units.
     match (&st.prev_q, settings.activation.enabled) {
         (Some(q), true) => {

@@ -555,7 +555,7 @@ pub fn summary_text(s: &Summary, subject: Option<&str>) -> String {
         "KneeLoad{who}: {} frames; exact {}, relaxed bounds {}, reserve {}, skipped {}, unsolved {}; max moment residual {:.2e} N·m; solver {}; {:.2} s\n",
         s.frames, s.solved_exact, s.relaxed_bounds, s.reserve_used, s.skipped, s.unsolved, s.max_moment_residual_nm, s.solver, s.runtime_s
     );
-    t += &format!("model: {} {}; patella: {}; kinetics: {}\n", s.model.name, s.model.version, s.model.patella.short(), s.kinetics_source);
+    t += &format!("model: {} {}; patella: {}; knee: {}; kinetics: {}\n", s.model.name, s.model.version, s.model.patella.short(), s.model.knee.kinematics.name(), s.kinetics_source);
     let det = |d: bool| if d { "detected" } else { "stated" };
     let lab = &s.lab;
     t += &format!(

@@ -88,6 +88,31 @@ impl PatellaMechanism {
     }
 }
 
+/// How the tibia moves on the femur with knee flexion (README, The model, "Knee kinematics").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KneeKinematics {
+    /// The study's: a hinge about the epicondylar axis through KJC; the tibia's attachments
+    /// stay fixed in the shank frame and the knee's moments are balanced about KJC. Default.
+    Hinge,
+    /// gait2392's planar rolling knee (Yamaguchi & Zajac 1989): the tibia's attachments move
+    /// in the shank frame by the tibia's translation on the femur since full extension, and the
+    /// knee's flexion moment is balanced about the knee's instantaneous centre of rotation,
+    /// with the net joint force's moment about that centre added (the database's
+    /// `knee_kinematics` block gives both against knee flexion, with their source).
+    Rolling,
+}
+
+impl KneeKinematics {
+    /// The name used in description files.
+    pub fn name(self) -> &'static str {
+        match self {
+            KneeKinematics::Hinge => "hinge",
+            KneeKinematics::Rolling => "rolling",
+        }
+    }
+}
+
 /// The patellar ligament's share of the quadriceps force with `patella = "tendon"`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -209,6 +234,10 @@ pub struct Settings {
     /// With `patella = "tendon"`: the ligament's force over the quadriceps force, `published`
     /// (the database's r(θ), default) or `pulley` (1).
     pub patellar_force_ratio: PatellarForceRatio,
+    /// How the tibia moves on the femur: `hinge` (the study's, default) or `rolling`
+    /// (gait2392's translating knee, balanced about its instantaneous centre). `rolling` needs
+    /// a database with a `knee_kinematics` block (checked where the database is known).
+    pub knee: KneeKinematics,
     /// Hip joint centre method. Default Harrington 2007. Whatever the method, the database's
     /// pelvis is mapped so that its hip centres land on this one (see
     /// [`crate::model::scaling::PelvisMap`]): bones, muscles and inverse dynamics share it.
@@ -303,6 +332,7 @@ impl Default for Settings {
             wrap_radius_factor: 0.5,
             patella: DEFAULT_PATELLA,
             patellar_force_ratio: PatellarForceRatio::Published,
+            knee: KneeKinematics::Hinge,
             hip_centre: HipCentreMethod::Harrington2007,
             pelvis_map_regularisation: 1.0,
             markers: MarkerSettings::default(),
@@ -472,6 +502,8 @@ pub struct Overrides {
     pub patella: Option<PatellaMechanism>,
     /// `settings.patellar_force_ratio` (the page's ligament force ratio).
     pub patellar_force_ratio: Option<PatellarForceRatio>,
+    /// `settings.knee` (the page's knee kinematics).
+    pub knee: Option<KneeKinematics>,
 }
 
 impl Overrides {
@@ -493,6 +525,9 @@ impl Overrides {
         }
         if let Some(r) = self.patellar_force_ratio {
             s.patellar_force_ratio = r;
+        }
+        if let Some(k) = self.knee {
+            s.knee = k;
         }
         s.validate()?;
         db.check_strength_set(&s.muscle_strength)?;

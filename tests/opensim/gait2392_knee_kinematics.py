@@ -14,6 +14,9 @@ y proximal, mm):
   of the line from the tibial tuberosity (RTT, the default database's landmark) to it, and that
   line's moment arm about the ICR and about KJC.
 
+It also writes tests/data/opensim_gait2392_knee_kinematics.csv (roll and icr every 5 deg from
+-10 to 120 deg, mm), the reference tests/knee.rs compares the database's `knee_kinematics` with.
+
 Needs OpenSim 4.6 (`pip install opensim`) and ../shared/data/gait2392 beside the clone:
 
     python3 tests/opensim/gait2392_knee_kinematics.py
@@ -49,6 +52,28 @@ def main():
     def tibia_origin(flexion_deg):
         pose(flexion_deg)
         return in_frame((0.0, 0.0), tibia, femur)
+
+    def roll_and_icr(flexion):
+        h = 1e-4
+        a, b = tibia_origin(flexion - h), tibia_origin(flexion + h)
+        # d(origin)/d(flexion in rad); the tibia turns by -1 rad per rad of flexion about +z, so
+        # the zero-velocity point is origin - z x d(origin).
+        d = ((b[0] - a[0]) / (2 * math.radians(h)), (b[1] - a[1]) / (2 * math.radians(h)))
+        o = tibia_origin(flexion)
+        icr_femur = (o[0] + d[1], o[1] - d[0])
+        pose(flexion)
+        return in_frame(icr_femur, femur, tibia), in_frame(KJC_FEMUR, femur, tibia)
+
+    _, kjc_zero = roll_and_icr(0)
+    with open(os.path.join(HERE, "..", "data", "opensim_gait2392_knee_kinematics.csv"), "w") as out:
+        out.write("# gait2392 knee_r (OpenSim 4.6), written by tests/opensim/gait2392_knee_kinematics.py: tibia_r axes, mm, from KJC\n")
+        out.write("knee_flexion_deg,roll_x_mm,roll_y_mm,icr_x_mm,icr_y_mm\n")
+        for flexion in range(-10, 121, 5):
+            icr, kjc = roll_and_icr(flexion)
+            out.write(
+                f"{flexion},{-(kjc[0] - kjc_zero[0]) * 1e3:.4f},{-(kjc[1] - kjc_zero[1]) * 1e3:.4f},"
+                f"{(icr[0] - kjc[0]) * 1e3:.4f},{(icr[1] - kjc[1]) * 1e3:.4f}\n"
+            )
 
     kjc0 = None
     print("flexion  roll_x  roll_y   icr_x   icr_y  patella_x patella_y  angle  arm_icr  arm_kjc   (mm, deg)")

@@ -4,7 +4,8 @@
 //! knee-crossing muscle's knee flexion moment arm, the patellar tendon angle, the ligament's
 //! force ratio r(θ) and the effective quadriceps moment arm, against knee flexion.
 //!
-//! - Knee flexion moment arm, mm: the moment about the knee centre and the epicondylar axis per
+//! - Knee flexion moment arm, mm: the moment about the knee centre (KJC, or with the rolling knee
+//!   its instantaneous centre, [`paths::balance_centre`]) and the epicondylar axis per
 //!   newton of muscle force, positive for a flexor (the quadriceps' is negative), the quantity
 //!   the moment balance uses (with the tendon mechanism it includes r(θ)).
 //! - Patellar tendon angle, deg: the angle of the quadriceps' line across the knee (with the
@@ -26,7 +27,7 @@ use crate::model::frames;
 use crate::model::landmarks::LandmarkPairs;
 use crate::model::paths::{self, LegPoses, MuscleLines, PathWorkspace};
 use crate::model::scaling::{self, ScaledLeg, ScaledModel};
-use crate::settings::{HipCentreMethod, PatellaMechanism, Settings};
+use crate::settings::{HipCentreMethod, KneeKinematics, PatellaMechanism, Settings};
 use nalgebra::Rotation3;
 use serde::{Deserialize, Serialize};
 
@@ -55,6 +56,9 @@ pub struct MuscleCurve {
 pub struct KneeCurves {
     /// The mechanism in force.
     pub mechanism: PatellaMechanism,
+    /// The knee's kinematics in force (with `rolling` the moment arms are about the knee's
+    /// instantaneous centre).
+    pub knee: KneeKinematics,
     /// The leg.
     pub side: Side,
     /// Knee flexion, deg (as the model measures it: the Z rotation of the shank relative to
@@ -90,6 +94,7 @@ pub fn knee_curves(model: &ScaledModel, db: &Database, side: Side, angles_deg: &
     let mut crossing = Vec::new();
     let mut out = KneeCurves {
         mechanism: if leg.patella.is_some() { PatellaMechanism::Tendon } else { PatellaMechanism::Cylinder },
+        knee: if leg.knee.is_some() { KneeKinematics::Rolling } else { KneeKinematics::Hinge },
         side,
         knee_flexion_deg: Vec::with_capacity(angles_deg.len()),
         muscles: Vec::new(),
@@ -103,7 +108,7 @@ pub fn knee_curves(model: &ScaledModel, db: &Database, side: Side, angles_deg: &
         let angles = frames::joint_angles(&p.pelvis, &p.thigh, &p.shank, &p.foot);
         paths::leg_lines(leg, &p, &angles, &mut ws, &mut lines)
             .map_err(|paths::PathError::Degenerate { muscle }| Error::Model(format!("{side} {}: two consecutive path points coincide at knee flexion {deg} deg", db.muscles[leg.muscles[muscle].index].name)))?;
-        let c = p.joint_centre(JointKind::Knee);
+        let c = paths::balance_centre(leg, &p, angles.knee_flexion, JointKind::Knee);
         let axis = p.thigh.vector_to_parent(&leg.knee_axis_in_thigh);
         if k == 0 {
             for (i, l) in lines.iter().enumerate() {
@@ -233,7 +238,7 @@ pub fn model_curves(db: &Database, trial: Option<&Trial>, settings: &Settings) -
 /// The curves as CSV: one row per mechanism and angle; the muscles' columns are
 /// `<short>_knee_flexion_moment_arm_mm`.
 pub fn curves_csv(curves: &[KneeCurves]) -> String {
-    let mut s = String::from("mechanism,side,knee_flexion_deg,patellar_tendon_angle_deg,patellar_force_ratio,effective_quadriceps_moment_arm_mm");
+    let mut s = String::from("mechanism,knee,side,knee_flexion_deg,patellar_tendon_angle_deg,patellar_force_ratio,effective_quadriceps_moment_arm_mm");
     if let Some(first) = curves.first() {
         for m in &first.muscles {
             s += &format!(",{}_knee_flexion_moment_arm_mm", m.short);
@@ -243,8 +248,9 @@ pub fn curves_csv(curves: &[KneeCurves]) -> String {
     for c in curves {
         for k in 0..c.knee_flexion_deg.len() {
             s += &format!(
-                "{},{},{:.3},{:.3},{:.4},{:.3}",
+                "{},{},{},{:.3},{:.3},{:.4},{:.3}",
                 c.mechanism.name(),
+                c.knee.name(),
                 c.side.name(),
                 c.knee_flexion_deg[k],
                 c.tendon_angle_deg[k],

@@ -4,7 +4,7 @@
 //! - `kneeload analyse | sensitivity grf|mas | whatif <INPUT> --out <DIR> [--force] ...`
 //! - `kneeload validate <INPUT> --reference <DIR> [--out <DIR> [--force]]`
 //! - `kneeload bench <INPUT> [--model FILE]`
-//! - `kneeload curves [--model FILE] [--trial INPUT] --out <DIR> [--force]`: the model's knee
+//! - `kneeload curves [--model FILE] [--trial INPUT] [--knee hinge|rolling] --out <DIR> [--force]`: the model's knee
 //!   moment-arm curves (a neutral subject's, or a trial's static) per patellar mechanism
 //! - `kneeload demo --out <DIR> [--force]`: regenerate the synthetic demo child
 //! - `kneeload convert-gait2392 <DIR> --out <FILE> [--force]`: regenerate the default database
@@ -32,6 +32,14 @@ enum Solver {
     Fast,
     /// Clarabel interior point (the reference).
     Clarabel,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Knee {
+    /// A hinge about the epicondylar axis (the study's).
+    Hinge,
+    /// gait2392's rolling knee, moment arms about its instantaneous centre.
+    Rolling,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -192,6 +200,10 @@ enum Cmd {
         /// scaled onto its own landmarks), right leg, default settings.
         #[arg(long)]
         trial: Option<PathBuf>,
+        /// The knee's kinematics, replacing the trial's `settings.knee` (default: the trial's,
+        /// else hinge).
+        #[arg(long, value_enum)]
+        knee: Option<Knee>,
     },
     /// Write the synthetic demo child (fixtures/demo-child) into a folder.
     Demo {
@@ -229,7 +241,7 @@ fn main() -> ExitCode {
                 println!("{l}");
             }
         }),
-        Cmd::Curves { out, force, model, trial } => curves(&out, force, model.as_deref(), trial.as_deref()),
+        Cmd::Curves { out, force, model, trial, knee } => curves(&out, force, model.as_deref(), trial.as_deref(), knee),
         Cmd::Demo { out, force } => demo(&out, force),
         Cmd::ConvertGait2392 { dir, out, force } => kneeload::convert::write_default(&dir, &out, force).map_err(kneeload::Error::Model).map(|()| println!("wrote {}", out.display())),
     };
@@ -258,12 +270,18 @@ fn demo(out: &Path, force: bool) -> kneeload::Result<()> {
     Ok(())
 }
 
-fn curves(out: &Path, force: bool, model: Option<&Path>, trial: Option<&Path>) -> kneeload::Result<()> {
+fn curves(out: &Path, force: bool, model: Option<&Path>, trial: Option<&Path>, knee: Option<Knee>) -> kneeload::Result<()> {
     use kneeload::analysis::curves;
     let dir = OutputDir::check(out, force, Results::Curves)?;
     let trial = trial.map(kneeload::files::load_trial_path).transpose()?;
     let db = kneeload::files::load_database(model)?;
-    let settings = trial.as_ref().map_or_else(kneeload::settings::Settings::default, |t| t.description.settings.clone());
+    let mut settings = trial.as_ref().map_or_else(kneeload::settings::Settings::default, |t| t.description.settings.clone());
+    if let Some(k) = knee {
+        settings.knee = match k {
+            Knee::Hinge => kneeload::settings::KneeKinematics::Hinge,
+            Knee::Rolling => kneeload::settings::KneeKinematics::Rolling,
+        };
+    }
     let all = curves::model_curves(&db, trial.as_ref(), &settings)?;
     dir.commit(&[("knee_moment_arms.csv", curves::curves_csv(&all)), ("knee_moment_arms.svg", kneeload::figures::knee_curves_svg(&all, FIGURE_WIDTH, 900)?)])?;
     println!("wrote {}/knee_moment_arms.csv, knee_moment_arms.svg", out.display());
@@ -271,7 +289,7 @@ fn curves(out: &Path, force: bool, model: Option<&Path>, trial: Option<&Path>) -
         let zero = c.tendon_angle_zero_deg().map_or("none in 0-120".to_string(), |z| format!("{z:.1}"));
         let eqma: Vec<String> = [0.0, 30.0, 60.0, 90.0].iter().map(|&a| format!("{:.1}", c.effective_quadriceps_at(a))).collect();
         let side = if trial.is_some() { format!(" side={}", c.side.name()) } else { String::new() };
-        println!("curves_{}: tendon_angle_zero_deg={zero} eqma_mm@0/30/60/90={}{side}", c.mechanism.name(), eqma.join("/"));
+        println!("curves_{}: knee={} tendon_angle_zero_deg={zero} eqma_mm@0/30/60/90={}{side}", c.mechanism.name(), c.knee.name(), eqma.join("/"));
     }
     Ok(())
 }

@@ -16,6 +16,7 @@
 //! subtalar and metatarsophalangeal angles).
 
 pub mod derived;
+pub mod knee;
 pub mod landmarks;
 pub mod markers;
 pub mod muscles;
@@ -109,12 +110,18 @@ impl Gait2392 {
             .find(|w| w.len() == 40)
             .ok_or_else(|| format!("{PROVENANCE_FILE}: no 40-digit source commit found"))?
             .to_string();
-        // Every coordinate at 0: the reference posture (model.md §5, database.rs).
+        // Every coordinate at 0: the reference posture (model.md §5, database.rs), where every
+        // joint rotation must be zero (the segment rotations are then the offset frames').
         let zero = BTreeMap::new();
         let mut poses = BTreeMap::new();
         for body in SEGMENT_BODIES.iter().map(|(_, b)| *b).chain(FOOT_FOLDED_BODIES) {
             if !model.bodies.contains_key(body) {
                 return Err(format!("{OSIM_FILE}: no body {body}"));
+            }
+            if let Some(j) = model.joint_to(body)
+                && let Some(ax) = j.axes.iter().find(|a| a.is_rotation() && a.function.eval(0.0).abs() > 1e-12)
+            {
+                return Err(format!("{OSIM_FILE}: joint {}: {} is {} rad with every coordinate at 0; the reference posture needs zero joint rotations", j.name, ax.name, ax.function.eval(0.0)));
             }
             poses.insert(body.to_string(), model.body_in(body, "pelvis", &zero).map_err(|e| format!("{OSIM_FILE}: {e}"))?);
         }
@@ -298,6 +305,7 @@ pub fn convert_gait2392(dir: &Path) -> Result<Database, String> {
         marker_set: Some(marker_set),
         strength_sets: strength::sets(&g.commit),
         patella: Some(patella::patella(&g, &keys)?),
+        knee_kinematics: Some(knee::knee_kinematics(&g, &keys)?),
         muscles,
     };
     db.validate("converted gait2392").map_err(|e| e.to_string())?;

@@ -77,25 +77,33 @@ impl Joint {
     /// The child body frame expressed in the parent body frame with the joint's coordinates set
     /// to the values in `q` (missing coordinates count as 0).
     ///
-    /// Only zero rotations are supported (true of gait2392 at its zero posture): OpenSim composes
-    /// the three rotations in a way this converter does not need to reproduce, so a non-zero
-    /// rotation is reported as an error rather than guessed.
+    /// At most one non-zero rotation is supported (gait2392's knee flexed, or any joint at the
+    /// zero posture): with one, the rotation is about its axis whatever the order; OpenSim
+    /// composes two or more in a way this converter does not need to reproduce, so they are
+    /// reported as an error rather than guessed.
     pub fn child_in_parent(&self, q: &BTreeMap<String, f64>) -> Result<Frame, String> {
         let mut translation = Vec3::zeros();
+        let mut rot = Mat3::identity();
+        let mut turned: Option<&str> = None;
         for ax in &self.axes {
             let value = ax.function.eval(ax.coordinate.as_ref().and_then(|c| q.get(c)).copied().unwrap_or(0.0));
             if ax.is_rotation() {
                 if value.abs() > 1e-12 {
-                    return Err(format!(
-                        "joint {}: {} is {value} rad at this posture; only zero joint rotations are supported",
-                        self.name, ax.name
-                    ));
+                    if let Some(first) = turned {
+                        return Err(format!(
+                            "joint {}: {first} and {} are both non-zero at this posture; only one joint rotation at a time is supported",
+                            self.name, ax.name
+                        ));
+                    }
+                    turned = Some(&ax.name);
+                    let axis = nalgebra::Unit::try_new(ax.axis, 1e-12).ok_or_else(|| format!("joint {}: {} has a zero axis", self.name, ax.name))?;
+                    rot = *nalgebra::Rotation3::from_axis_angle(&axis, value).matrix();
                 }
             } else {
                 translation += ax.axis * value;
             }
         }
-        let mobilizer = Frame { rot: Mat3::identity(), origin: translation };
+        let mobilizer = Frame { rot, origin: translation };
         Ok(self.parent_offset.compose(&mobilizer).compose(&self.child_offset.inverse()))
     }
 
@@ -523,9 +531,20 @@ mod tests {
         let expect_origin = Vec3::new(0.1, 0.0, 0.0) + Vec3::new(0.3, 0.25, 0.0) + Vec3::new(0.02, 0.0, 0.0);
         assert!((f.origin - expect_origin).norm() < 1e-12, "{:?}", f.origin);
         assert!((f.vector_to_parent(&Vec3::x()) - Vec3::y()).norm() < 1e-12);
-        // A non-zero rotation is refused rather than guessed.
+        // One non-zero rotation turns the child about its axis (here -q about the offset
+        // frame's Z); two at once are refused rather than guessed.
         let q = BTreeMap::from([("q".to_string(), 0.3)]);
-        assert!(m.body_in("b", "a", &q).unwrap_err().contains("only zero joint rotations"));
+        let f = m.body_in("b", "a", &q).unwrap();
+        let turn = nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::z_axis(), -0.3);
+        let offset = nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::z_axis(), std::f64::consts::FRAC_PI_2);
+        let t = Vec3::new(j.axes[3].function.eval(0.3), -0.3, 0.0);
+        let expect_origin = Vec3::new(0.1, 0.0, 0.0) + offset * (t + turn * Vec3::new(0.0, -0.02, 0.0));
+        assert!((f.origin - expect_origin).norm() < 1e-12, "{:?}", f.origin);
+        assert!((f.rot - (offset * turn).matrix()).norm() < 1e-12);
+        let two = MODEL.replace("<axis>0 1 0</axis><Constant name=\"function\"><value>0</value>", "<axis>0 1 0</axis><Constant name=\"function\"><value>0.1</value>");
+        let two = OsimModel::parse(&two, "x.osim").unwrap();
+        assert!(two.body_in("b", "a", &BTreeMap::new()).is_ok());
+        assert!(two.body_in("b", "a", &q).unwrap_err().contains("only one joint rotation at a time"));
         let (ax, slope) = j.rotation_of("q").unwrap();
         assert_eq!((ax.axis, slope), (Vec3::z(), -1.0));
 

@@ -68,6 +68,11 @@ pub struct Database {
     /// Databases without it run only with the cylinder.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub patella: Option<DbPatella>,
+    /// The rolling knee of `settings.knee = "rolling"`: the tibia's translation on the femur
+    /// and the knee's instantaneous centre against knee flexion, with their source. Databases
+    /// without it run only with the hinge.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub knee_kinematics: Option<DbKneeKinematics>,
     /// Muscle components of the right leg (42 in the default database).
     pub muscles: Vec<DbMuscle>,
 }
@@ -97,22 +102,50 @@ pub struct DbPatella {
     pub force_ratio_source: String,
 }
 
-/// The value of a `[x, y]` table at `x`: linear between rows, the end rows' values beyond
-/// them (rows checked strictly increasing in x by [`Database::validate`]).
-pub fn table_value(rows: &[[f64; 2]], x: f64) -> f64 {
+/// A planar rolling knee (gait2392's, after Yamaguchi & Zajac 1989): how the tibia moves on the
+/// femur with knee flexion, tabulated so that a hinge-tracked shank can carry it.
+///
+/// Both quantities are vectors in the database's shank body frame (for the default database
+/// gait2392's `tibia_r` axes: X anterior, Y proximal), m, measured from the knee joint centre
+/// KJC (the midpoint of the database's femoral epicondyles), which is the hinge's centre:
+/// - roll: how far a tibial point has moved relative to KJC since full extension (0 deg);
+/// - centre: the tibia's instantaneous centre of rotation on the femur, relative to KJC.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DbKneeKinematics {
+    /// Rows `[knee flexion deg, roll x, roll y, centre x, centre y]`, flexion strictly
+    /// increasing; interpolated linearly, held at the end rows beyond them.
+    pub rows: Vec<[f64; 5]>,
+    /// Where the rows come from.
+    pub source: String,
+}
+
+/// [`DbKneeKinematics::rows`]' range of every roll and centre coordinate, m (gait2392's tibia
+/// moves about 2 cm on the femur over 0-120 deg; a table in mm fails here).
+pub const KNEE_KINEMATICS_M: Range = Range::closed(-0.1, 0.1, "m");
+
+/// The row of an `[x, y...]` table at `x`: linear between rows, the end rows beyond them (rows
+/// checked strictly increasing in x by [`Database::validate`]); NaN for a NaN `x`.
+pub fn table_row<const N: usize>(rows: &[[f64; N]], x: f64) -> [f64; N] {
     let (first, last) = (rows[0], rows[rows.len() - 1]);
     if x.is_nan() {
-        return f64::NAN;
+        return [f64::NAN; N];
     }
     if x <= first[0] {
-        return first[1];
+        return first;
     }
     if x >= last[0] {
-        return last[1];
+        return last;
     }
     let k = rows.partition_point(|r| r[0] <= x);
     let (a, b) = (rows[k - 1], rows[k]);
-    a[1] + (b[1] - a[1]) * (x - a[0]) / (b[0] - a[0])
+    let t = (x - a[0]) / (b[0] - a[0]);
+    std::array::from_fn(|i| a[i] + (b[i] - a[i]) * t)
+}
+
+/// The value of a `[x, y]` table at `x` ([`table_row`]'s second column).
+pub fn table_value(rows: &[[f64; 2]], x: f64) -> f64 {
+    table_row(rows, x)[1]
 }
 
 /// The name of the strength set every database has: each muscle's own `pcsa_cm2` (in the
@@ -510,6 +543,23 @@ impl Database {
                     if i > 0 && r[0] <= rows[i - 1][0] {
                         return Err(err(format!("{path}[0]"), format!("expected knee flexion increasing row by row, found {} after {}", r[0], rows[i - 1][0])));
                     }
+                }
+            }
+        }
+        if let Some(k) = &self.knee_kinematics {
+            if k.rows.len() < 2 {
+                return Err(err("knee_kinematics.rows".into(), "expected at least two rows [knee flexion deg, roll x, roll y, centre x, centre y]".into()));
+            }
+            for (i, r) in k.rows.iter().enumerate() {
+                let path = format!("knee_kinematics.rows[{i}]");
+                if !JOINT_ANGLE_DEG.contains(r[0]) {
+                    return Err(err(format!("{path}[0]"), JOINT_ANGLE_DEG.message(r[0])));
+                }
+                if let Some(c) = (1..5).find(|&c| !KNEE_KINEMATICS_M.contains(r[c])) {
+                    return Err(err(format!("{path}[{c}]"), KNEE_KINEMATICS_M.message(r[c])));
+                }
+                if i > 0 && r[0] <= k.rows[i - 1][0] {
+                    return Err(err(format!("{path}[0]"), format!("expected knee flexion increasing row by row, found {} after {}", r[0], k.rows[i - 1][0])));
                 }
             }
         }

@@ -1,9 +1,10 @@
 //! The musculoskeletal model: the database ([`database`]), segment frames and joint centres
 //! ([`frames`]), which subject and database landmarks are compared ([`landmarks`]), scaling to the child ([`scaling`]), muscle lines of action ([`paths`]), the
-//! patellar cylinder wrap ([`wrap`]) and the patellar mechanism ([`patella`]).
+//! patellar cylinder wrap ([`wrap`]), the patellar mechanism ([`patella`]) and the rolling knee ([`knee`]).
 
 pub mod database;
 pub mod frames;
+pub mod knee;
 pub mod landmarks;
 pub mod patella;
 pub mod paths;

@@ -8,6 +8,8 @@
 //! e = (p_eo - p_ei) / |p_eo - p_ei| is the pull on the distal side; the moment about the joint
 //! centre c is g (p_ei - c) × e, with g the force the line carries per newton of muscle force
 //! (the patellar ligament's r(θ) for the quadriceps at the knee with the tendon, else 1).
+//! With `settings.knee = "rolling"` every shank point is first moved by the knee's roll and the
+//! knee's centre is its instantaneous centre ([`crate::model::knee`], [`balance_centre`]).
 //! Everything here is in the lab frame, m.
 
 use crate::anatomy::{JointKind, SegmentKind};
@@ -130,15 +132,37 @@ fn wrap_ends(pts: &[(SegmentKind, Vec3)]) -> Option<usize> {
     pts.iter().rposition(|(s, _)| *s <= SegmentKind::Thigh).filter(|k| k + 1 < pts.len())
 }
 
-fn active_points(m: &crate::model::scaling::ScaledMuscle, poses: &LegPoses, angles: &JointAngles, pts: &mut Vec<(SegmentKind, Vec3)>) {
+/// The centre the moments about `joint` are balanced about, lab, m: the distal segment's origin
+/// (HJC, KJC, AJC), except the knee's with the rolling knee, its instantaneous centre at knee
+/// flexion `knee_deg`.
+pub fn balance_centre(leg: &ScaledLeg, poses: &LegPoses, knee_deg: f64, joint: JointKind) -> Vec3 {
+    match (&leg.knee, joint) {
+        (Some(k), JointKind::Knee) => poses.shank.point_to_parent(&k.centre(knee_deg)),
+        _ => poses.joint_centre(joint),
+    }
+}
+
+/// The muscle's active path points (lab). With the rolling knee, a muscle that crosses the knee
+/// has its shank points moved by `roll` (shank frame, m): the roll is the tibia's motion on the
+/// femur, so it changes what spans the knee; a shank-to-foot muscle keeps the ankle's geometry
+/// the shank and foot markers give.
+fn active_points(m: &crate::model::scaling::ScaledMuscle, poses: &LegPoses, angles: &JointAngles, roll: &Vec3, pts: &mut Vec<(SegmentKind, Vec3)>) {
     pts.clear();
+    let spans_knee = m.points.first().is_some_and(|p| p.segment <= SegmentKind::Thigh) && m.points.last().is_some_and(|p| p.segment >= SegmentKind::Shank);
+    let roll = if spans_knee { *roll } else { Vec3::zeros() };
     for p in &m.points {
         if let Some(r) = &p.active
             && !r.contains(angles.of(r.joint)) {
                 continue;
             }
-        pts.push((p.segment, poses.of(p.segment).point_to_parent(&p.local)));
+        let local = if p.segment == SegmentKind::Shank { p.local + roll } else { p.local };
+        pts.push((p.segment, poses.of(p.segment).point_to_parent(&local)));
     }
+}
+
+/// The knee's roll at this frame's flexion (zero with the hinge), shank frame, m.
+fn roll_of(leg: &ScaledLeg, angles: &JointAngles) -> Vec3 {
+    leg.knee.as_ref().map_or_else(Vec3::zeros, |k| k.roll(angles.knee_flexion))
 }
 
 /// Lines of action of every muscle of `leg`, written into `out` (resized to the muscle count).
@@ -149,13 +173,14 @@ fn active_points(m: &crate::model::scaling::ScaledMuscle, poses: &LegPoses, angl
 /// patella point instead ([`crate::model::patella`]).
 pub fn leg_lines(leg: &ScaledLeg, poses: &LegPoses, angles: &JointAngles, ws: &mut PathWorkspace, out: &mut Vec<MuscleLines>) -> Result<Option<WrapReduction>, PathError> {
     out.clear();
+    let roll = roll_of(leg, angles);
     let mut cylinder = cylinder_in_lab(leg, &poses.thigh);
     let reduction = match leg.patella {
         Some(_) => None,
-        None => cylinder_reduction(leg, poses, angles, ws, &mut cylinder),
+        None => cylinder_reduction(leg, poses, angles, &roll, ws, &mut cylinder),
     };
     for (mi, m) in leg.muscles.iter().enumerate() {
-        active_points(m, poses, angles, &mut ws.pts);
+        active_points(m, poses, angles, &roll, &mut ws.pts);
         let (mut wrap_angle, mut patellofemoral, mut knee_gain) = (0.0, Vec3::zeros(), 1.0);
         if m.wraps
             && let Some(k) = wrap_ends(&ws.pts)
@@ -204,12 +229,12 @@ pub fn leg_lines(leg: &ScaledLeg, poses: &LegPoses, angles: &JointAngles, ws: &m
 }
 
 /// The cylinder's reduction for this frame (see [`leg_lines`]), applied to `cylinder`.
-fn cylinder_reduction(leg: &ScaledLeg, poses: &LegPoses, angles: &JointAngles, ws: &mut PathWorkspace, cylinder: &mut Cylinder) -> Option<WrapReduction> {
+fn cylinder_reduction(leg: &ScaledLeg, poses: &LegPoses, angles: &JointAngles, roll: &Vec3, ws: &mut PathWorkspace, cylinder: &mut Cylinder) -> Option<WrapReduction> {
     // The wrapping muscles' end points: the smallest distance from the axis decides the
     // frame's radius.
     let mut nearest: Option<(f64, usize, &'static str)> = None;
     for (mi, m) in leg.muscles.iter().enumerate().filter(|(_, m)| m.wraps) {
-        active_points(m, poses, angles, &mut ws.pts);
+        active_points(m, poses, angles, roll, &mut ws.pts);
         if let Some(k) = wrap_ends(&ws.pts) {
             for (end, p) in [("origin", ws.pts[k].1), ("insertion", ws.pts[k + 1].1)] {
                 let d = cylinder.radial_distance(&p);

@@ -36,9 +36,10 @@ use crate::geom::{Frame, Mat3, Vec3, mirror_z, v3};
 use crate::model::database::{AngleRange, Database};
 use crate::model::frames::{self, LandmarkSet, Leg, Pelvis};
 use crate::model::landmarks::LandmarkPairs;
+use crate::model::knee::ScaledKnee;
 use crate::model::patella::ScaledPatella;
 use crate::model::wrap::Cylinder;
-use crate::settings::{PatellaMechanism, PcsaScaling, Settings};
+use crate::settings::{KneeKinematics, PatellaMechanism, PcsaScaling, Settings};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -255,6 +256,8 @@ pub struct ScaledLeg {
     pub cylinder_in_thigh: Cylinder,
     /// The patellar mechanism with `settings.patella = "tendon"`; `None` with the cylinder.
     pub patella: Option<ScaledPatella>,
+    /// The rolling knee with `settings.knee = "rolling"`; `None` with the hinge.
+    pub knee: Option<ScaledKnee>,
     /// Scale factors used.
     pub scale: LegScale,
 }
@@ -539,6 +542,18 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
             ))
         })?),
     };
+    let db_knee = match settings.knee {
+        KneeKinematics::Hinge => None,
+        KneeKinematics::Rolling => Some(db.knee_kinematics.as_ref().ok_or_else(|| {
+            Error::Model(format!(
+                "settings.knee: \"rolling\" needs the database's \"knee_kinematics\" block (the tibia's roll and the knee's instantaneous centre against knee flexion); database {} has none: set settings.knee to \"hinge\" or add the block",
+                db.name
+            ))
+        })?),
+    };
+    // The database's shank body axes in its shank anatomical axes (the knee block's vectors
+    // are in the body's).
+    let shank_body_to_anatomical = Frame { rot: db_frame(SegmentKind::Shank).rot.transpose() * db.reference_posture.pose(SegmentKind::Shank).rot, origin: Vec3::zeros() };
     let mut legs = Vec::with_capacity(2);
     for side in Side::BOTH {
         let hjc = hjc_lab[side.index()];
@@ -554,6 +569,7 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
             measures: m.measures,
         };
         let patella = db_patella.map(|p| ScaledPatella::new(p, scale.shank.y, settings.patellar_force_ratio));
+        let knee = db_knee.map(|k| ScaledKnee::new(k, &shank_body_to_anatomical, scale.thigh.x));
         let mut muscles = Vec::with_capacity(db.muscles.len());
         for (index, dm) in db.muscles.iter().enumerate() {
             let points = dm
@@ -605,6 +621,7 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
             ankle_axis_in_shank: leg.shank.vector_to_local(&leg.ankle_axis),
             cylinder_in_thigh: cylinder,
             patella,
+            knee,
             scale,
         });
     }

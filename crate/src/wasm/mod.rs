@@ -23,7 +23,7 @@ use crate::report;
 use js_sys::{Array, Float64Array, Function, Object, Reflect, Uint8Array};
 use crate::input::Trial;
 use crate::optimise::CostFunction;
-use crate::settings::{Overrides, PatellaMechanism, PatellarForceRatio, Settings};
+use crate::settings::{KneeKinematics, Overrides, PatellaMechanism, PatellarForceRatio, Settings};
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 use wasm_bindgen::prelude::*;
@@ -86,6 +86,9 @@ pub struct RunOptions {
     /// (`published`, `pulley`).
     #[serde(default)]
     pub patellar_force_ratio: Option<PatellarForceRatio>,
+    /// The knee's kinematics, overriding `settings.knee` (`hinge`, `rolling`).
+    #[serde(default)]
+    pub knee: Option<KneeKinematics>,
 }
 
 impl RunOptions {
@@ -98,6 +101,7 @@ impl RunOptions {
             muscle_strength: self.muscle_strength.clone(),
             patella: self.patella,
             patellar_force_ratio: self.patellar_force_ratio,
+            knee: self.knee,
             ..Overrides::default()
         }
         .apply(settings, db)
