@@ -1075,6 +1075,7 @@
       ["Model and method", method],
       // The mechanism in force: its patellofemoral force is not the same quantity as the other's.
       ["Patella", s.model.patella ? s.model.patella.label : null],
+      ["Knee", s.model.knee ? s.model.knee.label : null],
       ["Lab axes", lab],
       ["Run", date.toISOString().slice(0, 16).replace("T", " ") + " UTC (" + date.toLocaleString() + "), KneeLoad " + ($("version").textContent.replace("version ", "") || "")],
     ].filter((f) => f[1]);
@@ -1156,6 +1157,7 @@
       if (lig) pb.append(row([side + " patellar ligament length (mm)", fmt(lig[i] * 1000, 1)]));
     });
     pb.append(row(["patellar mechanism", s.model.patella.description]));
+    pb.append(row(["knee kinematics", s.model.knee.description]));
     pb.append(row(["pelvis map: hip-centre correction (mm, left / right)", s.model.pelvis.hip_centre_correction_mm.map((v) => fmt(v, 1)).join(" / ")]));
     pb.append(row(["landmarks scaled with the database's marker set", s.model.landmarks_like_for_like.length ? s.model.landmarks_like_for_like.join(", ") : "none (bony landmarks)"]));
     params.append(pb);

@@ -325,6 +325,34 @@ test("the patellofemoral force: its plot with the table's peaks, its row in the 
   await page.close();
 });
 
+test("the knee kinematics: rolling from the model settings gives the CLI's rolling run, named in the report's head", async () => {
+  const { page, errors } = await openPage();
+  await page.click("#demo");
+  await results(page);
+  const hinge = JSON.parse(fs.readFileSync(path.join(OUT, "cli", "summary.json"), "utf8"));
+  assert.equal(await page.textContent('#report-facts dd[data-fact="knee"]'), hinge.model.knee.label);
+  await page.click("#model-details summary");
+  await page.selectOption("#knee", "rolling");
+  await page.click("#run");
+  const dir = fs.mkdtempSync(path.join(os.tmpdir(), "kneeload-rolling-"));
+  for (const n of fs.readdirSync(DEMO)) fs.copyFileSync(path.join(DEMO, n), path.join(dir, n));
+  const d = JSON.parse(fs.readFileSync(path.join(DEMO, "kneeload.json"), "utf8"));
+  d.settings = Object.assign({}, d.settings, { knee: "rolling" });
+  fs.writeFileSync(path.join(dir, "kneeload.json"), JSON.stringify(d));
+  execFileSync(CLI_BIN, ["run", path.join(dir, "kneeload.json"), "--out", path.join(dir, "out")], { stdio: "pipe" });
+  const cli = JSON.parse(fs.readFileSync(path.join(dir, "out", "summary.json"), "utf8"));
+  fs.rmSync(dir, { recursive: true, force: true });
+  assert.notEqual(cli.model.knee.label, hinge.model.knee.label);
+  await page.waitForFunction((l) => document.querySelector('#report-facts dd[data-fact="knee"]').textContent === l, cli.model.knee.label, { timeout: 60000 });
+  for (const side of ["left", "right"]) {
+    const shown = await page.textContent("#peak-" + side + "-knee_total_bw");
+    assert.equal(shown, cli.peaks[side].knee_total_bw.toFixed(3), side + " rolling knee peak as the CLI's");
+    assert.notEqual(shown, hinge.peaks[side].knee_total_bw.toFixed(3), side + ": the rolling knee moves the peak");
+  }
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
 test("results first: at 1366×768 the subject, the peaks and the knee plot come before anything else", async () => {
   const { page } = await openPage({ width: 1366, height: 768 });
   await page.click("#demo");

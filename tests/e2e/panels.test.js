@@ -263,10 +263,11 @@ test("the Model panel: the knee moment-arm curves figure and its CSV", async () 
     return fs.readFileSync(await d.path(), "utf8").trim().split("\n");
   };
   let lines = await csv();
-  assert.match(lines[0], /^mechanism,side,knee_flexion_deg,patellar_tendon_angle_deg,patellar_force_ratio,effective_quadriceps_moment_arm_mm,BFLH_knee_flexion_moment_arm_mm,/);
+  assert.match(lines[0], /^mechanism,knee,side,knee_flexion_deg,patellar_tendon_angle_deg,patellar_force_ratio,effective_quadriceps_moment_arm_mm,BFLH_knee_flexion_moment_arm_mm,/);
   assert.equal(lines.length, 1 + 2 * 121, "121 angles per mechanism, right leg");
   assert.deepEqual([...new Set(lines.slice(1).map((l) => l.split(",")[0]))], ["cylinder", "tendon"]);
-  assert.deepEqual(lines.slice(1, 122).map((l) => Number(l.split(",")[2])), [...Array(121).keys()], "knee flexion 0 to 120 deg");
+  assert.deepEqual([...new Set(lines.slice(1).map((l) => l.split(",")[1]))], ["hinge"], "the default knee, the hinge");
+  assert.deepEqual(lines.slice(1, 122).map((l) => Number(l.split(",")[3])), [...Array(121).keys()], "knee flexion 0 to 120 deg");
 
   // After a run: the run's child, both legs in the CSV, the right one drawn.
   await page.click("#demo");

@@ -1,7 +1,7 @@
 // The page's analyses panel (appended to app.js by build-page.js): the study's analyses of the
 // last run (Table 3.2, repetitions.csv, Fig. 3.1-3.3, the sEMG agreement and Fig. 3.5), the
 // surgical what-if, and the model choices of the next run (a database file, the optimisation
-// criterion, the muscle strength set, the patellar mechanism) with the model's knee moment-arm
+// criterion, the muscle strength set, the patellar mechanism, the knee's kinematics) with the model's knee moment-arm
 // curves (`kneeload curves`: a neutral subject's until a run, then the run's child's). A thin
 // UI: the worker computes everything (wasm `analyses`, `whatif_choices`, `run_whatif`, on its
 // last run; `curves`), the page's own wasm instance draws the figures; the CSVs are the CLI's
@@ -32,6 +32,7 @@
     ["muscle-strength", "muscle_strength"],
     ["patella", "patella"],
     ["patellar-force-ratio", "patellar_force_ratio"],
+    ["knee", "knee"],
   ];
 
   const st = {
@@ -108,6 +109,7 @@
     if (strength) parts.push("muscle strength: " + strength.textContent);
     const tendon = $("patella").value === "tendon";
     parts.push("patella: " + $("patella").value + (tendon ? " (ligament ratio " + $("patellar-force-ratio").value + ")" : ""));
+    parts.push("knee: " + $("knee").value);
     // The ratio is the ligament's: it means nothing with the cylinder.
     $("patellar-force-ratio").disabled = !tendon;
     $("model-in-force").textContent = "In force: " + parts.join("; ") + ".";
@@ -428,6 +430,8 @@
       $(id).addEventListener("change", () => {
         st.touched.add(key);
         modelChanged();
+        // The knee's kinematics change the moment arms the curves show.
+        if (key === "knee") databaseChanged();
       });
     }
     $("export-table-3-2").addEventListener("click", () => st.analyses && download("table_3_2.csv", st.analyses.table_csv, "text/csv"));
