@@ -284,6 +284,21 @@ test("the table's peaks are marked on the plot, where they are", async () => {
   await page.close();
 });
 
+// The CLI's summary of the demo child run with `settings` merged into its description's settings.
+function cliSummaryWith(settings) {
+  const dir = fs.mkdtempSync(path.join(os.tmpdir(), "kneeload-settings-"));
+  try {
+    for (const n of fs.readdirSync(DEMO)) fs.copyFileSync(path.join(DEMO, n), path.join(dir, n));
+    const d = JSON.parse(fs.readFileSync(path.join(DEMO, "kneeload.json"), "utf8"));
+    d.settings = Object.assign({}, d.settings, settings);
+    fs.writeFileSync(path.join(dir, "kneeload.json"), JSON.stringify(d));
+    execFileSync(CLI_BIN, ["run", path.join(dir, "kneeload.json"), "--out", path.join(dir, "out")], { stdio: "pipe" });
+    return JSON.parse(fs.readFileSync(path.join(dir, "out", "summary.json"), "utf8"));
+  } finally {
+    fs.rmSync(dir, { recursive: true, force: true });
+  }
+}
+
 test("the patellofemoral force: its plot with the table's peaks, its row in the peaks table, the mechanism in the report's head; tendon from the model settings", async () => {
   const { page, errors } = await openPage();
   await page.click("#demo");
@@ -312,14 +327,7 @@ test("the patellofemoral force: its plot with the table's peaks, its row in the 
   await page.selectOption("#patella", "tendon");
   assert.ok(await page.isEnabled("#patellar-force-ratio"));
   await page.click("#run");
-  const dir = fs.mkdtempSync(path.join(os.tmpdir(), "kneeload-tendon-"));
-  for (const n of fs.readdirSync(DEMO)) fs.copyFileSync(path.join(DEMO, n), path.join(dir, n));
-  const d = JSON.parse(fs.readFileSync(path.join(DEMO, "kneeload.json"), "utf8"));
-  d.settings = Object.assign({}, d.settings, { patella: "tendon" });
-  fs.writeFileSync(path.join(dir, "kneeload.json"), JSON.stringify(d));
-  execFileSync(CLI_BIN, ["run", path.join(dir, "kneeload.json"), "--out", path.join(dir, "out")], { stdio: "pipe" });
-  const cli = JSON.parse(fs.readFileSync(path.join(dir, "out", "summary.json"), "utf8"));
-  fs.rmSync(dir, { recursive: true, force: true });
+  const cli = cliSummaryWith({ patella: "tendon" });
   await check("tendon", "tendon (patellar ligament, van Eijden 1985 angle; published force ratio)", cli);
   assert.deepEqual(errors, []);
   await page.close();
@@ -334,14 +342,7 @@ test("the knee kinematics: rolling from the model settings gives the CLI's rolli
   await page.click("#model-details summary");
   await page.selectOption("#knee", "rolling");
   await page.click("#run");
-  const dir = fs.mkdtempSync(path.join(os.tmpdir(), "kneeload-rolling-"));
-  for (const n of fs.readdirSync(DEMO)) fs.copyFileSync(path.join(DEMO, n), path.join(dir, n));
-  const d = JSON.parse(fs.readFileSync(path.join(DEMO, "kneeload.json"), "utf8"));
-  d.settings = Object.assign({}, d.settings, { knee: "rolling" });
-  fs.writeFileSync(path.join(dir, "kneeload.json"), JSON.stringify(d));
-  execFileSync(CLI_BIN, ["run", path.join(dir, "kneeload.json"), "--out", path.join(dir, "out")], { stdio: "pipe" });
-  const cli = JSON.parse(fs.readFileSync(path.join(dir, "out", "summary.json"), "utf8"));
-  fs.rmSync(dir, { recursive: true, force: true });
+  const cli = cliSummaryWith({ knee: "rolling" });
   assert.notEqual(cli.model.knee.label, hinge.model.knee.label);
   await page.waitForFunction((l) => document.querySelector('#report-facts dd[data-fact="knee"]').textContent === l, cli.model.knee.label, { timeout: 60000 });
   for (const side of ["left", "right"]) {

@@ -75,20 +75,9 @@ def main():
                 f"{(icr[0] - kjc[0]) * 1e3:.4f},{(icr[1] - kjc[1]) * 1e3:.4f}\n"
             )
 
-    kjc0 = None
     print("flexion  roll_x  roll_y   icr_x   icr_y  patella_x patella_y  angle  arm_icr  arm_kjc   (mm, deg)")
     for flexion in range(0, 121, 10):
-        h = 1e-4
-        a, b = tibia_origin(flexion - h), tibia_origin(flexion + h)
-        # d(origin)/d(flexion in rad); the tibia turns by -1 rad per rad of flexion about +z, so
-        # the zero-velocity point is origin - z x d(origin).
-        d = ((b[0] - a[0]) / (2 * math.radians(h)), (b[1] - a[1]) / (2 * math.radians(h)))
-        o = tibia_origin(flexion)
-        icr_femur = (o[0] + d[1], o[1] - d[0])
-        pose(flexion)
-        icr = in_frame(icr_femur, femur, tibia)
-        kjc = in_frame(KJC_FEMUR, femur, tibia)
-        kjc0 = kjc0 or kjc
+        icr, kjc = roll_and_icr(flexion)
         points = []
         for name in QUADRICEPS:
             path = model.getMuscles().get(name).getGeometryPath().getCurrentPath(state)
@@ -107,7 +96,7 @@ def main():
             return abs((RTT[0] - c[0]) * uy - (RTT[1] - c[1]) * ux)
 
         print(
-            f"{flexion:7d} {-(kjc[0] - kjc0[0]) * 1e3:7.1f} {-(kjc[1] - kjc0[1]) * 1e3:7.1f} {(icr[0] - kjc[0]) * 1e3:7.1f} "
+            f"{flexion:7d} {-(kjc[0] - kjc_zero[0]) * 1e3:7.1f} {-(kjc[1] - kjc_zero[1]) * 1e3:7.1f} {(icr[0] - kjc[0]) * 1e3:7.1f} "
             f"{(icr[1] - kjc[1]) * 1e3:7.1f} {px * 1e3:10.1f} {py * 1e3:9.1f} {math.degrees(math.atan2(ux, uy)):6.1f} "
             f"{arm(icr) * 1e3:8.1f} {arm(kjc) * 1e3:8.1f}"
         )
