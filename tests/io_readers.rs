@@ -169,6 +169,11 @@ fn small_trc() -> String {
 }
 
 /// A small valid MOT file.
+/// A Qualisys TSV export (QTM 2.13+ layout) of one marker over two frames, unseen in the second.
+fn small_qtsv() -> String {
+    "NO_OF_FRAMES\t2\nNO_OF_MARKERS\t1\nFREQUENCY\t100\nDATA_INCLUDED\t3D\nMARKER_NAMES\tA\nFrame\tTime\tA X\tA Y\tA Z\n1\t0.000\t1.5\t2\t3\n2\t0.010\t0.000\t0.000\t0.000\n".to_string()
+}
+
 fn small_mot() -> String {
     [
         "grf.mot",
@@ -862,7 +867,7 @@ fn mot_malformed_messages() {
 /// Parse `text` with every reader; every error must name a row inside the text.
 fn parse_all(text: &str) {
     let lines = text.split('\n').count();
-    for format in [FileFormat::V3d, FileFormat::Trc, FileFormat::Mot] {
+    for format in [FileFormat::V3d, FileFormat::Trc, FileFormat::Mot, FileFormat::Qtsv] {
         if let Err(e) = format.parse(text, "fuzz.txt") {
             assert_eq!(e.file, "fuzz.txt");
             assert!(!e.message.is_empty());
@@ -876,7 +881,7 @@ fn parse_all(text: &str) {
 
 #[test]
 fn every_truncation_of_valid_files_is_handled() {
-    for text in [small_v3d(), small_trc(), small_mot(), fixture("squat_crlf.txt")] {
+    for text in [small_v3d(), small_trc(), small_mot(), small_qtsv(), fixture("squat_crlf.txt")] {
         for (i, _) in text.char_indices() {
             parse_all(&text[..i]);
         }
@@ -888,6 +893,7 @@ fn random_text_is_handled() {
     let tokens = [
         "\t", "\t", "\n", "\r\n", " ", "1", "-2.5", "1e3", "NaN", "nan", "", ".", ",", "=", "ITEM", "PathFileType", "4",
         "endheader", "time", "Frame#", "Time", "X1", "mm", "nRows=3", "nColumns=2", "\u{feff}", "é", "\u{0}", "inf", "1e999",
+        "NO_OF_FRAMES", "FREQUENCY", "MARKER_NAMES", "DATA_INCLUDED", "3D", "Frame", "A X", "0.000",
     ];
     let mut rng = Rng(99);
     for _ in 0..3000 {
@@ -895,7 +901,7 @@ fn random_text_is_handled() {
         let text: String = (0..n).map(|_| tokens[rng.below(tokens.len())]).collect();
         parse_all(&text);
         // Splice random tokens into a valid file, which gets far deeper into each reader.
-        for base in [small_v3d(), small_trc(), small_mot()] {
+        for base in [small_v3d(), small_trc(), small_mot(), small_qtsv()] {
             let mut s = base.clone();
             for _ in 0..1 + rng.below(3) {
                 let mut at = rng.below(s.len() + 1);
@@ -944,6 +950,7 @@ fn detect_names_each_format() {
     assert_eq!(FileFormat::detect(&small_v3d()), Some(FileFormat::V3d));
     assert_eq!(FileFormat::detect(&small_trc()), Some(FileFormat::Trc));
     assert_eq!(FileFormat::detect(&small_mot()), Some(FileFormat::Mot));
+    assert_eq!(FileFormat::detect(&small_qtsv()), Some(FileFormat::Qtsv));
     assert_eq!(FileFormat::detect("a,b,c\n1,2,3\n"), None);
     if let Some(t) = shared("subject01_walk1_grf.mot") {
         assert_eq!(FileFormat::detect(&t), Some(FileFormat::Mot));

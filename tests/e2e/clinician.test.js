@@ -120,6 +120,65 @@ test("subject01 without a description: the files, units, preset, axes and cluste
   await page.close();
 });
 
+// A Visual3D marker export (the demo's) as Qualisys Track Manager writes its 3D TSV: mm, a marker
+// not seen as 0 0 0.
+function v3dToQtm(text, rate) {
+  const rows = text.split(/\r?\n/);
+  const names = rows[1].split("\t").slice(1).filter((_, j) => j % 3 === 0);
+  const data = rows.slice(5).filter((r) => r.trim() !== "");
+  const out = ["NO_OF_FRAMES\t" + data.length, "NO_OF_CAMERAS\t10", "NO_OF_MARKERS\t" + names.length, "FREQUENCY\t" + rate, "DATA_INCLUDED\t3D", "MARKER_NAMES\t" + names.join("\t")];
+  out.push(["Frame", "Time", ...names.flatMap((n) => [n + " X", n + " Y", n + " Z"])].join("\t"));
+  data.forEach((r, i) => {
+    const v = r.split("\t").slice(1);
+    const xyz = names.flatMap((_, k) => {
+      const m = v.slice(3 * k, 3 * k + 3);
+      return m.some((c) => c.trim() === "") ? ["0.000", "0.000", "0.000"] : m.map((c) => String(Number(c) * 1000));
+    });
+    out.push([i + 1, i / rate, ...xyz].join("\t"));
+  });
+  return out.join("\n") + "\n";
+}
+
+test("Qualisys TSV exports are read as such (mm as they state it) and give the Visual3D files' loads", async () => {
+  const peaks = async (page) => {
+    const out = {};
+    for (const side of ["left", "right"]) for (const key of ["knee_total_bw", "hip_total_bw", "ankle_total_bw"]) out[side + " " + key] = Number(await page.getAttribute("#peak-" + side + "-" + key, "data-value"));
+    return out;
+  };
+  const { page, errors } = await openPage();
+  await dropDemoWithoutDescription(page);
+  await page.click("#run");
+  await results(page);
+  const v3d = await peaks(page);
+  assert.ok(Object.values(v3d).every((v) => v > 0.5), JSON.stringify(v3d));
+  await page.close();
+
+  const qtm = await openPage();
+  const file = (name, text) => ({ name, mimeType: "text/plain", buffer: Buffer.from(text) });
+  const rate = JSON.parse(fs.readFileSync(path.join(DEMO, "kneeload.json"), "utf8")).motion.rate_hz;
+  await qtm.page.setInputFiles("#file-input", [
+    file("standing.tsv", v3dToQtm(fs.readFileSync(path.join(DEMO, "static.txt"), "utf8"), rate)),
+    file("squat-markers.tsv", v3dToQtm(fs.readFileSync(path.join(DEMO, "motion.txt"), "utf8"), rate)),
+    file("joint-kinetics.txt", fs.readFileSync(path.join(DEMO, "kinetics.txt"), "utf8")),
+  ]);
+  await qtm.page.waitForSelector("#form:not(.hidden)");
+  assert.equal(await qtm.page.inputValue("#f-static"), "standing.tsv");
+  assert.equal(await qtm.page.inputValue("#f-motion"), "squat-markers.tsv");
+  for (const id of ["#f-static-unit", "#f-motion-unit"]) {
+    assert.equal(await qtm.page.inputValue(id), "");
+    assert.match(await qtm.page.textContent(id + " option:first-child"), /as the file states \(mm\)/);
+  }
+  await qtm.page.fill("#f-mass", "35");
+  await qtm.page.fill("#f-age", "9");
+  await qtm.page.click("#run");
+  await results(qtm.page);
+  const got = await peaks(qtm.page);
+  for (const [k, want] of Object.entries(v3d)) assert.ok(Math.abs(got[k] - want) <= 1e-9 * Math.max(1, Math.abs(want)), k + ": Qualisys " + got[k] + " vs Visual3D " + want);
+  assert.deepEqual(errors, []);
+  assert.deepEqual(qtm.errors, []);
+  await qtm.page.close();
+});
+
 test("the mapping is what runs: a corrected cluster runs, and survives later form changes", async () => {
   const { page, errors } = await openPage();
   await dropDemoWithoutDescription(page);

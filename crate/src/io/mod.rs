@@ -1,5 +1,6 @@
 //! Readers and writers of the gait-lab text exports: Visual3D ASCII ([`v3d`]), OpenSim TRC
-//! markers ([`trc`]) and OpenSim MOT/STO tables ([`mot`]).
+//! markers ([`trc`]) and OpenSim MOT/STO tables ([`mot`]); a reader of Qualisys TSV markers
+//! ([`qtsv`]).
 //!
 //! Every reader turns a whole file's text into a [`SignalFile`]: named signals with their
 //! components and samples, exactly as the file holds them (no unit conversion, no resampling:
@@ -11,6 +12,7 @@ use crate::geom::Vec3;
 use std::collections::BTreeMap;
 
 pub mod mot;
+pub mod qtsv;
 pub mod trc;
 pub mod v3d;
 
@@ -25,6 +27,9 @@ pub enum FileFormat {
     Trc,
     /// OpenSim MOT or STO table (`endheader`, then a column-name row, then numbers).
     Mot,
+    /// Qualisys Track Manager 3D TSV export (`NO_OF_FRAMES`, `FREQUENCY`, `MARKER_NAMES` ...
+    /// header lines, then X Y Z per marker, mm).
+    Qtsv,
 }
 
 impl FileFormat {
@@ -34,17 +39,22 @@ impl FileFormat {
             FileFormat::V3d => v3d::parse(text, file),
             FileFormat::Trc => trc::parse(text, file),
             FileFormat::Mot => mot::parse(text, file),
+            FileFormat::Qtsv => qtsv::parse(text, file),
         }
     }
     /// Guess a text's format from its header, for messages and for a default choice: TRC when
-    /// the first line starts with `PathFileType`, MOT/STO when a line `endheader` occurs within
-    /// the first 200 lines, Visual3D when the 5th line starts with `ITEM`. `None` otherwise.
+    /// the first line starts with `PathFileType`, Qualisys TSV when it starts with
+    /// `NO_OF_FRAMES`, MOT/STO when a line `endheader` occurs within the first 200 lines,
+    /// Visual3D when the 5th line starts with `ITEM`. `None` otherwise.
     pub fn detect(text: &str) -> Option<FileFormat> {
         let mut fifth = "";
         for (no, line) in text::lines(text).take(200) {
             let first = text::first_field(line);
             if no == 1 && first == "PathFileType" {
                 return Some(FileFormat::Trc);
+            }
+            if no == 1 && first == qtsv::FIRST_KEY {
+                return Some(FileFormat::Qtsv);
             }
             if first.eq_ignore_ascii_case("endheader") {
                 return Some(FileFormat::Mot);
@@ -62,6 +72,7 @@ impl FileFormat {
             FileFormat::V3d => "v3d",
             FileFormat::Trc => "trc",
             FileFormat::Mot => "mot",
+            FileFormat::Qtsv => "qtsv",
         }
     }
 }
@@ -379,6 +390,7 @@ mod text {
                     FileFormat::V3d => "Visual3D ASCII export",
                     FileFormat::Trc => "TRC marker",
                     FileFormat::Mot => "MOT/STO",
+                    FileFormat::Qtsv => "Qualisys TSV",
                 }
             ),
             _ => String::new(),

@@ -315,7 +315,7 @@ impl FilePreset {
 /// landmark_presets, error}`
 /// (`landmark_preset`: `{preset, matched, of, missing: [role]}` for a marker file, else null;
 /// `landmark_presets`: the same for every preset, empty for other files). The format is detected from
-/// the header ([`FileFormat::detect`]); `format: null` when it is none of the three.
+/// the header ([`FileFormat::detect`]); `format: null` when it is none of the four.
 #[wasm_bindgen]
 pub fn inspect_file(name: &str, text: &str) -> Result<JsValue, JsValue> {
     let Some(format) = FileFormat::detect(text) else {
