@@ -166,3 +166,25 @@ fn demo_child_analysis_finds_five_squats_and_the_asymmetry() {
     assert_eq!(kneeload::analysis::table_csv(&a).lines().count(), 1 + a.table.len());
     assert_eq!(kneeload::analysis::curves_csv(&a).lines().count(), 1 + 101);
 }
+
+#[test]
+fn a_walking_trial_gets_no_squat_analyses() {
+    // OpenSim's subject01 walks: its steps are not repetitions and a squat table of them would be
+    // a plausible wrong result (it used to print "4 repetitions found (3 complete)").
+    if common::shared("subject01-walk").is_none() {
+        return;
+    }
+    let t = common::trial(&common::fixture("subject01-walk"));
+    let r = common::run(&t, None);
+    assert_eq!(r.detection.task.task, kneeload::input::detect::Task::Gait);
+    let e = kneeload::analysis::study(&r, &t, &t.description.settings).unwrap_err().to_string();
+    assert!(e.starts_with("the study's squat analyses (repetitions, Table 3.2, Fig. 3.1-3.3) need a squat trial, and this trial's task is gait (detected: motion: the pelvis travels"), "{e}");
+    assert!(e.ends_with("state \"task\": \"squat\" in its description"), "{e}");
+    // The CLI says the same and writes nothing.
+    let out = std::env::temp_dir().join(format!("kneeload-walk-analyse-{}", std::process::id()));
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_kneeload")).args(["analyse", common::fixture("subject01-walk").to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("need a squat trial, and this trial's task is gait"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!out.join("table_3_2.csv").exists());
+    std::fs::remove_dir_all(&out).ok();
+}

@@ -95,8 +95,10 @@ test("subject01 without a description: the files, units, preset, axes and cluste
   await page.fill("#f-height", "1.803");
   await page.press("#f-height", "Enter");
   await results(page);
-  // Not a child's squat: no study column.
+  // Not a child's squat: no study column, and no squat analyses of a walk (said under their heading).
   assert.equal(await page.locator("#peaks thead th").count(), 3);
+  await page.waitForFunction(() => /need a squat trial, and this trial's task is gait/.test(document.getElementById("analyses").textContent), null, { timeout: 30000 });
+  assert.ok(await page.isHidden("#an-results"), "no Table 3.2 of a walk");
   assert.doesNotMatch(await page.textContent("#summary"), /study/i);
   // The form's description run by the CLI gives the page's peaks.
   const [download] = await Promise.all([page.waitForEvent("download"), page.click("#download-desc")]);

@@ -181,8 +181,20 @@ pub struct StudyAnalyses {
 
 /// The study's analyses of a run of `trial` with `settings` (`settings.analysis`): the
 /// repetition analysis, the angle loops and, with an `emg` section, the sEMG agreement.
+///
+/// A walking trial is refused: its "repetitions" would be steps cut at knee-flexion minima and
+/// its Table 3.2 a squat table of a gait trial, a plausible wrong result. The task is the run's
+/// (`Results::detection`), stated or detected.
 pub fn study(r: &Results, trial: &crate::input::Trial, settings: &crate::settings::Settings) -> crate::error::Result<StudyAnalyses> {
     settings.validate()?;
+    let task = &r.detection.task;
+    if task.task == crate::input::detect::Task::Gait {
+        let how = if task.detected { "detected" } else { "stated" };
+        return Err(crate::error::Error::Model(format!(
+            "the study's squat analyses (repetitions, Table 3.2, Fig. 3.1-3.3) need a squat trial, and this trial's task is gait ({how}: {}); gait-cycle analyses are not available yet. If the trial is a squat, state \"task\": \"squat\" in its description",
+            task.evidence
+        )));
+    }
     let repetitions = analyse(r, trial.motion.rate_hz, &settings.analysis.repetitions);
     let loops = angle_loops(r, &repetitions.repetitions);
     let emg = match &trial.emg {
