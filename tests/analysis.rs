@@ -179,12 +179,7 @@ fn a_walking_trial_gets_no_squat_analyses() {
     assert_eq!(r.detection.task.task, kneeload::input::detect::Task::Gait);
     let e = kneeload::analysis::study(&r, &t, &t.description.settings).unwrap_err().to_string();
     assert!(e.starts_with("the study's squat analyses (repetitions, Table 3.2, Fig. 3.1-3.3) need a squat trial, and this trial's task is gait (detected: motion: the pelvis travels"), "{e}");
+    assert!(e.contains("; a walk gets the gait analyses instead (events, cycles, the gait table: analysis::gait)."), "{e}");
     assert!(e.ends_with("state \"task\": \"squat\" in its description"), "{e}");
-    // The CLI says the same and writes nothing.
-    let out = std::env::temp_dir().join(format!("kneeload-walk-analyse-{}", std::process::id()));
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_kneeload")).args(["analyse", common::fixture("subject01-walk").to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
-    assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("need a squat trial, and this trial's task is gait"), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(!out.join("table_3_2.csv").exists());
-    std::fs::remove_dir_all(&out).ok();
+    // (`kneeload analyse` gives a walk the gait analyses: tests/gait.rs.)
 }

@@ -85,7 +85,7 @@ fn force_plate_path_agrees_with_the_generators_kinetics_and_the_kinetics_path() 
     let (motion, _) = kneeload::pipeline::filtered_motion(&tp.motion, &settings).unwrap();
     let model = kneeload::pipeline::scaled_model(&tp, &db, &settings).unwrap();
     let poses = kneeload::subject::segment_poses(&tp, &motion, &model).unwrap();
-    let (id, _) = kneeload::dynamics::from_plates(&tp, &motion, &model, &poses, &settings).unwrap();
+    let (id, _, _) = kneeload::dynamics::from_plates(&tp, &motion, &model, &poses, &settings).unwrap();
     // Skip the filter's end transients (0.3 s each end).
     let frames = 30..exact.frames.len() - 30;
     for side in Side::BOTH {

@@ -36,6 +36,18 @@ pub const FIGURE_3_1: [Quantity; 4] = [Quantity::KneeFlexion, Quantity::KneeFlex
 /// The quantities of Fig. 3.2: the knee contact force components.
 pub const FIGURE_3_2: [Quantity; 4] = [Quantity::KneeDp, Quantity::KneeAp, Quantity::KneeMl, Quantity::KneeTotal];
 
+/// The gait figures' quantities: 1 knee flexion and the external knee moments (as Fig. 3.1),
+/// 2 the knee contact force components (as Fig. 3.2), 3 the hip and ankle contact forces.
+pub fn gait_figure(figure: u32) -> Option<&'static [Quantity]> {
+    const HIP_ANKLE: [Quantity; 2] = [Quantity::HipTotal, Quantity::AnkleTotal];
+    match figure {
+        1 => Some(&FIGURE_3_1),
+        2 => Some(&FIGURE_3_2),
+        3 => Some(&HIP_ANKLE),
+        _ => None,
+    }
+}
+
 /// The sEMG envelope's colour (Okabe-Ito black: neither side's colour).
 const EMG_COLOR: RGBColor = RGBColor(0x00, 0x00, 0x00);
 /// Bar colours per anatomical axis (Okabe-Ito sky blue darkened to 3.9:1 on white, bluish
@@ -48,6 +60,7 @@ const NEGATIVE_OPACITY: f64 = 0.4;
 const BAND_OPACITY: f64 = 0.2;
 /// The x axis of a normalised cycle.
 const CYCLE_LABEL: &str = "squat cycle (%), peak knee flexion at 50 %";
+const GAIT_CYCLE_LABEL: &str = "gait cycle (%), foot strike to foot strike; dotted: mean foot off";
 
 /// A quantity's axis label, with its unit and sign convention.
 pub fn axis_label(q: Quantity) -> &'static str {
@@ -59,7 +72,7 @@ pub fn axis_label(q: Quantity) -> &'static str {
         Quantity::KneeDp => "DP (×BW), compression −",
         Quantity::KneeAp => "AP (×BW), anterior +",
         Quantity::KneeMl => "ML (×BW), medial +",
-        Quantity::KneeTotal => "|F| (×BW)",
+        Quantity::KneeTotal | Quantity::HipTotal | Quantity::AnkleTotal => "|F| (×BW)",
     }
 }
 
@@ -74,6 +87,8 @@ pub fn title(q: Quantity) -> &'static str {
         Quantity::KneeAp => "knee contact force: anterior-posterior (AP)",
         Quantity::KneeMl => "knee contact force: medial-lateral (ML)",
         Quantity::KneeTotal => "knee contact force: magnitude",
+        Quantity::HipTotal => "hip contact force: magnitude",
+        Quantity::AnkleTotal => "ankle contact force: magnitude",
     }
 }
 
@@ -135,11 +150,23 @@ macro_rules! panel_chart {
 }
 
 /// One mean ± SD panel: both sides' bands, then their means on top.
-fn mean_sd_panel(area: &Area<'_>, percent: &[f64], q: Quantity, curves: &[&Curve]) -> Result<()> {
+fn mean_sd_panel(area: &Area<'_>, percent: &[f64], q: Quantity, curves: &[&Curve], cycle: &Cycle) -> Result<()> {
     let upper: Vec<Vec<f64>> = curves.iter().map(|c| c.mean.iter().zip(&c.sd).map(|(m, s)| m + s).collect()).collect();
     let lower: Vec<Vec<f64>> = curves.iter().map(|c| c.mean.iter().zip(&c.sd).map(|(m, s)| m - s).collect()).collect();
     let y = y_range(upper.iter().chain(&lower).chain(curves.iter().map(|c| &c.mean)).map(Vec::as_slice));
-    let mut chart = panel_chart!(area, title(q), (0.0, 100.0), y, CYCLE_LABEL, axis_label(q));
+    let x_label = match cycle {
+        Cycle::Squat => CYCLE_LABEL,
+        Cycle::Gait { .. } => GAIT_CYCLE_LABEL,
+    };
+    let mut chart = panel_chart!(area, title(q), (0.0, 100.0), y, x_label, axis_label(q));
+    if let Cycle::Gait { foot_off_pct } = cycle {
+        for side in Side::BOTH {
+            let x = foot_off_pct[side.index()];
+            if x.is_finite() && curves.iter().any(|c| c.side == side) {
+                chart.draw_series(DashedLineSeries::new(vec![(x, y.0), (x, y.1)], 2, 4, line_style(side_color(side)))).map_err(plot_error)?;
+            }
+        }
+    }
     for c in curves {
         let color = side_color(c.side);
         let pts: Vec<(f64, f64, f64)> = percent.iter().zip(c.mean.iter().zip(&c.sd)).map(|(p, (m, s))| (*p, *m, *s)).collect();
@@ -162,11 +189,29 @@ fn mean_sd_panel(area: &Area<'_>, percent: &[f64], q: Quantity, curves: &[&Curve
 /// Normalised mean curves with a shaded ±1 SD band per side (the study's Fig. 3.1 and 3.2): one
 /// panel per quantity, `columns` panels a row, `width` × `height` pixels in all.
 pub fn mean_sd_svg(a: &RepetitionAnalysis, quantities: &[Quantity], columns: usize, width: u32, height: u32) -> Result<String> {
+    cycle_mean_sd_svg(&a.percent, &a.curves, &Cycle::Squat, quantities, columns, width, height)
+}
+
+/// What the normalised cycle of a mean ± SD figure is.
+pub enum Cycle {
+    /// A squat repetition, peak knee flexion at 50 %.
+    Squat,
+    /// A gait cycle, foot strike to foot strike, with each side's mean foot off, % (drawn as
+    /// a dotted line where finite).
+    Gait {
+        /// `[left, right]`, %.
+        foot_off_pct: [f64; 2],
+    },
+}
+
+/// Normalised mean curves with a ±1 SD band per side over any cycle: the squat's Fig. 3.1-3.2
+/// ([`mean_sd_svg`]) and their gait-cycle counterparts.
+pub fn cycle_mean_sd_svg(percent: &[f64], all: &[Curve], cycle: &Cycle, quantities: &[Quantity], columns: usize, width: u32, height: u32) -> Result<String> {
     let columns = columns.clamp(1, quantities.len().max(1));
     let rows = quantities.len().div_ceil(columns);
     let mut panels = Vec::new();
     for q in quantities {
-        let curves: Vec<&Curve> = Side::BOTH.iter().filter_map(|s| a.curves.iter().find(|c| c.quantity == *q && c.side == *s)).collect();
+        let curves: Vec<&Curve> = Side::BOTH.iter().filter_map(|s| all.iter().find(|c| c.quantity == *q && c.side == *s)).collect();
         if curves.is_empty() {
             return Err(Error::Model(format!("figure: the analysis has no {} curve", q.name())));
         }
@@ -181,7 +226,7 @@ pub fn mean_sd_svg(a: &RepetitionAnalysis, quantities: &[Quantity], columns: usi
     svg(width, height, |root| {
         let root = with_legend_below(root, &legend, Scale::of(width))?;
         for (area, (q, curves)) in root.split_evenly((rows, columns)).iter().zip(&panels) {
-            mean_sd_panel(area, &a.percent, *q, curves)?;
+            mean_sd_panel(area, percent, *q, curves, cycle)?;
         }
         Ok(())
     })

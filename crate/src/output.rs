@@ -53,7 +53,7 @@ impl Results {
     }
 
     /// Every file the command may write (analyse writes its sEMG files only for a trial with
-    /// sEMG). `commit` refuses any other name, so this list cannot fall behind the commands.
+    /// sEMG, the squat files for a squat and the gait files for a walk). `commit` refuses any other name, so this list cannot fall behind the commands.
     pub fn files(self) -> Vec<String> {
         match self {
             Results::Run => ["frames.csv", "muscles.csv", "summary.json"].map(String::from).to_vec(),
@@ -65,6 +65,14 @@ impl Results {
                 "curves_knee_jcf.svg",
                 "jcf_vs_angle.svg",
                 "emg_agreement.svg",
+                "gait_events.csv",
+                "gait_cycles.csv",
+                "gait_table.csv",
+                "gait_curves.csv",
+                "gait_muscles.csv",
+                "gait_angle_moments.svg",
+                "gait_knee_jcf.svg",
+                "gait_hip_ankle_jcf.svg",
             ]
             .map(String::from)
             .to_vec(),

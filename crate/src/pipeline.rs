@@ -355,6 +355,59 @@ pub struct Results {
     /// The subject's age, years, when given: with the task, whether the study's squat values
     /// of children apply ([`crate::report::study_reference`]).
     pub age_years: Option<f64>,
+    /// What the gait events are found from ([`crate::analysis::gait`]).
+    pub gait_signals: GaitSignals,
+}
+
+/// Per frame and foot (`[left, right]`), the signals gait events are detected from: the
+/// vertical ground reaction (foot strike and foot off on the force plates) and the heel and toe
+/// positions ahead of the pelvis (Zeni et al. 2008, for steps off the plates).
+#[derive(Clone, Debug, PartialEq, Serialize, Default)]
+pub struct GaitSignals {
+    /// Vertical (lab Y) ground reaction on each foot, N: 0 where no plate loads it, NaN where
+    /// the plates cannot tell. `None` when the kinetics come from a joint kinetics file.
+    pub vertical_grf_n: Option<Vec<[f64; 2]>>,
+    /// The heel (the static trial's CALC, carried by the foot) ahead of the pelvis's origin
+    /// along the pelvis's anterior axis made horizontal, m; NaN where a pose or the landmark is
+    /// missing.
+    pub heel_ahead_m: Vec<[f64; 2]>,
+    /// The toe (the middle of MT1 and MT5H) likewise, m.
+    pub toe_ahead_m: Vec<[f64; 2]>,
+}
+
+/// The gait signals of a prepared trial (`ground` from the force plates when there are some).
+fn gait_signals(trial: &Trial, model: &ScaledModel, poses: &SegmentPoses, ground: Option<&[[crate::dynamics::newton_euler::Ground; 2]]>) -> GaitSignals {
+    use crate::dynamics::newton_euler::Ground;
+    let vertical_grf_n = ground.map(|g| {
+        g.iter()
+            .map(|pair| {
+                pair.map(|foot| match foot {
+                    Ground::Free => 0.0,
+                    Ground::Contact(r) => r.force.y,
+                    Ground::Unknown => f64::NAN,
+                })
+            })
+            .collect()
+    });
+    // Feet without the static landmarks get no kinematic signal (NaN), not an error: the
+    // kinematic events are a fallback.
+    let points = Side::BOTH.map(|side| crate::dynamics::heel_and_toe(trial, model, side).ok());
+    let n = poses.frames.len();
+    let (mut heel_ahead_m, mut toe_ahead_m) = (vec![[f64::NAN; 2]; n], vec![[f64::NAN; 2]; n]);
+    for (f, segs) in poses.frames.iter().enumerate() {
+        let Some(pelvis) = segs[Segment::PELVIS.index()] else { continue };
+        let ahead = Vec3::new(pelvis.rot[(0, 0)], 0.0, pelvis.rot[(2, 0)]);
+        if ahead.norm() < 1e-6 {
+            continue;
+        }
+        let ahead = ahead.normalize();
+        for side in Side::BOTH {
+            let (Some(foot), Some((heel, toe))) = (segs[Segment::new(SegmentKind::Foot, side).index()], points[side.index()]) else { continue };
+            heel_ahead_m[f][side.index()] = (foot.point_to_parent(&heel) - pelvis.origin).dot(&ahead);
+            toe_ahead_m[f][side.index()] = (foot.point_to_parent(&toe) - pelvis.origin).dot(&ahead);
+        }
+    }
+    GaitSignals { vertical_grf_n, heel_ahead_m, toe_ahead_m }
 }
 
 impl Results {
@@ -456,6 +509,8 @@ pub struct Prepared {
     pub kinetics: crate::dynamics::JointKinetics,
     /// Where the kinetics came from.
     pub kinetics_source: String,
+    /// What the gait events are found from.
+    pub gait_signals: GaitSignals,
     /// Warnings so far (inputs, filtering, scaling fallbacks, plates).
     pub warnings: Vec<String>,
     /// Input flags so far (the trial's, and those found while tracking).
@@ -492,17 +547,18 @@ pub fn prepare(trial: &Trial, db: &Database, settings: &Settings) -> Result<Prep
         warnings.extend(leg.scale.fallbacks.iter().map(|f| format!("scaling fallback: {f}")));
     }
     warnings.extend(model.warnings.iter().cloned());
-    let (kinetics, kinetics_source) = match (&trial.kinetics, &trial.plates) {
-        (Some(k), _) => (k.clone(), "joint kinetics file".to_string()),
+    let (kinetics, kinetics_source, ground) = match (&trial.kinetics, &trial.plates) {
+        (Some(k), _) => (k.clone(), "joint kinetics file".to_string(), None),
         (None, Some(_)) => {
-            let (k, w) = crate::dynamics::from_plates(trial, &motion, &model, &poses, settings)?;
+            let (k, ground, w) = crate::dynamics::from_plates(trial, &motion, &model, &poses, settings)?;
             warnings.extend(w);
             let names = |side: Side, joint: JointKind, q: &str| format!("the {side} {joint} {q}");
             input_flags.extend(crate::input::checks::kinetics_outliers(&k.frames, trial.mass_kg * settings.gravity, &settings.input_checks, "inverse dynamics from the force plates", &names));
-            (k, "inverse dynamics from force plates".to_string())
+            (k, "inverse dynamics from force plates".to_string(), Some(ground))
         }
         (None, None) => return Err(Error::Model("no joint kinetics and no force plates".into())),
     };
+    let gait_signals = gait_signals(trial, &model, &poses, ground.as_deref());
     Ok(Prepared {
         body_weight_n: trial.mass_kg * settings.gravity,
         motion,
@@ -510,6 +566,7 @@ pub fn prepare(trial: &Trial, db: &Database, settings: &Settings) -> Result<Prep
         poses,
         kinetics,
         kinetics_source,
+        gait_signals,
         warnings,
         input_flags,
         settings: settings.clone(),
@@ -650,6 +707,7 @@ pub fn run_prepared(prep: &Prepared, db: &Database, mut hooks: RunHooks) -> Resu
         input_flags: prep.input_flags.clone(),
         detection: prep.detection.clone(),
         age_years: prep.age_years,
+        gait_signals: prep.gait_signals.clone(),
     })
 }
 

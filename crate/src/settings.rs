@@ -196,6 +196,8 @@ pub struct AnalysisSettings {
     pub repetitions: crate::analysis::repetitions::RepetitionSettings,
     /// sEMG envelope processing.
     pub emg: crate::analysis::emg::EmgSettings,
+    /// Gait events and cycles.
+    pub gait: crate::analysis::gait::GaitSettings,
 }
 
 /// All model parameters.
@@ -477,6 +479,7 @@ impl Settings {
         GRAVITY.check("settings.gravity", self.gravity)?;
         self.analysis.repetitions.check("settings.analysis.repetitions")?;
         self.analysis.emg.check("settings.analysis.emg")?;
+        self.analysis.gait.check("settings.analysis.gait")?;
         self.input_checks.check("settings.input_checks")
     }
 

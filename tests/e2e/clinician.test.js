@@ -71,7 +71,7 @@ async function messageAfter(page, selector) {
   }, selector);
 }
 
-test("subject01 without a description: the files, units, preset, axes and clusters are detected; Enter runs; the CLI's peaks", async (t) => {
+test("subject01 without a description: the files, units, preset, axes and clusters are detected; Enter runs; the CLI's peaks and gait analyses", async (t) => {
   if (!fs.existsSync(S01)) return t.skip("../shared/data/subject01-walk is absent");
   const { page, errors } = await openPage({ width: 1366, height: 768 });
   await dropSubject01(page);
@@ -95,11 +95,19 @@ test("subject01 without a description: the files, units, preset, axes and cluste
   await page.fill("#f-height", "1.803");
   await page.press("#f-height", "Enter");
   await results(page);
-  // Not a child's squat: no study column, and no squat analyses of a walk (said under their heading).
+  // Not a child's squat: no study column, and no squat analyses of a walk but its gait cycles.
   assert.equal(await page.locator("#peaks thead th").count(), 3);
-  await page.waitForFunction(() => /need a squat trial, and this trial's task is gait/.test(document.getElementById("analyses").textContent), null, { timeout: 30000 });
+  await page.waitForSelector('#gait-results:not(.hidden) figure[data-plot="gait-2"] svg', { timeout: 30000 });
   assert.ok(await page.isHidden("#an-results"), "no Table 3.2 of a walk");
+  assert.match(await page.textContent("#gait-lines"), /left: 1 gait cycles \(1 complete\), stance 65\.3 % of the cycle/);
+  assert.equal(await page.locator("#gait-cycles tbody tr").count(), 2);
   assert.doesNotMatch(await page.textContent("#summary"), /study/i);
+  const pageCsv = {};
+  for (const [id, name] of [["export-gait-table", "gait_table.csv"], ["export-gait-cycles", "gait_cycles.csv"], ["export-gait-curves", "gait_curves.csv"]]) {
+    const [d] = await Promise.all([page.waitForEvent("download"), page.click("#" + id)]);
+    assert.equal(d.suggestedFilename(), name);
+    pageCsv[name] = fs.readFileSync(await d.path(), "utf8");
+  }
   // The form's description run by the CLI gives the page's peaks.
   const [download] = await Promise.all([page.waitForEvent("download"), page.click("#download-desc")]);
   const dir = fs.mkdtempSync(path.join(os.tmpdir(), "kneeload-s01-"));
@@ -107,6 +115,9 @@ test("subject01 without a description: the files, units, preset, axes and cluste
   for (const n of S01_FILES) fs.copyFileSync(path.join(S01, n), path.join(dir, n));
   execFileSync(CLI_BIN, ["run", path.join(dir, "kneeload.json"), "--out", path.join(dir, "out")], { stdio: "pipe" });
   const cli = JSON.parse(fs.readFileSync(path.join(dir, "out", "summary.json"), "utf8"));
+  // And its gait analyses are the page's, byte for byte.
+  execFileSync(CLI_BIN, ["analyse", path.join(dir, "kneeload.json"), "--out", path.join(dir, "gait")], { stdio: "pipe" });
+  for (const [name, text] of Object.entries(pageCsv)) assert.equal(text, fs.readFileSync(path.join(dir, "gait", name), "utf8"), name);
   for (const side of ["left", "right"]) {
     for (const key of ["knee_total_bw", "knee_dp_bw", "knee_ap_bw", "knee_ml_bw", "hip_total_bw", "ankle_total_bw"]) {
       const value = Number(await page.getAttribute("#peak-" + side + "-" + key, "data-value"));

@@ -1,5 +1,6 @@
 // The page's analyses panel (appended to app.js by build-page.js): the study's analyses of the
-// last run (Table 3.2, repetitions.csv, Fig. 3.1-3.3, the sEMG agreement and Fig. 3.5), the
+// last run (Table 3.2, repetitions.csv, Fig. 3.1-3.3, the sEMG agreement and Fig. 3.5; for a
+// walk, the gait analyses: events, cycles, the gait table and the cycle figures), the
 // surgical what-if, and the model choices of the next run (a database file, the optimisation
 // criterion, the muscle strength set, the patellar mechanism, the knee's kinematics) with the model's knee moment-arm
 // curves (`kneeload curves`: a neutral subject's until a run, then the run's child's). A thin
@@ -39,7 +40,7 @@
     database: null, // {text, name, info} of a loaded database file, null: the built-in one
     touched: new Set(), // the settings of MODEL_SELECTS changed here
     analyses: null,
-    figures: null, // wasm AnalysisFigures
+    figures: null, // wasm AnalysisFigures or, for a walk, GaitFigures
     whatif: null,
     choices: null,
     seq: 0,
@@ -276,8 +277,11 @@
     st.analyses = a;
     await mainReady();
     if (st.figures) st.figures.free();
-    st.figures = new wasm_bindgen.AnalysisFigures(a.figures);
+    st.figures = null;
     $("analyses").classList.remove("hidden");
+    if (a.task === "gait") return showGait(a);
+    $("gait-results").classList.add("hidden");
+    st.figures = new wasm_bindgen.AnalysisFigures(a.figures);
     $("an-results").classList.remove("hidden");
     $("an-reps").textContent = a.repetitions + " repetitions found (" + a.complete + " complete, used for the curves and Table 3.2).";
     fillTable($("table-3-2"), a.table, TABLE_COLUMNS);
@@ -293,6 +297,40 @@
     else document.querySelector('figure[data-plot="fig-3-3"]').classList.add("hidden");
     if (f.emg_channels() > 0) draw("fig-3-5", () => f.emg_svg(w, f.emg_height()));
     else document.querySelector('figure[data-plot="fig-3-5"]').classList.add("hidden");
+  }
+
+  // gait_cycles.csv: trial, side, start, end, foot off, duration, stance %, complete, the knee's first
+  // and second stance peak and where, note.
+  const CYCLE_COLUMNS = [
+    ["trial", 0],
+    ["side", 1],
+    ["foot strike (frame)", 2],
+    ["next strike (frame)", 3],
+    ["foot off (frame)", 4],
+    ["duration (s)", 5],
+    ["stance (% of the cycle)", 6],
+    ["used", (r) => (r[7] === "true" ? "yes" : "no")],
+    ["knee 1st stance peak (×BW)", 8],
+    ["at (% of the cycle)", 9],
+    ["knee 2nd stance peak (×BW)", 10],
+    ["at (% of the cycle)", 11],
+    ["note", 12],
+  ];
+
+  // A walk's analyses: the gait cycles instead of the squat's repetitions.
+  function showGait(a) {
+    $("an-results").classList.add("hidden");
+    $("emg-results").classList.add("hidden");
+    $("gait-results").classList.remove("hidden");
+    $("gait-lines").replaceChildren(...a.lines.map((l) => el("li", { textContent: l })));
+    fillTable($("gait-table"), a.table, TABLE_COLUMNS.slice(0, 8).concat([["cycles", 8]]));
+    fillTable($("gait-cycles"), a.cycles, CYCLE_COLUMNS);
+    st.figures = new wasm_bindgen.GaitFigures(a.figures);
+    const w = K.plotWidth();
+    const f = st.figures;
+    draw("gait-1", () => f.mean_sd_svg(1, w, 640));
+    draw("gait-2", () => f.mean_sd_svg(2, w, 640));
+    draw("gait-3", () => f.mean_sd_svg(3, w, 360));
   }
 
   // ---------- what-if ----------
@@ -412,6 +450,7 @@
       $("analyses").classList.remove("hidden");
       $("an-results").classList.add("hidden");
       $("emg-results").classList.add("hidden");
+      $("gait-results").classList.add("hidden");
       showError(e, "The analyses of this run", $("analyses-h"));
     });
     loadChoices(seq).catch((e) => {
@@ -436,6 +475,12 @@
     }
     $("export-table-3-2").addEventListener("click", () => st.analyses && download("table_3_2.csv", st.analyses.table_csv, "text/csv"));
     $("export-repetitions").addEventListener("click", () => st.analyses && download("repetitions.csv", st.analyses.curves_csv, "text/csv"));
+    const gaitExport = (id, name, key) => $(id).addEventListener("click", () => st.analyses && st.analyses.task === "gait" && download(name, st.analyses[key], "text/csv"));
+    gaitExport("export-gait-table", "gait_table.csv", "table_csv");
+    gaitExport("export-gait-curves", "gait_curves.csv", "curves_csv");
+    gaitExport("export-gait-cycles", "gait_cycles.csv", "cycles_csv");
+    gaitExport("export-gait-events", "gait_events.csv", "events_csv");
+    gaitExport("export-gait-muscles", "gait_muscles.csv", "muscles_csv");
     $("export-emg").addEventListener("click", () => st.analyses && st.analyses.emg && download("emg_agreement.csv", st.analyses.emg.csv, "text/csv"));
     $("wi-mode-preset").addEventListener("change", modeChanged);
     $("wi-mode-custom").addEventListener("change", modeChanged);

@@ -19,6 +19,8 @@
     knee_jcf_ml: "knee ML, medial +",
     knee_jcf_total: "knee contact force, total",
     knee_flexion: "knee flexion",
+    hip_jcf_total: "hip contact force, total",
+    ankle_jcf_total: "ankle contact force, total",
   };
   // The summary's peak fields (report::SidePeaks), as the results' peaks table names them.
   const PEAKS = {

@@ -4,6 +4,7 @@
 
 pub mod curves;
 pub mod emg;
+pub mod gait;
 pub mod repetitions;
 pub mod sensitivity;
 pub mod stats;
@@ -35,6 +36,10 @@ pub enum Quantity {
     KneeTotal,
     /// Knee flexion angle, deg.
     KneeFlexion,
+    /// Hip contact force magnitude, ×BW.
+    HipTotal,
+    /// Ankle contact force magnitude, ×BW.
+    AnkleTotal,
 }
 
 impl Quantity {
@@ -70,6 +75,8 @@ impl Quantity {
             Quantity::KneeMl => "knee_jcf_ml",
             Quantity::KneeTotal => "knee_jcf_total",
             Quantity::KneeFlexion => "knee_flexion",
+            Quantity::HipTotal => "hip_jcf_total",
+            Quantity::AnkleTotal => "ankle_jcf_total",
         }
     }
     /// Unit.
@@ -94,6 +101,8 @@ impl Quantity {
             Quantity::KneeMl => jcf(l.jcf[1].ml),
             Quantity::KneeTotal => jcf(l.jcf[1].total()),
             Quantity::KneeFlexion => l.knee_flexion_deg,
+            Quantity::HipTotal => jcf(l.jcf[0].total()),
+            Quantity::AnkleTotal => jcf(l.jcf[2].total()),
         }
     }
     /// The whole trial's series for one side.
@@ -144,6 +153,25 @@ pub struct TableRow {
     pub n: usize,
 }
 
+impl TableRow {
+    /// The row of `q` on `side` from each cycle's peak (NaN peaks left out) and the SD curve.
+    pub fn of(quantity: Quantity, side: Side, peaks: &[f64], sd: &[f64]) -> TableRow {
+        let good: Vec<f64> = peaks.iter().copied().filter(|v| v.is_finite()).collect();
+        let (mean_peak, sd_peak) = stats::mean_sd(&good);
+        let fin = |f: fn(f64, f64) -> f64, init: f64| sd.iter().copied().filter(|v| v.is_finite()).fold(init, f);
+        TableRow {
+            quantity,
+            side,
+            mean_peak,
+            sd_peak,
+            cv_peak_pct: 100.0 * sd_peak / mean_peak.abs(),
+            min_sd: fin(f64::min, f64::INFINITY),
+            max_sd: fin(f64::max, f64::NEG_INFINITY),
+            n: good.len(),
+        }
+    }
+}
+
 /// The between-limb comparison of one quantity's peaks.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LimbComparison {
@@ -191,7 +219,7 @@ pub fn study(r: &Results, trial: &crate::input::Trial, settings: &crate::setting
     if task.task == crate::input::detect::Task::Gait {
         let how = if task.detected { "detected" } else { "stated" };
         return Err(crate::error::Error::Model(format!(
-            "the study's squat analyses (repetitions, Table 3.2, Fig. 3.1-3.3) need a squat trial, and this trial's task is gait ({how}: {}); gait-cycle analyses are not available yet. If the trial is a squat, state \"task\": \"squat\" in its description",
+            "the study's squat analyses (repetitions, Table 3.2, Fig. 3.1-3.3) need a squat trial, and this trial's task is gait ({how}: {}); a walk gets the gait analyses instead (events, cycles, the gait table: analysis::gait). If the trial is a squat, state \"task\": \"squat\" in its description",
             task.evidence
         )));
     }
@@ -230,19 +258,7 @@ pub fn analyse(r: &Results, rate_hz: f64, s: &RepetitionSettings) -> RepetitionA
             }
             let (mean, sd) = repetitions::mean_sd_curves(&normalised);
             if Quantity::TABLE.contains(&q) {
-                let good: Vec<f64> = peaks.iter().copied().filter(|v| v.is_finite()).collect();
-                let (mp, sp) = stats::mean_sd(&good);
-                let fin = |f: fn(f64, f64) -> f64, init: f64| sd.iter().copied().filter(|v| v.is_finite()).fold(init, f);
-                table.push(TableRow {
-                    quantity: q,
-                    side,
-                    mean_peak: mp,
-                    sd_peak: sp,
-                    cv_peak_pct: 100.0 * sp / mp.abs(),
-                    min_sd: fin(f64::min, f64::INFINITY),
-                    max_sd: fin(f64::max, f64::NEG_INFINITY),
-                    n: good.len(),
-                });
+                table.push(TableRow::of(q, side, &peaks, &sd));
                 peaks_by.insert((q.name(), side), peaks);
             }
             curves.push(Curve { quantity: q, side, n: normalised.len(), mean, sd });
@@ -268,10 +284,16 @@ fn num(v: f64, decimals: usize) -> String {
 /// CV %, min and max SD over the cycle, repetitions) with the paired between-limb t test (t, df,
 /// p) of its quantity. The page shows these very strings; [`table_csv`] writes them.
 pub fn table_records(a: &RepetitionAnalysis) -> Vec<Vec<String>> {
+    rows_records(&a.table, &a.limbs)
+}
+
+/// Table rows (and the between-limb tests, where there are some) as text records: the squat's
+/// Table 3.2 and the gait table share the layout.
+pub fn rows_records(table: &[TableRow], limbs: &[LimbComparison]) -> Vec<Vec<String>> {
     let header = ["quantity", "unit", "side", "mean_peak", "sd_peak", "cv_peak_pct", "min_sd", "max_sd", "n", "limbs_t", "limbs_df", "limbs_p"];
     let mut out = vec![header.iter().map(|h| h.to_string()).collect()];
-    for row in &a.table {
-        let t = a.limbs.iter().find(|l| l.quantity == row.quantity).and_then(|l| l.test);
+    for row in table {
+        let t = limbs.iter().find(|l| l.quantity == row.quantity).and_then(|l| l.test);
         out.push(vec![
             row.quantity.name().to_string(),
             row.quantity.unit().to_string(),
@@ -307,17 +329,23 @@ pub fn table_csv(a: &RepetitionAnalysis) -> String {
 /// `repetitions.csv`: the percent of the cycle, then for every quantity and side its normalised
 /// mean and SD (columns `left_knee_jcf_dp_mean_xBW`, `left_knee_jcf_dp_sd_xBW` ...).
 pub fn curves_csv(a: &RepetitionAnalysis) -> String {
+    normalised_csv(&a.percent, &a.curves)
+}
+
+/// Normalised curves as CSV: the percent, then each curve's mean and SD (the repetitions' and
+/// the gait cycles' share the layout).
+pub fn normalised_csv(percent: &[f64], curves: &[Curve]) -> String {
     let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
     let mut header = vec!["percent".to_string()];
-    for c in &a.curves {
+    for c in curves {
         let u = c.quantity.unit().replace('-', "_");
         header.push(format!("{}_{}_mean_{u}", c.side.name(), c.quantity.name()));
         header.push(format!("{}_{}_sd_{u}", c.side.name(), c.quantity.name()));
     }
     w.write_record(&header).expect("in-memory CSV");
-    for (k, pct) in a.percent.iter().enumerate() {
+    for (k, pct) in percent.iter().enumerate() {
         let mut row = vec![num(*pct, 1)];
-        for c in &a.curves {
+        for c in curves {
             row.push(c.mean.get(k).map_or(String::new(), |v| num(*v, 5)));
             row.push(c.sd.get(k).map_or(String::new(), |v| num(*v, 5)));
         }

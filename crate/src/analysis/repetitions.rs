@@ -175,14 +175,17 @@ pub fn normalise(signal: &[f64], rep: &Repetition, points: usize) -> Option<Vec<
         } else {
             rep.peak as f64 + (rep.end - rep.peak) as f64 * (pct - 50.0) / 50.0
         };
-        let (i, f) = (t.floor() as usize, t.fract());
-        let v = if f == 0.0 || i + 1 >= signal.len() { *signal.get(i)? } else { signal[i] * (1.0 - f) + signal[i + 1] * f };
-        if !v.is_finite() {
-            return None;
-        }
-        out.push(v);
+        out.push(sample(signal, t)?);
     }
     Some(out)
+}
+
+/// The signal at fractional frame `t` (linear interpolation between frames); `None` outside
+/// it or where a value it needs is missing.
+pub fn sample(signal: &[f64], t: f64) -> Option<f64> {
+    let (i, f) = (t.floor() as usize, t.fract());
+    let v = if f == 0.0 || i + 1 >= signal.len() { *signal.get(i)? } else { signal[i] * (1.0 - f) + signal[i + 1] * f };
+    v.is_finite().then_some(v)
 }
 
 /// Mean and sample SD curves over repetitions' normalised curves (all the same length).

@@ -300,6 +300,11 @@ fn analyse(input: &Path, out: &Path, force: bool, model: Option<&Path>) -> kneel
     let db = kneeload::files::load_database(model)?;
     let settings = trial.description.settings.clone();
     let results = kneeload::pipeline::run(&trial, &db, &settings, Default::default())?;
+    // A walk gets the gait analyses; anything else the study's squat analyses (which refuse
+    // what is not a squat-like trial with their own reason).
+    if results.detection.task.task == kneeload::input::detect::Task::Gait {
+        return analyse_gait(&results, &trial, &settings, dir, out);
+    }
     let study = kneeload::analysis::study(&results, &trial, &settings)?;
     let a = &study.repetitions;
     let mut files: Files = vec![("table_3_2.csv".into(), kneeload::analysis::table_csv(a)), ("repetitions.csv".into(), kneeload::analysis::curves_csv(a))];
@@ -341,6 +346,38 @@ fn analyse(input: &Path, out: &Path, force: bool, model: Option<&Path>) -> kneel
     }
     println!("wrote {}/{svg_names}", out.display());
     println!("wrote {}/table_3_2.csv, repetitions.csv", out.display());
+    Ok(())
+}
+
+/// `kneeload analyse` on a walking trial: events, cycles, the gait table, curves and figures.
+fn analyse_gait(results: &kneeload::pipeline::Results, trial: &kneeload::input::Trial, settings: &kneeload::settings::Settings, dir: OutputDir, out: &Path) -> kneeload::Result<()> {
+    use kneeload::analysis::{self, gait};
+    use kneeload::figures::{self, Cycle};
+    let g = gait::study(results, trial, settings)?;
+    let cycle = Cycle::Gait { foot_off_pct: g.stance_pct };
+    let figure = |k: u32, h: u32| figures::cycle_mean_sd_svg(&g.percent, &g.curves, &cycle, figures::gait_figure(k).expect("figures 1-3"), 2, FIGURE_WIDTH, h);
+    let files: Files = vec![
+        ("gait_events.csv".into(), gait::events_csv(&g)),
+        ("gait_cycles.csv".into(), gait::cycles_csv(&g)),
+        ("gait_table.csv".into(), analysis::records_csv(&analysis::rows_records(&g.table, &[]))),
+        ("gait_curves.csv".into(), analysis::normalised_csv(&g.percent, &g.curves)),
+        ("gait_muscles.csv".into(), gait::muscles_csv(&g)),
+        ("gait_angle_moments.svg".into(), figure(1, 640)?),
+        ("gait_knee_jcf.svg".into(), figure(2, 640)?),
+        ("gait_hip_ankle_jcf.svg".into(), figure(3, 360)?),
+    ];
+    dir.commit(&files)?;
+    let how = if results.detection.task.detected { "detected" } else { "stated" };
+    println!("task: gait ({how}: {})", results.detection.task.evidence);
+    for line in gait::summary_lines(&g) {
+        println!("  {line}");
+    }
+    for row in g.table.iter().filter(|r| r.n > 0) {
+        let sd = if row.n > 1 { format!(" SD {:>7.3}", row.sd_peak) } else { String::new() };
+        println!("  {:<24} {:<5} mean peak {:>8.3}{sd} ({}, n = {})", row.quantity.name(), row.side.name(), row.mean_peak, row.quantity.unit(), row.n);
+    }
+    println!("wrote {}/gait_events.csv, gait_cycles.csv, gait_table.csv, gait_curves.csv, gait_muscles.csv", out.display());
+    println!("wrote {}/gait_angle_moments.svg, gait_knee_jcf.svg, gait_hip_ankle_jcf.svg", out.display());
     Ok(())
 }
 

@@ -53,15 +53,16 @@ pub struct FootReaction {
 
 /// Joint kinetics of a trial from its force plates: plate processing and foot assignment, the
 /// segment inertial parameters of the child from the chosen table, then bottom-up Newton–Euler
-/// on the (filtered) segment poses. Returns the kinetics and the warnings to show.
+/// on the (filtered) segment poses. Returns the kinetics, the ground's load on each foot per
+/// motion frame and the warnings to show.
 pub fn from_plates(
     trial: &crate::input::Trial,
     motion: &crate::input::Motion,
     model: &crate::model::scaling::ScaledModel,
     poses: &crate::subject::SegmentPoses,
     settings: &crate::settings::Settings,
-) -> crate::error::Result<(JointKinetics, Vec<String>)> {
-    use crate::anatomy::{Landmark, LandmarkKind, Segment, SegmentKind, Side};
+) -> crate::error::Result<(JointKinetics, Vec<[newton_euler::Ground; 2]>, Vec<String>)> {
+    use crate::anatomy::{Segment, SegmentKind, Side};
     use crate::error::Error;
     use crate::input::description::PlateFoot;
     let raw = trial.plates.as_ref().ok_or_else(|| Error::Model("no force plates in the description".into()))?;
@@ -72,11 +73,7 @@ pub fn from_plates(
     let mut inertia = Vec::with_capacity(2);
     for side in Side::BOTH {
         let leg = &model.legs[side.index()].static_frames;
-        let lm = |k: LandmarkKind| {
-            trial.static_landmarks.get(&Landmark::new(k, side)).copied().ok_or_else(|| Error::Model(format!("static trial: landmark {} missing", Landmark::new(k, side))))
-        };
-        let calc = leg.foot.point_to_local(&lm(LandmarkKind::CALC)?);
-        let toe = leg.foot.point_to_local(&((lm(LandmarkKind::MT1)? + lm(LandmarkKind::MT5H)?) / 2.0));
+        let (calc, toe) = heel_and_toe(trial, model, side)?;
         foot_mid[side.index()] = (calc + toe) / 2.0;
         let kjc_in_thigh = leg.thigh.point_to_local(&leg.shank.origin);
         let ajc_in_shank = leg.shank.point_to_local(&leg.foot.origin);
@@ -140,6 +137,19 @@ pub fn from_plates(
         })
         .collect();
     let ne = newton_euler::NewtonEulerSettings { gravity: [0.0, -settings.gravity, 0.0] };
-    let k = newton_euler::inverse_dynamics(motion.rate_hz, &leg_poses, &out.ground(), &inertia, &ne)?;
-    Ok((k, warnings))
+    let ground = out.ground();
+    let k = newton_euler::inverse_dynamics(motion.rate_hz, &leg_poses, &ground, &inertia, &ne)?;
+    Ok((k, ground, warnings))
+}
+
+/// The heel (CALC) and the toe (the middle of MT1 and MT5H) of `side`'s foot in its anatomical
+/// frame (m), from the static trial: the foot's plate-assignment point lies between them and the
+/// gait events' kinematic method follows them.
+pub fn heel_and_toe(trial: &crate::input::Trial, model: &crate::model::scaling::ScaledModel, side: crate::anatomy::Side) -> crate::error::Result<(Vec3, Vec3)> {
+    use crate::anatomy::{Landmark, LandmarkKind};
+    let foot = &model.legs[side.index()].static_frames.foot;
+    let lm = |k: LandmarkKind| {
+        trial.static_landmarks.get(&Landmark::new(k, side)).copied().ok_or_else(|| crate::error::Error::Model(format!("static trial: landmark {} missing", Landmark::new(k, side))))
+    };
+    Ok((foot.point_to_local(&lm(LandmarkKind::CALC)?), foot.point_to_local(&((lm(LandmarkKind::MT1)? + lm(LandmarkKind::MT5H)?) / 2.0))))
 }

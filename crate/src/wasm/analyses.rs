@@ -32,9 +32,17 @@ use wasm_bindgen::prelude::*;
 /// - `figures`: the [`StudyAnalyses`] as a plain object (NaN kept as NaN) for
 ///   [`AnalysisFigures`] on the main thread;
 /// - `repetitions`, `complete`: repetitions found, complete ones.
+///
+/// A walking run (its task, stated or detected, is gait) gets the gait analyses instead, as
+/// `kneeload analyse` writes them: `{task: "gait", table, table_csv, curves_csv, cycles,
+/// cycles_csv, events_csv, muscles_csv, lines, figures}` ([`gait_analyses`]). A squat's object
+/// has `task: "squat"`.
 #[wasm_bindgen]
 pub fn analyses() -> Result<JsValue, JsValue> {
     with_session(|s| {
+        if s.results.detection.task.task == crate::input::detect::Task::Gait {
+            return gait_analyses(&s.results, &s.trial, &s.settings);
+        }
         let study = analysis::study(&s.results, &s.trial, &s.settings).map_err(|e| error_value(&e))?;
         let a = &study.repetitions;
         let out = Object::new();
@@ -54,8 +62,59 @@ pub fn analyses() -> Result<JsValue, JsValue> {
         set(&out, "repetitions", &JsValue::from(a.repetitions.len() as u32));
         set(&out, "complete", &JsValue::from(a.repetitions.iter().filter(|r| r.complete).count() as u32));
         set(&out, "figures", &to_js(&study)?);
+        set(&out, "task", &JsValue::from_str("squat"));
         Ok(out.into())
     })
+}
+
+/// The gait analyses of a walking run: the gait table as text records (`table`, the layout of
+/// Table 3.2) and the CLI's `gait_table.csv`; `curves_csv`, `cycles_csv`, `events_csv`,
+/// `muscles_csv` the CLI's `gait_curves.csv`, `gait_cycles.csv`, `gait_events.csv`,
+/// `gait_muscles.csv`; `cycles` the cycles' CSV as text records; `lines` the CLI's summary
+/// lines (events, cycles, stance, the knee's stance peaks); `figures` the
+/// [`analysis::gait::GaitAnalysis`] for [`GaitFigures`].
+fn gait_analyses(r: &crate::pipeline::Results, trial: &crate::input::Trial, settings: &crate::settings::Settings) -> Result<JsValue, JsValue> {
+    use analysis::gait;
+    let g = gait::study(r, trial, settings).map_err(|e| error_value(&e))?;
+    let out = Object::new();
+    set(&out, "task", &JsValue::from_str("gait"));
+    let table = analysis::rows_records(&g.table, &[]);
+    set(&out, "table", &to_js(&table)?);
+    set(&out, "table_csv", &JsValue::from_str(&analysis::records_csv(&table)));
+    set(&out, "curves_csv", &JsValue::from_str(&analysis::normalised_csv(&g.percent, &g.curves)));
+    let cycles = gait::cycles_records(&g);
+    set(&out, "cycles", &to_js(&cycles)?);
+    set(&out, "cycles_csv", &JsValue::from_str(&analysis::records_csv(&cycles)));
+    set(&out, "events_csv", &JsValue::from_str(&gait::events_csv(&g)));
+    set(&out, "muscles_csv", &JsValue::from_str(&gait::muscles_csv(&g)));
+    set(&out, "lines", &to_js(&gait::summary_lines(&g))?);
+    set(&out, "figures", &to_js(&g)?);
+    Ok(out.into())
+}
+
+/// The gait figures of one run's gait analyses, drawn on the main thread (the CLI's
+/// `gait_angle_moments.svg`, `gait_knee_jcf.svg`, `gait_hip_ankle_jcf.svg`).
+#[wasm_bindgen]
+pub struct GaitFigures {
+    gait: analysis::gait::GaitAnalysis,
+}
+
+#[wasm_bindgen]
+impl GaitFigures {
+    /// From the `figures` of a gait [`analyses`].
+    #[wasm_bindgen(constructor)]
+    pub fn new(figures: &JsValue) -> Result<GaitFigures, JsValue> {
+        let gait = serde_wasm_bindgen::from_value(figures.clone()).map_err(|e| JsValue::from_str(&format!("gait figures: {e}")))?;
+        Ok(GaitFigures { gait })
+    }
+
+    /// Mean ± SD over the gait cycle per side: `figure` 1 knee flexion and the external knee
+    /// moments, 2 the knee contact force components, 3 the hip and ankle contact forces.
+    pub fn mean_sd_svg(&self, figure: u32, width: u32, height: u32) -> Result<String, JsValue> {
+        let q = figures::gait_figure(figure).ok_or_else(|| JsValue::from_str(&format!("no gait figure {figure} (1, 2 or 3)")))?;
+        let g = &self.gait;
+        figures::cycle_mean_sd_svg(&g.percent, &g.curves, &figures::Cycle::Gait { foot_off_pct: g.stance_pct }, q, 2, width, height).map_err(|e| error_value(&e))
+    }
 }
 
 /// The study's figures of one run's analyses, drawn as SVG text on the page's main thread, at the
