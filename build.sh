@@ -148,6 +148,12 @@ case "${1:-build}" in
         build_native
         "$TARGET_DIR/release/kneeload" bench fixtures/demo-child
         "$TARGET_DIR/release/kneeload" bench fixtures/demo-child/kneeload-plates.json
+        # kneeload batch on a session of 20 trials: the demo child's squats and, when ../shared
+        # has it, OpenSim's subject01 walk.
+        "$TARGET_DIR/release/kneeload" bench fixtures/demo-child/kneeload-plates.json --batch 20 --repeats 3
+        if [ -d ../shared/data/subject01-walk ]; then
+            "$TARGET_DIR/release/kneeload" bench fixtures/subject01-walk --batch 20 --repeats 3
+        fi
         ;;
     validate)
         build_native

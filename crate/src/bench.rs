@@ -92,3 +92,44 @@ pub fn bench(input: &Path, model: Option<&Path>, repeats: usize) -> Result<Vec<S
     lines.push(format!("pipeline_us_per_frame={pipeline_us:.2} fast_qp_us={fast_us:.3} clarabel_qp_us={clarabel_us:.1}"));
     Ok(lines)
 }
+
+/// `kneeload bench --batch N`: the trial `input` as a session of `n` trials run by
+/// [`crate::batch::run`], on one thread and on one per core, alternately `repeats` times;
+/// medians and their ratio. The last line is exactly
+/// `batch_trials=<n> batch_frames=<n> batch_seconds=<median> batch_frames_per_s=<x>` (all cores).
+pub fn batch(input: &Path, model: Option<&Path>, n: usize, repeats: usize) -> Result<Vec<String>> {
+    use crate::batch::{BatchTrial, run};
+    if !(1..=1000).contains(&n) {
+        return Err(crate::error::Error::Model(format!("--batch must be 1 to 1000 trials, not {n}")));
+    }
+    let path = crate::files::description_path(input);
+    let text = std::fs::read_to_string(&path).map_err(|e| crate::error::Error::Model(format!("cannot read {}: {e}", path.display())))?;
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let trials: Vec<BatchTrial> = (0..n).map(|i| BatchTrial { name: format!("trial{i:03}"), label: path.display().to_string(), description: text.clone(), dir: dir.clone() }).collect();
+    let db = crate::files::load_database(model)?;
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    let time = |threads: usize| -> Result<(f64, usize)> {
+        let t = Instant::now();
+        let out = run(&trials, &db, threads, &|_, _, _| {});
+        let secs = t.elapsed().as_secs_f64();
+        let mut frames = 0;
+        for o in out {
+            frames += o.run?.summary.frames;
+        }
+        Ok((secs, frames))
+    };
+    time(cores)?; // warm-up
+    let (mut one, mut all, mut frames) = (Vec::new(), Vec::new(), 0);
+    for _ in 0..repeats.clamp(1, 1000) {
+        one.push(time(1)?.0);
+        let (s, f) = time(cores)?;
+        all.push(s);
+        frames = f;
+    }
+    let (one, all) = (median(one), median(all));
+    Ok(vec![
+        format!("input: {} as a session of {n} trials ({frames} frames), {cores} cores", path.display()),
+        format!("batch: 1 thread median {one:.3} s, {cores} threads median {all:.3} s: speed-up {:.2}x", one / all),
+        format!("batch_trials={n} batch_frames={frames} batch_seconds={all:.3} batch_frames_per_s={:.0}", frames as f64 / all),
+    ])
+}

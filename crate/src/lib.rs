@@ -32,6 +32,8 @@ pub mod settings;
 pub mod subject;
 
 #[cfg(not(target_arch = "wasm32"))]
+pub mod batch;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod bench;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod convert;

@@ -32,11 +32,17 @@ pub enum Results {
     Curves,
     /// `kneeload demo`: the demo child's input files ([`crate::demo::FILES`]).
     Demo,
+    /// `kneeload batch`: the session's files and, per trial, `<trial>.frames.csv`,
+    /// `<trial>.muscles.csv` and `<trial>.summary.json` ([`BATCH_TRIAL_FILES`]).
+    Batch,
 }
+
+/// The per-trial files of `kneeload batch`, each after the trial's name and a dot.
+pub const BATCH_TRIAL_FILES: [&str; 3] = ["frames.csv", "muscles.csv", "summary.json"];
 
 impl Results {
     /// The analyses' results; demo's files are inputs, never another command's results.
-    const ANALYSES: [Results; 7] = [Results::Run, Results::Analyse, Results::GrfSensitivity, Results::MasSensitivity, Results::WhatIf, Results::Validate, Results::Curves];
+    const ANALYSES: [Results; 8] = [Results::Run, Results::Analyse, Results::GrfSensitivity, Results::MasSensitivity, Results::WhatIf, Results::Validate, Results::Curves, Results::Batch];
 
     /// The command as typed.
     pub fn command(self) -> &'static str {
@@ -49,6 +55,7 @@ impl Results {
             Results::Validate => "kneeload validate",
             Results::Curves => "kneeload curves",
             Results::Demo => "kneeload demo",
+            Results::Batch => "kneeload batch",
         }
     }
 
@@ -86,7 +93,26 @@ impl Results {
             Results::Validate => ["frames.csv", "muscles.csv", "summary.json", "validation.json"].map(String::from).to_vec(),
             Results::Curves => ["knee_moment_arms.csv", "knee_moment_arms.svg"].map(String::from).to_vec(),
             Results::Demo => crate::demo::FILES.map(String::from).to_vec(),
+            Results::Batch => [
+                "session_summary.csv",
+                "session_gait_table.csv",
+                "session_gait_curves.csv",
+                "session_gait_cycles.csv",
+                "session_gait_events.csv",
+                "session_gait_angle_moments.svg",
+                "session_gait_knee_jcf.svg",
+            ]
+            .map(String::from)
+            .to_vec(),
         }
+    }
+
+    /// Whether the command writes a file called `name`: one of [`Results::files`] or, for
+    /// `batch`, a trial's `<trial>.frames.csv` ... ([`BATCH_TRIAL_FILES`]).
+    pub fn owns(self, name: &str) -> bool {
+        self.files().iter().any(|f| f == name)
+            || (self == Results::Batch
+                && BATCH_TRIAL_FILES.iter().any(|f| name.strip_suffix(f).and_then(|stem| stem.strip_suffix('.')).is_some_and(|trial| !trial.is_empty() && !trial.starts_with('.'))))
     }
 
     /// Another command whose results include `name`, if any.
@@ -94,7 +120,7 @@ impl Results {
         if self == Results::Demo {
             return None;
         }
-        Results::ANALYSES.into_iter().find(|r| *r != self && r.files().iter().any(|f| f == name))
+        Results::ANALYSES.into_iter().find(|r| *r != self && r.owns(name))
     }
 }
 
@@ -178,8 +204,7 @@ fn inspect(out: &Path, force: bool, results: Results) -> Result<()> {
     }
     entries.sort();
     let cmd = results.command();
-    let own = results.files();
-    let (mine, rest): (Vec<String>, Vec<String>) = entries.into_iter().partition(|n| own.contains(n));
+    let (mine, rest): (Vec<String>, Vec<String>) = entries.into_iter().partition(|n| results.owns(n));
     let (others, foreign): (Vec<String>, Vec<String>) = rest.into_iter().partition(|n| results.other_owner(n).is_some());
     if !foreign.is_empty() {
         return Err(error(out, format!("holds files {cmd} does not write ({}); --force never replaces such a folder: choose another --out", list(&foreign))));
@@ -234,8 +259,7 @@ impl OutputDir {
     /// hidden folder is removed, `--out` is left as it was, and the error names the file and
     /// the system's reason.
     pub fn commit<N: AsRef<str>, C: AsRef<[u8]>>(mut self, files: &[(N, C)]) -> Result<()> {
-        let own = self.results.files();
-        if let Some((n, _)) = files.iter().find(|(n, _)| !own.iter().any(|o| o == n.as_ref())) {
+        if let Some((n, _)) = files.iter().find(|(n, _)| !self.results.owns(n.as_ref())) {
             return Err(error(&self.out, format!("{} does not write {} (a KneeLoad bug: add it to output::Results::files)", self.results.command(), n.as_ref())));
         }
         let partial = self.partial().to_path_buf();

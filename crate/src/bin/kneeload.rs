@@ -2,6 +2,8 @@
 //!
 //! - `kneeload run <INPUT> --out <DIR> [--force] [--solver fast|clarabel] [--model FILE] [--muscle-strength SET]`
 //! - `kneeload analyse | sensitivity grf|mas | whatif <INPUT> --out <DIR> [--force] ...`
+//! - `kneeload batch <SESSION|FOLDER> --out <DIR> [--force] [--model FILE] [--threads N]`: every
+//!   trial of a session on all cores
 //! - `kneeload validate <INPUT> --reference <DIR> [--out <DIR> [--force]]`
 //! - `kneeload bench <INPUT> [--model FILE]`
 //! - `kneeload curves [--model FILE] [--trial INPUT] [--knee hinge|rolling] --out <DIR> [--force]`: the model's knee
@@ -80,6 +82,25 @@ enum Cmd {
         /// `study`, `gait2392` or `rajagopal2016` with the built-in database.
         #[arg(long)]
         muscle_strength: Option<String>,
+    },
+    /// Every trial of a session (a kneeload-session.json, or a folder of descriptions) on all
+    /// cores: per-trial results and the session's summary.
+    Batch {
+        /// A kneeload-session.json, a folder holding one, or a folder of descriptions (*.json
+        /// files, or subfolders holding kneeload.json).
+        input: PathBuf,
+        /// Output folder: new or empty, or this command's earlier results with --force.
+        #[arg(long)]
+        out: PathBuf,
+        /// Replace the results already in --out (never a folder holding other files).
+        #[arg(long)]
+        force: bool,
+        /// A database file replacing the built-in one.
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Threads (default: one per core).
+        #[arg(long)]
+        threads: Option<usize>,
     },
     /// The study's repetition analysis: Table 3.2 and the normalised mean and SD curves.
     Analyse {
@@ -179,6 +200,10 @@ enum Cmd {
         /// Timed repetitions of the pipeline (after one warm-up), 1 to 1000.
         #[arg(long, default_value_t = 7)]
         repeats: usize,
+        /// Instead, time `kneeload batch` on a session of this many copies of the trial (one
+        /// thread against one per core).
+        #[arg(long)]
+        batch: Option<usize>,
     },
     /// The model's knee moment-arm curves against knee flexion 0-120 deg, per patellar
     /// mechanism (the cylinder, and the tendon when the database has its patella block):
@@ -233,10 +258,15 @@ fn main() -> ExitCode {
     let result = match cli.cmd {
         Cmd::Run { input, out, force, solver, model, muscle_strength } => run(&input, &out, force, solver, model.as_deref(), muscle_strength),
         Cmd::Analyse { input, out, force, model } => analyse(&input, &out, force, model.as_deref()),
+        Cmd::Batch { input, out, force, model, threads } => batch(&input, &out, force, model.as_deref(), threads),
         Cmd::Sensitivity { study, input, out, force, model, trials, fraction, delta_mm } => sensitivity(study, &input, &out, force, model.as_deref(), trials, fraction, delta_mm),
         Cmd::Whatif { input, out, force, preset, side, file, model } => whatif(&input, &out, force, preset.as_deref(), side, file.as_deref(), model.as_deref()),
         Cmd::Validate { input, reference, model, out, force, every_strength_set } => validate(&input, &reference, model.as_deref(), out.as_deref(), force, every_strength_set),
-        Cmd::Bench { input, model, repeats } => kneeload::bench::bench(&input, model.as_deref(), repeats).map(|lines| {
+        Cmd::Bench { input, model, repeats, batch } => match batch {
+            Some(n) => kneeload::bench::batch(&input, model.as_deref(), n, repeats),
+            None => kneeload::bench::bench(&input, model.as_deref(), repeats),
+        }
+        .map(|lines| {
             for l in lines {
                 println!("{l}");
             }
@@ -379,6 +409,101 @@ fn analyse_gait(results: &kneeload::pipeline::Results, trial: &kneeload::input::
     println!("wrote {}/gait_events.csv, gait_cycles.csv, gait_table.csv, gait_curves.csv, gait_muscles.csv", out.display());
     println!("wrote {}/gait_angle_moments.svg, gait_knee_jcf.svg, gait_hip_ankle_jcf.svg", out.display());
     Ok(())
+}
+
+/// `kneeload batch`: every trial on a thread pool, a progress bar on stderr, per-trial files,
+/// the session summary and the walks' pooled gait analysis; the last line the throughput.
+fn batch(input: &Path, out: &Path, force: bool, model: Option<&Path>, threads: Option<usize>) -> kneeload::Result<()> {
+    use kneeload::batch;
+    use std::io::{IsTerminal, Write};
+    if threads == Some(0) {
+        return Err(kneeload::Error::Model("--threads must be at least 1".into()));
+    }
+    let dir = OutputDir::check(out, force, Results::Batch)?;
+    let trials = batch::discover(input)?;
+    let db = kneeload::files::load_database(model)?;
+    let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let tty = std::io::stderr().is_terminal();
+    let progress = |done: usize, total: usize, o: &batch::TrialOutcome| {
+        let what = match &o.run {
+            Ok(r) => format!("{} ok ({} frames)", o.name, r.summary.frames),
+            Err(e) => format!("{} FAILED: {e}", o.name),
+        };
+        let mut err = std::io::stderr().lock();
+        if tty {
+            let width = 30;
+            let filled = width * done / total.max(1);
+            let _ = write!(err, "\r\x1b[2K[{}{}] {done}/{total} trials  {what}", "#".repeat(filled), "-".repeat(width - filled));
+            if done == total {
+                let _ = writeln!(err);
+            }
+        } else {
+            let _ = writeln!(err, "batch: {done}/{total} {what}");
+        }
+    };
+    let t0 = std::time::Instant::now();
+    let outcomes = batch::run(&trials, &db, threads, &progress);
+    let seconds = t0.elapsed().as_secs_f64();
+    let gait = batch::gait(&outcomes)?;
+    let mut files: Files = Vec::new();
+    for o in &outcomes {
+        if let Ok(r) = &o.run {
+            files.push((format!("{}.frames.csv", o.name), kneeload::report::frames_csv(&r.results)));
+            files.push((format!("{}.muscles.csv", o.name), kneeload::report::muscles_csv(&r.results)));
+            files.push((format!("{}.summary.json", o.name), kneeload::report::summary_json(&r.summary)));
+        }
+    }
+    files.push(("session_summary.csv".into(), batch::summary_csv(&outcomes, gait.as_ref())));
+    if let Some(g) = &gait {
+        use kneeload::analysis;
+        use kneeload::figures::{self, Cycle};
+        let cycle = Cycle::Gait { foot_off_pct: g.stance_pct };
+        let figure = |k: u32| figures::cycle_mean_sd_svg(&g.percent, &g.curves, &cycle, figures::gait_figure(k).expect("figures 1-3"), 2, FIGURE_WIDTH, 640);
+        files.push(("session_gait_table.csv".into(), analysis::records_csv(&analysis::rows_records(&g.table, &[]))));
+        files.push(("session_gait_curves.csv".into(), analysis::normalised_csv(&g.percent, &g.curves)));
+        files.push(("session_gait_cycles.csv".into(), analysis::gait::cycles_csv(g)));
+        files.push(("session_gait_events.csv".into(), analysis::gait::events_csv(g)));
+        files.push(("session_gait_angle_moments.svg".into(), figure(1)?));
+        files.push(("session_gait_knee_jcf.svg".into(), figure(2)?));
+    }
+    dir.commit(&files)?;
+    let ran: Vec<&batch::TrialRun> = outcomes.iter().filter_map(|o| o.run.as_ref().ok()).collect();
+    let failed: Vec<&batch::TrialOutcome> = outcomes.iter().filter(|o| o.run.is_err()).collect();
+    let frames: usize = ran.iter().map(|r| r.summary.frames).sum();
+    println!("{} trials on {threads} threads: {} ran, {} failed", outcomes.len(), ran.len(), failed.len());
+    for o in &failed {
+        if let Err(e) = &o.run {
+            println!("  {} failed: {e}", o.name);
+        }
+    }
+    let status = |f: &dyn Fn(&kneeload::report::Summary) -> usize| ran.iter().map(|r| f(&r.summary)).sum::<usize>();
+    println!(
+        "frames: {frames} ({} exact, {} relaxed bounds, {} reserve, {} skipped, {} unsolved)",
+        status(&|s| s.solved_exact),
+        status(&|s| s.relaxed_bounds),
+        status(&|s| s.reserve_used),
+        status(&|s| s.skipped),
+        status(&|s| s.unsolved)
+    );
+    for side in kneeload::anatomy::Side::BOTH {
+        let peaks: Vec<f64> = ran.iter().map(|r| if side == kneeload::anatomy::Side::Left { r.summary.peaks.left.knee_total_bw } else { r.summary.peaks.right.knee_total_bw }).filter(|v| v.is_finite()).collect();
+        let (m, sd) = kneeload::analysis::stats::mean_sd(&peaks);
+        if !peaks.is_empty() {
+            println!("{side} knee contact force peak over the trials: {m:.2} (SD {sd:.2}) xBW, n = {}", peaks.len());
+        }
+    }
+    if let Some(g) = &gait {
+        for line in kneeload::analysis::gait::summary_lines(g) {
+            println!("  {line}");
+        }
+    }
+    println!("wrote {}/session_summary.csv and each trial's <trial>.frames.csv, .muscles.csv, .summary.json", out.display());
+    println!("batch_trials={} batch_frames={frames} batch_seconds={seconds:.3} batch_frames_per_s={:.0}", outcomes.len(), frames as f64 / seconds.max(1e-9));
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(kneeload::Error::Model(format!("{} of {} trials failed (listed above and in session_summary.csv); the others' results are written", failed.len(), outcomes.len())))
+    }
 }
 
 #[allow(clippy::too_many_arguments)]

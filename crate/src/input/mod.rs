@@ -8,6 +8,7 @@ pub mod checks;
 pub mod description;
 pub mod detect;
 pub mod presets;
+pub mod session;
 
 use crate::anatomy::{JointKind, Landmark, Segment, SegmentKind, Side};
 use crate::dynamics::{JointKinetics, JointLoad};

@@ -1,0 +1,260 @@
+//! Sessions run as a batch (native): a subject's trials, from a `kneeload-session.json`
+//! ([`crate::input::session`]) or a folder of descriptions, each run by [`pipeline::run`] on a
+//! pool of threads (one trial per thread at a time, as many threads as cores by default). A
+//! trial that cannot be read or run is reported with its reason and the others go on.
+//!
+//! The session's summary is per trial (frame status counts, the peaks of the summary, and for
+//! a walk its gait cycles and knee stance peaks) with the mean ± SD over the trials that ran;
+//! the walking trials' cycles are pooled into one gait analysis ([`gait::analyse_trials`]:
+//! mean ± SD over cycles and trials).
+
+use crate::analysis::gait::{self, GaitAnalysis, GaitRun};
+use crate::error::{Error, InputError, Result};
+use crate::input::session::{self, SESSION_FILE};
+use crate::input::{DirSource, Trial, load_trial};
+use crate::model::database::Database;
+use crate::pipeline::{self, Results};
+use crate::report::{self, Summary};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// One trial of a batch: its description and where its files are.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BatchTrial {
+    /// Its name (names its output files).
+    pub name: String,
+    /// How messages name its description.
+    pub label: String,
+    /// The description's JSON text.
+    pub description: String,
+    /// The folder its file names are relative to.
+    pub dir: PathBuf,
+}
+
+/// The trials `input` names: a session file; a folder holding `kneeload-session.json`; or a
+/// folder of descriptions (every `*.json` in it with a `"kneeload"` key, and every subfolder
+/// holding a `kneeload.json`), in name order.
+pub fn discover(input: &Path) -> Result<Vec<BatchTrial>> {
+    let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| Error::Input(InputError::file(&p.display().to_string(), format!("cannot read it: {e}"))));
+    let from_session = |p: &Path| -> Result<Vec<BatchTrial>> {
+        let dir = p.parent().map(Path::to_path_buf).unwrap_or_default();
+        Ok(session::parse(&read(p)?, &p.display().to_string())?
+            .into_iter()
+            .map(|t| BatchTrial { name: t.name, label: t.label, description: t.description, dir: dir.clone() })
+            .collect())
+    };
+    if !input.is_dir() {
+        return from_session(input);
+    }
+    if input.join(SESSION_FILE).is_file() {
+        return from_session(&input.join(SESSION_FILE));
+    }
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(input)
+        .map_err(|e| Error::Input(InputError::file(&input.display().to_string(), format!("cannot read the folder: {e}"))))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
+    entries.sort();
+    let mut out = Vec::new();
+    for p in entries {
+        let (file, name, dir) = if p.is_dir() {
+            let d = p.join("kneeload.json");
+            if !d.is_file() {
+                continue;
+            }
+            let name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            (d, name, p.clone())
+        } else if p.extension().is_some_and(|e| e == "json") {
+            let name = p.file_stem().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            (p.clone(), name, input.to_path_buf())
+        } else {
+            continue;
+        };
+        let text = read(&file)?;
+        // A JSON file that is not a description (a what-if, a database) is not a trial.
+        let is_description = serde_json::from_str::<serde_json::Value>(&text).ok().is_some_and(|v| v.get("kneeload").is_some());
+        if is_description {
+            if let Some(other) = out.iter().find(|t: &&BatchTrial| t.name == name) {
+                return Err(Error::Input(InputError::file(
+                    &file.display().to_string(),
+                    format!("names the trial \"{name}\" as {} does (a description and a subfolder of one name): rename one, or list the trials in a {SESSION_FILE}", other.label),
+                )));
+            }
+            if name.starts_with('.') {
+                continue; // a hidden file
+            }
+            out.push(BatchTrial { name, label: file.display().to_string(), description: text, dir });
+        }
+    }
+    if out.is_empty() {
+        return Err(Error::Input(InputError::file(
+            &input.display().to_string(),
+            format!("holds no {SESSION_FILE}, no description (a *.json with \"kneeload\": 1) and no subfolder with a kneeload.json: nothing to run"),
+        )));
+    }
+    Ok(out)
+}
+
+/// A trial that ran.
+#[derive(Clone, Debug)]
+pub struct TrialRun {
+    /// The trial as read.
+    pub trial: Trial,
+    /// Its results.
+    pub results: Results,
+    /// Its summary.
+    pub summary: Summary,
+    /// Reading and running it took this long, s.
+    pub seconds: f64,
+}
+
+/// How one trial of a batch ended.
+#[derive(Debug)]
+pub struct TrialOutcome {
+    /// Its name.
+    pub name: String,
+    /// The run, or why there is none.
+    pub run: Result<TrialRun>,
+}
+
+/// Read and run one trial (a panic, a KneeLoad bug, becomes this trial's error).
+fn run_one(t: &BatchTrial, db: &Database) -> Result<TrialRun> {
+    let t0 = std::time::Instant::now();
+    let go = || -> Result<TrialRun> {
+        let trial = load_trial(&t.description, &t.label, &DirSource { dir: t.dir.clone() })?;
+        let results = pipeline::run(&trial, db, &trial.description.settings, Default::default())?;
+        let seconds = t0.elapsed().as_secs_f64();
+        let summary = report::summary(&results, seconds);
+        Ok(TrialRun { trial, results, summary, seconds })
+    };
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(go)) {
+        Ok(r) => r,
+        Err(p) => {
+            let what = p.downcast_ref::<String>().cloned().or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_default();
+            Err(Error::Model(format!("internal error while running {} (a KneeLoad bug; please report it): {what}", t.name)))
+        }
+    }
+}
+
+/// Run every trial on `threads` threads (at least 1); `progress(done, total, outcome)` is called
+/// as each trial ends (from the thread that ran it). The outcomes are in the trials' order.
+pub fn run(trials: &[BatchTrial], db: &Database, threads: usize, progress: &(dyn Fn(usize, usize, &TrialOutcome) + Sync)) -> Vec<TrialOutcome> {
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let slots: Mutex<Vec<Option<TrialOutcome>>> = Mutex::new((0..trials.len()).map(|_| None).collect());
+    let threads = threads.clamp(1, trials.len().max(1));
+    std::thread::scope(|scope| {
+        for _ in 0..threads {
+            scope.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(t) = trials.get(i) else { break };
+                    let outcome = TrialOutcome { name: t.name.clone(), run: run_one(t, db) };
+                    let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+                    progress(n, trials.len(), &outcome);
+                    slots.lock().unwrap_or_else(|p| p.into_inner())[i] = Some(outcome);
+                }
+            });
+        }
+    });
+    slots.into_inner().unwrap_or_else(|p| p.into_inner()).into_iter().map(|o| o.expect("every trial ran")).collect()
+}
+
+/// The walking trials' cycles pooled, when the session has walking trials.
+pub fn gait(outcomes: &[TrialOutcome]) -> Result<Option<GaitAnalysis>> {
+    let walks: Vec<&TrialRun> = outcomes.iter().filter_map(|o| o.run.as_ref().ok()).filter(|r| r.results.detection.task.task == crate::input::detect::Task::Gait).collect();
+    let Some(first) = walks.first() else { return Ok(None) };
+    let names: Vec<&str> = outcomes.iter().filter(|o| o.run.as_ref().is_ok_and(|r| r.results.detection.task.task == crate::input::detect::Task::Gait)).map(|o| o.name.as_str()).collect();
+    let runs: Vec<GaitRun> = walks.iter().zip(&names).map(|(r, name)| GaitRun { results: &r.results, name, rate_hz: r.trial.motion.rate_hz }).collect();
+    // One session, one set of analysis settings: the first walk's (a trial's own are in its
+    // description, which the session shares).
+    gait::analyse_trials(&runs, &first.trial.description.settings.analysis.gait).map(Some)
+}
+
+/// The session summary as CSV: a row per trial (status, task, frames by status, each side's
+/// peaks, the gait cycles and knee stance peaks of a walk, the error of a trial that did not
+/// run), then the mean and SD of every number over the trials that ran, then the totals.
+pub fn summary_csv(outcomes: &[TrialOutcome], gait: Option<&GaitAnalysis>) -> String {
+    const SIDE: [&str; 11] = [
+        "knee_total_bw",
+        "knee_dp_bw",
+        "knee_ap_bw",
+        "knee_ml_bw",
+        "hip_total_bw",
+        "ankle_total_bw",
+        "knee_flexion_max_deg",
+        "gait_cycles",
+        "stance_pct",
+        "knee_first_stance_peak_bw",
+        "knee_second_stance_peak_bw",
+    ];
+    let mut header: Vec<String> = ["trial", "status", "task", "frames", "exact", "relaxed_bounds", "reserve", "skipped", "unsolved", "seconds"].map(String::from).to_vec();
+    for side in ["left", "right"] {
+        header.extend(SIDE.iter().map(|k| format!("{side}_{k}")));
+    }
+    header.push("error".into());
+    // The frame counts (the first six numbers) and each side's cycle count are whole numbers.
+    let count = |c: usize| c < 6 || (c >= 7 && (c - 7) % SIDE.len() == 7);
+    let mut rows = vec![header];
+    let mut numbers: Vec<Vec<f64>> = Vec::new();
+    for o in outcomes {
+        match &o.run {
+            Ok(r) => {
+                let s = &r.summary;
+                let mut v = vec![s.frames as f64, s.solved_exact as f64, s.relaxed_bounds as f64, s.reserve_used as f64, s.skipped as f64, s.unsolved as f64, r.seconds];
+                let trial = gait.and_then(|g| g.trials.iter().find(|t| t.name == o.name));
+                for side in crate::anatomy::Side::BOTH {
+                    let p = match side {
+                        crate::anatomy::Side::Left => &s.peaks.left,
+                        crate::anatomy::Side::Right => &s.peaks.right,
+                    };
+                    v.extend([p.knee_total_bw, p.knee_dp_bw, p.knee_ap_bw, p.knee_ml_bw, p.hip_total_bw, p.ankle_total_bw, p.knee_flexion_max_deg]);
+                    let (cycles, stance, first, second) = match trial {
+                        Some(t) => {
+                            let used: Vec<&gait::GaitCycle> = t.cycles.iter().filter(|c| c.complete && c.side == side).collect();
+                            let peaks: Vec<&gait::StancePeaks> = t.stance_peaks.iter().filter(|p| p.side == side).collect();
+                            let mean = |f: &dyn Fn(&gait::StancePeaks) -> f64| crate::analysis::stats::mean_sd(&peaks.iter().map(|p| f(p)).filter(|v| v.is_finite()).collect::<Vec<_>>()).0;
+                            let stance = crate::analysis::stats::mean_sd(&used.iter().map(|c| c.stance_pct).collect::<Vec<_>>()).0;
+                            (used.len() as f64, stance, mean(&|p| p.first_bw), mean(&|p| p.second_bw))
+                        }
+                        None => (f64::NAN, f64::NAN, f64::NAN, f64::NAN),
+                    };
+                    v.extend([cycles, stance, first, second]);
+                }
+                let mut row = vec![o.name.clone(), "ok".into(), r.results.detection.task.task.name().into()];
+                row.extend(v.iter().enumerate().map(|(c, x)| crate::io::fixed(*x, if count(c) { 0 } else { 4 })));
+                row.push(String::new());
+                rows.push(row);
+                numbers.push(v);
+            }
+            Err(e) => {
+                let mut row = vec![o.name.clone(), "error".into(), String::new()];
+                row.extend(std::iter::repeat_n(String::new(), 7 + 2 * SIDE.len()));
+                row.push(e.to_string());
+                rows.push(row);
+            }
+        }
+    }
+    let columns = numbers.first().map_or(0, Vec::len);
+    let width = rows[0].len();
+    let stat = |label: &str, f: &dyn Fn(&[f64]) -> f64| {
+        let mut row = vec![label.to_string(), String::new(), String::new()];
+        for c in 0..columns {
+            let col: Vec<f64> = numbers.iter().map(|v| v[c]).filter(|x| x.is_finite()).collect();
+            row.push(if col.is_empty() { String::new() } else { crate::io::fixed(f(&col), 4) });
+        }
+        row.resize(width, String::new());
+        row
+    };
+    if !numbers.is_empty() {
+        rows.push(stat("mean", &|c| crate::analysis::stats::mean_sd(c).0));
+        rows.push(stat("sd", &|c| crate::analysis::stats::mean_sd(c).1));
+        let mut total = vec!["total".to_string(), format!("{} of {} ran", numbers.len(), outcomes.len()), String::new()];
+        for c in 0..6 {
+            total.push(format!("{}", numbers.iter().map(|v| v[c]).sum::<f64>()));
+        }
+        total.resize(width, String::new());
+        rows.push(total);
+    }
+    crate::analysis::records_csv(&rows)
+}
