@@ -716,3 +716,33 @@ fn unassigned_plates_and_gaps_make_loads_unknown_and_are_reported() {
         assert_eq!(out.frames[f][1].is_some(), !(50..=52).contains(&f), "frame {f}");
     }
 }
+
+#[test]
+fn short_marker_gaps_are_filled_by_the_cubic_through_their_neighbours() {
+    use kneeload::dynamics::filter::fill_gaps;
+    use kneeload::geom::Vec3;
+    // A cubic path is filled exactly (the interpolant is the cubic through four of its points).
+    let path = |t: f64| Vec3::new(0.1 + 0.02 * t - 0.003 * t * t + 0.0001 * t * t * t, 0.9 - 0.001 * t * t, 0.05 * t);
+    let truth: Vec<Vec3> = (0..60).map(|f| path(f as f64)).collect();
+    let mut traj = truth.clone();
+    let gap = Vec3::new(f64::NAN, f64::NAN, f64::NAN);
+    for p in &mut traj[20..30] {
+        *p = gap; // 10 frames: filled
+    }
+    for p in &mut traj[40..51] {
+        *p = gap; // 11 frames: left
+    }
+    traj[0] = gap; // at the start: left
+    traj[59] = gap; // at the end: left
+    let filled = fill_gaps(&mut traj, 10);
+    assert_eq!(filled, [(20, 29)]);
+    for f in 20..30 {
+        assert!((traj[f] - truth[f]).norm() < 1e-12, "frame {f}: {:?} vs {:?}", traj[f], truth[f]);
+    }
+    assert!(traj[45][0].is_nan() && traj[0][0].is_nan() && traj[59][0].is_nan());
+    // One known sample on a side: the line. 0 turns filling off.
+    let mut short = vec![Vec3::new(0.0, 0.0, 0.0), gap, gap, Vec3::new(3.0, 0.0, 0.0), Vec3::new(9.0, 0.0, 0.0)];
+    assert_eq!(fill_gaps(&mut short.clone(), 0), []);
+    assert_eq!(fill_gaps(&mut short, 10), [(1, 2)]);
+    assert!((short[1][0] - 1.0).abs() < 1e-12 && (short[2][0] - 2.0).abs() < 1e-12);
+}

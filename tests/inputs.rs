@@ -97,7 +97,30 @@ fn tracking_marker_not_in_the_motion_file() {
     let mut d = demo_description();
     d["tracking"]["left_thigh"] = serde_json::json!(["LTH1", "LTH2", "LTH9"]);
     let e = error_of(&d, &demo_files());
-    assert!(e.starts_with("motion.txt: tracking.left_thigh: marker \"LTH9\" is not in the motion file (it has: "), "{e}");
+    assert!(
+        e.starts_with("motion.txt: tracking.left_thigh: marker(s) not in the motion file motion.txt: \"LTH9\"; nearest label: \"LTH1\"; the left thigh keeps 2 (LTH1, LTH2), and a segment needs at least 3 markers not on one line (the motion file has: "),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_cluster_missing_one_of_four_markers_runs_on_the_other_three() {
+    // The demo's thigh clusters have four markers; a trial without one still runs, tracked by
+    // the other three, and says so.
+    let mut d = demo_description();
+    d["tracking"]["left_thigh"] = serde_json::json!(["LTH1", "LTH2", "LTH3", "LTH9"]);
+    let files = demo_files();
+    let t = kneeload::input::load_trial(&d.to_string(), "kneeload.json", &files).unwrap();
+    assert_eq!(t.tracking[kneeload::anatomy::Segment::new(kneeload::anatomy::SegmentKind::Thigh, kneeload::anatomy::Side::Left).index()], ["LTH1", "LTH2", "LTH3"]);
+    assert!(
+        t.warnings.iter().any(|w| w == "tracking.left_thigh: the left thigh is tracked by 3 of its 4 markers (LTH1, LTH2, LTH3); marker(s) not in the motion file motion.txt: \"LTH9\"; nearest label: \"LTH1\""),
+        "{:?}",
+        t.warnings
+    );
+    // A label in another case is the same marker when only one label matches.
+    d["tracking"]["left_thigh"] = serde_json::json!(["lth1", "LTH2", "Lth3", "LTH4"]);
+    let t = kneeload::input::load_trial(&d.to_string(), "kneeload.json", &files).unwrap();
+    assert_eq!(t.tracking[kneeload::anatomy::Segment::new(kneeload::anatomy::SegmentKind::Thigh, kneeload::anatomy::Side::Left).index()], ["LTH1", "LTH2", "LTH3", "LTH4"]);
 }
 
 #[test]

@@ -451,11 +451,20 @@ pub struct RunHooks<'a> {
 pub fn filtered_motion(motion: &Motion, settings: &Settings) -> Result<(Motion, Vec<String>)> {
     let f = &settings.marker_filter;
     let mut warnings = Vec::new();
+    let mut out = motion.clone();
+    // Short gaps first: the filter then runs over them as over any sample.
+    for (name, traj) in out.markers.iter_mut() {
+        let filled = crate::dynamics::filter::fill_gaps(traj, f.max_gap_frames);
+        if !filled.is_empty() {
+            let t = |frame: usize| motion.time.get(frame).copied().unwrap_or(f64::NAN);
+            let runs: Vec<String> = filled.iter().map(|(a, b)| if a == b { format!("frame {a} ({:.3} s)", t(*a)) } else { format!("frames {a}-{b} ({:.3}-{:.3} s)", t(*a), t(*b)) }).collect();
+            warnings.push(format!("{}: marker {name}: {} gap(s) of at most {} frames filled by cubic interpolation: {}", motion.file, filled.len(), f.max_gap_frames, runs.join(", ")));
+        }
+    }
     if f.cutoff_hz <= 0.0 {
-        return Ok((motion.clone(), warnings));
+        return Ok((out, warnings));
     }
     crate::dynamics::filter::check_below_nyquist("settings.marker_filter.cutoff_hz", f.cutoff_hz, motion.rate_hz, &motion.file)?;
-    let mut out = motion.clone();
     let spec = crate::dynamics::filter::ButterworthSettings::low_pass(f.order, f.cutoff_hz);
     let filter = crate::dynamics::filter::ZeroLagFilter::for_setting(spec, motion.rate_hz, "settings.marker_filter", &motion.file, "motion.rate_hz")?;
     let t0 = motion.time.first().copied().unwrap_or(0.0);

@@ -168,11 +168,18 @@ pub struct MarkerFilter {
     /// (an effective 4th-order zero-lag filter, as in Winter 2009). Range: 1 to 8 (higher
     /// orders ring and lose precision in their second-order sections).
     pub order: usize,
+    /// Gaps (runs of missing samples) of at most this many frames inside a marker's
+    /// trajectory are filled, before filtering, by the cubic through the two samples on each
+    /// side (the line through one on each side where the trajectory has no second), and
+    /// reported; longer gaps stay gaps and the frames whose segments lose their pose are
+    /// flagged. Default 10 (0.1 s at 100 Hz: a marker hidden for a few frames). Range: 0 (no
+    /// filling) to 100 frames.
+    pub max_gap_frames: usize,
 }
 
 impl Default for MarkerFilter {
     fn default() -> Self {
-        MarkerFilter { cutoff_hz: 6.0, order: 2 }
+        MarkerFilter { cutoff_hz: 6.0, order: 2, max_gap_frames: 10 }
     }
 }
 
@@ -454,7 +461,8 @@ impl MarkerFilter {
         if c != 0.0 && !MARKER_CUTOFF_HZ.contains(c) {
             return Err(format!("{path}.cutoff_hz: {} is out of range; expected 0 (no filtering) or {}", number(c), MARKER_CUTOFF_HZ.describe()));
         }
-        check_count(&format!("{path}.order"), self.order, FILTER_ORDER.0, FILTER_ORDER.1)
+        check_count(&format!("{path}.order"), self.order, FILTER_ORDER.0, FILTER_ORDER.1)?;
+        check_count(&format!("{path}.max_gap_frames"), self.max_gap_frames, 0, 100)
     }
 }
 

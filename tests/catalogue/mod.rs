@@ -393,8 +393,8 @@ pub fn apply(edit: &Edit, files: &mut BTreeMap<String, String>, desc: &str) -> R
 pub enum Got {
     /// An error, as the CLI would print it.
     Refused(String),
-    /// A run: its input flags (kind, signal, message) and frames.csv.
-    Ran { flags: Vec<(String, String, String)>, frames_csv: String },
+    /// A run: its input flags (kind, signal, message), warnings and frames.csv.
+    Ran { flags: Vec<(String, String, String)>, warnings: Vec<String>, frames_csv: String },
 }
 
 impl Got {
@@ -442,7 +442,7 @@ pub fn run(case: &Case, base: &Base) -> Result<Got, String> {
             .iter()
             .map(|f| (serde_json::to_value(f.kind).unwrap().as_str().unwrap_or_default().to_string(), f.signal.clone(), f.message.clone()))
             .collect();
-        Ok(Got::Ran { flags, frames_csv: kneeload::report::frames_csv(&results) })
+        Ok(Got::Ran { flags, warnings: results.warnings.clone(), frames_csv: kneeload::report::frames_csv(&results) })
     };
     Ok(go().unwrap_or_else(|e| Got::Refused(e.to_string())))
 }
@@ -476,9 +476,12 @@ pub fn check(case: &Case, base: &Base, got: &Got, base_csv: Option<&str>) -> Res
             let hit = flags.iter().any(|(k, s, m)| k == kind && frags.iter().all(|f| m.contains(f) || s.contains(f)));
             if hit { Ok(()) } else { Err(format!("expected a {kind} flag with {frags:?}, got {}", got.describe())) }
         }
-        (Expect::Ok, Got::Ran { flags, frames_csv }) => {
+        (Expect::Ok, Got::Ran { flags, warnings, frames_csv }) => {
             if !flags.is_empty() {
                 return Err(format!("expected no input flags, got {flags:?}"));
+            }
+            if !frags.is_empty() && !warnings.iter().any(|w| frags.iter().all(|f| w.contains(f))) {
+                return Err(format!("expected a warning with {frags:?}, got {warnings:?}"));
             }
             if case.same_as_base && Some(frames_csv.as_str()) != base_csv {
                 return Err("frames.csv differs from the base's".into());

@@ -387,3 +387,47 @@ pub fn describe_unfiltered(what: &str, runs: &[Run], t0: f64, sample_rate_hz: f6
         })
         .collect()
 }
+
+/// Fill every gap (a run of frames with a missing component) of at most `max` frames inside
+/// `traj` by the cubic through the two known samples on each side (Lagrange), or the line
+/// through the one on each side where a side has only one; gaps at the ends, and longer ones,
+/// are left. Returns the filled runs as (first, last) frames.
+pub fn fill_gaps(traj: &mut [crate::geom::Vec3], max: usize) -> Vec<(usize, usize)> {
+    let known = |p: &crate::geom::Vec3| p.iter().all(|x| x.is_finite());
+    let n = traj.len();
+    let mut filled = Vec::new();
+    if max == 0 {
+        return filled;
+    }
+    let mut f = 0;
+    while f < n {
+        if known(&traj[f]) {
+            f += 1;
+            continue;
+        }
+        let start = f;
+        while f < n && !known(&traj[f]) {
+            f += 1;
+        }
+        let end = f; // first known frame after the gap, or n
+        if start == 0 || end == n || end - start > max {
+            continue;
+        }
+        // Knots: up to two known frames each side, contiguous with the gap.
+        let mut knots: Vec<usize> = vec![start - 1, end];
+        if start >= 2 && known(&traj[start - 2]) && end + 1 < n && known(&traj[end + 1]) {
+            knots = vec![start - 2, start - 1, end, end + 1];
+        }
+        for g in start..end {
+            let x = g as f64;
+            let mut p = crate::geom::Vec3::zeros();
+            for (i, &ki) in knots.iter().enumerate() {
+                let w: f64 = knots.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, &kj)| (x - kj as f64) / (ki as f64 - kj as f64)).product();
+                p += traj[ki] * w;
+            }
+            traj[g] = p;
+        }
+        filled.push((start, end - 1));
+    }
+    filled
+}

@@ -44,10 +44,16 @@ impl PresetMatch {
     }
 }
 
-/// The label of `labels` that is `wanted`: the exact spelling first, else the same letters in
-/// another case.
+/// The label of `labels` that is `wanted`: the exact spelling first, else the one label with
+/// the same letters in another case (none when two labels are: ambiguous).
 pub fn find_label<'a>(labels: &'a [String], wanted: &str) -> Option<&'a String> {
-    labels.iter().find(|l| *l == wanted).or_else(|| labels.iter().find(|l| l.eq_ignore_ascii_case(wanted)))
+    labels.iter().find(|l| *l == wanted).or_else(|| {
+        let mut same = labels.iter().filter(|l| l.eq_ignore_ascii_case(wanted));
+        match (same.next(), same.next()) {
+            (Some(one), None) => Some(one),
+            _ => None,
+        }
+    })
 }
 
 /// Match preset `name` (with the per-role overrides `names`, which win) against a file's

@@ -287,21 +287,9 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
     for seg in Segment::ALL {
         let list = match desc.tracking.get(&seg.key()) {
             Some(list) => {
-                for name in list {
-                    if !lab_motion.contains_key(name) {
-                        return Err(Error::Input(InputError::file(
-                            &mo.file,
-                            format!("tracking.{}: marker \"{name}\" is not in the motion file (it has: {})", seg.key(), motion_sf.signal_list(12)),
-                        )));
-                    }
-                    if !lab_static.contains_key(name) {
-                        return Err(Error::Input(InputError::file(
-                            &st.file,
-                            format!("tracking.{}: marker \"{name}\" is not in the static trial, so it cannot be registered to the {seg} (CAST)", seg.key()),
-                        )));
-                    }
-                }
-                list.clone()
+                let (kept, warning) = usable_tracking(seg, list, &lab_static, &lab_motion, &st.file, &mo.file, &motion_sf)?;
+                warnings.extend(warning);
+                kept
             }
             None => landmark_labels
                 .iter()
@@ -823,6 +811,83 @@ fn vertical_extent(markers: &BTreeMap<String, Vec3>) -> Option<f64> {
             })
             .fold(0.0, f64::max)
     })
+}
+
+/// The label of `labels` that `name` means: itself, else the one label equal to it but for
+/// case (none when two labels are).
+fn resolve_label<'a, T>(name: &'a str, labels: &'a BTreeMap<String, T>) -> Option<&'a str> {
+    if labels.contains_key(name) {
+        return Some(name);
+    }
+    let mut same = labels.keys().filter(|l| l.eq_ignore_ascii_case(name));
+    match (same.next(), same.next()) {
+        (Some(one), None) => Some(one.as_str()),
+        _ => None,
+    }
+}
+
+/// The markers of a stated tracking list that a trial has (in its static trial and its motion,
+/// a label matched in another case when unambiguous): the segment is tracked by those when at
+/// least three remain not on one line (a rigid fit needs three), with a warning naming the
+/// missing ones; otherwise refused, the message naming every missing marker, why, and the
+/// nearest labels the files have.
+fn usable_tracking(
+    seg: Segment,
+    list: &[String],
+    lab_static: &BTreeMap<String, Vec3>,
+    lab_motion: &BTreeMap<String, Vec<Vec3>>,
+    static_file: &str,
+    motion_file: &str,
+    motion_sf: &SignalFile,
+) -> Result<(Vec<String>, Option<String>)> {
+    let motion_labels: Vec<String> = lab_motion.keys().cloned().collect();
+    let static_labels: Vec<String> = lab_static.keys().cloned().collect();
+    let nearest = |name: &str, labels: &[String]| detect::nearest_label(name, labels).map_or(String::new(), |l| format!("; nearest label: \"{l}\""));
+    let (mut kept, mut missing_motion, mut missing_static) = (Vec::new(), Vec::new(), Vec::new());
+    for name in list {
+        match (resolve_label(name, lab_motion), resolve_label(name, lab_static)) {
+            (Some(m), Some(s)) if m == s => kept.push(m.to_string()),
+            (None, _) => missing_motion.push(format!("\"{name}\"{}", nearest(name, &motion_labels))),
+            (Some(_), _) => missing_static.push(format!("\"{name}\"{}", nearest(name, &static_labels))),
+        }
+    }
+    if missing_motion.is_empty() && missing_static.is_empty() {
+        return Ok((kept, None));
+    }
+    // Not on one line: some marker stands 5 mm or more off the line through two others.
+    let pts: Vec<Vec3> = kept.iter().map(|l| lab_static[l]).collect();
+    let n = pts.len();
+    let spread = (0..n)
+        .flat_map(|a| (a + 1..n).flat_map(move |b| (0..n).map(move |c| (a, b, c))))
+        .filter(|(a, b, c)| c != a && c != b)
+        .map(|(a, b, c)| {
+            let ab = pts[b] - pts[a];
+            if ab.norm() < 1e-9 { 0.0 } else { ab.cross(&(pts[c] - pts[a])).norm() / ab.norm() }
+        })
+        .fold(0.0, f64::max);
+    let mut why = Vec::new();
+    if !missing_motion.is_empty() {
+        why.push(format!("not in the motion file {motion_file}: {}", missing_motion.join(", ")));
+    }
+    if !missing_static.is_empty() {
+        why.push(format!("not in the static trial {static_file}, so not registered to the {seg} (CAST): {}", missing_static.join(", ")));
+    }
+    let key = seg.key();
+    if kept.len() < 3 || spread < 0.005 {
+        let file = if missing_motion.is_empty() { static_file } else { motion_file };
+        return Err(Error::Input(InputError::file(
+            file,
+            format!(
+                "tracking.{key}: marker(s) {}; the {seg} keeps {} ({}), and a segment needs at least 3 markers not on one line (the motion file has: {})",
+                why.join("; marker(s) "),
+                kept.len(),
+                if kept.is_empty() { "none".to_string() } else { kept.join(", ") },
+                motion_sf.signal_list(12)
+            ),
+        )));
+    }
+    let warning = format!("tracking.{key}: the {seg} is tracked by {} of its {} markers ({}); marker(s) {}", kept.len(), list.len(), kept.join(", "), why.join("; marker(s) "));
+    Ok((kept, Some(warning)))
 }
 
 /// The centre of a foot's tracking markers (lab frame, m) at the motion frame nearest `t`.
