@@ -174,6 +174,10 @@ fn small_qtsv() -> String {
     "NO_OF_FRAMES\t2\nNO_OF_MARKERS\t1\nFREQUENCY\t100\nDATA_INCLUDED\t3D\nMARKER_NAMES\tA\nFrame\tTime\tA X\tA Y\tA Z\n1\t0.000\t1.5\t2\t3\n2\t0.010\t0.000\t0.000\t0.000\n".to_string()
 }
 
+fn small_nexus() -> String {
+    "Devices\n200\n,,FP1 - Force,,\nFrame,Sub Frame,Fx,Fy,Fz\n,,N,N,N\n1,0,1,2,3\n1,1,1,2,4\n2,0,1,2,5\n\nTrajectories\n100\n,,S:A,,\nFrame,Sub Frame,X,Y,Z\n,,mm,mm,mm\n1,,1.5,2,3\n2,,,,\n".to_string()
+}
+
 fn small_mot() -> String {
     [
         "grf.mot",
@@ -867,7 +871,7 @@ fn mot_malformed_messages() {
 /// Parse `text` with every reader; every error must name a row inside the text.
 fn parse_all(text: &str) {
     let lines = text.split('\n').count();
-    for format in [FileFormat::V3d, FileFormat::Trc, FileFormat::Mot, FileFormat::Qtsv] {
+    for format in [FileFormat::V3d, FileFormat::Trc, FileFormat::Mot, FileFormat::Qtsv, FileFormat::Nexus, FileFormat::NexusDevices] {
         if let Err(e) = format.parse(text, "fuzz.txt") {
             assert_eq!(e.file, "fuzz.txt");
             assert!(!e.message.is_empty());
@@ -881,7 +885,7 @@ fn parse_all(text: &str) {
 
 #[test]
 fn every_truncation_of_valid_files_is_handled() {
-    for text in [small_v3d(), small_trc(), small_mot(), small_qtsv(), fixture("squat_crlf.txt")] {
+    for text in [small_v3d(), small_trc(), small_mot(), small_qtsv(), small_nexus(), fixture("squat_crlf.txt")] {
         for (i, _) in text.char_indices() {
             parse_all(&text[..i]);
         }
@@ -893,7 +897,8 @@ fn random_text_is_handled() {
     let tokens = [
         "\t", "\t", "\n", "\r\n", " ", "1", "-2.5", "1e3", "NaN", "nan", "", ".", ",", "=", "ITEM", "PathFileType", "4",
         "endheader", "time", "Frame#", "Time", "X1", "mm", "nRows=3", "nColumns=2", "\u{feff}", "é", "\u{0}", "inf", "1e999",
-        "NO_OF_FRAMES", "FREQUENCY", "MARKER_NAMES", "DATA_INCLUDED", "3D", "Frame", "A X", "0.000",
+        "NO_OF_FRAMES", "FREQUENCY", "MARKER_NAMES", "DATA_INCLUDED", "3D", "Frame", "A X", "0.000", "Trajectories", "Devices", ",",
+        "Sub Frame", ",,",
     ];
     let mut rng = Rng(99);
     for _ in 0..3000 {
@@ -901,7 +906,7 @@ fn random_text_is_handled() {
         let text: String = (0..n).map(|_| tokens[rng.below(tokens.len())]).collect();
         parse_all(&text);
         // Splice random tokens into a valid file, which gets far deeper into each reader.
-        for base in [small_v3d(), small_trc(), small_mot(), small_qtsv()] {
+        for base in [small_v3d(), small_trc(), small_mot(), small_qtsv(), small_nexus()] {
             let mut s = base.clone();
             for _ in 0..1 + rng.below(3) {
                 let mut at = rng.below(s.len() + 1);
@@ -951,6 +956,7 @@ fn detect_names_each_format() {
     assert_eq!(FileFormat::detect(&small_trc()), Some(FileFormat::Trc));
     assert_eq!(FileFormat::detect(&small_mot()), Some(FileFormat::Mot));
     assert_eq!(FileFormat::detect(&small_qtsv()), Some(FileFormat::Qtsv));
+    assert_eq!(FileFormat::detect(&small_nexus()), Some(FileFormat::Nexus));
     assert_eq!(FileFormat::detect("a,b,c\n1,2,3\n"), None);
     if let Some(t) = shared("subject01_walk1_grf.mot") {
         assert_eq!(FileFormat::detect(&t), Some(FileFormat::Mot));

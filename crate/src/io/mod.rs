@@ -12,6 +12,7 @@ use crate::geom::Vec3;
 use std::collections::BTreeMap;
 
 pub mod mot;
+pub mod nexus;
 pub mod qtsv;
 pub mod trc;
 pub mod v3d;
@@ -30,6 +31,11 @@ pub enum FileFormat {
     /// Qualisys Track Manager 3D TSV export (`NO_OF_FRAMES`, `FREQUENCY`, `MARKER_NAMES` ...
     /// header lines, then X Y Z per marker, mm).
     Qtsv,
+    /// Vicon Nexus CSV export, its `Trajectories` section (the markers, mm).
+    Nexus,
+    /// Vicon Nexus CSV export, its `Devices` section (force plates, EMG).
+    #[serde(rename = "nexus-devices")]
+    NexusDevices,
 }
 
 impl FileFormat {
@@ -40,6 +46,7 @@ impl FileFormat {
             FileFormat::Trc => trc::parse(text, file),
             FileFormat::Mot => mot::parse(text, file),
             FileFormat::Qtsv => qtsv::parse(text, file),
+            FileFormat::Nexus | FileFormat::NexusDevices => nexus::parse(text, file, self),
         }
     }
     /// Guess a text's format from its header, for messages and for a default choice: TRC when
@@ -55,6 +62,9 @@ impl FileFormat {
             }
             if no == 1 && first == qtsv::FIRST_KEY {
                 return Some(FileFormat::Qtsv);
+            }
+            if no == 1 && nexus::section_name(line).is_some() {
+                return Some(if nexus::section_name(line) == Some("Devices") && !text.contains("\nTrajectories") { FileFormat::NexusDevices } else { FileFormat::Nexus });
             }
             if first.eq_ignore_ascii_case("endheader") {
                 return Some(FileFormat::Mot);
@@ -73,6 +83,8 @@ impl FileFormat {
             FileFormat::Trc => "trc",
             FileFormat::Mot => "mot",
             FileFormat::Qtsv => "qtsv",
+            FileFormat::Nexus => "nexus",
+            FileFormat::NexusDevices => "nexus-devices",
         }
     }
 }
@@ -305,11 +317,18 @@ mod text {
         /// Tabs when the line has one (OpenSim writes tabs between space-padded numbers), else
         /// runs of spaces.
         TabOrSpace,
+        /// Commas (Vicon Nexus CSV): empty fields are kept, they are gaps.
+        Comma,
     }
 
     /// The trimmed fields of a line (no allocation).
     pub(super) fn fields(line: &str, sep: Sep) -> Fields<'_> {
-        if sep == Sep::Tab || line.contains('\t') { Fields::Tab(line.split('\t')) } else { Fields::Space(line.split_whitespace()) }
+        match sep {
+            Sep::Comma => Fields::Tab(line.split(',')),
+            Sep::Tab => Fields::Tab(line.split('\t')),
+            Sep::TabOrSpace if line.contains('\t') => Fields::Tab(line.split('\t')),
+            Sep::TabOrSpace => Fields::Space(line.split_whitespace()),
+        }
     }
 
     /// Iterator over a line's trimmed fields.
@@ -391,6 +410,7 @@ mod text {
                     FileFormat::Trc => "TRC marker",
                     FileFormat::Mot => "MOT/STO",
                     FileFormat::Qtsv => "Qualisys TSV",
+                    FileFormat::Nexus | FileFormat::NexusDevices => "Vicon Nexus CSV",
                 }
             ),
             _ => String::new(),
