@@ -211,7 +211,7 @@ test("the GRF tables in words; printed, only the chosen result sections and none
 
   // Every optional section unchecked by default; choose Table 3.2 and the GRF study.
   const boxes = await page.locator(".report-include input[type=checkbox]").evaluateAll((bs) => bs.map((b) => [b.id, b.checked, b.labels[0].textContent.trim()]));
-  assert.deepEqual(boxes.map((b) => b[0]), ["print-repetitions", "print-emg", "print-whatif", "print-grf", "print-mas"]);
+  assert.deepEqual(boxes.map((b) => b[0]), ["print-repetitions", "print-gait", "print-emg", "print-whatif", "print-grf", "print-mas"]);
   for (const [id, checked, label] of boxes) {
     assert.equal(checked, false, id + " unchecked by default");
     assert.equal(label, "Include in the printed report");
