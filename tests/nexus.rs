@@ -142,12 +142,7 @@ fn as_nexus(markers: &SignalFile, rate_hz: f64, plates: Option<(&SignalFile, f64
 #[test]
 fn the_demo_child_from_nexus_exports_has_the_loads_of_its_visual3d_files() {
     let demo = fixture("demo-child");
-    let dir = std::env::temp_dir().join(format!("kneeload-nexus-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    for e in std::fs::read_dir(&demo).unwrap() {
-        let p = e.unwrap().path();
-        std::fs::copy(&p, dir.join(p.file_name().unwrap())).unwrap();
-    }
+    let dir = common::demo_copy("nexus");
     // The force-plate description: the plates' force and centre of pressure from the Devices
     // section of the motion's own export; Nexus exports no free moment, so the Visual3D run it
     // is compared with goes without its free moment too.
@@ -186,16 +181,10 @@ fn the_demo_child_from_nexus_exports_has_the_loads_of_its_visual3d_files() {
     std::fs::write(dir.join("kneeload.json"), serde_json::to_string(&d).unwrap()).unwrap();
     let (a, b) = (common::run(&trial(&dir.join("v3d.json")), None), common::run(&trial(&dir), None));
     std::fs::remove_dir_all(&dir).ok();
-    assert_eq!(a.frames.len(), b.frames.len());
-    let mut worst: f64 = 0.0;
     for (x, y) in a.frames.iter().zip(&b.frames) {
-        for side in 0..2 {
-            assert_eq!(x[side].status, y[side].status);
-            for (p, q) in x[side].jcf.iter().zip(&y[side].jcf) {
-                worst = worst.max((p.ap - q.ap).abs()).max((p.dp - q.dp).abs()).max((p.ml - q.ml).abs());
-            }
-        }
+        assert_eq!((&x[0].status, &x[1].status), (&y[0].status, &y[1].status));
     }
+    let worst = common::max_jcf_difference(&a, &b);
     assert!(worst <= 1e-9, "largest difference of a joint contact force: {worst:e} xBW");
     println!("demo child from a Nexus export: largest JCF difference {worst:.2e} xBW");
 }

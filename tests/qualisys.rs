@@ -129,12 +129,7 @@ fn as_qtm(v3d: &SignalFile, rate_hz: f64) -> String {
 #[test]
 fn the_demo_child_from_qtm_exports_has_the_loads_of_its_visual3d_files() {
     let demo = fixture("demo-child");
-    let dir = std::env::temp_dir().join(format!("kneeload-qtsv-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    for e in std::fs::read_dir(&demo).unwrap() {
-        let p = e.unwrap().path();
-        std::fs::copy(&p, dir.join(p.file_name().unwrap())).unwrap();
-    }
+    let dir = common::demo_copy("qtsv");
     let mut d: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(demo.join("kneeload.json")).unwrap()).unwrap();
     for (part, file) in [("static", "static.tsv"), ("motion", "motion.tsv")] {
         let from = d[part]["file"].as_str().unwrap().to_string();
@@ -148,15 +143,7 @@ fn the_demo_child_from_qtm_exports_has_the_loads_of_its_visual3d_files() {
     std::fs::write(dir.join("kneeload.json"), serde_json::to_string(&d).unwrap()).unwrap();
     let (v3d, qtm) = (common::run(&trial(&demo), None), common::run(&trial(&dir), None));
     std::fs::remove_dir_all(&dir).ok();
-    assert_eq!(qtm.frames.len(), v3d.frames.len());
-    let mut worst: f64 = 0.0;
-    for (a, b) in qtm.frames.iter().zip(&v3d.frames) {
-        for side in 0..2 {
-            for (x, y) in a[side].jcf.iter().zip(&b[side].jcf) {
-                worst = worst.max((x.ap - y.ap).abs()).max((x.dp - y.dp).abs()).max((x.ml - y.ml).abs());
-            }
-        }
-    }
+    let worst = common::max_jcf_difference(&qtm, &v3d);
     // mm and back is exact to a few ulps; the loads agree to far below anything printed.
     assert!(worst <= 1e-9, "largest difference of a joint contact force: {worst:e} xBW");
     let f = qtm.forces_n.iter().zip(&v3d.forces_n).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);

@@ -41,6 +41,34 @@ pub fn run(trial: &Trial, settings: Option<Settings>) -> Results {
     pipeline::run(trial, &Database::default_database(), &s, RunHooks::default()).unwrap_or_else(|e| panic!("run failed: {e}"))
 }
 
+/// A copy of `fixtures/demo-child` in a new temporary folder named after `tag` (for tests that
+/// rewrite some of its files in another format).
+pub fn demo_copy(tag: &str) -> PathBuf {
+    let demo = fixture("demo-child");
+    let dir = std::env::temp_dir().join(format!("kneeload-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for e in std::fs::read_dir(&demo).unwrap() {
+        let p = e.unwrap().path();
+        std::fs::copy(&p, dir.join(p.file_name().unwrap())).unwrap();
+    }
+    dir
+}
+
+/// The largest difference of any joint contact-force component between two runs of the same
+/// frames, ×BW.
+pub fn max_jcf_difference(a: &Results, b: &Results) -> f64 {
+    assert_eq!(a.frames.len(), b.frames.len());
+    let mut worst: f64 = 0.0;
+    for (x, y) in a.frames.iter().zip(&b.frames) {
+        for side in 0..2 {
+            for (p, q) in x[side].jcf.iter().zip(&y[side].jcf) {
+                worst = worst.max((p.ap - q.ap).abs()).max((p.dp - q.dp).abs()).max((p.ml - q.ml).abs());
+            }
+        }
+    }
+    worst
+}
+
 /// Root-mean-square of a series.
 pub fn rms(v: impl Iterator<Item = f64>) -> f64 {
     let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x * x, n + 1));
