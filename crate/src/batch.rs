@@ -11,7 +11,7 @@
 use crate::analysis::gait::{self, GaitAnalysis, GaitRun};
 use crate::error::{Error, InputError, Result};
 use crate::input::session::{self, SESSION_FILE};
-use crate::input::{DirSource, Trial, load_trial};
+use crate::input::{DirSource, FileSource, ParsedCache, Trial, load_trial};
 use crate::model::database::Database;
 use crate::pipeline::{self, Results};
 use crate::report::{self, Summary};
@@ -117,11 +117,12 @@ pub struct TrialOutcome {
     pub run: Result<TrialRun>,
 }
 
-/// Read and run one trial (a panic, a KneeLoad bug, becomes this trial's error).
-fn run_one(t: &BatchTrial, db: &Database) -> Result<TrialRun> {
+/// Read and run one trial from `source` (its folder's files; a panic, a KneeLoad bug, becomes
+/// this trial's error).
+fn run_one(t: &BatchTrial, source: &(dyn FileSource + Sync), db: &Database) -> Result<TrialRun> {
     let t0 = std::time::Instant::now();
     let go = || -> Result<TrialRun> {
-        let trial = load_trial(&t.description, &t.label, &DirSource { dir: t.dir.clone() })?;
+        let trial = load_trial(&t.description, &t.label, source)?;
         let results = pipeline::run(&trial, db, &trial.description.settings, Default::default())?;
         let seconds = t0.elapsed().as_secs_f64();
         let summary = report::summary(&results, seconds);
@@ -143,13 +144,18 @@ pub fn run(trials: &[BatchTrial], db: &Database, threads: usize, progress: &(dyn
     let done = AtomicUsize::new(0);
     let slots: Mutex<Vec<Option<TrialOutcome>>> = Mutex::new((0..trials.len()).map(|_| None).collect());
     let threads = threads.clamp(1, trials.len().max(1));
+    // One parse cache per folder: the trials' shared static trial is read once.
+    let dirs: Vec<PathBuf> = trials.iter().map(|t| t.dir.clone()).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
+    let sources: Vec<DirSource> = dirs.iter().map(|d| DirSource { dir: d.clone() }).collect();
+    let caches: Vec<ParsedCache> = sources.iter().map(|s| ParsedCache::new(s)).collect();
+    let source_of = |t: &BatchTrial| &caches[dirs.binary_search(&t.dir).expect("every trial's folder has a cache")];
     std::thread::scope(|scope| {
         for _ in 0..threads {
             scope.spawn(|| {
                 loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(t) = trials.get(i) else { break };
-                    let outcome = TrialOutcome { name: t.name.clone(), run: run_one(t, db) };
+                    let outcome = TrialOutcome { name: t.name.clone(), run: run_one(t, source_of(t), db) };
                     let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                     progress(n, trials.len(), &outcome);
                     slots.lock().unwrap_or_else(|p| p.into_inner())[i] = Some(outcome);

@@ -105,7 +105,21 @@ pub fn batch(input: &Path, model: Option<&Path>, n: usize, repeats: usize) -> Re
     let path = crate::files::description_path(input);
     let text = std::fs::read_to_string(&path).map_err(|e| crate::error::Error::Model(format!("cannot read {}: {e}", path.display())))?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let trials: Vec<BatchTrial> = (0..n).map(|i| BatchTrial { name: format!("trial{i:03}"), label: path.display().to_string(), description: text.clone(), dir: dir.clone() }).collect();
+    // As in a real session the trials share the static trial (parsed once) but each has its own
+    // motion, kinetics, plates and EMG files: each trial names them by its own path (`./` i
+    // times), so nothing but the static is shared, though the files are the same.
+    let base: serde_json::Value = serde_json::from_str(&text).map_err(|e| crate::error::Error::Model(format!("{}: {e}", path.display())))?;
+    let trials: Vec<BatchTrial> = (0..n)
+        .map(|i| {
+            let mut d = base.clone();
+            for key in ["motion", "kinetics", "force_plates", "emg"] {
+                if let Some(f) = d.get_mut(key).and_then(|v| v.get_mut("file")).and_then(|f| f.as_str().map(String::from)) {
+                    d[key]["file"] = format!("{}{f}", "./".repeat(i)).into();
+                }
+            }
+            BatchTrial { name: format!("trial{i:03}"), label: path.display().to_string(), description: d.to_string(), dir: dir.clone() }
+        })
+        .collect();
     let db = crate::files::load_database(model)?;
     let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
     let time = |threads: usize| -> Result<(f64, usize)> {

@@ -22,6 +22,42 @@ use std::collections::BTreeMap;
 pub trait FileSource {
     /// The whole text of file `name` (as written in the description).
     fn read(&self, name: &str) -> Result<String>;
+    /// File `name` read as `format`. A source may keep what it parsed ([`ParsedCache`]: a
+    /// session's shared static trial); by default it reads and parses every time.
+    fn parse(&self, name: &str, format: crate::io::FileFormat) -> Result<SignalFile> {
+        Ok(format.parse(&self.read(name)?, name)?)
+    }
+}
+
+/// A source that parses each (file, format) once and hands out copies: [`load_trial`] wraps
+/// its source in one (the force-plate file is read for the lab axes and again with every
+/// check), and a session's trials share one (their common static trial is parsed once).
+pub struct ParsedCache<'a> {
+    inner: &'a (dyn FileSource + Sync),
+    parsed: std::sync::Mutex<BTreeMap<(String, &'static str), SignalFile>>,
+}
+
+impl<'a> ParsedCache<'a> {
+    /// Around `inner`, empty.
+    pub fn new(inner: &'a (dyn FileSource + Sync)) -> ParsedCache<'a> {
+        ParsedCache { inner, parsed: std::sync::Mutex::new(BTreeMap::new()) }
+    }
+}
+
+impl FileSource for ParsedCache<'_> {
+    fn read(&self, name: &str) -> Result<String> {
+        self.inner.read(name)
+    }
+    fn parse(&self, name: &str, format: crate::io::FileFormat) -> Result<SignalFile> {
+        let key = (name.to_string(), format.name());
+        if let Some(f) = self.parsed.lock().unwrap_or_else(|p| p.into_inner()).get(&key) {
+            return Ok(f.clone());
+        }
+        // Parsed outside the lock: two threads may both parse a file, never wait on each other.
+        let f = self.inner.parse(name, format)?;
+        self.parsed.lock().unwrap_or_else(|p| p.into_inner()).insert(key, f.clone());
+        Ok(f)
+    }
 }
 
 /// Files held in memory (the web page; tests).
@@ -226,7 +262,8 @@ pub fn lab_rotation(up: description::LabAxis, forward: description::LabAxis) -> 
 /// Read a description and the files it names. The landmark preset, the lab axes and the task
 /// are the stated ones checked against the data, or (`"auto"`) found from them
 /// ([`detect`]); a stated value the data clearly contradict is refused with the field's path.
-pub fn load_trial(description_text: &str, description_file: &str, source: &dyn FileSource) -> Result<Trial> {
+pub fn load_trial(description_text: &str, description_file: &str, source: &(dyn FileSource + Sync)) -> Result<Trial> {
+    let source = &ParsedCache::new(source);
     let desc = Description::from_json(description_text, description_file)?;
     let mut warnings = Vec::new();
     let in_description = |m: String| Error::Input(InputError::file(description_file, m));
@@ -317,7 +354,7 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
     // The plates' forces on the subject, lab frame, for the up axis (read again below with
     // every check; a force signal that cannot be read is reported there).
     let plates_sf = match &desc.force_plates {
-        Some(p) => Some(p.format.parse(&source.read(&p.file)?, &p.file)?),
+        Some(p) => Some(source.parse(&p.file, p.format)?),
         None => None,
     };
     let force_on_plate = desc.force_plates.as_ref().is_some_and(|p| p.force_on == ForceOn::Plate);
@@ -361,7 +398,7 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
     let kinetics = match &desc.kinetics {
         None => None,
         Some(k) => {
-            let sf = k.format.parse(&source.read(&k.file)?, &k.file)?;
+            let sf = source.parse(&k.file, k.format)?;
             let krate = rate_of(&sf, k.rate_hz, description_file, "kinetics.rate_hz")?;
             checks::record_duration(&sf, krate, motion_duration, &mo.file, "kinetics.rate_hz", description_file)?;
             let ktime = times_of(&sf, krate)?;
@@ -553,7 +590,7 @@ fn csv_signals(text: &str, file: &str) -> Result<SignalFile> {
 /// averaged over the chosen frames, lab frame, m (markers with no valid sample left out).
 fn read_static(desc: &Description, description_file: &str, source: &dyn FileSource) -> Result<(SignalFile, LengthUnit, BTreeMap<String, Vec3>)> {
     let st = &desc.static_trial;
-    let static_sf = st.format.parse(&source.read(&st.file)?, &st.file)?;
+    let static_sf = source.parse(&st.file, st.format)?;
     let static_unit = length_unit(&static_sf, st.length_unit, description_file, "static.length_unit")?;
     let static_scale = static_unit.to_m();
     checks::coordinates(&static_sf, static_scale, "static.length_unit")?;
@@ -595,7 +632,7 @@ fn read_static(desc: &Description, description_file: &str, source: &dyn FileSour
 #[allow(clippy::type_complexity)]
 fn read_motion(desc: &Description, description_file: &str, source: &dyn FileSource) -> Result<(SignalFile, LengthUnit, f64, Vec<f64>, BTreeMap<String, Vec<Vec3>>)> {
     let mo = &desc.motion;
-    let motion_sf = mo.format.parse(&source.read(&mo.file)?, &mo.file)?;
+    let motion_sf = source.parse(&mo.file, mo.format)?;
     let motion_unit = length_unit(&motion_sf, mo.length_unit, description_file, "motion.length_unit")?;
     let motion_scale = motion_unit.to_m();
     checks::coordinates(&motion_sf, motion_scale, "motion.length_unit")?;
@@ -667,7 +704,7 @@ pub fn detect_files(description_text: &str, description_file: &str, source: &dyn
     let (static_sf, _, lab_static) = read_static(&desc, description_file, source)?;
     let (_, _, _, _, lab_motion) = read_motion(&desc, description_file, source)?;
     let plates_sf = match &desc.force_plates {
-        Some(p) => Some(p.format.parse(&source.read(&p.file)?, &p.file)?),
+        Some(p) => Some(source.parse(&p.file, p.format)?),
         None => None,
     };
     let forces = plate_forces(&desc, plates_sf.as_ref());
