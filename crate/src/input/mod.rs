@@ -29,9 +29,8 @@ pub trait FileSource {
     }
 }
 
-/// A source that parses each (file, format) once and hands out copies: [`load_trial`] wraps
-/// its source in one (the force-plate file is read for the lab axes and again with every
-/// check), and a session's trials share one (their common static trial is parsed once).
+/// A source that parses each (file, format) once and hands out copies: a session's trials in
+/// one folder share one ([`crate::batch`]), so their common static trial is parsed once.
 pub struct ParsedCache<'a> {
     inner: &'a (dyn FileSource + Sync),
     parsed: std::sync::Mutex<BTreeMap<(String, &'static str), SignalFile>>,
@@ -262,8 +261,7 @@ pub fn lab_rotation(up: description::LabAxis, forward: description::LabAxis) -> 
 /// Read a description and the files it names. The landmark preset, the lab axes and the task
 /// are the stated ones checked against the data, or (`"auto"`) found from them
 /// ([`detect`]); a stated value the data clearly contradict is refused with the field's path.
-pub fn load_trial(description_text: &str, description_file: &str, source: &(dyn FileSource + Sync)) -> Result<Trial> {
-    let source = &ParsedCache::new(source);
+pub fn load_trial(description_text: &str, description_file: &str, source: &dyn FileSource) -> Result<Trial> {
     let desc = Description::from_json(description_text, description_file)?;
     let mut warnings = Vec::new();
     let in_description = |m: String| Error::Input(InputError::file(description_file, m));
