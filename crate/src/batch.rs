@@ -168,10 +168,13 @@ pub fn run(trials: &[BatchTrial], db: &Database, threads: usize, progress: &(dyn
 
 /// The walking trials' cycles pooled, when the session has walking trials.
 pub fn gait(outcomes: &[TrialOutcome]) -> Result<Option<GaitAnalysis>> {
-    let walks: Vec<&TrialRun> = outcomes.iter().filter_map(|o| o.run.as_ref().ok()).filter(|r| r.results.detection.task.task == crate::input::detect::Task::Gait).collect();
-    let Some(first) = walks.first() else { return Ok(None) };
-    let names: Vec<&str> = outcomes.iter().filter(|o| o.run.as_ref().is_ok_and(|r| r.results.detection.task.task == crate::input::detect::Task::Gait)).map(|o| o.name.as_str()).collect();
-    let runs: Vec<GaitRun> = walks.iter().zip(&names).map(|(r, name)| GaitRun { results: &r.results, name, rate_hz: r.trial.motion.rate_hz }).collect();
+    let walks: Vec<(&str, &TrialRun)> = outcomes
+        .iter()
+        .filter_map(|o| o.run.as_ref().ok().map(|r| (o.name.as_str(), r)))
+        .filter(|(_, r)| r.results.detection.task.task == crate::input::detect::Task::Gait)
+        .collect();
+    let Some((_, first)) = walks.first() else { return Ok(None) };
+    let runs: Vec<GaitRun> = walks.iter().map(|(name, r)| GaitRun { results: &r.results, name, rate_hz: r.trial.motion.rate_hz }).collect();
     // One session, one set of analysis settings: the first walk's (a trial's own are in its
     // description, which the session shares).
     gait::analyse_trials(&runs, &first.trial.description.settings.analysis.gait).map(Some)

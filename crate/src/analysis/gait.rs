@@ -406,11 +406,9 @@ pub fn study(r: &Results, trial: &crate::input::Trial, settings: &crate::setting
     settings.validate()?;
     let task = &r.detection.task;
     if task.task != crate::input::detect::Task::Gait {
-        let how = if task.detected { "detected" } else { "stated" };
         return Err(crate::error::Error::Model(format!(
-            "the gait analyses (events, cycles, the gait table) need a walking trial, and this trial's task is {} ({how}: {}). If the trial is a walk, state \"task\": \"gait\" in its description",
-            task.task.name(),
-            task.evidence
+            "the gait analyses (events, cycles, the gait table) need a walking trial, and this trial's task is {}. If the trial is a walk, state \"task\": \"gait\" in its description",
+            task.described()
         )));
     }
     // The motion file's own name (the description may give a path).
@@ -485,10 +483,11 @@ pub struct GaitRun<'a> {
     pub rate_hz: f64,
 }
 
-/// A complete cycle of one run.
-struct UsedCycle<'a> {
+/// One run and its complete cycles of one side (each run's series are taken once for all of
+/// its cycles).
+struct UsedCycles<'a> {
     run: &'a Results,
-    cycle: &'a GaitCycle,
+    cycles: Vec<&'a GaitCycle>,
 }
 
 /// The gait analysis of several walking runs of one subject: every run's events and cycles, and
@@ -514,17 +513,21 @@ pub fn analyse_trials(runs: &[GaitRun], s: &GaitSettings) -> crate::error::Resul
     for (t, g) in trials.iter_mut().zip(runs) {
         t.stance_peaks = stance_peaks(g.results, &t.cycles);
     }
-    let used = |side: Side| -> Vec<UsedCycle> { trials.iter().zip(runs).flat_map(|(t, g)| t.cycles.iter().filter(|c| c.complete && c.side == side).map(move |cycle| UsedCycle { run: g.results, cycle })).collect() };
+    let used = |side: Side| -> Vec<UsedCycles> {
+        trials.iter().zip(runs).map(|(t, g)| UsedCycles { run: g.results, cycles: t.cycles.iter().filter(|c| c.complete && c.side == side).collect() }).collect()
+    };
     let mut curves = Vec::new();
     let mut table = Vec::new();
     for q in CURVES {
         for side in Side::BOTH {
             let (mut normalised, mut peaks) = (Vec::new(), Vec::new());
-            for u in used(side) {
+            for u in used(side).iter().filter(|u| !u.cycles.is_empty()) {
                 let series = q.series(u.run, side);
-                if let Some(v) = normalise(&series, u.cycle.start, u.cycle.end, points) {
-                    peaks.push(peak(&series[u.cycle.start..=u.cycle.end]));
-                    normalised.push(v);
+                for c in &u.cycles {
+                    if let Some(v) = normalise(&series, c.start, c.end, points) {
+                        peaks.push(peak(&series[c.start..=c.end]));
+                        normalised.push(v);
+                    }
                 }
             }
             let (mean, sd) = super::repetitions::mean_sd_curves(&normalised);
@@ -541,13 +544,11 @@ pub fn analyse_trials(runs: &[GaitRun], s: &GaitSettings) -> crate::error::Resul
             .iter()
             .enumerate()
             .map(|(m, info)| {
-                let normalised: Vec<Vec<f64>> = used(info.side)
-                    .iter()
-                    .filter_map(|u| {
-                        let series: Vec<f64> = (0..u.run.frames.len()).map(|f| u.run.frame_forces(f)[m]).collect();
-                        normalise(&series, u.cycle.start, u.cycle.end, points)
-                    })
-                    .collect();
+                let mut normalised: Vec<Vec<f64>> = Vec::new();
+                for u in used(info.side).iter().filter(|u| !u.cycles.is_empty()) {
+                    let series: Vec<f64> = (0..u.run.frames.len()).map(|f| u.run.frame_forces(f)[m]).collect();
+                    normalised.extend(u.cycles.iter().filter_map(|c| normalise(&series, c.start, c.end, points)));
+                }
                 let (mean, sd) = super::repetitions::mean_sd_curves(&normalised);
                 MuscleCurve { muscle: info.name.clone(), side: info.side, mean, sd, n: normalised.len() }
             })
@@ -562,10 +563,7 @@ pub fn analyse_trials(runs: &[GaitRun], s: &GaitSettings) -> crate::error::Resul
             StancePeakSummary { side, first_mean_bw, first_sd_bw, second_mean_bw, second_sd_bw, n: both.len() }
         })
         .collect();
-    let stance_pct = Side::BOTH.map(|side| {
-        let v: Vec<f64> = used(side).iter().map(|u| u.cycle.stance_pct).collect();
-        if v.is_empty() { f64::NAN } else { v.iter().sum::<f64>() / v.len() as f64 }
-    });
+    let stance_pct = Side::BOTH.map(|side| stats::mean_sd(&used(side).iter().flat_map(|u| u.cycles.iter().map(|c| c.stance_pct)).collect::<Vec<_>>()).0);
     Ok(GaitAnalysis { trials, percent, stance_pct, curves, muscles, table, stance_peak_summary })
 }
 

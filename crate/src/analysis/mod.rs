@@ -217,10 +217,9 @@ pub fn study(r: &Results, trial: &crate::input::Trial, settings: &crate::setting
     settings.validate()?;
     let task = &r.detection.task;
     if task.task == crate::input::detect::Task::Gait {
-        let how = if task.detected { "detected" } else { "stated" };
         return Err(crate::error::Error::Model(format!(
-            "the study's squat analyses (repetitions, Table 3.2, Fig. 3.1-3.3) need a squat trial, and this trial's task is gait ({how}: {}); a walk gets the gait analyses instead (events, cycles, the gait table: analysis::gait). If the trial is a squat, state \"task\": \"squat\" in its description",
-            task.evidence
+            "the study's squat analyses (repetitions, Table 3.2, Fig. 3.1-3.3) need a squat trial, and this trial's task is {}; a walk gets the gait analyses instead (events, cycles, the gait table: analysis::gait). If the trial is a squat, state \"task\": \"squat\" in its description",
+            task.described()
         )));
     }
     let repetitions = analyse(r, trial.motion.rate_hz, &settings.analysis.repetitions);

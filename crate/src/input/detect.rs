@@ -436,6 +436,13 @@ pub struct TaskInfo {
     pub evidence: String,
 }
 
+impl TaskInfo {
+    /// `gait (detected: motion: the pelvis travels 7.10 m horizontally)`, as messages give it.
+    pub fn described(&self) -> String {
+        format!("{} ({}: {})", self.task.name(), if self.detected { "detected" } else { "stated" }, self.evidence)
+    }
+}
+
 /// The task from the motion. `gait` when the pelvis travels more than 1 m horizontally, or
 /// when it stays put while each foot swings more than 0.5 m back and forth under it (a
 /// treadmill). `squat` when the pelvis travels less than 0.5 m and its height above the feet
