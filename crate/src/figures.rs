@@ -48,6 +48,13 @@ pub fn gait_figure(figure: u32) -> Option<&'static [Quantity]> {
     }
 }
 
+/// Gait figure `figure` ([`gait_figure`]) of a gait analysis: mean ± SD over the gait cycle per
+/// side, each side's mean foot off dotted, two panels a row, `width` × `height` pixels.
+pub fn gait_mean_sd_svg(g: &crate::analysis::gait::GaitAnalysis, figure: u32, width: u32, height: u32) -> Result<String> {
+    let q = gait_figure(figure).ok_or_else(|| Error::Model(format!("figure: no gait figure {figure} (1, 2 or 3)")))?;
+    cycle_mean_sd_svg(&g.percent, &g.curves, &Cycle::Gait { foot_off_pct: g.stance_pct }, q, 2, width, height)
+}
+
 /// The sEMG envelope's colour (Okabe-Ito black: neither side's colour).
 const EMG_COLOR: RGBColor = RGBColor(0x00, 0x00, 0x00);
 /// Bar colours per anatomical axis (Okabe-Ito sky blue darkened to 3.9:1 on white, bluish

@@ -379,26 +379,35 @@ fn analyse(input: &Path, out: &Path, force: bool, model: Option<&Path>) -> kneel
     Ok(())
 }
 
+/// Gait figure `k` ([`kneeload::figures::gait_figure`]) of `g` at the CLI's width, `height` px.
+fn gait_figure_svg(g: &kneeload::analysis::gait::GaitAnalysis, k: u32, height: u32) -> kneeload::Result<String> {
+    kneeload::figures::gait_mean_sd_svg(g, k, FIGURE_WIDTH, height)
+}
+
+/// The files `analyse` (`prefix` `gait_`) and `batch` (`session_gait_`) write of a gait
+/// analysis: its events, cycles, table and curves, and the angle-and-moments and knee-force
+/// figures.
+fn gait_files(g: &kneeload::analysis::gait::GaitAnalysis, prefix: &str) -> kneeload::Result<Files> {
+    use kneeload::analysis::{self, gait};
+    Ok(vec![
+        (format!("{prefix}events.csv"), gait::events_csv(g)),
+        (format!("{prefix}cycles.csv"), gait::cycles_csv(g)),
+        (format!("{prefix}table.csv"), analysis::records_csv(&analysis::rows_records(&g.table, &[]))),
+        (format!("{prefix}curves.csv"), analysis::normalised_csv(&g.percent, &g.curves)),
+        (format!("{prefix}angle_moments.svg"), gait_figure_svg(g, 1, 640)?),
+        (format!("{prefix}knee_jcf.svg"), gait_figure_svg(g, 2, 640)?),
+    ])
+}
+
 /// `kneeload analyse` on a walking trial: events, cycles, the gait table, curves and figures.
 fn analyse_gait(results: &kneeload::pipeline::Results, trial: &kneeload::input::Trial, settings: &kneeload::settings::Settings, dir: OutputDir, out: &Path) -> kneeload::Result<()> {
-    use kneeload::analysis::{self, gait};
-    use kneeload::figures::{self, Cycle};
+    use kneeload::analysis::gait;
     let g = gait::study(results, trial, settings)?;
-    let cycle = Cycle::Gait { foot_off_pct: g.stance_pct };
-    let figure = |k: u32, h: u32| figures::cycle_mean_sd_svg(&g.percent, &g.curves, &cycle, figures::gait_figure(k).expect("figures 1-3"), 2, FIGURE_WIDTH, h);
-    let files: Files = vec![
-        ("gait_events.csv".into(), gait::events_csv(&g)),
-        ("gait_cycles.csv".into(), gait::cycles_csv(&g)),
-        ("gait_table.csv".into(), analysis::records_csv(&analysis::rows_records(&g.table, &[]))),
-        ("gait_curves.csv".into(), analysis::normalised_csv(&g.percent, &g.curves)),
-        ("gait_muscles.csv".into(), gait::muscles_csv(&g)),
-        ("gait_angle_moments.svg".into(), figure(1, 640)?),
-        ("gait_knee_jcf.svg".into(), figure(2, 640)?),
-        ("gait_hip_ankle_jcf.svg".into(), figure(3, 360)?),
-    ];
+    let mut files = gait_files(&g, "gait_")?;
+    files.push(("gait_muscles.csv".into(), gait::muscles_csv(&g)));
+    files.push(("gait_hip_ankle_jcf.svg".into(), gait_figure_svg(&g, 3, 360)?));
     dir.commit(&files)?;
-    let how = if results.detection.task.detected { "detected" } else { "stated" };
-    println!("task: gait ({how}: {})", results.detection.task.evidence);
+    println!("task: {}", results.detection.task.described());
     for line in gait::summary_lines(&g) {
         println!("  {line}");
     }
@@ -455,16 +464,7 @@ fn batch(input: &Path, out: &Path, force: bool, model: Option<&Path>, threads: O
     }
     files.push(("session_summary.csv".into(), batch::summary_csv(&outcomes, gait.as_ref())));
     if let Some(g) = &gait {
-        use kneeload::analysis;
-        use kneeload::figures::{self, Cycle};
-        let cycle = Cycle::Gait { foot_off_pct: g.stance_pct };
-        let figure = |k: u32| figures::cycle_mean_sd_svg(&g.percent, &g.curves, &cycle, figures::gait_figure(k).expect("figures 1-3"), 2, FIGURE_WIDTH, 640);
-        files.push(("session_gait_table.csv".into(), analysis::records_csv(&analysis::rows_records(&g.table, &[]))));
-        files.push(("session_gait_curves.csv".into(), analysis::normalised_csv(&g.percent, &g.curves)));
-        files.push(("session_gait_cycles.csv".into(), analysis::gait::cycles_csv(g)));
-        files.push(("session_gait_events.csv".into(), analysis::gait::events_csv(g)));
-        files.push(("session_gait_angle_moments.svg".into(), figure(1)?));
-        files.push(("session_gait_knee_jcf.svg".into(), figure(2)?));
+        files.extend(gait_files(g, "session_gait_")?);
     }
     dir.commit(&files)?;
     let ran: Vec<&batch::TrialRun> = outcomes.iter().filter_map(|o| o.run.as_ref().ok()).collect();

@@ -111,9 +111,10 @@ impl GaitFigures {
     /// Mean ± SD over the gait cycle per side: `figure` 1 knee flexion and the external knee
     /// moments, 2 the knee contact force components, 3 the hip and ankle contact forces.
     pub fn mean_sd_svg(&self, figure: u32, width: u32, height: u32) -> Result<String, JsValue> {
-        let q = figures::gait_figure(figure).ok_or_else(|| JsValue::from_str(&format!("no gait figure {figure} (1, 2 or 3)")))?;
-        let g = &self.gait;
-        figures::cycle_mean_sd_svg(&g.percent, &g.curves, &figures::Cycle::Gait { foot_off_pct: g.stance_pct }, q, 2, width, height).map_err(|e| error_value(&e))
+        if figures::gait_figure(figure).is_none() {
+            return Err(JsValue::from_str(&format!("no gait figure {figure} (1, 2 or 3)")));
+        }
+        figures::gait_mean_sd_svg(&self.gait, figure, width, height).map_err(|e| error_value(&e))
     }
 }
 
