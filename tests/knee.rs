@@ -79,11 +79,10 @@ fn demo(knee: KneeKinematics, patella: PatellaMechanism) -> (Database, pipeline:
 }
 
 fn demo_with(db: Database, knee: KneeKinematics, patella: PatellaMechanism) -> (Database, pipeline::Prepared, pipeline::Results) {
-    let t = trial(&fixture("demo-child"));
-    let s = Settings { knee, patella, ..t.description.settings.clone() };
-    let p = pipeline::prepare(&t, &db, &s).unwrap();
-    let r = pipeline::run_prepared(&p, &db, Default::default()).unwrap();
-    (db, p, r)
+    common::demo_run_with(db, |s| {
+        s.knee = knee;
+        s.patella = patella;
+    })
 }
 
 #[test]

@@ -137,12 +137,10 @@ fn the_model_s_knee_moment_arms_beside_opensim_s_gait2392() {
 
 /// The demo child run with `patella`, and its prepared trial.
 fn demo(patella: PatellaMechanism, ratio: PatellarForceRatio) -> (Database, pipeline::Prepared, pipeline::Results) {
-    let t = trial(&fixture("demo-child"));
-    let db = Database::default_database();
-    let s = Settings { patella, patellar_force_ratio: ratio, ..t.description.settings.clone() };
-    let p = pipeline::prepare(&t, &db, &s).unwrap();
-    let r = pipeline::run_prepared(&p, &db, Default::default()).unwrap();
-    (db, p, r)
+    common::demo_run_with(Database::default_database(), |s| {
+        s.patella = patella;
+        s.patellar_force_ratio = ratio;
+    })
 }
 
 #[test]

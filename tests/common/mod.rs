@@ -69,6 +69,17 @@ pub fn max_jcf_difference(a: &Results, b: &Results) -> f64 {
     worst
 }
 
+/// The demo child prepared and run with its description's settings changed by `change`, with
+/// `db` (returned with the results, for the tests that read its muscles).
+pub fn demo_run_with(db: Database, change: impl FnOnce(&mut Settings)) -> (Database, pipeline::Prepared, Results) {
+    let t = trial(&fixture("demo-child"));
+    let mut s = t.description.settings.clone();
+    change(&mut s);
+    let p = pipeline::prepare(&t, &db, &s).unwrap_or_else(|e| panic!("prepare failed: {e}"));
+    let r = pipeline::run_prepared(&p, &db, RunHooks::default()).unwrap_or_else(|e| panic!("run failed: {e}"));
+    (db, p, r)
+}
+
 /// Root-mean-square of a series.
 pub fn rms(v: impl Iterator<Item = f64>) -> f64 {
     let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x * x, n + 1));
