@@ -59,7 +59,7 @@ fn demo_files() -> MemorySource {
     for name in ["static.txt", "motion.txt", "kinetics.txt", "emg.txt"] {
         files.insert(name.to_string(), std::fs::read_to_string(fixture("demo-child").join(name)).unwrap());
     }
-    MemorySource { files }
+    MemorySource { files, ..Default::default() }
 }
 
 #[test]

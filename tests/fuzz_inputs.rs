@@ -248,7 +248,7 @@ fn fuzz_trial(target: &str, base: &catalogue::Base, file: &str, json: bool, n: u
         let run_pipeline = k.is_multiple_of(PIPELINE_EVERY);
         // Err((in the pipeline, error)).
         let out = common::within(CALL_LIMIT, move || -> Result<Outcome, (bool, Error)> {
-            let trial = load_trial(&desc, &desc_name, &MemorySource { files }).map_err(|e| (false, e))?;
+            let trial = load_trial(&desc, &desc_name, &MemorySource { files, ..Default::default() }).map_err(|e| (false, e))?;
             if !run_pipeline {
                 return Ok(Outcome::Read);
             }

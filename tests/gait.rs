@@ -108,7 +108,7 @@ fn plates_win_where_they_see_the_foot_and_cycles_need_one_foot_off() {
         *x = 650.0;
     }
     let column = |x: &[f64]| x.iter().map(|x| [*x, f64::NAN]).collect::<Vec<_>>();
-    let g = GaitSignals { vertical_grf_n: Some(column(&v)), heel_ahead_m: column(&heel), toe_ahead_m: column(&toe) };
+    let g = GaitSignals { vertical_grf_n: Some(column(&v)), heel_ahead_m: column(&heel), toe_ahead_m: column(&toe), marked: vec![] };
     let e = gait::events(&g, &time(n), RATE, &s);
     let left: Vec<(usize, EventKind, EventSource)> = e.events.iter().filter(|e| e.side == Side::Left).map(|e| (e.frame, e.kind, e.source)).collect();
     use EventKind::{FootOff as Off, FootStrike as Strike};
@@ -142,8 +142,8 @@ fn mirrored_signals_give_mirrored_events() {
     }
     let pair = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| [*x, *y]).collect::<Vec<_>>();
     let zeros = vec![0.0; n];
-    let g = GaitSignals { vertical_grf_n: Some(pair(&v, &zeros)), heel_ahead_m: pair(&heel, &heel2), toe_ahead_m: pair(&toe, &toe2) };
-    let mirrored = GaitSignals { vertical_grf_n: Some(pair(&zeros, &v)), heel_ahead_m: pair(&heel2, &heel), toe_ahead_m: pair(&toe2, &toe) };
+    let g = GaitSignals { vertical_grf_n: Some(pair(&v, &zeros)), heel_ahead_m: pair(&heel, &heel2), toe_ahead_m: pair(&toe, &toe2), marked: vec![] };
+    let mirrored = GaitSignals { vertical_grf_n: Some(pair(&zeros, &v)), heel_ahead_m: pair(&heel2, &heel), toe_ahead_m: pair(&toe2, &toe), marked: vec![] };
     let (a, b) = (gait::events(&g, &time(n), RATE, &s), gait::events(&mirrored, &time(n), RATE, &s));
     let key = |e: &GaitEvent, swap: bool| (e.frame, if swap { e.side.index() ^ 1 } else { e.side.index() }, e.kind.name(), e.source == EventSource::Plate);
     let mut ka: Vec<_> = a.events.iter().map(|e| key(e, false)).collect();

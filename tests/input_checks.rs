@@ -17,7 +17,7 @@ fn demo_files() -> MemorySource {
     for name in ["static.txt", "motion.txt", "kinetics.txt", "forceplates.txt", "emg.txt"] {
         files.insert(name.to_string(), std::fs::read_to_string(fixture("demo-child").join(name)).unwrap());
     }
-    MemorySource { files }
+    MemorySource { files, ..Default::default() }
 }
 
 fn description(name: &str) -> Value {

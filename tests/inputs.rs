@@ -12,7 +12,7 @@ fn demo_files() -> MemorySource {
     for name in ["static.txt", "motion.txt", "kinetics.txt", "forceplates.txt", "emg.txt"] {
         files.insert(name.to_string(), std::fs::read_to_string(fixture("demo-child").join(name)).unwrap());
     }
-    MemorySource { files }
+    MemorySource { files, ..Default::default() }
 }
 
 fn demo_description() -> serde_json::Value {
@@ -192,7 +192,7 @@ fn force_plates_without_a_plate() {
     d.as_object_mut().unwrap().remove("kinetics");
     d["force_plates"] = plates["force_plates"].clone();
     d["force_plates"]["plates"] = serde_json::json!([]);
-    assert_eq!(error_of(&d, &demo_files()), "kneeload.json: force_plates.plates: expected at least one plate");
+    assert_eq!(error_of(&d, &demo_files()), "kneeload.json: force_plates.plates: expected at least one plate (only a C3D file describes its own plates)");
 }
 
 #[test]

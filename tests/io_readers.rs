@@ -367,6 +367,7 @@ fn trc_example(rng: &mut Rng, markers: usize, frames: usize) -> SignalFile {
         first_data_line: 7,
         signals,
         header: BTreeMap::new(),
+        events: Vec::new(),
     }
 }
 
@@ -516,6 +517,7 @@ fn mot_example(rng: &mut Rng, frames: usize) -> SignalFile {
             .iter()
             .map(|(k, v)| (k.to_string(), v.to_string()))
             .collect(),
+        events: Vec::new(),
     }
 }
 
@@ -549,6 +551,7 @@ fn mot_writer_splits_vectors_and_derives_time() {
         first_data_line: 6,
         signals: signals.clone(),
         header: BTreeMap::new(),
+        events: Vec::new(),
     };
     let g = mot::parse(&mot::write(&f), "out.mot").unwrap();
     assert_eq!(g.rate_hz, Some(100.0));
@@ -988,6 +991,7 @@ fn parse_speed() {
         first_data_line: 6,
         signals,
         header: BTreeMap::new(),
+        events: Vec::new(),
     };
     for (label, text) in [("6 decimals", v3d::write_with(&f, &WriteOptions { decimals: Some(6) })), ("full precision", v3d::write(&f))] {
         let start = std::time::Instant::now();

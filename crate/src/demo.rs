@@ -660,7 +660,7 @@ const EMG_MUSCLES: [(&str, &str, f64); 6] = [
 /// its amplitude, following knee flexion). So the agreement analysis has realistic input to
 /// work on; the agreement it finds validates nothing about the model.
 fn synthetic_emg(files: &BTreeMap<String, String>, samples: usize) -> Result<String> {
-    let source = crate::input::MemorySource { files: files.clone() };
+    let source = crate::input::MemorySource { files: files.clone(), ..Default::default() };
     let trial = crate::input::load_trial(&files["kneeload.json"], "kneeload.json", &source)?;
     let db = crate::model::database::Database::default_database();
     let r = crate::pipeline::run(&trial, &db, &trial.description.settings, Default::default())?;

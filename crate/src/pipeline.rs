@@ -373,6 +373,9 @@ pub struct GaitSignals {
     pub heel_ahead_m: Vec<[f64; 2]>,
     /// The toe (the middle of MT1 and MT5H) likewise, m.
     pub toe_ahead_m: Vec<[f64; 2]>,
+    /// Foot strikes and foot offs the motion file marks (a C3D's events the lab set), by foot:
+    /// `(side, kind, time s)`. Empty when it marks none.
+    pub marked: Vec<(crate::anatomy::Side, crate::analysis::gait::EventKind, f64)>,
 }
 
 /// The gait signals of a prepared trial (`ground` from the force plates when there are some).
@@ -407,7 +410,8 @@ fn gait_signals(trial: &Trial, model: &ScaledModel, poses: &SegmentPoses, ground
             toe_ahead_m[f][side.index()] = (foot.point_to_parent(&toe) - pelvis.origin).dot(&ahead);
         }
     }
-    GaitSignals { vertical_grf_n, heel_ahead_m, toe_ahead_m }
+    let marked = trial.motion.events.iter().filter_map(crate::analysis::gait::marked_event).collect();
+    GaitSignals { vertical_grf_n, heel_ahead_m, toe_ahead_m, marked }
 }
 
 impl Results {

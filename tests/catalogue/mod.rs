@@ -418,7 +418,7 @@ pub fn run(case: &Case, base: &Base) -> Result<Got, String> {
     }
     let desc_text = files.remove(&base.description).ok_or("the edits removed the description")?;
     let whatif_text = files.remove(WHATIF_FILE);
-    let source = MemorySource { files };
+    let source = MemorySource { files, ..Default::default() };
     let db = Database::default_database();
     let go = || -> kneeload::Result<Got> {
         let trial = load_trial(&desc_text, &base.description, &source)?;

@@ -25,7 +25,7 @@ pub fn fixture_text(name: &str) -> &'static str {
 
 /// The demo files as the library's in-memory source.
 pub fn fixture_source() -> MemorySource {
-    MemorySource { files: FIXTURE.iter().map(|(n, t)| (n.to_string(), t.to_string())).collect() }
+    MemorySource { files: FIXTURE.iter().map(|(n, t)| (n.to_string(), t.to_string())).collect(), ..Default::default() }
 }
 
 /// The demo files as the page passes them: an object file name -> text.

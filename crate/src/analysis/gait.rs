@@ -101,6 +101,25 @@ pub enum EventSource {
     Plate,
     /// The heel or toe against the pelvis (Zeni et al. 2008).
     Kinematic,
+    /// Marked in the motion file by the lab (a C3D's EVENT group).
+    File,
+}
+
+/// A file's event as a foot event, when it is one: context `Left` / `Right` (or `L` / `R`),
+/// label `Foot Strike` (`Foot Contact`, `Heel Strike`) or `Foot Off` (`Toe Off`), any case.
+pub fn marked_event(e: &crate::io::FileEvent) -> Option<(Side, EventKind, f64)> {
+    let side = match e.context.trim().to_ascii_lowercase().as_str() {
+        "left" | "l" => Side::Left,
+        "right" | "r" => Side::Right,
+        _ => return None,
+    };
+    let label: String = e.label.to_ascii_lowercase().chars().filter(|c| c.is_ascii_alphabetic()).collect();
+    let kind = match label.as_str() {
+        "footstrike" | "footcontact" | "heelstrike" | "initialcontact" => EventKind::FootStrike,
+        "footoff" | "toeoff" => EventKind::FootOff,
+        _ => return None,
+    };
+    e.time_s.is_finite().then_some((side, kind, e.time_s))
 }
 
 /// One gait event.
@@ -225,6 +244,23 @@ pub fn events(g: &GaitSignals, time: &[f64], rate_hz: f64, s: &GaitSettings) -> 
     let mut all = Vec::new();
     let mut agreement = Vec::new();
     for side in Side::BOTH {
+        // The lab's own marks, when the file has some for this foot, are its events: inside
+        // the trial, at the nearest frame.
+        let marked: Vec<GaitEvent> = g
+            .marked
+            .iter()
+            .filter(|(s, ..)| *s == side)
+            .filter(|(.., t)| time.first().is_some_and(|a| *t >= a - 0.5 / rate_hz) && time.last().is_some_and(|b| *t <= b + 0.5 / rate_hz))
+            .map(|(_, kind, t)| {
+                let frame = time.partition_point(|x| x < t).min(time.len() - 1);
+                let frame = if frame > 0 && (time[frame - 1] - t).abs() < (time[frame] - t).abs() { frame - 1 } else { frame };
+                GaitEvent { side, kind: *kind, frame, time_s: time[frame], source: EventSource::File }
+            })
+            .collect();
+        if !marked.is_empty() {
+            all.extend(marked);
+            continue;
+        }
         let column = |v: &[[f64; 2]]| -> Vec<f64> { v.iter().map(|p| p[side.index()]).collect() };
         let vertical = g.vertical_grf_n.as_deref().map(column);
         let plate = vertical.as_deref().map_or_else(Vec::new, |v| plate_events(v, side, time, rate_hz, s));
@@ -425,7 +461,13 @@ pub fn summary_lines(g: &GaitAnalysis) -> Vec<String> {
     let events: Vec<&GaitEvent> = g.trials.iter().flat_map(|t| &t.events.events).collect();
     let count = |source| events.iter().filter(|e| e.source == source).count();
     let trials = if g.trials.len() > 1 { format!(" in {} trials", g.trials.len()) } else { String::new() };
-    out.push(format!("{} gait events{trials} ({} from the force plates, {} from the kinematics)", events.len(), count(EventSource::Plate), count(EventSource::Kinematic)));
+    out.push(format!(
+        "{} gait events{trials} ({} marked in the motion file, {} from the force plates, {} from the kinematics)",
+        events.len(),
+        count(EventSource::File),
+        count(EventSource::Plate),
+        count(EventSource::Kinematic)
+    ));
     let agreement: Vec<&EventAgreement> = g.trials.iter().flat_map(|t| &t.events.agreement).collect();
     if let Some(worst) = agreement.iter().map(|a| a.difference_s.abs()).reduce(f64::max) {
         out.push(format!("the kinematic events agree with {} plate events within {worst:.3} s", agreement.len()));
@@ -599,6 +641,7 @@ pub fn events_csv(a: &GaitAnalysis) -> String {
             let source = match e.source {
                 EventSource::Plate => "force_plate",
                 EventSource::Kinematic => "kinematic_zeni",
+                EventSource::File => "marked_in_file",
             };
             rows.push(vec![t.name.clone(), e.side.name().into(), e.kind.name().into(), e.frame.to_string(), crate::io::fixed(e.time_s, 4), source.into()]);
         }

@@ -9,6 +9,8 @@
 //! - `kneeload curves [--model FILE] [--trial INPUT] [--knee hinge|rolling] --out <DIR> [--force]`: the model's knee
 //!   moment-arm curves (a neutral subject's, or a trial's static) per patellar mechanism
 //! - `kneeload demo --out <DIR> [--force]`: regenerate the synthetic demo child
+//! - `kneeload to-c3d <INPUT> --out <DIR> [--force]`: a trial's files as C3D (static.c3d,
+//!   motion.c3d with its plates and EMG, kneeload.json)
 //! - `kneeload convert-gait2392 <DIR> --out <FILE> [--force]`: regenerate the default database
 //!
 //! Every `--out` is checked before the run and written only when complete, through
@@ -239,6 +241,19 @@ enum Cmd {
         #[arg(long)]
         force: bool,
     },
+    /// Write a trial (any of the text formats) as C3D: static.c3d, motion.c3d (markers, type 2
+    /// force plates, EMG channels) and a kneeload.json naming them, canonical lab frame.
+    #[command(name = "to-c3d")]
+    ToC3d {
+        /// The trial: a folder holding kneeload.json, or a description file.
+        input: PathBuf,
+        /// Output folder: new or empty, or this command's three files with --force.
+        #[arg(long)]
+        out: PathBuf,
+        /// Replace this command's files already in --out (never a folder holding other files).
+        #[arg(long)]
+        force: bool,
+    },
     /// Regenerate the default database from OpenSim gait2392 (../shared/data/gait2392).
     #[command(name = "convert-gait2392")]
     ConvertGait2392 {
@@ -273,6 +288,7 @@ fn main() -> ExitCode {
         }),
         Cmd::Curves { out, force, model, trial, knee } => curves(&out, force, model.as_deref(), trial.as_deref(), knee),
         Cmd::Demo { out, force } => demo(&out, force),
+        Cmd::ToC3d { input, out, force } => to_c3d(&input, &out, force),
         Cmd::ConvertGait2392 { dir, out, force } => kneeload::convert::write_default(&dir, &out, force).map_err(kneeload::Error::Model).map(|()| println!("wrote {}", out.display())),
     };
     match result {
@@ -289,6 +305,28 @@ const FIGURE_WIDTH: u32 = 1000;
 
 /// A command's output files, name and text, committed at once.
 type Files = Vec<(String, String)>;
+
+fn to_c3d(input: &Path, out: &Path, force: bool) -> kneeload::Result<()> {
+    const OURS: [&str; 3] = ["static.c3d", "motion.c3d", "kneeload.json"];
+    let refuse = |m: String| kneeload::Error::Input(kneeload::error::InputError::file(&out.display().to_string(), m));
+    if out.exists() {
+        let names: Vec<String> = std::fs::read_dir(out).map_err(|e| refuse(format!("cannot list the folder: {e}")))?.filter_map(|e| e.ok()).map(|e| e.file_name().to_string_lossy().into_owned()).collect();
+        if let Some(other) = names.iter().find(|n| !OURS.contains(&n.as_str())) {
+            return Err(refuse(format!("the folder holds {other}, which to-c3d does not write: choose a new or empty folder")));
+        }
+        if !names.is_empty() && !force {
+            return Err(refuse(format!("the folder already holds {}: add --force to replace them", names.join(", "))));
+        }
+    }
+    let trial = kneeload::files::load_trial_path(input)?;
+    for w in &trial.warnings {
+        eprintln!("warning: {w}");
+    }
+    for path in kneeload::files::write_trial_c3d(&trial, out)? {
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
 
 fn demo(out: &Path, force: bool) -> kneeload::Result<()> {
     let dir = OutputDir::check(out, force, Results::Demo)?;

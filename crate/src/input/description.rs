@@ -497,8 +497,25 @@ pub struct PlatesFile {
     /// Time of the first plate sample relative to the first motion frame, s. Default 0.
     #[serde(default)]
     pub offset_s: f64,
-    /// The plates.
+    /// The plates. May be left out for a C3D file (format `c3d` or `c3d-analog`): every plate
+    /// of its FORCE_PLATFORM parameters is then used, each foot found from the data.
+    #[serde(default)]
     pub plates: Vec<PlateSignals>,
+}
+
+impl PlatesFile {
+    /// The plates' signals in `sf` (the file as parsed): those listed, or for a C3D file that
+    /// lists none, every plate it holds (`FORCE:FPn`, `COFP:FPn`, `FREEMOMENT:FPn`).
+    pub fn signals(&self, sf: &crate::io::SignalFile) -> Vec<PlateSignals> {
+        if !self.plates.is_empty() || !self.format.is_binary() {
+            return self.plates.clone();
+        }
+        sf.signals
+            .iter()
+            .filter(|s| s.kind.as_deref() == Some("FORCE"))
+            .map(|s| PlateSignals { force: format!("FORCE:{}", s.name), cop: format!("COFP:{}", s.name), free_moment: Some(format!("FREEMOMENT:{}", s.name)), foot: PlateFoot::Auto })
+            .collect()
+    }
 }
 
 /// The surface EMG file: raw (unprocessed) signals, any unit (they are normalised).
@@ -507,8 +524,9 @@ pub struct PlatesFile {
 pub struct EmgFile {
     /// File name, relative to the description's folder.
     pub file: String,
-    /// Its format: `v3d` (Visual3D ASCII, ANALOG signals), `mot`, or `csv` (a header row of
-    /// channel names, then one row per sample; a `time` column is used when present).
+    /// Its format: `v3d` (Visual3D ASCII, ANALOG signals), `mot`, `csv` (a header row of
+    /// channel names, then one row per sample; a `time` column is used when present), `nexus`
+    /// (a Vicon Nexus CSV export's Devices section) or `c3d` (a C3D file's analog channels).
     pub format: EmgFormat,
     /// Sampling rate, Hz, when the file does not state one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -530,6 +548,11 @@ pub enum EmgFormat {
     Mot,
     /// Comma-separated values with a header row.
     Csv,
+    /// A Vicon Nexus CSV export's `Devices` section (each EMG channel a component of its
+    /// device: name the channel `Device - EMG` ... as the file's reader lists it).
+    Nexus,
+    /// A C3D file's analog channels (ANALOG:LABELS).
+    C3d,
 }
 
 /// Landmark naming: a preset plus per-role overrides.
@@ -560,7 +583,13 @@ impl Description {
     /// Parse a description; the first bad field is reported by its JSON path. A leading UTF-8
     /// BOM is skipped, as in the data files.
     pub fn from_json(text: &str, file: &str) -> Result<Description> {
-        let d: Description = crate::error::parse_json(text).map_err(|p| Error::Input(p.into_input_error(file)))?;
+        let mut d: Description = crate::error::parse_json(text).map_err(|p| Error::Input(p.into_input_error(file)))?;
+        // A C3D file's plates and EMG are its analog samples, whichever C3D name was given.
+        if let Some(p) = d.force_plates.as_mut()
+            && p.format == FileFormat::C3d
+        {
+            p.format = FileFormat::C3dAnalog;
+        }
         d.validate(file)?;
         Ok(d)
     }
@@ -604,10 +633,22 @@ impl Description {
         if let Some(k) = &self.kinetics {
             k.signals.check().map_err(|m| Error::Input(InputError::file(file, m)))?;
         }
-        if let Some(p) = &self.force_plates
-            && p.plates.is_empty() {
-                return Err(bad("force_plates.plates", "expected at least one plate".into()));
+        if let Some(p) = &self.force_plates {
+            if p.plates.is_empty() && !p.format.is_binary() {
+                return Err(bad("force_plates.plates", "expected at least one plate (only a C3D file describes its own plates)".into()));
             }
+            if p.format.is_binary() && (p.force_on != ForceOn::Subject || p.moment_unit != MomentUnit::default() || p.length_unit.is_some()) {
+                return Err(bad(
+                    "force_plates",
+                    "a C3D file's plates are computed from its FORCE_PLATFORM calibration, on the subject, in N, m and N·m: remove force_on, moment_unit and length_unit".into(),
+                ));
+            }
+        }
+        for (path, f) in [("static.format", self.static_trial.format), ("motion.format", self.motion.format)] {
+            if f == FileFormat::C3dAnalog {
+                return Err(bad(path, "\"c3d-analog\" is a C3D file's analog samples (plates, EMG); its markers are format \"c3d\"".into()));
+            }
+        }
         for key in self.tracking.keys() {
             if crate::anatomy::Segment::from_key(key).is_none() {
                 return Err(bad(

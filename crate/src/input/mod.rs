@@ -18,14 +18,21 @@ use crate::io::SignalFile;
 use description::{Description, ForceOn, LengthUnit, MomentConvention, PlateFoot};
 use std::collections::BTreeMap;
 
-/// Supplies the text of the files a description names.
+/// Supplies the files a description names.
 pub trait FileSource {
-    /// The whole text of file `name` (as written in the description).
-    fn read(&self, name: &str) -> Result<String>;
-    /// File `name` read as `format`. A source may keep what it parsed ([`ParsedCache`]: a
-    /// session's shared static trial); by default it reads and parses every time.
+    /// The whole content of file `name` (as written in the description), as bytes.
+    fn read_bytes(&self, name: &str) -> Result<Vec<u8>>;
+    /// File `name` read as `format` (text formats checked to be UTF-8, C3D as bytes). A source
+    /// may keep what it parsed ([`ParsedCache`]: a session's shared static trial); by default it
+    /// reads and parses every time.
     fn parse(&self, name: &str, format: crate::io::FileFormat) -> Result<SignalFile> {
-        Ok(format.parse(&self.read(name)?, name)?)
+        Ok(format.parse_bytes(&self.read_bytes(name)?, name)?)
+    }
+    /// The whole text of file `name`: its bytes, which must be UTF-8.
+    fn read(&self, name: &str) -> Result<String> {
+        String::from_utf8(self.read_bytes(name)?).map_err(|e| {
+            Error::Input(InputError::file(name, format!("not UTF-8 text (byte {}); export the file as text (ASCII/UTF-8)", e.utf8_error().valid_up_to() + 1)))
+        })
     }
 }
 
@@ -44,8 +51,8 @@ impl<'a> ParsedCache<'a> {
 }
 
 impl FileSource for ParsedCache<'_> {
-    fn read(&self, name: &str) -> Result<String> {
-        self.inner.read(name)
+    fn read_bytes(&self, name: &str) -> Result<Vec<u8>> {
+        self.inner.read_bytes(name)
     }
     fn parse(&self, name: &str, format: crate::io::FileFormat) -> Result<SignalFile> {
         let key = (name.to_string(), format.name());
@@ -62,17 +69,20 @@ impl FileSource for ParsedCache<'_> {
 /// Files held in memory (the web page; tests).
 #[derive(Clone, Debug, Default)]
 pub struct MemorySource {
-    /// File name -> text.
+    /// File name -> text (the text exports).
     pub files: BTreeMap<String, String>,
+    /// File name -> bytes (binary files: C3D).
+    pub binary: BTreeMap<String, Vec<u8>>,
 }
 
 impl FileSource for MemorySource {
-    fn read(&self, name: &str) -> Result<String> {
-        self.files.get(name).cloned().ok_or_else(|| {
-            Error::Input(InputError::file(
-                name,
-                format!("file not provided (the description names it; provided: {})", self.files.keys().cloned().collect::<Vec<_>>().join(", ")),
-            ))
+    fn read_bytes(&self, name: &str) -> Result<Vec<u8>> {
+        if let Some(b) = self.binary.get(name) {
+            return Ok(b.clone());
+        }
+        self.files.get(name).map(|t| t.clone().into_bytes()).ok_or_else(|| {
+            let provided: Vec<String> = self.files.keys().chain(self.binary.keys()).cloned().collect();
+            Error::Input(InputError::file(name, format!("file not provided (the description names it; provided: {})", provided.join(", "))))
         })
     }
 }
@@ -87,15 +97,9 @@ pub struct DirSource {
 
 #[cfg(not(target_arch = "wasm32"))]
 impl FileSource for DirSource {
-    fn read(&self, name: &str) -> Result<String> {
+    fn read_bytes(&self, name: &str) -> Result<Vec<u8>> {
         let path = self.dir.join(name);
-        let bytes = std::fs::read(&path).map_err(|e| Error::Input(InputError::file(&path.display().to_string(), format!("cannot read the file: {e}"))))?;
-        String::from_utf8(bytes).map_err(|e| {
-            Error::Input(InputError::file(
-                &path.display().to_string(),
-                format!("not UTF-8 text (byte {}); export the file as text (ASCII/UTF-8)", e.utf8_error().valid_up_to()),
-            ))
-        })
+        std::fs::read(&path).map_err(|e| Error::Input(InputError::file(&path.display().to_string(), format!("cannot read the file: {e}"))))
     }
 }
 
@@ -110,6 +114,8 @@ pub struct Motion {
     pub time: Vec<f64>,
     /// Marker label -> position per frame, m, canonical lab frame; `NaN` components mark gaps.
     pub markers: BTreeMap<String, Vec<Vec3>>,
+    /// Events the motion file marks (a C3D's foot strikes and foot offs), times on this clock.
+    pub events: Vec<crate::io::FileEvent>,
 }
 
 impl Motion {
@@ -380,7 +386,7 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
     let markers: BTreeMap<String, Vec<Vec3>> = lab_motion.into_iter().map(|(k, t)| (k, t.iter().map(|p| rot * p).collect())).collect();
 
     let static_landmarks: BTreeMap<Landmark, Vec3> = landmark_labels.iter().map(|(role, label)| (*role, static_markers[label])).collect();
-    let motion = Motion { file: mo.file.clone(), rate_hz: rate, time, markers };
+    let motion = Motion { file: mo.file.clone(), rate_hz: rate, time, markers, events: motion_sf.events.clone() };
 
     // Marker jumps, on the markers the model uses (tracking markers and landmarks).
     let settings = &desc.settings;
@@ -447,7 +453,7 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
                 ForceOn::Plate => -1.0,
             };
             let mut out = Vec::new();
-            for (i, ps) in p.plates.iter().enumerate() {
+            for (i, ps) in p.signals(sf).iter().enumerate() {
                 let name = format!("plate {} ({})", i + 1, ps.force);
                 let what = |e: InputError, field: &str, r: &str| {
                     Error::Input(InputError { message: format!("force_plates.plates[{i}].{field} = \"{r}\": {}", e.message), ..e })
@@ -479,7 +485,7 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
 
     let emg = match &desc.emg {
         None => None,
-        Some(e) => Some(load_emg(e, &source.read(&e.file)?, description_file, motion_duration, &mo.file)?),
+        Some(e) => Some(load_emg(e, source, description_file, motion_duration, &mo.file)?),
     };
 
     let static_file = st.file.clone();
@@ -504,12 +510,15 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
 }
 
 /// Read the EMG file a description names and map its channels to muscles.
-fn load_emg(e: &description::EmgFile, text: &str, description_file: &str, motion_duration: f64, motion_file: &str) -> Result<Emg> {
+fn load_emg(e: &description::EmgFile, source: &dyn FileSource, description_file: &str, motion_duration: f64, motion_file: &str) -> Result<Emg> {
+    use crate::io::FileFormat;
     use description::EmgFormat;
     let sf = match e.format {
-        EmgFormat::V3d => crate::io::v3d::parse(text, &e.file)?,
-        EmgFormat::Mot => crate::io::mot::parse(text, &e.file)?,
-        EmgFormat::Csv => csv_signals(text, &e.file)?,
+        EmgFormat::V3d => source.parse(&e.file, FileFormat::V3d)?,
+        EmgFormat::Mot => source.parse(&e.file, FileFormat::Mot)?,
+        EmgFormat::Nexus => source.parse(&e.file, FileFormat::NexusDevices)?,
+        EmgFormat::C3d => source.parse(&e.file, FileFormat::C3dAnalog)?,
+        EmgFormat::Csv => csv_signals(&source.read(&e.file)?, &e.file)?,
     };
     let rate = rate_of(&sf, e.rate_hz, description_file, "emg.rate_hz")?;
     checks::record_duration(&sf, rate, motion_duration, motion_file, "emg.rate_hz", description_file)?;
@@ -522,13 +531,36 @@ fn load_emg(e: &description::EmgFile, text: &str, description_file: &str, motion
             Some(("right", m)) => (Side::Right, m),
             _ => return Err(bad("expected \"left <muscle>\" or \"right <muscle>\" (a database muscle name)".into())),
         };
-        let s = sf.find(label).map_err(|er| bad(er.message))?;
-        if s.data.len() != 1 {
-            return Err(bad(format!("channel \"{label}\" has {} components; expected one", s.data.len())));
-        }
-        channels.push(EmgChannel { side, muscle: muscle.to_string(), label: label.clone(), samples: s.data[0].clone() });
+        let samples = emg_channel(&sf, label).map_err(bad)?;
+        channels.push(EmgChannel { side, muscle: muscle.to_string(), label: label.clone(), samples });
     }
     Ok(Emg { file: e.file.clone(), rate_hz: rate, time, channels })
+}
+
+/// An EMG channel's samples: a one-component signal named `label`, or a component named
+/// `label` of a multi-component signal (Nexus writes each EMG device's channels as its
+/// components), or `SIGNAL.COMPONENT`.
+fn emg_channel(sf: &SignalFile, label: &str) -> std::result::Result<Vec<f64>, String> {
+    if let Ok(s) = sf.find(label) {
+        if s.data.len() == 1 {
+            return Ok(s.data[0].clone());
+        }
+        return Err(format!("channel \"{label}\" has {} components ({}); name one of them", s.data.len(), s.components.join(", ")));
+    }
+    let hits: Vec<(&crate::io::Signal, usize)> = sf
+        .signals
+        .iter()
+        .flat_map(|s| s.components.iter().enumerate().filter(|(_, c)| *c == label || format!("{}.{c}", s.name) == label).map(move |(k, _)| (s, k)))
+        .collect();
+    match hits.as_slice() {
+        [(s, k)] => Ok(s.data[*k].clone()),
+        [] => Err(sf.find(label).err().map(|e| e.message).unwrap_or_default()),
+        many => Err(format!(
+            "channel \"{label}\" is a component of {} signals ({}); write SIGNAL.COMPONENT",
+            many.len(),
+            many.iter().map(|(s, _)| s.name.as_str()).collect::<Vec<_>>().join(", ")
+        )),
+    }
 }
 
 /// A CSV of channels: a header row of names, then numbers (a `time` column, any case, gives
@@ -581,7 +613,7 @@ fn csv_signals(text: &str, file: &str) -> Result<SignalFile> {
         })
         .collect();
     let rate_hz = time.as_ref().and_then(|t| (t.len() > 1).then(|| (t.len() - 1) as f64 / (t[t.len() - 1] - t[0])));
-    Ok(SignalFile { file: file.to_string(), format: crate::io::FileFormat::Mot, frames, rate_hz, time, items: None, length_unit: None, first_data_line: 2, signals, header: BTreeMap::new() })
+    Ok(SignalFile { file: file.to_string(), format: crate::io::FileFormat::Mot, frames, rate_hz, time, items: None, length_unit: None, first_data_line: 2, signals, header: BTreeMap::new(), events: Vec::new() })
 }
 
 /// The static trial a description names: the parsed file, its length unit, and every marker
@@ -652,7 +684,7 @@ fn read_motion(desc: &Description, description_file: &str, source: &dyn FileSour
 fn plate_forces(desc: &Description, sf: Option<&SignalFile>) -> Vec<Vec<Vec3>> {
     let (Some(p), Some(sf)) = (&desc.force_plates, sf) else { return Vec::new() };
     let sign = if p.force_on == ForceOn::Plate { -1.0 } else { 1.0 };
-    p.plates.iter().filter_map(|ps| sf.vector3(&ps.force).ok()).map(|v| v.iter().map(|f| f * sign).collect()).collect()
+    p.signals(sf).iter().filter_map(|ps| sf.vector3(&ps.force).ok()).map(|v| v.iter().map(|f| f * sign).collect()).collect()
 }
 
 /// What the data of a description's files show, whatever the description states about the

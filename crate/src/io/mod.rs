@@ -1,6 +1,6 @@
 //! Readers and writers of the gait-lab text exports: Visual3D ASCII ([`v3d`]), OpenSim TRC
 //! markers ([`trc`]) and OpenSim MOT/STO tables ([`mot`]); a reader of Qualisys TSV markers
-//! ([`qtsv`]).
+//! ([`qtsv`]); Vicon Nexus CSV ([`nexus`]); C3D, the binary format ([`c3d`]).
 //!
 //! Every reader turns a whole file's text into a [`SignalFile`]: named signals with their
 //! components and samples, exactly as the file holds them (no unit conversion, no resampling:
@@ -11,6 +11,7 @@ use crate::error::InputError;
 use crate::geom::Vec3;
 use std::collections::BTreeMap;
 
+pub mod c3d;
 pub mod mot;
 pub mod nexus;
 pub mod qtsv;
@@ -36,12 +37,34 @@ pub enum FileFormat {
     /// Vicon Nexus CSV export, its `Devices` section (force plates, EMG).
     #[serde(rename = "nexus-devices")]
     NexusDevices,
+    /// C3D (binary), its 3D points: the markers, in POINT:UNITS.
+    C3d,
+    /// C3D (binary), its analog samples: the force plates of FORCE_PLATFORM (no plate
+    /// description needed) and every analog channel (EMG).
+    #[serde(rename = "c3d-analog")]
+    C3dAnalog,
 }
 
 impl FileFormat {
-    /// Parse a file's text in this format. `file` is the name used in messages.
+    /// Whether files of this format are binary (read as bytes, not text).
+    pub fn is_binary(self) -> bool {
+        matches!(self, FileFormat::C3d | FileFormat::C3dAnalog)
+    }
+
+    /// Parse a file's bytes in this format: C3D as it is, the text formats after checking they
+    /// are UTF-8. `file` is the name used in messages.
+    pub fn parse_bytes(self, bytes: &[u8], file: &str) -> Result<SignalFile, InputError> {
+        if self.is_binary() {
+            return c3d::parse(bytes, file, self);
+        }
+        self.parse(text::utf8(bytes, file)?, file)
+    }
+
+    /// Parse a file's text in this format. `file` is the name used in messages. C3D is binary:
+    /// use [`FileFormat::parse_bytes`] (text given here is refused).
     pub fn parse(self, text: &str, file: &str) -> Result<SignalFile, InputError> {
         match self {
+            FileFormat::C3d | FileFormat::C3dAnalog => c3d::parse(text.as_bytes(), file, self),
             FileFormat::V3d => v3d::parse(text, file),
             FileFormat::Trc => trc::parse(text, file),
             FileFormat::Mot => mot::parse(text, file),
@@ -49,11 +72,23 @@ impl FileFormat {
             FileFormat::Nexus | FileFormat::NexusDevices => nexus::parse(text, file, self),
         }
     }
+    /// [`FileFormat::detect`] on a file's bytes: C3D by its header block, the text formats by
+    /// their first lines (`None` for bytes that are neither).
+    pub fn detect_bytes(bytes: &[u8]) -> Option<FileFormat> {
+        if c3d::looks_like_c3d(bytes) {
+            return Some(FileFormat::C3d);
+        }
+        std::str::from_utf8(bytes).ok().and_then(FileFormat::detect)
+    }
+
     /// Guess a text's format from its header, for messages and for a default choice: TRC when
     /// the first line starts with `PathFileType`, Qualisys TSV when it starts with
     /// `NO_OF_FRAMES`, MOT/STO when a line `endheader` occurs within the first 200 lines,
     /// Visual3D when the 5th line starts with `ITEM`. `None` otherwise.
     pub fn detect(text: &str) -> Option<FileFormat> {
+        if c3d::looks_like_c3d(text.as_bytes()) {
+            return Some(FileFormat::C3d);
+        }
         let mut fifth = "";
         for (no, line) in text::lines(text).take(200) {
             let first = text::first_field(line);
@@ -85,6 +120,8 @@ impl FileFormat {
             FileFormat::Qtsv => "qtsv",
             FileFormat::Nexus => "nexus",
             FileFormat::NexusDevices => "nexus-devices",
+            FileFormat::C3d => "c3d",
+            FileFormat::C3dAnalog => "c3d-analog",
         }
     }
 }
@@ -144,6 +181,19 @@ pub struct SignalFile {
     pub signals: Vec<Signal>,
     /// Other header fields (MOT/STO `key=value` lines, TRC header fields), as written.
     pub header: BTreeMap<String, String>,
+    /// Events the file marks (C3D's EVENT group: foot strikes and foot offs), in time order.
+    pub events: Vec<FileEvent>,
+}
+
+/// An event a file marks, as the lab's software wrote it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FileEvent {
+    /// Its context as written (`Left`, `Right`, `General`).
+    pub context: String,
+    /// Its label as written (`Foot Strike`, `Foot Off`).
+    pub label: String,
+    /// Its time, s, on the file's clock (frame 1 at 0 for C3D).
+    pub time_s: f64,
 }
 
 impl SignalFile {
@@ -160,6 +210,7 @@ impl SignalFile {
             first_data_line: 6,
             signals,
             header: BTreeMap::new(),
+            events: Vec::new(),
         }
     }
 
@@ -299,6 +350,14 @@ mod text {
         text.split('\n').enumerate().map(|(i, l)| (i + 1, l.strip_suffix('\r').unwrap_or(l)))
     }
 
+    /// A file's bytes as text, or an error naming the first byte that is not UTF-8.
+    pub(super) fn utf8<'a>(bytes: &'a [u8], file: &str) -> Result<&'a str, InputError> {
+        std::str::from_utf8(bytes).map_err(|e| {
+            let hint = if super::c3d::looks_like_c3d(bytes) { " (this is a C3D file: give its format as \"c3d\" or \"c3d-analog\")" } else { "" };
+            InputError::file(file, format!("not UTF-8 text (byte {}){hint}; export the file as text (ASCII/UTF-8)", e.valid_up_to() + 1))
+        })
+    }
+
     /// A line holding nothing but spaces and tabs.
     pub(super) fn is_blank(line: &str) -> bool {
         line.trim().is_empty()
@@ -411,6 +470,7 @@ mod text {
                     FileFormat::Mot => "MOT/STO",
                     FileFormat::Qtsv => "Qualisys TSV",
                     FileFormat::Nexus | FileFormat::NexusDevices => "Vicon Nexus CSV",
+                    FileFormat::C3d | FileFormat::C3dAnalog => "C3D",
                 }
             ),
             _ => String::new(),

@@ -189,5 +189,6 @@ pub fn parse(text: &str, file: &str, format: FileFormat) -> Result<SignalFile, I
         first_data_line: table.first_line,
         signals,
         header: head,
+        events: Vec::new(),
     })
 }

@@ -271,6 +271,7 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
         first_data_line: table.first_line,
         signals,
         header,
+        events: Vec::new(),
     })
 }
 

@@ -189,6 +189,7 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
         first_data_line: table.first_line,
         signals,
         header: BTreeMap::new(),
+        events: Vec::new(),
     })
 }
 

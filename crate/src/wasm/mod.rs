@@ -315,15 +315,31 @@ impl FilePreset {
 /// landmark_presets, error}`
 /// (`landmark_preset`: `{preset, matched, of, missing: [role]}` for a marker file, else null;
 /// `landmark_presets`: the same for every preset, empty for other files). The format is detected from
-/// the header ([`FileFormat::detect`]); `format: null` when it is none of the four.
+/// the header ([`FileFormat::detect`]); `format: null` when it is none of the readers'.
 #[wasm_bindgen]
 pub fn inspect_file(name: &str, text: &str) -> Result<JsValue, JsValue> {
-    let Some(format) = FileFormat::detect(text) else {
+    inspect(name, text.as_bytes(), FileFormat::detect(text))
+}
+
+/// [`inspect_file`] for a file given as bytes (C3D; text files too): a C3D's markers give its
+/// signals and presets, its analog section the plates (none when it has no readable plates:
+/// a run then reports why).
+#[wasm_bindgen]
+pub fn inspect_file_bytes(name: &str, bytes: &[u8]) -> Result<JsValue, JsValue> {
+    inspect(name, bytes, FileFormat::detect_bytes(bytes))
+}
+
+fn inspect(name: &str, bytes: &[u8], format: Option<FileFormat>) -> Result<JsValue, JsValue> {
+    let Some(format) = format else {
         return to_js(&FileInfo { format: None, frames: 0, rate_hz: None, length_unit: None, signals: vec![], vectors: vec![], plates: vec![], landmark_preset: None, landmark_presets: vec![], error: None });
     };
-    let info = match format.parse(text, name) {
+    let info = match format.parse_bytes(bytes, name) {
         Ok(sf) => {
             let labels = FilePreset::labels(&sf);
+            let plates = match format {
+                FileFormat::C3d => FileFormat::C3dAnalog.parse_bytes(bytes, name).map(|a| presets::plates_in(&a)).unwrap_or_default(),
+                _ => presets::plates_in(&sf),
+            };
             FileInfo {
                 format: Some(format.name()),
                 frames: sf.frames,
@@ -331,7 +347,7 @@ pub fn inspect_file(name: &str, text: &str) -> Result<JsValue, JsValue> {
                 length_unit: sf.length_unit.clone(),
                 signals: sf.references(),
                 vectors: sf.references_with_components(3),
-                plates: presets::plates_in(&sf),
+                plates,
                 landmark_preset: FilePreset::best(&labels),
                 landmark_presets: FilePreset::every(&labels),
                 error: None,
@@ -498,15 +514,22 @@ pub fn knee_curves_svg(curves: &JsValue, width: u32, height: u32) -> Result<Stri
     crate::figures::knee_curves_svg(&c, width, height).map_err(|e| error_value(&e))
 }
 
-/// The files of an object file name -> text.
+/// The files of an object file name -> text, or -> bytes (a `Uint8Array`: C3D).
 fn memory_source(files: &Object) -> Result<MemorySource, JsValue> {
     let mut source = MemorySource::default();
     for entry in Object::entries(files).iter() {
         let pair = Array::from(&entry);
-        let (Some(name), Some(text)) = (pair.get(0).as_string(), pair.get(1).as_string()) else {
-            return Err(JsValue::from_str("files: expected an object of file name -> text"));
+        let Some(name) = pair.get(0).as_string() else {
+            return Err(JsValue::from_str("files: expected an object of file name -> text or bytes"));
         };
-        source.files.insert(name, text);
+        let value = pair.get(1);
+        if let Some(text) = value.as_string() {
+            source.files.insert(name, text);
+        } else if value.is_instance_of::<Uint8Array>() {
+            source.binary.insert(name, Uint8Array::from(value).to_vec());
+        } else {
+            return Err(JsValue::from_str(&format!("files: \"{name}\" is neither text nor bytes (a Uint8Array)")));
+        }
     }
     Ok(source)
 }
