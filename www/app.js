@@ -15,7 +15,7 @@
   const CLUSTER_NAMES = { pelvis: /^(SAC|PEL|PV)/i, thigh: /^(TH|THI|THIGH|FEM)[_.\s-]?\d*$/i, shank: /^(SH|SK|SHK|SHANK|TIB)[_.\s-]?\d*$/i, foot: /^(FT|FOOT|FO|FM|FF)[_.\s-]?\d*$/i };
 
   const state = {
-    files: new Map(), // name -> {text, size, info}
+    files: new Map(), // name -> {text, size, info}, or {bytes, size, info} for a binary file (C3D)
     descName: null, // chosen description file, or null for the form
     desc: null, // parsed description object (file or form)
     descEdited: false,
@@ -203,11 +203,28 @@
     return /\.json$/i.test(name);
   }
 
+  // A C3D file, by its header: block 2 holds the parameters (first byte 2) and the second
+  // byte is the C3D key 0x50. Text exports never start that way.
+  function isC3d(bytes) {
+    return bytes.length >= 512 && bytes[1] === 0x50 && bytes[0] >= 2 && bytes[0] < 20;
+  }
+
+  // A file's content as the library takes it: text, or bytes for C3D.
+  function content(f) {
+    return f.bytes || f.text;
+  }
+
   async function addFiles(fileList) {
     clearMessages();
     const list = Array.from(fileList);
-    const read = await Promise.all(list.map(async (f) => ({ name: f.name, text: await f.text(), size: f.size })));
-    for (const f of read) state.files.set(f.name, { text: f.text, size: f.size, info: null });
+    const read = await Promise.all(
+      list.map(async (f) => {
+        const bytes = new Uint8Array(await f.arrayBuffer());
+        if (!isJsonName(f.name) && isC3d(bytes)) return { name: f.name, bytes, size: f.size };
+        return { name: f.name, text: new TextDecoder().decode(bytes), size: f.size };
+      })
+    );
+    for (const f of read) state.files.set(f.name, f.bytes ? { bytes: f.bytes, size: f.size, info: null } : { text: f.text, size: f.size, info: null });
     await inspectAll(read.map((f) => f.name));
     filesChanged();
   }
@@ -217,7 +234,7 @@
       const f = state.files.get(name);
       if (!f || isJsonName(name)) continue;
       try {
-        const m = await request("inspect", { name, text: f.text });
+        const m = await request("inspect", f.bytes ? { name, bytes: f.bytes } : { name, text: f.text });
         f.info = m.info;
       } catch (e) {
         // A cancelled run takes the queued inspections with it: they are asked again.
@@ -251,7 +268,7 @@
     const problems = [];
     for (const [name, f] of state.files) {
       if (f.info && f.info.error) problems.push([f.info.error, name]);
-      else if (f.info && !f.info.format && !isJsonName(name)) problems.push([{ file: name, detail: "this is not a Visual3D ASCII export, a TRC file or a MOT/STO table (its header does not match any of them)" }, name]);
+      else if (f.info && !f.info.format && !isJsonName(name)) problems.push([{ file: name, detail: "this is not a C3D file, a Visual3D ASCII export, a TRC file, a MOT/STO table, a Vicon Nexus CSV or a Qualisys TSV export (its header matches none of them)" }, name]);
     }
     for (const [e, name] of problems.reverse()) showError(e, "Reading " + name, fileRow(name));
     const descs = [...state.files.keys()].filter(isJsonName);
@@ -329,13 +346,15 @@
       for (const s of document.querySelectorAll("select.unit")) options(s, ["", ...UNITS], ["as the file states", ...UNITS]);
       formFilled = true;
     }
-    // Force plates: the first file that names any (the library reads the signal names).
-    const platesFile = names.find((n) => plateEntries(n).length) || "";
+    $("f-static").value = guessFile([/static|stand|cal/i], 0);
+    $("f-motion").value = guessFile([/motion|walk|squat|trial|dyn/i, /\.trc$/i], 1);
+    // Force plates: the motion file's when it holds them (a C3D), else the first file that names
+    // any (the library reads the signal names).
+    const motion = $("f-motion").value;
+    const platesFile = (plateEntries(motion).length && motion) || names.find((n) => n !== $("f-static").value && plateEntries(n).length) || names.find((n) => plateEntries(n).length) || "";
     if (platesFile) $("f-plates").value = platesFile;
     const kineticsNamed = names.some((n) => /kinetic|moment|joint|inverse|_id\b/i.test(n));
     if (!state.formSourceChosen) $("f-source").value = platesFile && !kineticsNamed ? "plates" : "kinetics";
-    $("f-static").value = guessFile([/static|stand|cal/i], 0);
-    $("f-motion").value = guessFile([/motion|walk|squat|trial|dyn/i, /\.trc$/i], 1);
     $("f-kinetics").value = guessFile([/kinetic|moment|joint|inverse/i], 2);
     const rate = (n) => (state.files.get(n) && state.files.get(n).info && state.files.get(n).info.rate_hz) || "";
     if (!$("f-motion-rate").value) $("f-motion-rate").value = rate($("f-motion").value) || 100;
@@ -370,7 +389,7 @@
     const found = plateEntries($("f-plates").value);
     $("f-plates-found").textContent = found.length
       ? found.map((p, i) => "plate " + (i + 1) + ": " + [p.force, p.cop, p.free_moment].filter(Boolean).join(", ")).join("; ") + " (each assigned to the foot on it)"
-      : "none: the file has no force and centre-of-pressure signals of one plate (Visual3D FORCE + COFP, or OpenSim ground_force_v + ground_force_p)";
+      : "none: the file has no force and centre-of-pressure signals of one plate (a C3D's FORCE_PLATFORM, Visual3D FORCE + COFP, or OpenSim ground_force_v + ground_force_p)";
   }
 
   function num(id) {
@@ -389,8 +408,13 @@
     };
     if ($("f-source").value === "plates") {
       const file = $("f-plates").value;
-      d.force_plates = { file, format: formatOf(file), rate_hz: num("f-plates-rate"), moment_unit: $("f-plates-moment-unit").value, force_on: $("f-force-on").value, plates: plateEntries(file) };
-      if ($("f-plates-unit").value) d.force_plates.length_unit = $("f-plates-unit").value;
+      if (/^c3d/.test(formatOf(file))) {
+        // A C3D's plates come with their calibration: on the subject, SI units, every plate.
+        d.force_plates = { file, format: "c3d-analog" };
+      } else {
+        d.force_plates = { file, format: formatOf(file), rate_hz: num("f-plates-rate"), moment_unit: $("f-plates-moment-unit").value, force_on: $("f-force-on").value, plates: plateEntries(file) };
+        if ($("f-plates-unit").value) d.force_plates.length_unit = $("f-plates-unit").value;
+      }
     } else {
       d.kinetics = { file: $("f-kinetics").value, format: formatOf($("f-kinetics").value), rate_hz: num("f-kinetics-rate"), moments: $("f-moments").value, moment_unit: $("f-moment-unit").value, signals: "v3d" };
     }
@@ -664,7 +688,7 @@
   // ("../data/walk1.trc") finds the dropped file of that base name (a browser sees no folders).
   function filesObject(descText) {
     const o = {};
-    for (const [name, f] of state.files) o[name] = f.text;
+    for (const [name, f] of state.files) o[name] = content(f);
     let d = null;
     try {
       d = JSON.parse(descText || "null");
@@ -674,7 +698,7 @@
     const base = (p) => String(p).split(/[\\/]/).pop();
     for (const key of ["static", "motion", "kinetics", "force_plates"]) {
       const file = d && d[key] && d[key].file;
-      if (file && !(file in o) && state.files.has(base(file))) o[file] = state.files.get(base(file)).text;
+      if (file && !(file in o) && state.files.has(base(file))) o[file] = content(state.files.get(base(file)));
     }
     return o;
   }

@@ -54,7 +54,7 @@ self.onmessage = (ev) => {
         break;
       }
       case "inspect":
-        reply(m.id, true, { info: w.inspect_file(m.name, m.text) });
+        reply(m.id, true, { info: m.bytes ? w.inspect_file_bytes(m.name, m.bytes) : w.inspect_file(m.name, m.text) });
         break;
       // What the files show (lab axes, landmark preset, task), for the page's form before a run.
       case "detect":

@@ -497,3 +497,50 @@ test("accessibility: axe-core finds no serious or critical violation (form, resu
   await scan("the results");
   await page.close();
 });
+
+test("C3D files without a description: the motion's plates are found, the page runs them, and its numbers are the CLI's on the same C3D", async (t) => {
+  // The demo child with plates, written as C3D by the CLI (kneeload to-c3d).
+  const dir = fs.mkdtempSync(path.join(os.tmpdir(), "kneeload-c3d-"));
+  execFileSync(CLI_BIN, ["to-c3d", path.join(DEMO, "kneeload-plates.json"), "--out", path.join(dir, "c3d")], { stdio: "pipe" });
+  const { page, errors } = await openPage({ width: 1366, height: 768 });
+  await page.setInputFiles("#file-input", ["static.c3d", "motion.c3d"].map((n) => ({ name: n, mimeType: "application/octet-stream", buffer: fs.readFileSync(path.join(dir, "c3d", n)) })));
+  await page.waitForSelector("#form:not(.hidden)");
+  await page.waitForFunction(() => /up/.test(document.getElementById("f-axes-detected").textContent), null, { timeout: 30000 });
+  // Both recognised as C3D, the plates from the motion file, the units from the files.
+  assert.match(await page.textContent('#files tr[data-file="motion.c3d"]'), /c3d/);
+  assert.equal(await page.inputValue("#f-static"), "static.c3d");
+  assert.equal(await page.inputValue("#f-motion"), "motion.c3d");
+  assert.equal(await page.inputValue("#f-source"), "plates");
+  assert.equal(await page.inputValue("#f-plates"), "motion.c3d");
+  assert.match(await page.textContent("#f-plates-found"), /plate 1: FORCE:FP1, COFP:FP1, FREEMOMENT:FP1; plate 2/);
+  assert.match(await page.textContent("#f-static-unit option:first-child"), /as the file states \(mm\)/);
+  await page.fill("#f-mass", "35");
+  await page.fill("#f-age", "9");
+  await page.press("#f-age", "Enter");
+  await results(page);
+  const [download] = await Promise.all([page.waitForEvent("download"), page.click("#download-desc")]);
+  fs.copyFileSync(await download.path(), path.join(dir, "c3d", "form.json"));
+  const form = JSON.parse(fs.readFileSync(path.join(dir, "c3d", "form.json"), "utf8"));
+  assert.deepEqual(form.force_plates, { file: "motion.c3d", format: "c3d-analog" });
+  execFileSync(CLI_BIN, ["run", path.join(dir, "c3d", "form.json"), "--out", path.join(dir, "out")], { stdio: "pipe" });
+  const cli = JSON.parse(fs.readFileSync(path.join(dir, "out", "summary.json"), "utf8"));
+  for (const side of ["left", "right"]) {
+    for (const key of ["knee_total_bw", "knee_dp_bw", "knee_ap_bw", "hip_total_bw", "ankle_total_bw"]) {
+      const value = Number(await page.getAttribute("#peak-" + side + "-" + key, "data-value"));
+      const want = cli.peaks[side][key];
+      assert.ok(Math.abs(value - want) <= 1e-12 * Math.max(1, Math.abs(want)), side + " " + key + ": page " + value + " vs CLI " + want);
+    }
+  }
+  // And the demo's own peaks through its text exports (single precision in the C3D).
+  execFileSync(CLI_BIN, ["run", path.join(DEMO, "kneeload-plates.json"), "--out", path.join(dir, "text")], { stdio: "pipe" });
+  const text = JSON.parse(fs.readFileSync(path.join(dir, "text", "summary.json"), "utf8"));
+  for (const side of ["left", "right"]) assert.ok(Math.abs(text.peaks[side].knee_total_bw - cli.peaks[side].knee_total_bw) < 1e-3, side);
+  // A damaged C3D gets its message under its own row.
+  const broken = fs.readFileSync(path.join(dir, "c3d", "motion.c3d")).subarray(0, 5000);
+  await page.setInputFiles("#file-input", [{ name: "cut.c3d", mimeType: "application/octet-stream", buffer: broken }]);
+  await page.waitForFunction(() => /truncated/.test(document.body.textContent), null, { timeout: 30000 });
+  assert.match(await messages(page), /cut\.c3d[\s\S]*truncated: the header announces 2301 frames/);
+  fs.rmSync(dir, { recursive: true, force: true });
+  assert.deepEqual(errors, []);
+  await page.close();
+});

@@ -41,10 +41,15 @@ fn processor_name(code: u8) -> Option<&'static str> {
     }
 }
 
-/// Whether `bytes` start like a C3D file (the header's key byte and a parameter section that
-/// starts with a known processor type).
+/// Whether `bytes` start like a C3D file, even a damaged one: the header's key byte (0x50)
+/// after a parameter block number below 20, and a known processor type where the parameter
+/// section should start, when the file reaches it. (Text never starts with a control byte.)
 pub fn looks_like_c3d(bytes: &[u8]) -> bool {
-    structure(bytes, "").is_ok()
+    if bytes.len() < 2 || bytes[1] != 0x50 || !(2..20).contains(&bytes[0]) {
+        return false;
+    }
+    let at = (bytes[0] as usize - 1) * 512 + 3;
+    bytes.get(at).is_none_or(|c| processor_name(*c).is_some())
 }
 
 /// The header's 16-bit word `k` (1-based, as c3d.org numbers them) in the file's byte order.
