@@ -391,3 +391,36 @@ fn events_marked_in_a_c3d_are_the_gait_events_and_make_the_cycles() {
     assert!(cycles.contains("motion.c3d,right,39,113,85,"), "{cycles}");
     assert!(cycles.contains("motion.c3d,left,75,148,122,"), "{cycles}");
 }
+
+#[test]
+fn a_c3d_without_plates_named_for_the_plates_is_refused_not_run_without_ground_reactions() {
+    let dir = temp("noplates");
+    let c3d = dir.join("c3d");
+    run_ok(&["to-c3d", fixture("demo-child/kneeload-plates.json").to_str().unwrap(), "--out", c3d.to_str().unwrap()]);
+    // The static C3D has markers and no plates.
+    let d = std::fs::read_to_string(c3d.join("kneeload.json")).unwrap().replace("\"file\": \"motion.c3d\",\n    \"format\": \"c3d-analog\"", "\"file\": \"static.c3d\",\n    \"format\": \"c3d-analog\"");
+    assert!(d.contains("\"file\": \"static.c3d\",\n    \"format\": \"c3d-analog\""), "{d}");
+    std::fs::write(c3d.join("kneeload.json"), d).unwrap();
+    let o = kneeload(&["run", c3d.to_str().unwrap(), "--out", dir.join("out").to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains("static.c3d: no analog data"), "{err}");
+    // A C3D with EMG channels and no plates.
+    let frames = 2301;
+    let emg_only = C3dRecord {
+        point_rate_hz: 100.0,
+        markers: vec![("M1".into(), vec![Vec3::new(0.1, 0.2, 0.3); frames])],
+        analog_per_frame: 10,
+        plates: vec![],
+        channels: vec![("EMG1".into(), "V".into(), vec![1e-4; frames * 10])],
+        events: vec![],
+    };
+    write(&c3d.join("emg.c3d"), &emg_only).unwrap();
+    let mut d: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(c3d.join("kneeload.json")).unwrap()).unwrap();
+    d["force_plates"] = serde_json::json!({ "file": "emg.c3d", "format": "c3d" });
+    std::fs::write(c3d.join("kneeload.json"), d.to_string()).unwrap();
+    let o = kneeload(&["run", c3d.to_str().unwrap(), "--out", dir.join("out").to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains("emg.c3d: holds no force plates (FORCE_PLATFORM:USED is 0 or absent)"), "{err}");
+}

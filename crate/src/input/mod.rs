@@ -453,7 +453,14 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
                 ForceOn::Plate => -1.0,
             };
             let mut out = Vec::new();
-            for (i, ps) in p.signals(sf).iter().enumerate() {
+            let listed = p.signals(sf);
+            if listed.is_empty() {
+                return Err(Error::Input(InputError::file(
+                    &p.file,
+                    "holds no force plates (FORCE_PLATFORM:USED is 0 or absent): give the trial's joint kinetics instead, or the file its lab's plate parameters",
+                )));
+            }
+            for (i, ps) in listed.iter().enumerate() {
                 let name = format!("plate {} ({})", i + 1, ps.force);
                 let what = |e: InputError, field: &str, r: &str| {
                     Error::Input(InputError { message: format!("force_plates.plates[{i}].{field} = \"{r}\": {}", e.message), ..e })
