@@ -424,3 +424,27 @@ fn a_c3d_without_plates_named_for_the_plates_is_refused_not_run_without_ground_r
     assert!(!o.status.success());
     assert!(err.contains("emg.c3d: holds no force plates (FORCE_PLATFORM:USED is 0 or absent)"), "{err}");
 }
+
+#[test]
+fn a_subject_prefix_is_dropped_and_a_model_s_output_points_are_not_markers() {
+    // Nexus writes `Jo:LASI` and, beside the markers, Plug-in Gait's angles and kinetics as
+    // points named in POINT:ANGLES, POINT:MOMENTS ...
+    let dir = temp("outputs");
+    let n = 10;
+    let markers: Vec<(String, Vec<Vec3>)> = ["Jo:LASI", "Jo:RASI", "Jo:SACR", "Jo:LKneeAngles", "Jo:LKneeMoment"]
+        .iter()
+        .enumerate()
+        .map(|(k, l)| (l.to_string(), vec![Vec3::new(0.1 * k as f64 + 0.1, 0.9, 0.2); n]))
+        .collect();
+    let path = dir.join("pig.c3d");
+    write(&path, &C3dRecord { point_rate_hz: 100.0, markers, analog_per_frame: 1, ..Default::default() }).unwrap();
+    let mut c = c3dio::C3d::load(path.to_str().unwrap()).unwrap();
+    c.parameters.insert("POINT", "ANGLES", c3dio::Parameter::strings(vec!["Jo:LKneeAngles".into()]));
+    c.parameters.insert("POINT", "MOMENTS", c3dio::Parameter::strings(vec!["Jo:LKneeMoment".into()]));
+    c.write(path.to_str().unwrap()).unwrap();
+    let mut bytes = std::fs::read(&path).unwrap();
+    bytes.resize(bytes.len().div_ceil(512) * 512, 0);
+    let sf = FileFormat::C3d.parse_bytes(&bytes, "pig.c3d").unwrap();
+    assert_eq!(sf.signals.iter().map(|s| s.name.as_str()).collect::<Vec<_>>(), ["LASI", "RASI", "SACR"]);
+    assert_eq!(sf.header.get("MODEL_OUTPUT_POINTS").map(String::as_str), Some("2"));
+}

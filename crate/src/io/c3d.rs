@@ -13,9 +13,11 @@
 //! `(first_frame - 1 + k) / point rate`, analog sample `j` at `(first_frame - 1) / point rate +
 //! j / analog rate`):
 //! - format `c3d`: the markers (POINT group), each a 3-component `TARGET` [`Signal`] named by
-//!   its POINT:LABELS entry, in the file's POINT:UNITS ([`SignalFile::length_unit`]). A sample
-//!   whose residual is negative (the C3D mark of an invalid point) or that is exactly (0, 0, 0)
-//!   is a gap (NaN).
+//!   its POINT:LABELS entry (a subject prefix `Name:` that all prefixed labels share dropped),
+//!   in the file's POINT:UNITS ([`SignalFile::length_unit`]). A sample whose residual is
+//!   negative (the C3D mark of an invalid point) or that is exactly (0, 0, 0) is a gap (NaN).
+//!   Points a model wrote (those POINT:ANGLES, FORCES, MOMENTS, POWERS, SCALARS or REACTIONS
+//!   name: Plug-in Gait's joint angles and kinetics) are not markers and are left out.
 //! - format `c3d-analog`: the analog samples. Every plate of FORCE_PLATFORM as three signals,
 //!   `FORCE:FPn`, `COFP:FPn` and `FREEMOMENT:FPn` (n from 1): the ground reaction ON THE
 //!   SUBJECT (N), its centre of pressure on the plate's surface (m; `length_unit` is `m`) and
@@ -67,6 +69,8 @@ struct Layout {
     events: Vec<super::FileEvent>,
     /// Byte offset of EVENT:USED's value and its type, to hide the events from c3dio.
     event_used: Option<(usize, i8)>,
+    /// Points that are model outputs (POINT:ANGLES, FORCES, MOMENTS, POWERS ...), not markers.
+    model_outputs: Vec<String>,
 }
 
 /// Check the header block and the parameter section's placement; the number of frames the
@@ -158,7 +162,14 @@ fn structure(bytes: &[u8], file: &str) -> Result<Layout, InputError> {
             frames * per_frame
         )));
     }
-    Ok(Layout { processor, first_frame: first_frame.max(1), frames, events: params.events, event_used: params.event_used.map(|(at, k)| (at + 512, k)) })
+    Ok(Layout {
+        processor,
+        first_frame: first_frame.max(1),
+        frames,
+        events: params.events,
+        event_used: params.event_used.map(|(at, k)| (at + 512, k)),
+        model_outputs: params.model_outputs,
+    })
 }
 
 /// What [`parameter_structure`] finds.
@@ -166,6 +177,7 @@ struct ParameterFacts {
     analog_used: usize,
     events: Vec<super::FileEvent>,
     event_used: Option<(usize, i8)>,
+    model_outputs: Vec<String>,
 }
 
 /// A 4-byte float of processor `code` (DEC floats are VAX F: words swapped, 4 times IEEE).
@@ -285,6 +297,18 @@ fn parameter_structure(p: &[u8], code: u8, file: &str) -> Result<ParameterFacts,
             }
         }
     }
+    // Character arrays ([length, n]) as trimmed strings.
+    let strings_of = |group: &str, name: &str| -> Vec<String> {
+        match find(group, name) {
+            Some((-1, d, at)) if d.len() == 2 => (0..d[1]).map(|k| String::from_utf8_lossy(&p[at + k * d[0]..at + (k + 1) * d[0]]).trim().to_string()).collect(),
+            Some((-1, d, at)) if d.len() == 1 => vec![String::from_utf8_lossy(&p[at..at + d[0]]).trim().to_string()],
+            _ => Vec::new(),
+        }
+    };
+    // The points that are a model's outputs, not markers (Plug-in Gait writes its joint angles,
+    // forces, moments and powers as points, named in these parameters).
+    let model_outputs: Vec<String> =
+        ["ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS"].iter().flat_map(|n| strings_of("POINT", n)).filter(|l| !l.is_empty()).collect();
     // Events: EVENT:USED of them, CONTEXTS and LABELS (characters, [length, n]) and TIMES
     // (floats, [2, n]: minutes and seconds).
     let mut events = Vec::new();
@@ -292,13 +316,7 @@ fn parameter_structure(p: &[u8], code: u8, file: &str) -> Result<ParameterFacts,
     if let Some(n) = used("EVENT")?
         && n > 0
     {
-        let strings = |name: &str| -> Vec<String> {
-            match find("EVENT", name) {
-                Some((-1, d, at)) if d.len() == 2 => (0..d[1]).map(|k| String::from_utf8_lossy(&p[at + k * d[0]..at + (k + 1) * d[0]]).trim().to_string()).collect(),
-                _ => Vec::new(),
-            }
-        };
-        let (contexts, labels) = (strings("CONTEXTS"), strings("LABELS"));
+        let (contexts, labels) = (strings_of("EVENT", "CONTEXTS"), strings_of("EVENT", "LABELS"));
         let times: Vec<f64> = match find("EVENT", "TIMES") {
             Some((4, d, at)) if d.len() == 2 && d[0] == 2 => (0..d[1])
                 .map(|k| {
@@ -318,7 +336,7 @@ fn parameter_structure(p: &[u8], code: u8, file: &str) -> Result<ParameterFacts,
         }
         events.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
     }
-    Ok(ParameterFacts { analog_used: used("ANALOG")?.unwrap_or(0), events, event_used })
+    Ok(ParameterFacts { analog_used: used("ANALOG")?.unwrap_or(0), events, event_used, model_outputs })
 }
 
 /// The parser's error in plain words.
@@ -394,15 +412,34 @@ pub fn parse(bytes: &[u8], file: &str, format: FileFormat) -> Result<SignalFile,
     let mut header = BTreeMap::new();
     header.insert("PROCESSOR".to_string(), layout.processor.to_string());
     match format {
-        FileFormat::C3dAnalog => analog_file(&c3d, file, t0, header, layout.events),
-        _ => Ok(marker_file(&c3d, file, point_rate, t0, layout.first_frame, header, layout.events)),
+        FileFormat::C3dAnalog => analog_file(&c3d, file, t0, header, layout.events.clone()),
+        _ => Ok(marker_file(&c3d, file, point_rate, t0, &layout, header)),
     }
 }
 
-fn marker_file(c3d: &c3dio::C3d, file: &str, rate: f64, t0: f64, first_frame: usize, header: BTreeMap<String, String>, events: Vec<super::FileEvent>) -> SignalFile {
+/// The markers' label: as written, without a subject prefix (`Jo:LASI`) that every prefixed
+/// label shares (Vicon writes one).
+fn marker_labels(labels: &[String], count: usize) -> Vec<String> {
+    let raw: Vec<String> = (0..count).map(|m| labels.get(m).map(|l| l.trim().to_string()).filter(|l| !l.is_empty()).unwrap_or_else(|| format!("POINT{}", m + 1))).collect();
+    let prefixes: Vec<&str> = raw.iter().filter_map(|l| l.split_once(':').map(|(p, _)| p)).collect();
+    match prefixes.first() {
+        Some(first) if prefixes.iter().all(|p| p == first) => raw.iter().map(|l| l.strip_prefix(&format!("{first}:")).unwrap_or(l).to_string()).collect(),
+        _ => raw,
+    }
+}
+
+fn marker_file(c3d: &c3dio::C3d, file: &str, rate: f64, t0: f64, layout: &Layout, mut header: BTreeMap<String, String>) -> SignalFile {
     let p = &c3d.points;
     let frames = p.rows();
-    let signals = (0..p.cols())
+    let first_frame = layout.first_frame;
+    let names = marker_labels(&p.labels, p.cols());
+    let outputs: Vec<String> = marker_labels(&layout.model_outputs, layout.model_outputs.len());
+    let markers: Vec<usize> = (0..p.cols()).filter(|m| !outputs.contains(&names[*m])).collect();
+    if markers.len() < p.cols() {
+        header.insert("MODEL_OUTPUT_POINTS".into(), (p.cols() - markers.len()).to_string());
+    }
+    let signals = markers
+        .into_iter()
         .map(|m| {
             let mut data: Vec<Vec<f64>> = (0..3).map(|_| Vec::with_capacity(frames)).collect();
             for f in 0..frames {
@@ -412,9 +449,8 @@ fn marker_file(c3d: &c3dio::C3d, file: &str, rate: f64, t0: f64, first_frame: us
                     d.push(if gap { f64::NAN } else { q.point[c] as f64 });
                 }
             }
-            let name = p.labels.get(m).map(|l| l.trim().to_string()).filter(|l| !l.is_empty()).unwrap_or_else(|| format!("POINT{}", m + 1));
             Signal {
-                name,
+                name: names[m].clone(),
                 kind: Some("TARGET".into()),
                 folder: None,
                 source: None,
@@ -436,7 +472,7 @@ fn marker_file(c3d: &c3dio::C3d, file: &str, rate: f64, t0: f64, first_frame: us
         first_data_line: 1,
         signals,
         header,
-        events,
+        events: layout.events.clone(),
     }
 }
 
