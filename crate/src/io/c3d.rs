@@ -121,6 +121,9 @@ fn structure(bytes: &[u8], file: &str) -> Result<Layout, InputError> {
     let first_frame = word(bytes, 4, big) as usize;
     let last_frame = word(bytes, 5, big) as usize;
     let data_block = word(bytes, 9, big) as usize;
+    if first_frame == 0 || last_frame < first_frame {
+        return Err(err(format!("wrong header: frames {first_frame} to {last_frame} (header words 4 and 5); expected a first frame from 1 and a last frame not before it")));
+    }
     if data_block < block + blocks {
         return Err(err(format!(
             "wrong data block: the header puts the data at block {data_block}, expected block {} or later (after the parameter section, blocks {block} to {})",
@@ -196,7 +199,7 @@ fn parameter_structure(p: &[u8], code: u8, file: &str) -> Result<ParameterFacts,
     let big = code == 86;
     let bad = |at: usize, m: String| InputError::file(file, format!("wrong parameter block: {m} (parameter section, byte {})", 512 + at + 1));
     let u16_at = |i: usize| if big { u16::from_be_bytes([p[i], p[i + 1]]) } else { u16::from_le_bytes([p[i], p[i + 1]]) };
-    let mut groups: BTreeMap<i8, String> = BTreeMap::new();
+    let mut groups: BTreeMap<i16, String> = BTreeMap::new();
     // (group id, name) -> (type, dims, first data byte)
     let mut params: Vec<(i8, String, i8, Vec<usize>, usize)> = Vec::new();
     let mut index = 4;
@@ -205,8 +208,8 @@ fn parameter_structure(p: &[u8], code: u8, file: &str) -> Result<ParameterFacts,
         if id == 0 {
             break;
         }
-        if p[index] == 0x80 {
-            return Err(bad(index, "a record's name length is -128".into()));
+        if p[index] == 0x80 || p[index + 1] == 0x80 {
+            return Err(bad(index, "a record's name length or group number is -128".into()));
         }
         let n = (p[index] as i8).unsigned_abs() as usize;
         let name_end = index + 2 + n;
@@ -220,7 +223,7 @@ fn parameter_structure(p: &[u8], code: u8, file: &str) -> Result<ParameterFacts,
             if i >= p.len() || i + 1 + p[i] as usize > p.len() {
                 return Err(bad(index, format!("group {name}'s description runs past the section's end")));
             }
-            groups.insert(-id, name);
+            groups.insert(-(id as i16), name);
         } else {
             if i + 2 > p.len() {
                 return Err(bad(index, format!("parameter {name} is cut off")));
@@ -239,7 +242,12 @@ fn parameter_structure(p: &[u8], code: u8, file: &str) -> Result<ParameterFacts,
             }
             let dims: Vec<usize> = p[i..i + nd].iter().map(|d| *d as usize).collect();
             i += nd;
-            let len = size * dims.iter().product::<usize>();
+            // Checked: a damaged record can claim up to 255 dimensions of 255; c3dio multiplies
+            // the non-zero ones, so they must fit too.
+            let fits = |ds: Vec<usize>| ds.into_iter().try_fold(size as usize, |a: usize, d| a.checked_mul(d)).filter(|l| *l <= p.len());
+            let (Some(len), Some(_)) = (fits(dims.clone()), fits(dims.iter().copied().filter(|d| *d != 0).collect())) else {
+                return Err(bad(i, format!("parameter {name}'s dimensions {dims:?} exceed the parameter section")));
+            };
             if i + len + 1 > p.len() || i + len + 1 + p[i + len] as usize > p.len() {
                 return Err(bad(i, format!("parameter {name}'s data ({len} bytes) run past the section's end")));
             }
@@ -249,7 +257,7 @@ fn parameter_structure(p: &[u8], code: u8, file: &str) -> Result<ParameterFacts,
     }
     let count = |dims: &[usize]| dims.iter().product::<usize>();
     let find = |group: &str, name: &str| {
-        params.iter().find(|(g, n, ..)| n == name && groups.get(g).is_some_and(|gn| gn == group)).map(|(_, _, k, d, at)| (*k, d.clone(), *at))
+        params.iter().find(|(g, n, ..)| n == name && groups.get(&(*g as i16)).is_some_and(|gn| gn == group)).map(|(_, _, k, d, at)| (*k, d.clone(), *at))
     };
     // An integer scalar (USED): its value, or an error when it has no element.
     let used = |group: &str| -> Result<Option<usize>, InputError> {
