@@ -510,11 +510,7 @@ impl PlatesFile {
         if !self.plates.is_empty() || !self.format.is_binary() {
             return self.plates.clone();
         }
-        sf.signals
-            .iter()
-            .filter(|s| s.kind.as_deref() == Some("FORCE"))
-            .map(|s| PlateSignals { force: format!("FORCE:{}", s.name), cop: format!("COFP:{}", s.name), free_moment: Some(format!("FREEMOMENT:{}", s.name)), foot: PlateFoot::Auto })
-            .collect()
+        super::presets::plates_in(sf)
     }
 }
 

@@ -30,9 +30,7 @@ pub trait FileSource {
     }
     /// The whole text of file `name`: its bytes, which must be UTF-8.
     fn read(&self, name: &str) -> Result<String> {
-        String::from_utf8(self.read_bytes(name)?).map_err(|e| {
-            Error::Input(InputError::file(name, format!("not UTF-8 text (byte {}); export the file as text (ASCII/UTF-8)", e.utf8_error().valid_up_to() + 1)))
-        })
+        Ok(crate::io::utf8(&self.read_bytes(name)?, name)?.to_string())
     }
 }
 

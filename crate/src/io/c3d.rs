@@ -544,18 +544,26 @@ pub fn plate_wrench(g: &PlateGeometry, f: Vec3, m: Vec3) -> (Vec3, Vec3, Vec3) {
 
 /// The plate geometry of FORCE_PLATFORM entry `k`; `into` (±1) says whether the plate's z axis
 /// points into the plate (away from the subject) or out of it, to place the transducer origin.
-fn geometry(p: &c3dio::ForcePlatform, to_m: f64, into: f64, file: &str, k: usize) -> Result<PlateGeometry, InputError> {
-    let c: Vec<Vec3> = p.corners.iter().map(|c| Vec3::new(c[0] as f64, c[1] as f64, c[2] as f64) * to_m).collect();
+/// The centre of a plate's working surface and its axes (columns x, y, z) from its four
+/// corners in the C3D order (quadrants +x+y, -x+y, -x-y, +x-y); `None` when they span no surface.
+fn surface(c: &[Vec3; 4]) -> Option<(Vec3, crate::geom::Mat3)> {
     let centre = (c[0] + c[1] + c[2] + c[3]) / 4.0;
     let x = (c[0] + c[3]) - (c[1] + c[2]);
     let y0 = (c[0] + c[1]) - (c[2] + c[3]);
     if x.norm() < 1e-6 || y0.norm() < 1e-6 {
-        return Err(InputError::file(file, format!("FORCE_PLATFORM:CORNERS of plate {k}: the four corners do not span a surface (expected the corners of the plate's working surface, lab frame)")));
+        return None;
     }
     let x = x.normalize();
     let z = x.cross(&y0).normalize();
-    let y = z.cross(&x);
-    let axes = crate::geom::Mat3::from_columns(&[x, y, z]);
+    Some((centre, crate::geom::Mat3::from_columns(&[x, z.cross(&x), z])))
+}
+
+fn geometry(p: &c3dio::ForcePlatform, to_m: f64, into: f64, file: &str, k: usize) -> Result<PlateGeometry, InputError> {
+    let c = p.corners.map(|c| Vec3::new(c[0] as f64, c[1] as f64, c[2] as f64) * to_m);
+    let (centre, axes) = surface(&c).ok_or_else(|| {
+        InputError::file(file, format!("FORCE_PLATFORM:CORNERS of plate {k}: the four corners do not span a surface (expected the corners of the plate's working surface, lab frame)"))
+    })?;
+    let z = axes.column(2).into_owned();
     let o = p.origin.iter().map(|v| *v as f64 * to_m).collect::<Vec<_>>();
     // The depth below the surface, on the side away from the subject.
     let origin = centre - axes * Vec3::new(o[0], o[1], 0.0) + z * (into * o[2].abs());
@@ -706,16 +714,13 @@ pub struct C3dRecord {
 /// The plate geometry [`plate_wrench`] reads from a [`PlateRecord`]'s corners (the origin
 /// `depth_m` below the surface, on the far side from `up`).
 #[cfg(not(target_arch = "wasm32"))]
-fn record_geometry(p: &PlateRecord) -> PlateGeometry {
-    let c = &p.corners;
-    let centre = (c[0] + c[1] + c[2] + c[3]) / 4.0;
-    let x = ((c[0] + c[3]) - (c[1] + c[2])).normalize();
-    let z = x.cross(&((c[0] + c[1]) - (c[2] + c[3]))).normalize();
-    let axes = crate::geom::Mat3::from_columns(&[x, z.cross(&x), z]);
+fn record_geometry(p: &PlateRecord) -> Result<PlateGeometry, String> {
+    let (centre, axes) = surface(&p.corners).ok_or("a plate's four corners span no surface")?;
+    let z = axes.column(2).into_owned();
     // The subject stands on the side the reaction pushes towards.
     let up = p.force.iter().copied().filter(|f| f.iter().all(|v| v.is_finite())).max_by(|a, b| a.norm().total_cmp(&b.norm())).unwrap_or(-z);
     let into = if up.dot(&z) > 0.0 { -z } else { z };
-    PlateGeometry { centre, axes, origin: centre + into * p.depth_m }
+    Ok(PlateGeometry { centre, axes, origin: centre + into * p.depth_m })
 }
 
 /// Write `record` as a C3D file (Intel, float data) at `path`: the documented writer the tests
@@ -760,7 +765,7 @@ pub fn write(path: &std::path::Path, record: &C3dRecord) -> Result<(), String> {
     let mut columns: Vec<(String, String, Vec<f64>)> = Vec::new();
     let mut platforms = Vec::new();
     for (n, plate) in record.plates.iter().enumerate() {
-        let g = record_geometry(plate);
+        let g = record_geometry(plate)?;
         let to_plate = g.axes.transpose();
         let mut ch: Vec<Vec<f64>> = (0..6).map(|_| Vec::with_capacity(samples)).collect();
         for s in 0..samples {

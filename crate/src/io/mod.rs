@@ -57,7 +57,7 @@ impl FileFormat {
         if self.is_binary() {
             return c3d::parse(bytes, file, self);
         }
-        self.parse(text::utf8(bytes, file)?, file)
+        self.parse(utf8(bytes, file)?, file)
     }
 
     /// Parse a file's text in this format. `file` is the name used in messages. C3D is binary:
@@ -124,6 +124,15 @@ impl FileFormat {
             FileFormat::C3dAnalog => "c3d-analog",
         }
     }
+}
+
+/// A file's bytes as text, or an error naming the first byte (1-based) that is not UTF-8, with
+/// a hint when the bytes are a C3D file.
+pub fn utf8<'a>(bytes: &'a [u8], file: &str) -> Result<&'a str, InputError> {
+    std::str::from_utf8(bytes).map_err(|e| {
+        let hint = if c3d::looks_like_c3d(bytes) { " (this is a C3D file: give its format as \"c3d\" or \"c3d-analog\")" } else { "" };
+        InputError::file(file, format!("not UTF-8 text (byte {}){hint}; export the file as text (ASCII/UTF-8)", e.valid_up_to() + 1))
+    })
 }
 
 /// Options for the writers ([`v3d::write_with`], [`trc::write_with`], [`mot::write_with`]).
@@ -348,14 +357,6 @@ mod text {
     pub(super) fn lines(text: &str) -> impl Iterator<Item = (usize, &str)> + Clone {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         text.split('\n').enumerate().map(|(i, l)| (i + 1, l.strip_suffix('\r').unwrap_or(l)))
-    }
-
-    /// A file's bytes as text, or an error naming the first byte that is not UTF-8.
-    pub(super) fn utf8<'a>(bytes: &'a [u8], file: &str) -> Result<&'a str, InputError> {
-        std::str::from_utf8(bytes).map_err(|e| {
-            let hint = if super::c3d::looks_like_c3d(bytes) { " (this is a C3D file: give its format as \"c3d\" or \"c3d-analog\")" } else { "" };
-            InputError::file(file, format!("not UTF-8 text (byte {}){hint}; export the file as text (ASCII/UTF-8)", e.valid_up_to() + 1))
-        })
     }
 
     /// A line holding nothing but spaces and tabs.
