@@ -33,6 +33,9 @@ pub fn load_database(path: Option<&Path>) -> Result<Database> {
     }
 }
 
+/// The files [`write_trial_c3d`] writes.
+pub const C3D_TRIAL_FILES: [&str; 3] = ["static.c3d", "motion.c3d", "kneeload.json"];
+
 /// Write a loaded trial as C3D (`kneeload to-c3d`): `static.c3d` (the averaged static markers,
 /// one frame), `motion.c3d` (the markers, the force plates as type 2 plates and the mapped EMG
 /// channels as analog channels) and `kneeload.json` naming them, all in the canonical lab frame
@@ -128,7 +131,7 @@ pub fn write_trial_c3d(trial: &Trial, dir: &Path) -> Result<Vec<std::path::PathB
         analog_per_frame: 1,
         ..Default::default()
     };
-    let (static_path, motion_path, desc_path) = (dir.join("static.c3d"), dir.join("motion.c3d"), dir.join("kneeload.json"));
+    let [static_path, motion_path, desc_path] = C3D_TRIAL_FILES.map(|n| dir.join(n));
     write(&static_path, &statics).map_err(fail)?;
     write(&motion_path, &motion).map_err(fail)?;
     let mut d = trial.description.clone();

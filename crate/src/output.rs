@@ -32,6 +32,8 @@ pub enum Results {
     Curves,
     /// `kneeload demo`: the demo child's input files ([`crate::demo::FILES`]).
     Demo,
+    /// `kneeload to-c3d`: a trial's input files as C3D ([`crate::files::C3D_TRIAL_FILES`]).
+    ToC3d,
     /// `kneeload batch`: the session's files and, per trial, `<trial>.frames.csv`,
     /// `<trial>.muscles.csv` and `<trial>.summary.json` ([`BATCH_TRIAL_FILES`]).
     Batch,
@@ -56,6 +58,7 @@ impl Results {
             Results::Curves => "kneeload curves",
             Results::Demo => "kneeload demo",
             Results::Batch => "kneeload batch",
+            Results::ToC3d => "kneeload to-c3d",
         }
     }
 
@@ -93,6 +96,7 @@ impl Results {
             Results::Validate => ["frames.csv", "muscles.csv", "summary.json", "validation.json"].map(String::from).to_vec(),
             Results::Curves => ["knee_moment_arms.csv", "knee_moment_arms.svg"].map(String::from).to_vec(),
             Results::Demo => crate::demo::FILES.map(String::from).to_vec(),
+            Results::ToC3d => crate::files::C3D_TRIAL_FILES.map(String::from).to_vec(),
             Results::Batch => [
                 "session_summary.csv",
                 "session_gait_table.csv",

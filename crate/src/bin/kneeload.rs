@@ -307,23 +307,16 @@ const FIGURE_WIDTH: u32 = 1000;
 type Files = Vec<(String, String)>;
 
 fn to_c3d(input: &Path, out: &Path, force: bool) -> kneeload::Result<()> {
-    const OURS: [&str; 3] = ["static.c3d", "motion.c3d", "kneeload.json"];
-    let refuse = |m: String| kneeload::Error::Input(kneeload::error::InputError::file(&out.display().to_string(), m));
-    if out.exists() {
-        let names: Vec<String> = std::fs::read_dir(out).map_err(|e| refuse(format!("cannot list the folder: {e}")))?.filter_map(|e| e.ok()).map(|e| e.file_name().to_string_lossy().into_owned()).collect();
-        if let Some(other) = names.iter().find(|n| !OURS.contains(&n.as_str())) {
-            return Err(refuse(format!("the folder holds {other}, which to-c3d does not write: choose a new or empty folder")));
-        }
-        if !names.is_empty() && !force {
-            return Err(refuse(format!("the folder already holds {}: add --force to replace them", names.join(", "))));
-        }
-    }
+    let dir = OutputDir::check(out, force, Results::ToC3d)?;
     let trial = kneeload::files::load_trial_path(input)?;
     for w in &trial.warnings {
         eprintln!("warning: {w}");
     }
-    for path in kneeload::files::write_trial_c3d(&trial, out)? {
-        println!("wrote {}", path.display());
+    // The C3D writer writes files: into the hidden folder, which the commit moves into place.
+    let written = kneeload::files::write_trial_c3d(&trial, dir.partial())?;
+    dir.commit::<&str, &[u8]>(&[])?;
+    for path in written {
+        println!("wrote {}", out.join(path.file_name().unwrap_or_default()).display());
     }
     Ok(())
 }
