@@ -31,6 +31,11 @@ fn run_ok(args: &[&str]) -> String {
     out
 }
 
+/// `kneeload to-c3d` of the fixture description `description` into `out`.
+fn to_c3d(description: &str, out: &Path) {
+    run_ok(&["to-c3d", fixture(description).to_str().unwrap(), "--out", out.to_str().unwrap()]);
+}
+
 /// frames.csv as rows of numbers, by column name.
 fn frames(dir: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let text = std::fs::read_to_string(dir.join("frames.csv")).unwrap();
@@ -149,7 +154,7 @@ fn the_transducer_lies_below_the_surface_whichever_sign_a_vendor_gives_origin_z(
 fn the_demo_child_through_c3d_gives_the_loads_of_its_text_exports() {
     let dir = temp("demo");
     let c3d = dir.join("c3d");
-    run_ok(&["to-c3d", fixture("demo-child/kneeload-plates.json").to_str().unwrap(), "--out", c3d.to_str().unwrap()]);
+    to_c3d("demo-child/kneeload-plates.json", &c3d);
     let desc = std::fs::read_to_string(c3d.join("kneeload.json")).unwrap();
     assert!(desc.contains("\"format\": \"c3d-analog\"") && desc.contains("\"format\": \"c3d\""), "{desc}");
     let (a, b) = (dir.join("text-run"), dir.join("c3d-run"));
@@ -180,7 +185,7 @@ fn the_demo_child_through_c3d_gives_the_loads_of_its_text_exports() {
 fn a_c3d_lists_no_plates_and_every_plate_is_used_with_its_foot_found() {
     let dir = temp("auto");
     let c3d = dir.join("c3d");
-    run_ok(&["to-c3d", fixture("demo-child/kneeload-plates.json").to_str().unwrap(), "--out", c3d.to_str().unwrap()]);
+    to_c3d("demo-child/kneeload-plates.json", &c3d);
     let mut d: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(c3d.join("kneeload.json")).unwrap()).unwrap();
     d["force_plates"].as_object_mut().unwrap().remove("plates");
     d["force_plates"]["format"] = "c3d".into();
@@ -200,7 +205,7 @@ fn subject01_through_c3d_gives_opensim_s_walk_the_same_loads_and_a_c3d_session_r
     let Some(_) = shared("subject01-walk") else { return };
     let dir = temp("subject01");
     let c3d = dir.join("session");
-    run_ok(&["to-c3d", fixture("subject01-walk/kneeload.json").to_str().unwrap(), "--out", c3d.to_str().unwrap()]);
+    to_c3d("subject01-walk/kneeload.json", &c3d);
     let (a, b) = (dir.join("text-run"), dir.join("c3d-run"));
     run_ok(&["run", fixture("subject01-walk/kneeload.json").to_str().unwrap(), "--out", a.to_str().unwrap()]);
     run_ok(&["run", c3d.to_str().unwrap(), "--out", b.to_str().unwrap()]);
@@ -347,7 +352,7 @@ fn events_marked_in_a_c3d_are_the_gait_events_and_make_the_cycles() {
     let Some(_) = shared("subject01-walk") else { return };
     let dir = temp("events");
     let plain = dir.join("plain");
-    run_ok(&["to-c3d", fixture("subject01-walk/kneeload.json").to_str().unwrap(), "--out", plain.to_str().unwrap()]);
+    to_c3d("subject01-walk/kneeload.json", &plain);
     let analysed = dir.join("plain-analyse");
     run_ok(&["analyse", plain.to_str().unwrap(), "--out", analysed.to_str().unwrap()]);
     let detected = std::fs::read_to_string(analysed.join("gait_events.csv")).unwrap();
@@ -396,7 +401,7 @@ fn events_marked_in_a_c3d_are_the_gait_events_and_make_the_cycles() {
 fn a_c3d_without_plates_named_for_the_plates_is_refused_not_run_without_ground_reactions() {
     let dir = temp("noplates");
     let c3d = dir.join("c3d");
-    run_ok(&["to-c3d", fixture("demo-child/kneeload-plates.json").to_str().unwrap(), "--out", c3d.to_str().unwrap()]);
+    to_c3d("demo-child/kneeload-plates.json", &c3d);
     // The static C3D has markers and no plates.
     let d = std::fs::read_to_string(c3d.join("kneeload.json")).unwrap().replace("\"file\": \"motion.c3d\",\n    \"format\": \"c3d-analog\"", "\"file\": \"static.c3d\",\n    \"format\": \"c3d-analog\"");
     assert!(d.contains("\"file\": \"static.c3d\",\n    \"format\": \"c3d-analog\""), "{d}");
