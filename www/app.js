@@ -271,7 +271,8 @@
       else if (f.info && !f.info.format && !isJsonName(name)) problems.push([{ file: name, detail: "this is not a C3D file, a Visual3D ASCII export, a TRC file, a MOT/STO table, a Vicon Nexus CSV or a Qualisys TSV export (its header matches none of them)" }, name]);
     }
     for (const [e, name] of problems.reverse()) showError(e, "Reading " + name, fileRow(name));
-    const descs = [...state.files.keys()].filter(isJsonName);
+    // A session file lists trials (the session panel's); it is not one trial's description.
+    const descs = [...state.files.keys()].filter((n) => isJsonName(n) && !isSessionText(state.files.get(n).text));
     $("describe").classList.toggle("hidden", state.files.size === 0);
     const sel = $("desc-select");
     sel.replaceChildren(...descs.map((d) => el("option", { value: d, textContent: d })));
@@ -284,6 +285,22 @@
       chooseDescription(null);
     }
     updateNav();
+    filesNotice();
+  }
+
+  // A kneeload-session.json's text (it has "kneeload_session").
+  function isSessionText(text) {
+    try {
+      const v = JSON.parse(text);
+      return Boolean(v) && typeof v === "object" && "kneeload_session" in v;
+    } catch (e) {
+      return false;
+    }
+  }
+
+  // The panels that care (the session's) hear that the files or the form changed.
+  function filesNotice() {
+    for (const p of panels) if (p.onFiles) p.onFiles();
   }
 
   // The mapping (landmark preset and names, tracking markers, kinetics signals) is kept in
@@ -686,9 +703,10 @@
 
   // The loaded files by name; a description naming a file with a folder
   // ("../data/walk1.trc") finds the dropped file of that base name (a browser sees no folders).
-  function filesObject(descText) {
+  // With `onlyNamed`, only the files the description names (a session's trial on a worker).
+  function filesObject(descText, onlyNamed) {
     const o = {};
-    for (const [name, f] of state.files) o[name] = content(f);
+    if (!onlyNamed) for (const [name, f] of state.files) o[name] = content(f);
     let d = null;
     try {
       d = JSON.parse(descText || "null");
@@ -696,7 +714,7 @@
       /* the library reports a broken description */
     }
     const base = (p) => String(p).split(/[\\/]/).pop();
-    for (const key of ["static", "motion", "kinetics", "force_plates"]) {
+    for (const key of ["static", "motion", "kinetics", "force_plates", "emg"]) {
       const file = d && d[key] && d[key].file;
       if (file && !(file in o) && state.files.has(base(file))) o[file] = content(state.files.get(base(file)));
     }
@@ -1317,6 +1335,7 @@
         state.desc = descriptionFromForm();
       }
       if (FILE_FIELDS.includes(e.target.id) || e.target.id === "f-force-on") detectFromData();
+      if (FILE_FIELDS.includes(e.target.id)) filesNotice();
     });
     // Enter in a field of the form or the mapping runs the model (selects keep Enter for themselves).
     $("describe").addEventListener("keydown", (e) => {
@@ -1438,6 +1457,8 @@
     wasmBytes: () => state.wasmBytes,
     mainReady: () => state.mainReady,
     plotWidth,
+    filesFor: (descText) => filesObject(descText, true),
+    updateNav,
     currentRun: () => {
       const d = descriptionToRun();
       return { description: d, files: filesObject(d.text), options: runOptions() };

@@ -111,6 +111,17 @@ self.onmessage = (ev) => {
       case "mas-summary":
         reply(m.id, true, { summary: w.mas_summarise(m.outcomes, m.baseline) });
         break;
+      // Sessions (www/panels/session.js): the trials, one trial's report (on a pool worker),
+      // the summary over every trial's report or error.
+      case "session-trials":
+        reply(m.id, true, { trials: w.session_trials(m.description, m.name, m.files) });
+        break;
+      case "session-trial":
+        reply(m.id, true, { report: w.session_trial(m.trial, m.description, m.label, m.files, m.options) });
+        break;
+      case "session-summary":
+        reply(m.id, true, { summary: w.session_summary(m.entries) });
+        break;
       case "panic-test":
         // For the tests: a real panic inside the library.
         w.panic_for_test();

@@ -3,17 +3,16 @@
 //! pool of threads (one trial per thread at a time, as many threads as cores by default). A
 //! trial that cannot be read or run is reported with its reason and the others go on.
 //!
-//! The session's summary is per trial (frame status counts, the peaks of the summary, and for
-//! a walk its gait cycles and knee stance peaks) with the mean ± SD over the trials that ran;
-//! the walking trials' cycles are pooled into one gait analysis ([`gait::analyse_trials`]:
-//! mean ± SD over cycles and trials).
+//! Each trial that ran is also reduced, on its thread, to its [`TrialReport`]; the session's
+//! summary and the walks' pooled gait analysis are made from those ([`crate::report::session`],
+//! as the page makes them from its workers' reports).
 
-use crate::analysis::gait::{self, GaitAnalysis, GaitRun};
 use crate::error::{Error, InputError, Result};
 use crate::input::session::{self, SESSION_FILE};
 use crate::input::{DirSource, FileSource, ParsedCache, Trial, load_trial};
 use crate::model::database::Database;
 use crate::pipeline::{self, Results};
+use crate::report::session::{SessionEntry, TrialReport};
 use crate::report::{self, Summary};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -106,6 +105,8 @@ pub struct TrialRun {
     pub summary: Summary,
     /// Reading and running it took this long, s.
     pub seconds: f64,
+    /// What the session summary keeps of it.
+    pub report: TrialReport,
 }
 
 /// How one trial of a batch ended.
@@ -126,7 +127,8 @@ fn run_one(t: &BatchTrial, source: &(dyn FileSource + Sync), db: &Database) -> R
         let results = pipeline::run(&trial, db, &trial.description.settings, Default::default())?;
         let seconds = t0.elapsed().as_secs_f64();
         let summary = report::summary(&results, seconds);
-        Ok(TrialRun { trial, results, summary, seconds })
+        let report = TrialReport::new(&t.name, &trial, &results, &summary, seconds);
+        Ok(TrialRun { trial, results, summary, seconds, report })
     };
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(go)) {
         Ok(r) => r,
@@ -166,104 +168,8 @@ pub fn run(trials: &[BatchTrial], db: &Database, threads: usize, progress: &(dyn
     slots.into_inner().unwrap_or_else(|p| p.into_inner()).into_iter().map(|o| o.expect("every trial ran")).collect()
 }
 
-/// The walking trials' cycles pooled, when the session has walking trials.
-pub fn gait(outcomes: &[TrialOutcome]) -> Result<Option<GaitAnalysis>> {
-    let walks: Vec<(&str, &TrialRun)> = outcomes
-        .iter()
-        .filter_map(|o| o.run.as_ref().ok().map(|r| (o.name.as_str(), r)))
-        .filter(|(_, r)| r.results.detection.task.task == crate::input::detect::Task::Gait)
-        .collect();
-    let Some((_, first)) = walks.first() else { return Ok(None) };
-    let runs: Vec<GaitRun> = walks.iter().map(|(name, r)| GaitRun { results: &r.results, name, rate_hz: r.trial.motion.rate_hz }).collect();
-    // One session, one set of analysis settings: the first walk's (a trial's own are in its
-    // description, which the session shares).
-    gait::analyse_trials(&runs, &first.trial.description.settings.analysis.gait).map(Some)
-}
-
-/// The session summary as CSV: a row per trial (status, task, frames by status, each side's
-/// peaks, the gait cycles and knee stance peaks of a walk, the error of a trial that did not
-/// run), then the mean and SD of every number over the trials that ran, then the totals.
-pub fn summary_csv(outcomes: &[TrialOutcome], gait: Option<&GaitAnalysis>) -> String {
-    const SIDE: [&str; 11] = [
-        "knee_total_bw",
-        "knee_dp_bw",
-        "knee_ap_bw",
-        "knee_ml_bw",
-        "hip_total_bw",
-        "ankle_total_bw",
-        "knee_flexion_max_deg",
-        "gait_cycles",
-        "stance_pct",
-        "knee_first_stance_peak_bw",
-        "knee_second_stance_peak_bw",
-    ];
-    let mut header: Vec<String> = ["trial", "status", "task", "frames", "exact", "relaxed_bounds", "reserve", "skipped", "unsolved", "seconds"].map(String::from).to_vec();
-    for side in ["left", "right"] {
-        header.extend(SIDE.iter().map(|k| format!("{side}_{k}")));
-    }
-    header.push("error".into());
-    // The frame counts (the first six numbers) and each side's cycle count are whole numbers.
-    let count = |c: usize| c < 6 || (c >= 7 && (c - 7) % SIDE.len() == 7);
-    let mut rows = vec![header];
-    let mut numbers: Vec<Vec<f64>> = Vec::new();
-    for o in outcomes {
-        match &o.run {
-            Ok(r) => {
-                let s = &r.summary;
-                let mut v = vec![s.frames as f64, s.solved_exact as f64, s.relaxed_bounds as f64, s.reserve_used as f64, s.skipped as f64, s.unsolved as f64, r.seconds];
-                let trial = gait.and_then(|g| g.trials.iter().find(|t| t.name == o.name));
-                for side in crate::anatomy::Side::BOTH {
-                    let p = match side {
-                        crate::anatomy::Side::Left => &s.peaks.left,
-                        crate::anatomy::Side::Right => &s.peaks.right,
-                    };
-                    v.extend([p.knee_total_bw, p.knee_dp_bw, p.knee_ap_bw, p.knee_ml_bw, p.hip_total_bw, p.ankle_total_bw, p.knee_flexion_max_deg]);
-                    let (cycles, stance, first, second) = match trial {
-                        Some(t) => {
-                            let used: Vec<&gait::GaitCycle> = t.cycles.iter().filter(|c| c.complete && c.side == side).collect();
-                            let peaks: Vec<&gait::StancePeaks> = t.stance_peaks.iter().filter(|p| p.side == side).collect();
-                            let mean = |f: &dyn Fn(&gait::StancePeaks) -> f64| crate::analysis::stats::mean_sd(&peaks.iter().map(|p| f(p)).filter(|v| v.is_finite()).collect::<Vec<_>>()).0;
-                            let stance = crate::analysis::stats::mean_sd(&used.iter().map(|c| c.stance_pct).collect::<Vec<_>>()).0;
-                            (used.len() as f64, stance, mean(&|p| p.first_bw), mean(&|p| p.second_bw))
-                        }
-                        None => (f64::NAN, f64::NAN, f64::NAN, f64::NAN),
-                    };
-                    v.extend([cycles, stance, first, second]);
-                }
-                let mut row = vec![o.name.clone(), "ok".into(), r.results.detection.task.task.name().into()];
-                row.extend(v.iter().enumerate().map(|(c, x)| crate::io::fixed(*x, if count(c) { 0 } else { 4 })));
-                row.push(String::new());
-                rows.push(row);
-                numbers.push(v);
-            }
-            Err(e) => {
-                let mut row = vec![o.name.clone(), "error".into(), String::new()];
-                row.extend(std::iter::repeat_n(String::new(), 7 + 2 * SIDE.len()));
-                row.push(e.to_string());
-                rows.push(row);
-            }
-        }
-    }
-    let columns = numbers.first().map_or(0, Vec::len);
-    let width = rows[0].len();
-    let stat = |label: &str, f: &dyn Fn(&[f64]) -> f64| {
-        let mut row = vec![label.to_string(), String::new(), String::new()];
-        for c in 0..columns {
-            let col: Vec<f64> = numbers.iter().map(|v| v[c]).filter(|x| x.is_finite()).collect();
-            row.push(if col.is_empty() { String::new() } else { crate::io::fixed(f(&col), 4) });
-        }
-        row.resize(width, String::new());
-        row
-    };
-    if !numbers.is_empty() {
-        rows.push(stat("mean", &|c| crate::analysis::stats::mean_sd(c).0));
-        rows.push(stat("sd", &|c| crate::analysis::stats::mean_sd(c).1));
-        let mut total = vec!["total".to_string(), format!("{} of {} ran", numbers.len(), outcomes.len()), String::new()];
-        for c in 0..6 {
-            total.push(format!("{}", numbers.iter().map(|v| v[c]).sum::<f64>()));
-        }
-        total.resize(width, String::new());
-        rows.push(total);
-    }
-    crate::analysis::records_csv(&rows)
+/// The outcomes as the session's entries ([`session::SessionEntry`]: each trial's report, or
+/// its error message), for [`session::gait`] and [`session::summary_csv`].
+pub fn entries(outcomes: &[TrialOutcome]) -> Vec<SessionEntry> {
+    outcomes.iter().map(|o| SessionEntry { name: o.name.clone(), report: o.run.as_ref().map(|r| r.report.clone()).map_err(|e| e.to_string()) }).collect()
 }

@@ -544,3 +544,84 @@ test("C3D files without a description: the motion's plates are found, the page r
   assert.deepEqual(errors, []);
   await page.close();
 });
+
+test("A session of C3D walks dropped at once: every trial on the worker pool, one that fails listed, the across-trial mean ± SD the CLI's batch gives", { skip: !fs.existsSync(S01) && "no ../shared/data/subject01-walk" }, async (t) => {
+  // OpenSim's subject01 as C3D (kneeload to-c3d), its walk three times under three names, and a
+  // fourth walk cut short.
+  const dir = fs.mkdtempSync(path.join(os.tmpdir(), "kneeload-session-"));
+  const c3d = path.join(dir, "c3d");
+  execFileSync(CLI_BIN, ["to-c3d", path.join(ROOT, "fixtures", "subject01-walk"), "--out", c3d], { stdio: "pipe" });
+  const walk = fs.readFileSync(path.join(c3d, "motion.c3d"));
+  const files = [
+    { name: "static.c3d", buffer: fs.readFileSync(path.join(c3d, "static.c3d")) },
+    { name: "walk01.c3d", buffer: walk },
+    { name: "walk02.c3d", buffer: walk },
+    { name: "walk03.c3d", buffer: walk },
+    { name: "walk04.c3d", buffer: walk.subarray(0, 6000) },
+  ];
+  const { page, errors } = await openPage({ width: 1366, height: 768 });
+  await page.setInputFiles("#file-input", files.map((f) => ({ name: f.name, mimeType: "application/octet-stream", buffer: f.buffer })));
+  await page.waitForSelector("#form:not(.hidden)");
+  await page.waitForFunction(() => /up/.test(document.getElementById("f-axes-detected").textContent), null, { timeout: 30000 });
+  assert.equal(await page.inputValue("#f-motion"), "walk01.c3d");
+  await page.fill("#f-mass", "72.6");
+  await page.fill("#f-height", "1.803");
+  await page.dispatchEvent("#f-mass", "change");
+  // The session panel lists the four walks, each with its own plates (its own C3D).
+  await page.waitForSelector("#session:not(.hidden) #session-list li[data-trial=walk04]", { timeout: 30000 });
+  assert.match(await page.textContent("#session-found"), /^4 trials, from the files loaded/);
+  assert.match(await page.textContent("#session-list li[data-trial=walk02]"), /motion: walk02\.c3d, force plates: walk02\.c3d/);
+  // Two workers, whatever this machine's cores.
+  await page.evaluate(() => (window.kneeloadSession.state.poolSize = 2));
+  const outcome = await page.evaluate(() => window.kneeloadSession.runSession());
+  assert.equal(outcome.trials, 4);
+  assert.equal(outcome.failed, 1);
+  assert.match(await page.textContent("#session-list li[data-trial=walk04]"), /failed: .*walk04\.c3d.*truncated/);
+  assert.match(await messages(page), /1 of 4 trials failed/);
+  await page.waitForSelector('figure[data-plot="session-gait-2"] svg');
+  // The page's summary against `kneeload batch` on the same files and the form's description.
+  const [download] = await Promise.all([page.waitForEvent("download"), page.click("#download-desc")]);
+  const form = JSON.parse(fs.readFileSync(await download.path(), "utf8"));
+  const sess = path.join(dir, "session");
+  fs.mkdirSync(sess);
+  for (const f of files) fs.writeFileSync(path.join(sess, f.name), f.buffer);
+  const shared = Object.assign({}, form);
+  delete shared.motion;
+  delete shared.force_plates;
+  const trials = ["walk01", "walk02", "walk03", "walk04"].map((name) => ({ name, motion: Object.assign({}, form.motion, { file: name + ".c3d" }), force_plates: { file: name + ".c3d", format: "c3d-analog" } }));
+  fs.writeFileSync(path.join(sess, "kneeload-session.json"), JSON.stringify({ kneeload_session: 1, shared, trials }));
+  try {
+    execFileSync(CLI_BIN, ["batch", sess, "--out", path.join(dir, "out"), "--threads", "2"], { stdio: "pipe" });
+    assert.fail("the batch has a trial that cannot be read: it exits non-zero");
+  } catch (e) {
+    assert.notEqual(e.status, 0, String(e.stderr));
+  }
+  const [pageCsv] = await Promise.all([page.waitForEvent("download"), page.click("#export-session-summary")]);
+  const rows = (text) => text.trim().split("\n").map((r) => r.split(","));
+  const ours = rows(fs.readFileSync(await pageCsv.path(), "utf8"));
+  const cli = rows(fs.readFileSync(path.join(dir, "out", "session_summary.csv"), "utf8"));
+  assert.deepEqual(ours[0], cli[0]);
+  const seconds = cli[0].indexOf("seconds");
+  const error = cli[0].indexOf("error");
+  assert.equal(ours.length, cli.length);
+  // Every column before the error (the last) but the run times, where each ran.
+  const numbers = (row) => row.slice(0, error).filter((_, c) => c !== seconds);
+  ours.forEach((r, i) => assert.deepEqual(numbers(r), numbers(cli[i]), "row " + r[0]));
+  assert.equal(ours[4][1], "error");
+  assert.match(ours[4].slice(error).join(","), /truncated/);
+  assert.equal(ours[7][0], "total");
+  assert.equal(ours[7][1], "3 of 4 ran");
+  // The across-trial mean ± SD of the knee peak: three copies of one walk, so SD 0, and the
+  // mean is that walk's peak (subject01's right knee, against OpenSim in tests/validation.rs).
+  const col = cli[0].indexOf("right_knee_total_bw");
+  assert.equal(ours[5][col], ours[1][col]);
+  assert.equal(Number(ours[6][col]), 0);
+  // The pooled gait table: 3 trials' cycles.
+  const [gaitCsv] = await Promise.all([page.waitForEvent("download"), page.click("#export-session-gait-table")]);
+  assert.equal(fs.readFileSync(await gaitCsv.path(), "utf8"), fs.readFileSync(path.join(dir, "out", "session_gait_table.csv"), "utf8"));
+  const [cyclesCsv] = await Promise.all([page.waitForEvent("download"), page.click("#export-session-gait-cycles")]);
+  assert.equal(fs.readFileSync(await cyclesCsv.path(), "utf8"), fs.readFileSync(path.join(dir, "out", "session_gait_cycles.csv"), "utf8"));
+  fs.rmSync(dir, { recursive: true, force: true });
+  assert.deepEqual(errors.filter((e) => !/walk04/.test(e)), []);
+  await page.close();
+});

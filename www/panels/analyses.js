@@ -233,6 +233,10 @@
     table.classList.remove("hidden");
   }
 
+  // For the session panel: the same tables.
+  K.fillTable = fillTable;
+  K.gaitTableColumns = () => TABLE_COLUMNS.slice(0, 8).concat([["cycles", 8]]);
+
   // Table 3.2's columns: quantity, unit, side, mean_peak, sd_peak, cv_peak_pct, min_sd, max_sd,
   // n, limbs_t, limbs_df, limbs_p (the unit goes into the quantity's label).
   const TABLE_COLUMNS = [

@@ -3,7 +3,9 @@
 //   these; the CSV exports keep the library's names, byte for byte the CLI's);
 // - the optional sections of the printed report: each result section (.report-section) has a
 //   checkbox "Include in the printed report", unchecked by default; unchecked, the section
-//   carries `no-print`.
+//   carries `no-print`;
+// - WorkerPool: workers of a panel's own (the attachment-site study, a session's trials), each
+//   speaking the page worker's protocol ({id, cmd} in; {id, ok, ...} or {id, progress} out).
 "use strict";
 (() => {
   const UNITS = { xBW: "×BW", "xBW-mm": "×BW·mm", deg: "deg", N: "N", mm: "mm" };
@@ -63,4 +65,87 @@
     }
   }
   wireReportSections();
+
+  // ---------- a pool of workers ----------
+
+  // A call fails alone (its promise rejects with the worker's error object); a worker that
+  // stops (a panic) fails the calls it had, and `crashed` says whether it did; `terminate` stops
+  // every worker and fails every pending call with its reason. What one failure means for the
+  // rest is the caller's choice: the MAS study stops, a session goes on with the next trial.
+  class WorkerPool {
+    constructor(what) {
+      this.what = what; // "the attachment-site study", for messages
+      this.workers = [];
+      this.pending = new Map(); // id -> {resolve, reject, onProgress, worker}
+      this.seq = 0;
+      this.stopped = null;
+    }
+
+    add() {
+      const w = new Worker(window.KneeLoadPanels.workerUrl());
+      w.onmessage = (ev) => this.onMessage(ev.data);
+      w.onerror = (ev) => {
+        ev.preventDefault();
+        this.crash(w, { kind: "panic", message: "A worker of " + this.what + " stopped unexpectedly (" + (ev.message || "worker error") + ")." });
+      };
+      this.workers.push(w);
+      return w;
+    }
+
+    call(w, cmd, payload, onProgress) {
+      if (this.stopped) return Promise.reject(this.stopped);
+      const id = ++this.seq;
+      return new Promise((resolve, reject) => {
+        this.pending.set(id, { resolve, reject, onProgress, worker: w });
+        w.postMessage(Object.assign({ id, cmd }, payload || {}));
+      });
+    }
+
+    onMessage(m) {
+      const p = this.pending.get(m.id);
+      if (!p) return;
+      if (m.progress) {
+        if (p.onProgress) p.onProgress(m.done, m.total);
+        return;
+      }
+      this.pending.delete(m.id);
+      if (m.ok) p.resolve(m);
+      else {
+        // A panicked wasm instance is not reused: its later calls fail at once.
+        if (m.dead) this.crash(p.worker, m.error);
+        p.reject(m.error);
+      }
+    }
+
+    // Worker `w` is gone: its pending calls fail with `error`, later calls to it too.
+    crash(w, error) {
+      w.dead = error;
+      w.terminate();
+      for (const [id, p] of this.pending) {
+        if (p.worker === w) {
+          this.pending.delete(id);
+          p.reject(error);
+        }
+      }
+    }
+
+    // A worker in place of a crashed one (the caller re-initialises it).
+    replace(w) {
+      const k = this.workers.indexOf(w);
+      const fresh = this.add();
+      if (k >= 0) {
+        this.workers.splice(k, 1);
+      }
+      return fresh;
+    }
+
+    terminate(reason) {
+      for (const w of this.workers) w.terminate();
+      this.workers = [];
+      if (!this.stopped) this.stopped = reason || { kind: "cancelled", message: "stopped" };
+      for (const p of this.pending.values()) p.reject(this.stopped);
+      this.pending.clear();
+    }
+  }
+  window.KneeLoadPanels.WorkerPool = WorkerPool;
 })();

@@ -38,63 +38,6 @@
     return Math.max(1, Math.min(MAX_POOL, navigator.hardwareConcurrency || 1));
   }
 
-  // ---------- the pool ----------
-
-  class Pool {
-    constructor() {
-      this.workers = [];
-      this.pending = new Map(); // id -> {resolve, reject, onProgress, worker}
-      this.seq = 0;
-      this.dead = null;
-    }
-
-    add() {
-      const w = new Worker(P.workerUrl());
-      w.onmessage = (ev) => this.onMessage(ev.data);
-      w.onerror = (ev) => {
-        ev.preventDefault();
-        this.fail({ kind: "panic", message: "A worker of the attachment-site study stopped unexpectedly (" + (ev.message || "worker error") + ")." });
-      };
-      this.workers.push(w);
-      return w;
-    }
-
-    call(w, cmd, payload, onProgress) {
-      if (this.dead) return Promise.reject(this.dead);
-      const id = ++this.seq;
-      return new Promise((resolve, reject) => {
-        this.pending.set(id, { resolve, reject, onProgress });
-        w.postMessage(Object.assign({ id, cmd }, payload || {}));
-      });
-    }
-
-    onMessage(m) {
-      const p = this.pending.get(m.id);
-      if (!p) return;
-      if (m.progress) {
-        if (p.onProgress) p.onProgress(m.done, m.total);
-        return;
-      }
-      this.pending.delete(m.id);
-      if (m.ok) p.resolve(m);
-      else this.fail(m.error, p);
-    }
-
-    // Any error ends the study: every pending call fails with it (the first error wins).
-    fail(error, first) {
-      if (!this.dead) this.dead = error;
-      if (first) first.reject(error);
-      for (const q of this.pending.values()) q.reject(this.dead);
-      this.pending.clear();
-    }
-
-    terminate(reason) {
-      for (const w of this.workers) w.terminate();
-      this.workers = [];
-      this.fail(reason || { kind: "cancelled", message: "stopped" });
-    }
-  }
-
   // ---------- the attachment-site study ----------
 
   function setMasBusy(busy) {
@@ -123,7 +66,7 @@
     P.clearMessages();
     const run = state.run;
     const t0 = performance.now();
-    const pool = new Pool();
+    const pool = new P.WorkerPool("the attachment-site study");
     state.pool = pool;
     setMasBusy(true);
     // The previous study's results stay shown until this one is done (Cancel says so).

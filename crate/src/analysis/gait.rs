@@ -525,53 +525,113 @@ pub struct GaitRun<'a> {
     pub rate_hz: f64,
 }
 
-/// One run and its complete cycles of one side (each run's series are taken once for all of
-/// its cycles).
-struct UsedCycles<'a> {
-    run: &'a Results,
-    cycles: Vec<&'a GaitCycle>,
+/// One walking run's share of a pooled gait analysis: its events, cycles and stance peaks, and
+/// every complete cycle's curves already normalised (with the peaks of the quantities over the
+/// cycle). Small and serialisable, so that trials run apart (on the page's workers, or
+/// threads) pool in one place ([`pool`]) to the numbers [`analyse_trials`] gives.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrialCycles {
+    /// Events, cycles and the knee's stance peaks.
+    pub gait: TrialGait,
+    /// The run's muscles (leg, database name), in the results' order: pooled runs must share them.
+    pub muscles: Vec<(Side, String)>,
+    /// Per [`CURVES`] quantity and side (`2 q + side index`), the complete cycles' curves in
+    /// the cycles' order, at the settings' `points` percent points (a cycle missing a value it
+    /// needs is left out).
+    pub curves: Vec<Vec<CycleCurve>>,
+    /// Per muscle (the order of `muscles`), its leg's complete cycles' force curves, N.
+    pub muscle_curves: Vec<Vec<Vec<f64>>>,
+}
+
+/// One cycle's normalised curve of one quantity, and the quantity's peak over the cycle
+/// ([`peak`]: largest magnitude, with its sign), in the quantity's unit.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CycleCurve {
+    /// Values at the percent points.
+    pub values: Vec<f64>,
+    /// Peak over the cycle's frames.
+    pub peak: f64,
+}
+
+/// A run's [`TrialCycles`]: its events and cycles found, its complete cycles normalised.
+pub fn trial_cycles(g: &GaitRun, s: &GaitSettings) -> TrialCycles {
+    let points = s.points.max(3);
+    let r = g.results;
+    let events = events(&r.gait_signals, &r.time, g.rate_hz, s);
+    let cycles = cycles(&events.events, &r.time, s);
+    let stance_peaks = stance_peaks(r, &cycles);
+    let used = |side: Side| -> Vec<&GaitCycle> { cycles.iter().filter(|c| c.complete && c.side == side).collect() };
+    let mut curves = Vec::new();
+    for q in CURVES {
+        for side in Side::BOTH {
+            let used = used(side);
+            if used.is_empty() {
+                curves.push(Vec::new());
+                continue;
+            }
+            let series = q.series(r, side);
+            curves.push(
+                used.iter()
+                    .filter_map(|c| normalise(&series, c.start, c.end, points).map(|values| CycleCurve { values, peak: peak(&series[c.start..=c.end]) }))
+                    .collect(),
+            );
+        }
+    }
+    let muscle_curves = r
+        .muscles
+        .iter()
+        .enumerate()
+        .map(|(m, info)| {
+            let used = used(info.side);
+            if used.is_empty() {
+                return Vec::new();
+            }
+            let series: Vec<f64> = (0..r.frames.len()).map(|f| r.frame_forces(f)[m]).collect();
+            used.iter().filter_map(|c| normalise(&series, c.start, c.end, points)).collect()
+        })
+        .collect();
+    TrialCycles {
+        gait: TrialGait { name: g.name.to_string(), events, cycles, stance_peaks },
+        muscles: r.muscles.iter().map(|m| (m.side, m.name.clone())).collect(),
+        curves,
+        muscle_curves,
+    }
 }
 
 /// The gait analysis of several walking runs of one subject: every run's events and cycles, and
 /// the curves, the table and the stance peaks over the complete cycles of them all (mean ± SD
 /// over cycles and trials). The runs must share their muscles (one database).
 pub fn analyse_trials(runs: &[GaitRun], s: &GaitSettings) -> crate::error::Result<GaitAnalysis> {
+    pool(runs.iter().map(|g| trial_cycles(g, s)).collect(), s)
+}
+
+/// Pool runs' [`TrialCycles`] (in the order given) into one gait analysis: curves, table and
+/// stance peaks over every complete cycle of them all. Refused when the runs' muscles differ
+/// (pooling needs one model) or their curves have other lengths than `s.points` gives.
+pub fn pool(runs: Vec<TrialCycles>, s: &GaitSettings) -> crate::error::Result<GaitAnalysis> {
     let points = s.points.max(3);
     let percent: Vec<f64> = (0..points).map(|k| 100.0 * k as f64 / (points - 1) as f64).collect();
-    let mut trials: Vec<TrialGait> = runs
-        .iter()
-        .map(|g| {
-            let events = events(&g.results.gait_signals, &g.results.time, g.rate_hz, s);
-            let cycles = cycles(&events.events, &g.results.time, s);
-            TrialGait { name: g.name.to_string(), events, cycles, stance_peaks: Vec::new() }
-        })
-        .collect();
-    if let Some(first) = runs.first() {
-        let names = |r: &Results| r.muscles.iter().map(|m| (m.side, m.name.clone())).collect::<Vec<_>>();
-        if let Some(other) = runs.iter().find(|g| names(g.results) != names(first.results)) {
-            return Err(crate::error::Error::Model(format!("the gait analyses pool cycles of one model: trials {} and {} have different muscles", first.name, other.name)));
-        }
+    if let Some(first) = runs.first()
+        && let Some(other) = runs.iter().find(|g| g.muscles != first.muscles)
+    {
+        return Err(crate::error::Error::Model(format!("the gait analyses pool cycles of one model: trials {} and {} have different muscles", first.gait.name, other.gait.name)));
     }
-    for (t, g) in trials.iter_mut().zip(runs) {
-        t.stance_peaks = stance_peaks(g.results, &t.cycles);
-    }
-    let used = |side: Side| -> Vec<UsedCycles> {
-        trials.iter().zip(runs).map(|(t, g)| UsedCycles { run: g.results, cycles: t.cycles.iter().filter(|c| c.complete && c.side == side).collect() }).collect()
+    let shape_ok = |t: &TrialCycles| {
+        t.curves.len() == 2 * CURVES.len()
+            && t.muscle_curves.len() == t.muscles.len()
+            && t.curves.iter().flatten().all(|c| c.values.len() == points)
+            && t.muscle_curves.iter().flatten().all(|c| c.len() == points)
     };
+    if let Some(bad) = runs.iter().find(|t| !shape_ok(t)) {
+        return Err(crate::error::Error::Model(format!("trial {}'s normalised cycles do not have {points} points per curve for the {} curves and {} muscles (were they made with other gait settings?)", bad.gait.name, CURVES.len(), bad.muscles.len())));
+    }
     let mut curves = Vec::new();
     let mut table = Vec::new();
-    for q in CURVES {
+    for (k, q) in CURVES.into_iter().enumerate() {
         for side in Side::BOTH {
-            let (mut normalised, mut peaks) = (Vec::new(), Vec::new());
-            for u in used(side).iter().filter(|u| !u.cycles.is_empty()) {
-                let series = q.series(u.run, side);
-                for c in &u.cycles {
-                    if let Some(v) = normalise(&series, c.start, c.end, points) {
-                        peaks.push(peak(&series[c.start..=c.end]));
-                        normalised.push(v);
-                    }
-                }
-            }
+            let cycles: Vec<&CycleCurve> = runs.iter().flat_map(|t| &t.curves[2 * k + side.index()]).collect();
+            let normalised: Vec<Vec<f64>> = cycles.iter().map(|c| c.values.clone()).collect();
+            let peaks: Vec<f64> = cycles.iter().map(|c| c.peak).collect();
             let (mean, sd) = super::repetitions::mean_sd_curves(&normalised);
             if q != Quantity::KneeFlexion {
                 table.push(TableRow::of(q, side, &peaks, &sd));
@@ -581,21 +641,17 @@ pub fn analyse_trials(runs: &[GaitRun], s: &GaitSettings) -> crate::error::Resul
     }
     let muscles = runs.first().map_or_else(Vec::new, |first| {
         first
-            .results
             .muscles
             .iter()
             .enumerate()
-            .map(|(m, info)| {
-                let mut normalised: Vec<Vec<f64>> = Vec::new();
-                for u in used(info.side).iter().filter(|u| !u.cycles.is_empty()) {
-                    let series: Vec<f64> = (0..u.run.frames.len()).map(|f| u.run.frame_forces(f)[m]).collect();
-                    normalised.extend(u.cycles.iter().filter_map(|c| normalise(&series, c.start, c.end, points)));
-                }
+            .map(|(m, (side, name))| {
+                let normalised: Vec<Vec<f64>> = runs.iter().flat_map(|t| t.muscle_curves[m].iter().cloned()).collect();
                 let (mean, sd) = super::repetitions::mean_sd_curves(&normalised);
-                MuscleCurve { muscle: info.name.clone(), side: info.side, mean, sd, n: normalised.len() }
+                MuscleCurve { muscle: name.clone(), side: *side, mean, sd, n: normalised.len() }
             })
             .collect()
     });
+    let trials: Vec<TrialGait> = runs.into_iter().map(|t| t.gait).collect();
     let stance_peak_summary = Side::BOTH
         .iter()
         .map(|&side| {
@@ -605,7 +661,7 @@ pub fn analyse_trials(runs: &[GaitRun], s: &GaitSettings) -> crate::error::Resul
             StancePeakSummary { side, first_mean_bw, first_sd_bw, second_mean_bw, second_sd_bw, n: both.len() }
         })
         .collect();
-    let stance_pct = Side::BOTH.map(|side| stats::mean_sd(&used(side).iter().flat_map(|u| u.cycles.iter().map(|c| c.stance_pct)).collect::<Vec<_>>()).0);
+    let stance_pct = Side::BOTH.map(|side| stats::mean_sd(&trials.iter().flat_map(|t| t.cycles.iter().filter(|c| c.complete && c.side == side).map(|c| c.stance_pct)).collect::<Vec<_>>()).0);
     Ok(GaitAnalysis { trials, percent, stance_pct, curves, muscles, table, stance_peak_summary })
 }
 

@@ -484,7 +484,8 @@ fn batch(input: &Path, out: &Path, force: bool, model: Option<&Path>, threads: O
     let t0 = std::time::Instant::now();
     let outcomes = batch::run(&trials, &db, threads, &progress);
     let seconds = t0.elapsed().as_secs_f64();
-    let gait = batch::gait(&outcomes)?;
+    let entries = batch::entries(&outcomes);
+    let gait = kneeload::report::session::gait(&entries)?;
     let mut files: Files = Vec::new();
     for o in &outcomes {
         if let Ok(r) = &o.run {
@@ -493,7 +494,7 @@ fn batch(input: &Path, out: &Path, force: bool, model: Option<&Path>, threads: O
             files.push((format!("{}.summary.json", o.name), kneeload::report::summary_json(&r.summary)));
         }
     }
-    files.push(("session_summary.csv".into(), batch::summary_csv(&outcomes, gait.as_ref())));
+    files.push(("session_summary.csv".into(), kneeload::report::session::summary_csv(&entries, gait.as_ref())));
     if let Some(g) = &gait {
         files.extend(gait_files(g, "session_gait_")?);
     }

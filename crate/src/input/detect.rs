@@ -12,7 +12,7 @@ use crate::anatomy::{Landmark, LandmarkKind, Side};
 use crate::geom::Vec3;
 use crate::input::description::{AxisSetting, LabAxis};
 use crate::input::presets;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// The value that asks for detection (`landmarks.preset`, `lab.up`, `lab.forward`, `task`).
@@ -403,7 +403,7 @@ pub fn resolve_forward(stated: AxisSetting, walk: Option<AxisFinding>, feet: Opt
 }
 
 /// What the motion trial records.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Task {
     /// Repeated squats: the pelvis goes down and up, over the feet.

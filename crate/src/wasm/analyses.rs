@@ -74,21 +74,27 @@ pub fn analyses() -> Result<JsValue, JsValue> {
 /// lines (events, cycles, stance, the knee's stance peaks); `figures` the
 /// [`analysis::gait::GaitAnalysis`] for [`GaitFigures`].
 fn gait_analyses(r: &crate::pipeline::Results, trial: &crate::input::Trial, settings: &crate::settings::Settings) -> Result<JsValue, JsValue> {
+    let g = analysis::gait::study(r, trial, settings).map_err(|e| error_value(&e))?;
+    gait_object(&g)
+}
+
+/// A gait analysis as the page receives it (see [`gait_analyses`]): one run's, or a session's
+/// pooled cycles ([`super::session::session_summary`]).
+pub(crate) fn gait_object(g: &analysis::gait::GaitAnalysis) -> Result<JsValue, JsValue> {
     use analysis::gait;
-    let g = gait::study(r, trial, settings).map_err(|e| error_value(&e))?;
     let out = Object::new();
     set(&out, "task", &JsValue::from_str("gait"));
     let table = analysis::rows_records(&g.table, &[]);
     set(&out, "table", &to_js(&table)?);
     set(&out, "table_csv", &JsValue::from_str(&analysis::records_csv(&table)));
     set(&out, "curves_csv", &JsValue::from_str(&analysis::normalised_csv(&g.percent, &g.curves)));
-    let cycles = gait::cycles_records(&g);
+    let cycles = gait::cycles_records(g);
     set(&out, "cycles", &to_js(&cycles)?);
     set(&out, "cycles_csv", &JsValue::from_str(&analysis::records_csv(&cycles)));
-    set(&out, "events_csv", &JsValue::from_str(&gait::events_csv(&g)));
-    set(&out, "muscles_csv", &JsValue::from_str(&gait::muscles_csv(&g)));
-    set(&out, "lines", &to_js(&gait::summary_lines(&g))?);
-    set(&out, "figures", &to_js(&g)?);
+    set(&out, "events_csv", &JsValue::from_str(&gait::events_csv(g)));
+    set(&out, "muscles_csv", &JsValue::from_str(&gait::muscles_csv(g)));
+    set(&out, "lines", &to_js(&gait::summary_lines(g))?);
+    set(&out, "figures", &to_js(g)?);
     Ok(out.into())
 }
 

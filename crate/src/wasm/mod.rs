@@ -29,6 +29,7 @@ use std::cell::RefCell;
 use wasm_bindgen::prelude::*;
 
 mod analyses;
+mod session;
 pub use analyses::*;
 pub mod sensitivity;
 

@@ -18,7 +18,9 @@
 
 use crate::anatomy::{JointKind, Side};
 use crate::pipeline::{BALANCED_NAMES, LegFrame, LegStatus, ModelInfo, Results};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
+
+pub mod session;
 
 fn num(v: f64, decimals: usize) -> String {
     crate::io::fixed(v, decimals)
@@ -153,7 +155,7 @@ pub fn muscles_csv(r: &Results) -> String {
 }
 
 /// Peaks of one side (see the module docs for definitions).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SidePeaks {
     /// Most negative knee DP component (peak compression), ×BW.
     pub knee_dp_bw: f64,
@@ -183,7 +185,7 @@ pub struct SidePeaks {
 /// A peak of [`SidePeaks`] that comes from a frame where muscles were at capacity (force =
 /// f_max, [`crate::pipeline::at_capacity`]): the optimisation there was limited by muscle
 /// strength, so the peak depends on the strength assumed (σ_max, PCSA) more than elsewhere.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PeakAtCapacity {
     /// The [`SidePeaks`] field (`knee_total_bw`, `knee_dp_bw`, ...).
     pub peak: String,
@@ -244,7 +246,7 @@ pub struct Flagged {
 }
 
 /// Left and right.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BySide<T> {
     /// Left leg.
     pub left: T,
