@@ -235,7 +235,8 @@
 
   // For the session panel: the same tables.
   K.fillTable = fillTable;
-  K.gaitTableColumns = () => TABLE_COLUMNS.slice(0, 8).concat([["cycles", 8]]);
+  // The gait table: Table 3.2's columns with cycles for repetitions and no left-right t-test.
+  K.gaitTableColumns = () => TABLE_COLUMNS.slice(0, 7).concat([["cycles", 8]]);
 
   // Table 3.2's columns: quantity, unit, side, mean_peak, sd_peak, cv_peak_pct, min_sd, max_sd,
   // n, limbs_t, limbs_df, limbs_p (the unit goes into the quantity's label).
@@ -327,7 +328,7 @@
     $("emg-results").classList.add("hidden");
     $("gait-results").classList.remove("hidden");
     $("gait-lines").replaceChildren(...a.lines.map((l) => el("li", { textContent: l })));
-    fillTable($("gait-table"), a.table, TABLE_COLUMNS.slice(0, 8).concat([["cycles", 8]]));
+    fillTable($("gait-table"), a.table, K.gaitTableColumns());
     fillTable($("gait-cycles"), a.cycles, CYCLE_COLUMNS);
     st.figures = new wasm_bindgen.GaitFigures(a.figures);
     const w = K.plotWidth();

@@ -180,7 +180,8 @@
           try {
             const m = await pool.call(w, "session-trial", { trial: t.name, description: t.description, label: t.label, files: P.filesFor(t.description), options });
             entries[i] = { name: t.name, report: m.report };
-            mark(t.name, m.report.task + ", " + m.report.frames + " frames" + (m.report.gait ? ", " + m.report.gait.gait.cycles.filter((c) => c.complete).length + " complete cycles" : ""));
+            const cycles = (side) => m.report.gait.gait.cycles.filter((c) => c.complete && c.side === side).length;
+            mark(t.name, m.report.task + ", " + m.report.frames + " frames" + (m.report.gait ? ", complete gait cycles: " + cycles("left") + " left, " + cycles("right") + " right" : ""));
           } catch (e) {
             if (pool.stopped) throw pool.stopped;
             entries[i] = { name: t.name, error: e && e.message ? e.message : String(e) };
