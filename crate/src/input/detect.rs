@@ -639,6 +639,30 @@ mod tests {
     }
 
     #[test]
+    fn plug_in_gait_full_body_and_lower_body_statics_pick_plug_in_gait() {
+        // Vicon's Plug-in Gait full-body marker set (head, trunk, arms, then the lower body; no
+        // sacrum marker, the PSIS pair instead; no medial knee or ankle markers).
+        let full: Vec<String> = "LFHD RFHD LBHD RBHD C7 T10 CLAV STRN RBAK LSHO LUPA LELB LFRM LWRA LWRB LFIN RSHO RUPA RELB RFRM RWRA RWRB RFIN \
+             LASI RASI LPSI RPSI LTHI LKNE LTIB LANK LHEE LTOE RTHI RKNE RTIB RANK RHEE RTOE"
+            .split_whitespace()
+            .map(String::from)
+            .collect();
+        let m = best_preset(&full, &BTreeMap::new());
+        assert_eq!(m.preset, "plug-in-gait");
+        assert_eq!((m.matched(), m.of()), (10, 15));
+        let mut missing: Vec<String> = m.missing.keys().map(|l| l.name()).collect();
+        missing.sort();
+        assert_eq!(missing, ["LME", "LMM", "RME", "RMM", "SACRUM"]);
+        // Lower body with the medial extension and a sacrum, labels in lower case: every role.
+        let lower: Vec<String> = "sacr lasi rasi lpsi rpsi lthi lkne lknm ltib lank lmed lhee ltoe rthi rkne rknm rtib rank rmed rhee rtoe".split_whitespace().map(String::from).collect();
+        let m = best_preset(&lower, &BTreeMap::new());
+        assert_eq!((m.preset.as_str(), m.matched(), m.of()), ("plug-in-gait", 15, 15));
+        // A CAST / IOR static picks cast-ior.
+        let cast: Vec<String> = ["IAS", "IPS", "FTC", "FLE", "FME", "FAX", "TTC", "FAL", "TAM", "FCC", "FM1", "FM5"].iter().flat_map(|l| [format!("L{l}"), format!("R{l}")]).collect();
+        assert_eq!(best_preset(&cast, &BTreeMap::new()).preset, "cast-ior");
+    }
+
+    #[test]
     fn nearest_label_is_by_edit_distance_in_any_case() {
         let labels: Vec<String> = ["L.ASIS", "R.ASIS", "V.Sacral"].map(String::from).to_vec();
         assert_eq!(nearest_label("LASIS", &labels).as_deref(), Some("L.ASIS"));
