@@ -130,9 +130,11 @@ case "${1:-build}" in
         cargo test --locked --no-fail-fast
         setup_web
         setup_browser
-        # The library through wasm in headless Chrome (flags in webdriver.json).
+        # The library through wasm in headless Chrome (flags in webdriver.json), every test target
+        # built for wasm32 from the root as `wasm-pack test --headless --chrome` builds them: the
+        # native-only test files and the CLI compile to nothing there, tests/web*.rs run.
         CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER=wasm-bindgen-test-runner CHROMEDRIVER=/usr/bin/chromedriver \
-            cargo test --locked --release --target "$WASM_TARGET" --no-default-features --test web --test web_sensitivity --test web_analyses --test web_bad_inputs
+            cargo test --locked --release --target "$WASM_TARGET"
         build_page
         # The page end to end against the CLI's files.
         "$TARGET_DIR/release/kneeload" run fixtures/demo-child --out out/e2e/cli --force

@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! The study's analyses: statistics against reference values (scipy.stats 1.17, computed once
 //! and written here), repetition detection robust to a pause, a partial repetition and noise,
 //! and the normalisation invariants.

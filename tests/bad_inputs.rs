@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! The catalogue of bad inputs (`tests/bad_inputs/`), natively: every case run as the CLI would
 //! (`load_trial`, `pipeline::run`, the what-if path), each under a wall-time guard; every
 //! failing case is reported, then the test fails.

@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! `kneeload batch`: sessions on a thread pool. The pool must not change a number (each trial's
 //! files equal `kneeload run`'s of the same description), a trial that fails is reported while
 //! the others run, and the walks' cycles pool into the session's gait analysis.

@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! C3D: the reader against files made by the documented writer (`kneeload::io::c3d::write`,
 //! which `kneeload to-c3d` uses): the plates' mechanics on tilted and turned plates with either
 //! sign of ORIGIN, the demo child and OpenSim's subject01 giving through C3D the loads they give

@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! The five criteria of Glitsch & Baumann 1997 ([`CostFunction`]): closed forms on a hinge with
 //! two agonists of different PCSA and moment arm (and an antagonist), the cubic criterion against
 //! an independent 1-D method, the ladder's rungs under every criterion, and every frame of the

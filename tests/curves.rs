@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! The model's knee moment-arm curves (issue 11): `kneeload curves` writes
 //! knee_moment_arms.csv and .svg for a neutral subject or a trial's static, per patellar
 //! mechanism; the curves are smooth, the hamstrings flex and the quadriceps extend the knee.

@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! The demo child end to end: the generator is consistent and reproducible, both descriptions
 //! run, agree with each other and with the generator's exact kinetics, every solved frame
 //! balances its moments, and the peaks are plausible against the study (model.md §12).

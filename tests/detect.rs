@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! Detection from the data (crate/src/input/detect.rs): the landmark preset, the lab axes and the
 //! task; the refusals of stated values the data contradict; the summary's new fields. On the
 //! demo child (fixtures/demo-child: +Z up, +Y forward, the study's names, squats) and on

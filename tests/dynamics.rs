@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! Inverse-dynamics stage: filters against scipy, inertia tables, Newton–Euler physics
 //! (statics, analytic free flight with convergence order, sign convention) and force plates.
 

@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! sEMG: the linear envelope of a known amplitude-modulated signal, the agreement analysis on
 //! the demo child, and the EMG readers' errors.
 

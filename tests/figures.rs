@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! The study's figures (crate/src/figures.rs) and their helpers, natively: what is drawn is the
 //! analyses' numbers (read back from the SVG's pixels), the SD band encloses the mean, the knee
 //! angle loops split at the peak, the bars' heights are the summary's changes; and the CLI

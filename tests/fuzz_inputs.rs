@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! A mutation test of every reader and JSON input (stable Rust, no cargo-fuzz): seeded mutations
 //! of good files, each read as the CLI reads it, asserting that nothing panics, that every call
 //! ends within a wall-time cap, and that every refusal locates its cause ([`located`]). A

@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! Gait events, cycles and the gait analyses (analysis::gait): the threshold method on signals
 //! whose edges are known, Zeni's kinematic method on curves whose extremes are known, mirror
 //! symmetry, and OpenSim's walking trial subject01, where the two methods are independent

@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! Model geometry: scaling identity, the patellar wrap (tangency, continuity of the knee moment
 //! arm across wrap onset, the wrapped moment arm equal to the cylinder radius), and frame rules.
 

@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! Consistency checks after parsing (issue 9 §1-§2): input that reads but cannot be right is
 //! refused with the file, field or row, or flagged in frames.csv and summary.json; never a
 //! normal-looking result. Each test feeds one bad input (the demo child's files, altered) and

@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! Bad input gets a clear error naming the file, row and column (or field, landmark, marker)
 //! and what was expected; never a panic. The demo child's files, altered one way each.
 

@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! File-format readers and writers (`kneeload::io`): round trips, OpenSim's example files,
 //! malformed files with their exact messages, and robustness against arbitrary text.
 

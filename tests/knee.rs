@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! The rolling knee (`settings.knee = "rolling"`, README, The model, "Knee kinematics")
 //! against OpenSim and against statics: the database's table against OpenSim 4.6's own
 //! evaluation of gait2392's knee_r (tests/data/opensim_gait2392_knee_kinematics.csv, written by

@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! The attachment-site study spread over workers, as the page's pool does it: every worker
 //! prepares the trial itself and runs any share of the plan in any order; the summary of the
 //! outcomes (in plan order) is the one-worker study's, bit for bit.

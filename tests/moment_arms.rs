@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! The scaled model's moment arms against OpenSim's scaled model of the same subject (the
 //! method's "one hip centre" check): OpenSim's subject01, static posture, the reference file
 //! `tests/data/opensim_subject01_moment_arms.csv` written by

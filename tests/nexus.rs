@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! Vicon Nexus CSV exports (`format: "nexus"` for the Trajectories section, `"nexus-devices"`
 //! for the Devices section): the layout Nexus writes, a catalogue of broken files with the row
 //! and column each message names, and the invariance that matters: the demo child's markers and

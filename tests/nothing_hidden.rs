@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! Nothing hidden (issue 8 §4): a leg-frame the optimisation ladder could not solve has status
 //! `unsolved` in frames.csv, summary.json, the terminal summary and the plots; muscles at
 //! capacity are counted per leg-frame and flagged on the peaks they shape; frames.csv carries

@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! Per-leg QP solvers and the fallback ladder (model.md §8): closed-form hinge cases, agreement of
 //! the fast solver with Clarabel on problems of the real shape, infeasibility with certificates,
 //! the ladder's rungs, and warm starts.

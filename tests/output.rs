@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! Nothing lost on write: `--out` is checked before the run, results appear only when complete,
 //! existing results are replaced only with `--force`, and never a folder holding other files.
 

@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! The patellar mechanism (model.md §7b) against published data, and the model's
 //! physics with it: the tendon angle against the in-vivo curves, continuity, moment balance
 //! with the ligament's line, the patella's own equilibrium, and the study's analyses running

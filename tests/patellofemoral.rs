@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! The patellofemoral contact force (`LegFrame::patellofemoral_bw`, frames.csv's
 //! `<side>_patellofemoral_bw`, the summary's `patellofemoral_bw` peak) recomputed here from the
 //! frame's poses and muscle forces, from the mechanism's definition (model.md §7, §7b), on

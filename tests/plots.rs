@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! The plots (crate/src/plots.rs) natively: series taken from a run, NaN gaps, flagged frames
 //! shaded, axis labels with units, legends, the left/right colours; bad input refused; the
 //! summary's peaks marked where they are (not the largest value of a left-out frame); legends

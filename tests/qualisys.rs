@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! Qualisys Track Manager 3D TSV exports (`format: "qtsv"`): the layout QTM writes (with and
 //! without the Frame / Time columns of QTM 2.13 and later), its "not seen" zeros as gaps, a
 //! catalogue of broken files with the row and column each message names, and the invariance that

@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! Sensitivity studies and what-ifs: a zero deviation changes nothing, a moved attachment changes
 //! its moment arm by the geometric amount, GRF scaling acts where physics says, and a what-if's
 //! database round-trips.

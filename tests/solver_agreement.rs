@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! The fast solver equals Clarabel to 1e-6 relative on every leg QP of every fixture, and both
 //! balance the moments to 1e-9 N·m.
 

@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! Validation against real gait data (the method's "what the loads are checked against"):
 //! OpenSim's example adult walking trial subject01 (../shared/data/subject01-walk: markers and
 //! force plates) through the force-plate path, compared with OpenSim 4.6's own static

@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! Mirror symmetry: the demo child mirrored left-right (z -> -z in the canonical lab frame, left
 //! and right labels swapped) gives the mirrored results: the new left leg is the old right leg.
 

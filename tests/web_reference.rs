@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! Keeps `tests/data/demo-reference.json` (the numbers the wasm test `tests/web.rs` checks the
 //! browser build against) up to date with the native library: it fails when the model's numbers
 //! on the demo child change and the file was not regenerated. Regenerate with
