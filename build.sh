@@ -74,6 +74,11 @@ setup_browser() {
         apt-get update
         apt-get install -y chromium chromium-driver firefox-esr
     fi
+    # wasm-pack runs the wasm tests (with the wasm-bindgen on PATH and Debian's chromedriver,
+    # so it downloads nothing).
+    if ! command -v wasm-pack >/dev/null 2>&1; then
+        cargo install wasm-pack --locked
+    fi
 }
 
 build_native() {
@@ -130,11 +135,10 @@ case "${1:-build}" in
         cargo test --locked --no-fail-fast
         setup_web
         setup_browser
-        # The library through wasm in headless Chrome (flags in webdriver.json), every test target
-        # built for wasm32 from the root as `wasm-pack test --headless --chrome` builds them: the
-        # native-only test files and the CLI compile to nothing there, tests/web*.rs run.
-        CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER=wasm-bindgen-test-runner CHROMEDRIVER=/usr/bin/chromedriver \
-            cargo test --locked --release --target "$WASM_TARGET"
+        # The library through wasm in headless Chrome (flags in webdriver.json), as researchers run
+        # wasm tests: every test target is built for wasm32 from the root (the native-only test
+        # files and the CLI compile to nothing there) and tests/web*.rs run.
+        wasm-pack test --headless --chrome --release --chromedriver /usr/bin/chromedriver -- --locked
         build_page
         # The page end to end against the CLI's files.
         "$TARGET_DIR/release/kneeload" run fixtures/demo-child --out out/e2e/cli --force
