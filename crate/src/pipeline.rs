@@ -472,19 +472,22 @@ pub fn filtered_motion(motion: &Motion, settings: &Settings) -> Result<(Motion, 
     let spec = crate::dynamics::filter::ButterworthSettings::low_pass(f.order, f.cutoff_hz);
     let filter = crate::dynamics::filter::ZeroLagFilter::for_setting(spec, motion.rate_hz, "settings.marker_filter", &motion.file, "motion.rate_hz")?;
     let t0 = motion.time.first().copied().unwrap_or(0.0);
-    let mut series = vec![0.0; motion.frames()];
+    // One set of buffers for every channel: the filter allocates nothing per channel then.
+    let (mut series, mut values, mut scratch, mut short) = (vec![0.0; motion.frames()], vec![0.0; motion.frames()], Vec::new(), Vec::new());
     for (name, traj) in out.markers.iter_mut() {
         for axis in 0..3 {
             for (s, p) in series.iter_mut().zip(traj.iter()) {
                 *s = p[axis];
             }
-            let filtered = filter.filter(&series);
+            values.copy_from_slice(&series);
+            short.clear();
+            filter.filter_into(&series, &mut values, &mut scratch, &mut short);
             if axis == 0 {
                 let what = format!("{}: marker {name}", motion.file);
-                warnings.extend(crate::dynamics::filter::describe_unfiltered(&what, &filtered.unfiltered_runs, t0, motion.rate_hz));
+                warnings.extend(crate::dynamics::filter::describe_unfiltered(&what, &short, t0, motion.rate_hz));
             }
-            for (p, v) in traj.iter_mut().zip(filtered.values) {
-                p[axis] = v;
+            for (p, v) in traj.iter_mut().zip(&values) {
+                p[axis] = *v;
             }
         }
     }
@@ -751,17 +754,35 @@ pub fn balanced_axes(leg: &ScaledLeg, p: &LegPoses) -> [(JointKind, Vec3); BALAN
 pub fn fill_problem(leg: &ScaledLeg, p: &LegPoses, knee_deg: f64, lines: &[MuscleLines], loads: &[JointLoad; 3], problem: &mut QpProblem) {
     let n = leg.muscles.len();
     let axes = balanced_axes(leg, p);
-    for (k, (joint, axis)) in axes.iter().enumerate() {
-        let c = paths::balance_centre(leg, p, knee_deg, *joint);
-        let row = &mut problem.a[k * n..(k + 1) * n];
+    // Joint by joint: a muscle's moment arm about the joint's centre is computed once for all of
+    // the joint's rows (the hip has three).
+    let mut k = 0;
+    while k < BALANCED {
+        let joint = axes[k].0;
+        let rows = axes[k..].iter().take_while(|(j, _)| *j == joint).count();
+        let c = paths::balance_centre(leg, p, knee_deg, joint);
+        let block = &mut problem.a[k * n..(k + rows) * n];
         for (i, (m, l)) in leg.muscles.iter().zip(lines).enumerate() {
-            row[i] = match &l.joints[joint.index()] {
-                Some(line) => m.f_max_n * line.moment_arm(&c).dot(axis),
-                None => 0.0,
-            };
+            match &l.joints[joint.index()] {
+                Some(line) => {
+                    let arm = line.moment_arm(&c);
+                    for (r, (_, axis)) in axes[k..k + rows].iter().enumerate() {
+                        block[r * n + i] = m.f_max_n * arm.dot(axis);
+                    }
+                }
+                None => {
+                    for r in 0..rows {
+                        block[r * n + i] = 0.0;
+                    }
+                }
+            }
         }
         let load = &loads[joint.index()];
-        problem.b[k] = (load.moment + (p.joint_centre(*joint) - c).cross(&load.force)).dot(axis);
+        let moment = load.moment + (p.joint_centre(joint) - c).cross(&load.force);
+        for (r, (_, axis)) in axes[k..k + rows].iter().enumerate() {
+            problem.b[k + r] = moment.dot(axis);
+        }
+        k += rows;
     }
 }
 

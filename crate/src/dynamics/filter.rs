@@ -1,9 +1,10 @@
 //! Zero-lag (forward-backward) Butterworth filtering of sampled series, gap-aware.
 //!
 //! The filter is designed by `sci-rs` (`butter_dyn`, second-order sections, equivalent to
-//! `scipy.signal.butter(order, wn, btype, output="sos", fs=fs)`) and run forward and backward by
-//! `sci-rs`'s `sosfiltfilt_dyn`, which pads each end by an odd (point-symmetric) extension of
-//! `3 × (2 × sections + 1 − trailing zero taps)` samples and starts each pass from the
+//! `scipy.signal.butter(order, wn, btype, output="sos", fs=fs)`) and run forward and backward as
+//! `sci-rs`'s `sosfiltfilt_dyn` does (same operations in the same order, so the same bits; see
+//! [`ZeroLagFilter::filter`]): each end padded by an odd (point-symmetric) extension of
+//! `3 × (2 × sections + 1 − trailing zero taps)` samples, each pass started from the
 //! steady-state initial conditions, exactly as `scipy.signal.sosfiltfilt` with its defaults.
 //!
 //! # Order and cutoff conventions (explicit, see [`ButterworthSettings`])
@@ -34,7 +35,7 @@
 
 use crate::error::{Error, Result};
 use sci_rs::signal::filter::design::{butter_dyn, DigitalFilter, FilterBandType, FilterOutputType, Sos};
-use sci_rs::signal::filter::sosfiltfilt_dyn;
+use sci_rs::signal::filter::sosfilt_zi_dyn;
 use serde::{Deserialize, Serialize};
 
 /// Which band the Butterworth filter passes. Frequencies in Hz.
@@ -222,6 +223,9 @@ pub struct Filtered {
 #[derive(Clone, Debug)]
 pub struct ZeroLagFilter {
     sos: Vec<Sos<f64>>,
+    /// Per section, the steady-state initial conditions of a unit step (`sosfilt_zi`): the same
+    /// for every series, so computed once (sci-rs recomputes them on every call).
+    zi: Vec<[f64; 2]>,
     pad: usize,
     settings: ButterworthSettings,
     sample_rate_hz: f64,
@@ -304,7 +308,10 @@ impl ZeroLagFilter {
         let bz = sos.iter().filter(|s| s.b[2] == 0.0).count();
         let az = sos.iter().filter(|s| s.a[2] == 0.0).count();
         let pad = 3 * (2 * sos.len() + 1 - bz.min(az));
-        Ok(ZeroLagFilter { sos, pad, settings, sample_rate_hz })
+        let mut init = sos.clone();
+        sosfilt_zi_dyn::<_, _, Sos<f64>>(init.iter_mut());
+        let zi = init.iter().map(|s| [s.zi0, s.zi1]).collect();
+        Ok(ZeroLagFilter { sos, zi, pad, settings, sample_rate_hz })
     }
 
     /// [`ZeroLagFilter::new`] for the filter of the settings at `path`
@@ -345,6 +352,15 @@ impl ZeroLagFilter {
     pub fn filter(&self, x: &[f64]) -> Filtered {
         let mut values = x.to_vec();
         let mut unfiltered_runs = Vec::new();
+        self.filter_into(x, &mut values, &mut Vec::new(), &mut unfiltered_runs);
+        Filtered { values, unfiltered_runs }
+    }
+
+    /// [`ZeroLagFilter::filter`] without allocating: `values` (same length as `x`) receives the
+    /// filtered runs (samples outside them are left as they are: a caller passes a copy of `x`),
+    /// `unfiltered` the short runs (appended), `scratch` is the padded series' buffer.
+    pub fn filter_into(&self, x: &[f64], values: &mut [f64], scratch: &mut Vec<f64>, unfiltered: &mut Vec<Run>) {
+        assert_eq!(x.len(), values.len(), "filter_into: {} samples into {}", x.len(), values.len());
         let mut i = 0;
         while i < x.len() {
             if !x[i].is_finite() {
@@ -357,13 +373,67 @@ impl ZeroLagFilter {
             }
             let run = &x[start..i];
             if run.len() > self.pad {
-                let y = sosfiltfilt_dyn(run.iter(), &self.sos);
-                values[start..i].copy_from_slice(&y);
+                self.filtfilt_run(run, &mut values[start..i], scratch);
             } else {
-                unfiltered_runs.push(Run { start, len: run.len() });
+                unfiltered.push(Run { start, len: run.len() });
             }
         }
-        Filtered { values, unfiltered_runs }
+    }
+
+    /// One run of finite samples (longer than the padding) forward and backward, into `out`:
+    /// `sci-rs`'s `sosfiltfilt_dyn` (scipy's `sosfiltfilt`) with one buffer, the same
+    /// floating-point operations in the same order, so the same result bit for bit.
+    fn filtfilt_run(&self, x: &[f64], out: &mut [f64], ext: &mut Vec<f64>) {
+        // The sections' one-sample step, started in the steady state of a step of height x0.
+        if let ([s], [zi]) = (&self.sos[..], &self.zi[..]) {
+            // One section (the 2nd-order low-pass of markers and plates): its state in registers.
+            let (b0, b1, b2, a1, a2) = (s.b[0], s.b[1], s.b[2], s.a[1], s.a[2]);
+            let start = |x0: f64| {
+                let (mut z0, mut z1) = (zi[0] * x0, zi[1] * x0);
+                move |x: f64| {
+                    let x_new = b0 * x + z0;
+                    z0 = b1 * x - a1 * x_new + z1;
+                    z1 = b2 * x - a2 * x_new;
+                    x_new
+                }
+            };
+            filtfilt_with(x, out, ext, self.pad, start);
+        } else {
+            let start = |x0: f64| {
+                let mut state: Vec<[f64; 2]> = self.zi.iter().map(|z| [z[0] * x0, z[1] * x0]).collect();
+                move |x: f64| {
+                    self.sos.iter().zip(state.iter_mut()).fold(x, |x, (s, z)| {
+                        let x_new = s.b[0] * x + z[0];
+                        z[0] = s.b[1] * x - s.a[1] * x_new + z[1];
+                        z[1] = s.b[2] * x - s.a[2] * x_new;
+                        x_new
+                    })
+                }
+            };
+            filtfilt_with(x, out, ext, self.pad, start);
+        }
+    }
+}
+
+/// `sosfiltfilt` of one run `x` (longer than `n`, the padding) into `out`, with the cascade's
+/// step from `start(x0)`: the forward pass over the odd extension (`2 x[0] − x[n − i]` before,
+/// `2 x[last] − x[last − 1 − j]` after) into `ext`, then the backward pass from its end, stopped
+/// at the run's first sample (scipy filters the left padding too, and drops it).
+fn filtfilt_with<S: FnMut(f64) -> f64>(x: &[f64], out: &mut [f64], ext: &mut Vec<f64>, n: usize, start: impl Fn(f64) -> S) {
+    let len = x.len();
+    debug_assert!(len > n && out.len() == len);
+    let (first, last) = (x[0], x[len - 1]);
+    ext.clear();
+    let mut step = start(2.0 * first - x[n]);
+    ext.extend((0..n).map(|i| step(2.0 * first - x[n - i])));
+    ext.extend(x.iter().map(|&v| step(v)));
+    ext.extend((0..n).map(|j| step(2.0 * last - x[len - 2 - j])));
+    let mut step = start(ext[ext.len() - 1]);
+    for &v in ext[n + len..].iter().rev() {
+        step(v);
+    }
+    for (o, &v) in out.iter_mut().zip(&ext[n..n + len]).rev() {
+        *o = step(v);
     }
 }
 

@@ -178,6 +178,10 @@ fn angular_motion(r: &[Option<Mat3>], h: f64) -> (Vec<Option<Vec3>>, Vec<Option<
         let s = dir as f64;
         Some((s * (4.0 * p1 - p2) / (2.0 * h), (-5.0 * p1 + 4.0 * p2 - p3) / (h * h)))
     };
+    // The one-frame logs `step[t] = φ(t+1, t)`, each used at two frames: `φ(t−1, t) = −step[t−1]`
+    // bit for bit (R[t−1] R[t]ᵀ is the transpose of R[t] R[t−1]ᵀ, the same products summed in
+    // the same order, and the log of the transpose is the negated log).
+    let step: Vec<Option<Vec3>> = (0..n.saturating_sub(1)).map(|t| phi(t + 1, t)).collect();
     for t in 0..n {
         let wa = if t == 0 {
             one_sided(0, 1)
@@ -186,7 +190,7 @@ fn angular_motion(r: &[Option<Mat3>], h: f64) -> (Vec<Option<Vec3>>, Vec<Option<
         } else {
             (|| {
                 let w = phi(t + 1, t - 1)? / (2.0 * h);
-                let a = (phi(t + 1, t)? + phi(t - 1, t)?) / (h * h);
+                let a = (step[t]? - step[t - 1]?) / (h * h);
                 Some((w, a))
             })()
         };

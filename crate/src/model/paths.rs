@@ -118,6 +118,11 @@ pub const REDUCED_RADIUS_FRACTION: f64 = 0.999;
 #[derive(Clone, Debug, Default)]
 pub struct PathWorkspace {
     pts: Vec<(SegmentKind, Vec3)>,
+    /// The wrapping muscles' active points as the cylinder's reduction found them (`leg_lines`
+    /// takes them from here instead of computing them twice), and per muscle its `(start, end)`
+    /// in that list (empty for the others).
+    wrapping: Vec<(SegmentKind, Vec3)>,
+    wrapping_at: Vec<(usize, usize)>,
 }
 
 /// The patellar cylinder of a leg in the lab.
@@ -172,15 +177,24 @@ fn roll_of(leg: &ScaledLeg, angles: &JointAngles) -> Vec3 {
 /// end-point distance from the axis. With the tendon mechanism the quadriceps run to the
 /// patella point instead ([`crate::model::patella`]).
 pub fn leg_lines(leg: &ScaledLeg, poses: &LegPoses, angles: &JointAngles, ws: &mut PathWorkspace, out: &mut Vec<MuscleLines>) -> Result<Option<WrapReduction>, PathError> {
-    out.clear();
+    // Every entry is overwritten below (a no-op resize frame after frame: the buffer is reused).
+    out.resize(leg.muscles.len(), MuscleLines::default());
     let roll = roll_of(leg, angles);
     let mut cylinder = cylinder_in_lab(leg, &poses.thigh);
+    ws.wrapping.clear();
+    ws.wrapping_at.clear();
     let reduction = match leg.patella {
         Some(_) => None,
         None => cylinder_reduction(leg, poses, angles, &roll, ws, &mut cylinder),
     };
     for (mi, m) in leg.muscles.iter().enumerate() {
-        active_points(m, poses, angles, &roll, &mut ws.pts);
+        match ws.wrapping_at.get(mi) {
+            Some(&(a, b)) if a < b => {
+                ws.pts.clear();
+                ws.pts.extend_from_slice(&ws.wrapping[a..b]);
+            }
+            _ => active_points(m, poses, angles, &roll, &mut ws.pts),
+        }
         let (mut wrap_angle, mut patellofemoral, mut knee_gain) = (0.0, Vec3::zeros(), 1.0);
         if m.wraps
             && let Some(k) = wrap_ends(&ws.pts)
@@ -212,18 +226,30 @@ pub fn leg_lines(leg: &ScaledLeg, poses: &LegPoses, angles: &JointAngles, ws: &m
                 }
             }
         }
-        let mut lines = MuscleLines { joints: [None; 3], wrap_angle, patellofemoral };
+        // Per joint, the last point on its proximal segment or above (one pass: the path's
+        // segments are compared with the pelvis, thigh and shank at once).
+        let mut last = [None; 3];
+        for (k, (s, _)) in ws.pts.iter().enumerate() {
+            for (j, l) in last.iter_mut().enumerate() {
+                if *s <= JointKind::ALL[j].proximal() {
+                    *l = Some(k);
+                }
+            }
+        }
+        let lines = &mut out[mi];
+        lines.wrap_angle = wrap_angle;
+        lines.patellofemoral = patellofemoral;
         for j in JointKind::ALL {
-            let prox = j.proximal();
-            if let Some(k) = ws.pts.iter().rposition(|(s, _)| *s <= prox)
-                && k + 1 < ws.pts.len() {
+            lines.joints[j.index()] = match last[j.index()] {
+                Some(k) if k + 1 < ws.pts.len() => {
                     let (o, i) = (ws.pts[k].1, ws.pts[k + 1].1);
                     let direction = unit(&(o - i)).ok_or(PathError::Degenerate { muscle: mi })?;
                     let gain = if j == JointKind::Knee && m.wraps { knee_gain } else { 1.0 };
-                    lines.joints[j.index()] = Some(Line { origin: o, insertion: i, direction, gain });
+                    Some(Line { origin: o, insertion: i, direction, gain })
                 }
+                _ => None,
+            };
         }
-        out.push(lines);
     }
     Ok(reduction)
 }
@@ -233,8 +259,11 @@ fn cylinder_reduction(leg: &ScaledLeg, poses: &LegPoses, angles: &JointAngles, r
     // The wrapping muscles' end points: the smallest distance from the axis decides the
     // frame's radius.
     let mut nearest: Option<(f64, usize, &'static str)> = None;
+    ws.wrapping_at.resize(leg.muscles.len(), (0, 0));
     for (mi, m) in leg.muscles.iter().enumerate().filter(|(_, m)| m.wraps) {
         active_points(m, poses, angles, roll, &mut ws.pts);
+        ws.wrapping_at[mi] = (ws.wrapping.len(), ws.wrapping.len() + ws.pts.len());
+        ws.wrapping.extend_from_slice(&ws.pts);
         if let Some(k) = wrap_ends(&ws.pts) {
             for (end, p) in [("origin", ws.pts[k].1), ("insertion", ws.pts[k + 1].1)] {
                 let d = cylinder.radial_distance(&p);

@@ -261,13 +261,8 @@ impl FastSolver {
         for (x, w) in self.inv2w.iter_mut().zip(&p.w) {
             *x = 0.5 / w;
         }
-        self.hfull.fill(0.0);
         for k in 0..m {
-            let row = p.row(k);
-            for ((t, a), s) in self.t[..n].iter_mut().zip(row).zip(&self.inv2w) {
-                *t = a * s;
-            }
-            self.hfull[k] = dot(&self.t[..n], row);
+            self.hfull[k] = weighted_square(p.row(k), &self.inv2w);
         }
         if !self.hfull.iter().all(|x| x.is_finite()) {
             return QpStatus::Failed("fast solver: non-finite moment arm matrix".into());
@@ -942,6 +937,24 @@ fn dot(x: &[f64], y: &[f64]) -> f64 {
         }
     }
     let tail: f64 = xr.iter().zip(yr).map(|(a, b)| a * b).sum();
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+/// `Σ_i (x_i s_i) x_i`: [`dot`] of `x ∘ s` with `x` (the same partial sums, so the same bits),
+/// without storing `x ∘ s`.
+#[inline]
+fn weighted_square(x: &[f64], s: &[f64]) -> f64 {
+    let n = x.len().min(s.len());
+    let (x, s) = (&x[..n], &s[..n]);
+    let mut acc = [0.0; 4];
+    let (xc, sc) = (x.chunks_exact(4), s.chunks_exact(4));
+    let (xr, sr) = (xc.remainder(), sc.remainder());
+    for (a, w) in xc.zip(sc) {
+        for j in 0..4 {
+            acc[j] += (a[j] * w[j]) * a[j];
+        }
+    }
+    let tail: f64 = xr.iter().zip(sr).map(|(a, w)| (a * w) * a).sum();
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
