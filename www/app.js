@@ -288,6 +288,11 @@
     filesNotice();
   }
 
+  // A file name without its folder (a browser's files have none).
+  function baseName(p) {
+    return String(p || "").split(/[\\/]/).pop();
+  }
+
   // A kneeload-session.json's text (it has "kneeload_session").
   function isSessionText(text) {
     try {
@@ -713,10 +718,9 @@
     } catch (e) {
       /* the library reports a broken description */
     }
-    const base = (p) => String(p).split(/[\\/]/).pop();
     for (const key of ["static", "motion", "kinetics", "force_plates", "emg"]) {
       const file = d && d[key] && d[key].file;
-      if (file && !(file in o) && state.files.has(base(file))) o[file] = content(state.files.get(base(file)));
+      if (file && !(file in o) && state.files.has(baseName(file))) o[file] = content(state.files.get(baseName(file)));
     }
     return o;
   }
@@ -1105,7 +1109,7 @@
         return {};
       }
     })();
-    const files = ["static", "motion", "kinetics", "force_plates", "emg"].filter((k) => d[k] && d[k].file).map((k) => k.replace("_", " ") + ": " + String(d[k].file).split(/[\\/]/).pop());
+    const files = ["static", "motion", "kinetics", "force_plates", "emg"].filter((k) => d[k] && d[k].file).map((k) => k.replace("_", " ") + ": " + baseName(d[k].file));
     const p = s.model.parameters || {};
     const method = [s.model.name + " " + s.model.version, "criterion: " + (COST_NAMES[p.cost_function] || String(p.cost_function).replace(/_/g, " ")), "strength set: " + p.muscle_strength, "solver: " + s.solver].filter(Boolean).join("; ");
     const lab = s.lab ? s.lab.up + " up" + (s.lab.up_detected ? " (detected)" : "") + ", " + s.lab.forward + " forward" + (s.lab.forward_detected ? " (detected)" : "") : null;
@@ -1458,6 +1462,8 @@
     mainReady: () => state.mainReady,
     plotWidth,
     filesFor: (descText) => filesObject(descText, true),
+    baseName,
+    isSessionText,
     updateNav,
     currentRun: () => {
       const d = descriptionToRun();

@@ -73,6 +73,14 @@
   // every worker and fails every pending call with its reason. What one failure means for the
   // rest is the caller's choice: the MAS study stops, a session goes on with the next trial.
   class WorkerPool {
+    // How many workers a pool starts for `tasks` tasks: one per core
+    // (navigator.hardwareConcurrency, at least 1, at most 8), or `override` (the tests' choice),
+    // and never more than the tasks.
+    static size(override, tasks) {
+      const cores = override || Math.max(1, Math.min(8, navigator.hardwareConcurrency || 1));
+      return Math.max(1, Math.min(cores, tasks === undefined ? cores : tasks));
+    }
+
     constructor(what) {
       this.what = what; // "the attachment-site study", for messages
       this.workers = [];

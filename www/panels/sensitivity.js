@@ -18,7 +18,6 @@
   const L = () => window.KneeLoadLabels; // www/panels/common.js
   const COMPONENTS = ["knee_jcf_dp", "knee_jcf_ap", "knee_jcf_ml", "knee_jcf_total"];
   const FIGURES = { knee_jcf_dp: "Fig. 4.1: peak knee contact force, DP (compression)", knee_jcf_ap: "Fig. 4.2: peak knee contact force, AP", knee_jcf_ml: "Fig. 4.3: peak knee contact force, ML", knee_jcf_total: "Fig. 4.4: peak knee contact force magnitude" };
-  const MAX_POOL = 8;
 
   const state = {
     run: null, // the last run's inputs {description: {text, name}, files, options}
@@ -28,14 +27,13 @@
     mas: null, // {records, csv, rows}
     grf: null,
     progress: { done: 0, total: 0 },
-    // The pool's size: navigator.hardwareConcurrency (at least 1, at most MAX_POOL); the tests may
-    // set another.
+    // The pool's size (P.WorkerPool.size: one worker per core, at most 8); the tests may set
+    // another.
     poolSize: null,
   };
 
   function poolSize() {
-    if (state.poolSize) return state.poolSize;
-    return Math.max(1, Math.min(MAX_POOL, navigator.hardwareConcurrency || 1));
+    return P.WorkerPool.size(state.poolSize);
   }
 
   // ---------- the attachment-site study ----------

@@ -3,7 +3,7 @@
 // dropped files for the trial the form (or the description file) describes: every file of the
 // motion's format but the static, each with its own plates / kinetics / EMG file (wasm
 // `session_trials`, input::session::from_files). "Run every trial" runs them on a pool of
-// workers of the panel's own (one per core, at most MAX_POOL, each a trial at a time,
+// workers of the panel's own (one per core, at most 8, each a trial at a time,
 // `session_trial`); a trial that fails is listed with its message and the others go on; Cancel
 // stops the pool. At the end one worker sums up every trial's report (`session_summary`): the
 // CLI's session_summary.csv (but for the run times) and, for walks, the pooled gait analysis
@@ -13,7 +13,6 @@
   const P = window.KneeLoadPanels;
   const $ = (id) => document.getElementById(id);
   const el = P.el;
-  const MAX_POOL = 8;
 
   const state = {
     trials: null, // [{name, label, description}] found for the files loaded
@@ -26,22 +25,11 @@
     poolSize: null,
   };
 
-  function poolSize(n) {
-    const cores = state.poolSize || Math.max(1, Math.min(MAX_POOL, navigator.hardwareConcurrency || 1));
-    return Math.max(1, Math.min(cores, n));
-  }
+  const poolSize = (n) => P.WorkerPool.size(state.poolSize, n);
 
   // The session file among the loaded files, if any ({text, name}).
   function sessionFile() {
-    for (const [name, f] of P.state.files) {
-      if (!/\.json$/i.test(name) || !f.text) continue;
-      try {
-        const v = JSON.parse(f.text);
-        if (v && typeof v === "object" && "kneeload_session" in v) return { text: f.text, name };
-      } catch (e) {
-        /* not JSON: the description's own message says so */
-      }
-    }
+    for (const [name, f] of P.state.files) if (/\.json$/i.test(name) && f.text && P.isSessionText(f.text)) return { text: f.text, name };
     return null;
   }
 
@@ -77,9 +65,8 @@
       } catch (e) {
         /* the run reports a broken description */
       }
-      const base = (p) => String(p || "").split(/[\\/]/).pop();
-      const motion = d && d.motion && files.find((f) => f.name === base(d.motion.file));
-      const staticFile = d && d.static ? base(d.static.file) : null;
+      const motion = d && d.motion && files.find((f) => f.name === P.baseName(d.motion.file));
+      const staticFile = d && d.static ? P.baseName(d.static.file) : null;
       const candidates = motion ? files.filter((f) => f.format === motion.format && f.name !== staticFile).length : 0;
       if (candidates < 2) return show(null, null);
     }

@@ -59,9 +59,7 @@ fn merge(base: &mut Value, over: &Value) {
 
 /// The motion file's stem (`walk01` of `data/walk01.trc`), for a trial without a name.
 fn motion_stem(trial: &Map<String, Value>) -> Option<String> {
-    let file = trial.get("motion")?.get("file")?.as_str()?;
-    let base = file.rsplit(['/', '\\']).next()?;
-    Some(base.rsplit_once('.').map_or(base, |(stem, _)| stem).to_string())
+    Some(stem(trial.get("motion")?.get("file")?.as_str()?).to_string())
 }
 
 /// Read a session file's text (`file` names it in messages) into its trials' descriptions.
@@ -130,7 +128,7 @@ fn base(file: &str) -> &str {
 
 /// A file name's stem: no folder, no extension.
 fn stem(file: &str) -> &str {
-    let base = file.rsplit(['/', '\\']).next().unwrap_or(file);
+    let base = base(file);
     base.rsplit_once('.').map_or(base, |(stem, _)| stem)
 }
 
@@ -142,7 +140,7 @@ fn extends(long: &str, short: &str) -> bool {
 
 /// A file name's extension with its dot (`.mot`), or nothing.
 fn extension(file: &str) -> &str {
-    let base = file.rsplit(['/', '\\']).next().unwrap_or(file);
+    let base = base(file);
     base.rfind('.').map_or("", |i| &base[i..])
 }
 
@@ -205,7 +203,7 @@ pub fn from_files(description: &str, label: &str, files: &[GivenFile]) -> Result
             } else {
                 let ext = extension(&given);
                 let named = stem(&given).strip_prefix(stem(&motion)).map(|suffix| format!("{}{suffix}{ext}", stem(m)));
-                let dir = &m[..m.len() - m.rsplit(['/', '\\']).next().unwrap_or(m).len()];
+                let dir = &m[..m.len() - base(m).len()];
                 match named.map(|n| format!("{dir}{n}")).filter(|n| files.iter().any(|f| same(&f.name, n))) {
                     Some(n) => n,
                     None => {
