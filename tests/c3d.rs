@@ -10,7 +10,7 @@ mod common;
 use common::{fixture, shared};
 use kneeload::geom::Vec3;
 use kneeload::io::FileFormat;
-use kneeload::io::c3d::{C3dRecord, PlateRecord, write};
+use kneeload::io::c3d::{C3dRecord, EXAMPLE_CALIBRATION, PlateOutput, PlateRecord, write};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -75,6 +75,13 @@ fn plate_corners(centre: Vec3, yaw: f64, tilt: f64) -> [Vec3; 4] {
 
 #[test]
 fn a_written_plate_reads_back_its_ground_reaction_centre_of_pressure_and_free_moment() {
+    for output in [PlateOutput::SixComponent, PlateOutput::Kistler { a_m: 0.12, b_m: 0.2 }, PlateOutput::Calibrated { cal: Box::new(EXAMPLE_CALIBRATION) }] {
+        written_plates_read_back(output);
+    }
+}
+
+fn written_plates_read_back(output: PlateOutput) {
+    println!("plates stored as {output:?}");
     let dir = temp("plates");
     let n = 50;
     let rate = 100.0;
@@ -94,7 +101,7 @@ fn a_written_plate_reads_back_its_ground_reaction_centre_of_pressure_and_free_mo
                 cop.push(c + along * (0.2 * (t - 0.5)));
                 free.push(up * (3.0 * (t - 0.3)));
             }
-            PlateRecord { corners, depth_m: 0.043, force, cop, free_moment: free }
+            PlateRecord { corners, depth_m: 0.043, force, cop, free_moment: free, output: output.clone() }
         })
         .collect();
     let markers = vec![("M1".to_string(), (0..n).map(|f| Vec3::new(0.1 * f as f64, 0.5, 1.0)).collect::<Vec<_>>())];
@@ -125,6 +132,148 @@ fn a_written_plate_reads_back_its_ground_reaction_centre_of_pressure_and_free_mo
     assert!((m.vector3("M1").unwrap()[7] - Vec3::new(700.0, 500.0, 1000.0)).norm() < 1e-3);
 }
 
+/// A C3D of one plate's raw channels, made with c3dio directly (not [`write`]): 10 frames at
+/// 100 Hz, POINT:UNITS mm, the channels (label, unit, one value held for every sample) as
+/// analog channels 1.., the plate of `plate_type` on those channels with `corners` (mm),
+/// `origin` (mm) and, when given, `cal_columns`: CAL_MATRIX's 36 values in the order they are
+/// stored, a column at a time (c3d.org), so that the reader's reading order is what is tested.
+fn raw_plate_c3d(path: &Path, plate_type: c3dio::ForcePlatformType, channels: &[(&str, &str, f64)], corners: [[f32; 3]; 4], origin: [f32; 3], cal_columns: Option<[f32; 36]>) {
+    let frames = 10;
+    let mut c3d = c3dio::C3dBuilder::new().build();
+    for g in ["POINT", "ANALOG", "FORCE_PLATFORM", "EVENT", "EVENT_CONTEXT", "MANUFACTURER", "SEG"] {
+        c3d.parameters.insert_group(g, String::new());
+    }
+    let p = &mut c3d.points;
+    p.labels = vec!["M1".into()];
+    p.descriptions = vec![String::new()];
+    p.units = ['m', 'm', ' ', ' '];
+    p.frame_rate = 100.0;
+    p.scale_factor = 1.0;
+    p.first_frame = 1;
+    p.last_frame = frames as u16;
+    p.format = c3dio::DataFormat::Float;
+    let mut grid = grid::Grid::new(frames, 1);
+    for f in 0..frames {
+        grid[f][0] = c3dio::MarkerPoint { point: [100.0, 200.0, 900.0], residual: 0.5, cameras: [true; 7] };
+    }
+    p.points = grid;
+    let a = &mut c3d.analog;
+    a.labels = channels.iter().map(|c| c.0.to_string()).collect();
+    a.descriptions = vec![String::new(); channels.len()];
+    a.units = channels.iter().map(|c| c.1.to_string()).collect();
+    a.scales = vec![1.0; channels.len()];
+    a.offset = c3dio::AnalogOffset::Signed(vec![0; channels.len()]);
+    a.gen_scale = 1.0;
+    a.rate = 100.0;
+    a.samples_per_channel_per_frame = 1;
+    a.samples_per_frame = channels.len() as u16;
+    a.bits = 16;
+    let mut grid = grid::Grid::new(frames, channels.len());
+    for s in 0..frames {
+        for (c, ch) in channels.iter().enumerate() {
+            grid[s][c] = ch.2;
+        }
+    }
+    a.analog = grid;
+    let mut fp = c3dio::ForcePlatform { plate_type, ..Default::default() };
+    for (i, c) in corners.iter().enumerate() {
+        fp.corners[i] = *c;
+    }
+    *fp.origin = origin;
+    for i in 0..channels.len().min(8) {
+        fp.channels[i] = (i + 1) as u8;
+    }
+    // c3dio writes matrix[i][j] as value 6 i + j.
+    fp.cal_matrix = cal_columns.map(|v| std::array::from_fn(|i| std::array::from_fn(|j| v[6 * i + j])));
+    c3d.forces.force_platforms = vec![fp];
+    c3d.write_path(path.to_path_buf()).unwrap();
+    let mut bytes = std::fs::read(path).unwrap();
+    bytes.resize(bytes.len().div_ceil(512) * 512, 0);
+    std::fs::write(path, bytes).unwrap();
+}
+
+/// A level 600 x 400 mm plate centred at lab (400, 300, 0) mm, plate x along lab X and plate y
+/// along lab -Y, so plate z points down into the floor: corners in the C3D order.
+const LEVEL_CORNERS: [[f32; 3]; 4] = [[700.0, 100.0, 0.0], [100.0, 100.0, 0.0], [100.0, 500.0, 0.0], [700.0, 500.0, 0.0]];
+
+/// The plate frame of [`LEVEL_CORNERS`] to the lab (m): x' = x, y' = -y, z' = -z about its centre.
+fn level_plate_to_lab(p: Vec3) -> Vec3 {
+    Vec3::new(0.4 + p.x, 0.3 - p.y, -p.z)
+}
+
+#[test]
+fn a_kistler_plate_s_eight_sensor_channels_give_the_load_a_foot_puts_on_its_surface() {
+    // A foot pushes on the surface at plate (x0, y0) with the force f (plate axes, z down into
+    // the plate: the load on the plate). Four sensors at (±a, ±b) lie |az0| below the surface.
+    // Statics of the rigid top plate give what the sensor pairs read: the vertical load shared
+    // bilinearly, the horizontal load's tipping moment about the sensors' plane as a couple on
+    // the vertical sensors, its twist about z (the load lies off the x axis) between the two
+    // x-sensor pairs.
+    let dir = temp("kistler");
+    let (a, b, az0) = (0.120, 0.200, -0.045);
+    let (x0, y0) = (0.05, -0.08);
+    let (fx, fz) = (60.0, 800.0);
+    let share = |sx: f64, sy: f64| fz / 4.0 * (1.0 + sx * x0 / a) * (1.0 + sy * y0 / b);
+    // Tipping: about the sensors' centre the horizontal load at height -az0 gives My = az0 fx
+    // (plate axes, z down): a (-fz1 + fz2 + fz3 - fz4) = az0 fx.
+    let c = az0 * fx / (4.0 * a);
+    let (fz1, fz2, fz3, fz4) = (share(1.0, 1.0) - c, share(-1.0, 1.0) + c, share(-1.0, -1.0) + c, share(1.0, -1.0) - c);
+    // Twist: Mz = -y0 fx = b (fx34 - fx12).
+    let (fx12, fx34) = (fx / 2.0 + y0 * fx / (2.0 * b), fx / 2.0 - y0 * fx / (2.0 * b));
+    let channels = [("Fx12", "N", fx12), ("Fx34", "N", fx34), ("Fy14", "N", 0.0), ("Fy23", "N", 0.0), ("Fz1", "N", fz1), ("Fz2", "N", fz2), ("Fz3", "N", fz3), ("Fz4", "N", fz4)];
+    let path = dir.join("kistler.c3d");
+    raw_plate_c3d(&path, c3dio::ForcePlatformType::Type3, &channels, LEVEL_CORNERS, [(a * 1e3) as f32, (b * 1e3) as f32, (az0 * 1e3) as f32], None);
+    let sf = FileFormat::C3dAnalog.parse_bytes(&std::fs::read(&path).unwrap(), "kistler.c3d").unwrap();
+    let (grf, cop, free) = (sf.vector3("FORCE:FP1").unwrap()[3], sf.vector3("COFP:FP1").unwrap()[3], sf.vector3("FREEMOMENT:FP1").unwrap()[3]);
+    let expect_grf = -(level_plate_to_lab(Vec3::new(fx, 0.0, fz)) - level_plate_to_lab(Vec3::zeros()));
+    assert!((grf - expect_grf).norm() < 1e-3, "ground reaction {grf:?}, expected {expect_grf:?}");
+    assert!((cop - level_plate_to_lab(Vec3::new(x0, y0, 0.0))).norm() < 1e-6, "centre of pressure {cop:?}");
+    assert!(free.norm() < 1e-4, "free moment {free:?}");
+    // A Kistler plate with no sensor spacing in ORIGIN is refused, naming it.
+    raw_plate_c3d(&path, c3dio::ForcePlatformType::Type3, &channels, LEVEL_CORNERS, [0.0, 0.0, -45.0], None);
+    let e = FileFormat::C3dAnalog.parse_bytes(&std::fs::read(&path).unwrap(), "kistler.c3d").unwrap_err().to_string();
+    assert!(e.contains("kistler.c3d") && e.contains("FORCE_PLATFORM:ORIGIN of plate 1 (TYPE 3)") && e.contains("half the sensors' spacing"), "{e}");
+}
+
+#[test]
+fn a_type_4_plate_s_raw_channels_go_through_its_calibration_matrix_read_a_column_at_a_time() {
+    // The transducer origin 40 mm below the surface centre; a foot's load at plate (x0, y0) on
+    // the surface: moments about the origin M = (P - O) × f, in N·mm (POINT:UNITS mm). The six
+    // raw channels are C⁻¹ [f; M] for a calibration matrix C with cross-talk.
+    let dir = temp("type4");
+    let f = Vec3::new(-40.0, 25.0, 700.0);
+    let (x0, y0) = (-0.07, 0.11);
+    let m = (Vec3::new(x0, y0, 0.0) - Vec3::new(0.0, 0.0, 0.040)).cross(&f) * 1e3;
+    let cal = nalgebra::Matrix6::from_fn(|r, c| EXAMPLE_CALIBRATION[r][c]);
+    let raw = cal.try_inverse().unwrap() * nalgebra::Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z);
+    let names = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
+    let channels: Vec<(&str, &str, f64)> = (0..6).map(|i| (names[i], "V", raw[i])).collect();
+    let columns: [f32; 36] = std::array::from_fn(|k| EXAMPLE_CALIBRATION[k % 6][k / 6] as f32);
+    let path = dir.join("type4.c3d");
+    raw_plate_c3d(&path, c3dio::ForcePlatformType::Type4, &channels, LEVEL_CORNERS, [0.0, 0.0, -40.0], Some(columns));
+    let read = |p: &Path| FileFormat::C3dAnalog.parse_bytes(&std::fs::read(p).unwrap(), "type4.c3d");
+    let sf = read(&path).unwrap();
+    let (grf, cop, free) = (sf.vector3("FORCE:FP1").unwrap()[3], sf.vector3("COFP:FP1").unwrap()[3], sf.vector3("FREEMOMENT:FP1").unwrap()[3]);
+    let expect_grf = -(level_plate_to_lab(f) - level_plate_to_lab(Vec3::zeros()));
+    // The raw channels are single-precision floats in the file: about 1e-7 relative.
+    assert!((grf - expect_grf).norm() < 0.05, "ground reaction {grf:?}, expected {expect_grf:?}");
+    assert!((cop - level_plate_to_lab(Vec3::new(x0, y0, 0.0))).norm() < 1e-4, "centre of pressure {cop:?}");
+    assert!(free.norm() < 0.01, "free moment {free:?}");
+    // The matrix read a row at a time (transposed) would put the load elsewhere.
+    let rows: [f32; 36] = std::array::from_fn(|k| EXAMPLE_CALIBRATION[k / 6][k % 6] as f32);
+    raw_plate_c3d(&path, c3dio::ForcePlatformType::Type4, &channels, LEVEL_CORNERS, [0.0, 0.0, -40.0], Some(rows));
+    let wrong = read(&path).unwrap().vector3("COFP:FP1").unwrap()[3];
+    assert!((wrong - cop).norm() > 0.01, "{wrong:?} vs {cop:?}");
+    // A type 4 plate without its matrix is refused, naming the plate and the parameter.
+    raw_plate_c3d(&path, c3dio::ForcePlatformType::Type4, &channels, LEVEL_CORNERS, [0.0, 0.0, -40.0], None);
+    let e = read(&path).unwrap_err().to_string();
+    assert!(e.contains("type4.c3d") && e.contains("force plate 1 is FORCE_PLATFORM:TYPE 4") && e.contains("CAL_MATRIX"), "{e}");
+    // A type 1 plate (centre of pressure channels) is refused with the types that are read.
+    raw_plate_c3d(&path, c3dio::ForcePlatformType::Type1, &channels, LEVEL_CORNERS, [0.0, 0.0, -40.0], None);
+    let e = read(&path).unwrap_err().to_string();
+    assert!(e.contains("force plate 1 is FORCE_PLATFORM:TYPE 1") && e.contains("types 2") && e.contains("3 (Kistler"), "{e}");
+}
+
 #[test]
 fn the_transducer_lies_below_the_surface_whichever_sign_a_vendor_gives_origin_z() {
     // c3d.org's ORIGIN runs from the transducer to the surface centre (z < 0 on a plate whose
@@ -134,7 +283,7 @@ fn the_transducer_lies_below_the_surface_whichever_sign_a_vendor_gives_origin_z(
     let s = 20;
     let force: Vec<Vec3> = (0..s).map(|i| Vec3::new(40.0, -25.0, 500.0 + i as f64)).collect();
     let cop: Vec<Vec3> = (0..s).map(|i| Vec3::new(0.35 + 0.005 * i as f64, 0.28, 0.0)).collect();
-    let plate = PlateRecord { corners, depth_m: 0.05, force, cop: cop.clone(), free_moment: vec![Vec3::zeros(); s] };
+    let plate = PlateRecord { corners, depth_m: 0.05, force, cop: cop.clone(), free_moment: vec![Vec3::zeros(); s], output: PlateOutput::SixComponent };
     let path = dir.join("o.c3d");
     let markers = vec![("M1".to_string(), vec![Vec3::new(0.1, 0.2, 0.9); s])];
     write(&path, &C3dRecord { point_rate_hz: 50.0, markers, analog_per_frame: 1, plates: vec![plate], channels: vec![], events: vec![] }).unwrap();
@@ -180,6 +329,29 @@ fn the_demo_child_through_c3d_gives_the_loads_of_its_text_exports() {
         let worst = x.samples.iter().zip(&y.samples).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
         assert!(worst < 1e-6 * y.samples.iter().fold(0.0f64, |m, v| m.max(v.abs())), "{}: {worst}", x.label);
     }
+}
+
+#[test]
+fn the_demo_child_s_plates_stored_as_type_3_or_type_4_give_the_loads_of_type_2() {
+    // The same plates as Kistler sensor channels, or as raw channels through a calibration
+    // matrix with cross-talk: the same ground reactions, so the same loads (single precision).
+    let dir = temp("types");
+    let mut runs = Vec::new();
+    for t in ["2", "3", "4"] {
+        let c3d = dir.join(format!("type{t}"));
+        run_ok(&["to-c3d", fixture("demo-child/kneeload-plates.json").to_str().unwrap(), "--out", c3d.to_str().unwrap(), "--plate-type", t]);
+        let out = dir.join(format!("run{t}"));
+        let printed = run_ok(&["run", c3d.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        assert!(printed.contains("exact 2301"), "type {t}: {printed}");
+        runs.push(out);
+    }
+    for (t, run) in ["3", "4"].iter().zip(&runs[1..]) {
+        let (d, at) = largest_load_difference(&runs[0], run, 0);
+        println!("demo: largest contact-force difference type 2 vs type {t} {d:.2e} xBW ({at})");
+        assert!(d < 1e-4, "type {t}: {d} at {at}");
+    }
+    let bad = kneeload(&["to-c3d", fixture("demo-child/kneeload-plates.json").to_str().unwrap(), "--out", dir.join("t5").to_str().unwrap(), "--plate-type", "5"]);
+    assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("2..=4"), "{}", String::from_utf8_lossy(&bad.stderr));
 }
 
 #[test]
@@ -264,7 +436,7 @@ fn small_c3d(dir: &Path) -> Vec<u8> {
     let n = 30;
     let corners = plate_corners(Vec3::new(0.4, 0.3, 0.0), 0.0, 0.0);
     let force: Vec<Vec3> = (0..n * 2).map(|i| Vec3::new(5.0, 2.0, 400.0 + i as f64)).collect();
-    let plate = PlateRecord { corners, depth_m: 0.04, force, cop: vec![Vec3::new(0.4, 0.3, 0.0); n * 2], free_moment: vec![Vec3::zeros(); n * 2] };
+    let plate = PlateRecord { corners, depth_m: 0.04, force, cop: vec![Vec3::new(0.4, 0.3, 0.0); n * 2], free_moment: vec![Vec3::zeros(); n * 2], output: PlateOutput::SixComponent };
     let markers = (0..4).map(|m| (format!("M{m}"), (0..n).map(|f| Vec3::new(m as f64 * 0.1, 0.01 * f as f64, 1.0)).collect())).collect();
     let record = C3dRecord { point_rate_hz: 100.0, markers, analog_per_frame: 2, plates: vec![plate], channels: vec![("EMG1".into(), "V".into(), vec![1e-4; n * 2])], events: vec![] };
     let path = dir.join("small.c3d");
@@ -374,7 +546,7 @@ fn events_marked_in_a_c3d_are_the_gait_events_and_make_the_cycles() {
         .collect();
     assert_eq!(trial.motion.events.len(), 8);
     let marked = dir.join("marked");
-    kneeload::files::write_trial_c3d(&trial, &marked).unwrap();
+    kneeload::files::write_trial_c3d(&trial, &marked, &PlateOutput::SixComponent).unwrap();
     // Read back from the file: the same events.
     let bytes = std::fs::read(marked.join("motion.c3d")).unwrap();
     let sf = FileFormat::C3d.parse_bytes(&bytes, "motion.c3d").unwrap();

@@ -43,8 +43,9 @@ pub const C3D_TRIAL_FILES: [&str; 3] = ["static.c3d", "motion.c3d", "kneeload.js
 /// of pressure span, 50 mm wider each way, at their mean height, the transducer 40 mm below;
 /// the plates' samples and the EMG are taken on the motion's clock at the plates' rate, which
 /// must be a whole multiple of the motion's; the motion's marked events (a C3D's) are kept.
-/// Returns the files written.
-pub fn write_trial_c3d(trial: &Trial, dir: &Path) -> Result<Vec<std::path::PathBuf>> {
+/// `output` says how the plates are stored ([`PlateOutput`](crate::io::c3d::PlateOutput): type 2
+/// as a rule; types 3 and 4 to check a reader of those). Returns the files written.
+pub fn write_trial_c3d(trial: &Trial, dir: &Path, output: &crate::io::c3d::PlateOutput) -> Result<Vec<std::path::PathBuf>> {
     use crate::geom::Vec3;
     use crate::io::c3d::{C3dRecord, PlateRecord, write};
     let fail = |m: String| Error::Input(InputError::file(&dir.display().to_string(), m));
@@ -105,6 +106,7 @@ pub fn write_trial_c3d(trial: &Trial, dir: &Path) -> Result<Vec<std::path::PathB
             force: resample(&p.time, &p.force, &clock),
             cop: resample(&p.time, &p.cop, &clock),
             free_moment: resample(&p.time, &p.free_moment, &clock),
+            output: output.clone(),
         });
     }
     // EMG channels once each (several muscles may share one), in their file units.

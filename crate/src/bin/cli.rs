@@ -253,6 +253,12 @@ enum Cmd {
         /// Replace this command's files already in --out (never a folder holding other files).
         #[arg(long)]
         force: bool,
+        /// How motion.c3d stores the plates (FORCE_PLATFORM:TYPE): 2, Fx Fy Fz Mx My Mz; 3, a
+        /// Kistler plate's eight sensor channels (sensors 120 mm and 200 mm from the centre);
+        /// 4, six raw channels in V and a calibration matrix with cross-talk (a made-up one, to
+        /// check a reader's type 4).
+        #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(2..=4))]
+        plate_type: u8,
     },
     /// Regenerate the default database from OpenSim gait2392 (../shared/data/gait2392).
     #[command(name = "convert-gait2392")]
@@ -288,7 +294,7 @@ pub fn main() -> ExitCode {
         }),
         Cmd::Curves { out, force, model, trial, knee } => curves(&out, force, model.as_deref(), trial.as_deref(), knee),
         Cmd::Demo { out, force } => demo(&out, force),
-        Cmd::ToC3d { input, out, force } => to_c3d(&input, &out, force),
+        Cmd::ToC3d { input, out, force, plate_type } => to_c3d(&input, &out, force, plate_type),
         Cmd::ConvertGait2392 { dir, out, force } => kneeload::convert::write_default(&dir, &out, force).map_err(kneeload::Error::Model).map(|()| println!("wrote {}", out.display())),
     };
     match result {
@@ -306,14 +312,20 @@ const FIGURE_WIDTH: u32 = 1000;
 /// A command's output files, name and text, committed at once.
 type Files = Vec<(String, String)>;
 
-fn to_c3d(input: &Path, out: &Path, force: bool) -> kneeload::Result<()> {
+fn to_c3d(input: &Path, out: &Path, force: bool, plate_type: u8) -> kneeload::Result<()> {
+    use kneeload::io::c3d::PlateOutput;
+    let output = match plate_type {
+        3 => PlateOutput::Kistler { a_m: 0.120, b_m: 0.200 },
+        4 => PlateOutput::Calibrated { cal: Box::new(kneeload::io::c3d::EXAMPLE_CALIBRATION) },
+        _ => PlateOutput::SixComponent,
+    };
     let dir = OutputDir::check(out, force, Results::ToC3d)?;
     let trial = kneeload::files::load_trial_path(input)?;
     for w in &trial.warnings {
         eprintln!("warning: {w}");
     }
     // The C3D writer writes files: into the hidden folder, which the commit moves into place.
-    let written = kneeload::files::write_trial_c3d(&trial, dir.partial())?;
+    let written = kneeload::files::write_trial_c3d(&trial, dir.partial(), &output)?;
     dir.commit::<&str, &[u8]>(&[])?;
     for path in written {
         println!("wrote {}", out.join(path.file_name().unwrap_or_default()).display());

@@ -71,6 +71,8 @@ struct Layout {
     event_used: Option<(usize, i8)>,
     /// Points that are model outputs (POINT:ANGLES, FORCES, MOMENTS, POWERS ...), not markers.
     model_outputs: Vec<String>,
+    /// Per force plate, its calibration matrix when it is TYPE 4 ([`ParameterFacts`]).
+    cal_matrices: Vec<Option<[[f64; 6]; 6]>>,
 }
 
 /// Check the header block and the parameter section's placement; the number of frames the
@@ -172,6 +174,7 @@ fn structure(bytes: &[u8], file: &str) -> Result<Layout, InputError> {
         events: params.events,
         event_used: params.event_used.map(|(at, k)| (at + 512, k)),
         model_outputs: params.model_outputs,
+        cal_matrices: params.cal_matrices,
     })
 }
 
@@ -181,6 +184,9 @@ struct ParameterFacts {
     events: Vec<super::FileEvent>,
     event_used: Option<(usize, i8)>,
     model_outputs: Vec<String>,
+    /// Per force plate, its FORCE_PLATFORM:CAL_MATRIX when it is TYPE 4 (rows: Fx Fy Fz Mx My
+    /// Mz; columns: its six channels).
+    cal_matrices: Vec<Option<[[f64; 6]; 6]>>,
 }
 
 /// A 4-byte float of processor `code` (DEC floats are VAX F: words swapped, 4 times IEEE).
@@ -292,6 +298,7 @@ fn parameter_structure(p: &[u8], code: u8, file: &str) -> Result<ParameterFacts,
             }
         }
     }
+    let mut cal_matrices = Vec::new();
     if let Some(n) = used("FORCE_PLATFORM")?
         && n > 0
     {
@@ -304,6 +311,14 @@ fn parameter_structure(p: &[u8], code: u8, file: &str) -> Result<ParameterFacts,
                 _ => {}
             }
         }
+        let types = plate_types(find("FORCE_PLATFORM", "TYPE"), n, &u16_at, p, file)?;
+        if types.contains(&3)
+            && let Some((_, d, at)) = find("FORCE_PLATFORM", "CHANNEL")
+            && d.first().is_none_or(|rows| *rows < 8)
+        {
+            return Err(bad(at, format!("FORCE_PLATFORM:CHANNEL has {d:?} dimensions, but a TYPE 3 plate needs 8 channels (Fx12 Fx34 Fy14 Fy23 Fz1 Fz2 Fz3 Fz4): expected [8, {n}]")));
+        }
+        cal_matrices = calibration_matrices(find("FORCE_PLATFORM", "CAL_MATRIX"), &types, code, p, file)?;
     }
     // Character arrays ([length, n]) as trimmed strings.
     let strings_of = |group: &str, name: &str| -> Vec<String> {
@@ -344,7 +359,70 @@ fn parameter_structure(p: &[u8], code: u8, file: &str) -> Result<ParameterFacts,
         }
         events.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
     }
-    Ok(ParameterFacts { analog_used: used("ANALOG")?.unwrap_or(0), events, event_used, model_outputs })
+    Ok(ParameterFacts { analog_used: used("ANALOG")?.unwrap_or(0), events, event_used, model_outputs, cal_matrices })
+}
+
+/// The FORCE_PLATFORM:TYPE of each of the `n` plates, refused unless it is a type read here
+/// (2, 3 or 4). `found` is the parameter's (type, dimensions, first data byte).
+fn plate_types(found: Option<(i8, Vec<usize>, usize)>, n: usize, u16_at: &dyn Fn(usize) -> u16, p: &[u8], file: &str) -> Result<Vec<i16>, InputError> {
+    let Some((kind, _, at)) = found else { return Ok(Vec::new()) };
+    let types: Vec<i16> = (0..n).map(|k| if kind == 2 { u16_at(at + 2 * k) as i16 } else { p[at + k] as i8 as i16 }).collect();
+    for (k, t) in types.iter().enumerate() {
+        if !(2..=4).contains(t) {
+            let what = match t {
+                1 => "Fx Fy Fz, the centre of pressure and the free moment",
+                5..=12 | 21 => "a vendor's extension of the C3D standard",
+                _ => "not a C3D plate type",
+            };
+            return Err(InputError::file(
+                file,
+                format!(
+                    "force plate {} is FORCE_PLATFORM:TYPE {t} ({what}): types 2 (Fx Fy Fz Mx My Mz), 3 (Kistler's eight channels) and 4 (six channels and a CAL_MATRIX) are read; export this plate as one of those, or the plates as text (Visual3D, Nexus CSV)",
+                    k + 1
+                ),
+            ));
+        }
+    }
+    Ok(types)
+}
+
+/// The calibration matrix of each TYPE 4 plate (`None` for the others), read from
+/// FORCE_PLATFORM:CAL_MATRIX: floats [6, 6, m], stored a column at a time (c3d.org: element
+/// (1,1,1) first, (6,1,1) ends the first column). `m` is either every plate, or the TYPE 4
+/// plates only, in order (writers do both); any other count is refused.
+fn calibration_matrices(found: Option<(i8, Vec<usize>, usize)>, types: &[i16], code: u8, p: &[u8], file: &str) -> Result<Vec<Option<[[f64; 6]; 6]>>, InputError> {
+    let calibrated: Vec<usize> = (0..types.len()).filter(|&k| types[k] == 4).collect();
+    let Some(&first) = calibrated.first() else { return Ok(vec![None; types.len()]) };
+    let Some((kind, dims, at)) = found else {
+        return Err(InputError::file(file, format!("force plate {} is FORCE_PLATFORM:TYPE 4, but FORCE_PLATFORM:CAL_MATRIX (its 6 x 6 calibration matrix) is missing", first + 1)));
+    };
+    let values = dims.iter().product::<usize>();
+    if kind != 4 || dims.len() < 2 || dims[0] != 6 || dims[1] != 6 || values % 36 != 0 {
+        return Err(InputError::file(file, format!("wrong parameter block: FORCE_PLATFORM:CAL_MATRIX has type {kind} and dimensions {dims:?}, expected floats [6, 6, plates]")));
+    }
+    let held = values / 36;
+    let slot = |k: usize| if held >= types.len() { Some(k) } else if held == calibrated.len() { calibrated.iter().position(|c| *c == k) } else { None };
+    let mut out = vec![None; types.len()];
+    for &k in &calibrated {
+        let Some(m) = slot(k) else {
+            return Err(InputError::file(
+                file,
+                format!("wrong parameter block: FORCE_PLATFORM:CAL_MATRIX holds {held} matrices, expected one per plate ({}) or one per TYPE 4 plate ({})", types.len(), calibrated.len()),
+            ));
+        };
+        let mut c = [[0.0; 6]; 6];
+        for (col, column) in (0..6).map(|col| (col, at + 4 * (36 * m + 6 * col))) {
+            for (row, r) in c.iter_mut().enumerate() {
+                let b = column + 4 * row;
+                r[col] = float_of([p[b], p[b + 1], p[b + 2], p[b + 3]], code) as f64;
+            }
+        }
+        if c.iter().flatten().any(|v| !v.is_finite()) || c.iter().flatten().all(|v| *v == 0.0) {
+            return Err(InputError::file(file, format!("FORCE_PLATFORM:CAL_MATRIX of plate {}: the matrix is zero or not finite, expected the plate's calibration", k + 1)));
+        }
+        out[k] = Some(c);
+    }
+    Ok(out)
 }
 
 /// The parser's error in plain words.
@@ -420,7 +498,7 @@ pub fn parse(bytes: &[u8], file: &str, format: FileFormat) -> Result<SignalFile,
     let mut header = BTreeMap::new();
     header.insert("PROCESSOR".to_string(), layout.processor.to_string());
     match format {
-        FileFormat::C3dAnalog => analog_file(&c3d, file, t0, header, layout.events.clone()),
+        FileFormat::C3dAnalog => analog_file(&c3d, file, t0, header, &layout),
         _ => Ok(marker_file(&c3d, file, point_rate, t0, &layout, header)),
     }
 }
@@ -505,7 +583,7 @@ fn newton_metres_per(unit: &str) -> Option<f64> {
     }
 }
 
-/// One Type 2 plate's geometry, lab frame (m): the centre of its working surface, its axes
+/// One plate's geometry, lab frame (m): the centre of its working surface, its axes
 /// (columns x, y, z from FORCE_PLATFORM:CORNERS) and its transducer origin.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlateGeometry {
@@ -542,8 +620,6 @@ pub fn plate_wrench(g: &PlateGeometry, f: Vec3, m: Vec3) -> (Vec3, Vec3, Vec3) {
     (-force, g.centre + s, -free)
 }
 
-/// The plate geometry of FORCE_PLATFORM entry `k`; `into` (±1) says whether the plate's z axis
-/// points into the plate (away from the subject) or out of it, to place the transducer origin.
 /// The centre of a plate's working surface and its axes (columns x, y, z) from its four
 /// corners in the C3D order (quadrants +x+y, -x+y, -x-y, +x-y); `None` when they span no surface.
 fn surface(c: &[Vec3; 4]) -> Option<(Vec3, crate::geom::Mat3)> {
@@ -558,7 +634,10 @@ fn surface(c: &[Vec3; 4]) -> Option<(Vec3, crate::geom::Mat3)> {
     Some((centre, crate::geom::Mat3::from_columns(&[x, z.cross(&x), z])))
 }
 
-fn geometry(p: &c3dio::ForcePlatform, to_m: f64, into: f64, file: &str, k: usize) -> Result<PlateGeometry, InputError> {
+/// The plate geometry of FORCE_PLATFORM entry `k`; `into` (±1) says whether the plate's z axis
+/// points into the plate (away from the subject) or out of it, to place the transducer origin;
+/// `offset` whether ORIGIN's x and y offset it in the plate's plane ([`plate_loads`]).
+fn geometry(p: &c3dio::ForcePlatform, offset: bool, to_m: f64, into: f64, file: &str, k: usize) -> Result<PlateGeometry, InputError> {
     let c = p.corners.map(|c| Vec3::new(c[0] as f64, c[1] as f64, c[2] as f64) * to_m);
     let (centre, axes) = surface(&c).ok_or_else(|| {
         InputError::file(file, format!("FORCE_PLATFORM:CORNERS of plate {k}: the four corners do not span a surface (expected the corners of the plate's working surface, lab frame)"))
@@ -566,11 +645,12 @@ fn geometry(p: &c3dio::ForcePlatform, to_m: f64, into: f64, file: &str, k: usize
     let z = axes.column(2).into_owned();
     let o = p.origin.iter().map(|v| *v as f64 * to_m).collect::<Vec<_>>();
     // The depth below the surface, on the side away from the subject.
-    let origin = centre - axes * Vec3::new(o[0], o[1], 0.0) + z * (into * o[2].abs());
+    let in_plane = if offset { Vec3::new(o[0], o[1], 0.0) } else { Vec3::zeros() };
+    let origin = centre - axes * in_plane + z * (into * o[2].abs());
     Ok(PlateGeometry { centre, axes, origin })
 }
 
-fn analog_file(c3d: &c3dio::C3d, file: &str, t0: f64, mut header: BTreeMap<String, String>, events: Vec<super::FileEvent>) -> Result<SignalFile, InputError> {
+fn analog_file(c3d: &c3dio::C3d, file: &str, t0: f64, mut header: BTreeMap<String, String>, layout: &Layout) -> Result<SignalFile, InputError> {
     let a = &c3d.analog;
     let rate = a.rate as f64;
     let samples = a.rows();
@@ -580,7 +660,6 @@ fn analog_file(c3d: &c3dio::C3d, file: &str, t0: f64, mut header: BTreeMap<Strin
     if !(rate.is_finite() && rate > 0.0) {
         return Err(InputError::file(file, format!("ANALOG:RATE is {rate}, expected a positive rate in Hz")));
     }
-    let unit_of = |ch: usize| a.units.get(ch).map(|u| u.trim().to_string()).unwrap_or_default();
     let label_of = |ch: usize| a.labels.get(ch).map(|l| l.trim().to_string()).filter(|l| !l.is_empty()).unwrap_or_else(|| format!("channel {}", ch + 1));
     let point_unit: String = c3d.points.units.iter().collect::<String>().trim().to_string();
     let mut signals = Vec::new();
@@ -590,43 +669,11 @@ fn analog_file(c3d: &c3dio::C3d, file: &str, t0: f64, mut header: BTreeMap<Strin
         })?;
         for (k, p) in c3d.forces.iter().enumerate() {
             let n = k + 1;
-            if p.plate_type != c3dio::ForcePlatformType::Type2 {
-                return Err(InputError::file(
-                    file,
-                    format!(
-                        "force plate {n} is FORCE_PLATFORM:TYPE {:?}: only type 2 (six channels Fx Fy Fz Mx My Mz about the transducer origin) is read; export this plate as type 2, or the plates as text (Visual3D, Nexus CSV)",
-                        p.plate_type
-                    ),
-                ));
-            }
-            let ch: Vec<usize> = p.channels[..6].iter().map(|c| *c as usize).collect();
-            if let Some(bad) = ch.iter().find(|c| **c == 0 || **c > a.cols()) {
-                return Err(InputError::file(file, format!("FORCE_PLATFORM:CHANNEL of plate {n} names analog channel {bad}, but the file has channels 1 to {}", a.cols())));
-            }
-            let mut scale = [1.0; 6];
-            for (i, c) in ch.iter().enumerate() {
-                let unit = unit_of(c - 1);
-                if i < 3 {
-                    if !unit.is_empty() && !unit.eq_ignore_ascii_case("n") {
-                        return Err(InputError::file(file, format!("plate {n}'s force channel {} (\"{}\") is in \"{unit}\", expected N (ANALOG:UNITS)", c, label_of(c - 1))));
-                    }
-                } else {
-                    scale[i] = if unit.is_empty() {
-                        to_m // no unit stated: moments in N times the length unit
-                    } else {
-                        newton_metres_per(&unit).ok_or_else(|| {
-                            InputError::file(file, format!("plate {n}'s moment channel {} (\"{}\") is in \"{unit}\", expected N·mm or N·m (ANALOG:UNITS)", c, label_of(c - 1)))
-                        })?
-                    };
-                }
-            }
-            let value = |s: usize, i: usize| a[s][ch[i] - 1] * scale[i];
-            let fm: Vec<(Vec3, Vec3)> =
-                (0..samples).map(|s| (Vec3::new(value(s, 0), value(s, 1), value(s, 2)), Vec3::new(value(s, 3), value(s, 4), value(s, 5)))).collect();
+            let (fm, offset) = plate_loads(c3d, p, layout.cal_matrices.get(k).copied().flatten(), to_m, file, n)?;
             // The subject pushes into the plate: at the largest load the measured force points
             // along the plate's z or against it, and the transducer lies that way.
             let into = fm.iter().map(|(f, _)| *f).max_by(|a, b| a.norm().total_cmp(&b.norm())).filter(|f| f.norm() > 20.0).map_or(1.0, |f| f.z.signum());
-            let g = geometry(p, to_m, into, file, n)?;
+            let g = geometry(p, offset, to_m, into, file, n)?;
             let mut force: Vec<Vec<f64>> = (0..3).map(|_| Vec::with_capacity(samples)).collect();
             let mut cop: Vec<Vec<f64>> = (0..3).map(|_| Vec::with_capacity(samples)).collect();
             let mut free: Vec<Vec<f64>> = (0..3).map(|_| Vec::with_capacity(samples)).collect();
@@ -640,7 +687,7 @@ fn analog_file(c3d: &c3dio::C3d, file: &str, t0: f64, mut header: BTreeMap<Strin
             }
             let name = format!("FP{n}");
             let xyz = || vec!["X".to_string(), "Y".to_string(), "Z".to_string()];
-            let cols: Vec<usize> = ch[..3].to_vec();
+            let cols: Vec<usize> = p.channels[..3].iter().map(|c| *c as usize).collect();
             for (kind, data) in [("FORCE", force), ("COFP", cop), ("FREEMOMENT", free)] {
                 signals.push(Signal { name: name.clone(), kind: Some(kind.into()), folder: None, source: None, components: xyz(), columns: cols.clone(), data });
             }
@@ -669,8 +716,94 @@ fn analog_file(c3d: &c3dio::C3d, file: &str, t0: f64, mut header: BTreeMap<Strin
         first_data_line: 1,
         signals,
         header,
-        events,
+        events: layout.events.clone(),
     })
+}
+
+/// One plate's force and moment per analog sample, as [`plate_wrench`] takes them (plate axes;
+/// N and N·m about the transducer origin; the load the subject applies to the plate), from its
+/// channels as its FORCE_PLATFORM:TYPE defines them, and whether the transducer origin is
+/// offset from the surface centre in the plate's plane by ORIGIN's x and y (types 2 and 4) or
+/// lies right below it (type 3, where ORIGIN's x and y are the sensors' spacing).
+///
+/// - Type 2: Fx Fy Fz (N) and Mx My Mz (N·mm or N·m by ANALOG:UNITS; no unit: N times
+///   POINT:UNITS) about the transducer origin.
+/// - Type 3 (Kistler): Fx12 Fx34 Fy14 Fy23 Fz1 Fz2 Fz3 Fz4 (N) from four sensors at plate
+///   (a, b), (-a, b), (-a, -b), (a, -b), ORIGIN = (a, b, az0): F = (Fx12 + Fx34, Fy14 + Fy23,
+///   Fz1 + Fz2 + Fz3 + Fz4), and about the sensors' centre Mx = b (Fz1 + Fz2 - Fz3 - Fz4),
+///   My = a (-Fz1 + Fz2 + Fz3 - Fz4), Mz = b (Fx34 - Fx12) + a (Fy14 - Fy23).
+/// - Type 4: six channels (any unit, V as a rule) that CAL_MATRIX turns into type 2's Fx Fy
+///   Fz (N) and Mx My Mz (N times POINT:UNITS, as c3d.org has the matrix's moment rows scaled
+///   to the file's length unit): `[F; M] = CAL_MATRIX · channels`.
+///
+/// The channels are ANALOG:SCALE'd and offset as c3dio reads them; FORCE_PLATFORM:ZERO is not
+/// applied (the exports read here are zeroed by the lab's software).
+fn plate_loads(c3d: &c3dio::C3d, p: &c3dio::ForcePlatform, cal: Option<[[f64; 6]; 6]>, to_m: f64, file: &str, n: usize) -> Result<(Vec<(Vec3, Vec3)>, bool), InputError> {
+    let a = &c3d.analog;
+    let unit_of = |ch: usize| a.units.get(ch).map(|u| u.trim().to_string()).unwrap_or_default();
+    let label_of = |ch: usize| a.labels.get(ch).map(|l| l.trim().to_string()).filter(|l| !l.is_empty()).unwrap_or_else(|| format!("channel {}", ch + 1));
+    let kistler = p.plate_type == c3dio::ForcePlatformType::Type3;
+    let ch: Vec<usize> = p.channels[..if kistler { 8 } else { 6 }].iter().map(|c| *c as usize).collect();
+    if let Some(bad) = ch.iter().find(|c| **c == 0 || **c > a.cols()) {
+        return Err(InputError::file(file, format!("FORCE_PLATFORM:CHANNEL of plate {n} names analog channel {bad}, but the file has channels 1 to {}", a.cols())));
+    }
+    // Which channels carry forces in N: all of a Kistler's, type 2's first three, none of type
+    // 4's (its channels are the transducer's raw outputs; the matrix makes the units).
+    let forces = match p.plate_type {
+        c3dio::ForcePlatformType::Type3 => 8,
+        c3dio::ForcePlatformType::Type2 => 3,
+        _ => 0,
+    };
+    let mut scale = vec![1.0; ch.len()];
+    for (i, c) in ch.iter().enumerate() {
+        let unit = unit_of(c - 1);
+        if i < forces {
+            if !unit.is_empty() && !unit.eq_ignore_ascii_case("n") {
+                return Err(InputError::file(file, format!("plate {n}'s force channel {} (\"{}\") is in \"{unit}\", expected N (ANALOG:UNITS)", c, label_of(c - 1))));
+            }
+        } else if p.plate_type == c3dio::ForcePlatformType::Type2 {
+            scale[i] = if unit.is_empty() {
+                to_m // no unit stated: moments in N times the length unit
+            } else {
+                newton_metres_per(&unit).ok_or_else(|| {
+                    InputError::file(file, format!("plate {n}'s moment channel {} (\"{}\") is in \"{unit}\", expected N·mm or N·m (ANALOG:UNITS)", c, label_of(c - 1)))
+                })?
+            };
+        }
+    }
+    let value = |s: usize, i: usize| a[s][ch[i] - 1] * scale[i];
+    let samples = a.rows();
+    let loads = match p.plate_type {
+        c3dio::ForcePlatformType::Type3 => {
+            let (sa, sb) = (p.origin[0] as f64 * to_m, p.origin[1] as f64 * to_m);
+            if !(sa.abs() > 1e-4 && sb.abs() > 1e-4) {
+                return Err(InputError::file(
+                    file,
+                    format!("FORCE_PLATFORM:ORIGIN of plate {n} (TYPE 3) is ({}, {}, {}): expected a and b, half the sensors' spacing along the plate's x and y, and az0", p.origin[0], p.origin[1], p.origin[2]),
+                ));
+            }
+            (0..samples)
+                .map(|s| {
+                    let v: [f64; 8] = std::array::from_fn(|i| value(s, i));
+                    let f = Vec3::new(v[0] + v[1], v[2] + v[3], v[4] + v[5] + v[6] + v[7]);
+                    let m = Vec3::new(sb * (v[4] + v[5] - v[6] - v[7]), sa * (-v[4] + v[5] + v[6] - v[7]), sb * (v[1] - v[0]) + sa * (v[2] - v[3]));
+                    (f, m)
+                })
+                .collect()
+        }
+        c3dio::ForcePlatformType::Type4 => {
+            let cal = cal.ok_or_else(|| InputError::file(file, format!("force plate {n} is FORCE_PLATFORM:TYPE 4, but has no CAL_MATRIX")))?;
+            (0..samples)
+                .map(|s| {
+                    let v: [f64; 6] = std::array::from_fn(|i| value(s, i));
+                    let w: [f64; 6] = std::array::from_fn(|r| cal[r].iter().zip(&v).map(|(c, x)| c * x).sum());
+                    (Vec3::new(w[0], w[1], w[2]), Vec3::new(w[3], w[4], w[5]) * to_m)
+                })
+                .collect()
+        }
+        _ => (0..samples).map(|s| (Vec3::new(value(s, 0), value(s, 1), value(s, 2)), Vec3::new(value(s, 3), value(s, 4), value(s, 5)))).collect(),
+    };
+    Ok((loads, !kistler))
 }
 
 /// One plate to write ([`write`]): its geometry and, per analog sample, the ground reaction on
@@ -690,6 +823,47 @@ pub struct PlateRecord {
     pub cop: Vec<Vec3>,
     /// Free moment on the subject per analog sample, N·m.
     pub free_moment: Vec<Vec3>,
+    /// How the file stores the plate's signals (its FORCE_PLATFORM:TYPE).
+    pub output: PlateOutput,
+}
+
+/// A calibration matrix for [`PlateOutput::Calibrated`] (rows Fx Fy Fz in N/V, Mx My Mz in
+/// N·mm/V; columns the six channels): made up, not a real plate's, with a strong diagonal and
+/// 1-3 % cross-talk off it, so that a reader that ignores the off-diagonal terms or takes the
+/// matrix transposed gets other loads.
+#[cfg(not(target_arch = "wasm32"))]
+pub const EXAMPLE_CALIBRATION: [[f64; 6]; 6] = [
+    [500.0, 8.0, -5.0, 0.1, -0.2, 0.05],
+    [-6.0, 505.0, 7.0, 0.2, 0.1, -0.1],
+    [12.0, -9.0, 1000.0, 0.3, -0.3, 0.2],
+    [1500.0, -2200.0, 900.0, 150_000.0, 2500.0, -1800.0],
+    [-1900.0, 1300.0, -1100.0, 3000.0, 148_000.0, 2200.0],
+    [800.0, -700.0, 600.0, -1500.0, 2000.0, 60_000.0],
+];
+
+/// How [`write`] stores a plate: the FORCE_PLATFORM:TYPE and its channels ([`plate_loads`]
+/// reads each back).
+#[cfg(not(target_arch = "wasm32"))]
+#[derive(Clone, Debug, Default, PartialEq)]
+pub enum PlateOutput {
+    /// Type 2: Fx Fy Fz (N) and Mx My Mz (N·mm) about the transducer origin.
+    #[default]
+    SixComponent,
+    /// Type 3, a Kistler plate: its eight sensor channels (N), the sensors `a_m` and `b_m` (m)
+    /// from the plate's centre along its x and y. The vertical load is shared among the four
+    /// sensors with no twist between them, the horizontal loads equally in each pair.
+    Kistler {
+        /// Half the sensors' spacing along the plate's x, m.
+        a_m: f64,
+        /// Half the sensors' spacing along the plate's y, m.
+        b_m: f64,
+    },
+    /// Type 4: six raw channels (V) that `cal` (FORCE_PLATFORM:CAL_MATRIX; rows Fx Fy Fz in N
+    /// and Mx My Mz in N·mm per V) turns into type 2's wrench; `cal` must be invertible.
+    Calibrated {
+        /// The calibration matrix, `cal[row][column]` (boxed: 288 bytes).
+        cal: Box<[[f64; 6]; 6]>,
+    },
 }
 
 /// What [`write`] puts in a C3D file.
@@ -767,7 +941,15 @@ pub fn write(path: &std::path::Path, record: &C3dRecord) -> Result<(), String> {
     for (n, plate) in record.plates.iter().enumerate() {
         let g = record_geometry(plate)?;
         let to_plate = g.axes.transpose();
-        let mut ch: Vec<Vec<f64>> = (0..6).map(|_| Vec::with_capacity(samples)).collect();
+        let sensitivity = match &plate.output {
+            PlateOutput::Calibrated { cal } => {
+                let m = nalgebra::Matrix6::from_fn(|r, c| cal[r][c]);
+                Some(m.try_inverse().ok_or("a type 4 plate's calibration matrix is singular")?)
+            }
+            _ => None,
+        };
+        let width = if matches!(plate.output, PlateOutput::Kistler { .. }) { 8 } else { 6 };
+        let mut ch: Vec<Vec<f64>> = (0..width).map(|_| Vec::with_capacity(samples)).collect();
         for s in 0..samples {
             let (grf, cop, free) = (plate.force.get(s).copied(), plate.cop.get(s).copied(), plate.free_moment.get(s).copied());
             let f = grf.filter(|f| f.iter().all(|v| v.is_finite())).map_or(Vec3::zeros(), |f| -f);
@@ -775,23 +957,55 @@ pub fn write(path: &std::path::Path, record: &C3dRecord) -> Result<(), String> {
             let t = free.filter(|t| t.iter().all(|v| v.is_finite())).map_or(Vec3::zeros(), |t| -t);
             let m = (at - g.origin).cross(&f) + t;
             let (fp, mp) = (to_plate * f, to_plate * m * 1e3);
-            for i in 0..3 {
-                ch[i].push(fp[i]);
-                ch[3 + i].push(mp[i]);
+            let values: Vec<f64> = match (&plate.output, &sensitivity) {
+                (PlateOutput::Kistler { a_m, b_m }, _) => {
+                    // The split [`plate_loads`] sums back (moments in N·m about the sensors' centre).
+                    let (a, b, m) = (*a_m, *b_m, mp / 1e3);
+                    let (dx, dy) = (m.z / (4.0 * b), m.z / (4.0 * a));
+                    let (mx, my) = (m.x / (4.0 * b), m.y / (4.0 * a));
+                    let q = fp.z / 4.0;
+                    vec![fp.x / 2.0 - dx, fp.x / 2.0 + dx, fp.y / 2.0 + dy, fp.y / 2.0 - dy, q + mx - my, q + mx + my, q - mx + my, q - mx - my]
+                }
+                (_, Some(inverse)) => {
+                    let raw = inverse * nalgebra::Vector6::new(fp.x, fp.y, fp.z, mp.x, mp.y, mp.z);
+                    raw.iter().copied().collect()
+                }
+                _ => vec![fp.x, fp.y, fp.z, mp.x, mp.y, mp.z],
+            };
+            for (c, v) in ch.iter_mut().zip(values) {
+                c.push(v);
             }
         }
         let first = columns.len();
-        for (i, (name, unit)) in [("Fx", "N"), ("Fy", "N"), ("Fz", "N"), ("Mx", "Nmm"), ("My", "Nmm"), ("Mz", "Nmm")].iter().enumerate() {
+        let names: &[(&str, &str)] = match plate.output {
+            PlateOutput::SixComponent => &[("Fx", "N"), ("Fy", "N"), ("Fz", "N"), ("Mx", "Nmm"), ("My", "Nmm"), ("Mz", "Nmm")],
+            PlateOutput::Kistler { .. } => &[("Fx12_", "N"), ("Fx34_", "N"), ("Fy14_", "N"), ("Fy23_", "N"), ("Fz1_", "N"), ("Fz2_", "N"), ("Fz3_", "N"), ("Fz4_", "N")],
+            PlateOutput::Calibrated { .. } => &[("Fx", "V"), ("Fy", "V"), ("Fz", "V"), ("Mx", "V"), ("My", "V"), ("Mz", "V")],
+        };
+        for (i, (name, unit)) in names.iter().enumerate() {
             columns.push((format!("{name}{}", n + 1), unit.to_string(), std::mem::take(&mut ch[i])));
         }
-        let mut fp = ForcePlatform { plate_type: ForcePlatformType::Type2, ..Default::default() };
+        let plate_type = match plate.output {
+            PlateOutput::SixComponent => ForcePlatformType::Type2,
+            PlateOutput::Kistler { .. } => ForcePlatformType::Type3,
+            PlateOutput::Calibrated { .. } => ForcePlatformType::Type4,
+        };
+        let mut fp = ForcePlatform { plate_type, ..Default::default() };
+        // c3dio writes its matrix's rows one after the other; c3d.org stores a column at a time.
+        if let PlateOutput::Calibrated { cal } = &plate.output {
+            fp.cal_matrix = Some(std::array::from_fn(|c| std::array::from_fn(|r| cal[r][c] as f32)));
+        }
         for (i, c) in plate.corners.iter().enumerate() {
             fp.corners[i] = [(c.x * 1e3) as f32, (c.y * 1e3) as f32, (c.z * 1e3) as f32];
         }
         // c3d.org: ORIGIN runs from the transducer origin to the surface centre, plate axes.
         let o = to_plate * (g.centre - g.origin) * 1e3;
-        *fp.origin = [o.x as f32, o.y as f32, o.z as f32];
-        for i in 0..6 {
+        *fp.origin = match plate.output {
+            // Kistler: ORIGIN = (a, b, az0).
+            PlateOutput::Kistler { a_m, b_m } => [(a_m * 1e3) as f32, (b_m * 1e3) as f32, o.z as f32],
+            _ => [o.x as f32, o.y as f32, o.z as f32],
+        };
+        for i in 0..width {
             fp.channels[i] = (first + i + 1) as u8;
         }
         platforms.push(fp);
