@@ -267,7 +267,7 @@ impl SignalFile {
         }
         if let Ok(s) = self.find(reference) {
             if s.data.len() == 3 {
-                return Ok((0..self.frames).map(|i| Vec3::new(s.data[0][i], s.data[1][i], s.data[2][i])).collect());
+                return Ok(self.zip3([&s.data[0], &s.data[1], &s.data[2]]));
             }
             if s.data.len() != 1 {
                 return Err(InputError::cell(
@@ -299,7 +299,14 @@ impl SignalFile {
                 }
             }
         }
-        Ok((0..self.frames).map(|i| Vec3::new(cols[0][i], cols[1][i], cols[2][i])).collect())
+        Ok(self.zip3([cols[0], cols[1], cols[2]]))
+    }
+
+    /// The first `frames` samples of three components as vectors (a component shorter than
+    /// `frames` panics, as indexing it would).
+    fn zip3(&self, [x, y, z]: [&[f64]; 3]) -> Vec<Vec3> {
+        let (x, y, z) = (&x[..self.frames], &y[..self.frames], &z[..self.frames]);
+        x.iter().zip(y).zip(z).map(|((&x, &y), &z)| Vec3::new(x, y, z)).collect()
     }
 
     /// The reference of every signal, in file order: its name, or `TYPE:NAME` where the name
@@ -354,14 +361,73 @@ mod text {
 
     /// The lines of a file with their 1-based numbers, a leading UTF-8 BOM removed and the `\r`
     /// of CRLF line ends dropped. A text ending in a newline yields a last, empty line.
-    pub(super) fn lines(text: &str) -> impl Iterator<Item = (usize, &str)> + Clone {
-        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-        text.split('\n').enumerate().map(|(i, l)| (i + 1, l.strip_suffix('\r').unwrap_or(l)))
+    pub(super) fn lines(text: &str) -> Lines<'_> {
+        Lines { rest: Some(text.strip_prefix('\u{feff}').unwrap_or(text)), no: 0 }
+    }
+
+    /// The iterator of [`lines`].
+    #[derive(Clone, Debug)]
+    pub(super) struct Lines<'a> {
+        /// The text after the last line taken (`None` once the last line is taken).
+        rest: Option<&'a str>,
+        /// The number of the last line taken.
+        no: usize,
+    }
+
+    impl Lines<'_> {
+        /// [`rows_hint`] for the lines still to come.
+        pub(super) fn rows_hint(&self, width: usize) -> usize {
+            self.rest.map_or(0, |rest| rows_hint_in(rest, width))
+        }
+    }
+
+    impl<'a> Iterator for Lines<'a> {
+        type Item = (usize, &'a str);
+        fn next(&mut self) -> Option<(usize, &'a str)> {
+            let rest = self.rest?;
+            let line = match memchr::memchr(b'\n', rest.as_bytes()) {
+                Some(end) => {
+                    self.rest = Some(&rest[end + 1..]);
+                    &rest[..end]
+                }
+                None => {
+                    self.rest = None;
+                    rest
+                }
+            };
+            self.no += 1;
+            Some((self.no, line.strip_suffix('\r').unwrap_or(line)))
+        }
+    }
+
+    /// At most how many data rows of `width` fields `lines` lines of `bytes` bytes (line ends
+    /// included) can hold, for [`TableSpec::rows_hint`]: no more than the lines, nor than one
+    /// per `width` bytes (a row's separators and its line end).
+    pub(super) fn rows_hint(lines: usize, bytes: usize, width: usize) -> usize {
+        lines.min(bytes / width.max(1) + 1)
+    }
+
+    /// [`rows_hint`] for the lines of `text`.
+    pub(super) fn rows_hint_in(text: &str, width: usize) -> usize {
+        rows_hint(memchr::memchr_iter(b'\n', text.as_bytes()).count() + 1, text.len(), width)
     }
 
     /// A line holding nothing but spaces and tabs.
     pub(super) fn is_blank(line: &str) -> bool {
-        line.trim().is_empty()
+        // The first byte that is not ASCII white space decides, unless it starts a non-ASCII
+        // character (which may be Unicode white space, as `str::trim` sees it).
+        match line.bytes().find(|&b| !is_space(b)) {
+            None => true,
+            Some(b) if b.is_ascii() => false,
+            Some(_) => line.trim().is_empty(),
+        }
+    }
+
+    /// ASCII white space as `char::is_whitespace` (so `str::trim`) sees it: tab, line feed,
+    /// vertical tab, form feed, carriage return and space.
+    #[inline(always)]
+    fn is_space(b: u8) -> bool {
+        matches!(b, b'\t' | b'\n' | 0x0b | 0x0c | b'\r' | b' ')
     }
 
     /// The first tab-separated field of a line, trimmed.
@@ -420,6 +486,11 @@ mod text {
     /// sign), `Some(v)` for a finite decimal number, `None` for anything else (infinities
     /// included: no lab signal is infinite, so it is a broken export).
     pub(super) fn value(cell: &str) -> Option<f64> {
+        if let (Some(v), end) = plain(cell.as_bytes(), 0)
+            && end == cell.len()
+        {
+            return Some(v);
+        }
         if cell.is_empty() || cell.trim_start_matches(['+', '-']).eq_ignore_ascii_case("nan") {
             return Some(f64::NAN);
         }
@@ -543,6 +614,8 @@ mod text {
         pub header_end: usize,
         /// 0-based field whose printed precision to measure (the time column).
         pub decimals_of: Option<usize>,
+        /// At most how many data rows to reserve room for ([`rows_hint`]; 0 when unknown).
+        pub rows_hint: usize,
     }
 
     /// Decimals a number cell is printed with: `0.0017` has 4, `2` has 0, `1.5e-3` has 4.
@@ -563,16 +636,15 @@ mod text {
         spec: &TableSpec<'_>,
     ) -> Result<Table, InputError> {
         let file = spec.file;
-        let mut columns: Vec<Vec<f64>> = vec![Vec::new(); spec.width];
         let mut required = vec![false; spec.width];
         for &(j, _) in spec.required {
             required[j] = true;
         }
+        let mut fill =
+            Filler { spec, columns: vec![Vec::new(); spec.width], required, decimals_of: spec.decimals_of.unwrap_or(usize::MAX), max_decimals: 0 };
         let mut first_line = 0;
         let mut rows = 0;
         let mut blank_at: Option<usize> = None;
-        let mut max_decimals = 0;
-        let decimals_of = spec.decimals_of.unwrap_or(usize::MAX);
         for (no, line) in lines {
             if is_blank(line) {
                 if rows > 0 && blank_at.is_none() {
@@ -589,42 +661,26 @@ mod text {
             }
             if rows == 0 {
                 first_line = no;
+                for c in &mut fill.columns {
+                    c.reserve_exact(spec.rows_hint);
+                }
             }
-            let mut count = 0;
-            for (j, cell) in fields(line, spec.sep).enumerate() {
-                count = j + 1;
-                if j >= spec.width {
-                    if cell.is_empty() {
-                        continue;
+            let count = match spec.sep {
+                Sep::Tab => fill.separated_row(no, line, b'\t')?,
+                Sep::Comma => fill.separated_row(no, line, b',')?,
+                Sep::TabOrSpace if line.as_bytes().contains(&b'\t') => fill.separated_row(no, line, b'\t')?,
+                Sep::TabOrSpace if line.is_ascii() => fill.spaced_row(no, line)?,
+                Sep::TabOrSpace => {
+                    // Non-ASCII text between the numbers (perhaps Unicode spaces, which
+                    // `split_whitespace` separates fields at): field by field.
+                    let mut count = 0;
+                    for (j, cell) in fields(line, spec.sep).enumerate() {
+                        count = j + 1;
+                        fill.other_cell(no, j, cell)?;
                     }
-                    return Err(InputError::cell(
-                        file,
-                        no,
-                        j + 1,
-                        format!(
-                            "unexpected value {} after the last column (expected {} fields: {})",
-                            quote(cell),
-                            spec.width,
-                            spec.layout
-                        ),
-                    ));
+                    count
                 }
-                let v = value(cell).ok_or_else(|| not_a_number(file, no, j + 1, cell))?;
-                if v.is_nan() && required[j] {
-                    let what = spec.required.iter().find(|r| r.0 == j).map_or("a number", |r| r.1);
-                    let found = if cell.is_empty() { "an empty cell".to_string() } else { quote(cell) };
-                    return Err(InputError::cell(
-                        file,
-                        no,
-                        j + 1,
-                        format!("found {found} where {what} was expected (this column cannot have gaps)"),
-                    ));
-                }
-                if j == decimals_of {
-                    max_decimals = max_decimals.max(decimals(cell));
-                }
-                columns[j].push(v);
-            }
+            };
             if count < spec.width {
                 return Err(InputError::cell(
                     file,
@@ -641,7 +697,261 @@ mod text {
                 format!("the file has no data rows (expected rows of numbers after the header, which ends at row {})", spec.header_end),
             ));
         }
-        Ok(Table { columns, first_line, rows, max_decimals })
+        Ok(Table { columns: fill.columns, first_line, rows, max_decimals: fill.max_decimals })
+    }
+
+    /// Powers of ten that are exact `f64`s: 1e0 to 1e22.
+    const POW10: [f64; 23] =
+        [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22];
+
+    /// Read a plain decimal number, `[+-]digits[.digits]` (at least one digit), from byte `i` of
+    /// `b`: its value, and where the text that looks like one ends.
+    ///
+    /// The value is `Some` only where it is exactly what `str::parse::<f64>` gives: at most 19
+    /// digits making a mantissa `m <= 2^53` and at most 22 decimals, so that `m` and `10^d` are
+    /// exact `f64`s and `m / 10^d`, one correctly rounded division, is the correctly rounded
+    /// value of the text (Clinger's fast path, which the standard library takes first too).
+    /// Anything else (more digits, an exponent, `NaN`, text) is left to [`value`].
+    #[inline(always)]
+    pub(super) fn plain(b: &[u8], mut i: usize) -> (Option<f64>, usize) {
+        let negative = b.get(i) == Some(&b'-');
+        if negative || b.get(i) == Some(&b'+') {
+            i += 1;
+        }
+        let first = i;
+        let (mut i, mut m) = digits(b, i, 0);
+        let mut count = i - first;
+        let mut decimals = 0;
+        if b.get(i) == Some(&b'.') {
+            let point = i + 1;
+            (i, m) = digits(b, point, m);
+            decimals = i - point;
+            count += decimals;
+        }
+        // The mantissa wraps beyond 19 digits: such cells are left to `value`.
+        if count == 0 || count > 19 || decimals >= POW10.len() || m > 1 << 53 {
+            return (None, i);
+        }
+        let v = m as f64 / POW10[decimals];
+        (Some(if negative { -v } else { v }), i)
+    }
+
+    /// The run of digits `0`-`9` from byte `i` of `b`: where it ends, and `m` with the run's
+    /// digits appended (`m * 10^n + run`, wrapping). Eight bytes at a time where the text has
+    /// them.
+    #[inline(always)]
+    fn digits(b: &[u8], mut i: usize, mut m: u64) -> (usize, u64) {
+        const ZEROS: u64 = 0x3030_3030_3030_3030;
+        const TOP_BITS: u64 = 0x8080_8080_8080_8080;
+        const POW10_INT: [u64; 9] = [1, 10, 100, 1_000, 10_000, 100_000, 1_000_000, 10_000_000, 100_000_000];
+        while let Some(chunk) = b.get(i..i + 8) {
+            let x = u64::from_le_bytes(chunk.try_into().expect("8 bytes"));
+            // The top bit of each byte that is not a digit: `x - '0'` borrows below '0', `x + 0x46`
+            // reaches 0x80 above '9' (bytes past the first non-digit may be flagged wrongly, by
+            // a carry or borrow, which does not matter).
+            let not_digit = (x.wrapping_add(0x4646_4646_4646_4646) | x.wrapping_sub(ZEROS)) & TOP_BITS;
+            let n = (not_digit.trailing_zeros() / 8) as usize;
+            if n == 0 {
+                return (i, m);
+            }
+            // The n digits' values in the top n bytes (the first digit lowest), zeros below.
+            let v = x.wrapping_sub(ZEROS) << (64 - 8 * n);
+            // Pairs, then quadruples, then all eight, as the standard library combines them.
+            let v = v.wrapping_mul(10).wrapping_add(v >> 8);
+            let v1 = (v & 0x0000_00FF_0000_00FF).wrapping_mul(100 + (1_000_000 << 32));
+            let v2 = ((v >> 16) & 0x0000_00FF_0000_00FF).wrapping_mul(1 + (10_000 << 32));
+            let run = u64::from((v1.wrapping_add(v2) >> 32) as u32);
+            m = m.wrapping_mul(POW10_INT[n]).wrapping_add(run);
+            i += n;
+            if n < 8 {
+                return (i, m);
+            }
+        }
+        while let Some(&c) = b.get(i)
+            && c.is_ascii_digit()
+        {
+            m = m.wrapping_mul(10).wrapping_add(u64::from(c - b'0'));
+            i += 1;
+        }
+        (i, m)
+    }
+
+    /// The commonest cell, a plain decimal without white space or a plus sign (`617.247620`,
+    /// `-0.0075`, `0`), from byte `i` of `b` right up to the separator `sep` or the end of `b`:
+    /// its value and where it ends, as [`plain`] reads it. `None` for any other cell.
+    #[inline(always)]
+    fn bare(b: &[u8], mut i: usize, sep: u8) -> Option<(f64, usize)> {
+        let negative = *b.get(i)? == b'-';
+        i += usize::from(negative);
+        // Integer parts are short: a digit at a time (faster here than 8 at a time).
+        let first = i;
+        let mut m: u64 = 0;
+        while let Some(&c) = b.get(i) {
+            let d = c.wrapping_sub(b'0');
+            if d > 9 {
+                break;
+            }
+            m = m.wrapping_mul(10).wrapping_add(u64::from(d));
+            i += 1;
+        }
+        let mut count = i - first;
+        let mut decimals = 0;
+        if b.get(i) == Some(&b'.') {
+            let point = i + 1;
+            (i, m) = digits(b, point, m);
+            decimals = i - point;
+            count += decimals;
+        }
+        if count == 0 || count > 19 || decimals >= POW10.len() || m > 1 << 53 || b.get(i).is_some_and(|&c| c != sep) {
+            return None;
+        }
+        let v = m as f64 / POW10[decimals];
+        Some((if negative { -v } else { v }, i))
+    }
+
+    /// Any field of a row whose fields are separated by the ASCII byte `sep`, from byte `i` of
+    /// `line`: the bounds of the trimmed cell (as `str::trim` trims it), where the field ends
+    /// (the separator's index or the end of the line), and the cell's value when it is empty (a
+    /// gap) or a plain decimal among ASCII white space ([`plain`]); `None` leaves it to
+    /// [`value`].
+    #[inline(never)]
+    fn separated_field(line: &str, mut i: usize, sep: u8) -> (usize, usize, usize, Option<f64>) {
+        let b = line.as_bytes();
+        let n = b.len();
+        let field = i;
+        while i < n && b[i] != sep && is_space(b[i]) {
+            i += 1;
+        }
+        let start = i;
+        let (v, after) = plain(b, i);
+        i = after;
+        let end = i;
+        while i < n && b[i] != sep && is_space(b[i]) {
+            i += 1;
+        }
+        if i == n || b[i] == sep {
+            return (start, end, i, if start == end { Some(f64::NAN) } else { v });
+        }
+        // Something else: the cell runs to the next separator. An ASCII byte never occurs
+        // inside a multi-byte character, so `field` and the separator are character boundaries.
+        i = memchr::memchr(sep, &b[i..]).map_or(n, |p| i + p);
+        let raw = &line[field..i];
+        let trimmed = raw.trim_start();
+        let start = field + raw.len() - trimmed.len();
+        (start, start + trimmed.trim_end().len(), i, None)
+    }
+
+    /// The columns [`read_table`] fills, and what their cells are checked against.
+    struct Filler<'s, 'a> {
+        spec: &'s TableSpec<'a>,
+        columns: Vec<Vec<f64>>,
+        /// Whether each field is one of `spec.required`.
+        required: Vec<bool>,
+        /// `spec.decimals_of`, `usize::MAX` for none.
+        decimals_of: usize,
+        max_decimals: i64,
+    }
+
+    impl Filler<'_, '_> {
+        /// Cell `j` (0-based) of the row at line `no`: `line[start..end]`, trimmed; `fast` is
+        /// its value when the scan read it on the way ([`plain`], or `NaN` for an empty cell).
+        #[inline(always)]
+        fn cell(&mut self, no: usize, j: usize, line: &str, start: usize, end: usize, fast: Option<f64>) -> Result<(), InputError> {
+            if let Some(v) = fast
+                && j < self.columns.len()
+                && j != self.decimals_of
+                && !(v.is_nan() && self.required[j])
+            {
+                self.columns[j].push(v);
+                return Ok(());
+            }
+            self.other_cell(no, j, &line[start..end])
+        }
+
+        /// [`Filler::cell`] for a cell the scan did not read, or one that needs more than its
+        /// value: beyond the last column, a gap in a required column, the column whose decimals
+        /// are measured.
+        #[inline(never)]
+        fn other_cell(&mut self, no: usize, j: usize, cell: &str) -> Result<(), InputError> {
+            let spec = self.spec;
+            let file = spec.file;
+            if j >= spec.width {
+                if cell.is_empty() {
+                    return Ok(());
+                }
+                return Err(InputError::cell(
+                    file,
+                    no,
+                    j + 1,
+                    format!("unexpected value {} after the last column (expected {} fields: {})", quote(cell), spec.width, spec.layout),
+                ));
+            }
+            let v = value(cell).ok_or_else(|| not_a_number(file, no, j + 1, cell))?;
+            if v.is_nan() && self.required[j] {
+                let what = spec.required.iter().find(|r| r.0 == j).map_or("a number", |r| r.1);
+                let found = if cell.is_empty() { "an empty cell".to_string() } else { quote(cell) };
+                return Err(InputError::cell(file, no, j + 1, format!("found {found} where {what} was expected (this column cannot have gaps)")));
+            }
+            if j == self.decimals_of {
+                self.max_decimals = self.max_decimals.max(decimals(cell));
+            }
+            self.columns[j].push(v);
+            Ok(())
+        }
+
+        /// The cells of a row whose fields are separated by the ASCII byte `sep` (as
+        /// `line.split(sep)`, each field trimmed as `str::trim` does); returns the number of
+        /// fields. Fields are read byte by byte, [`bare`] first, then [`separated_field`].
+        fn separated_row(&mut self, no: usize, line: &str, sep: u8) -> Result<usize, InputError> {
+            let b = line.as_bytes();
+            let mut i = 0;
+            let mut j = 0;
+            loop {
+                if let Some((v, end)) = bare(b, i, sep) {
+                    self.cell(no, j, line, i, end, Some(v))?;
+                    i = end;
+                } else {
+                    let (start, end, after, fast) = separated_field(line, i, sep);
+                    self.cell(no, j, line, start, end, fast)?;
+                    i = after;
+                }
+                j += 1;
+                if i == b.len() {
+                    return Ok(j);
+                }
+                i += 1;
+            }
+        }
+
+        /// The cells of an ASCII row whose fields are separated by runs of white space (as
+        /// `line.split_whitespace()`); returns the number of fields.
+        fn spaced_row(&mut self, no: usize, line: &str) -> Result<usize, InputError> {
+            let b = line.as_bytes();
+            let n = b.len();
+            let mut i = 0;
+            let mut j = 0;
+            loop {
+                while i < n && is_space(b[i]) {
+                    i += 1;
+                }
+                if i == n {
+                    return Ok(j);
+                }
+                let start = i;
+                let (v, after) = plain(b, i);
+                i = after;
+                let fast = if i == n || is_space(b[i]) {
+                    v
+                } else {
+                    while i < n && !is_space(b[i]) {
+                        i += 1;
+                    }
+                    None
+                };
+                self.cell(no, j, line, start, i, fast)?;
+                j += 1;
+            }
+        }
     }
 
     /// Check that times (s) strictly increase; `column` is the 1-based time column.
@@ -699,6 +1009,232 @@ mod text {
         for column in columns {
             out.push('\t');
             push_number(out, sample(column, i), decimals, gap);
+        }
+    }
+
+    #[cfg(test)]
+    mod tests {
+        use super::*;
+
+        /// [`value`] as it was before its fast path: the definition.
+        fn reference_value(cell: &str) -> Option<f64> {
+            if cell.is_empty() || cell.trim_start_matches(['+', '-']).eq_ignore_ascii_case("nan") {
+                return Some(f64::NAN);
+            }
+            cell.parse::<f64>().ok().filter(|v| v.is_finite())
+        }
+
+        /// [`read_table`] as it was before its byte-level scan: the definition.
+        fn reference_table<'a>(lines: impl Iterator<Item = (usize, &'a str)>, spec: &TableSpec<'_>) -> Result<Table, InputError> {
+            let file = spec.file;
+            let mut columns: Vec<Vec<f64>> = vec![Vec::new(); spec.width];
+            let mut required = vec![false; spec.width];
+            for &(j, _) in spec.required {
+                required[j] = true;
+            }
+            let mut first_line = 0;
+            let mut rows = 0;
+            let mut blank_at: Option<usize> = None;
+            let mut max_decimals = 0;
+            let decimals_of = spec.decimals_of.unwrap_or(usize::MAX);
+            for (no, line) in lines {
+                if line.trim().is_empty() {
+                    if rows > 0 && blank_at.is_none() {
+                        blank_at = Some(no);
+                    }
+                    continue;
+                }
+                if let Some(b) = blank_at {
+                    return Err(InputError::row(
+                        file,
+                        b,
+                        format!("blank line between data rows (row {no} holds more data; blank lines are allowed only at the end of the file)"),
+                    ));
+                }
+                if rows == 0 {
+                    first_line = no;
+                }
+                let mut count = 0;
+                for (j, cell) in fields(line, spec.sep).enumerate() {
+                    count = j + 1;
+                    if j >= spec.width {
+                        if cell.is_empty() {
+                            continue;
+                        }
+                        return Err(InputError::cell(
+                            file,
+                            no,
+                            j + 1,
+                            format!("unexpected value {} after the last column (expected {} fields: {})", quote(cell), spec.width, spec.layout),
+                        ));
+                    }
+                    let v = reference_value(cell).ok_or_else(|| not_a_number(file, no, j + 1, cell))?;
+                    if v.is_nan() && required[j] {
+                        let what = spec.required.iter().find(|r| r.0 == j).map_or("a number", |r| r.1);
+                        let found = if cell.is_empty() { "an empty cell".to_string() } else { quote(cell) };
+                        return Err(InputError::cell(file, no, j + 1, format!("found {found} where {what} was expected (this column cannot have gaps)")));
+                    }
+                    if j == decimals_of {
+                        max_decimals = max_decimals.max(decimals(cell));
+                    }
+                    columns[j].push(v);
+                }
+                if count < spec.width {
+                    return Err(InputError::cell(
+                        file,
+                        no,
+                        count + 1,
+                        format!("the row ends after {count} fields (expected {} fields: {})", spec.width, spec.layout),
+                    ));
+                }
+                rows += 1;
+            }
+            if rows == 0 {
+                return Err(InputError::file(
+                    file,
+                    format!("the file has no data rows (expected rows of numbers after the header, which ends at row {})", spec.header_end),
+                ));
+            }
+            Ok(Table { columns, first_line, rows, max_decimals })
+        }
+
+        /// A small deterministic generator (64-bit LCG, high bits).
+        struct Lcg(u64);
+        impl Lcg {
+            fn next(&mut self) -> u64 {
+                self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                self.0 >> 33
+            }
+            fn below(&mut self, n: usize) -> usize {
+                (self.next() % n as u64) as usize
+            }
+        }
+
+        fn same(a: Option<f64>, b: Option<f64>) -> bool {
+            match (a, b) {
+                (Some(x), Some(y)) => x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()),
+                (None, None) => true,
+                _ => false,
+            }
+        }
+
+        #[test]
+        fn value_agrees_with_the_definition() {
+            let cells = [
+                "", "0", "-0", "+0", "-0.0", "0.000000", "-0.000000", "5.", ".5", "+.5", "-.5", ".", "-", "+", "+-1", "--1", "1.2.3",
+                "00012", "1e5", "1E-3", "1.5e-3", "e5", "1e", "inf", "-inf", "+Infinity", "INF", "nan", "NaN", "-nan", "+-NaN", "--nan",
+                "nan1", "1e400", "-1e400", "1e-400", "9007199254740992", "9007199254740993", "9007199254740991", "900719925474099.3",
+                "1234567890123456789", "12345678901234567890", "0.0000000000000000000001", "0.00000000000000000000001",
+                "0.1234567890123456789", "123456789012345678.9", "617.247620", "-88.909790", "101.5119767", "1,5", " 1", "1 ", "0x10",
+                "١", "1\u{a0}",
+            ];
+            for c in cells {
+                assert!(same(value(c), reference_value(c)), "{c:?}: {:?} vs {:?}", value(c), reference_value(c));
+            }
+            let mut r = Lcg(7);
+            let alphabet = b"0123456789012345678901234567890123456789..--+eE ";
+            for _ in 0..200_000 {
+                let len = 1 + r.below(24);
+                let s: String = (0..len).map(|_| alphabet[r.below(alphabet.len())] as char).collect();
+                assert!(same(value(&s), reference_value(&s)), "{s:?}: {:?} vs {:?}", value(&s), reference_value(&s));
+            }
+            // Plain decimals of every length and point position, signs and leading zeros.
+            for _ in 0..300_000 {
+                let digits = 1 + r.below(20);
+                let mut s = String::new();
+                match r.below(3) {
+                    0 => s.push('-'),
+                    1 => s.push('+'),
+                    _ => {}
+                }
+                let point = r.below(digits + 2);
+                for k in 0..digits {
+                    if k == point {
+                        s.push('.');
+                    }
+                    let d = if r.below(8) == 0 { 9 } else { r.below(10) };
+                    s.push((b'0' + d as u8) as char);
+                }
+                assert!(same(value(&s), reference_value(&s)), "{s:?}: {:?} vs {:?}", value(&s), reference_value(&s));
+                // Followed by more text, as in a row (the 8-byte steps see past the number).
+                for tail in ["\t", "\t1234567890", ",x", " 12345678901234567890", "e5"] {
+                    let padded = format!("{s}{tail}");
+                    let (v, end) = plain(padded.as_bytes(), 0);
+                    let (alone, alone_end) = plain(s.as_bytes(), 0);
+                    assert!(end == alone_end && same(v, alone), "{padded:?}");
+                }
+            }
+        }
+
+        #[test]
+        fn is_blank_agrees_with_trim() {
+            for l in ["", " ", "\t \r", "\u{a0}", " \u{a0} x", "\u{2003}\t", "\u{85}", "x", " 1", "\x0b\x0c", "\x1c", "é"] {
+                assert_eq!(is_blank(l), l.trim().is_empty(), "{l:?}");
+            }
+        }
+
+        #[test]
+        fn read_table_agrees_with_the_definition() {
+            let cells = [
+                "1", "2.5", "-3.25", " 4 ", "  617.247620", "0.000000", "-0", "", " ", "NaN", "nan", "-NaN", "+-nan", "inf", "1e3", "1.5e-3",
+                "1,5", "abc", "1 2", "\u{a0}7\u{a0}", "\u{2003}", "é", "\r", "\x0b8\x0c", "5.", ".5", ".", "-", "12345678901234567890",
+                "0.00000000000000000000001", "9007199254740993", "\t", ",", "  ", "\t\t", "0.0017", "1E2",
+            ];
+            let mut r = Lcg(11);
+            let mut checked = 0;
+            for round in 0..20_000 {
+                let sep = [Sep::Tab, Sep::Comma, Sep::TabOrSpace][round % 3];
+                let width = 1 + r.below(4);
+                let joiner = match sep {
+                    Sep::Comma => ",",
+                    Sep::Tab => "\t",
+                    Sep::TabOrSpace if r.below(2) == 0 => "\t",
+                    Sep::TabOrSpace => ["  ", " ", "\u{a0}", "\r "][r.below(4)],
+                };
+                let mut text = String::new();
+                for _ in 0..r.below(5) {
+                    let n = if r.below(4) == 0 { r.below(width + 3) } else { width };
+                    let row: Vec<&str> = (0..n)
+                        .map(|_| {
+                            let common = ["1", "-2.5", "0.017", "  3.0", "617.247620", "-0.37898285", "101.5119767", "0.00000000", "12345678.123456789"];
+                            if r.below(3) == 0 { cells[r.below(cells.len())] } else { common[r.below(common.len())] }
+                        })
+                        .collect();
+                    text.push_str(&row.join(joiner));
+                    if r.below(6) == 0 {
+                        text.push_str(joiner);
+                    }
+                    text.push('\n');
+                    if r.below(10) == 0 {
+                        text.push_str(["", " ", "\t", "\u{a0}"][r.below(4)]);
+                        text.push('\n');
+                    }
+                }
+                let required: Vec<(usize, &str)> = (0..width).filter(|_| r.below(3) == 0).map(|j| (j, "a required number")).collect();
+                let spec = TableSpec {
+                    file: "t.txt",
+                    width,
+                    sep,
+                    required: &required,
+                    layout: "the layout",
+                    header_end: 3,
+                    decimals_of: (r.below(2) == 0).then(|| r.below(width)),
+                    rows_hint: r.below(4),
+                };
+                let new = read_table(lines(&text), &spec);
+                let old = reference_table(lines(&text), &spec);
+                match (&new, &old) {
+                    (Ok(a), Ok(b)) => {
+                        checked += 1;
+                        assert_eq!((a.first_line, a.rows, a.max_decimals), (b.first_line, b.rows, b.max_decimals), "{text:?}");
+                        let bits = |t: &Table| t.columns.iter().map(|c| c.iter().map(|v| v.to_bits()).collect::<Vec<_>>()).collect::<Vec<_>>();
+                        assert_eq!(bits(a), bits(b), "{text:?}");
+                    }
+                    (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string(), "{text:?}"),
+                    _ => panic!("{text:?}: {:?} vs {:?}", new.as_ref().err(), old.as_ref().err()),
+                }
+            }
+            assert!(checked > 1000, "only {checked} tables read without error");
         }
     }
 }

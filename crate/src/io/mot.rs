@@ -162,6 +162,7 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
         layout: &layout,
         header_end: names_row,
         decimals_of: time_col,
+        rows_hint: lines.rows_hint(width),
     };
     let mut table = text::read_table(lines, &spec)?;
     for key in ["nRows", "datarows"] {

@@ -161,6 +161,7 @@ pub fn parse(text: &str, file: &str, format: FileFormat) -> Result<SignalFile, I
         layout: &layout,
         header_end: units_row,
         decimals_of: None,
+        rows_hint: text::rows_hint(section.lines.len() - 4, section.lines[4..].iter().map(|(_, l)| l.len() + 1).sum(), width),
     };
     let mut table = text::read_table(section.lines[4..].iter().copied(), &spec)?;
     let frames = std::mem::take(&mut table.columns[0]);

@@ -184,7 +184,7 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
     let width = lead + 3 * markers;
     let layout = if lead == 2 { format!("Frame, Time and X Y Z for each of the {markers} markers") } else { format!("X Y Z for each of the {markers} markers") };
     let required: &[(usize, &str)] = if lead == 2 { &[(0, "the frame number (Frame)"), (1, "the time in s (Time)")] } else { &[] };
-    let spec = TableSpec { file, width, sep: Sep::Tab, required, layout: &layout, header_end: last_header, decimals_of: None };
+    let spec = TableSpec { file, width, sep: Sep::Tab, required, layout: &layout, header_end: last_header, decimals_of: None, rows_hint: text::rows_hint_in(text, width) };
     let mut table = text::read_table(lines, &spec)?;
     if frames != table.rows as f64 {
         return Err(InputError::cell(file, key_row["NO_OF_FRAMES"], 2, format!("NO_OF_FRAMES is {frames} but the file has {}; expected them to agree", table.rows_text())));

@@ -248,6 +248,7 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
         layout: &layout,
         header_end: HEADER_ROWS,
         decimals_of: None,
+        rows_hint: lines.rows_hint(width),
     };
     let mut table = text::read_table(lines, &spec)?;
     if let Some((col, n)) = num_frames.filter(|&(_, n)| n != table.rows) {

@@ -175,6 +175,7 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
         layout: &layout,
         header_end: HEADER_ROWS,
         decimals_of: None,
+        rows_hint: lines.rows_hint(width),
     };
     let mut table = text::read_table(lines, &spec)?;
     table.move_into(&mut signals);
