@@ -2,6 +2,8 @@
 //! The default musculoskeletal database (crate/data/gait2392-kneeload.json, embedded) and its
 //! converter from OpenSim gait2392 (model.md §5-§7).
 
+mod common;
+
 use kneeload::Error;
 use kneeload::anatomy::{Landmark, LandmarkKind, SegmentKind, Side};
 use kneeload::geom::{Vec3, v3};
@@ -80,8 +82,7 @@ const QUADRICEPS: [&str; 5] = ["rectus femoris", "vastus lateralis", "vastus med
 const HAMSTRINGS: [&str; 4] = ["biceps femoris long head", "biceps femoris short head", "semimembranosus", "semitendinosus"];
 
 fn shared(rel: &str) -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared").join(rel);
-    p.exists().then_some(p)
+    common::shared_path(rel)
 }
 
 fn skip(what: &str) {

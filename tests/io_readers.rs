@@ -2,6 +2,8 @@
 //! File-format readers and writers (`kneeload::io`): round trips, OpenSim's example files,
 //! malformed files with their exact messages, and robustness against arbitrary text.
 
+mod common;
+
 use kneeload::io::{mot, trc, v3d, FileFormat, Signal, SignalFile, WriteOptions};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -10,16 +12,10 @@ use std::path::PathBuf;
 // Helpers
 
 /// A file of OpenSim's example trial, read from `../shared` beside the package; `None` (with a
-/// printed notice) when that folder is absent, so the test skips.
+/// printed notice) when that folder is absent outside CI ([`common::shared`]), so the test skips.
 fn shared(name: &str) -> Option<String> {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/subject01-walk").join(name);
-    match std::fs::read_to_string(&path) {
-        Ok(t) => Some(t),
-        Err(e) => {
-            println!("skipped: {} is not readable ({e}); the shared data folder is absent", path.display());
-            None
-        }
-    }
+    let path = common::shared(&format!("subject01-walk/{name}"))?;
+    Some(std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display())))
 }
 
 /// A fixture under fixtures/io/.

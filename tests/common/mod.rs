@@ -19,15 +19,28 @@ pub fn fixture(name: &str) -> PathBuf {
     root().join("fixtures").join(name)
 }
 
-/// `../shared/data/<name>` beside the clone, or `None` (with a printed notice) when absent.
-pub fn shared(name: &str) -> Option<PathBuf> {
-    let p = root().join("..").join("shared").join("data").join(name);
+/// `../shared/<rel>` beside the package (the specification and the licensed reference data,
+/// which the repository does not ship), or `None` with a printed notice when it is absent, so
+/// that a developer without it can still run the rest. In CI (`CI=true`) it must be there: a
+/// test that compares against OpenSim's outputs or the published tables must not pass by
+/// checking nothing, so its absence fails the test, naming the path.
+pub fn shared_path(rel: &str) -> Option<PathBuf> {
+    let p = root().join("..").join("shared").join(rel);
     if p.exists() {
-        Some(p)
-    } else {
-        println!("NOTICE: {} is absent; skipping the part of this test that needs it", p.display());
-        None
+        return Some(p);
     }
+    assert!(
+        std::env::var("CI").map_or(true, |v| v != "true"),
+        "{} is absent, and CI=true: the reference data this test compares against must be beside the repository (../shared)",
+        p.display()
+    );
+    println!("NOTICE: {} is absent; skipping the part of this test that needs it", p.display());
+    None
+}
+
+/// `../shared/data/<name>` ([`shared_path`]).
+pub fn shared(name: &str) -> Option<PathBuf> {
+    shared_path(&format!("data/{name}"))
 }
 
 /// Load a trial from a fixture description (folder or file).
