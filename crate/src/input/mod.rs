@@ -481,7 +481,12 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
                     foot: ps.foot,
                 });
             }
-            let feet = |side: Side, t: f64| foot_centre(&motion, &tracking, side, t);
+            // Each foot's centre per motion frame, once: the check asks at every loaded sample.
+            let centres = Side::BOTH.map(|side| foot_centres(&motion, &tracking, side));
+            let feet = |side: Side, t: f64| {
+                let f = motion.time.partition_point(|x| *x < t).min(motion.frames().saturating_sub(1));
+                centres[side.index()].get(f).copied().flatten()
+            };
             input_flags.extend(checks::plates(&out, &p.file, desc.subject.mass_kg, settings, &feet, &mut warnings)?);
             input_flags.extend(checks::plate_outliers(&out, &p.file, &motion.time, body_weight, &settings.input_checks, spread));
             Some(out)
@@ -962,12 +967,18 @@ fn usable_tracking(
     Ok((kept, Some(warning)))
 }
 
-/// The centre of a foot's tracking markers (lab frame, m) at the motion frame nearest `t`.
-fn foot_centre(motion: &Motion, tracking: &[Vec<String>; 7], side: Side, t: f64) -> Option<Vec3> {
-    let f = motion.time.partition_point(|x| *x < t).min(motion.frames().saturating_sub(1));
+/// The centre of a foot's tracking markers (lab frame, m) in each motion frame; `None` in a
+/// frame where none of them is seen.
+fn foot_centres(motion: &Motion, tracking: &[Vec<String>; 7], side: Side) -> Vec<Option<Vec3>> {
     let seg = Segment::new(SegmentKind::Foot, side);
-    let pts: Vec<Vec3> = tracking[seg.index()].iter().filter_map(|m| motion.markers.get(m).map(|tr| tr[f])).filter(|p| p.iter().all(|x| x.is_finite())).collect();
-    (!pts.is_empty()).then(|| pts.iter().fold(Vec3::zeros(), |a, p| a + p) / pts.len() as f64)
+    let tracks: Vec<&Vec<Vec3>> = tracking[seg.index()].iter().filter_map(|m| motion.markers.get(m)).collect();
+    (0..motion.frames())
+        .map(|f| {
+            let pts = tracks.iter().map(|tr| tr[f]).filter(|p| p.iter().all(|x| x.is_finite()));
+            let (sum, n) = pts.fold((Vec3::zeros(), 0usize), |(a, n), p| (a + p, n + 1));
+            (n > 0).then(|| sum / n as f64)
+        })
+        .collect()
 }
 
 /// Linear interpolation of a vector series at time `t`; `None` outside the series, at a gap, or
