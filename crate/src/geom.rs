@@ -185,7 +185,9 @@ fn polar_rotation(h: &Mat3) -> Option<Mat3> {
         let next = (x * gamma + inv_t / gamma) * 0.5;
         let step = (next - x).norm();
         x = next;
-        if step < 1e-15 * 3.0 {
+        // Quadratic convergence: the error of `next` is about step² / 2, so after a step below
+        // 1e-8 it is at rounding already (waiting for a step at rounding cost one more inverse).
+        if step < 1e-8 {
             // One unscaled step polishes to machine precision.
             let inv_t = x.try_inverse()?.transpose();
             return Some((x + inv_t) * 0.5);
@@ -201,11 +203,23 @@ fn polar_rotation(h: &Mat3) -> Option<Mat3> {
 /// factor of the cross-covariance H (which is the Kabsch rotation when det H > 0), is found by
 /// the scaled Newton iteration (Higham 1986) instead of an SVD; a reflected or singular H falls
 /// back to the SVD.
+///
+/// Three markers (the usual cluster) are coplanar, so H has rank 2 and its determinant is
+/// rounding noise: the polar factor of H itself is then undefined (the iteration fails, slowly,
+/// and the SVD did every such frame). For them the rotation is found in closed form instead.
+/// With `p₁, p₂, n` orthonormal, `n` the reference plane's normal, H maps the plane to
+/// `a₁ = H p₁`, `a₂ = H p₂` (and `n` to 0); the guarded Kabsch rotation (maximising tr(Rᵀ H)
+/// over proper rotations) is `R = q₁ p₁ᵀ + q₂ p₂ᵀ + (q₁ × q₂) nᵀ` with `[q₁ q₂]` the polar
+/// factor of `[a₁ a₂]`. That lies in the plane of `a₁, a₂`: in its orthonormal basis
+/// `e₁ = a₁ / |a₁|`, `e₂` (Gram–Schmidt) the two columns are `(α, 0)`, `(β, γ)`, `α, γ > 0`,
+/// whose polar factor is the plane rotation by `atan2(−β, α + γ)`. No iteration, no SVD.
 #[derive(Clone, Debug)]
 pub struct RigidFitter {
     reference: Vec<Vec3>,
     centroid: Vec3,
     usable: bool,
+    /// For exactly three points: the reference plane's orthonormal in-plane axes and normal.
+    plane: Option<[Vec3; 3]>,
     refs: Vec<Vec3>,
     curs: Vec<Vec3>,
 }
@@ -216,7 +230,40 @@ impl RigidFitter {
         let n = reference.len().max(1) as f64;
         let centroid = reference.iter().fold(Vec3::zeros(), |a, p| a + p) / n;
         let usable = rigid_fit(reference, reference).is_some();
-        RigidFitter { reference: reference.to_vec(), centroid, usable, refs: Vec::new(), curs: Vec::new() }
+        let plane = match reference {
+            [a, b, c] if usable => unit(&(b - a)).and_then(|p1| {
+                let normal = unit(&p1.cross(&(c - a)))?;
+                Some([p1, normal.cross(&p1), normal])
+            }),
+            _ => None,
+        };
+        RigidFitter { reference: reference.to_vec(), centroid, usable, plane, refs: Vec::new(), curs: Vec::new() }
+    }
+
+    /// The rotation of the fit from the cross-covariance `h`: the polar factor of `h`, or with
+    /// three points the closed form for a plane (see the type's docs); the SVD when that fails.
+    fn rotation(&self, h: &Mat3) -> Option<Mat3> {
+        if let Some([p1, p2, normal]) = &self.plane {
+            let (a1, a2) = (h * p1, h * p2);
+            let alpha = a1.norm();
+            let e1 = a1 / alpha;
+            let beta = e1.dot(&a2);
+            let w = a2 - e1 * beta;
+            let gamma = w.norm();
+            // Current points (nearly) collinear, or not finite: left to the SVD.
+            if gamma > 1e-9 * alpha && gamma.is_finite() {
+                let e2 = w / gamma;
+                let r = (alpha + gamma).hypot(beta);
+                let (c, s) = ((alpha + gamma) / r, -beta / r);
+                let (q1, q2) = (e1 * c + e2 * s, e2 * c - e1 * s);
+                return Some(q1 * p1.transpose() + q2 * p2.transpose() + q1.cross(&q2) * normal.transpose());
+            }
+            return svd_rotation(h);
+        }
+        match polar_rotation(h) {
+            Some(r) => Some(r),
+            None => svd_rotation(h),
+        }
     }
 
     /// Fit the current positions (one per reference point; non-finite ones are treated as
@@ -244,10 +291,7 @@ impl RigidFitter {
         for (r, c) in self.reference.iter().zip(current) {
             h += (c - c_cur) * (r - self.centroid).transpose();
         }
-        let rot = match polar_rotation(&h) {
-            Some(r) => r,
-            None => svd_rotation(&h)?,
-        };
+        let rot = self.rotation(&h)?;
         let frame = Frame { rot, origin: c_cur - rot * self.centroid };
         let ss: f64 = self.reference.iter().zip(current).map(|(r, c)| (frame.point_to_parent(r) - c).norm_squared()).sum();
         Some((frame, (ss / n).sqrt()))
@@ -297,6 +341,25 @@ mod tests {
         cur[1] = Vec3::repeat(f64::NAN);
         let (a, _) = fitter.fit(&cur).unwrap();
         assert!((a.rot - Mat3::identity()).norm() < 1e-12);
+    }
+
+    #[test]
+    fn three_point_fitter_equals_the_svd_fit() {
+        // Three markers: coplanar, H of rank 2 (the closed form for a plane).
+        let pts = [Vec3::new(0.01, 0.02, 0.0), Vec3::new(0.1, 0.0, 0.03), Vec3::new(0.0, 0.2, -0.02)];
+        let mut fitter = RigidFitter::new(&pts);
+        for k in 0..200 {
+            let t = k as f64 * 0.02;
+            let rot = nalgebra::Rotation3::from_euler_angles(0.3 * t.sin(), -0.2 + 0.5 * t, 1.1 * t.cos()).into_inner();
+            let truth = Frame { rot, origin: Vec3::new(0.1 * t, -2.0, 0.5) };
+            let cur: Vec<Vec3> = pts.iter().enumerate().map(|(i, p)| truth.point_to_parent(p) + Vec3::new(1e-3 * ((i + k) as f64).sin(), -2e-3 * ((i * k) as f64).cos(), 0.0)).collect();
+            let (a, ra) = fitter.fit(&cur).unwrap();
+            let (b, rb) = rigid_fit(&pts, &cur).unwrap();
+            assert!((a.rot - b.rot).norm() < 1e-12, "frame {k}: {}", (a.rot - b.rot).norm());
+            assert!((a.rot.determinant() - 1.0).abs() < 1e-12);
+            assert!((a.origin - b.origin).norm() < 1e-12);
+            assert!((ra - rb).abs() < 1e-12);
+        }
     }
 
     #[test]

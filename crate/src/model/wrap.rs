@@ -9,7 +9,6 @@
 //! sagittal geometry is the same).
 
 use crate::geom::Vec3;
-use std::f64::consts::PI;
 
 /// Wrap direction: clockwise about e_z, over the anterior side.
 pub const SIGMA: f64 = -1.0;
@@ -47,11 +46,6 @@ pub enum Wrap {
     InsertionInside,
 }
 
-/// Wrap `angle` into [-π, π).
-fn wrap_pi(a: f64) -> f64 {
-    (a + PI).rem_euclid(2.0 * PI) - PI
-}
-
 impl Cylinder {
     /// Distance of a point from the cylinder's axis, m.
     pub fn radial_distance(&self, p: &Vec3) -> f64 {
@@ -76,22 +70,25 @@ impl Cylinder {
         if rs <= r {
             return Wrap::InsertionInside;
         }
-        let phi_p = py.atan2(px);
-        let phi_s = sy.atan2(sx);
-        let phi_q = phi_p + SIGMA * (r / rp).acos();
-        let phi_t = phi_s - SIGMA * (r / rs).acos();
-        let theta = wrap_pi(SIGMA * (phi_t - phi_q));
+        // Tangent points at φ_q = φ_p + σ α_p and φ_t = φ_s − σ α_s, cos α = R / r, sin α = l / r
+        // (l the tangent length): their cosines and sines by the angle-sum formulas from those of
+        // φ_p (p_x / r_p, p_y / r_p) and α, without evaluating any angle (the same points as
+        // through atan2, acos, cos and sin, to rounding, at a fraction of the cost).
+        let lp = (rp * rp - r * r).sqrt();
+        let ls = (rs * rs - r * r).sqrt();
+        let (cq, sq) = ((px * r - SIGMA * py * lp) / (rp * rp), (py * r + SIGMA * px * lp) / (rp * rp));
+        let (ct, st) = ((sx * r + SIGMA * sy * ls) / (rs * rs), (sy * r - SIGMA * sx * ls) / (rs * rs));
+        // θ = σ (φ_t − φ_q) wrapped into (−π, π]: one atan2 of its sine and cosine.
+        let theta = (SIGMA * (st * cq - ct * sq)).atan2(ct * cq + st * sq);
         if theta <= 0.0 {
             return Wrap::Straight;
         }
         // Axial positions interpolated along the unrolled path length.
-        let lp = (rp * rp - r * r).sqrt();
-        let ls = (rs * rs - r * r).sqrt();
         let total = lp + r * theta + ls;
         let zq = pz + (sz - pz) * lp / total;
         let zt = pz + (sz - pz) * (lp + r * theta) / total;
-        let at = |phi: f64, z: f64| self.centre + ex * (r * phi.cos()) + ey * (r * phi.sin()) + ez * z;
-        Wrap::Wrapped { q: at(phi_q, zq), t: at(phi_t, zt), angle: theta }
+        let at = |c: f64, s: f64, z: f64| self.centre + ex * (r * c) + ey * (r * s) + ez * z;
+        Wrap::Wrapped { q: at(cq, sq, zq), t: at(ct, st, zt), angle: theta }
     }
 }
 
