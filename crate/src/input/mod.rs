@@ -241,12 +241,6 @@ pub struct Trial {
     pub detection: detect::Detection,
 }
 
-impl Trial {
-    /// Body weight, N.
-    pub fn body_weight_n(&self) -> f64 {
-        self.mass_kg * self.description.settings.gravity
-    }
-}
 
 /// The rotation from lab axes to the canonical frame (X forward, Y up, Z right).
 pub fn lab_rotation(up: description::LabAxis, forward: description::LabAxis) -> Mat3 {

@@ -259,19 +259,9 @@ impl ClarabelSolver {
         &self.raw_q
     }
 
-    /// Max moment residual of Clarabel's own answer before polish (clipped to the box), N·m.
-    pub fn raw_residual_nm(&self) -> f64 {
-        self.raw_residual
-    }
-
     /// What polish did in the last solve.
     pub fn polish(&self) -> Polish {
         self.polish
-    }
-
-    /// Clarabel's own status of the last solve.
-    pub fn clarabel_status(&self) -> SolverStatus {
-        self.status
     }
 
     /// Solve `p` (of this solver's size), with any of [`QpProblem`]'s costs: diagonal quadratic,

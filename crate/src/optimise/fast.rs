@@ -141,7 +141,6 @@ pub struct FastSolver {
     cert: Vec<f64>,
     has_cert: bool,
     iterations: usize,
-    evaluations: usize,
     residual: f64,
 }
 
@@ -173,7 +172,6 @@ impl FastSolver {
             cert: vec![0.0; m],
             has_cert: false,
             iterations: 0,
-            evaluations: 0,
             residual: f64::NAN,
         }
     }
@@ -228,11 +226,6 @@ impl FastSolver {
         self.iterations
     }
 
-    /// Evaluations of the line-search function `ψ` in the last solve (all iterations).
-    pub fn line_search_evaluations(&self) -> usize {
-        self.evaluations
-    }
-
     /// Max moment residual `|A q - b|` of the last solve, N·m.
     pub fn residual_nm(&self) -> f64 {
         self.residual
@@ -253,7 +246,6 @@ impl FastSolver {
         p.assert_dims(m, n);
         self.has_cert = false;
         self.iterations = 0;
-        self.evaluations = 0;
         self.residual = f64::NAN;
         if let Some(status) = self.check_data(p) {
             return status;
@@ -497,7 +489,6 @@ impl FastSolver {
         let mut newton = !self.regularised;
         let mut t = 1.0;
         for _ in 0..LINE_SEARCH_EVALUATIONS {
-            self.evaluations += 1;
             let e = psi_at(t, dtb, &self.v, &self.c, &self.ad, p, &mut self.reg_t);
             // A Newton step that stayed on its linear piece hit that piece's root exactly.
             if newton && self.reg_t == self.reg_prev {

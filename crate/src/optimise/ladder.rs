@@ -99,14 +99,6 @@ impl LegSolver {
         }
     }
 
-    /// Forget the warm starts (e.g. at the start of a new trial).
-    pub fn reset(&mut self) {
-        self.fast.reset_warm_start();
-        self.fast_relaxed.reset_warm_start();
-        self.fast_reserve.reset_warm_start();
-        self.reserve_fast.reset_warm_start();
-    }
-
     /// Solve one frame of this leg through the ladder with `settings.solver` (Clarabel if the
     /// cost is not a diagonal quadratic).
     ///
