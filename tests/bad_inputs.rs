@@ -65,9 +65,17 @@ fn every_catalogued_bad_input_has_its_outcome() {
 #[test]
 fn butterworth_errors_name_their_setting_and_data() {
     use kneeload::dynamics::filter::{ButterworthSettings, CutoffConvention, ZeroLagFilter, check_below_nyquist};
-    let named = |s: ButterworthSettings, rate: f64| ZeroLagFilter::for_setting(s, rate, "settings.marker_filter", "motion.txt", "motion.rate_hz").unwrap_err().to_string();
-    assert_eq!(named(ButterworthSettings::low_pass(0, 6.0), 100.0), "settings.marker_filter: Butterworth filter for motion.txt at 100 Hz (motion.rate_hz): order 0 must be between 1 and 20");
-    assert_eq!(named(ButterworthSettings::low_pass(2, 6.0), 0.0), "settings.marker_filter: Butterworth filter for motion.txt at 0 Hz (motion.rate_hz): sampling rate 0 Hz must be positive");
+    let named = |s: ButterworthSettings, rate: f64| {
+        ZeroLagFilter::for_setting(s, rate, "settings.marker_filter", "motion.txt", "motion.rate_hz").unwrap_err().to_string()
+    };
+    assert_eq!(
+        named(ButterworthSettings::low_pass(0, 6.0), 100.0),
+        "settings.marker_filter: Butterworth filter for motion.txt at 100 Hz (motion.rate_hz): order 0 must be between 1 and 20"
+    );
+    assert_eq!(
+        named(ButterworthSettings::low_pass(2, 6.0), 0.0),
+        "settings.marker_filter: Butterworth filter for motion.txt at 0 Hz (motion.rate_hz): sampling rate 0 Hz must be positive"
+    );
     assert_eq!(
         named(ButterworthSettings::low_pass(2, 50.0), 100.0),
         "settings.marker_filter: Butterworth filter for motion.txt at 100 Hz (motion.rate_hz): cutoff 50 Hz must be between 0 and the Nyquist frequency 50 Hz"
@@ -76,14 +84,18 @@ fn butterworth_errors_name_their_setting_and_data() {
         named(ButterworthSettings::emg_band_pass().with_cutoff(CutoffConvention::DoublePassCorrected), 1000.0),
         "settings.marker_filter: Butterworth filter for motion.txt at 1000 Hz (motion.rate_hz): the double-pass cutoff correction is defined here for low- and high-pass filters only"
     );
-    assert!(ZeroLagFilter::for_setting(ButterworthSettings::markers(), 100.0, "settings.marker_filter", "motion.txt", "motion.rate_hz").is_ok());
+    assert!(
+        ZeroLagFilter::for_setting(ButterworthSettings::markers(), 100.0, "settings.marker_filter", "motion.txt", "motion.rate_hz").is_ok()
+    );
     // Found by the fuzzer: a motion rate of 1e17 Hz made sci-rs panic; 1e9 Hz gave a DC gain of 1.14.
     for rate in [1e9, 1e17, 1e300] {
         let e = named(ButterworthSettings::markers(), rate);
         assert!(e.starts_with(&format!("settings.marker_filter: Butterworth filter for motion.txt at {} Hz (motion.rate_hz): cutoff 6 Hz is less than 1e-5 of the Nyquist frequency", kneeload::settings::number(rate))), "{e}");
         assert!(e.ends_with("too narrow to design in double precision (check the sampling rate)"), "{e}");
     }
-    assert!(ZeroLagFilter::for_setting(ButterworthSettings::markers(), 1e6, "settings.marker_filter", "motion.txt", "motion.rate_hz").is_ok());
+    assert!(
+        ZeroLagFilter::for_setting(ButterworthSettings::markers(), 1e6, "settings.marker_filter", "motion.txt", "motion.rate_hz").is_ok()
+    );
     assert_eq!(
         check_below_nyquist("settings.analysis.emg.band_pass.band.band_pass.low_hz", 40.0, -1000.0, "emg.txt").unwrap_err().to_string(),
         "settings.analysis.emg.band_pass.band.band_pass.low_hz: cannot filter emg.txt: its sampling rate is -1000 Hz (expected a positive number of Hz)"
@@ -104,7 +116,10 @@ fn database_bom_and_the_pages_custom_whatif() {
     let e = whatif::move_attachment(&db, "quadriceps tendon", &[Side::Left, Side::Left], [6.0, 0.0, 0.0]).unwrap_err().to_string();
     assert_eq!(e, "what-if: sides[1]: the left leg is listed twice (also sides[0]); list each leg once");
     let e = whatif::move_attachment(&db, "quadriceps tendon", &[Side::Left], [0.0, 0.0, 0.0]).unwrap_err().to_string();
-    assert_eq!(e, "what-if: changes[0].displacement_mm: [0, 0, 0] moves the attachment onto itself (expected a displacement other than zero)");
+    assert_eq!(
+        e,
+        "what-if: changes[0].displacement_mm: [0, 0, 0] moves the attachment onto itself (expected a displacement other than zero)"
+    );
     let e = whatif::move_attachment(&db, "gastrocnemius", &[Side::Left], [5.0, 0.0, 0.0]).unwrap_err().to_string();
     assert_eq!(
         e,

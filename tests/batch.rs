@@ -45,7 +45,10 @@ fn a_folder_of_descriptions_runs_in_parallel_with_the_numbers_of_single_runs() {
         assert!(s.status.success());
         assert_eq!(read(&out.join(format!("{name}.frames.csv"))), read(&single.join("frames.csv")), "{name}: frames.csv");
         assert_eq!(read(&out.join(format!("{name}.muscles.csv"))), read(&single.join("muscles.csv")), "{name}: muscles.csv");
-        let (a, b): (serde_json::Value, serde_json::Value) = (serde_json::from_str(&read(&out.join(format!("{name}.summary.json")))).unwrap(), serde_json::from_str(&read(&single.join("summary.json"))).unwrap());
+        let (a, b): (serde_json::Value, serde_json::Value) = (
+            serde_json::from_str(&read(&out.join(format!("{name}.summary.json")))).unwrap(),
+            serde_json::from_str(&read(&single.join("summary.json"))).unwrap(),
+        );
         assert_eq!(a["peaks"], b["peaks"], "{name}: peaks");
         std::fs::remove_dir_all(&single).ok();
     }
@@ -61,7 +64,11 @@ fn a_folder_of_descriptions_runs_in_parallel_with_the_numbers_of_single_runs() {
     let again = kneeload(&["batch", fixture("demo-child").to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert!(!again.status.success());
     assert!(String::from_utf8_lossy(&again.stderr).contains("add --force"), "{}", String::from_utf8_lossy(&again.stderr));
-    assert!(kneeload(&["batch", fixture("demo-child").to_str().unwrap(), "--out", out.to_str().unwrap(), "--force", "--threads", "1"]).status.success());
+    assert!(
+        kneeload(&["batch", fixture("demo-child").to_str().unwrap(), "--out", out.to_str().unwrap(), "--force", "--threads", "1"])
+            .status
+            .success()
+    );
     std::fs::remove_dir_all(&out).ok();
 }
 

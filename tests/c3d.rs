@@ -53,7 +53,9 @@ fn largest_load_difference(a: &Path, b: &Path, skip_last: usize) -> (f64, String
     assert_eq!(ha, hb);
     assert_eq!(ra.len(), rb.len());
     let mut worst = (0.0, String::new());
-    for (c, name) in ha.iter().enumerate().filter(|(_, n)| n.ends_with("_bw") && (n.contains("knee") || n.contains("hip") || n.contains("ankle"))) {
+    for (c, name) in
+        ha.iter().enumerate().filter(|(_, n)| n.ends_with("_bw") && (n.contains("knee") || n.contains("hip") || n.contains("ankle")))
+    {
         for f in 0..ra.len() - skip_last {
             let d = (ra[f][c] - rb[f][c]).abs();
             if d > worst.0 {
@@ -67,7 +69,8 @@ fn largest_load_difference(a: &Path, b: &Path, skip_last: usize) -> (f64, String
 /// A plate 600 x 400 mm with its axes turned by `yaw` about the vertical and tilted by `tilt`
 /// (rad), centred at `centre` (lab Z up), plate z pointing into the floor.
 fn plate_corners(centre: Vec3, yaw: f64, tilt: f64) -> [Vec3; 4] {
-    let r = nalgebra::Rotation3::from_axis_angle(&Vec3::z_axis(), yaw).into_inner() * nalgebra::Rotation3::from_axis_angle(&Vec3::x_axis(), tilt).into_inner();
+    let r = nalgebra::Rotation3::from_axis_angle(&Vec3::z_axis(), yaw).into_inner()
+        * nalgebra::Rotation3::from_axis_angle(&Vec3::x_axis(), tilt).into_inner();
     // Plate x along lab X, plate y along lab -Y: z = x × y points down.
     let (x, y) = (r * Vec3::new(0.3, 0.0, 0.0), r * Vec3::new(0.0, -0.2, 0.0));
     [centre + x + y, centre - x + y, centre - x - y, centre + x - y]
@@ -75,7 +78,11 @@ fn plate_corners(centre: Vec3, yaw: f64, tilt: f64) -> [Vec3; 4] {
 
 #[test]
 fn a_written_plate_reads_back_its_ground_reaction_centre_of_pressure_and_free_moment() {
-    for output in [PlateOutput::SixComponent, PlateOutput::Kistler { a_m: 0.12, b_m: 0.2 }, PlateOutput::Calibrated { cal: Box::new(EXAMPLE_CALIBRATION) }] {
+    for output in [
+        PlateOutput::SixComponent,
+        PlateOutput::Kistler { a_m: 0.12, b_m: 0.2 },
+        PlateOutput::Calibrated { cal: Box::new(EXAMPLE_CALIBRATION) },
+    ] {
         written_plates_read_back(output);
     }
 }
@@ -105,7 +112,14 @@ fn written_plates_read_back(output: PlateOutput) {
         })
         .collect();
     let markers = vec![("M1".to_string(), (0..n).map(|f| Vec3::new(0.1 * f as f64, 0.5, 1.0)).collect::<Vec<_>>())];
-    let record = C3dRecord { point_rate_hz: rate, markers, analog_per_frame: k, plates: plates.clone(), channels: vec![("EMG1".into(), "V".into(), (0..n * k).map(|s| (s as f64 * 0.1).sin() * 1e-3).collect())], events: vec![] };
+    let record = C3dRecord {
+        point_rate_hz: rate,
+        markers,
+        analog_per_frame: k,
+        plates: plates.clone(),
+        channels: vec![("EMG1".into(), "V".into(), (0..n * k).map(|s| (s as f64 * 0.1).sin() * 1e-3).collect())],
+        events: vec![],
+    };
     let path = dir.join("plates.c3d");
     write(&path, &record).unwrap();
     let bytes = std::fs::read(&path).unwrap();
@@ -120,7 +134,12 @@ fn written_plates_read_back(output: PlateOutput) {
         let t = sf.vector3(&format!("FREEMOMENT:{name}")).unwrap();
         for s in 0..n * k {
             // Single precision in the file: forces to 1e-3 N, points to 10 µm.
-            assert!((f[s] - p.force[s]).norm() < 2e-3 * p.force[s].norm().max(1.0), "{name} sample {s}: force {:?} vs {:?}", f[s], p.force[s]);
+            assert!(
+                (f[s] - p.force[s]).norm() < 2e-3 * p.force[s].norm().max(1.0),
+                "{name} sample {s}: force {:?} vs {:?}",
+                f[s],
+                p.force[s]
+            );
             assert!((c[s] - p.cop[s]).norm() < 1e-5, "{name} sample {s}: CoP {:?} vs {:?}", c[s], p.cop[s]);
             assert!((t[s] - p.free_moment[s]).norm() < 2e-3, "{name} sample {s}: free moment {:?} vs {:?}", t[s], p.free_moment[s]);
         }
@@ -137,7 +156,14 @@ fn written_plates_read_back(output: PlateOutput) {
 /// analog channels 1.., the plate of `plate_type` on those channels with `corners` (mm),
 /// `origin` (mm) and, when given, `cal_columns`: CAL_MATRIX's 36 values in the order they are
 /// stored, a column at a time (c3d.org), so that the reader's reading order is what is tested.
-fn raw_plate_c3d(path: &Path, plate_type: c3dio::ForcePlatformType, channels: &[(&str, &str, f64)], corners: [[f32; 3]; 4], origin: [f32; 3], cal_columns: Option<[f32; 36]>) {
+fn raw_plate_c3d(
+    path: &Path,
+    plate_type: c3dio::ForcePlatformType,
+    channels: &[(&str, &str, f64)],
+    corners: [[f32; 3]; 4],
+    origin: [f32; 3],
+    cal_columns: Option<[f32; 36]>,
+) {
     let frames = 10;
     let mut c3d = c3dio::C3dBuilder::new().build();
     for g in ["POINT", "ANALOG", "FORCE_PLATFORM", "EVENT", "EVENT_CONTEXT", "MANUFACTURER", "SEG"] {
@@ -220,11 +246,28 @@ fn a_kistler_plate_s_eight_sensor_channels_give_the_load_a_foot_puts_on_its_surf
     let (fz1, fz2, fz3, fz4) = (share(1.0, 1.0) - c, share(-1.0, 1.0) + c, share(-1.0, -1.0) + c, share(1.0, -1.0) - c);
     // Twist: Mz = -y0 fx = b (fx34 - fx12).
     let (fx12, fx34) = (fx / 2.0 + y0 * fx / (2.0 * b), fx / 2.0 - y0 * fx / (2.0 * b));
-    let channels = [("Fx12", "N", fx12), ("Fx34", "N", fx34), ("Fy14", "N", 0.0), ("Fy23", "N", 0.0), ("Fz1", "N", fz1), ("Fz2", "N", fz2), ("Fz3", "N", fz3), ("Fz4", "N", fz4)];
+    let channels = [
+        ("Fx12", "N", fx12),
+        ("Fx34", "N", fx34),
+        ("Fy14", "N", 0.0),
+        ("Fy23", "N", 0.0),
+        ("Fz1", "N", fz1),
+        ("Fz2", "N", fz2),
+        ("Fz3", "N", fz3),
+        ("Fz4", "N", fz4),
+    ];
     let path = dir.join("kistler.c3d");
-    raw_plate_c3d(&path, c3dio::ForcePlatformType::Type3, &channels, LEVEL_CORNERS, [(a * 1e3) as f32, (b * 1e3) as f32, (az0 * 1e3) as f32], None);
+    raw_plate_c3d(
+        &path,
+        c3dio::ForcePlatformType::Type3,
+        &channels,
+        LEVEL_CORNERS,
+        [(a * 1e3) as f32, (b * 1e3) as f32, (az0 * 1e3) as f32],
+        None,
+    );
     let sf = FileFormat::C3dAnalog.parse_bytes(&std::fs::read(&path).unwrap(), "kistler.c3d").unwrap();
-    let (grf, cop, free) = (sf.vector3("FORCE:FP1").unwrap()[3], sf.vector3("COFP:FP1").unwrap()[3], sf.vector3("FREEMOMENT:FP1").unwrap()[3]);
+    let (grf, cop, free) =
+        (sf.vector3("FORCE:FP1").unwrap()[3], sf.vector3("COFP:FP1").unwrap()[3], sf.vector3("FREEMOMENT:FP1").unwrap()[3]);
     let expect_grf = -(level_plate_to_lab(Vec3::new(fx, 0.0, fz)) - level_plate_to_lab(Vec3::zeros()));
     assert!((grf - expect_grf).norm() < 1e-3, "ground reaction {grf:?}, expected {expect_grf:?}");
     assert!((cop - level_plate_to_lab(Vec3::new(x0, y0, 0.0))).norm() < 1e-6, "centre of pressure {cop:?}");
@@ -232,7 +275,10 @@ fn a_kistler_plate_s_eight_sensor_channels_give_the_load_a_foot_puts_on_its_surf
     // A Kistler plate with no sensor spacing in ORIGIN is refused, naming it.
     raw_plate_c3d(&path, c3dio::ForcePlatformType::Type3, &channels, LEVEL_CORNERS, [0.0, 0.0, -45.0], None);
     let e = FileFormat::C3dAnalog.parse_bytes(&std::fs::read(&path).unwrap(), "kistler.c3d").unwrap_err().to_string();
-    assert!(e.contains("kistler.c3d") && e.contains("FORCE_PLATFORM:ORIGIN of plate 1 (TYPE 3)") && e.contains("half the sensors' spacing"), "{e}");
+    assert!(
+        e.contains("kistler.c3d") && e.contains("FORCE_PLATFORM:ORIGIN of plate 1 (TYPE 3)") && e.contains("half the sensors' spacing"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -253,7 +299,8 @@ fn a_type_4_plate_s_raw_channels_go_through_its_calibration_matrix_read_a_column
     raw_plate_c3d(&path, c3dio::ForcePlatformType::Type4, &channels, LEVEL_CORNERS, [0.0, 0.0, -40.0], Some(columns));
     let read = |p: &Path| FileFormat::C3dAnalog.parse_bytes(&std::fs::read(p).unwrap(), "type4.c3d");
     let sf = read(&path).unwrap();
-    let (grf, cop, free) = (sf.vector3("FORCE:FP1").unwrap()[3], sf.vector3("COFP:FP1").unwrap()[3], sf.vector3("FREEMOMENT:FP1").unwrap()[3]);
+    let (grf, cop, free) =
+        (sf.vector3("FORCE:FP1").unwrap()[3], sf.vector3("COFP:FP1").unwrap()[3], sf.vector3("FREEMOMENT:FP1").unwrap()[3]);
     let expect_grf = -(level_plate_to_lab(f) - level_plate_to_lab(Vec3::zeros()));
     // The raw channels are single-precision floats in the file: about 1e-7 relative.
     assert!((grf - expect_grf).norm() < 0.05, "ground reaction {grf:?}, expected {expect_grf:?}");
@@ -283,15 +330,26 @@ fn the_transducer_lies_below_the_surface_whichever_sign_a_vendor_gives_origin_z(
     let s = 20;
     let force: Vec<Vec3> = (0..s).map(|i| Vec3::new(40.0, -25.0, 500.0 + i as f64)).collect();
     let cop: Vec<Vec3> = (0..s).map(|i| Vec3::new(0.35 + 0.005 * i as f64, 0.28, 0.0)).collect();
-    let plate = PlateRecord { corners, depth_m: 0.05, force, cop: cop.clone(), free_moment: vec![Vec3::zeros(); s], output: PlateOutput::SixComponent };
+    let plate = PlateRecord {
+        corners,
+        depth_m: 0.05,
+        force,
+        cop: cop.clone(),
+        free_moment: vec![Vec3::zeros(); s],
+        output: PlateOutput::SixComponent,
+    };
     let path = dir.join("o.c3d");
     let markers = vec![("M1".to_string(), vec![Vec3::new(0.1, 0.2, 0.9); s])];
-    write(&path, &C3dRecord { point_rate_hz: 50.0, markers, analog_per_frame: 1, plates: vec![plate], channels: vec![], events: vec![] }).unwrap();
+    write(&path, &C3dRecord { point_rate_hz: 50.0, markers, analog_per_frame: 1, plates: vec![plate], channels: vec![], events: vec![] })
+        .unwrap();
     let mut bytes = std::fs::read(&path).unwrap();
     let read = |b: &[u8]| FileFormat::C3dAnalog.parse_bytes(b, "o.c3d").unwrap().vector3("COFP:FP1").unwrap();
     let a = read(&bytes);
     // Flip the sign of ORIGIN's z in place: the float near -50 (mm) the writer put there.
-    let at = bytes.windows(4).position(|w| (f32::from_le_bytes([w[0], w[1], w[2], w[3]]) + 50.0).abs() < 1e-3).expect("ORIGIN z in the parameter section");
+    let at = bytes
+        .windows(4)
+        .position(|w| (f32::from_le_bytes([w[0], w[1], w[2], w[3]]) + 50.0).abs() < 1e-3)
+        .expect("ORIGIN z in the parameter section");
     let z = f32::from_le_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]]);
     bytes[at..at + 4].copy_from_slice(&(-z).to_le_bytes());
     let b = read(&bytes);
@@ -339,7 +397,14 @@ fn the_demo_child_s_plates_stored_as_type_3_or_type_4_give_the_loads_of_type_2()
     let mut runs = Vec::new();
     for t in ["2", "3", "4"] {
         let c3d = dir.join(format!("type{t}"));
-        run_ok(&["to-c3d", fixture("demo-child/kneeload-plates.json").to_str().unwrap(), "--out", c3d.to_str().unwrap(), "--plate-type", t]);
+        run_ok(&[
+            "to-c3d",
+            fixture("demo-child/kneeload-plates.json").to_str().unwrap(),
+            "--out",
+            c3d.to_str().unwrap(),
+            "--plate-type",
+            t,
+        ]);
         let out = dir.join(format!("run{t}"));
         let printed = run_ok(&["run", c3d.to_str().unwrap(), "--out", out.to_str().unwrap()]);
         assert!(printed.contains("exact 2301"), "type {t}: {printed}");
@@ -350,7 +415,14 @@ fn the_demo_child_s_plates_stored_as_type_3_or_type_4_give_the_loads_of_type_2()
         println!("demo: largest contact-force difference type 2 vs type {t} {d:.2e} xBW ({at})");
         assert!(d < 1e-4, "type {t}: {d} at {at}");
     }
-    let bad = kneeload(&["to-c3d", fixture("demo-child/kneeload-plates.json").to_str().unwrap(), "--out", dir.join("t5").to_str().unwrap(), "--plate-type", "5"]);
+    let bad = kneeload(&[
+        "to-c3d",
+        fixture("demo-child/kneeload-plates.json").to_str().unwrap(),
+        "--out",
+        dir.join("t5").to_str().unwrap(),
+        "--plate-type",
+        "5",
+    ]);
     assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("2..=4"), "{}", String::from_utf8_lossy(&bad.stderr));
 }
 
@@ -427,7 +499,10 @@ fn subject01_through_c3d_gives_opensim_s_walk_the_same_loads_and_a_c3d_session_r
     assert_eq!(cycles.lines().filter(|l| l.contains(",true,")).count(), 6, "one complete cycle a side in each walk");
     // Each trial's numbers are the single run's.
     for k in 1..=3 {
-        assert_eq!(std::fs::read_to_string(out.join(format!("walk{k}.frames.csv"))).unwrap(), std::fs::read_to_string(b.join("frames.csv")).unwrap());
+        assert_eq!(
+            std::fs::read_to_string(out.join(format!("walk{k}.frames.csv"))).unwrap(),
+            std::fs::read_to_string(b.join("frames.csv")).unwrap()
+        );
     }
 }
 
@@ -436,9 +511,23 @@ fn small_c3d(dir: &Path) -> Vec<u8> {
     let n = 30;
     let corners = plate_corners(Vec3::new(0.4, 0.3, 0.0), 0.0, 0.0);
     let force: Vec<Vec3> = (0..n * 2).map(|i| Vec3::new(5.0, 2.0, 400.0 + i as f64)).collect();
-    let plate = PlateRecord { corners, depth_m: 0.04, force, cop: vec![Vec3::new(0.4, 0.3, 0.0); n * 2], free_moment: vec![Vec3::zeros(); n * 2], output: PlateOutput::SixComponent };
+    let plate = PlateRecord {
+        corners,
+        depth_m: 0.04,
+        force,
+        cop: vec![Vec3::new(0.4, 0.3, 0.0); n * 2],
+        free_moment: vec![Vec3::zeros(); n * 2],
+        output: PlateOutput::SixComponent,
+    };
     let markers = (0..4).map(|m| (format!("M{m}"), (0..n).map(|f| Vec3::new(m as f64 * 0.1, 0.01 * f as f64, 1.0)).collect())).collect();
-    let record = C3dRecord { point_rate_hz: 100.0, markers, analog_per_frame: 2, plates: vec![plate], channels: vec![("EMG1".into(), "V".into(), vec![1e-4; n * 2])], events: vec![] };
+    let record = C3dRecord {
+        point_rate_hz: 100.0,
+        markers,
+        analog_per_frame: 2,
+        plates: vec![plate],
+        channels: vec![("EMG1".into(), "V".into(), vec![1e-4; n * 2])],
+        events: vec![],
+    };
     let path = dir.join("small.c3d");
     write(&path, &record).unwrap();
     std::fs::read(&path).unwrap()
@@ -469,7 +558,12 @@ fn broken_c3d_files_are_refused_with_what_is_wrong_and_where() {
         ("parameter section of 0 blocks", patched(&|b| b[512 + 2] = 0), FileFormat::C3d, "wrong parameter block"),
         ("garbage parameters", patched(&|b| b[516..760].iter_mut().for_each(|x| *x = 0xA7)), FileFormat::C3d, "parameter"),
         ("wrong processor type", patched(&|b| b[512 + 3] = 99), FileFormat::C3d, "wrong processor type 99 (parameter section, byte 516)"),
-        ("moment channel in kgf", patched(&|b| b[nmm..nmm + 3].copy_from_slice(b"kgf")), FileFormat::C3dAnalog, "is in \"kgf\", expected N·mm or N·m"),
+        (
+            "moment channel in kgf",
+            patched(&|b| b[nmm..nmm + 3].copy_from_slice(b"kgf")),
+            FileFormat::C3dAnalog,
+            "is in \"kgf\", expected N·mm or N·m",
+        ),
         ("text as C3D", b"PathFileType\t4\t(X/Y/Z)\tm.trc\n".to_vec(), FileFormat::C3d, "not a C3D file"),
         ("C3D as TRC", good.clone(), FileFormat::Trc, "this is a C3D file: give its format as \"c3d\""),
     ];
@@ -576,7 +670,9 @@ fn a_c3d_without_plates_named_for_the_plates_is_refused_not_run_without_ground_r
     let c3d = dir.join("c3d");
     to_c3d("demo-child/kneeload-plates.json", &c3d);
     // The static C3D has markers and no plates.
-    let d = std::fs::read_to_string(c3d.join("kneeload.json")).unwrap().replace("\"file\": \"motion.c3d\",\n    \"format\": \"c3d-analog\"", "\"file\": \"static.c3d\",\n    \"format\": \"c3d-analog\"");
+    let d = std::fs::read_to_string(c3d.join("kneeload.json"))
+        .unwrap()
+        .replace("\"file\": \"motion.c3d\",\n    \"format\": \"c3d-analog\"", "\"file\": \"static.c3d\",\n    \"format\": \"c3d-analog\"");
     assert!(d.contains("\"file\": \"static.c3d\",\n    \"format\": \"c3d-analog\""), "{d}");
     std::fs::write(c3d.join("kneeload.json"), d).unwrap();
     let o = kneeload(&["run", c3d.to_str().unwrap(), "--out", dir.join("out").to_str().unwrap()]);

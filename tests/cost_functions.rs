@@ -550,7 +550,10 @@ fn every_criterion_balances_every_demo_frame_with_correct_flags() {
         } else {
             assert!(max <= 5, "{cost:?}: {max} muscles between their bounds");
         }
-        println!("{}: {solved} leg-frames balanced, {kkt} certified by KKT; muscles between their bounds: median {median}, max {max}", cost.name());
+        println!(
+            "{}: {solved} leg-frames balanced, {kkt} certified by KKT; muscles between their bounds: median {median}, max {max}",
+            cost.name()
+        );
     }
 }
 
@@ -617,7 +620,8 @@ fn every_criterion_solves_reserve_frames_of_the_real_shape_to_kkt() {
             let mut p = random_problem(&mut rng, cost);
             // Push b beyond the [0, 1] box's reach along a random direction.
             let e: Vec<f64> = (0..5).map(|_| rng.random_range(-1.0..1.0)).collect();
-            let extreme: Vec<f64> = (0..42).map(|i| if (0..5).map(|k| p.a[k * 42 + i] * e[k]).sum::<f64>() > 0.0 { 1.0 } else { 0.0 }).collect();
+            let extreme: Vec<f64> =
+                (0..42).map(|i| if (0..5).map(|k| p.a[k * 42 + i] * e[k]).sum::<f64>() > 0.0 { 1.0 } else { 0.0 }).collect();
             let excess = [0.5, 5.0, 50.0][case % 3];
             let len = e.iter().map(|x| x * x).sum::<f64>().sqrt();
             for k in 0..5 {

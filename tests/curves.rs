@@ -34,7 +34,8 @@ fn cli(tag: &str, args: &[&str]) -> (String, String, String) {
     files
 }
 
-const HEADER: &str = "mechanism,knee,side,knee_flexion_deg,patellar_tendon_angle_deg,patellar_force_ratio,effective_quadriceps_moment_arm_mm";
+const HEADER: &str =
+    "mechanism,knee,side,knee_flexion_deg,patellar_tendon_angle_deg,patellar_force_ratio,effective_quadriceps_moment_arm_mm";
 
 /// The CSV's rows as (mechanism, side, numbers); checks the header: the fixed columns, then one
 /// `<short>_knee_flexion_moment_arm_mm` per knee-crossing muscle of the database, and that every
@@ -85,7 +86,10 @@ fn the_command_writes_the_csv_and_the_figure_of_a_neutral_subject() {
     check_svg(&svg);
     assert!(svg.contains("right leg") && !svg.contains("left leg"), "the subtitle names the one leg drawn");
     for m in ["cylinder", "tendon"] {
-        let line = stdout.lines().find(|l| l.starts_with(&format!("curves_{m}: knee=hinge tendon_angle_zero_deg="))).unwrap_or_else(|| panic!("no curves_{m} line in\n{stdout}"));
+        let line = stdout
+            .lines()
+            .find(|l| l.starts_with(&format!("curves_{m}: knee=hinge tendon_angle_zero_deg=")))
+            .unwrap_or_else(|| panic!("no curves_{m} line in\n{stdout}"));
         let eqma = line.split("eqma_mm@0/30/60/90=").nth(1).unwrap();
         let values: Vec<f64> = eqma.split('/').map(|v| v.parse().unwrap()).collect();
         assert_eq!(values.len(), 4, "{line}");
@@ -96,7 +100,10 @@ fn the_command_writes_the_csv_and_the_figure_of_a_neutral_subject() {
 #[test]
 fn the_command_s_knee_option_draws_the_rolling_knee() {
     let eqma = |stdout: &str, knee: &str| -> Vec<f64> {
-        let line = stdout.lines().find(|l| l.starts_with(&format!("curves_cylinder: knee={knee} "))).unwrap_or_else(|| panic!("no cylinder line with knee={knee} in\n{stdout}"));
+        let line = stdout
+            .lines()
+            .find(|l| l.starts_with(&format!("curves_cylinder: knee={knee} ")))
+            .unwrap_or_else(|| panic!("no cylinder line with knee={knee} in\n{stdout}"));
         line.split("eqma_mm@0/30/60/90=").nth(1).unwrap().split('/').map(|v| v.parse().unwrap()).collect()
     };
     let (hinge_csv, _, hinge) = cli("hinge", &["--knee", "hinge"]);
@@ -131,7 +138,12 @@ fn the_command_draws_a_trials_static_with_both_legs() {
 fn check_svg(svg: &str) {
     assert!(svg.trim_start().starts_with("<svg"), "{}", &svg[..svg.len().min(80)]);
     roxmltree::Document::parse(svg).unwrap_or_else(|e| panic!("the SVG does not parse: {e}"));
-    for t in ["(a) knee flexion moment arms", "(b) patellar tendon angle", "(c) patellar ligament force ratio r(θ)", "(d) effective quadriceps moment arm"] {
+    for t in [
+        "(a) knee flexion moment arms",
+        "(b) patellar tendon angle",
+        "(c) patellar ligament force ratio r(θ)",
+        "(d) effective quadriceps moment arm",
+    ] {
         assert!(svg.contains(t), "no panel titled {t}");
     }
 }
@@ -139,7 +151,8 @@ fn check_svg(svg: &str) {
 /// Every curve the tests look at: the neutral subject's and the demo child's.
 fn all_curves() -> Vec<(String, KneeCurves)> {
     let db = Database::default_database();
-    let mut out: Vec<(String, KneeCurves)> = model_curves(&db, None, &Settings::default()).unwrap().into_iter().map(|c| ("neutral subject".to_string(), c)).collect();
+    let mut out: Vec<(String, KneeCurves)> =
+        model_curves(&db, None, &Settings::default()).unwrap().into_iter().map(|c| ("neutral subject".to_string(), c)).collect();
     let trial = common::trial(&fixture("demo-child"));
     out.extend(model_curves(&db, Some(&trial), &trial.description.settings).unwrap().into_iter().map(|c| ("demo child".to_string(), c)));
     out
@@ -149,7 +162,10 @@ fn all_curves() -> Vec<(String, KneeCurves)> {
 fn the_curves_come_per_mechanism_cylinder_first() {
     let db = Database::default_database();
     let neutral = model_curves(&db, None, &Settings::default()).unwrap();
-    assert_eq!(neutral.iter().map(|c| (c.mechanism, c.side)).collect::<Vec<_>>(), [(PatellaMechanism::Cylinder, Side::Right), (PatellaMechanism::Tendon, Side::Right)]);
+    assert_eq!(
+        neutral.iter().map(|c| (c.mechanism, c.side)).collect::<Vec<_>>(),
+        [(PatellaMechanism::Cylinder, Side::Right), (PatellaMechanism::Tendon, Side::Right)]
+    );
     // Whatever the settings' own mechanism.
     let tendon = Settings { patella: PatellaMechanism::Tendon, ..Settings::default() };
     assert_eq!(model_curves(&db, None, &tendon).unwrap(), neutral);
@@ -187,7 +203,14 @@ fn every_moment_arm_changes_smoothly_with_the_knee_angle() {
         for m in &c.muscles {
             for (k, w) in m.moment_arm_mm.windows(2).enumerate() {
                 let per_deg = (w[1] - w[0]).abs() / (c.knee_flexion_deg[k + 1] - c.knee_flexion_deg[k]);
-                assert!(per_deg <= bound, "{who}, {} {}, {}: {per_deg:.3} mm/deg between {k} and {} deg (at most {bound:.3})", c.mechanism.name(), c.side, m.name, k + 1);
+                assert!(
+                    per_deg <= bound,
+                    "{who}, {} {}, {}: {per_deg:.3} mm/deg between {k} and {} deg (at most {bound:.3})",
+                    c.mechanism.name(),
+                    c.side,
+                    m.name,
+                    k + 1
+                );
             }
         }
     }
@@ -222,7 +245,11 @@ fn the_hamstrings_flex_and_the_quadriceps_extend_the_knee() {
 fn a_bad_trial_is_named() {
     let out = scratch("bad");
     let missing = Path::new("no-such-trial-folder");
-    let o = Command::new(env!("CARGO_BIN_EXE_kneeload")).args(["curves", "--trial", missing.to_str().unwrap(), "--out"]).arg(&out).output().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_kneeload"))
+        .args(["curves", "--trial", missing.to_str().unwrap(), "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("no-such-trial-folder"), "{err}");
@@ -245,7 +272,10 @@ fn the_out_folder_is_checked_before_and_replaced_only_with_force() {
     assert!(!again.status.success());
     assert_eq!(
         String::from_utf8_lossy(&again.stderr).trim(),
-        format!("error: --out {}: already holds results (knee_moment_arms.csv, knee_moment_arms.svg); add --force to replace them, or choose another --out", out.display())
+        format!(
+            "error: --out {}: already holds results (knee_moment_arms.csv, knee_moment_arms.svg); add --force to replace them, or choose another --out",
+            out.display()
+        )
     );
     assert!(run(true).status.success());
     // Another command's results are never replaced.

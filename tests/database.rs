@@ -515,8 +515,9 @@ fn an_unknown_field_is_refused() {
     assert_eq!(path, "muscles[5]", "the path of the object the field is in");
     let line = line_of(&v, "\"colour\"");
     assert!(
-        message.starts_with("\"colour\" is not a field here; the fields are name, short, group, pcsa_cm2, belly_segment, wrap, distal_site, path, source")
-            && message.ends_with(&format!("(line {line}, column 14)")),
+        message.starts_with(
+            "\"colour\" is not a field here; the fields are name, short, group, pcsa_cm2, belly_segment, wrap, distal_site, path, source"
+        ) && message.ends_with(&format!("(line {line}, column 14)")),
         "{message}"
     );
 }
@@ -576,7 +577,9 @@ fn the_marker_set_sits_one_marker_radius_and_the_skin_off_the_bony_landmarks() {
     let db = db();
     let m = |n: &str| db.marker_in_pelvis(n).unwrap_or_else(|| panic!("marker {n}"));
     let mut sum = 0.0;
-    for (marker, bone, lateral) in [("R.Knee.Lat", "RLE", 1.0), ("R.Knee.Med", "RME", -1.0), ("R.Ankle.Lat", "RLM", 1.0), ("R.Ankle.Med", "RMM", -1.0)] {
+    for (marker, bone, lateral) in
+        [("R.Knee.Lat", "RLE", 1.0), ("R.Knee.Med", "RME", -1.0), ("R.Ankle.Lat", "RLM", 1.0), ("R.Ankle.Med", "RMM", -1.0)]
+    {
         let off = (m(marker).z - lm(&db, bone).z) * lateral;
         assert!((0.008..=0.016).contains(&off), "{marker} lies {:.1} mm outside {bone}", off * 1e3);
         sum += off;
@@ -613,7 +616,9 @@ fn every_muscle_has_a_pcsa_in_every_strength_set_with_its_source() {
     // A gluteal part takes its middle part's share in proportion: 819 + 573 * 819 / (819 + 653).
     let expected = ((819.0 + 573.0 * 819.0 / (819.0 + 653.0)) / 100.0 * 1000.0_f64).round() / 1000.0;
     assert_eq!(muscle(&db, "gluteus medius anterior").pcsa_in("gait2392"), Some(expected));
-    assert!(muscle(&db, "obturator internus").strength["gait2392"].source.starts_with("not in the source: the study's PCSA 9.99 cm² times "));
+    assert!(
+        muscle(&db, "obturator internus").strength["gait2392"].source.starts_with("not in the source: the study's PCSA 9.99 cm² times ")
+    );
     assert_eq!(db.body_mass_kg, Some(75.1646));
 }
 
@@ -650,11 +655,19 @@ fn an_unknown_strength_set_and_a_database_without_a_mass_are_refused_by_name() {
     let db = db();
     let s = kneeload::settings::Settings { muscle_strength: "brand".into(), ..t.description.settings.clone() };
     let e = kneeload::pipeline::run(&t, &db, &s, Default::default()).unwrap_err().to_string();
-    assert_eq!(e, "settings.muscle_strength: \"brand\" is not a strength set of database gait2392 (KneeLoad default) (expected one of: study, gait2392, rajagopal2016)");
+    assert_eq!(
+        e,
+        "settings.muscle_strength: \"brand\" is not a strength set of database gait2392 (KneeLoad default) (expected one of: study, gait2392, rajagopal2016)"
+    );
     let mut no_mass = db.clone();
     no_mass.body_mass_kg = None;
     let e = kneeload::pipeline::run(&t, &no_mass, &t.description.settings, Default::default()).unwrap_err().to_string();
-    assert!(e.starts_with("settings.pcsa_scaling = body_mass needs the database's body mass, and database gait2392 (KneeLoad default) has no body_mass_kg"), "{e}");
+    assert!(
+        e.starts_with(
+            "settings.pcsa_scaling = body_mass needs the database's body mass, and database gait2392 (KneeLoad default) has no body_mass_kg"
+        ),
+        "{e}"
+    );
     let s = kneeload::settings::Settings { pcsa_scaling: kneeload::settings::PcsaScaling::Transverse, ..t.description.settings.clone() };
     assert!(kneeload::pipeline::run(&t, &no_mass, &s, Default::default()).is_ok());
 }
@@ -670,17 +683,37 @@ fn numbers_out_of_range_are_refused_at_their_path() {
         assert_eq!((path.as_str(), message.as_str()), (want_path, want));
     };
     check(&|v| v["body_mass_kg"] = json!(0), "body_mass_kg", "0 is out of range; expected 5 to 250 kg");
-    check(&|v| v["muscles"][3]["pcsa_cm2"] = json!(2500), "muscles[3].pcsa_cm2", "2500 is out of range; expected more than 0 and at most 500 cm²");
+    check(
+        &|v| v["muscles"][3]["pcsa_cm2"] = json!(2500),
+        "muscles[3].pcsa_cm2",
+        "2500 is out of range; expected more than 0 and at most 500 cm²",
+    );
     check(
         &|v| v["muscles"][3]["strength"]["gait2392"]["pcsa_cm2"] = json!(0),
         "muscles[3].strength.gait2392.pcsa_cm2",
         "0 is out of range; expected more than 0 and at most 500 cm²",
     );
     // A point in mm instead of m.
-    check(&|v| v["muscles"][3]["path"][0]["point"][1] = json!(-120.5), "muscles[3].path[0].point", "a coordinate of -120.5 is out of range; expected -1 to 1 m from the segment frame's origin");
-    check(&|v| v["landmarks"][0]["point"][0] = json!(1.5), "landmarks[0].point", "a coordinate of 1.5 is out of range; expected -1 to 1 m from the segment frame's origin");
-    check(&|v| v["marker_set"]["markers"][0]["point"][2] = json!(-30), "marker_set.markers[0].point", "a coordinate of -30 is out of range; expected -1 to 1 m from the segment frame's origin");
-    check(&|v| v["reference_posture"]["foot"]["origin"][1] = json!(-933.8), "reference_posture.foot.origin", "-933.8 is out of range; expected -2 to 2 m");
+    check(
+        &|v| v["muscles"][3]["path"][0]["point"][1] = json!(-120.5),
+        "muscles[3].path[0].point",
+        "a coordinate of -120.5 is out of range; expected -1 to 1 m from the segment frame's origin",
+    );
+    check(
+        &|v| v["landmarks"][0]["point"][0] = json!(1.5),
+        "landmarks[0].point",
+        "a coordinate of 1.5 is out of range; expected -1 to 1 m from the segment frame's origin",
+    );
+    check(
+        &|v| v["marker_set"]["markers"][0]["point"][2] = json!(-30),
+        "marker_set.markers[0].point",
+        "a coordinate of -30 is out of range; expected -1 to 1 m from the segment frame's origin",
+    );
+    check(
+        &|v| v["reference_posture"]["foot"]["origin"][1] = json!(-933.8),
+        "reference_posture.foot.origin",
+        "-933.8 is out of range; expected -2 to 2 m",
+    );
     let (i, j) = {
         let v = default_value();
         let muscles = v["muscles"].as_array().unwrap();
@@ -690,7 +723,11 @@ fn numbers_out_of_range_are_refused_at_their_path() {
             .find_map(|(i, m)| m["path"].as_array().unwrap().iter().position(|p| p.get("active").is_some()).map(|j| (i, j)))
             .unwrap()
     };
-    check(&|v| v["muscles"][i]["path"][j]["active"]["max_deg"] = json!(400), &format!("muscles[{i}].path[{j}].active.max_deg"), "400 is out of range; expected -180 to 180 deg");
+    check(
+        &|v| v["muscles"][i]["path"][j]["active"]["max_deg"] = json!(400),
+        &format!("muscles[{i}].path[{j}].active.max_deg"),
+        "400 is out of range; expected -180 to 180 deg",
+    );
     check(&|v| v["muscles"][i]["path"][j]["active"]["min_deg"] = json!(170), &format!("muscles[{i}].path[{j}].active"), &{
         let v = default_value();
         format!("expected min_deg < max_deg, found 170 and {}", v["muscles"][i]["path"][j]["active"]["max_deg"].as_f64().unwrap())

@@ -59,17 +59,36 @@ fn joint_kinetics_run_is_exact_balanced_and_plausible() {
     // et al.'s PCSA scaled by the transverse factors. The AP/compression ratio is reported, not
     // asserted: with the specified patellar cylinder the tendon leaves the cylinder tangentially
     // and tilts anteriorly at depth, so the shear stays small (see the README, "Known limits").
-    let study = kneeload::settings::Settings { muscle_strength: "study".into(), pcsa_scaling: kneeload::settings::PcsaScaling::Transverse, ..t.description.settings.clone() };
+    let study = kneeload::settings::Settings {
+        muscle_strength: "study".into(),
+        pcsa_scaling: kneeload::settings::PcsaScaling::Transverse,
+        ..t.description.settings.clone()
+    };
     let rs = run(&t, Some(study));
     assert!(rs.frames.iter().flatten().all(|l| l.status == LegStatus::Exact));
     let s = kneeload::report::summary(&rs, 0.0);
     for (side, p, study_dp, study_m) in [("left", &s.peaks.left, -2.50, 56.7), ("right", &s.peaks.right, -1.94, 49.0)] {
         assert!((1.5..=4.0).contains(&p.knee_total_bw), "{side} peak total knee JCF {} xBW", p.knee_total_bw);
         assert!(p.knee_dp_bw < 0.0, "the knee is compressed");
-        assert!((p.knee_dp_bw - study_dp).abs() < 0.25 * study_dp.abs(), "{side} peak compression {} xBW vs the study's {study_dp}", p.knee_dp_bw);
-        assert!((p.knee_flexion_moment_bw_mm - study_m).abs() < 0.25 * study_m, "{side} peak knee flexion moment {} vs {study_m} xBW-mm", p.knee_flexion_moment_bw_mm);
+        assert!(
+            (p.knee_dp_bw - study_dp).abs() < 0.25 * study_dp.abs(),
+            "{side} peak compression {} xBW vs the study's {study_dp}",
+            p.knee_dp_bw
+        );
+        assert!(
+            (p.knee_flexion_moment_bw_mm - study_m).abs() < 0.25 * study_m,
+            "{side} peak knee flexion moment {} vs {study_m} xBW-mm",
+            p.knee_flexion_moment_bw_mm
+        );
         assert!((75.0..=95.0).contains(&p.knee_flexion_max_deg), "{side} peak knee flexion {}", p.knee_flexion_max_deg);
-        println!("{side}: total {:.2} DP {:.2} AP {:.2} ML {:.2} xBW, AP/compression {:.2}", p.knee_total_bw, p.knee_dp_bw, p.knee_ap_bw, p.knee_ml_bw, p.knee_ap_bw.abs() / p.knee_dp_bw.abs());
+        println!(
+            "{side}: total {:.2} DP {:.2} AP {:.2} ML {:.2} xBW, AP/compression {:.2}",
+            p.knee_total_bw,
+            p.knee_dp_bw,
+            p.knee_ap_bw,
+            p.knee_ml_bw,
+            p.knee_ap_bw.abs() / p.knee_dp_bw.abs()
+        );
     }
     // The mild asymmetry: the left knee works harder.
     assert!(s.peaks.left.knee_flexion_moment_bw_mm > s.peaks.right.knee_flexion_moment_bw_mm);

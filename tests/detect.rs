@@ -96,7 +96,11 @@ fn subject01_detects_gait2392_its_axes_and_gait_and_runs_the_same_with_its_mot_i
     let stated = load(&d, &source).unwrap();
     let det = &auto.detection;
     assert_eq!((det.lab.up.name(), det.lab.forward.name()), ("+Y", "+X"));
-    assert!(det.lab.up_evidence.starts_with("force plates: mean ") && det.lab.up_evidence.ends_with("N along +Y on the subject"), "{}", det.lab.up_evidence);
+    assert!(
+        det.lab.up_evidence.starts_with("force plates: mean ") && det.lab.up_evidence.ends_with("N along +Y on the subject"),
+        "{}",
+        det.lab.up_evidence
+    );
     assert_eq!((det.landmark_preset.name.as_str(), det.landmark_preset.matched, det.landmark_preset.of), ("opensim-gait2392", 17, 17));
     assert_eq!(det.task.task, Task::Gait, "{}", det.task.evidence);
     let (ra, rs) = (common::run(&auto, None), common::run(&stated, None));
@@ -170,7 +174,12 @@ fn stated_axes_the_demo_contradicts_are_refused() {
     let mut d = demo(false);
     d["lab"]["forward"] = json!("-Y");
     let m = refusal(load(&d, &source), "lab.forward");
-    assert!(m.contains("static trial: heel to toe points along +Y") && m.contains("-Y points backward") && m.ends_with("set lab.forward to \"+Y\" (or \"auto\")"), "{m}");
+    assert!(
+        m.contains("static trial: heel to toe points along +Y")
+            && m.contains("-Y points backward")
+            && m.ends_with("set lab.forward to \"+Y\" (or \"auto\")"),
+        "{m}"
+    );
     d["lab"]["forward"] = json!("+X");
     let m = refusal(load(&d, &source), "lab.forward");
     assert!(m.contains("+X points sideways"), "{m}");
@@ -187,7 +196,11 @@ fn stated_axes_subject01_contradicts_are_refused() {
     let mut up = d.clone();
     up["lab"] = json!({"up": "+Z", "forward": "+Y"});
     let m = refusal(load(&up, &source), "lab.up");
-    assert!(m.starts_with("lab.up: \"+Z\" is contradicted by the data: force plates: mean ") && m.ends_with("(+Z is horizontal); set lab.up to \"+Y\" (or \"auto\")"), "{m}");
+    assert!(
+        m.starts_with("lab.up: \"+Z\" is contradicted by the data: force plates: mean ")
+            && m.ends_with("(+Z is horizontal); set lab.up to \"+Y\" (or \"auto\")"),
+        "{m}"
+    );
     let mut down = d.clone();
     down["lab"]["up"] = json!("-Y");
     let m = refusal(load(&down, &source), "lab.up");

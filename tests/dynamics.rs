@@ -5,13 +5,13 @@
 mod common;
 
 use kneeload::anatomy::SegmentKind;
-use kneeload::dynamics::filter::{filtfilt, ButterworthSettings, CutoffConvention, Run, ZeroLagFilter};
-use kneeload::dynamics::inertia::{scale_fractions, segment_inertia, SegmentFractions, SegmentInertia, SegmentTable, JENSEN_MASS_PERCENT};
-use kneeload::dynamics::newton_euler::{
-    inverse_dynamics, rotation_log, Ground, LegInertia, LegPose, NewtonEulerSettings, ANKLE, HIP, KNEE,
-};
-use kneeload::dynamics::plates::{process_plates, DoublePlate, PlateRecord, PlateSettings};
 use kneeload::dynamics::FootReaction;
+use kneeload::dynamics::filter::{ButterworthSettings, CutoffConvention, Run, ZeroLagFilter, filtfilt};
+use kneeload::dynamics::inertia::{JENSEN_MASS_PERCENT, SegmentFractions, SegmentInertia, SegmentTable, scale_fractions, segment_inertia};
+use kneeload::dynamics::newton_euler::{
+    ANKLE, Ground, HIP, KNEE, LegInertia, LegPose, NewtonEulerSettings, inverse_dynamics, rotation_log,
+};
+use kneeload::dynamics::plates::{DoublePlate, PlateRecord, PlateSettings, process_plates};
 use kneeload::geom::{Frame, Mat3, Vec3};
 use nalgebra::{Rotation3, Unit};
 use std::f64::consts::PI;
@@ -135,7 +135,13 @@ fn corrected_low_pass_matches_scipy_with_the_corrected_cutoff() {
     let y = filtfilt(s, 100.0, &signal_lp(200, 100.0)).unwrap();
     check_against(
         &y.values,
-        &[(0, 0.1946503455217409), (1, 0.3875809775308935), (100, 0.9382011251553405), (198, 1.2771730200304239), (199, 1.3518912848389226)],
+        &[
+            (0, 0.1946503455217409),
+            (1, 0.3875809775308935),
+            (100, 0.9382011251553405),
+            (198, 1.2771730200304239),
+            (199, 1.3518912848389226),
+        ],
         1e-10,
     );
 }
@@ -223,7 +229,11 @@ fn invalid_filters_are_errors_not_panics() {
 #[test]
 fn winter_fractions_are_table_4_1_and_agree_with_its_proximal_radii() {
     // Winter 2009 Table 4.1: mass, COM from proximal, rho about COM, rho about proximal end.
-    let table = [(SegmentKind::Thigh, 0.100, 0.433, 0.323, 0.540), (SegmentKind::Shank, 0.0465, 0.433, 0.302, 0.528), (SegmentKind::Foot, 0.0145, 0.50, 0.475, 0.690)];
+    let table = [
+        (SegmentKind::Thigh, 0.100, 0.433, 0.323, 0.540),
+        (SegmentKind::Shank, 0.0465, 0.433, 0.302, 0.528),
+        (SegmentKind::Foot, 0.0145, 0.50, 0.475, 0.690),
+    ];
     for (kind, m, c, k, k_prox) in table {
         let (f, note) = SegmentTable::Winter2009.fractions(kind, None).unwrap();
         assert!(note.is_none());
@@ -236,8 +246,16 @@ fn winter_fractions_are_table_4_1_and_agree_with_its_proximal_radii() {
 
 #[test]
 fn de_leva_fractions_are_table_4() {
-    let male = [(SegmentKind::Thigh, [0.1416, 0.4095, 0.329, 0.329, 0.149]), (SegmentKind::Shank, [0.0433, 0.4459, 0.255, 0.249, 0.103]), (SegmentKind::Foot, [0.0137, 0.4415, 0.257, 0.245, 0.124])];
-    let female = [(SegmentKind::Thigh, [0.1478, 0.3612, 0.369, 0.364, 0.162]), (SegmentKind::Shank, [0.0481, 0.4416, 0.271, 0.267, 0.093]), (SegmentKind::Foot, [0.0129, 0.4014, 0.299, 0.279, 0.139])];
+    let male = [
+        (SegmentKind::Thigh, [0.1416, 0.4095, 0.329, 0.329, 0.149]),
+        (SegmentKind::Shank, [0.0433, 0.4459, 0.255, 0.249, 0.103]),
+        (SegmentKind::Foot, [0.0137, 0.4415, 0.257, 0.245, 0.124]),
+    ];
+    let female = [
+        (SegmentKind::Thigh, [0.1478, 0.3612, 0.369, 0.364, 0.162]),
+        (SegmentKind::Shank, [0.0481, 0.4416, 0.271, 0.267, 0.093]),
+        (SegmentKind::Foot, [0.0129, 0.4014, 0.299, 0.279, 0.139]),
+    ];
     for (table, rows) in [(SegmentTable::DeLeva1996Male, male), (SegmentTable::DeLeva1996Female, female)] {
         for (kind, [m, c, sag, trans, long]) in rows {
             let f = table.fractions(kind, Some(9.0)).unwrap().0;
@@ -289,7 +307,8 @@ fn jensen_mass_fractions_follow_the_tabulated_ages() {
 #[test]
 fn scaled_inertia_has_the_table_mass_com_and_radii() {
     let l = 0.36;
-    let (s, _) = segment_inertia(SegmentTable::Winter2009, SegmentKind::Thigh, 35.0, None, &Vec3::zeros(), &Vec3::new(0.0, -l, 0.0)).unwrap();
+    let (s, _) =
+        segment_inertia(SegmentTable::Winter2009, SegmentKind::Thigh, 35.0, None, &Vec3::zeros(), &Vec3::new(0.0, -l, 0.0)).unwrap();
     assert!(close(s.mass_kg, 3.5, 1e-12));
     assert!((s.com - Vec3::new(0.0, -0.433 * l, 0.0)).norm() < 1e-12);
     let m = 3.5;
@@ -410,9 +429,9 @@ fn standing_knee_force_compresses_the_shank() {
 /// Analytic motion of one segment: R(t) = Rz(a(t)) Rx(b(t)) R0, origin o(t); returns the pose,
 /// the lab angular velocity and acceleration, and the acceleration of the local point `p`.
 struct Motion {
-    a: [f64; 3],  // amplitude, angular frequency, phase of a(t) = A sin(w t + phi)
-    b: [f64; 3],  // b(t) = B cos(w t + phi)
-    o: [f64; 6],  // origin amplitudes (x, y, z) and angular frequencies
+    a: [f64; 3], // amplitude, angular frequency, phase of a(t) = A sin(w t + phi)
+    b: [f64; 3], // b(t) = B cos(w t + phi)
+    o: [f64; 6], // origin amplitudes (x, y, z) and angular frequencies
     o0: Vec3,
     r0: Mat3,
 }
@@ -441,9 +460,27 @@ impl Motion {
 fn motions() -> [Motion; 3] {
     // thigh, shank, foot: smooth swing-like motions of ~1 Hz.
     [
-        Motion { a: [0.6, 5.0, 0.3], b: [0.2, 3.0, 0.1], o: [0.05, 0.04, 0.02, 4.0, 6.0, 3.0], o0: Vec3::new(0.0, 0.8, 0.1), r0: Mat3::identity() },
-        Motion { a: [0.9, 6.0, -0.5], b: [0.3, 4.0, 0.7], o: [0.15, 0.05, 0.03, 5.0, 7.0, 2.0], o0: Vec3::new(0.1, 0.45, 0.1), r0: rot(Vec3::y(), 0.2) },
-        Motion { a: [0.7, 7.0, 1.1], b: [0.25, 5.0, -0.3], o: [0.2, 0.06, 0.02, 6.0, 5.0, 4.0], o0: Vec3::new(0.2, 0.1, 0.12), r0: rot(Vec3::y(), -0.1) },
+        Motion {
+            a: [0.6, 5.0, 0.3],
+            b: [0.2, 3.0, 0.1],
+            o: [0.05, 0.04, 0.02, 4.0, 6.0, 3.0],
+            o0: Vec3::new(0.0, 0.8, 0.1),
+            r0: Mat3::identity(),
+        },
+        Motion {
+            a: [0.9, 6.0, -0.5],
+            b: [0.3, 4.0, 0.7],
+            o: [0.15, 0.05, 0.03, 5.0, 7.0, 2.0],
+            o0: Vec3::new(0.1, 0.45, 0.1),
+            r0: rot(Vec3::y(), 0.2),
+        },
+        Motion {
+            a: [0.7, 7.0, 1.1],
+            b: [0.25, 5.0, -0.3],
+            o: [0.2, 0.06, 0.02, 6.0, 5.0, 4.0],
+            o0: Vec3::new(0.2, 0.1, 0.12),
+            r0: rot(Vec3::y(), -0.1),
+        },
     ]
 }
 
@@ -548,7 +585,13 @@ fn rotation_log_recovers_axis_angles() {
 /// never a hang (nalgebra's iterative `Rotation3::from_matrix` never converged on these).
 #[test]
 fn rotation_log_of_a_non_rotation_is_bounded() {
-    for m in [Mat3::from_element(1e29), -Mat3::identity(), Mat3::from_diagonal(&Vec3::new(-1.0, -1.0, -5.0)), Mat3::from_element(f64::NAN), Mat3::zeros()] {
+    for m in [
+        Mat3::from_element(1e29),
+        -Mat3::identity(),
+        Mat3::from_diagonal(&Vec3::new(-1.0, -1.0, -5.0)),
+        Mat3::from_element(f64::NAN),
+        Mat3::zeros(),
+    ] {
         let v = common::with_time_limit(10, move || rotation_log(&m));
         assert_eq!(v.len(), 3);
     }
@@ -560,7 +603,15 @@ fn rotation_log_of_a_non_rotation_is_bounded() {
 
 fn plate(name: &str, n: usize, f: impl Fn(f64) -> (Vec3, Vec3, Vec3)) -> PlateRecord {
     let rate = 1000.0;
-    let mut p = PlateRecord { name: name.into(), sample_rate_hz: rate, start_time_s: 0.0, force: vec![], cop: vec![], free_moment: vec![], foot: None };
+    let mut p = PlateRecord {
+        name: name.into(),
+        sample_rate_hz: rate,
+        start_time_s: 0.0,
+        force: vec![],
+        cop: vec![],
+        free_moment: vec![],
+        foot: None,
+    };
     for i in 0..n {
         let (force, cop, t) = f(i as f64 / rate);
         p.force.push(force);

@@ -43,10 +43,21 @@ fn demo_quadriceps_emg_agrees_with_the_model() {
         }
         // With the default strength set static optimisation leaves the rectus femoris silent in
         // the squat (its hip flexion works against the hip extensors): no agreement, said so.
-        let peak_force = r.muscles.iter().position(|m| m.side == kneeload::anatomy::Side::Right && m.name == g.muscle).map(|i| (0..r.frames.len()).map(|f| r.frame_forces(f)[i]).fold(0.0, f64::max)).unwrap();
+        let peak_force = r
+            .muscles
+            .iter()
+            .position(|m| m.side == kneeload::anatomy::Side::Right && m.name == g.muscle)
+            .map(|i| (0..r.frames.len()).map(|f| r.frame_forces(f)[i]).fold(0.0, f64::max))
+            .unwrap();
         if peak_force == 0.0 {
             assert!(g.repetitions.is_empty() && g.force_curve.is_empty(), "{}", g.muscle);
-            assert_eq!(g.note.as_deref(), Some(format!("the model predicts no force for the right {} in any repetition: no agreement can be computed", g.muscle).as_str()));
+            assert_eq!(
+                g.note.as_deref(),
+                Some(
+                    format!("the model predicts no force for the right {} in any repetition: no agreement can be computed", g.muscle)
+                        .as_str()
+                )
+            );
         } else {
             assert!(g.note.is_none(), "{}: {:?}", g.muscle, g.note);
         }
@@ -65,7 +76,8 @@ fn demo_files() -> MemorySource {
 
 #[test]
 fn emg_channels_and_csv_files_are_checked() {
-    let mut d: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(fixture("demo-child").join("kneeload.json")).unwrap()).unwrap();
+    let mut d: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(fixture("demo-child").join("kneeload.json")).unwrap()).unwrap();
     d["emg"]["channels"]["right vastus medialis"] = serde_json::json!("EMG_XX");
     let e = load_trial(&d.to_string(), "kneeload.json", &demo_files()).unwrap_err().to_string();
     assert!(e.starts_with("kneeload.json: emg.channels.right vastus medialis: no signal named \"EMG_XX\""), "{e}");

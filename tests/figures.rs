@@ -6,8 +6,8 @@
 
 mod common;
 
-use common::{fixture, run, trial};
 use common::svg::{attr, elements, points};
+use common::{fixture, run, trial};
 use kneeload::analysis::{self, Quantity, RepetitionAnalysis, sensitivity};
 use kneeload::anatomy::Side;
 use kneeload::figures;
@@ -20,7 +20,6 @@ fn demo() -> (kneeload::input::Trial, kneeload::pipeline::Results, RepetitionAna
     let a = analysis::analyse(&r, t.motion.rate_hz, &t.description.settings.analysis.repetitions);
     (t, r, a)
 }
-
 
 /// Least-squares line y = a + b x.
 fn fit(x: &[f64], y: &[f64]) -> (f64, f64) {
@@ -35,7 +34,9 @@ fn mean_sd_figure_draws_the_curves_and_the_band_encloses_the_mean() {
     let (_, _, a) = demo();
     // One panel (the left and right knee DP) so that every element belongs to it.
     let svg = figures::mean_sd_svg(&a, &[Quantity::KneeDp], 1, 800, 500).unwrap();
-    for text in ["squat cycle (%), peak knee flexion at 50 %", "DP (×BW), compression −", "left: mean ± SD (n = 5)", "right: mean ± SD (n = 5)"] {
+    for text in
+        ["squat cycle (%), peak knee flexion at 50 %", "DP (×BW), compression −", "left: mean ± SD (n = 5)", "right: mean ± SD (n = 5)"]
+    {
         assert!(svg.contains(text), "figure lacks {text:?}");
     }
     let left = a.curves.iter().find(|c| c.quantity == Quantity::KneeDp && c.side == Side::Left).unwrap();
@@ -43,7 +44,8 @@ fn mean_sd_figure_draws_the_curves_and_the_band_encloses_the_mean() {
     let band = elements(&svg, "polygon").into_iter().find(|p| attr(p, "fill") == Some("#0072B2")).expect("left band");
     let band = points(band);
     assert_eq!(band.len(), 2 * left.mean.len());
-    let (upper, lower): (Vec<_>, Vec<_>) = (band[..left.mean.len()].to_vec(), band[left.mean.len()..].iter().rev().copied().collect::<Vec<_>>());
+    let (upper, lower): (Vec<_>, Vec<_>) =
+        (band[..left.mean.len()].to_vec(), band[left.mean.len()..].iter().rev().copied().collect::<Vec<_>>());
     // The mean: the solid polyline in the left colour with a point per percent.
     let mean = elements(&svg, "polyline").into_iter().map(points).find(|p| p.len() == left.mean.len()).expect("left mean line");
     let mut widest = 0.0f64;
@@ -167,7 +169,12 @@ fn mas_bar_heights_are_the_summarys_changes() {
     let sites = sensitivity::sites(&db);
     assert_eq!(bars.len(), 2 * sites.len() * 6);
     for b in &bars {
-        let row = rows.iter().find(|r| r.side == b.side && r.outcome == outcome && r.deviation == sensitivity::mas_deviation_label(&b.site, &b.direction, 0.01)).unwrap();
+        let row = rows
+            .iter()
+            .find(|r| {
+                r.side == b.side && r.outcome == outcome && r.deviation == sensitivity::mas_deviation_label(&b.site, &b.direction, 0.01)
+            })
+            .unwrap();
         assert_eq!((b.change, b.change_sd, b.p), (row.change, row.change_sd, row.p));
     }
     // The drawing: in the left panel (the upper half), the filled bars in x order are the left
@@ -239,7 +246,15 @@ fn the_cli_writes_the_figures_and_keeps_its_last_lines() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = String::from_utf8(o.stdout).unwrap();
     assert_eq!(text.lines().last().unwrap(), format!("wrote {}/table_3_2.csv, repetitions.csv", out.display()));
-    for f in ["curves_angle_moments.svg", "curves_knee_jcf.svg", "jcf_vs_angle.svg", "emg_agreement.svg", "table_3_2.csv", "repetitions.csv", "emg_agreement.csv"] {
+    for f in [
+        "curves_angle_moments.svg",
+        "curves_knee_jcf.svg",
+        "jcf_vs_angle.svg",
+        "emg_agreement.svg",
+        "table_3_2.csv",
+        "repetitions.csv",
+        "emg_agreement.csv",
+    ] {
         let p = out.join(f);
         assert!(p.exists(), "{f} not written");
         if f.ends_with(".svg") {
@@ -248,7 +263,10 @@ fn the_cli_writes_the_figures_and_keeps_its_last_lines() {
     }
     // Another command's results go to a folder of their own (--out refuses a folder of analyse's).
     std::fs::remove_dir_all(&out).ok();
-    let o = std::process::Command::new(cli).args(["sensitivity", "mas", demo.to_str().unwrap(), "--out", out.to_str().unwrap(), "--trials", "2"]).output().unwrap();
+    let o = std::process::Command::new(cli)
+        .args(["sensitivity", "mas", demo.to_str().unwrap(), "--out", out.to_str().unwrap(), "--trials", "2"])
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = String::from_utf8(o.stdout).unwrap();
     let last = text.lines().last().unwrap();

@@ -33,7 +33,22 @@ const PIPELINE_EVERY: usize = 4;
 
 /// Cells that break readers: huge, tiny, not numbers, empty, very long.
 const HOSTILE: [&str; 16] = [
-    "1e308", "-1e308", "-1e100", "1e-320", "123456789012345678901234567890", "NaN", "-nan", "inf", "-inf", "", " ", "0x1F", "1,5", "--1", "\u{0}", "9e999",
+    "1e308",
+    "-1e308",
+    "-1e100",
+    "1e-320",
+    "123456789012345678901234567890",
+    "NaN",
+    "-nan",
+    "inf",
+    "-inf",
+    "",
+    " ",
+    "0x1F",
+    "1,5",
+    "--1",
+    "\u{0}",
+    "9e999",
 ];
 
 /// Whether an error locates its cause. The predicate:
@@ -45,7 +60,8 @@ const HOSTILE: [&str; 16] = [
 /// - a database's error (`Error::Database`) names the file given and a JSON path;
 /// - a model error (`Error::Model`) names one of the files or a `settings.` path.
 fn located(e: &Error, names: &[&str]) -> bool {
-    const WHOLE_FILE: [&str; 5] = ["the file is empty", "inside the header", "the file has no data rows", "no \"endheader\" line", "nothing after \"endheader\""];
+    const WHOLE_FILE: [&str; 5] =
+        ["the file is empty", "inside the header", "the file has no data rows", "no \"endheader\" line", "nothing after \"endheader\""];
     match e {
         Error::Input(i) => {
             let head = i.message.split(": ").next().unwrap_or("");
@@ -54,7 +70,11 @@ fn located(e: &Error, names: &[&str]) -> bool {
             // A file the description names but the source lacks is located by that name.
             let missing = i.message.starts_with("file not provided (the description names it");
             (names.contains(&i.file.as_str()) || missing)
-                && (i.row.is_some() || path || missing || WHOLE_FILE.iter().any(|m| i.message.contains(m)) || names.iter().any(|n| i.message.contains(n)))
+                && (i.row.is_some()
+                    || path
+                    || missing
+                    || WHOLE_FILE.iter().any(|m| i.message.contains(m))
+                    || names.iter().any(|n| i.message.contains(n)))
         }
         Error::Database { file, path, .. } => names.contains(&file.as_str()) && !path.is_empty(),
         Error::Model(m) => names.iter().any(|n| m.contains(n)) || m.contains("settings."),
@@ -104,7 +124,11 @@ fn mutate_text(text: &str, rng: &mut ChaCha8Rng) -> String {
         4..=6 => {
             // A hostile cell (or a very long one) in a random field of a random line.
             let i = line_at(rng);
-            let cell = if rng.random_range(0..8) == 0 { "7".repeat(rng.random_range(100..5000)) } else { HOSTILE[rng.random_range(0..HOSTILE.len())].to_string() };
+            let cell = if rng.random_range(0..8) == 0 {
+                "7".repeat(rng.random_range(100..5000))
+            } else {
+                HOSTILE[rng.random_range(0..HOSTILE.len())].to_string()
+            };
             lines
                 .iter()
                 .enumerate()
@@ -114,7 +138,13 @@ fn mutate_text(text: &str, rng: &mut ChaCha8Rng) -> String {
                     }
                     let end = if l.ends_with('\n') { "\n" } else { "" };
                     let body = l.trim_end_matches('\n');
-                    let sep = if body.contains('\t') { "\t" } else if body.contains(',') { "," } else { " " };
+                    let sep = if body.contains('\t') {
+                        "\t"
+                    } else if body.contains(',') {
+                        ","
+                    } else {
+                        " "
+                    };
                     let mut cells: Vec<String> = body.split(sep).map(String::from).collect();
                     let k = rng.random_range(0..cells.len());
                     cells[k] = cell.clone();
@@ -235,7 +265,14 @@ fn seed() -> u64 {
 
 /// Mutate `file` of `base` `n` times, load each as the CLI does, and run the pipeline on every
 /// [`PIPELINE_EVERY`]-th when it reads. Returns the failures and the counts.
-fn fuzz_trial(target: &str, base: &catalogue::Base, file: &str, json: bool, n: usize, rng: &mut ChaCha8Rng) -> (Vec<String>, BTreeMap<Outcome, usize>) {
+fn fuzz_trial(
+    target: &str,
+    base: &catalogue::Base,
+    file: &str,
+    json: bool,
+    n: usize,
+    rng: &mut ChaCha8Rng,
+) -> (Vec<String>, BTreeMap<Outcome, usize>) {
     let mut failures = Vec::new();
     let mut counts = BTreeMap::new();
     let db = Arc::new(Database::default_database());
@@ -253,13 +290,19 @@ fn fuzz_trial(target: &str, base: &catalogue::Base, file: &str, json: bool, n: u
             if !run_pipeline {
                 return Ok(Outcome::Read);
             }
-            kneeload::pipeline::run(&trial, &db2, &trial.description.settings, Default::default()).map(|_| Outcome::PipelineRan).map_err(|e| (true, e))
+            kneeload::pipeline::run(&trial, &db2, &trial.description.settings, Default::default())
+                .map(|_| Outcome::PipelineRan)
+                .map_err(|e| (true, e))
         });
         let names: Vec<&str> = names.iter().map(String::as_str).collect();
         let outcome = match out {
             common::Guarded::Done(Ok(o)) => o,
             common::Guarded::Done(Err((in_pipeline, e))) if located(&e, &names) => {
-                if in_pipeline { Outcome::PipelineRefusedLocated } else { Outcome::RefusedLocated }
+                if in_pipeline {
+                    Outcome::PipelineRefusedLocated
+                } else {
+                    Outcome::RefusedLocated
+                }
             }
             common::Guarded::Done(Err((_, e))) => {
                 failures.push(format!("{target} #{k}: the error does not locate its cause: {e:?}"));
@@ -280,7 +323,14 @@ fn fuzz_trial(target: &str, base: &catalogue::Base, file: &str, json: bool, n: u
 }
 
 /// Mutate a JSON text `n` times and read it with `read` (a database or a what-if file).
-fn fuzz_json(target: &str, seed_text: &str, name: &'static str, n: usize, rng: &mut ChaCha8Rng, read: fn(&str, &str) -> kneeload::Result<()>) -> (Vec<String>, BTreeMap<Outcome, usize>) {
+fn fuzz_json(
+    target: &str,
+    seed_text: &str,
+    name: &'static str,
+    n: usize,
+    rng: &mut ChaCha8Rng,
+    read: fn(&str, &str) -> kneeload::Result<()>,
+) -> (Vec<String>, BTreeMap<Outcome, usize>) {
     let mut failures = Vec::new();
     let mut counts = BTreeMap::new();
     for k in 0..n {
@@ -320,7 +370,8 @@ fn mutated_inputs_never_panic_hang_or_refuse_without_a_location() {
         failures.extend(f);
         report.push(format!("{target}: {c:?}"));
     }
-    let (f, c) = fuzz_json("database", DEFAULT_DATABASE_JSON, "database.json", n / 2, &mut rng, |t, name| Database::from_json(t, name).map(|_| ()));
+    let (f, c) =
+        fuzz_json("database", DEFAULT_DATABASE_JSON, "database.json", n / 2, &mut rng, |t, name| Database::from_json(t, name).map(|_| ()));
     failures.extend(f);
     report.push(format!("database: {c:?}"));
     let whatif = serde_json::to_string_pretty(&kneeload::analysis::whatif::presets(kneeload::anatomy::Side::Right)[0]).unwrap();

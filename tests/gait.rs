@@ -111,17 +111,24 @@ fn plates_win_where_they_see_the_foot_and_cycles_need_one_foot_off() {
     let column = |x: &[f64]| x.iter().map(|x| [*x, f64::NAN]).collect::<Vec<_>>();
     let g = GaitSignals { vertical_grf_n: Some(column(&v)), heel_ahead_m: column(&heel), toe_ahead_m: column(&toe), marked: vec![] };
     let e = gait::events(&g, &time(n), RATE, &s);
-    let left: Vec<(usize, EventKind, EventSource)> = e.events.iter().filter(|e| e.side == Side::Left).map(|e| (e.frame, e.kind, e.source)).collect();
+    let left: Vec<(usize, EventKind, EventSource)> =
+        e.events.iter().filter(|e| e.side == Side::Left).map(|e| (e.frame, e.kind, e.source)).collect();
     use EventKind::{FootOff as Off, FootStrike as Strike};
     use EventSource::{Kinematic as K, Plate as P};
-    assert_eq!(left, [(30, Strike, K), (92, Off, K), (131, Strike, P), (192, Off, P), (230, Strike, K), (292, Off, K), (330, Strike, K), (392, Off, K)]);
+    assert_eq!(
+        left,
+        [(30, Strike, K), (92, Off, K), (131, Strike, P), (192, Off, P), (230, Strike, K), (292, Off, K), (330, Strike, K), (392, Off, K)]
+    );
     assert_eq!(e.agreement.len(), 2);
     assert!(e.agreement.iter().all(|a| a.side == Side::Left));
     assert!((e.agreement.iter().find(|a| a.kind == Strike).unwrap().difference_s + 0.01).abs() < 1e-9);
     // No right foot signal: no right events.
     assert!(e.events.iter().all(|e| e.side == Side::Left));
     let c = gait::cycles(&e.events, &time(n), &s);
-    assert_eq!(c.iter().map(|c| (c.start, c.end, c.foot_off)).collect::<Vec<_>>(), [(30, 131, Some(92)), (131, 230, Some(192)), (230, 330, Some(292))]);
+    assert_eq!(
+        c.iter().map(|c| (c.start, c.end, c.foot_off)).collect::<Vec<_>>(),
+        [(30, 131, Some(92)), (131, 230, Some(192)), (230, 330, Some(292))]
+    );
     assert!(c.iter().all(|c| c.complete));
     assert!((c[2].stance_pct - 62.0).abs() < 1e-9);
     // Without the foot off in the middle the cycle is listed, not used.
@@ -143,10 +150,22 @@ fn mirrored_signals_give_mirrored_events() {
     }
     let pair = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| [*x, *y]).collect::<Vec<_>>();
     let zeros = vec![0.0; n];
-    let g = GaitSignals { vertical_grf_n: Some(pair(&v, &zeros)), heel_ahead_m: pair(&heel, &heel2), toe_ahead_m: pair(&toe, &toe2), marked: vec![] };
-    let mirrored = GaitSignals { vertical_grf_n: Some(pair(&zeros, &v)), heel_ahead_m: pair(&heel2, &heel), toe_ahead_m: pair(&toe2, &toe), marked: vec![] };
+    let g = GaitSignals {
+        vertical_grf_n: Some(pair(&v, &zeros)),
+        heel_ahead_m: pair(&heel, &heel2),
+        toe_ahead_m: pair(&toe, &toe2),
+        marked: vec![],
+    };
+    let mirrored = GaitSignals {
+        vertical_grf_n: Some(pair(&zeros, &v)),
+        heel_ahead_m: pair(&heel2, &heel),
+        toe_ahead_m: pair(&toe2, &toe),
+        marked: vec![],
+    };
     let (a, b) = (gait::events(&g, &time(n), RATE, &s), gait::events(&mirrored, &time(n), RATE, &s));
-    let key = |e: &GaitEvent, swap: bool| (e.frame, if swap { e.side.index() ^ 1 } else { e.side.index() }, e.kind.name(), e.source == EventSource::Plate);
+    let key = |e: &GaitEvent, swap: bool| {
+        (e.frame, if swap { e.side.index() ^ 1 } else { e.side.index() }, e.kind.name(), e.source == EventSource::Plate)
+    };
     let mut ka: Vec<_> = a.events.iter().map(|e| key(e, false)).collect();
     let mut kb: Vec<_> = b.events.iter().map(|e| key(e, true)).collect();
     ka.sort();
@@ -189,7 +208,10 @@ fn subject01_events_cycles_and_stance_peaks_against_opensim() {
     let jt = jr.time.clone().unwrap();
     for p in &trial.stance_peaks {
         let s = if p.side == Side::Right { "r" } else { "l" };
-        let comp: Vec<&[f64]> = ["x", "y", "z"].iter().map(|ax| jr.find(&format!("knee_{s}_on_tibia_{s}_in_tibia_{s}_f{ax}")).unwrap().data[0].as_slice()).collect();
+        let comp: Vec<&[f64]> = ["x", "y", "z"]
+            .iter()
+            .map(|ax| jr.find(&format!("knee_{s}_on_tibia_{s}_in_tibia_{s}_f{ax}")).unwrap().data[0].as_slice())
+            .collect();
         let theirs = |f: usize| -> f64 {
             let at = r.time[f];
             (0..3).map(|k| interpolate(&jt, comp[k], at).powi(2)).sum::<f64>().sqrt() / r.body_weight_n
@@ -211,7 +233,10 @@ fn subject01_events_cycles_and_stance_peaks_against_opensim() {
     let demo = common::trial(&fixture("demo-child"));
     let rd = common::run(&demo, None);
     let e = gait::study(&rd, &demo, &demo.description.settings).unwrap_err().to_string();
-    assert!(e.starts_with("the gait analyses (events, cycles, the gait table) need a walking trial, and this trial's task is squat"), "{e}");
+    assert!(
+        e.starts_with("the gait analyses (events, cycles, the gait table) need a walking trial, and this trial's task is squat"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -221,7 +246,10 @@ fn the_cli_analyses_a_walk_as_gait() {
     }
     let out = std::env::temp_dir().join(format!("kneeload-gait-analyse-{}", std::process::id()));
     std::fs::remove_dir_all(&out).ok();
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_kneeload")).args(["analyse", fixture("subject01-walk").to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_kneeload"))
+        .args(["analyse", fixture("subject01-walk").to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(stdout.starts_with("task: gait (detected: motion: the pelvis travels"), "{stdout}");

@@ -177,7 +177,11 @@ fn an_end_point_inside_the_cylinder_shrinks_the_radius_for_the_frame_and_keeps_i
     let angles = frames::joint_angles(&p.pelvis, &p.thigh, &p.shank, &p.foot);
     let mut ws = PathWorkspace::default();
     let mut lines = Vec::new();
-    assert_eq!(paths::leg_lines(&base.legs[1], &p, &angles, &mut ws, &mut lines).unwrap(), None, "the database's own radius clears every end point");
+    assert_eq!(
+        paths::leg_lines(&base.legs[1], &p, &angles, &mut ws, &mut lines).unwrap(),
+        None,
+        "the database's own radius clears every end point"
+    );
     // A radius factor large enough to swallow the nearest end point (the tibial tuberosity).
     let ew = base.legs[1].cylinder_in_thigh.radius / s.wrap_radius_factor;
     let big = Settings { wrap_radius_factor: 1.5, ..s.clone() };
@@ -201,7 +205,8 @@ fn an_end_point_inside_the_cylinder_shrinks_the_radius_for_the_frame_and_keeps_i
         let m = scale(&db, &lm, &Settings { wrap_radius_factor: factor, ..s.clone() });
         let mut lines = Vec::new();
         let red = paths::leg_lines(&m.legs[1], &p, &angles, &mut PathWorkspace::default(), &mut lines).unwrap();
-        let arms: Vec<f64> = lines.iter().map(|l| l.joints[1].map_or(0.0, |line| (line.insertion - c).cross(&line.direction).dot(&axis))).collect();
+        let arms: Vec<f64> =
+            lines.iter().map(|l| l.joints[1].map_or(0.0, |line| (line.insertion - c).cross(&line.direction).dot(&axis))).collect();
         (red, arms)
     };
     let (below, a0) = arms(d * 0.9999 / ew);
@@ -260,11 +265,19 @@ fn skin_marker_widths_are_brought_to_the_bone_for_scaling_and_the_wrap_radius() 
     let m = scaling::scale_model(&pairs, db.body_mass_kg.unwrap(), &db, &s).unwrap();
     for leg in &m.legs {
         assert!((leg.scale.thigh.x - 1.0).abs() < 1e-9 && (leg.scale.shank.x - 1.0).abs() < 1e-9, "{:?}", leg.scale);
-        let bone = (database_landmarks(&db)[&Landmark::new(LandmarkKind::LE, Side::Right)] - database_landmarks(&db)[&Landmark::new(LandmarkKind::ME, Side::Right)]).norm();
+        let bone = (database_landmarks(&db)[&Landmark::new(LandmarkKind::LE, Side::Right)]
+            - database_landmarks(&db)[&Landmark::new(LandmarkKind::ME, Side::Right)])
+            .norm();
         assert!((leg.cylinder_in_thigh.radius - 0.5 * bone).abs() < 1e-9, "radius from the bone");
     }
     // The same markers read as palpated landmarks (no offset) scale the widths up instead.
-    let raw = scaling::scale_model(&LandmarkPairs::new("child", &lm, &labels, MarkerGeometry::ON_BONE, &db).unwrap(), db.body_mass_kg.unwrap(), &db, &s).unwrap();
+    let raw = scaling::scale_model(
+        &LandmarkPairs::new("child", &lm, &labels, MarkerGeometry::ON_BONE, &db).unwrap(),
+        db.body_mass_kg.unwrap(),
+        &db,
+        &s,
+    )
+    .unwrap();
     assert!(raw.legs[1].scale.thigh.x > 1.3, "{:?}", raw.legs[1].scale.thigh);
     // A pair narrower than its two offsets is refused by name.
     let mut narrow = lm.clone();
@@ -322,9 +335,13 @@ fn implausible_and_asymmetric_scale_factors_are_reported_with_their_landmarks() 
     *mt5 = calc + (*mt5 - calc) * 2.5;
     let m = scale(&db, &lm, &s);
     let w = &m.warnings;
-    assert!(w.iter().any(|x| x.starts_with("scaling: right foot length (foot, axis X) factor 2.50 is outside 0.5-2.0: CALC-MT5 measures ")), "{w:?}");
     assert!(
-        w.iter().any(|x| x.starts_with("scaling: thigh width (thigh, axis X and Z) differs left to right by more than 15 %: left 1.40 (ME-LE measures ")),
+        w.iter().any(|x| x.starts_with("scaling: right foot length (foot, axis X) factor 2.50 is outside 0.5-2.0: CALC-MT5 measures ")),
+        "{w:?}"
+    );
+    assert!(
+        w.iter().any(|x| x
+            .starts_with("scaling: thigh width (thigh, axis X and Z) differs left to right by more than 15 %: left 1.40 (ME-LE measures ")),
         "{w:?}"
     );
     assert!(scale(&db, &identity_child(&db).0, &s).warnings.is_empty());

@@ -129,7 +129,10 @@ fn a_wrong_static_length_unit_is_diagnosed() {
     let n = files.files["static.txt"].lines().nth(4).unwrap().split('\t').count();
     map_columns(&mut files, "static.txt", &(2..=n).collect::<Vec<_>>(), |v| v * 1000.0);
     let e = error_of(&description("kneeload.json"), &files);
-    assert!(e.starts_with("kneeload.json: static.length_unit says m; the markers of static.txt span a height of 764 m, 1050x about half"), "{e}");
+    assert!(
+        e.starts_with("kneeload.json: static.length_unit says m; the markers of static.txt span a height of 764 m, 1050x about half"),
+        "{e}"
+    );
     assert!(e.ends_with("that suggests mm; correct the unit"), "{e}");
 }
 
@@ -217,7 +220,12 @@ fn a_marker_jump_flags_its_frames_and_leaves_them_out_of_the_peaks() {
     assert_eq!(flag.signal, "motion.txt: marker LTH1");
     // Frames in messages are 1-based (the spike is frame 1000, row 1005); the worst step is the
     // one back.
-    assert!(flag.message.starts_with("motion.txt: marker LTH1 jumps 301 mm between frames 1000 and 1001 (rows 1005 and 1006), more than the 50 mm"), "{}", flag.message);
+    assert!(
+        flag.message
+            .starts_with("motion.txt: marker LTH1 jumps 301 mm between frames 1000 and 1001 (rows 1005 and 1006), more than the 50 mm"),
+        "{}",
+        flag.message
+    );
     assert!(flag.message.ends_with("frames 990-1010 are input outliers, left out of the peaks"), "{}", flag.message);
     // The spike and its neighbours, spread by the 6 Hz filter (9 frames each side).
     assert_eq!(flag.frames, (989..=1009).collect::<Vec<_>>());
@@ -245,7 +253,12 @@ fn a_kinetics_value_beyond_the_physical_is_flagged_and_left_out_of_the_peaks() {
     assert_eq!(flag.kind, InputFlagKind::KineticsOutlier);
     assert_eq!(flag.signal, "kinetics.txt: the left knee moment (LKNEE_MOMENT)");
     assert_eq!(flag.frames, vec![1457]);
-    assert!(flag.message.contains("beyond the 10 xBW·m a body can bear (settings.input_checks.max_moment_bw_m): frames 1458 are input outliers"), "{}", flag.message);
+    assert!(
+        flag.message
+            .contains("beyond the 10 xBW·m a body can bear (settings.input_checks.max_moment_bw_m): frames 1458 are input outliers"),
+        "{}",
+        flag.message
+    );
     // Without the frame the peak is what the clean data give elsewhere, never the outlier's.
     let (s, p) = (report::summary(&r, 0.0), report::summary(&plain, 0.0));
     assert!(s.peaks.left.knee_total_bw <= p.peaks.left.knee_total_bw + 1e-12);
@@ -264,7 +277,10 @@ fn dead_empty_and_unloaded_plates_are_refused() {
     );
     let mut files = demo_files();
     map_columns(&mut files, "forceplates.txt", &[11, 12, 13], |_| f64::NAN);
-    assert!(error_of(&d, &files).starts_with("forceplates.txt: plate 2 (FORCE:FP2) (force_plates.plates[1]) has no valid force sample (all NaN or empty)"));
+    assert!(
+        error_of(&d, &files)
+            .starts_with("forceplates.txt: plate 2 (FORCE:FP2) (force_plates.plates[1]) has no valid force sample (all NaN or empty)")
+    );
     // Assigned to a foot but never loaded: a tenth of the force stays under the 20 N threshold.
     let mut files = demo_files();
     map_columns(&mut files, "forceplates.txt", &[11, 12, 13], |v| v * 0.01);
@@ -295,7 +311,10 @@ fn a_body_mass_the_plates_contradict_is_flagged_with_both_numbers() {
     let m = &flags[0].message;
     assert!(m.starts_with("body mass: subject.mass_kg is 40 kg, but the force plates (forceplates.txt) carry "), "{m}");
     // The squat never leaves the plates: the whole trial's mean.
-    assert!(m.contains(" N over the whole trial, i.e. 35 kg (-12 %, more than the 10 % of settings.input_checks.body_mass_tolerance)"), "{m}");
+    assert!(
+        m.contains(" N over the whole trial, i.e. 35 kg (-12 %, more than the 10 % of settings.input_checks.body_mass_tolerance)"),
+        "{m}"
+    );
     // The true mass passes.
     assert!(outcome(&description("kneeload-plates.json"), &demo_files()).unwrap().input_flags.is_empty());
 }
@@ -310,7 +329,12 @@ fn a_plate_assignment_the_centres_of_pressure_contradict_is_refused() {
     d["force_plates"]["plates"][0]["foot"] = json!("right");
     let e = error_of(&d, &demo_files());
     assert!(e.starts_with("forceplates.txt: plate 1 (FORCE:FP1) (force_plates.plates[0]) is assigned to the right foot, but while loaded its centre of pressure lies "), "{e}");
-    assert!(e.ends_with(" mm nearer the left foot (median): the assignment contradicts the centres of pressure; set \"foot\": \"left\" or \"auto\""), "{e}");
+    assert!(
+        e.ends_with(
+            " mm nearer the left foot (median): the assignment contradicts the centres of pressure; set \"foot\": \"left\" or \"auto\""
+        ),
+        "{e}"
+    );
 }
 
 #[test]

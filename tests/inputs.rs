@@ -112,7 +112,10 @@ fn a_cluster_missing_one_of_four_markers_runs_on_the_other_three() {
     d["tracking"]["left_thigh"] = serde_json::json!(["LTH1", "LTH2", "LTH3", "LTH9"]);
     let files = demo_files();
     let t = kneeload::input::load_trial(&d.to_string(), "kneeload.json", &files).unwrap();
-    assert_eq!(t.tracking[kneeload::anatomy::Segment::new(kneeload::anatomy::SegmentKind::Thigh, kneeload::anatomy::Side::Left).index()], ["LTH1", "LTH2", "LTH3"]);
+    assert_eq!(
+        t.tracking[kneeload::anatomy::Segment::new(kneeload::anatomy::SegmentKind::Thigh, kneeload::anatomy::Side::Left).index()],
+        ["LTH1", "LTH2", "LTH3"]
+    );
     assert!(
         t.warnings.iter().any(|w| w == "tracking.left_thigh: the left thigh is tracked by 3 of its 4 markers (LTH1, LTH2, LTH3); marker(s) not in the motion file motion.txt: \"LTH9\"; nearest label: \"LTH1\""),
         "{:?}",
@@ -121,7 +124,10 @@ fn a_cluster_missing_one_of_four_markers_runs_on_the_other_three() {
     // A label in another case is the same marker when only one label matches.
     d["tracking"]["left_thigh"] = serde_json::json!(["lth1", "LTH2", "Lth3", "LTH4"]);
     let t = kneeload::input::load_trial(&d.to_string(), "kneeload.json", &files).unwrap();
-    assert_eq!(t.tracking[kneeload::anatomy::Segment::new(kneeload::anatomy::SegmentKind::Thigh, kneeload::anatomy::Side::Left).index()], ["LTH1", "LTH2", "LTH3", "LTH4"]);
+    assert_eq!(
+        t.tracking[kneeload::anatomy::Segment::new(kneeload::anatomy::SegmentKind::Thigh, kneeload::anatomy::Side::Left).index()],
+        ["LTH1", "LTH2", "LTH3", "LTH4"]
+    );
 }
 
 #[test]
@@ -140,7 +146,10 @@ fn kinetics_signal_missing() {
     let k = files.files.get_mut("kinetics.txt").unwrap();
     *k = k.replace("LKNEE_MOMENT", "LKNEE_TORQUE");
     let e = error_of(&demo_description(), &files);
-    assert!(e.starts_with("kinetics.txt: kinetics: the left knee moment (\"LKNEE_MOMENT\"): no 3-component signal \"LKNEE_MOMENT\""), "{e}");
+    assert!(
+        e.starts_with("kinetics.txt: kinetics: the left knee moment (\"LKNEE_MOMENT\"): no 3-component signal \"LKNEE_MOMENT\""),
+        "{e}"
+    );
 }
 
 #[test]
@@ -182,18 +191,25 @@ fn negative_sampling_rate() {
 fn neither_kinetics_nor_plates() {
     let mut d = demo_description();
     d.as_object_mut().unwrap().remove("kinetics");
-    assert_eq!(error_of(&d, &demo_files()), "kneeload.json: kinetics: give joint kinetics (\"kinetics\") or force plates (\"force_plates\")");
+    assert_eq!(
+        error_of(&d, &demo_files()),
+        "kneeload.json: kinetics: give joint kinetics (\"kinetics\") or force plates (\"force_plates\")"
+    );
 }
 
 /// What the page's form writes for a force-plate file it found no plates in.
 #[test]
 fn force_plates_without_a_plate() {
-    let plates: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(fixture("demo-child").join("kneeload-plates.json")).unwrap()).unwrap();
+    let plates: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(fixture("demo-child").join("kneeload-plates.json")).unwrap()).unwrap();
     let mut d = demo_description();
     d.as_object_mut().unwrap().remove("kinetics");
     d["force_plates"] = plates["force_plates"].clone();
     d["force_plates"]["plates"] = serde_json::json!([]);
-    assert_eq!(error_of(&d, &demo_files()), "kneeload.json: force_plates.plates: expected at least one plate (only a C3D file describes its own plates)");
+    assert_eq!(
+        error_of(&d, &demo_files()),
+        "kneeload.json: force_plates.plates: expected at least one plate (only a C3D file describes its own plates)"
+    );
 }
 
 #[test]
@@ -226,7 +242,11 @@ fn external_moments_read_as_internal_are_flagged() {
             }
             line.split('\t')
                 .enumerate()
-                .map(|(j, c)| if j == 0 { c.to_string() } else { c.parse::<f64>().map(|v| format!("{}", -v)).unwrap_or_else(|_| c.to_string()) })
+                .map(
+                    |(j, c)| {
+                        if j == 0 { c.to_string() } else { c.parse::<f64>().map(|v| format!("{}", -v)).unwrap_or_else(|_| c.to_string()) }
+                    },
+                )
                 .collect::<Vec<_>>()
                 .join("\t")
         })
@@ -244,7 +264,8 @@ fn external_moments_read_as_internal_are_flagged() {
 #[test]
 fn wrong_lab_axes_are_refused() {
     let files = demo_files();
-    let mut d: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(fixture("demo-child").join("kneeload-plates.json")).unwrap()).unwrap();
+    let mut d: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(fixture("demo-child").join("kneeload-plates.json")).unwrap()).unwrap();
     d["force_plates"]["force_on"] = serde_json::json!("plate");
     let text = serde_json::to_string(&d).unwrap();
     let e = load_trial(&text, "kneeload.json", &files).unwrap_err().to_string();
@@ -253,7 +274,10 @@ fn wrong_lab_axes_are_refused() {
     d["lab"]["forward"] = serde_json::json!("-Y");
     let text = serde_json::to_string(&d).unwrap();
     let e = load_trial(&text, "kneeload.json", &files).unwrap_err().to_string();
-    assert!(e.starts_with("kneeload.json: lab.forward: \"-Y\" is contradicted by the data: static trial: heel to toe points along +Y"), "{e}");
+    assert!(
+        e.starts_with("kneeload.json: lab.forward: \"-Y\" is contradicted by the data: static trial: heel to toe points along +Y"),
+        "{e}"
+    );
 }
 
 /// The page's form finds the plates a force-plate export names: the demo's Visual3D file (two
@@ -273,7 +297,13 @@ fn force_plates_are_found_in_visual3d_and_opensim_exports() {
             .as_array()
             .unwrap()
             .iter()
-            .map(|p| (p["force"].as_str().unwrap().to_string(), p["cop"].as_str().unwrap().to_string(), p["free_moment"].as_str().map(String::from)))
+            .map(|p| {
+                (
+                    p["force"].as_str().unwrap().to_string(),
+                    p["cop"].as_str().unwrap().to_string(),
+                    p["free_moment"].as_str().map(String::from),
+                )
+            })
             .collect()
     };
     let found = |f: &kneeload::io::SignalFile| plates_in(f).into_iter().map(|p| (p.force, p.cop, p.free_moment)).collect::<Vec<_>>();
@@ -325,16 +355,32 @@ fn every_setting_out_of_range_is_refused_with_its_path_and_range() {
         ("markers.diameter_mm", json!(60), "settings.markers.diameter_mm: 60 is out of range; expected 0 to 50 mm"),
         ("markers.skin_offset_mm", json!(-1), "settings.markers.skin_offset_mm: -1 is out of range; expected 0 to 50 mm"),
         ("markers.asis_skin_offset_mm", json!(51), "settings.markers.asis_skin_offset_mm: 51 is out of range; expected 0 to 50 mm"),
-        ("marker_filter.cutoff_hz", json!(0.5), "settings.marker_filter.cutoff_hz: 0.5 is out of range; expected 0 (no filtering) or 1 to 100 Hz"),
-        ("marker_filter.cutoff_hz", json!(-6), "settings.marker_filter.cutoff_hz: -6 is out of range; expected 0 (no filtering) or 1 to 100 Hz"),
+        (
+            "marker_filter.cutoff_hz",
+            json!(0.5),
+            "settings.marker_filter.cutoff_hz: 0.5 is out of range; expected 0 (no filtering) or 1 to 100 Hz",
+        ),
+        (
+            "marker_filter.cutoff_hz",
+            json!(-6),
+            "settings.marker_filter.cutoff_hz: -6 is out of range; expected 0 (no filtering) or 1 to 100 Hz",
+        ),
         ("marker_filter.order", json!(0), "settings.marker_filter.order: 0 is out of range; expected 1 to 8"),
-        ("inverse_dynamics.plates.filter", low_pass(9, 10.0), "settings.inverse_dynamics.plates.filter.order: 9 is out of range; expected 1 to 8"),
+        (
+            "inverse_dynamics.plates.filter",
+            low_pass(9, 10.0),
+            "settings.inverse_dynamics.plates.filter.order: 9 is out of range; expected 1 to 8",
+        ),
         (
             "inverse_dynamics.plates.filter",
             low_pass(2, 0.0),
             "settings.inverse_dynamics.plates.filter.band.low_pass.cutoff_hz: 0 is out of range; expected 1 to 500 Hz",
         ),
-        ("inverse_dynamics.plates.contact_threshold_n", json!(0), "settings.inverse_dynamics.plates.contact_threshold_n: 0 is out of range; expected 1 to 200 N"),
+        (
+            "inverse_dynamics.plates.contact_threshold_n",
+            json!(0),
+            "settings.inverse_dynamics.plates.contact_threshold_n: 0 is out of range; expected 1 to 200 N",
+        ),
         (
             "inverse_dynamics.plates.max_assign_distance_m",
             json!(2),
@@ -347,10 +393,26 @@ fn every_setting_out_of_range_is_refused_with_its_path_and_range() {
         ("gravity", json!(-9.81), "settings.gravity: -9.81 is out of range; expected 9.7 to 9.9 m/s²"),
         ("gravity", json!(981), "settings.gravity: 981 is out of range; expected 9.7 to 9.9 m/s²"),
         ("analysis.repetitions.smoothing_s", json!(2), "settings.analysis.repetitions.smoothing_s: 2 is out of range; expected 0 to 1 s"),
-        ("analysis.repetitions.enter", json!(0), "settings.analysis.repetitions.enter: 0 is out of range; expected more than 0 and less than 1"),
-        ("analysis.repetitions.exit", json!(0.5), "settings.analysis.repetitions.exit: 0.5 is out of range; expected 0 to 0.3 (at most enter)"),
-        ("analysis.repetitions.rest", json!(0.2), "settings.analysis.repetitions.rest: 0.2 is out of range; expected 0 to 0.15 (at most exit)"),
-        ("analysis.repetitions.full", json!(0.2), "settings.analysis.repetitions.full: 0.2 is out of range; expected 0.3 to 1 (at least enter)"),
+        (
+            "analysis.repetitions.enter",
+            json!(0),
+            "settings.analysis.repetitions.enter: 0 is out of range; expected more than 0 and less than 1",
+        ),
+        (
+            "analysis.repetitions.exit",
+            json!(0.5),
+            "settings.analysis.repetitions.exit: 0.5 is out of range; expected 0 to 0.3 (at most enter)",
+        ),
+        (
+            "analysis.repetitions.rest",
+            json!(0.2),
+            "settings.analysis.repetitions.rest: 0.2 is out of range; expected 0 to 0.15 (at most exit)",
+        ),
+        (
+            "analysis.repetitions.full",
+            json!(0.2),
+            "settings.analysis.repetitions.full: 0.2 is out of range; expected 0.3 to 1 (at least enter)",
+        ),
         ("analysis.repetitions.points", json!(2), "settings.analysis.repetitions.points: 2 is out of range; expected 3 to 1001"),
         (
             "analysis.emg.band_pass",
@@ -362,7 +424,11 @@ fn every_setting_out_of_range_is_refused_with_its_path_and_range() {
             json!({ "order": 2, "band": { "band_pass": { "low_hz": 40, "high_hz": 450 } }, "cutoff": "double_pass_corrected" }),
             "settings.analysis.emg.band_pass.cutoff: double_pass_corrected is defined for low_pass and high_pass filters only; expected per_pass for a band_pass",
         ),
-        ("analysis.emg.envelope", low_pass(2, 0.0), "settings.analysis.emg.envelope.band.low_pass.cutoff_hz: 0 is out of range; expected 1 to 5000 Hz"),
+        (
+            "analysis.emg.envelope",
+            low_pass(2, 0.0),
+            "settings.analysis.emg.envelope.band.low_pass.cutoff_hz: 0 is out of range; expected 1 to 5000 Hz",
+        ),
     ];
     for (path, value, message) in cases {
         let d = with_setting(demo_description(), path, value.clone());
@@ -394,7 +460,11 @@ fn an_unknown_setting_choice_is_refused_with_the_choices() {
         ("pcsa_scaling", "mass", ": settings.pcsa_scaling: \"mass\" is not one of body_mass, transverse, none"),
         ("hip_centre", "davis", ": settings.hip_centre: \"davis\" is not one of harrington2007, landmarks, scaled_database"),
         ("solver.solver", "osqp", ": settings.solver.solver: \"osqp\" is not one of fast, clarabel"),
-        ("inverse_dynamics.plates.double_plate", "average", ": settings.inverse_dynamics.plates.double_plate: \"average\" is not one of sum_and_warn, error"),
+        (
+            "inverse_dynamics.plates.double_plate",
+            "average",
+            ": settings.inverse_dynamics.plates.double_plate: \"average\" is not one of sum_and_warn, error",
+        ),
     ] {
         let d = with_setting(demo_description(), path, serde_json::json!(value));
         let e = error_of(&d, &demo_files());
@@ -408,20 +478,35 @@ fn an_unknown_setting_choice_is_refused_with_the_choices() {
 fn a_filter_cutoff_at_or_above_the_nyquist_frequency_is_refused() {
     let files = demo_files();
     let d = with_setting(demo_description(), "marker_filter.cutoff_hz", serde_json::json!(60));
-    assert_eq!(error_of(&d, &files), "settings.marker_filter.cutoff_hz: 60 Hz is not below the Nyquist frequency of motion.txt (50 Hz: half its 100 Hz sampling rate)");
-    let plates: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(fixture("demo-child").join("kneeload-plates.json")).unwrap()).unwrap();
-    let d = with_setting(plates, "inverse_dynamics.plates.filter", serde_json::json!({ "order": 2, "band": { "low_pass": { "cutoff_hz": 500 } } }));
+    assert_eq!(
+        error_of(&d, &files),
+        "settings.marker_filter.cutoff_hz: 60 Hz is not below the Nyquist frequency of motion.txt (50 Hz: half its 100 Hz sampling rate)"
+    );
+    let plates: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(fixture("demo-child").join("kneeload-plates.json")).unwrap()).unwrap();
+    let d = with_setting(
+        plates,
+        "inverse_dynamics.plates.filter",
+        serde_json::json!({ "order": 2, "band": { "low_pass": { "cutoff_hz": 500 } } }),
+    );
     assert_eq!(
         error_of(&d, &files),
         "settings.inverse_dynamics.plates.filter.band.low_pass.cutoff_hz: 500 Hz is not below the Nyquist frequency of forceplates.txt (500 Hz: half its 1000 Hz sampling rate)"
     );
     // The sEMG filters are checked by the analyses, against the EMG's rate.
-    let d = with_setting(demo_description(), "analysis.emg.band_pass", serde_json::json!({ "order": 2, "band": { "band_pass": { "low_hz": 40, "high_hz": 600 } } }));
+    let d = with_setting(
+        demo_description(),
+        "analysis.emg.band_pass",
+        serde_json::json!({ "order": 2, "band": { "band_pass": { "low_hz": 40, "high_hz": 600 } } }),
+    );
     let t = load_trial(&serde_json::to_string(&d).unwrap(), "kneeload.json", &files).unwrap();
     let s = &t.description.settings;
     let r = kneeload::pipeline::run(&t, &Database::default_database(), s, Default::default()).unwrap();
     let e = kneeload::analysis::study(&r, &t, s).unwrap_err().to_string();
-    assert_eq!(e, "settings.analysis.emg.band_pass.band.band_pass.high_hz: 600 Hz is not below the Nyquist frequency of emg.txt (500 Hz: half its 1000 Hz sampling rate)");
+    assert_eq!(
+        e,
+        "settings.analysis.emg.band_pass.band.band_pass.high_hz: 600 Hz is not below the Nyquist frequency of emg.txt (500 Hz: half its 1000 Hz sampling rate)"
+    );
 }
 
 /// The strength set is checked against the database in use, by name, with the sets it has.
@@ -448,8 +533,14 @@ fn overridden_settings_are_checked() {
     let cli = Overrides { solver: Some(SolverKind::Clarabel), ..Overrides::default() };
     assert_eq!(cli.apply(&Settings::default(), &db).unwrap().solver.solver, SolverKind::Clarabel);
     let bad = Settings { wrap_radius_factor: 3.0, ..Settings::default() };
-    assert_eq!(page.apply(&bad, &db).unwrap_err().to_string(), "settings.wrap_radius_factor: 3 is out of range; expected more than 0 and at most 1");
-    assert_eq!(cli.apply(&bad, &db).unwrap_err().to_string(), "settings.wrap_radius_factor: 3 is out of range; expected more than 0 and at most 1");
+    assert_eq!(
+        page.apply(&bad, &db).unwrap_err().to_string(),
+        "settings.wrap_radius_factor: 3 is out of range; expected more than 0 and at most 1"
+    );
+    assert_eq!(
+        cli.apply(&bad, &db).unwrap_err().to_string(),
+        "settings.wrap_radius_factor: 3 is out of range; expected more than 0 and at most 1"
+    );
     // A database the page loads without the description's strength set.
     let mut v: serde_json::Value = serde_json::from_str(kneeload::model::database::DEFAULT_DATABASE_JSON).unwrap();
     v.as_object_mut().unwrap().remove("strength_sets");
@@ -499,7 +590,10 @@ fn study_parameters_out_of_range_are_refused() {
     let db = Database::default_database();
     let e = sensitivity::grf(&t, &db, &t.description.settings, &[], 5.0).unwrap_err().to_string();
     assert_eq!(e, "GRF sensitivity fraction: 5 is out of range; expected 0 to 0.5");
-    assert_eq!(sensitivity::check_mas_trials("MAS sensitivity trials", 0).unwrap_err().to_string(), "MAS sensitivity trials: 0 is out of range; expected 2 to 100");
+    assert_eq!(
+        sensitivity::check_mas_trials("MAS sensitivity trials", 0).unwrap_err().to_string(),
+        "MAS sensitivity trials: 0 is out of range; expected 2 to 100"
+    );
     assert_eq!(
         sensitivity::check_mas_delta_mm("MAS sensitivity displacement", f64::NAN).unwrap_err().to_string(),
         "MAS sensitivity displacement: NaN is out of range; expected 0 to 50 mm"
@@ -518,14 +612,20 @@ fn the_cli_runs_the_muscle_strength_set_it_is_given() {
     let cli = env!("CARGO_BIN_EXE_kneeload");
     let demo = fixture("demo-child");
     let out = std::env::temp_dir().join(format!("kneeload-strength-{}", std::process::id()));
-    let o = std::process::Command::new(cli).args(["run", demo.to_str().unwrap(), "--out", out.to_str().unwrap(), "--muscle-strength", "brand"]).output().unwrap();
+    let o = std::process::Command::new(cli)
+        .args(["run", demo.to_str().unwrap(), "--out", out.to_str().unwrap(), "--muscle-strength", "brand"])
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert_eq!(
         String::from_utf8_lossy(&o.stderr),
         "error: settings.muscle_strength: \"brand\" is not a strength set of database gait2392 (KneeLoad default) (expected one of: study, gait2392, rajagopal2016)\n"
     );
     assert!(!out.exists(), "nothing written");
-    let o = std::process::Command::new(cli).args(["run", demo.to_str().unwrap(), "--out", out.to_str().unwrap(), "--muscle-strength", "rajagopal2016"]).output().unwrap();
+    let o = std::process::Command::new(cli)
+        .args(["run", demo.to_str().unwrap(), "--out", out.to_str().unwrap(), "--muscle-strength", "rajagopal2016"])
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
     let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["model"]["parameters"]["muscle_strength"], "rajagopal2016");

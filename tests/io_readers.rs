@@ -4,7 +4,7 @@
 
 mod common;
 
-use kneeload::io::{mot, trc, v3d, FileFormat, Signal, SignalFile, WriteOptions};
+use kneeload::io::{FileFormat, Signal, SignalFile, WriteOptions, mot, trc, v3d};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
@@ -495,8 +495,18 @@ fn mot_rate_only_when_uniform() {
 
 fn mot_example(rng: &mut Rng, frames: usize) -> SignalFile {
     let names = [
-        "ground_force_vx", "ground_force_vy", "ground_force_vz", "ground_force_px", "ground_force_py", "ground_force_pz",
-        "1_ground_force_vx", "1_ground_force_vy", "1_ground_force_vz", "ground_torque_x", "ground_torque_y", "ground_torque_z",
+        "ground_force_vx",
+        "ground_force_vy",
+        "ground_force_vz",
+        "ground_force_px",
+        "ground_force_py",
+        "ground_force_pz",
+        "1_ground_force_vx",
+        "1_ground_force_vy",
+        "1_ground_force_vz",
+        "ground_torque_x",
+        "ground_torque_y",
+        "ground_torque_z",
     ];
     let mut signals: Vec<Signal> = names.iter().enumerate().map(|(j, n)| signal(n, None, None, None, &[n], j + 2)).collect();
     fill(&mut signals, frames, rng);
@@ -532,10 +542,7 @@ fn mot_round_trip_is_exact() {
 #[test]
 fn mot_writer_splits_vectors_and_derives_time() {
     let mut rng = Rng(22);
-    let mut signals = vec![
-        signal("ground_force_v", None, None, None, &["X", "Y", "Z"], 2),
-        signal("knee", None, None, None, &["knee"], 5),
-    ];
+    let mut signals = vec![signal("ground_force_v", None, None, None, &["X", "Y", "Z"], 2), signal("knee", None, None, None, &["knee"], 5)];
     fill(&mut signals, 30, &mut rng);
     let f = SignalFile {
         file: "out.mot".into(),
@@ -553,7 +560,10 @@ fn mot_writer_splits_vectors_and_derives_time() {
     let g = mot::parse(&mot::write(&f), "out.mot").unwrap();
     assert_eq!(g.rate_hz, Some(100.0));
     assert_eq!(g.time.as_ref().unwrap()[7], 0.07);
-    assert_eq!(g.signals.iter().map(|s| s.name.as_str()).collect::<Vec<_>>(), ["ground_force_v_X", "ground_force_v_Y", "ground_force_v_Z", "knee"]);
+    assert_eq!(
+        g.signals.iter().map(|s| s.name.as_str()).collect::<Vec<_>>(),
+        ["ground_force_v_X", "ground_force_v_Y", "ground_force_v_Z", "knee"]
+    );
     let v = g.vector3("ground_force_v").unwrap();
     assert!(same(v[3].y, signals[0].data[1][3]));
     assert_eq!(g.header["name"], "out.mot");
@@ -756,7 +766,9 @@ fn trc_malformed_messages() {
         "walk.trc, row 3, column 8: no value for OrigNumFrames (expected a value below each header name of row 2)"
     );
     assert_eq!(
-        err_trc(&with_line(2, "CameraRate\tNumFrames\tNumMarkers\tUnits").replace("100.00\t100.00\t3\t2\tmm\t100.00\t1\t3", "100\t3\t2\tmm")),
+        err_trc(
+            &with_line(2, "CameraRate\tNumFrames\tNumMarkers\tUnits").replace("100.00\t100.00\t3\t2\tmm\t100.00\t1\t3", "100\t3\t2\tmm")
+        ),
         "walk.trc, row 2: no DataRate header (expected the marker sampling rate in Hz; the header names are DataRate, CameraRate, NumFrames, NumMarkers, Units, OrigDataRate, OrigDataStartFrame, OrigNumFrames)"
     );
     assert_eq!(
@@ -815,10 +827,7 @@ fn mot_malformed_messages() {
         err_mot(&with_line(4, "nColumns=19")),
         "grf.mot, row 4, column 1: nColumns is 19 but the column-name row (row 7) has 4 columns (expected them to agree)"
     );
-    assert_eq!(
-        err_mot(&with_line(3, "nRows=three")),
-        "grf.mot, row 3, column 1: nRows \"three\" is not a whole number (expected a count)"
-    );
+    assert_eq!(err_mot(&with_line(3, "nRows=three")), "grf.mot, row 3, column 1: nRows \"three\" is not a whole number (expected a count)");
     assert_eq!(
         err_mot(&with_line(10, "0.0017\t2\t702.5\t1")),
         "grf.mot, row 10, column 1: time 0.0017 s is not after the previous row's 0.0017 s (expected strictly increasing times)"
@@ -895,10 +904,49 @@ fn every_truncation_of_valid_files_is_handled() {
 #[test]
 fn random_text_is_handled() {
     let tokens = [
-        "\t", "\t", "\n", "\r\n", " ", "1", "-2.5", "1e3", "NaN", "nan", "", ".", ",", "=", "ITEM", "PathFileType", "4",
-        "endheader", "time", "Frame#", "Time", "X1", "mm", "nRows=3", "nColumns=2", "\u{feff}", "é", "\u{0}", "inf", "1e999",
-        "NO_OF_FRAMES", "FREQUENCY", "MARKER_NAMES", "DATA_INCLUDED", "3D", "Frame", "A X", "0.000", "Trajectories", "Devices", ",",
-        "Sub Frame", ",,",
+        "\t",
+        "\t",
+        "\n",
+        "\r\n",
+        " ",
+        "1",
+        "-2.5",
+        "1e3",
+        "NaN",
+        "nan",
+        "",
+        ".",
+        ",",
+        "=",
+        "ITEM",
+        "PathFileType",
+        "4",
+        "endheader",
+        "time",
+        "Frame#",
+        "Time",
+        "X1",
+        "mm",
+        "nRows=3",
+        "nColumns=2",
+        "\u{feff}",
+        "é",
+        "\u{0}",
+        "inf",
+        "1e999",
+        "NO_OF_FRAMES",
+        "FREQUENCY",
+        "MARKER_NAMES",
+        "DATA_INCLUDED",
+        "3D",
+        "Frame",
+        "A X",
+        "0.000",
+        "Trajectories",
+        "Devices",
+        ",",
+        "Sub Frame",
+        ",,",
     ];
     let mut rng = Rng(99);
     for _ in 0..3000 {
@@ -997,7 +1045,11 @@ fn parse_speed() {
             assert_eq!(v3d::parse(&text, "fp.txt").unwrap().frames, frames);
         }
         let per = start.elapsed() / runs;
-        println!("v3d {label}: {:.1} MB, {per:?} per parse ({:.2} us per row)", text.len() as f64 / 1e6, per.as_secs_f64() * 1e6 / frames as f64);
+        println!(
+            "v3d {label}: {:.1} MB, {per:?} per parse ({:.2} us per row)",
+            text.len() as f64 / 1e6,
+            per.as_secs_f64() * 1e6 / frames as f64
+        );
     }
 }
 

@@ -9,8 +9,8 @@
 mod common;
 
 use common::{fixture, trial};
-use kneeload::anatomy::{JointKind, Side};
 use kneeload::analysis::curves::{KneeCurves, knee_curves, neutral_model};
+use kneeload::anatomy::{JointKind, Side};
 use kneeload::model::database::Database;
 use kneeload::model::frames::joint_angles;
 use kneeload::model::paths::{PathWorkspace, balance_centre, leg_lines};
@@ -60,7 +60,17 @@ fn with_the_rolling_knee_the_knee_moment_arms_are_opensim_s() {
     let angles: Vec<f64> = rows.iter().map(|r| r[0]).collect();
     let (rolling, hinge) = (neutral(KneeKinematics::Rolling, &angles), neutral(KneeKinematics::Hinge, &angles));
     assert_eq!(rolling.knee, KneeKinematics::Rolling);
-    for (short, name) in [("SM", "semimem_r"), ("ST", "semiten_r"), ("BFLH", "bifemlh_r"), ("BFSH", "bifemsh_r"), ("SAR", "sar_r"), ("TFL", "tfl_r"), ("GRA", "grac_r"), ("GASM", "med_gas_r"), ("GASL", "lat_gas_r")] {
+    for (short, name) in [
+        ("SM", "semimem_r"),
+        ("ST", "semiten_r"),
+        ("BFLH", "bifemlh_r"),
+        ("BFSH", "bifemsh_r"),
+        ("SAR", "sar_r"),
+        ("TFL", "tfl_r"),
+        ("GRA", "grac_r"),
+        ("GASM", "med_gas_r"),
+        ("GASL", "lat_gas_r"),
+    ] {
         let col = header.iter().position(|h| h == name).unwrap();
         let theirs: Vec<f64> = rows.iter().map(|r| r[col]).collect();
         let rms = |c: &KneeCurves| {
@@ -115,10 +125,14 @@ fn the_contact_force_through_the_instantaneous_centre_closes_the_knee_s_balance_
                 let forces = &r.forces_n[(f * 2 + side.index()) * n..(f * 2 + side.index() + 1) * n];
                 let load = p.kinetics.frames[f][side.index()][1].unwrap();
                 let contact = kneeload::loads::contact_force_lab(&load.force, 1, forces, &lines);
-                let muscles: f64 = lines.iter().zip(forces).filter_map(|(l, fi)| l.joints[1].map(|line| fi * line.moment_arm(&kjc).dot(&axis))).sum();
+                let muscles: f64 =
+                    lines.iter().zip(forces).filter_map(|(l, fi)| l.joints[1].map(|line| fi * line.moment_arm(&kjc).dot(&axis))).sum();
                 let shift = (c - kjc).cross(&contact).dot(&axis);
                 let net = load.moment.dot(&axis);
-                assert!((muscles + shift - net).abs() <= 1e-8 * net.abs().max(1.0), "{patella:?} frame {f} {side}: {muscles} + {shift} vs {net} N·m");
+                assert!(
+                    (muscles + shift - net).abs() <= 1e-8 * net.abs().max(1.0),
+                    "{patella:?} frame {f} {side}: {muscles} + {shift} vs {net} N·m"
+                );
                 largest_shift = largest_shift.max(shift.abs());
                 // The reported contact force is that same C, in the shank frame.
                 let reported = r.frames[f][side.index()].jcf[1];
@@ -167,7 +181,9 @@ fn the_rolling_knee_brings_the_demo_s_shear_at_depth_into_the_published_range() 
                 assert!(ap > 0.0, "{side}: the femur pushes the tibia forwards at depth");
                 match knee {
                     KneeKinematics::Rolling => assert!((0.3..=0.9).contains(&ratio), "{patella:?} {side}: AP/compression {ratio:.3}"),
-                    KneeKinematics::Hinge => assert!(ratio < 0.3, "{patella:?} {side}: the hinge's ratio {ratio:.3} (README, Known limits)"),
+                    KneeKinematics::Hinge => {
+                        assert!(ratio < 0.3, "{patella:?} {side}: the hinge's ratio {ratio:.3} (README, Known limits)")
+                    }
                 }
             }
         }

@@ -103,7 +103,8 @@ fn kneeload_arms(model: &ScaledModel, db: &Database, axes: Option<&BTreeMap<Stri
         // hip adduction and rotation axes point the other way.
         let s = leg.side.sign();
         let sfx = if leg.side == Side::Right { "r" } else { "l" };
-        let conv = [("ankle_angle", 0, 1.0), ("knee_angle", 1, 1.0), ("hip_flexion", 2, 1.0), ("hip_adduction", 3, s), ("hip_rotation", 4, s)];
+        let conv =
+            [("ankle_angle", 0, 1.0), ("knee_angle", 1, 1.0), ("hip_flexion", 2, 1.0), ("hip_adduction", 3, s), ("hip_rotation", 4, s)];
         for (sm, l) in leg.muscles.iter().zip(&lines) {
             let name = &db.muscles[sm.index].name;
             for (coord, row, sign) in conv {
@@ -180,7 +181,10 @@ fn subject01_arms(method: HipCentreMethod) -> (Database, Arms, Arms) {
 }
 
 fn print_comparison(method: HipCentreMethod, db: &Database, p: &Pairs, own: &Pairs, side: Side) {
-    println!("{side} leg, hip centre {}: muscle, coordinate, KneeLoad mm about OpenSim's axis, about its own axis, OpenSim mm", method.name());
+    println!(
+        "{side} leg, hip centre {}: muscle, coordinate, KneeLoad mm about OpenSim's axis, about its own axis, OpenSim mm",
+        method.name()
+    );
     for ((name, coord), (k, o)) in p {
         if o.abs() > 1e-4 || k.abs() > 1e-4 {
             println!("  {name:<36} {coord:<14} {:>7.1} {:>7.1} {:>7.1}", k * 1e3, own[&(*name, *coord)].0 * 1e3, o * 1e3);
@@ -254,13 +258,29 @@ fn a_subject_identical_to_the_database_keeps_every_moment_arm() {
     let lm = kneeload::model::scaling::database_landmarks(&db);
     let reference = {
         let s = Settings { hip_centre: HipCentreMethod::Landmarks, ..Default::default() };
-        let m = kneeload::model::scaling::scale_model(&kneeload::model::landmarks::LandmarkPairs::on_bone("db", &lm, &db), db.body_mass_kg.unwrap(), &db, &s).unwrap();
+        let m = kneeload::model::scaling::scale_model(
+            &kneeload::model::landmarks::LandmarkPairs::on_bone("db", &lm, &db),
+            db.body_mass_kg.unwrap(),
+            &db,
+            &s,
+        )
+        .unwrap();
         kneeload_arms(&m, &db, None)
     };
     for method in [HipCentreMethod::ScaledDatabase, HipCentreMethod::Landmarks] {
         let s = Settings { hip_centre: method, ..Default::default() };
-        let m = kneeload::model::scaling::scale_model(&kneeload::model::landmarks::LandmarkPairs::on_bone("db", &lm, &db), db.body_mass_kg.unwrap(), &db, &s).unwrap();
-        assert!((m.pelvis_map.linear - nalgebra::Matrix3::identity()).norm() < 1e-12 && m.pelvis_map.offset.norm() < 1e-15, "{method:?}: {:?}", m.pelvis_map);
+        let m = kneeload::model::scaling::scale_model(
+            &kneeload::model::landmarks::LandmarkPairs::on_bone("db", &lm, &db),
+            db.body_mass_kg.unwrap(),
+            &db,
+            &s,
+        )
+        .unwrap();
+        assert!(
+            (m.pelvis_map.linear - nalgebra::Matrix3::identity()).norm() < 1e-12 && m.pelvis_map.offset.norm() < 1e-15,
+            "{method:?}: {:?}",
+            m.pelvis_map
+        );
         let arms = kneeload_arms(&m, &db, None);
         // The database's own moment arms, straight from its file: points placed by the
         // reference posture, about its own joint centres and axes.
@@ -276,12 +296,18 @@ fn a_subject_identical_to_the_database_keeps_every_moment_arm() {
 /// axis through the database's hip centre): its last pelvic point to its first femoral point.
 fn database_arm(db: &Database, name: &str) -> f64 {
     let m = db.muscles.iter().find(|m| m.name == name).unwrap();
-    let place = |p: &kneeload::model::database::DbPathPoint| db.reference_posture.pose(p.segment).point_to_parent(&kneeload::geom::v3(p.point));
+    let place =
+        |p: &kneeload::model::database::DbPathPoint| db.reference_posture.pose(p.segment).point_to_parent(&kneeload::geom::v3(p.point));
     let k = m.path.iter().rposition(|p| p.segment == kneeload::anatomy::SegmentKind::Pelvis).unwrap();
     let (o, i) = (place(&m.path[k]), place(&m.path[k + 1]));
-    let hjc = db.landmark(kneeload::anatomy::Landmark::new(kneeload::anatomy::LandmarkKind::HJC, Side::Right)).map(|(seg, p)| db.reference_posture.pose(seg).point_to_parent(&p)).unwrap();
+    let hjc = db
+        .landmark(kneeload::anatomy::Landmark::new(kneeload::anatomy::LandmarkKind::HJC, Side::Right))
+        .map(|(seg, p)| db.reference_posture.pose(seg).point_to_parent(&p))
+        .unwrap();
     // The database pelvis frame's Z axis (ASIS to ASIS).
     let lm = kneeload::model::scaling::database_landmarks(db);
-    let z = (lm[&kneeload::anatomy::Landmark::new(kneeload::anatomy::LandmarkKind::ASIS, Side::Right)] - lm[&kneeload::anatomy::Landmark::new(kneeload::anatomy::LandmarkKind::ASIS, Side::Left)]).normalize();
+    let z = (lm[&kneeload::anatomy::Landmark::new(kneeload::anatomy::LandmarkKind::ASIS, Side::Right)]
+        - lm[&kneeload::anatomy::Landmark::new(kneeload::anatomy::LandmarkKind::ASIS, Side::Left)])
+        .normalize();
     (i - hjc).cross(&(o - i).normalize()).dot(&z)
 }

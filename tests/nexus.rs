@@ -12,7 +12,9 @@ use std::fmt::Write as _;
 
 /// Two plates' worth of devices at 1000 Hz (10 sub frames a frame) and two markers at 100 Hz.
 fn small() -> String {
-    let mut s = String::from("Devices\n1000\n,,Force Plate #1 - Force,,,Force Plate #1 - CoP,,,EMG - Voltage,\nFrame,Sub Frame,Fx,Fy,Fz,Cx,Cy,Cz,L_VL,R_VL\n,,N,N,N,mm,mm,mm,V,V\n");
+    let mut s = String::from(
+        "Devices\n1000\n,,Force Plate #1 - Force,,,Force Plate #1 - CoP,,,EMG - Voltage,\nFrame,Sub Frame,Fx,Fy,Fz,Cx,Cy,Cz,L_VL,R_VL\n,,N,N,N,mm,mm,mm,V,V\n",
+    );
     for f in 1..=2 {
         for sub in 0..10 {
             writeln!(s, "{f},{sub},0.5,-1.25,{},210.5,300.25,0,0.001,-0.002", 300 + 10 * (f - 1) + sub).unwrap();
@@ -46,7 +48,10 @@ fn a_nexus_export_reads_both_sections_on_one_clock() {
     assert_eq!(t.vector3("LASI").unwrap()[1].x, 618.0);
     let d = parse(&text, FileFormat::NexusDevices);
     assert_eq!((d.frames, d.rate_hz, d.length_unit.as_deref()), (20, Some(1000.0), Some("mm")));
-    assert_eq!(d.signals.iter().map(|s| s.name.as_str()).collect::<Vec<_>>(), ["Force Plate #1 - Force", "Force Plate #1 - CoP", "EMG - Voltage"]);
+    assert_eq!(
+        d.signals.iter().map(|s| s.name.as_str()).collect::<Vec<_>>(),
+        ["Force Plate #1 - Force", "Force Plate #1 - CoP", "EMG - Voltage"]
+    );
     assert_eq!(d.signals[2].components, ["L_VL", "R_VL"]);
     assert_eq!(d.header["UNITS Force Plate #1 - Force"], "N,N,N");
     // Frame 2, sub frame 3: 0.01 s + 3 ms, the trajectories' clock.
@@ -65,16 +70,44 @@ fn a_nexus_export_reads_both_sections_on_one_clock() {
 fn a_broken_nexus_export_is_refused_with_its_row_and_column() {
     let base = small();
     let cases: Vec<(String, FileFormat, &str)> = vec![
-        (base.replace("Trajectories\n100", "Trajectories\nfast"), FileFormat::Nexus, "walk01.csv, row 28, column 1: found \"fast\" where the Trajectories section's sampling rate was expected"),
-        (base.replace("Frame,Sub Frame,X", "Frame,SubFrame,X"), FileFormat::Nexus, "row 30, column 1: found \"Frame,SubFrame\" where \"Frame,Sub Frame\" was expected"),
+        (
+            base.replace("Trajectories\n100", "Trajectories\nfast"),
+            FileFormat::Nexus,
+            "walk01.csv, row 28, column 1: found \"fast\" where the Trajectories section's sampling rate was expected",
+        ),
+        (
+            base.replace("Frame,Sub Frame,X", "Frame,SubFrame,X"),
+            FileFormat::Nexus,
+            "row 30, column 1: found \"Frame,SubFrame\" where \"Frame,Sub Frame\" was expected",
+        ),
         (base.replace("Jo:RASI", "Jo:LASI"), FileFormat::Nexus, "row 29, column 6: \"LASI\" appears twice, in columns 3 and 6"),
-        (base.replace(",,Jo:LASI", ",,"), FileFormat::Nexus, "row 29, column 3: no name over the first signal column of the Trajectories section"),
-        (base.replace("\n2,,618,1055,171,,,", "\n2,,618,1055"), FileFormat::Nexus, "row 33, column 5: the row ends after 4 fields (expected 8 fields"),
+        (
+            base.replace(",,Jo:LASI", ",,"),
+            FileFormat::Nexus,
+            "row 29, column 3: no name over the first signal column of the Trajectories section",
+        ),
+        (
+            base.replace("\n2,,618,1055,171,,,", "\n2,,618,1055"),
+            FileFormat::Nexus,
+            "row 33, column 5: the row ends after 4 fields (expected 8 fields",
+        ),
         (base.replace("2,,618,", "2,,6l8,"), FileFormat::Nexus, "row 33, column 3: \"6l8\" is not a number"),
         (base.replace("\n2,,618", "\n1,,618"), FileFormat::Nexus, "row 33, column 1"),
-        (base.replace(",,Jo:LASI,,,Jo:RASI,,", ",,Jo:LASI,,Jo:RASI,,,"), FileFormat::Nexus, "row 29, column 3: marker \"LASI\" has 2 columns (expected X, Y, Z)"),
-        (base.split("\nTrajectories").next().unwrap().to_string(), FileFormat::Nexus, "walk01.csv: has no Trajectories section (it has: Devices); export the trajectories too, or read this file as format \"nexus-devices\""),
-        (base.replace("Trajectories\n100\n", "Trajectories\n100\n\n"), FileFormat::Nexus, "the Trajectories section ends before its names row"),
+        (
+            base.replace(",,Jo:LASI,,,Jo:RASI,,", ",,Jo:LASI,,Jo:RASI,,,"),
+            FileFormat::Nexus,
+            "row 29, column 3: marker \"LASI\" has 2 columns (expected X, Y, Z)",
+        ),
+        (
+            base.split("\nTrajectories").next().unwrap().to_string(),
+            FileFormat::Nexus,
+            "walk01.csv: has no Trajectories section (it has: Devices); export the trajectories too, or read this file as format \"nexus-devices\"",
+        ),
+        (
+            base.replace("Trajectories\n100\n", "Trajectories\n100\n\n"),
+            FileFormat::Nexus,
+            "the Trajectories section ends before its names row",
+        ),
     ];
     for (text, f, want) in cases {
         let e = err(&text, f);
@@ -162,7 +195,9 @@ fn the_demo_child_from_nexus_exports_has_the_loads_of_its_visual3d_files() {
         p.as_object_mut().unwrap().remove("free_moment");
     }
     std::fs::write(dir.join("v3d.json"), serde_json::to_string(&v3d).unwrap()).unwrap();
-    for (part, file, format) in [("static", "static.csv", "nexus"), ("motion", "walk.csv", "nexus"), ("force_plates", "walk.csv", "nexus-devices")] {
+    for (part, file, format) in
+        [("static", "static.csv", "nexus"), ("motion", "walk.csv", "nexus"), ("force_plates", "walk.csv", "nexus-devices")]
+    {
         d[part]["file"] = file.into();
         d[part]["format"] = format.into();
         let o = d[part].as_object_mut().unwrap();

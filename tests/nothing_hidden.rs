@@ -67,7 +67,8 @@ fn an_unsolved_leg_frame_is_shown_as_such_everywhere() {
     let f = base.time.iter().position(|x| *x == peak_time).unwrap();
     let (baseline, r) = demo_with_nan_moment(f);
     assert_eq!(baseline, base);
-    let why = format!("no solver reached an optimum, even with reserve moments: the knee_flexion moment to balance is not finite; {NAN_FAILURE}");
+    let why =
+        format!("no solver reached an optimum, even with reserve moments: the knee_flexion moment to balance is not finite; {NAN_FAILURE}");
     let leg = &r.frames[f][0];
     assert_eq!(leg.status, LegStatus::Unsolved(why.clone()));
     assert_eq!((leg.status.label(), leg.status.severity(), leg.status.solved()), ("unsolved", 4, false));
@@ -88,7 +89,14 @@ fn an_unsolved_leg_frame_is_shown_as_such_everywhere() {
     let row = &rows[f];
     assert_eq!(cell(&header, row, "left_status"), "unsolved");
     assert_eq!(cell(&header, row, "left_note"), why);
-    for name in ["left_knee_total_bw", "left_knee_dp_bw", "left_hip_total_bw", "left_moment_knee_flexion_nm", "left_reserve_knee_flexion_nm", "left_muscles_at_capacity"] {
+    for name in [
+        "left_knee_total_bw",
+        "left_knee_dp_bw",
+        "left_hip_total_bw",
+        "left_moment_knee_flexion_nm",
+        "left_reserve_knee_flexion_nm",
+        "left_muscles_at_capacity",
+    ] {
         assert_eq!(cell(&header, row, name), "", "{name}");
     }
     assert_eq!(cell(&header, row, "left_moment_ankle_flexion_nm"), kneeload::io::fixed(leg.balanced_moments_nm[0], 6));
@@ -100,7 +108,10 @@ fn an_unsolved_leg_frame_is_shown_as_such_everywhere() {
     assert_eq!((s.per_side.left.unsolved, s.per_side.left.reserve_used, s.per_side.left.solved_exact), (1, 0, r.frames.len() - 1));
     assert_eq!((s.per_side.right.unsolved, s.unsolved, s.solved_exact, s.reserve_used, s.skipped), (0, 1, r.frames.len() - 1, 0, 0));
     assert_eq!(s.flagged.len(), 1);
-    assert_eq!((s.flagged[0].frame, s.flagged[0].side, s.flagged[0].status.as_str(), s.flagged[0].note.as_str()), (f, Side::Left, "unsolved", why.as_str()));
+    assert_eq!(
+        (s.flagged[0].frame, s.flagged[0].side, s.flagged[0].status.as_str(), s.flagged[0].note.as_str()),
+        (f, Side::Left, "unsolved", why.as_str())
+    );
     assert_ne!(s.peaks.left.knee_total_time_s, peak_time, "the peak is not taken from the unsolved frame");
     assert!(s.peaks.left.knee_total_bw < report::summary(&baseline, 0.0).peaks.left.knee_total_bw);
     let json: serde_json::Value = serde_json::from_str(&report::summary_json(&s)).unwrap();
@@ -113,7 +124,14 @@ fn an_unsolved_leg_frame_is_shown_as_such_everywhere() {
 
     // The terminal summary.
     let text = report::summary_text(&s, Some("demo-child"));
-    assert!(text.starts_with(&format!("KneeLoad (demo-child): {} frames; exact {}, relaxed bounds 0, reserve 0, skipped 0, unsolved 1;", r.frames.len(), r.frames.len() - 1)), "{text}");
+    assert!(
+        text.starts_with(&format!(
+            "KneeLoad (demo-child): {} frames; exact {}, relaxed bounds 0, reserve 0, skipped 0, unsolved 1;",
+            r.frames.len(),
+            r.frames.len() - 1
+        )),
+        "{text}"
+    );
     assert!(
         text.contains("warning: 1 left leg-frame is unsolved: no solver reached an optimum, so there are no muscle or contact forces (status `unsolved` in frames.csv, the note says why)\n"),
         "{text}"
@@ -159,7 +177,20 @@ fn muscles_at_capacity_are_counted_and_flag_the_peaks_they_shape() {
     let s = report::summary(&r, 0.0);
     assert_eq!(s.solved_exact, r.frames.len());
     let names: Vec<&str> = s.peaks.left.at_capacity.iter().map(|p| p.peak.as_str()).collect();
-    assert_eq!(names, ["knee_dp_bw", "knee_ap_bw", "knee_ml_bw", "knee_total_bw", "knee_flexion_moment_bw_mm", "patellofemoral_bw", "hip_total_bw", "ankle_total_bw", "knee_flexion_max_deg"]);
+    assert_eq!(
+        names,
+        [
+            "knee_dp_bw",
+            "knee_ap_bw",
+            "knee_ml_bw",
+            "knee_total_bw",
+            "knee_flexion_moment_bw_mm",
+            "patellofemoral_bw",
+            "hip_total_bw",
+            "ankle_total_bw",
+            "knee_flexion_max_deg"
+        ]
+    );
     assert!(s.peaks.right.at_capacity.is_empty(), "{:?}", s.peaks.right.at_capacity);
     let text = report::summary_text(&s, None);
     for p in &s.peaks.left.at_capacity {
@@ -184,7 +215,11 @@ fn muscles_at_capacity_are_counted_and_flag_the_peaks_they_shape() {
         )
     );
     let m = &s.peaks.left.at_capacity[4];
-    assert!(m.note.starts_with(&format!("left peak external knee flexion moment {:.1} xBW-mm (at ", s.peaks.left.knee_flexion_moment_bw_mm)), "{}", m.note);
+    assert!(
+        m.note.starts_with(&format!("left peak external knee flexion moment {:.1} xBW-mm (at ", s.peaks.left.knee_flexion_moment_bw_mm)),
+        "{}",
+        m.note
+    );
     let json: serde_json::Value = serde_json::from_str(&report::summary_json(&s)).unwrap();
     assert_eq!(json["peaks"]["left"]["at_capacity"][3]["peak"], "knee_total_bw");
     assert_eq!(json["peaks"]["left"]["at_capacity"][3]["muscles"].as_array().unwrap().len(), k.muscles.len());
@@ -209,7 +244,10 @@ fn frames_csv_has_the_balanced_moments_and_the_reserves() {
             assert_eq!(header[m + BALANCED_NAMES.len()], format!("{side}_reserve_{name}_nm"));
             assert_eq!(header[m - k - 1], format!("{side}_knee_rotation_moment_bw_mm"));
         }
-        assert_eq!(header.iter().position(|h| *h == format!("{side}_muscles_at_capacity")).unwrap() + 1, header.iter().position(|h| *h == format!("{side}_status")).unwrap());
+        assert_eq!(
+            header.iter().position(|h| *h == format!("{side}_muscles_at_capacity")).unwrap() + 1,
+            header.iter().position(|h| *h == format!("{side}_status")).unwrap()
+        );
     }
     // Time, per side 32 columns (the patellofemoral force after the contact forces), and the
     // frame's input outliers last.
@@ -226,7 +264,11 @@ fn frames_csv_has_the_balanced_moments_and_the_reserves() {
             }
             // The knee row is the internal knee flexion moment, the external one of the knee columns.
             let ext = leg.knee_flexion_moment_bw_mm * bw / 1000.0;
-            assert!((leg.balanced_moments_nm[1] - ext).abs() <= 1e-9 * ext.abs().max(1.0), "frame {f} {s}: {} vs {ext}", leg.balanced_moments_nm[1]);
+            assert!(
+                (leg.balanced_moments_nm[1] - ext).abs() <= 1e-9 * ext.abs().max(1.0),
+                "frame {f} {s}: {} vs {ext}",
+                leg.balanced_moments_nm[1]
+            );
             match leg.status {
                 LegStatus::Reserve => {
                     reserve_frames += 1;

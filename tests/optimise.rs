@@ -596,7 +596,9 @@ fn clarabel_solves_mixed_linear_quadratic_cubic_costs_as_a_bisection_does() {
     p.lower = vec![0.0, 0.05, 0.0, 0.02];
     p.upper = vec![1.0, 1.0, 1.0, 0.05];
     assert!(!p.is_diagonal_qp());
-    let q_of = |lambda: f64| -> Vec<f64> { (0..4).map(|i| separable_minimiser(p.linear[i], p.w[i], p.cubic[i], p.a[i] * lambda, p.lower[i], p.upper[i])).collect() };
+    let q_of = |lambda: f64| -> Vec<f64> {
+        (0..4).map(|i| separable_minimiser(p.linear[i], p.w[i], p.cubic[i], p.a[i] * lambda, p.lower[i], p.upper[i])).collect()
+    };
     let moment = |lambda: f64| -> f64 { q_of(lambda).iter().zip(&p.a).map(|(q, a)| q * a).sum() };
     let (mut lo, mut hi) = (0.0, 1.0);
     while moment(hi) < p.b[0] {
@@ -656,7 +658,9 @@ fn reserve_solver_with_a_cubic_cost_agrees_with_clarabel() {
         p.cubic.fill(1.0);
         let mut primal = kneeload::optimise::fast::ReserveSolver::new(M, N);
         let status = primal.solve(&p, rho, &settings());
-        if FastSolver::new(M, N).solve(&QpProblem { w: vec![1.0; N], cubic: vec![0.0; N], ..p.clone() }, &settings()) != QpStatus::Infeasible {
+        if FastSolver::new(M, N).solve(&QpProblem { w: vec![1.0; N], cubic: vec![0.0; N], ..p.clone() }, &settings())
+            != QpStatus::Infeasible
+        {
             continue;
         }
         tried += 1;

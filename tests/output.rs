@@ -41,7 +41,11 @@ fn snapshot(dir: &Path) -> BTreeMap<String, Vec<u8>> {
 /// The hidden partial or old folders (or files) of `out` left in its parent.
 fn hidden(out: &Path) -> Vec<String> {
     let prefix = format!(".{}.kneeload-", out.file_name().unwrap().to_string_lossy());
-    std::fs::read_dir(out.parent().unwrap()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).filter(|n| n.starts_with(&prefix)).collect()
+    std::fs::read_dir(out.parent().unwrap())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(&prefix))
+        .collect()
 }
 
 fn refused(o: &Output, message: &str) {
@@ -90,7 +94,10 @@ fn existing_results_are_kept_without_force_and_replaced_with_it() {
     let fresh = base.join("fresh");
     let o = cli(&["run", s(&demo), "--out", s(&fresh)]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_eq!(String::from_utf8_lossy(&o.stdout).lines().last().unwrap(), format!("wrote {}/frames.csv, muscles.csv, summary.json", fresh.display()));
+    assert_eq!(
+        String::from_utf8_lossy(&o.stdout).lines().last().unwrap(),
+        format!("wrote {}/frames.csv, muscles.csv, summary.json", fresh.display())
+    );
     // Old results, recognisably not the new ones.
     let out = base.join("out");
     std::fs::create_dir(&out).unwrap();
@@ -99,7 +106,13 @@ fn existing_results_are_kept_without_force_and_replaced_with_it() {
     }
     let before = snapshot(&out);
     let o = cli(&["run", s(&demo), "--out", s(&out)]);
-    refused(&o, &format!("--out {}: already holds results (frames.csv, muscles.csv, summary.json); add --force to replace them, or choose another --out", out.display()));
+    refused(
+        &o,
+        &format!(
+            "--out {}: already holds results (frames.csv, muscles.csv, summary.json); add --force to replace them, or choose another --out",
+            out.display()
+        ),
+    );
     assert_eq!(snapshot(&out), before, "byte for byte unchanged");
     // Another command's results: refused even with --force, and kept.
     let o = cli(&["analyse", s(&demo), "--out", s(&out), "--force"]);
@@ -114,7 +127,10 @@ fn existing_results_are_kept_without_force_and_replaced_with_it() {
     let o = cli(&["run", s(&demo), "--out", s(&out), "--force"]);
     refused(
         &o,
-        &format!("--out {}: holds results of another command (validation.json of kneeload validate), which kneeload run does not write; --force replaces only kneeload run's own results: choose another --out", out.display()),
+        &format!(
+            "--out {}: holds results of another command (validation.json of kneeload validate), which kneeload run does not write; --force replaces only kneeload run's own results: choose another --out",
+            out.display()
+        ),
     );
     std::fs::remove_file(out.join("validation.json")).unwrap();
     assert_eq!(snapshot(&out), before);
@@ -150,12 +166,20 @@ fn a_folder_holding_other_files_is_never_replaced() {
         if force {
             args.push("--force");
         }
-        refused(&cli(&args), &format!("--out {}: holds files kneeload run does not write (data/, notes.txt); --force never replaces such a folder: choose another --out", out.display()));
+        refused(
+            &cli(&args),
+            &format!(
+                "--out {}: holds files kneeload run does not write (data/, notes.txt); --force never replaces such a folder: choose another --out",
+                out.display()
+            ),
+        );
     }
     // The input folder itself is such a folder.
     let o = cli(&["run", s(&demo), "--out", s(&demo), "--force"]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("holds files kneeload run does not write (README.md, emg.txt, forceplates.txt, kinetics.txt, kneeload-plates.json and 3 more)"));
+    assert!(String::from_utf8_lossy(&o.stderr).contains(
+        "holds files kneeload run does not write (README.md, emg.txt, forceplates.txt, kinetics.txt, kneeload-plates.json and 3 more)"
+    ));
     assert_eq!(snapshot(&out), before);
     assert!(hidden(&out).is_empty());
     std::fs::remove_dir_all(&base).ok();
@@ -187,7 +211,13 @@ fn demo_force_regenerates_a_copy_of_the_fixture() {
     }
     std::fs::write(out.join("motion.txt"), "stale").unwrap();
     let o = cli(&["demo", "--out", s(&out)]);
-    refused(&o, &format!("--out {}: already holds results (README.md, emg.txt, forceplates.txt, kinetics.txt, kneeload-plates.json and 3 more); add --force to replace them, or choose another --out", out.display()));
+    refused(
+        &o,
+        &format!(
+            "--out {}: already holds results (README.md, emg.txt, forceplates.txt, kinetics.txt, kneeload-plates.json and 3 more); add --force to replace them, or choose another --out",
+            out.display()
+        ),
+    );
     let o = cli(&["demo", "--out", s(&out), "--force"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(snapshot(&out), fixture_files);
@@ -221,13 +251,19 @@ fn a_commit_failing_halfway_leaves_the_old_results() {
     let dir = OutputDir::check(&fresh, false, Results::Run).unwrap();
     std::fs::create_dir(dir.partial().join("summary.json")).unwrap();
     let e = dir.commit(&new).unwrap_err().to_string();
-    assert!(e.starts_with(&format!("--out {}: cannot write summary.json: ", fresh.display())) && e.ends_with("; nothing was written"), "{e}");
+    assert!(
+        e.starts_with(&format!("--out {}: cannot write summary.json: ", fresh.display())) && e.ends_with("; nothing was written"),
+        "{e}"
+    );
     assert!(!fresh.exists());
     assert!(hidden(&fresh).is_empty());
     // A name the command does not write is refused before anything is written.
     let dir = OutputDir::check(&out, true, Results::Run).unwrap();
     let e = dir.commit(&[("frames.csv", "x"), ("table_3_2.csv", "x")]).unwrap_err().to_string();
-    assert_eq!(e, format!("--out {}: kneeload run does not write table_3_2.csv (a KneeLoad bug: add it to output::Results::files)", out.display()));
+    assert_eq!(
+        e,
+        format!("--out {}: kneeload run does not write table_3_2.csv (a KneeLoad bug: add it to output::Results::files)", out.display())
+    );
     assert_eq!(snapshot(&out), before);
     // Dropped without a commit (the run failed): no trace.
     drop(OutputDir::check(&fresh, false, Results::Run).unwrap());

@@ -96,7 +96,16 @@ fn knee_moment_arms_are_continuous_in_knee_angle() {
                 if step > steepest.0 {
                     steepest = (step, format!("{} at {:.1} deg", m.short, c.knee_flexion_deg[k]));
                 }
-                assert!(step <= 1.0, "{}: {}: {:.3} -> {:.3} mm between {:.1} and {:.1} deg", mech.name(), m.short, w[0], w[1], c.knee_flexion_deg[k], c.knee_flexion_deg[k + 1]);
+                assert!(
+                    step <= 1.0,
+                    "{}: {}: {:.3} -> {:.3} mm between {:.1} and {:.1} deg",
+                    mech.name(),
+                    m.short,
+                    w[0],
+                    w[1],
+                    c.knee_flexion_deg[k],
+                    c.knee_flexion_deg[k + 1]
+                );
             }
         }
         println!("{}: largest change of a knee moment arm over 0.1 deg: {:.2} mm ({})", mech.name(), steepest.0, steepest.1);
@@ -109,7 +118,12 @@ fn acceptance_the_effective_quadriceps_moment_arm_lies_in_the_in_vivo_range_at_0
     let c = neutral(PatellaMechanism::Tendon);
     let gait2392: Vec<(f64, f64)> = opensim("vas_int_r");
     let g = |deg: f64| -gait2392.iter().find(|(a, _)| *a == deg).unwrap().1;
-    for (deg, low, high) in [(0.0, (42.6 - 8.4) * 1.05, (42.6 + 8.4) * 1.05), (30.0, 31.5, 47.1), (60.0, (36.2 - 5.8) * 0.8, (36.2 + 5.8) * 0.8), (90.0, 0.7 * g(90.0), 1.3 * g(90.0))] {
+    for (deg, low, high) in [
+        (0.0, (42.6 - 8.4) * 1.05, (42.6 + 8.4) * 1.05),
+        (30.0, 31.5, 47.1),
+        (60.0, (36.2 - 5.8) * 0.8, (36.2 + 5.8) * 0.8),
+        (90.0, 0.7 * g(90.0), 1.3 * g(90.0)),
+    ] {
         let v = at(&c, &c.effective_quadriceps_mm, deg);
         assert!((low..=high).contains(&v), "{deg} deg: {v:.1} mm, expected {low:.1} to {high:.1}");
     }
@@ -209,13 +223,27 @@ fn the_tendon_tilts_the_shear_back_as_the_knee_flexes() {
             let mut lines = Vec::new();
             leg_lines(leg, &poses, &ang, &mut PathWorkspace::default(), &mut lines).unwrap();
             let forces = &r.forces_n[(f * 2 + side.index()) * n..(f * 2 + side.index() + 1) * n];
-            leg.muscles.iter().enumerate().filter(|(_, m)| m.wraps).map(|(i, _)| {
-                let l = lines[i].joints[JointKind::Knee.index()].unwrap();
-                -poses.shank.vector_to_local(&(l.direction * l.gain * forces[i])).x
-            }).sum::<f64>() / r.body_weight_n
+            leg.muscles
+                .iter()
+                .enumerate()
+                .filter(|(_, m)| m.wraps)
+                .map(|(i, _)| {
+                    let l = lines[i].joints[JointKind::Knee.index()].unwrap();
+                    -poses.shank.vector_to_local(&(l.direction * l.gain * forces[i])).x
+                })
+                .sum::<f64>()
+                / r.body_weight_n
         };
-        assert!(share(deep) > 0.1, "{side}: the ligament's share of the AP contact force at {:.0} deg: {:.3} xBW", legs[deep].knee_flexion_deg, share(deep));
-        let shallow = (0..legs.len()).filter(|f| legs[*f].knee_flexion_deg > 20.0 && legs[*f].knee_flexion_deg < 30.0).max_by(|a, b| share(*b).total_cmp(&share(*a)).reverse()).unwrap();
+        assert!(
+            share(deep) > 0.1,
+            "{side}: the ligament's share of the AP contact force at {:.0} deg: {:.3} xBW",
+            legs[deep].knee_flexion_deg,
+            share(deep)
+        );
+        let shallow = (0..legs.len())
+            .filter(|f| legs[*f].knee_flexion_deg > 20.0 && legs[*f].knee_flexion_deg < 30.0)
+            .max_by(|a, b| share(*b).total_cmp(&share(*a)).reverse())
+            .unwrap();
         assert!(share(shallow) < 0.0, "{side}: near extension the ligament pulls the tibia forward: {:.3} xBW", share(shallow));
     }
 }
@@ -225,7 +253,13 @@ fn every_cost_function_and_both_solvers_run_with_the_tendon() {
     use kneeload::optimise::{CostFunction, SolverKind};
     let t = trial(&fixture("demo-child"));
     let db = Database::default_database();
-    for cost in [CostFunction::SumForces, CostFunction::SquaredForces, CostFunction::SumStresses, CostFunction::SquaredStresses, CostFunction::CubedStresses] {
+    for cost in [
+        CostFunction::SumForces,
+        CostFunction::SquaredForces,
+        CostFunction::SumStresses,
+        CostFunction::SquaredStresses,
+        CostFunction::CubedStresses,
+    ] {
         let mut s = Settings { patella: PatellaMechanism::Tendon, cost_function: cost, ..t.description.settings.clone() };
         if !matches!(cost, CostFunction::SquaredForces | CostFunction::SquaredStresses) {
             s.solver.solver = SolverKind::Clarabel;
@@ -285,7 +319,13 @@ fn subject01_with_the_tendon() {
         let s = Settings { patella, ..t.description.settings.clone() };
         let r = pipeline::run(&t, &db, &s, Default::default()).unwrap();
         let sto = |name: &str| kneeload::io::mot::parse(&std::fs::read_to_string(reference.join(name)).unwrap(), name).unwrap();
-        let v = kneeload::analysis::validation::compare(&r, &sto("subject01_JointReaction_knee_hip_ankle.sto"), &sto("subject01_StaticOptimization_force.sto"), patella.name()).unwrap();
+        let v = kneeload::analysis::validation::compare(
+            &r,
+            &sto("subject01_JointReaction_knee_hip_ankle.sto"),
+            &sto("subject01_StaticOptimization_force.sto"),
+            patella.name(),
+        )
+        .unwrap();
         println!("{}: knee RMSE {:.3} xBW, r {:.3}, exact {:.1} %", patella.name(), v.knee_rmse_bw(), v.knee_r(), v.exact_pct());
     }
 }

@@ -110,7 +110,11 @@ fn with_the_tendon_the_patellofemoral_force_balances_each_tendon_and_its_ligamen
     assert!(checked >= 40);
     // The squat's deep frames press the patella hard: more than the body weight at the summary's peak.
     let s = kneeload::report::summary(&r, 0.0);
-    assert!(s.peaks.left.patellofemoral_bw > 1.0 && s.peaks.right.patellofemoral_bw > 1.0, "{:?}", (s.peaks.left.patellofemoral_bw, s.peaks.right.patellofemoral_bw));
+    assert!(
+        s.peaks.left.patellofemoral_bw > 1.0 && s.peaks.right.patellofemoral_bw > 1.0,
+        "{:?}",
+        (s.peaks.left.patellofemoral_bw, s.peaks.right.patellofemoral_bw)
+    );
     println!("{checked} leg-frames checked, {zero} without quadriceps force");
 }
 
@@ -224,7 +228,12 @@ fn frames_csv_and_the_summary_carry_the_patellofemoral_force() {
     // The mechanism in words, with the database's sources.
     let info = &s.model.patella;
     assert_eq!(info.label, "tendon (patellar ligament, van Eijden 1985 angle; published force ratio)");
-    assert!(info.description.contains("van Eijden 1985") && info.description.contains("a smooth curve drawn by KneeLoad through published values"), "{}", info.description);
+    assert!(
+        info.description.contains("van Eijden 1985")
+            && info.description.contains("a smooth curve drawn by KneeLoad through published values"),
+        "{}",
+        info.description
+    );
     let json: serde_json::Value = serde_json::from_str(&kneeload::report::summary_json(&s)).unwrap();
     assert_eq!(json["model"]["patella"]["mechanism"], "tendon");
     assert_eq!(json["model"]["patella"]["force_ratio"], "published");

@@ -6,8 +6,8 @@
 
 mod common;
 
-use common::{fixture, run, trial};
 use common::svg::{attr, elements, points};
+use common::{fixture, run, trial};
 use kneeload::anatomy::{JointKind, Side};
 use kneeload::input::{InputFlag, InputFlagKind};
 use kneeload::loads::ContactForce;
@@ -48,7 +48,16 @@ fn knee_plot_has_labels_units_legend_and_side_colours() {
     let s = series();
     let svg = plots::jcf_svg(&s, JointKind::Knee, 900, 720, 1).unwrap();
     assert!(svg.starts_with("<svg"));
-    for text in ["time (s)", "DP (×BW), compression −", "AP (×BW), anterior +", "ML (×BW), medial +", "|F| (×BW)", ">\nleft\n<", ">\nright\n<", "in the tibia frame"] {
+    for text in [
+        "time (s)",
+        "DP (×BW), compression −",
+        "AP (×BW), anterior +",
+        "ML (×BW), medial +",
+        "|F| (×BW)",
+        ">\nleft\n<",
+        ">\nright\n<",
+        "in the tibia frame",
+    ] {
         assert!(svg.contains(text), "knee plot lacks {text:?}");
     }
     assert!(svg.contains("#0072B2") && svg.contains("#D55E00"), "left/right colours");
@@ -98,25 +107,29 @@ fn muscle_and_flexion_plots() {
     assert!(plots::knee_flexion_svg(&bad, 900, 260).is_err());
 }
 
-
-
 fn num(element: &str, name: &str) -> f64 {
     attr(element, name).unwrap_or_else(|| panic!("{name} in {element}")).parse().unwrap()
 }
 
 /// The texts of an SVG: (the opening tag, the content), in drawing order.
 fn texts(svg: &str) -> Vec<(&str, &str)> {
-    svg.match_indices("<text ").map(|(i, _)| {
-        let rest = &svg[i..];
-        let open = rest.find('>').unwrap();
-        let close = rest.find("</text>").unwrap();
-        (&rest[..open], rest[open + 1..close].trim())
-    }).collect()
+    svg.match_indices("<text ")
+        .map(|(i, _)| {
+            let rest = &svg[i..];
+            let open = rest.find('>').unwrap();
+            let close = rest.find("</text>").unwrap();
+            (&rest[..open], rest[open + 1..close].trim())
+        })
+        .collect()
 }
 
 /// The peak labels drawn in a colour, in panel order.
 fn peak_labels(svg: &str, color: &str) -> Vec<String> {
-    texts(svg).into_iter().filter(|(tag, text)| text.starts_with("peak ") && attr(tag, "fill") == Some(color)).map(|(_, t)| t.to_string()).collect()
+    texts(svg)
+        .into_iter()
+        .filter(|(tag, text)| text.starts_with("peak ") && attr(tag, "fill") == Some(color))
+        .map(|(_, t)| t.to_string())
+        .collect()
 }
 
 /// The printed value of a peak, as the page's table prints it (3 decimals for ×BW).
@@ -150,9 +163,11 @@ fn peak_markers_sit_at_the_summarys_peaks() {
     // left lines have a point per frame, the left markers are circles (the first one is the
     // legend's), a black one under a coloured one.
     let f = r.time.iter().position(|t| *t == summary.peaks.left.knee_total_time_s).expect("peak time is a frame's");
-    let lines: Vec<Vec<(f64, f64)>> = elements(&svg, "polyline").into_iter().filter(|e| attr(e, "stroke") == Some(LEFT)).map(points).filter(|p| p.len() == n).collect();
+    let lines: Vec<Vec<(f64, f64)>> =
+        elements(&svg, "polyline").into_iter().filter(|e| attr(e, "stroke") == Some(LEFT)).map(points).filter(|p| p.len() == n).collect();
     assert_eq!(lines.len(), 4, "a left line per panel");
-    let circles: Vec<(f64, f64)> = elements(&svg, "circle").into_iter().filter(|e| attr(e, "fill") == Some(LEFT)).map(|e| (num(e, "cx"), num(e, "cy"))).collect();
+    let circles: Vec<(f64, f64)> =
+        elements(&svg, "circle").into_iter().filter(|e| attr(e, "fill") == Some(LEFT)).map(|e| (num(e, "cx"), num(e, "cy"))).collect();
     assert_eq!(circles.len(), 5, "the legend's marker and one per panel");
     assert_eq!(circles[4], lines[3][f], "the magnitude's marker is on the line at frame {f}");
     // Every panel's marker is on its line, at a frame where the line has its peak value.
@@ -163,7 +178,10 @@ fn peak_markers_sit_at_the_summarys_peaks() {
     let flex = plots::knee_flexion_svg(&s, 1000, 260).unwrap();
     assert_eq!(peak_labels(&flex, LEFT), vec![printed(summary.peaks.left.knee_flexion_max_deg, 1)]);
     assert_eq!(peak_labels(&flex, RIGHT), vec![printed(summary.peaks.right.knee_flexion_max_deg, 1)]);
-    for (joint, l, rt) in [(JointKind::Hip, summary.peaks.left.hip_total_bw, summary.peaks.right.hip_total_bw), (JointKind::Ankle, summary.peaks.left.ankle_total_bw, summary.peaks.right.ankle_total_bw)] {
+    for (joint, l, rt) in [
+        (JointKind::Hip, summary.peaks.left.hip_total_bw, summary.peaks.right.hip_total_bw),
+        (JointKind::Ankle, summary.peaks.left.ankle_total_bw, summary.peaks.right.ankle_total_bw),
+    ] {
         let svg = plots::jcf_svg(&s, joint, 1000, 720, 1).unwrap();
         assert_eq!(peak_labels(&svg, LEFT)[3], printed(l, 3), "{joint:?}");
         assert_eq!(peak_labels(&svg, RIGHT)[3], printed(rt, 3), "{joint:?}");
@@ -182,15 +200,23 @@ fn the_patellofemoral_plot_marks_the_summarys_peaks() {
     let summary = report::summary(&r, 0.0);
     let s = RunSeries::from_results(&r);
     let svg = plots::patellofemoral_svg(&s, "cylinder", 1000, 300).unwrap();
-    for text in ["patellofemoral contact force |F| (×BW), patella: cylinder", "|F| (×BW)", "time (s)", "table peak, left", "table peak, right"] {
+    for text in
+        ["patellofemoral contact force |F| (×BW), patella: cylinder", "|F| (×BW)", "time (s)", "table peak, left", "table peak, right"]
+    {
         assert!(svg.contains(text), "patellofemoral plot lacks {text:?}");
     }
     assert!(summary.peaks.left.patellofemoral_bw < r.frames[g][0].patellofemoral_bw);
     assert_eq!(peak_labels(&svg, LEFT), vec![printed(summary.peaks.left.patellofemoral_bw, 3)]);
     assert_eq!(peak_labels(&svg, RIGHT), vec![printed(summary.peaks.right.patellofemoral_bw, 3)]);
     // The marker sits on the line.
-    let line = elements(&svg, "polyline").into_iter().filter(|e| attr(e, "stroke") == Some(LEFT)).map(points).find(|p| p.len() == n).expect("the left line");
-    let circles: Vec<(f64, f64)> = elements(&svg, "circle").into_iter().filter(|e| attr(e, "fill") == Some(LEFT)).map(|e| (num(e, "cx"), num(e, "cy"))).collect();
+    let line = elements(&svg, "polyline")
+        .into_iter()
+        .filter(|e| attr(e, "stroke") == Some(LEFT))
+        .map(points)
+        .find(|p| p.len() == n)
+        .expect("the left line");
+    let circles: Vec<(f64, f64)> =
+        elements(&svg, "circle").into_iter().filter(|e| attr(e, "fill") == Some(LEFT)).map(|e| (num(e, "cx"), num(e, "cy"))).collect();
     assert!(line.contains(&circles[1]), "the left marker {:?} is on the left line", circles[1]);
     let mut short = s.clone();
     short.patellofemoral_bw[1].pop();
@@ -206,7 +232,12 @@ fn a_larger_value_in_a_left_out_frame_is_not_marked() {
     let c = r.frames[g][0].jcf[1];
     r.frames[g][0].jcf[1] = ContactForce { ap: 1.3 * c.ap, dp: 1.3 * c.dp, ml: 1.3 * c.ml };
     let global = r.frames[g][0].jcf[1].total();
-    r.input_flags.push(InputFlag { kind: InputFlagKind::KineticsOutlier, signal: "test".into(), frames: (g - 3..=g + 3).collect(), message: "test".into() });
+    r.input_flags.push(InputFlag {
+        kind: InputFlagKind::KineticsOutlier,
+        signal: "test".into(),
+        frames: (g - 3..=g + 3).collect(),
+        message: "test".into(),
+    });
     // The right knee's most compressive frame needed reserve moments.
     let h = (0..n).min_by(|a, b| r.frames[*a][1].jcf[1].dp.total_cmp(&r.frames[*b][1].jcf[1].dp)).unwrap();
     r.frames[h][1].status = LegStatus::Reserve;
@@ -224,13 +255,21 @@ fn a_larger_value_in_a_left_out_frame_is_not_marked() {
     // Both left-out stretches are shaded.
     assert!(svg.contains("flagged frames"));
     let bands = s.flagged_intervals();
-    assert!(bands.iter().any(|(a, b)| *a < r.time[g] && r.time[g] < *b) && bands.iter().any(|(a, b)| *a < r.time[h] && r.time[h] < *b), "{bands:?}");
+    assert!(
+        bands.iter().any(|(a, b)| *a < r.time[g] && r.time[g] < *b) && bands.iter().any(|(a, b)| *a < r.time[h] && r.time[h] < *b),
+        "{bands:?}"
+    );
 }
 
 /// The plotting rectangles of an SVG (one per panel): from the y axis (a vertical black line)
 /// to the x axis (a horizontal one), longer than a legend key, as (x0, y0, x1, y1) px.
 fn plot_rects(svg: &str) -> Vec<(f64, f64, f64, f64)> {
-    let axes: Vec<Vec<(f64, f64)>> = elements(svg, "polyline").into_iter().filter(|e| attr(e, "stroke") == Some("#000000")).map(points).filter(|p| p.len() == 2).collect();
+    let axes: Vec<Vec<(f64, f64)>> = elements(svg, "polyline")
+        .into_iter()
+        .filter(|e| attr(e, "stroke") == Some("#000000"))
+        .map(points)
+        .filter(|p| p.len() == 2)
+        .collect();
     let y_axes: Vec<&Vec<(f64, f64)>> = axes.iter().filter(|p| p[0].0 == p[1].0 && (p[0].1 - p[1].1).abs() > 60.0).collect();
     let x_axes: Vec<&Vec<(f64, f64)>> = axes.iter().filter(|p| p[0].1 == p[1].1 && (p[0].0 - p[1].0).abs() > 60.0).collect();
     assert_eq!(y_axes.len(), x_axes.len());
@@ -276,14 +315,21 @@ fn legends_sit_beside_the_plotting_area() {
         for line in elements(svg, "polyline").into_iter().filter(|e| attr(e, "stroke") != Some("#000000")).map(points) {
             let inside = |(x, y): (f64, f64)| rects.iter().any(|r| r.0 - 1.0 <= x && x <= r.2 + 1.0 && r.1 - 1.0 <= y && y <= r.3 + 1.0);
             let in_legend = |(x, y): (f64, f64)| legend.0 <= x && x <= legend.2 && legend.1 <= y && y <= legend.3;
-            assert!(line.iter().all(|p| inside(*p)) || line.iter().all(|p| in_legend(*p)), "{name}: a line outside the plots and the legend");
+            assert!(
+                line.iter().all(|p| inside(*p)) || line.iter().all(|p| in_legend(*p)),
+                "{name}: a line outside the plots and the legend"
+            );
         }
     }
     // The muscles' legend names all 18 (short names when the full ones take too much room).
     let svg = &plots[3].1;
     for m in &many {
         let ml = &s.muscles[*m];
-        assert!(svg.contains(&format!("{} {}\n", ml.side, ml.name)) || svg.contains(&format!("{} {}\n", ml.side, ml.short)), "legend lacks {}", ml.name);
+        assert!(
+            svg.contains(&format!("{} {}\n", ml.side, ml.name)) || svg.contains(&format!("{} {}\n", ml.side, ml.short)),
+            "legend lacks {}",
+            ml.name
+        );
     }
 }
 

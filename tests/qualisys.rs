@@ -18,7 +18,11 @@ fn small(frame_columns: bool) -> String {
          TIME_STAMP\t2026-12-21, 10:26:20.123\t12345.678\nDATA_INCLUDED\t3D\nEVENT\tRHS\t2\t0.010\nEVENT\tLTO\t3\t0.020\n\
          MARKER_NAMES\tLASI\tRASI\nTRAJECTORY_TYPES\tMeasured\tMeasured\n",
     );
-    let rows = [[617.2, 1055.3, 170.8, 639.6, 1044.3, -88.9], [618.0, 1055.0, 171.0, 0.0, 0.0, 0.0], [619.25, 1054.5, 171.5, 641.0, 1044.0, -88.5]];
+    let rows = [
+        [617.2, 1055.3, 170.8, 639.6, 1044.3, -88.9],
+        [618.0, 1055.0, 171.0, 0.0, 0.0, 0.0],
+        [619.25, 1054.5, 171.5, 641.0, 1044.0, -88.5],
+    ];
     if frame_columns {
         s += "Frame\tTime\tLASI X\tLASI Y\tLASI Z\tRASI X\tRASI Y\tRASI Z\n";
     }
@@ -75,21 +79,39 @@ fn a_qtm_export_reads_as_written_with_its_zeros_as_gaps() {
 fn a_broken_qtm_export_is_refused_with_its_row_and_column() {
     let base = small(true);
     let cases: Vec<(String, &str)> = vec![
-        (base.replacen("NO_OF_FRAMES\t3", "FRAMES\t3", 1), "walk01.tsv, row 1, column 1: found \"FRAMES\" where \"NO_OF_FRAMES\" was expected"),
+        (
+            base.replacen("NO_OF_FRAMES\t3", "FRAMES\t3", 1),
+            "walk01.tsv, row 1, column 1: found \"FRAMES\" where \"NO_OF_FRAMES\" was expected",
+        ),
         (base.replace("DATA_INCLUDED\t3D", "DATA_INCLUDED\t6D"), "row 9, column 2: DATA_INCLUDED is \"6D\" (expected 3D"),
-        (base.replace("NO_OF_FRAMES\t3", "NO_OF_FRAMES\t4"), "row 1, column 2: NO_OF_FRAMES is 4 but the file has 3 data rows (rows 15-17)"),
-        (base.replace("NO_OF_MARKERS\t2", "NO_OF_MARKERS\t3"), "row 3, column 2: NO_OF_MARKERS is 3 but MARKER_NAMES (row 12) names 2 markers"),
+        (
+            base.replace("NO_OF_FRAMES\t3", "NO_OF_FRAMES\t4"),
+            "row 1, column 2: NO_OF_FRAMES is 4 but the file has 3 data rows (rows 15-17)",
+        ),
+        (
+            base.replace("NO_OF_MARKERS\t2", "NO_OF_MARKERS\t3"),
+            "row 3, column 2: NO_OF_MARKERS is 3 but MARKER_NAMES (row 12) names 2 markers",
+        ),
         (base.replace("FREQUENCY\t100\n", ""), "no FREQUENCY line in the header"),
         (base.replace("FREQUENCY\t100", "FREQUENCY\tfast"), "row 4, column 2: FREQUENCY \"fast\" is not a number"),
         (base.replace("FREQUENCY\t100", "FREQUENCY\t0"), "row 4, column 2: FREQUENCY is 0"),
         (base.replace("MARKER_NAMES\tLASI\tRASI", "MARKER_NAMES\tLASI\tLASI"), "row 12, column 3: marker \"LASI\" appears twice"),
         (base.replace("RASI X\tRASI Y", "RASI X\tRASIY"), "row 14, column 7: found \"RASIY\" where \"RASI Y\" was expected"),
-        (base.replace("\t1054.500\t", "\t1054,500\t"), "row 17, column 4: \"1054,500\" is not a number (expected a decimal number, or an empty cell / NaN for a gap; the decimal separator must be a point, not a comma)"),
-        (base.replace("\t-88.500\n", "\n"), "row 17, column 8: the row ends after 7 fields (expected 8 fields: Frame, Time and X Y Z for each of the 2 markers)"),
+        (
+            base.replace("\t1054.500\t", "\t1054,500\t"),
+            "row 17, column 4: \"1054,500\" is not a number (expected a decimal number, or an empty cell / NaN for a gap; the decimal separator must be a point, not a comma)",
+        ),
+        (
+            base.replace("\t-88.500\n", "\n"),
+            "row 17, column 8: the row ends after 7 fields (expected 8 fields: Frame, Time and X Y Z for each of the 2 markers)",
+        ),
         (base.replace("3\t0.02000\t", "3\t0.01000\t"), "row 17, column 2: time 0.01 s is not after the previous row's 0.01 s"),
         (base.replace("TRAJECTORY_TYPES", "trajectory types"), "row 13, column 1: found \"trajectory types\" in the header"),
         (base.replace("EVENT\tLTO", "DESCRIPTION\tLTO"), "header key \"DESCRIPTION\" appears twice, in rows 7 and 11"),
-        (base.lines().take(14).map(|l| format!("{l}\n")).collect(), "the file has no data rows (expected rows of numbers after the header, which ends at row 14)"),
+        (
+            base.lines().take(14).map(|l| format!("{l}\n")).collect(),
+            "the file has no data rows (expected rows of numbers after the header, which ends at row 14)",
+        ),
     ];
     for (text, want) in cases {
         let e = err(&text);
@@ -103,7 +125,11 @@ fn a_broken_qtm_export_is_refused_with_its_row_and_column() {
 /// The demo child's marker signals of a Visual3D export, as a QTM 2.13+ export in mm.
 fn as_qtm(v3d: &SignalFile, rate_hz: f64) -> String {
     let markers: Vec<_> = v3d.signals.iter().filter(|s| s.data.len() == 3).collect();
-    let mut s = format!("NO_OF_FRAMES\t{}\nNO_OF_CAMERAS\t10\nNO_OF_MARKERS\t{}\nFREQUENCY\t{rate_hz}\nDATA_INCLUDED\t3D\nMARKER_NAMES", v3d.frames, markers.len());
+    let mut s = format!(
+        "NO_OF_FRAMES\t{}\nNO_OF_CAMERAS\t10\nNO_OF_MARKERS\t{}\nFREQUENCY\t{rate_hz}\nDATA_INCLUDED\t3D\nMARKER_NAMES",
+        v3d.frames,
+        markers.len()
+    );
     for m in &markers {
         s += "\t";
         s += &m.name;

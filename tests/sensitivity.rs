@@ -78,7 +78,9 @@ fn grf_sensitivity_scales_compression_with_the_vertical_reaction_only() {
     let zero = sensitivity::grf(&t, &db, &s, &reps, 0.0).unwrap();
     assert!(zero.iter().all(|row| row.change == 0.0), "a zero deviation changes nothing");
     let rows = sensitivity::grf(&t, &db, &s, &reps, 0.05).unwrap();
-    let find = |dev: &str, side: Side| rows.iter().find(|r| r.deviation.starts_with(dev) && r.side == side && r.outcome == "knee_jcf_dp peak").unwrap();
+    let find = |dev: &str, side: Side| {
+        rows.iter().find(|r| r.deviation.starts_with(dev) && r.side == side && r.outcome == "knee_jcf_dp peak").unwrap()
+    };
     for side in Side::BOTH {
         // More vertical load, more compression (DP more negative), by a few per cent.
         let up = find("vertical GRF (lab Z) +5%", side);
@@ -146,7 +148,12 @@ fn presets_by_name_and_attachment_moves_build_the_same_whatifs() {
     let tt = whatif::preset("anteromedial tibial tubercle transfer", Side::Left).unwrap();
     assert_eq!(tt, whatif::presets(Side::Left)[0]);
     let e = whatif::preset("knee replacement", Side::Right).unwrap_err().to_string();
-    assert!(e.contains("no what-if preset \"knee replacement\" (expected one of: \"anteromedial tibial tubercle transfer\", \"rectus femoris transfer"), "{e}");
+    assert!(
+        e.contains(
+            "no what-if preset \"knee replacement\" (expected one of: \"anteromedial tibial tubercle transfer\", \"rectus femoris transfer"
+        ),
+        "{e}"
+    );
     // A site and a muscle move their distal attachment's segment.
     assert_eq!(whatif::distal_segment(&db, "quadriceps tendon").unwrap(), SegmentKind::Shank);
     assert_eq!(whatif::distal_segment(&db, "gluteus maximus inferior").unwrap(), SegmentKind::Thigh);
@@ -154,7 +161,12 @@ fn presets_by_name_and_attachment_moves_build_the_same_whatifs() {
     assert_eq!((&by_hand.sides, &by_hand.changes), (&tt.sides, &tt.changes));
     assert!(whatif::move_attachment(&db, "quadriceps tendon", &[], [1.0, 0.0, 0.0]).unwrap_err().to_string().contains("at least one leg"));
     assert!(whatif::move_attachment(&db, "quadriceps tendon", &[Side::Right], [f64::NAN, 0.0, 0.0]).is_err());
-    assert!(whatif::move_attachment(&db, "patella", &[Side::Right], [1.0, 0.0, 0.0]).unwrap_err().to_string().contains("\"patella\" is neither a muscle nor a distal attachment site"));
+    assert!(
+        whatif::move_attachment(&db, "patella", &[Side::Right], [1.0, 0.0, 0.0])
+            .unwrap_err()
+            .to_string()
+            .contains("\"patella\" is neither a muscle nor a distal attachment site")
+    );
 }
 
 #[test]

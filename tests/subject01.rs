@@ -44,13 +44,22 @@ fn subject01_loads_follow_opensim() {
         r.warnings
     );
     let refdir = dir.join("reference_SO_JR");
-    let v = validation::compare(&r, &sto(&refdir.join("subject01_JointReaction_knee_hip_ankle.sto")), &sto(&refdir.join("subject01_StaticOptimization_force.sto")), "test")
-        .unwrap();
+    let v = validation::compare(
+        &r,
+        &sto(&refdir.join("subject01_JointReaction_knee_hip_ankle.sto")),
+        &sto(&refdir.join("subject01_StaticOptimization_force.sto")),
+        "test",
+    )
+    .unwrap();
     println!("{}", v.table());
     for leg in &v.legs {
         let side = leg.side;
         assert_eq!(leg.status.frames, 151);
-        assert!(leg.status.muscles_alone_pct() >= 90.0, "{side}: {:.1} % of frames balanced by muscles alone", leg.status.muscles_alone_pct());
+        assert!(
+            leg.status.muscles_alone_pct() >= 90.0,
+            "{side}: {:.1} % of frames balanced by muscles alone",
+            leg.status.muscles_alone_pct()
+        );
         let check = |what: &str, a: &Agreement, r_min: f64, rmse_max: f64, ratio: (f64, f64)| {
             assert!(a.frames >= 85, "{side} {what}: {} frames compared", a.frames);
             assert!(a.r >= r_min, "{side} {what}: r {:.3} < {r_min}", a.r);
@@ -75,7 +84,12 @@ fn subject01_loads_follow_opensim() {
         }
     }
     // The summary line the validation prints.
-    assert!(v.table().trim_end().ends_with(&format!("validate_knee_rmse_bw={:.3} validate_knee_r={:.3} validate_exact_pct={:.1}", v.knee_rmse_bw(), v.knee_r(), v.exact_pct())));
+    assert!(v.table().trim_end().ends_with(&format!(
+        "validate_knee_rmse_bw={:.3} validate_knee_r={:.3} validate_exact_pct={:.1}",
+        v.knee_rmse_bw(),
+        v.knee_r(),
+        v.exact_pct()
+    )));
 }
 
 #[test]
@@ -90,7 +104,12 @@ fn validation_statistics_are_the_textbook_ones() {
 
 /// r and RMSE (N·m) of the balanced moment `row` (OpenSim coordinate `coordinate`, sign fixed by
 /// its convention) against OpenSim's inverse dynamics, per leg, left then right.
-fn moments_against_id(r: &kneeload::pipeline::Results, id: &kneeload::io::SignalFile, row: usize, coordinate: &str) -> [(f64, f64, usize); 2] {
+fn moments_against_id(
+    r: &kneeload::pipeline::Results,
+    id: &kneeload::io::SignalFile,
+    row: usize,
+    coordinate: &str,
+) -> [(f64, f64, usize); 2] {
     let t_id = id.time.clone().unwrap();
     [(kneeload::anatomy::Side::Left, "l"), (kneeload::anatomy::Side::Right, "r")].map(|(side, s)| {
         let sign = if coordinate == "hip_adduction" && s == "l" { -1.0 } else { 1.0 };
@@ -133,8 +152,12 @@ fn subject01_joint_moments_follow_opensim_inverse_dynamics() {
     let id = sto(&dir.join("InverseDynamicsOutput.sto"));
     let t = common::trial(&fixture("subject01-walk"));
     let defaults = common::run(&t, None);
-    let rows: [(usize, &str, [f64; 2], [f64; 2]); 4] =
-        [(0, "ankle_angle", [0.99, 0.99], [7.0, 7.0]), (1, "knee_angle", [0.94, 0.94], [12.0, 12.0]), (2, "hip_flexion", [0.6, 0.6], [25.0, 25.0]), (3, "hip_adduction", [0.9, 0.9], [10.0, 10.0])];
+    let rows: [(usize, &str, [f64; 2], [f64; 2]); 4] = [
+        (0, "ankle_angle", [0.99, 0.99], [7.0, 7.0]),
+        (1, "knee_angle", [0.94, 0.94], [12.0, 12.0]),
+        (2, "hip_flexion", [0.6, 0.6], [25.0, 25.0]),
+        (3, "hip_adduction", [0.9, 0.9], [10.0, 10.0]),
+    ];
     let check = |label: &str, r: &kneeload::pipeline::Results, row: usize, coordinate: &str, r_min: [f64; 2], rmse_max: [f64; 2]| {
         for (leg, (corr, rmse, n)) in moments_against_id(r, &id, row, coordinate).into_iter().enumerate() {
             let side = if leg == 0 { "left" } else { "right" };
@@ -165,11 +188,23 @@ fn subject01_like_for_like_meets_the_validation_targets() {
     let r = common::run(&t, Some(s));
     assert_eq!(r.model.knee.kinematics, KneeKinematics::Rolling);
     let refdir = dir.join("reference_SO_JR");
-    let v = validation::compare(&r, &sto(&refdir.join("subject01_JointReaction_knee_hip_ankle.sto")), &sto(&refdir.join("subject01_StaticOptimization_force.sto")), "test").unwrap();
+    let v = validation::compare(
+        &r,
+        &sto(&refdir.join("subject01_JointReaction_knee_hip_ankle.sto")),
+        &sto(&refdir.join("subject01_StaticOptimization_force.sto")),
+        "test",
+    )
+    .unwrap();
     println!("{}", v.table());
     for leg in &v.legs {
         let (side, a) = (leg.side, &leg.knee_total.solved);
         assert!(leg.status.muscles_alone_pct() >= 95.0, "{side}: {:.1} % by muscles alone", leg.status.muscles_alone_pct());
-        assert!(a.r >= 0.95 && a.rmse <= 0.4 && (0.85..=1.15).contains(&a.peak_ratio), "{side}: knee total r {:.3}, RMSE {:.3}, peak ratio {:.3}", a.r, a.rmse, a.peak_ratio);
+        assert!(
+            a.r >= 0.95 && a.rmse <= 0.4 && (0.85..=1.15).contains(&a.peak_ratio),
+            "{side}: knee total r {:.3}, RMSE {:.3}, peak ratio {:.3}",
+            a.r,
+            a.rmse,
+            a.peak_ratio
+        );
     }
 }

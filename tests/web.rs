@@ -124,7 +124,8 @@ fn progress_reports_frames_and_can_cancel() {
     // Record (done, total) and cancel at the first report.
     let cb = Function::new_with_args("done, total", "this.push([done, total]); return false;");
     let cb = cb.bind0(&seen);
-    let err = kneeload::wasm::run(fixture_text("kneeload.json"), "kneeload.json", &fixture_object(), &JsValue::UNDEFINED, Some(cb)).unwrap_err();
+    let err =
+        kneeload::wasm::run(fixture_text("kneeload.json"), "kneeload.json", &fixture_object(), &JsValue::UNDEFINED, Some(cb)).unwrap_err();
     let message = field(&err, "message").as_string().unwrap();
     assert!(message.starts_with("cancelled after 100 of "), "{message}");
     assert_eq!(seen.length(), 1);
@@ -165,7 +166,15 @@ fn bindings_refuse_settings_out_of_range() {
     );
     // The studies' parameters.
     let mas = |trials: Option<u32>, delta_mm: Option<f64>| {
-        let err = kneeload::wasm::sensitivity::mas_prepare(fixture_text("kneeload.json"), "kneeload.json", &files, &JsValue::UNDEFINED, trials, delta_mm).unwrap_err();
+        let err = kneeload::wasm::sensitivity::mas_prepare(
+            fixture_text("kneeload.json"),
+            "kneeload.json",
+            &files,
+            &JsValue::UNDEFINED,
+            trials,
+            delta_mm,
+        )
+        .unwrap_err();
         field(&err, "message").as_string().unwrap()
     };
     assert_eq!(mas(Some(0), None), "MAS sensitivity trials: 0 is out of range; expected 2 to 100");

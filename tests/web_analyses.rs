@@ -81,7 +81,10 @@ fn analyses_binding_gives_the_native_table_and_emg_agreement() {
     assert_eq!(f.jcf_angle_svg(900, 1000).unwrap(), figures::jcf_angle_svg(&direct.loops, 900, 1000).unwrap());
     assert!(f.emg_channels() > 0);
     let emg_svg = f.emg_svg(900, f.emg_height()).unwrap();
-    assert_eq!(emg_svg, figures::emg_svg(direct.emg.as_deref().unwrap(), 900, figures::emg_height(direct.emg.as_ref().unwrap().len())).unwrap());
+    assert_eq!(
+        emg_svg,
+        figures::emg_svg(direct.emg.as_deref().unwrap(), 900, figures::emg_height(direct.emg.as_ref().unwrap().len())).unwrap()
+    );
     assert!(emg_svg.contains("R = "), "Fig. 3.5 states R");
 }
 
@@ -125,9 +128,15 @@ fn whatif_binding_gives_the_native_comparison() {
     let by_hand = kneeload::wasm::run_whatif(&custom).unwrap();
     assert_eq!(json_of(&field(&by_hand, "peaks")), w["peak_records"]);
     // Bad choices say what is wrong.
-    let err = kneeload::wasm::run_whatif(&options(json!({"kind": "move", "target": "patella", "sides": ["left"], "displacement_mm": [1.0, 0.0, 0.0]}))).unwrap_err();
+    let err = kneeload::wasm::run_whatif(&options(
+        json!({"kind": "move", "target": "patella", "sides": ["left"], "displacement_mm": [1.0, 0.0, 0.0]}),
+    ))
+    .unwrap_err();
     assert!(text(&err, "message").contains("\"patella\" is neither a muscle nor a distal attachment site"), "{:?}", err);
-    let err = kneeload::wasm::run_whatif(&options(json!({"kind": "move", "target": "quadriceps tendon", "sides": [], "displacement_mm": [1.0, 0.0, 0.0]}))).unwrap_err();
+    let err = kneeload::wasm::run_whatif(&options(
+        json!({"kind": "move", "target": "quadriceps tendon", "sides": [], "displacement_mm": [1.0, 0.0, 0.0]}),
+    ))
+    .unwrap_err();
     assert!(text(&err, "message").contains("at least one leg"));
     let err = kneeload::wasm::run_whatif(&options(json!({"kind": "preset", "name": "knee replacement", "side": "left"}))).unwrap_err();
     assert!(text(&err, "message").contains("no what-if preset \"knee replacement\""));
@@ -149,14 +158,20 @@ fn a_saved_whatif_database_runs_as_natively() {
     let out = run(&options(json!({"cost_function": "squared_forces"}))).unwrap();
     let summary: Value = serde_json::from_str(&text(&out, "summary")).unwrap();
     assert_eq!(summary["model"]["parameters"]["cost_function"], "squared_forces");
-    let names: Vec<String> = json_of(&kneeload::wasm::cost_functions().unwrap()).as_array().unwrap().iter().map(|c| c["name"].as_str().unwrap().to_string()).collect();
+    let names: Vec<String> = json_of(&kneeload::wasm::cost_functions().unwrap())
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["name"].as_str().unwrap().to_string())
+        .collect();
     assert_eq!(names, ["sum_forces", "squared_forces", "sum_stresses", "squared_stresses", "cubed_stresses"]);
     // So is a strength set, and the database's sets are offered with the default marked.
     let out = run(&options(json!({"muscle_strength": "study"}))).unwrap();
     let summary: Value = serde_json::from_str(&text(&out, "summary")).unwrap();
     assert_eq!(summary["model"]["parameters"]["muscle_strength"], "study");
     let sets = json_of(&kneeload::wasm::database_info().unwrap())["strength_sets"].clone();
-    let names: Vec<(String, bool)> = sets.as_array().unwrap().iter().map(|s| (s["name"].as_str().unwrap().to_string(), s["default"].as_bool().unwrap())).collect();
+    let names: Vec<(String, bool)> =
+        sets.as_array().unwrap().iter().map(|s| (s["name"].as_str().unwrap().to_string(), s["default"].as_bool().unwrap())).collect();
     assert_eq!(names, [("study".to_string(), false), ("gait2392".to_string(), true), ("rajagopal2016".to_string(), false)]);
     let err = run(&options(json!({"muscle_strength": "brand"}))).unwrap_err();
     assert_eq!(

@@ -37,7 +37,9 @@ fn pooled_mas_through_the_bindings_is_the_one_worker_study() {
     // even chunks of 7 by the first, the odd ones backwards by the second, which also gives the
     // baseline and the summary.
     let files = fixture_object();
-    let plan = bindings::mas_prepare(fixture_text("kneeload.json"), "kneeload.json", &files, &JsValue::UNDEFINED, Some(trials as u32), None).unwrap();
+    let plan =
+        bindings::mas_prepare(fixture_text("kneeload.json"), "kneeload.json", &files, &JsValue::UNDEFINED, Some(trials as u32), None)
+            .unwrap();
     let n = field(&plan, "tasks").as_f64().unwrap() as usize;
     assert_eq!(n, tasks.len());
     assert_eq!(field(&plan, "repetitions").as_f64().unwrap(), trials as f64);
@@ -97,5 +99,8 @@ fn grf_binding_is_the_library_study_and_needs_force_plates() {
     let reps = analysis::analyse(&r, t.motion.rate_hz, &s.analysis.repetitions).repetitions;
     let rows = sensitivity::grf(&t, &db, s, &reps, 0.05).unwrap();
     assert_eq!(rows.len(), 96);
-    assert!(field(&got, "csv").as_string().unwrap() == sensitivity::changes_csv(&rows), "the GRF binding's CSV differs from sensitivity::grf's");
+    assert!(
+        field(&got, "csv").as_string().unwrap() == sensitivity::changes_csv(&rows),
+        "the GRF binding's CSV differs from sensitivity::grf's"
+    );
 }

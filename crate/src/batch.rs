@@ -35,7 +35,9 @@ pub struct BatchTrial {
 /// folder of descriptions (every `*.json` in it with a `"kneeload"` key, and every subfolder
 /// holding a `kneeload.json`), in name order.
 pub fn discover(input: &Path) -> Result<Vec<BatchTrial>> {
-    let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| Error::Input(InputError::file(&p.display().to_string(), format!("cannot read it: {e}"))));
+    let read = |p: &Path| {
+        std::fs::read_to_string(p).map_err(|e| Error::Input(InputError::file(&p.display().to_string(), format!("cannot read it: {e}"))))
+    };
     let from_session = |p: &Path| -> Result<Vec<BatchTrial>> {
         let dir = p.parent().map(Path::to_path_buf).unwrap_or_default();
         Ok(session::parse(&read(p)?, &p.display().to_string())?
@@ -76,7 +78,10 @@ pub fn discover(input: &Path) -> Result<Vec<BatchTrial>> {
             if let Some(other) = out.iter().find(|t: &&BatchTrial| t.name == name) {
                 return Err(Error::Input(InputError::file(
                     &file.display().to_string(),
-                    format!("names the trial \"{name}\" as {} does (a description and a subfolder of one name): rename one, or list the trials in a {SESSION_FILE}", other.label),
+                    format!(
+                        "names the trial \"{name}\" as {} does (a description and a subfolder of one name): rename one, or list the trials in a {SESSION_FILE}",
+                        other.label
+                    ),
                 )));
             }
             if name.starts_with('.') {
@@ -88,7 +93,9 @@ pub fn discover(input: &Path) -> Result<Vec<BatchTrial>> {
     if out.is_empty() {
         return Err(Error::Input(InputError::file(
             &input.display().to_string(),
-            format!("holds no {SESSION_FILE}, no description (a *.json with \"kneeload\": 1) and no subfolder with a kneeload.json: nothing to run"),
+            format!(
+                "holds no {SESSION_FILE}, no description (a *.json with \"kneeload\": 1) and no subfolder with a kneeload.json: nothing to run"
+            ),
         )));
     }
     Ok(out)
@@ -141,7 +148,12 @@ fn run_one(t: &BatchTrial, source: &(dyn FileSource + Sync), db: &Database) -> R
 
 /// Run every trial on `threads` threads (at least 1); `progress(done, total, outcome)` is called
 /// as each trial ends (from the thread that ran it). The outcomes are in the trials' order.
-pub fn run(trials: &[BatchTrial], db: &Database, threads: usize, progress: &(dyn Fn(usize, usize, &TrialOutcome) + Sync)) -> Vec<TrialOutcome> {
+pub fn run(
+    trials: &[BatchTrial],
+    db: &Database,
+    threads: usize,
+    progress: &(dyn Fn(usize, usize, &TrialOutcome) + Sync),
+) -> Vec<TrialOutcome> {
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     let slots: Mutex<Vec<Option<TrialOutcome>>> = Mutex::new((0..trials.len()).map(|_| None).collect());
@@ -171,5 +183,8 @@ pub fn run(trials: &[BatchTrial], db: &Database, threads: usize, progress: &(dyn
 /// The outcomes as the session's entries ([`session::SessionEntry`]: each trial's report, or
 /// its error message), for [`session::gait`] and [`session::summary_csv`].
 pub fn entries(outcomes: &[TrialOutcome]) -> Vec<SessionEntry> {
-    outcomes.iter().map(|o| SessionEntry { name: o.name.clone(), report: o.run.as_ref().map(|r| r.report.clone()).map_err(|e| e.to_string()) }).collect()
+    outcomes
+        .iter()
+        .map(|o| SessionEntry { name: o.name.clone(), report: o.run.as_ref().map(|r| r.report.clone()).map_err(|e| e.to_string()) })
+        .collect()
 }

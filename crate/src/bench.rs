@@ -82,13 +82,21 @@ pub fn bench(input: &Path, model: Option<&Path>, repeats: usize) -> Result<Vec<S
         problems.len(),
         if trial.kinetics.is_some() { "joint kinetics file" } else { "inverse dynamics from force plates" }
     ));
-    lines.push(format!("parse (read + parse all files): median {:.1} ms = {:.2} us/frame", median(parse.clone()) * 1e3, median(parse) * 1e6 / frames as f64));
+    lines.push(format!(
+        "parse (read + parse all files): median {:.1} ms = {:.2} us/frame",
+        median(parse.clone()) * 1e3,
+        median(parse) * 1e6 / frames as f64
+    ));
     lines.push(format!(
         "pipeline (filter, scale, track, kinetics, paths, 2 QPs, JCF): median {:.1} ms over {repeats} runs, min {:.1} ms",
         median(runs.clone()) * 1e3,
         runs.iter().cloned().fold(f64::INFINITY, f64::min) * 1e3
     ));
-    lines.push(format!("QP per leg: fast {fast_us:.2} us, clarabel {clarabel_us:.1} us ({} problems): clarabel / fast = {:.0}x", sub.len(), clarabel_us / fast_us));
+    lines.push(format!(
+        "QP per leg: fast {fast_us:.2} us, clarabel {clarabel_us:.1} us ({} problems): clarabel / fast = {:.0}x",
+        sub.len(),
+        clarabel_us / fast_us
+    ));
     lines.push(format!("pipeline_us_per_frame={pipeline_us:.2} fast_qp_us={fast_us:.3} clarabel_qp_us={clarabel_us:.1}"));
     Ok(lines)
 }
@@ -108,7 +116,8 @@ pub fn batch(input: &Path, model: Option<&Path>, n: usize, repeats: usize) -> Re
     // As in a real session the trials share the static trial (parsed once) but each has its own
     // motion, kinetics, plates and EMG files: each trial names them by its own path (`./` i
     // times), so nothing but the static is shared, though the files are the same.
-    let base: serde_json::Value = serde_json::from_str(&text).map_err(|e| crate::error::Error::Model(format!("{}: {e}", path.display())))?;
+    let base: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| crate::error::Error::Model(format!("{}: {e}", path.display())))?;
     let trials: Vec<BatchTrial> = (0..n)
         .map(|i| {
             let mut d = base.clone();

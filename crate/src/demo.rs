@@ -206,7 +206,13 @@ fn skeleton() -> Result<Skeleton> {
         frame_of(seg).point_to_local(&db_lm[&l]).component_mul(&factors(seg))
     };
     let mut pelvis = BTreeMap::new();
-    for l in [Landmark::new(ASIS, Side::Left), Landmark::new(ASIS, Side::Right), Landmark::new(PSIS, Side::Left), Landmark::new(PSIS, Side::Right), Landmark::SACRUM] {
+    for l in [
+        Landmark::new(ASIS, Side::Left),
+        Landmark::new(ASIS, Side::Right),
+        Landmark::new(PSIS, Side::Left),
+        Landmark::new(PSIS, Side::Right),
+        Landmark::SACRUM,
+    ] {
         pelvis.insert(l, child(l));
     }
     let pw = (pelvis[&Landmark::new(ASIS, Side::Right)] - pelvis[&Landmark::new(ASIS, Side::Left)]).norm();
@@ -492,7 +498,8 @@ fn instant(sk: &Skeleton, t: f64) -> Result<Instant> {
 
 /// The files [`generate`] makes, in its order (`kneeload demo` may replace a folder holding only
 /// these).
-pub const FILES: [&str; 8] = ["README.md", "emg.txt", "forceplates.txt", "kinetics.txt", "kneeload-plates.json", "kneeload.json", "motion.txt", "static.txt"];
+pub const FILES: [&str; 8] =
+    ["README.md", "emg.txt", "forceplates.txt", "kinetics.txt", "kneeload-plates.json", "kneeload.json", "motion.txt", "static.txt"];
 
 /// The generated trial in memory: file name -> text.
 pub fn generate() -> Result<BTreeMap<String, String>> {
@@ -547,7 +554,11 @@ fn generate_with(plates_too: bool) -> Result<BTreeMap<String, String>> {
     for side in Side::BOTH {
         for j in JointKind::ALL {
             for q in ["FORCE", "MOMENT"] {
-                kin.push((format!("{}{}_{q}", side.letter(), j.name().to_ascii_uppercase()), "LINK_MODEL_BASED".into(), Vec::with_capacity(n)));
+                kin.push((
+                    format!("{}{}_{q}", side.letter(), j.name().to_ascii_uppercase()),
+                    "LINK_MODEL_BASED".into(),
+                    Vec::with_capacity(n),
+                ));
             }
         }
     }
@@ -555,7 +566,8 @@ fn generate_with(plates_too: bool) -> Result<BTreeMap<String, String>> {
     let np = (duration_s() * PLATE_HZ).round() as usize + 1;
     let step = (PLATE_HZ / MOTION_HZ).round() as usize;
     let sample = |i: usize| instant(&sk, i as f64 / PLATE_HZ);
-    let states: Vec<Instant> = if plates_too { (0..np).map(sample).collect::<Result<_>>()? } else { (0..n).map(|f| sample(f * step)).collect::<Result<_>>()? };
+    let states: Vec<Instant> =
+        if plates_too { (0..np).map(sample).collect::<Result<_>>()? } else { (0..n).map(|f| sample(f * step)).collect::<Result<_>>()? };
     for f in 0..n {
         let st = &states[if plates_too { f * step } else { f }];
         for ((seg, _, local), out) in sk.clusters.iter().zip(motion.iter_mut()) {
@@ -667,7 +679,8 @@ fn synthetic_emg(files: &BTreeMap<String, String>, samples: usize) -> Result<Str
     let n = r.muscles.len();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(SEED + 1);
     let white = Normal::new(0.0, 1.0).expect("valid");
-    let band = crate::dynamics::filter::ZeroLagFilter::new(crate::dynamics::filter::ButterworthSettings::band_pass(2, 20.0, 450.0), PLATE_HZ)?;
+    let band =
+        crate::dynamics::filter::ZeroLagFilter::new(crate::dynamics::filter::ButterworthSettings::band_pass(2, 20.0, 450.0), PLATE_HZ)?;
     let flexion: Vec<f64> = r.frames.iter().map(|p| p[Side::Right.index()].knee_flexion_deg).collect();
     let max_flexion = flexion.iter().cloned().fold(0.0, f64::max);
     let at = |series: &[f64], t: f64| -> f64 {
@@ -724,7 +737,8 @@ fn description(plates: bool, emg: bool) -> String {
         }
     });
     if emg {
-        let channels: serde_json::Map<String, serde_json::Value> = EMG_MUSCLES.iter().map(|(m, c, _)| (format!("right {m}"), serde_json::json!(c))).collect();
+        let channels: serde_json::Map<String, serde_json::Value> =
+            EMG_MUSCLES.iter().map(|(m, c, _)| (format!("right {m}"), serde_json::json!(c))).collect();
         d["emg"] = serde_json::json!({ "file": "emg.txt", "format": "v3d", "rate_hz": PLATE_HZ, "channels": channels });
     }
     if plates {

@@ -134,7 +134,12 @@ pub(crate) fn parse_json<T: serde::de::DeserializeOwned>(text: &str) -> std::res
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let problem = |path: &str, inner: serde_json::Error| {
         if text.trim().is_empty() {
-            return JsonProblem { path: None, message: "the file is empty (expected a JSON object, { ... })".into(), advice: None, position: None };
+            return JsonProblem {
+                path: None,
+                message: "the file is empty (expected a JSON object, { ... })".into(),
+                advice: None,
+                position: None,
+            };
         }
         let msg = inner.to_string();
         // serde_json appends " at line L column C"; the position is reported separately.
@@ -152,7 +157,12 @@ pub(crate) fn parse_json<T: serde::de::DeserializeOwned>(text: &str) -> std::res
             message = format!("expected a name in double quotes, found {found}");
             advice = None;
         }
-        JsonProblem { path: json_path(path, field.as_deref()), message, advice, position: (inner.line() > 0).then(|| (inner.line(), inner.column().max(1))) }
+        JsonProblem {
+            path: json_path(path, field.as_deref()),
+            message,
+            advice,
+            position: (inner.line() > 0).then(|| (inner.line(), inner.column().max(1))),
+        }
     };
     let mut de = serde_json::Deserializer::from_str(text);
     let value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
@@ -249,7 +259,9 @@ fn data_words(msg: &str) -> (String, Option<String>, Option<String>) {
     }
     if let Some((name, rest)) = msg.strip_prefix("unknown field ").and_then(ticked) {
         let words = match names(rest) {
-            Some(list) if list.contains(", ") || list.contains(" or ") => format!("\"{name}\" is not a field here; the fields are {}", list.replace(" or ", ", ")),
+            Some(list) if list.contains(", ") || list.contains(" or ") => {
+                format!("\"{name}\" is not a field here; the fields are {}", list.replace(" or ", ", "))
+            }
             Some(list) => format!("\"{name}\" is not a field here; the field is {list}"),
             None => format!("\"{name}\" is not a field here; there are none"),
         };
@@ -392,31 +404,95 @@ mod tests {
         let cases: &[(&str, &str, &str)] = &[
             (r#"{"subject": {"mass_kg": "seventy"}}"#, r#"subject.mass_kg: expected a number, found the text "seventy""#, "f64"),
             (r#"{"subject": {"mass_kg": null}}"#, "subject.mass_kg: expected a number, found null", "unit"),
-            (r#"{"subject": {"mass_kg": 35, "frames": [-1]}}"#, "subject.frames[0]: expected a whole number (0 or more), found the number -1", "usize"),
-            (r#"{"subject": {"mass_kg": 35, "frames": [1.5]}}"#, "subject.frames[0]: expected a whole number (0 or more), found the number 1.5", "floating point"),
-            (r#"{"subject": {"mass_kg": 35, "shown": "yes"}}"#, r#"subject.shown: expected true or false, found the text "yes""#, "boolean"),
+            (
+                r#"{"subject": {"mass_kg": 35, "frames": [-1]}}"#,
+                "subject.frames[0]: expected a whole number (0 or more), found the number -1",
+                "usize",
+            ),
+            (
+                r#"{"subject": {"mass_kg": 35, "frames": [1.5]}}"#,
+                "subject.frames[0]: expected a whole number (0 or more), found the number 1.5",
+                "floating point",
+            ),
+            (
+                r#"{"subject": {"mass_kg": 35, "shown": "yes"}}"#,
+                r#"subject.shown: expected true or false, found the text "yes""#,
+                "boolean",
+            ),
             (r#"{"subject": {"mass_kg": 35, "id": 5}}"#, "subject.id: expected text, found the number 5", "integer"),
             (r#"{"subject": {"mass_kg": 35, "id": true}}"#, "subject.id: expected text, found true", "boolean"),
-            (r#"{"subject": {"mass_kg": 35, "xyz": [1, 2]}}"#, "subject.xyz: expected a list of 3 values, found a list of 2 values", "invalid length"),
+            (
+                r#"{"subject": {"mass_kg": 35, "xyz": [1, 2]}}"#,
+                "subject.xyz: expected a list of 3 values, found a list of 2 values",
+                "invalid length",
+            ),
             (r#"{"subject": {"mass_kg": 35, "xyz": "12"}}"#, r#"subject.xyz: expected a list of 3 values, found the text "12""#, "array"),
-            (r#"{"subject": {"mass_kg": 35, "channels": [1]}}"#, "subject.channels: expected an object ({ ... }), found a list", "sequence"),
-            (r#"{"subject": {"mass_kg": 35, "channels": {"a": "x"}}}"#, r#"subject.channels.a: expected a whole number (0 or more), found the text "x""#, "u32"),
+            (
+                r#"{"subject": {"mass_kg": 35, "channels": [1]}}"#,
+                "subject.channels: expected an object ({ ... }), found a list",
+                "sequence",
+            ),
+            (
+                r#"{"subject": {"mass_kg": 35, "channels": {"a": "x"}}}"#,
+                r#"subject.channels.a: expected a whole number (0 or more), found the text "x""#,
+                "u32",
+            ),
             (r#"{"subject": 5}"#, "subject: expected an object ({ ... }), found the number 5", "struct"),
             (r#"{"subject": {"height_m": 1.3}}"#, r#"subject: the field "mass_kg" is missing"#, "`"),
-            (r#"{"subject": {"mas_kg": 35}}"#, r#"subject: "mas_kg" is not a field here; the fields are mass_kg, height_m, frames, shown, id, xyz, channels"#, "`"),
+            (
+                r#"{"subject": {"mas_kg": 35}}"#,
+                r#"subject: "mas_kg" is not a field here; the fields are mass_kg, height_m, frames, shown, id, xyz, channels"#,
+                "`",
+            ),
             (r#"{"subject": {"mass_kg": 35}, "subjects": 1}"#, r#""subjects" is not a field here; the fields are subject, motion"#, "`"),
             (r#"{"subject": {"mass_kg": 35}, "motion": {"format": "c3d"}}"#, r#"motion.format: "c3d" is not one of v3d, trc, mot"#, "`"),
             (r#"{"subject": {"mass_kg": 35, "mass_kg": 36}}"#, r#"subject: the field "mass_kg" is given twice"#, "duplicate"),
             ("{\"subject\": {\"mass_kg\": 35}\n", "the file ends before the JSON is complete (line 2, column 1): is it cut short?", "EOF"),
-            ("{\"subject\": {\"mass_kg\": 35,", "subject: the file ends before the JSON is complete (line 1, column 27): is it cut short?", "EOF"),
-            ("{\"subject\": {\"mass_kg\": 35}}\n}", "the JSON is malformed here (line 2, column 1): there is more after the end of the JSON (a second object, or a stray character?)", "trailing"),
-            ("{\"subject\": {\"mass_kg\": 35,}}", "subject: the JSON is malformed here (line 1, column 28): a comma before a closing } or ] (remove it)", "trailing"),
-            ("{\"subject\": {mass_kg: 35}}", "subject: the JSON is malformed here (line 1, column 14): a field's name in double quotes was expected (a stray comma, or a name without quotes?)", "key must"),
-            ("{\"subject\": {\"mass_kg\": 35 \"id\": \"a\"}}", "subject: the JSON is malformed here (line 1, column 28): a comma or the object's closing } was expected (is a comma missing between two fields?)", "`"),
-            ("{\"subject\": {\"mass_kg\": }}", "subject.mass_kg: the JSON is malformed here (line 1, column 25): a value was expected (a number, text in double quotes, true, false, null, an object { } or a list [ ])", "expected value"),
-            ("{\"subject\": {\"mass_kg\": 35, \"id\": \"C:\\data\"}}", "subject.id: the JSON is malformed here (line 1, column 39): a backslash in text must start an escape such as \\\\ or \\n (write a Windows path with / or \\\\)", "invalid escape"),
-            ("{\"subject\": {\"mass_kg\": 35, \"frames\": [1 2]}}", "subject.frames: the JSON is malformed here (line 1, column 42): a comma or the list's closing ] was expected (is a comma missing between two values?)", "`"),
-            ("{\"subject\": {\"mass_kg\": tru}}", "subject.mass_kg: the JSON is malformed here (line 1, column 28): a word that is not true, false or null (text goes in double quotes)", "ident"),
+            (
+                "{\"subject\": {\"mass_kg\": 35,",
+                "subject: the file ends before the JSON is complete (line 1, column 27): is it cut short?",
+                "EOF",
+            ),
+            (
+                "{\"subject\": {\"mass_kg\": 35}}\n}",
+                "the JSON is malformed here (line 2, column 1): there is more after the end of the JSON (a second object, or a stray character?)",
+                "trailing",
+            ),
+            (
+                "{\"subject\": {\"mass_kg\": 35,}}",
+                "subject: the JSON is malformed here (line 1, column 28): a comma before a closing } or ] (remove it)",
+                "trailing",
+            ),
+            (
+                "{\"subject\": {mass_kg: 35}}",
+                "subject: the JSON is malformed here (line 1, column 14): a field's name in double quotes was expected (a stray comma, or a name without quotes?)",
+                "key must",
+            ),
+            (
+                "{\"subject\": {\"mass_kg\": 35 \"id\": \"a\"}}",
+                "subject: the JSON is malformed here (line 1, column 28): a comma or the object's closing } was expected (is a comma missing between two fields?)",
+                "`",
+            ),
+            (
+                "{\"subject\": {\"mass_kg\": }}",
+                "subject.mass_kg: the JSON is malformed here (line 1, column 25): a value was expected (a number, text in double quotes, true, false, null, an object { } or a list [ ])",
+                "expected value",
+            ),
+            (
+                "{\"subject\": {\"mass_kg\": 35, \"id\": \"C:\\data\"}}",
+                "subject.id: the JSON is malformed here (line 1, column 39): a backslash in text must start an escape such as \\\\ or \\n (write a Windows path with / or \\\\)",
+                "invalid escape",
+            ),
+            (
+                "{\"subject\": {\"mass_kg\": 35, \"frames\": [1 2]}}",
+                "subject.frames: the JSON is malformed here (line 1, column 42): a comma or the list's closing ] was expected (is a comma missing between two values?)",
+                "`",
+            ),
+            (
+                "{\"subject\": {\"mass_kg\": tru}}",
+                "subject.mass_kg: the JSON is malformed here (line 1, column 28): a word that is not true, false or null (text goes in double quotes)",
+                "ident",
+            ),
             ("", "the file is empty (expected a JSON object, { ... })", "EOF"),
         ];
         let mut wrong = Vec::new();

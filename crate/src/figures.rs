@@ -20,7 +20,10 @@ use crate::analysis::sensitivity::{Change, MAS_DIRECTIONS, parse_mas_deviation};
 use crate::analysis::{AngleLoop, Curve, Quantity, RepetitionAnalysis};
 use crate::anatomy::Side;
 use crate::error::{Error, Result};
-use crate::plots::{Entry, GRID_COLOR, Key, MUSCLE_COLORS, Scale, TICK_PX, TITLE_PX, finite_runs, plot_error, side_color, svg, tick_label, with_legend, with_legend_below, y_range};
+use crate::plots::{
+    Entry, GRID_COLOR, Key, MUSCLE_COLORS, Scale, TICK_PX, TITLE_PX, finite_runs, plot_error, side_color, svg, tick_label, with_legend,
+    with_legend_below, y_range,
+};
 use crate::settings::PatellaMechanism;
 use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
@@ -32,7 +35,8 @@ type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// The quantities of Fig. 3.1: knee flexion and the external knee moments.
-pub const FIGURE_3_1: [Quantity; 4] = [Quantity::KneeFlexion, Quantity::KneeFlexionMoment, Quantity::KneeAdductionMoment, Quantity::KneeRotationMoment];
+pub const FIGURE_3_1: [Quantity; 4] =
+    [Quantity::KneeFlexion, Quantity::KneeFlexionMoment, Quantity::KneeAdductionMoment, Quantity::KneeRotationMoment];
 /// The quantities of Fig. 3.2: the knee contact force components.
 pub const FIGURE_3_2: [Quantity; 4] = [Quantity::KneeDp, Quantity::KneeAp, Quantity::KneeMl, Quantity::KneeTotal];
 
@@ -123,7 +127,8 @@ fn finite_stretches<T: Copy>(points: &[T], ok: impl Fn(&T) -> bool) -> Vec<Vec<T
 /// A line through `points` in `c`, solid or dashed (the legend is [`with_legend`]'s).
 fn draw_line<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, points: Vec<(f64, f64)>, c: RGBColor, dashed: bool) -> Result<()> {
     let style = line_style(c);
-    if dashed { chart.draw_series(DashedLineSeries::new(points, 7, 4, style)) } else { chart.draw_series(LineSeries::new(points, style)) }.map_err(plot_error)?;
+    if dashed { chart.draw_series(DashedLineSeries::new(points, 7, 4, style)) } else { chart.draw_series(LineSeries::new(points, style)) }
+        .map_err(plot_error)?;
     Ok(())
 }
 
@@ -170,7 +175,9 @@ fn mean_sd_panel(area: &Area<'_>, percent: &[f64], q: Quantity, curves: &[&Curve
         for side in Side::BOTH {
             let x = foot_off_pct[side.index()];
             if x.is_finite() && curves.iter().any(|c| c.side == side) {
-                chart.draw_series(DashedLineSeries::new(vec![(x, y.0), (x, y.1)], 2, 4, line_style(side_color(side)))).map_err(plot_error)?;
+                chart
+                    .draw_series(DashedLineSeries::new(vec![(x, y.0), (x, y.1)], 2, 4, line_style(side_color(side))))
+                    .map_err(plot_error)?;
             }
         }
     }
@@ -213,7 +220,15 @@ pub enum Cycle {
 
 /// Normalised mean curves with a ±1 SD band per side over any cycle: the squat's Fig. 3.1-3.2
 /// ([`mean_sd_svg`]) and their gait-cycle counterparts.
-pub fn cycle_mean_sd_svg(percent: &[f64], all: &[Curve], cycle: &Cycle, quantities: &[Quantity], columns: usize, width: u32, height: u32) -> Result<String> {
+pub fn cycle_mean_sd_svg(
+    percent: &[f64],
+    all: &[Curve],
+    cycle: &Cycle,
+    quantities: &[Quantity],
+    columns: usize,
+    width: u32,
+    height: u32,
+) -> Result<String> {
     let columns = columns.clamp(1, quantities.len().max(1));
     let rows = quantities.len().div_ceil(columns);
     let mut panels = Vec::new();
@@ -228,7 +243,12 @@ pub fn cycle_mean_sd_svg(percent: &[f64], all: &[Curve], cycle: &Cycle, quantiti
     let legend: Vec<Entry> = panels[0]
         .1
         .iter()
-        .map(|c| Entry::new(format!("{}: mean ± SD (n = {})", c.side, c.n), Key::LineOverFill { color: side_color(c.side), dashed: c.side == Side::Right, opacity: BAND_OPACITY }))
+        .map(|c| {
+            Entry::new(
+                format!("{}: mean ± SD (n = {})", c.side, c.n),
+                Key::LineOverFill { color: side_color(c.side), dashed: c.side == Side::Right, opacity: BAND_OPACITY },
+            )
+        })
         .collect();
     svg(width, height, |root| {
         let root = with_legend_below(root, &legend, Scale::of(width))?;
@@ -351,7 +371,15 @@ pub fn mas_bars(rows: &[Change], outcome: &str) -> Vec<Bar> {
         .filter(|r| r.outcome == outcome)
         .filter_map(|r| {
             let (site, direction) = parse_mas_deviation(&r.deviation)?;
-            Some(Bar { side: r.side, site: site.to_string(), direction: direction.to_string(), change: r.change, change_sd: r.change_sd, p: r.p, unit: r.unit.clone() })
+            Some(Bar {
+                side: r.side,
+                site: site.to_string(),
+                direction: direction.to_string(),
+                change: r.change,
+                change_sd: r.change_sd,
+                p: r.p,
+                unit: r.unit.clone(),
+            })
         })
         .collect()
 }
@@ -389,13 +417,18 @@ pub fn mas_bars_svg(rows: &[Change], outcome: &str, width: u32, height: u32) -> 
     }
     let sides: Vec<Side> = Side::BOTH.into_iter().filter(|s| bars.iter().any(|b| b.side == *s)).collect();
     // One y range for both legs, always including zero.
-    let ends: Vec<f64> = bars.iter().flat_map(|b| [b.change + b.change_sd.max(0.0), b.change - b.change_sd.max(0.0), b.change, 0.0]).collect();
+    let ends: Vec<f64> =
+        bars.iter().flat_map(|b| [b.change + b.change_sd.max(0.0), b.change - b.change_sd.max(0.0), b.change, 0.0]).collect();
     let (y0, y1) = y_range(std::iter::once(ends.as_slice()));
-    let y_label = format!("change, mean (SD) ({})", outcome_label(outcome, &bars[0].unit).rsplit_once(" (").map_or("", |(_, u)| u.trim_end_matches(')')));
+    let y_label = format!(
+        "change, mean (SD) ({})",
+        outcome_label(outcome, &bars[0].unit).rsplit_once(" (").map_or("", |(_, u)| u.trim_end_matches(')'))
+    );
     let n_sites = sites.len();
     svg(width, height, |root| {
         for (area, side) in root.split_evenly((sides.len(), 1)).iter().zip(&sides) {
-            let caption = format!("{side} leg: {}, change from baseline per attachment-site deviation", outcome_label(outcome, &bars[0].unit));
+            let caption =
+                format!("{side} leg: {}, change from baseline per attachment-site deviation", outcome_label(outcome, &bars[0].unit));
             let mut chart = ChartBuilder::on(area)
                 .caption(caption, ("sans-serif", 17))
                 .margin(8)
@@ -418,7 +451,9 @@ pub fn mas_bars_svg(rows: &[Change], outcome: &str, width: u32, height: u32) -> 
                 .draw()
                 .map_err(plot_error)?;
             // The zero line.
-            chart.draw_series(std::iter::once(PathElement::new(vec![(0.0, 0.0), (n_sites as f64, 0.0)], BLACK.stroke_width(1)))).map_err(plot_error)?;
+            chart
+                .draw_series(std::iter::once(PathElement::new(vec![(0.0, 0.0), (n_sites as f64, 0.0)], BLACK.stroke_width(1))))
+                .map_err(plot_error)?;
             let width_per = 0.8 / MAS_DIRECTIONS.len() as f64;
             for (k, dir) in MAS_DIRECTIONS.iter().enumerate() {
                 let base = AXIS_COLORS[k / 2];
@@ -431,7 +466,9 @@ pub fn mas_bars_svg(rows: &[Change], outcome: &str, width: u32, height: u32) -> 
                 chart
                     .draw_series(mine.iter().map(|(x, b)| Rectangle::new([(*x, 0.0), (*x + width_per, b.change)], fill)))
                     .map_err(plot_error)?;
-                chart.draw_series(mine.iter().map(|(x, b)| Rectangle::new([(*x, 0.0), (*x + width_per, b.change)], base.stroke_width(1)))).map_err(plot_error)?;
+                chart
+                    .draw_series(mine.iter().map(|(x, b)| Rectangle::new([(*x, 0.0), (*x + width_per, b.change)], base.stroke_width(1))))
+                    .map_err(plot_error)?;
                 // Error bars (± SD) and significance marks.
                 let mid = |x: f64| x + 0.5 * width_per;
                 for (x, b) in &mine {
@@ -451,7 +488,13 @@ pub fn mas_bars_svg(rows: &[Change], outcome: &str, width: u32, height: u32) -> 
                         let up = b.change >= 0.0;
                         let end = b.change + if up { 1.0 } else { -1.0 } * b.change_sd.max(0.0);
                         let anchor = Pos::new(HPos::Center, if up { VPos::Bottom } else { VPos::Top });
-                        chart.draw_series(std::iter::once(Text::new("*", (mid(*x), end), TextStyle::from(("sans-serif", 16).into_font()).pos(anchor)))).map_err(plot_error)?;
+                        chart
+                            .draw_series(std::iter::once(Text::new(
+                                "*",
+                                (mid(*x), end),
+                                TextStyle::from(("sans-serif", 16).into_font()).pos(anchor),
+                            )))
+                            .map_err(plot_error)?;
                     }
                 }
             }
@@ -496,7 +539,8 @@ fn mechanism_style(m: PatellaMechanism) -> (RGBColor, bool) {
 fn muscle_styles(muscles: &[MuscleCurve]) -> Vec<(RGBColor, bool)> {
     let n = MUSCLE_COLORS.len();
     let quads = muscles.iter().filter(|m| m.over_patella).count();
-    let others: Vec<(RGBColor, bool)> = MUSCLE_COLORS.iter().map(|c| (*c, true)).chain(MUSCLE_COLORS.iter().skip(quads.min(n)).map(|c| (*c, false))).collect();
+    let others: Vec<(RGBColor, bool)> =
+        MUSCLE_COLORS.iter().map(|c| (*c, true)).chain(MUSCLE_COLORS.iter().skip(quads.min(n)).map(|c| (*c, false))).collect();
     let (mut q, mut o) = (0, 0);
     muscles
         .iter()
@@ -513,7 +557,14 @@ fn muscle_styles(muscles: &[MuscleCurve]) -> Vec<(RGBColor, bool)> {
 }
 
 /// Draw `y` against `x` in `chart`, broken at NaN, `width_px` wide, solid or dashed.
-fn draw_curve<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, x: &[f64], y: &[f64], (color, dashed): (RGBColor, bool), width_px: f64, sc: Scale) -> Result<()> {
+fn draw_curve<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    x: &[f64],
+    y: &[f64],
+    (color, dashed): (RGBColor, bool),
+    width_px: f64,
+    sc: Scale,
+) -> Result<()> {
     let style = ShapeStyle { color: color.to_rgba(), filled: false, stroke_width: sc.px(width_px).max(1) as u32 };
     for run in finite_runs(x, y) {
         if dashed {
@@ -530,7 +581,14 @@ const ZERO_LINE_COLOR: RGBColor = crate::plots::LEGEND_BORDER;
 
 /// One panel of [`knee_curves_svg`]: knee flexion 0-120 deg across, `y` up, a light grid, a
 /// thin grey line at `zero_line` when given; fonts scaled with the drawing ([`Scale`]).
-fn knee_angle_chart<'a, 'b>(area: &'a Area<'b>, title: &str, y: (f64, f64), y_label: &str, zero_line: Option<f64>, sc: Scale) -> Result<Chart<'a, 'b>> {
+fn knee_angle_chart<'a, 'b>(
+    area: &'a Area<'b>,
+    title: &str,
+    y: (f64, f64),
+    y_label: &str,
+    zero_line: Option<f64>,
+    sc: Scale,
+) -> Result<Chart<'a, 'b>> {
     let (y0, y1) = y;
     let mut chart = ChartBuilder::on(area)
         .caption(title, sc.font(TITLE_PX))
@@ -556,14 +614,23 @@ fn knee_angle_chart<'a, 'b>(area: &'a Area<'b>, title: &str, y: (f64, f64), y_la
         .map_err(plot_error)?;
     if let Some(v) = zero_line {
         // Grey and thin: no data line is (black is the tendon's and a muscle's colour).
-        chart.draw_series(std::iter::once(PathElement::new(vec![(0.0, v), (120.0, v)], ZERO_LINE_COLOR.stroke_width(sc.px(1.0).max(1) as u32)))).map_err(plot_error)?;
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(0.0, v), (120.0, v)],
+                ZERO_LINE_COLOR.stroke_width(sc.px(1.0).max(1) as u32),
+            )))
+            .map_err(plot_error)?;
     }
     Ok(chart)
 }
 
 /// The panel titles of [`knee_curves_svg`], (a) to (d).
-pub const KNEE_CURVES_TITLES: [&str; 4] =
-    ["(a) knee flexion moment arms", "(b) patellar tendon angle", "(c) patellar ligament force ratio r(θ)", "(d) effective quadriceps moment arm"];
+pub const KNEE_CURVES_TITLES: [&str; 4] = [
+    "(a) knee flexion moment arms",
+    "(b) patellar tendon angle",
+    "(c) patellar ligament force ratio r(θ)",
+    "(d) effective quadriceps moment arm",
+];
 
 /// The knee moment-arm curves of [`crate::analysis::curves::model_curves`] against knee flexion
 /// 0-120 deg, of one leg (the right one when `curves` has it; the subtitle names it), in 2 × 2
@@ -593,11 +660,20 @@ pub fn knee_curves_svg(curves: &[KneeCurves], width: u32, height: u32) -> Result
         None => String::new(),
     };
     let subtitle = format!("Knee moment-arm curves, {side} leg{others}");
-    let mut legend: Vec<Entry> = mechanisms.iter().map(|c| (c.mechanism, mechanism_style(c.mechanism))).map(|(m, (color, dashed))| Entry::new(format!("{} mechanism", m.name()), Key::Line { color, dashed })).collect();
+    let mut legend: Vec<Entry> = mechanisms
+        .iter()
+        .map(|c| (c.mechanism, mechanism_style(c.mechanism)))
+        .map(|(m, (color, dashed))| Entry::new(format!("{} mechanism", m.name()), Key::Line { color, dashed }))
+        .collect();
     if !cylinder_quads.is_empty() {
         legend.push(Entry::new("(a): each muscle with the tendon; the quadriceps with the cylinder grey", Key::Note));
     }
-    let muscle_legend: Vec<Entry> = main.muscles.iter().zip(&styles).map(|(m, (color, dashed))| Entry::new(m.short.clone(), Key::Line { color: *color, dashed: *dashed })).collect();
+    let muscle_legend: Vec<Entry> = main
+        .muscles
+        .iter()
+        .zip(&styles)
+        .map(|(m, (color, dashed))| Entry::new(m.short.clone(), Key::Line { color: *color, dashed: *dashed }))
+        .collect();
     let x = &main.knee_flexion_deg;
     svg(width, height, |root| {
         let root = root.titled(&subtitle, sc.font(TITLE_PX)).map_err(plot_error)?;
@@ -605,7 +681,13 @@ pub fn knee_curves_svg(curves: &[KneeCurves], width: u32, height: u32) -> Result
         let areas = root.split_evenly((2, 2));
         // (a) Every knee-crossing muscle.
         let area = with_legend(&areas[0], &muscle_legend, sc)?;
-        let arms: Vec<&[f64]> = main.muscles.iter().chain(cylinder_quads.iter().copied()).map(|m| m.moment_arm_mm.as_slice()).chain(std::iter::once([0.0].as_slice())).collect();
+        let arms: Vec<&[f64]> = main
+            .muscles
+            .iter()
+            .chain(cylinder_quads.iter().copied())
+            .map(|m| m.moment_arm_mm.as_slice())
+            .chain(std::iter::once([0.0].as_slice()))
+            .collect();
         let knee = match main.knee {
             crate::settings::KneeKinematics::Hinge => String::new(),
             k => format!(", {} knee", k.name()),
@@ -613,7 +695,14 @@ pub fn knee_curves_svg(curves: &[KneeCurves], width: u32, height: u32) -> Result
         let title = format!("{} ({}{knee})", KNEE_CURVES_TITLES[0], main.mechanism.name());
         let mut chart = knee_angle_chart(&area, &title, y_range(arms.into_iter()), "moment arm (mm), flexor +", Some(0.0), sc)?;
         for m in &cylinder_quads {
-            draw_curve(&mut chart, &cylinder.expect("drawn with the cylinder").knee_flexion_deg, &m.moment_arm_mm, mechanism_style(PatellaMechanism::Cylinder), 1.0, sc)?;
+            draw_curve(
+                &mut chart,
+                &cylinder.expect("drawn with the cylinder").knee_flexion_deg,
+                &m.moment_arm_mm,
+                mechanism_style(PatellaMechanism::Cylinder),
+                1.0,
+                sc,
+            )?;
         }
         for (m, style) in main.muscles.iter().zip(&styles) {
             draw_curve(&mut chart, x, &m.moment_arm_mm, *style, if m.over_patella { 2.0 } else { 1.2 }, sc)?;

@@ -59,7 +59,9 @@ pub fn write_trial_c3d(trial: &Trial, dir: &Path, output: &crate::io::c3d::Plate
         Some(a) => {
             let k = (a / rate).round();
             if k < 1.0 || (a / rate - k).abs() > 1e-6 {
-                return Err(fail(format!("the plates' (or EMG's) rate {a} Hz is not a whole multiple of the motion's {rate} Hz: C3D keeps a whole number of analog samples per frame")));
+                return Err(fail(format!(
+                    "the plates' (or EMG's) rate {a} Hz is not a whole multiple of the motion's {rate} Hz: C3D keeps a whole number of analog samples per frame"
+                )));
             }
             k as usize
         }
@@ -74,8 +76,20 @@ pub fn write_trial_c3d(trial: &Trial, dir: &Path, output: &crate::io::c3d::Plate
         clock
             .iter()
             .map(|t| match (time.first(), time.last()) {
-                (Some(a), _) if *t < *a => if a - t <= hold { v[0] } else { Vec3::repeat(f64::NAN) },
-                (_, Some(b)) if *t >= *b => if t - b <= hold { v[time.len() - 1] } else { Vec3::repeat(f64::NAN) },
+                (Some(a), _) if *t < *a => {
+                    if a - t <= hold {
+                        v[0]
+                    } else {
+                        Vec3::repeat(f64::NAN)
+                    }
+                }
+                (_, Some(b)) if *t >= *b => {
+                    if t - b <= hold {
+                        v[time.len() - 1]
+                    } else {
+                        Vec3::repeat(f64::NAN)
+                    }
+                }
                 (Some(_), Some(_)) => {
                     let j = time.partition_point(|x| x <= t);
                     let w = (t - time[j - 1]) / (time[j] - time[j - 1]);
@@ -140,8 +154,18 @@ pub fn write_trial_c3d(trial: &Trial, dir: &Path, output: &crate::io::c3d::Plate
     use crate::input::description::{AxisSetting, LabAxis};
     d.lab.up = AxisSetting::Axis(LabAxis::PosY);
     d.lab.forward = AxisSetting::Axis(LabAxis::PosX);
-    d.static_trial = crate::input::description::StaticFile { file: "static.c3d".into(), format: crate::io::FileFormat::C3d, length_unit: None, frames: None };
-    d.motion = crate::input::description::MotionFile { file: "motion.c3d".into(), format: crate::io::FileFormat::C3d, length_unit: None, rate_hz: None };
+    d.static_trial = crate::input::description::StaticFile {
+        file: "static.c3d".into(),
+        format: crate::io::FileFormat::C3d,
+        length_unit: None,
+        frames: None,
+    };
+    d.motion = crate::input::description::MotionFile {
+        file: "motion.c3d".into(),
+        format: crate::io::FileFormat::C3d,
+        length_unit: None,
+        rate_hz: None,
+    };
     if let Some(p) = d.force_plates.as_mut() {
         p.file = "motion.c3d".into();
         p.format = crate::io::FileFormat::C3dAnalog;

@@ -146,11 +146,7 @@ pub fn rigid_fit(reference: &[Vec3], current: &[Vec3]) -> Option<(Frame, f64)> {
     let rot = svd_rotation(&h)?;
     let origin = c_cur - rot * c_ref;
     let frame = Frame { rot, origin };
-    let ss: f64 = reference
-        .iter()
-        .zip(current)
-        .map(|(r, c)| (frame.point_to_parent(r) - c).norm_squared())
-        .sum();
+    let ss: f64 = reference.iter().zip(current).map(|(r, c)| (frame.point_to_parent(r) - c).norm_squared()).sum();
     Some((frame, (ss * inv_n).sqrt()))
 }
 
@@ -329,7 +325,8 @@ mod tests {
             let rot = nalgebra::Rotation3::from_euler_angles(0.3 * t.sin(), -0.2 + 0.5 * t, 1.1 * t.cos()).into_inner();
             let truth = Frame { rot, origin: Vec3::new(0.1 * t, -2.0, 0.5) };
             // Noisy, deterministic.
-            let cur: Vec<Vec3> = pts.iter().enumerate().map(|(i, p)| truth.point_to_parent(p) + Vec3::repeat(1e-3 * ((i + k) as f64).sin())).collect();
+            let cur: Vec<Vec3> =
+                pts.iter().enumerate().map(|(i, p)| truth.point_to_parent(p) + Vec3::repeat(1e-3 * ((i + k) as f64).sin())).collect();
             let (a, ra) = fitter.fit(&cur).unwrap();
             let (b, rb) = rigid_fit(&pts, &cur).unwrap();
             assert!((a.rot - b.rot).norm() < 1e-10, "frame {k}");
@@ -352,7 +349,11 @@ mod tests {
             let t = k as f64 * 0.02;
             let rot = nalgebra::Rotation3::from_euler_angles(0.3 * t.sin(), -0.2 + 0.5 * t, 1.1 * t.cos()).into_inner();
             let truth = Frame { rot, origin: Vec3::new(0.1 * t, -2.0, 0.5) };
-            let cur: Vec<Vec3> = pts.iter().enumerate().map(|(i, p)| truth.point_to_parent(p) + Vec3::new(1e-3 * ((i + k) as f64).sin(), -2e-3 * ((i * k) as f64).cos(), 0.0)).collect();
+            let cur: Vec<Vec3> = pts
+                .iter()
+                .enumerate()
+                .map(|(i, p)| truth.point_to_parent(p) + Vec3::new(1e-3 * ((i + k) as f64).sin(), -2e-3 * ((i * k) as f64).cos(), 0.0))
+                .collect();
             let (a, ra) = fitter.fit(&cur).unwrap();
             let (b, rb) = rigid_fit(&pts, &cur).unwrap();
             assert!((a.rot - b.rot).norm() < 1e-12, "frame {k}: {}", (a.rot - b.rot).norm());

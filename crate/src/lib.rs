@@ -16,9 +16,9 @@
 pub mod analysis;
 pub mod anatomy;
 pub mod demo;
-pub mod figures;
 pub mod dynamics;
 pub mod error;
+pub mod figures;
 pub mod geom;
 pub mod input;
 pub mod io;

@@ -44,7 +44,16 @@ pub const BATCH_TRIAL_FILES: [&str; 3] = ["frames.csv", "muscles.csv", "summary.
 
 impl Results {
     /// The analyses' results; demo's files are inputs, never another command's results.
-    const ANALYSES: [Results; 8] = [Results::Run, Results::Analyse, Results::GrfSensitivity, Results::MasSensitivity, Results::WhatIf, Results::Validate, Results::Curves, Results::Batch];
+    const ANALYSES: [Results; 8] = [
+        Results::Run,
+        Results::Analyse,
+        Results::GrfSensitivity,
+        Results::MasSensitivity,
+        Results::WhatIf,
+        Results::Validate,
+        Results::Curves,
+        Results::Batch,
+    ];
 
     /// The command as typed.
     pub fn command(self) -> &'static str {
@@ -90,9 +99,11 @@ impl Results {
             Results::MasSensitivity => std::iter::once("mas_sensitivity.csv".to_string())
                 .chain(crate::analysis::sensitivity::JCF_COMPONENTS.iter().map(|c| format!("mas_{c}.svg")))
                 .collect(),
-            Results::WhatIf => ["baseline_frames.csv", "whatif_frames.csv", "whatif_comparison.csv", "whatif_database.json", "whatif_knee.svg"]
-                .map(String::from)
-                .to_vec(),
+            Results::WhatIf => {
+                ["baseline_frames.csv", "whatif_frames.csv", "whatif_comparison.csv", "whatif_database.json", "whatif_knee.svg"]
+                    .map(String::from)
+                    .to_vec()
+            }
             Results::Validate => ["frames.csv", "muscles.csv", "summary.json", "validation.json"].map(String::from).to_vec(),
             Results::Curves => ["knee_moment_arms.csv", "knee_moment_arms.svg"].map(String::from).to_vec(),
             Results::Demo => crate::demo::FILES.map(String::from).to_vec(),
@@ -116,7 +127,11 @@ impl Results {
     pub fn owns(self, name: &str) -> bool {
         self.files().iter().any(|f| f == name)
             || (self == Results::Batch
-                && BATCH_TRIAL_FILES.iter().any(|f| name.strip_suffix(f).and_then(|stem| stem.strip_suffix('.')).is_some_and(|trial| !trial.is_empty() && !trial.starts_with('.'))))
+                && BATCH_TRIAL_FILES.iter().any(|f| {
+                    name.strip_suffix(f)
+                        .and_then(|stem| stem.strip_suffix('.'))
+                        .is_some_and(|trial| !trial.is_empty() && !trial.starts_with('.'))
+                }))
     }
 
     /// Another command whose results include `name`, if any.
@@ -211,13 +226,19 @@ fn inspect(out: &Path, force: bool, results: Results) -> Result<()> {
     let (mine, rest): (Vec<String>, Vec<String>) = entries.into_iter().partition(|n| results.owns(n));
     let (others, foreign): (Vec<String>, Vec<String>) = rest.into_iter().partition(|n| results.other_owner(n).is_some());
     if !foreign.is_empty() {
-        return Err(error(out, format!("holds files {cmd} does not write ({}); --force never replaces such a folder: choose another --out", list(&foreign))));
+        return Err(error(
+            out,
+            format!("holds files {cmd} does not write ({}); --force never replaces such a folder: choose another --out", list(&foreign)),
+        ));
     }
     if !others.is_empty() {
         let named: Vec<String> = others.iter().map(|n| format!("{n} of {}", results.other_owner(n).map_or("", Results::command))).collect();
         return Err(error(
             out,
-            format!("holds results of another command ({}), which {cmd} does not write; --force replaces only {cmd}'s own results: choose another --out", list(&named)),
+            format!(
+                "holds results of another command ({}), which {cmd} does not write; --force replaces only {cmd}'s own results: choose another --out",
+                list(&named)
+            ),
         ));
     }
     if !force {
@@ -249,7 +270,9 @@ impl OutputDir {
         inspect(out, force, results)?;
         fs::create_dir_all(&parent).map_err(|e| error(out, format!("cannot create its parent folder {}: {e}", parent.display())))?;
         let partial = parent.join(format!(".{name}.kneeload-partial-{}", std::process::id()));
-        remove_leftover(&partial).and_then(|()| fs::create_dir(&partial)).map_err(|e| error(out, format!("cannot create {}: {e}", partial.display())))?;
+        remove_leftover(&partial)
+            .and_then(|()| fs::create_dir(&partial))
+            .map_err(|e| error(out, format!("cannot create {}: {e}", partial.display())))?;
         Ok(OutputDir { out: out.to_path_buf(), parent, name, force, results, partial: Some(partial) })
     }
 
@@ -264,13 +287,17 @@ impl OutputDir {
     /// the system's reason.
     pub fn commit<N: AsRef<str>, C: AsRef<[u8]>>(mut self, files: &[(N, C)]) -> Result<()> {
         if let Some((n, _)) = files.iter().find(|(n, _)| !self.results.owns(n.as_ref())) {
-            return Err(error(&self.out, format!("{} does not write {} (a KneeLoad bug: add it to output::Results::files)", self.results.command(), n.as_ref())));
+            return Err(error(
+                &self.out,
+                format!("{} does not write {} (a KneeLoad bug: add it to output::Results::files)", self.results.command(), n.as_ref()),
+            ));
         }
         let partial = self.partial().to_path_buf();
         let unchanged = || if self.out.exists() { "; the results already there are unchanged" } else { "; nothing was written" };
         for (name, contents) in files {
             let name = name.as_ref();
-            write_synced(&partial.join(name), contents.as_ref()).map_err(|e| error(&self.out, format!("cannot write {name}: {e}{}", unchanged())))?;
+            write_synced(&partial.join(name), contents.as_ref())
+                .map_err(|e| error(&self.out, format!("cannot write {name}: {e}{}", unchanged())))?;
         }
         sync_dir(&partial).map_err(|e| error(&self.out, format!("cannot flush {}: {e}{}", partial.display(), unchanged())))?;
         // The folder may have changed while the command ran.
@@ -278,7 +305,8 @@ impl OutputDir {
         if self.out.exists() {
             let old = self.parent.join(format!(".{}.kneeload-old-{}", self.name, std::process::id()));
             remove_leftover(&old).map_err(|e| error(&self.out, format!("cannot remove {}: {e}{}", old.display(), unchanged())))?;
-            fs::rename(&self.out, &old).map_err(|e| error(&self.out, format!("cannot move the previous results aside: {e}{}", unchanged())))?;
+            fs::rename(&self.out, &old)
+                .map_err(|e| error(&self.out, format!("cannot move the previous results aside: {e}{}", unchanged())))?;
             if let Err(e) = fs::rename(&partial, &self.out) {
                 let message = match fs::rename(&old, &self.out) {
                     Ok(()) => format!("cannot move the new results into place: {e}; the results already there are unchanged"),
@@ -291,7 +319,8 @@ impl OutputDir {
             // the next run with this process id removes.
             let _ = fs::remove_dir_all(&old);
         } else {
-            fs::rename(&partial, &self.out).map_err(|e| error(&self.out, format!("cannot move the results into place: {e}; nothing was written")))?;
+            fs::rename(&partial, &self.out)
+                .map_err(|e| error(&self.out, format!("cannot move the results into place: {e}; nothing was written")))?;
             self.partial = None;
         }
         let _ = sync_dir(&self.parent);
@@ -336,7 +365,9 @@ impl OutputFile {
         inspect_file(out, force)?;
         fs::create_dir_all(&parent).map_err(|e| error(out, format!("cannot create its parent folder {}: {e}", parent.display())))?;
         let partial = parent.join(format!(".{name}.kneeload-partial-{}", std::process::id()));
-        remove_leftover(&partial).and_then(|()| fs::File::create_new(&partial).map(drop)).map_err(|e| error(out, format!("cannot create {}: {e}", partial.display())))?;
+        remove_leftover(&partial)
+            .and_then(|()| fs::File::create_new(&partial).map(drop))
+            .map_err(|e| error(out, format!("cannot create {}: {e}", partial.display())))?;
         Ok(OutputFile { out: out.to_path_buf(), force, partial: Some(partial) })
     }
 
@@ -347,7 +378,8 @@ impl OutputFile {
         let written = fs::remove_file(&partial).and_then(|()| write_synced(&partial, contents.as_ref()));
         written.map_err(|e| error(&self.out, format!("cannot write it: {e}; it is unchanged")))?;
         inspect_file(&self.out, self.force)?;
-        fs::rename(&partial, &self.out).map_err(|e| error(&self.out, format!("cannot move the new file into place: {e}; it is unchanged")))?;
+        fs::rename(&partial, &self.out)
+            .map_err(|e| error(&self.out, format!("cannot move the new file into place: {e}; it is unchanged")))?;
         self.partial = None;
         Ok(())
     }

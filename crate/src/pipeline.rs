@@ -312,7 +312,8 @@ impl PatellaInfo {
 /// parentheses; the whole first clause when the source is not written so.
 fn author_year(source: &str) -> String {
     let first = source.split(',').next().unwrap_or(source);
-    let name: Vec<&str> = first.split_whitespace().take_while(|w| !(w.contains('.') && w.chars().next().is_some_and(char::is_uppercase))).collect();
+    let name: Vec<&str> =
+        first.split_whitespace().take_while(|w| !(w.contains('.') && w.chars().next().is_some_and(char::is_uppercase))).collect();
     let year = source.match_indices('(').find_map(|(i, _)| {
         let y = source.get(i + 1..i + 5)?;
         (y.chars().all(|c| c.is_ascii_digit()) && source.get(i + 5..i + 6) == Some(")")).then_some(y)
@@ -379,7 +380,12 @@ pub struct GaitSignals {
 }
 
 /// The gait signals of a prepared trial (`ground` from the force plates when there are some).
-fn gait_signals(trial: &Trial, model: &ScaledModel, poses: &SegmentPoses, ground: Option<&[[crate::dynamics::newton_euler::Ground; 2]]>) -> GaitSignals {
+fn gait_signals(
+    trial: &Trial,
+    model: &ScaledModel,
+    poses: &SegmentPoses,
+    ground: Option<&[[crate::dynamics::newton_euler::Ground; 2]]>,
+) -> GaitSignals {
     use crate::dynamics::newton_euler::Ground;
     let vertical_grf_n = ground.map(|g| {
         g.iter()
@@ -405,7 +411,9 @@ fn gait_signals(trial: &Trial, model: &ScaledModel, poses: &SegmentPoses, ground
         }
         let ahead = ahead.normalize();
         for side in Side::BOTH {
-            let (Some(foot), Some((heel, toe))) = (segs[Segment::new(SegmentKind::Foot, side).index()], points[side.index()]) else { continue };
+            let (Some(foot), Some((heel, toe))) = (segs[Segment::new(SegmentKind::Foot, side).index()], points[side.index()]) else {
+                continue;
+            };
             heel_ahead_m[f][side.index()] = (foot.point_to_parent(&heel) - pelvis.origin).dot(&ahead);
             toe_ahead_m[f][side.index()] = (foot.point_to_parent(&toe) - pelvis.origin).dot(&ahead);
         }
@@ -437,7 +445,12 @@ impl Results {
     /// The muscles of `side` at capacity in frame `f` ([`at_capacity`]; none where the leg was
     /// not solved): those [`LegFrame::muscles_at_capacity`] counts.
     pub fn muscles_at_capacity(&self, f: usize, side: Side) -> Vec<&MuscleInfo> {
-        self.muscles.iter().zip(self.frame_forces(f)).filter(|(m, force)| m.side == side && at_capacity(**force, m.f_max_n)).map(|(m, _)| m).collect()
+        self.muscles
+            .iter()
+            .zip(self.frame_forces(f))
+            .filter(|(m, force)| m.side == side && at_capacity(**force, m.f_max_n))
+            .map(|(m, _)| m)
+            .collect()
     }
 }
 
@@ -461,8 +474,20 @@ pub fn filtered_motion(motion: &Motion, settings: &Settings) -> Result<(Motion, 
         let filled = crate::dynamics::filter::fill_gaps(traj, f.max_gap_frames);
         if !filled.is_empty() {
             let t = |frame: usize| motion.time.get(frame).copied().unwrap_or(f64::NAN);
-            let runs: Vec<String> = filled.iter().map(|(a, b)| if a == b { format!("frame {a} ({:.3} s)", t(*a)) } else { format!("frames {a}-{b} ({:.3}-{:.3} s)", t(*a), t(*b)) }).collect();
-            warnings.push(format!("{}: marker {name}: {} gap(s) of at most {} frames filled by cubic interpolation: {}", motion.file, filled.len(), f.max_gap_frames, runs.join(", ")));
+            let runs: Vec<String> =
+                filled
+                    .iter()
+                    .map(|(a, b)| {
+                        if a == b { format!("frame {a} ({:.3} s)", t(*a)) } else { format!("frames {a}-{b} ({:.3}-{:.3} s)", t(*a), t(*b)) }
+                    })
+                    .collect();
+            warnings.push(format!(
+                "{}: marker {name}: {} gap(s) of at most {} frames filled by cubic interpolation: {}",
+                motion.file,
+                filled.len(),
+                f.max_gap_frames,
+                runs.join(", ")
+            ));
         }
     }
     if f.cutoff_hz <= 0.0 {
@@ -470,7 +495,13 @@ pub fn filtered_motion(motion: &Motion, settings: &Settings) -> Result<(Motion, 
     }
     crate::dynamics::filter::check_below_nyquist("settings.marker_filter.cutoff_hz", f.cutoff_hz, motion.rate_hz, &motion.file)?;
     let spec = crate::dynamics::filter::ButterworthSettings::low_pass(f.order, f.cutoff_hz);
-    let filter = crate::dynamics::filter::ZeroLagFilter::for_setting(spec, motion.rate_hz, "settings.marker_filter", &motion.file, "motion.rate_hz")?;
+    let filter = crate::dynamics::filter::ZeroLagFilter::for_setting(
+        spec,
+        motion.rate_hz,
+        "settings.marker_filter",
+        &motion.file,
+        "motion.rate_hz",
+    )?;
     let t0 = motion.time.first().copied().unwrap_or(0.0);
     // One set of buffers for every channel: the filter allocates nothing per channel then.
     let (mut series, mut values, mut scratch, mut short) = (vec![0.0; motion.frames()], vec![0.0; motion.frames()], Vec::new(), Vec::new());
@@ -569,7 +600,13 @@ pub fn prepare(trial: &Trial, db: &Database, settings: &Settings) -> Result<Prep
             let (k, ground, w) = crate::dynamics::from_plates(trial, &motion, &model, &poses, settings)?;
             warnings.extend(w);
             let names = |side: Side, joint: JointKind, q: &str| format!("the {side} {joint} {q}");
-            input_flags.extend(crate::input::checks::kinetics_outliers(&k.frames, trial.mass_kg * settings.gravity, &settings.input_checks, "inverse dynamics from the force plates", &names));
+            input_flags.extend(crate::input::checks::kinetics_outliers(
+                &k.frames,
+                trial.mass_kg * settings.gravity,
+                &settings.input_checks,
+                "inverse dynamics from the force plates",
+                &names,
+            ));
             (k, "inverse dynamics from force plates".to_string(), Some(ground))
         }
         (None, None) => return Err(Error::Model("no joint kinetics and no force plates".into())),
@@ -637,7 +674,19 @@ pub fn simulate_leg(p: &Prepared, leg: &ScaledLeg, frames: std::ops::Range<usize
     }
     for (k, f) in frames.enumerate() {
         let forces = &mut out.forces_n[k * n..(k + 1) * n];
-        let lf = solve_leg_frame(leg, &p.poses, f, p.kinetics.frames[f][leg.side.index()], &mut st, &p.settings, p.body_weight_n, up, down, forces, db);
+        let lf = solve_leg_frame(
+            leg,
+            &p.poses,
+            f,
+            p.kinetics.frames[f][leg.side.index()],
+            &mut st,
+            &p.settings,
+            p.body_weight_n,
+            up,
+            down,
+            forces,
+            db,
+        );
         if knee_arms && lf.status.solved() {
             let poses = leg_poses(&p.poses, f, leg.side).expect("solved frames have poses");
             let axis = poses.thigh.vector_to_parent(&leg.knee_axis_in_thigh);
@@ -695,13 +744,25 @@ pub fn run_prepared(prep: &Prepared, db: &Database, mut hooks: RunHooks) -> Resu
     for leg in &model.legs {
         for m in &leg.muscles {
             let d = &db.muscles[m.index];
-            muscles.push(MuscleInfo { side: leg.side, name: d.name.clone(), short: d.short.clone(), group: d.group.clone(), pcsa_cm2: m.pcsa_cm2, f_max_n: m.f_max_n });
+            muscles.push(MuscleInfo {
+                side: leg.side,
+                name: d.name.clone(),
+                short: d.short.clone(),
+                group: d.group.clone(),
+                pcsa_cm2: m.pcsa_cm2,
+                f_max_n: m.f_max_n,
+            });
         }
     }
     let info = ModelInfo {
         name: db.name.clone(),
         version: db.version.clone(),
-        credits: db.credits.iter().cloned().chain(db.strength_sets.iter().filter(|s| s.name == settings.muscle_strength).map(|s| s.credit.clone())).collect(),
+        credits: db
+            .credits
+            .iter()
+            .cloned()
+            .chain(db.strength_sets.iter().filter(|s| s.name == settings.muscle_strength).map(|s| s.credit.clone()))
+            .collect(),
         parameters: settings.clone(),
         pelvis: model.pelvis.clone(),
         scale: [model.legs[0].scale.clone(), model.legs[1].scale.clone()],
@@ -733,7 +794,12 @@ pub fn leg_poses(poses: &SegmentPoses, f: usize, side: Side) -> std::result::Res
         let s = Segment::new(k, side);
         poses.frames[f][s.index()].ok_or(s)
     };
-    Ok(LegPoses { pelvis: get(SegmentKind::Pelvis)?, thigh: get(SegmentKind::Thigh)?, shank: get(SegmentKind::Shank)?, foot: get(SegmentKind::Foot)? })
+    Ok(LegPoses {
+        pelvis: get(SegmentKind::Pelvis)?,
+        thigh: get(SegmentKind::Thigh)?,
+        shank: get(SegmentKind::Shank)?,
+        foot: get(SegmentKind::Foot)?,
+    })
 }
 
 /// The balanced axes (row order of [`BALANCED_NAMES`]) and the joint each row belongs to.
@@ -920,11 +986,13 @@ fn check_moment_sign(frames: &[[LegFrame; 2]], warnings: &mut Vec<String>) {
             .filter(|l| l.knee_flexion_deg.is_finite() && l.knee_flexion_moment_bw_mm.is_finite())
             .max_by(|a, b| a.knee_flexion_deg.total_cmp(&b.knee_flexion_deg));
         if let Some(l) = deepest
-            && l.knee_flexion_deg > 45.0 && l.knee_flexion_moment_bw_mm < -5.0 {
-                warnings.push(format!(
+            && l.knee_flexion_deg > 45.0
+            && l.knee_flexion_moment_bw_mm < -5.0
+        {
+            warnings.push(format!(
                     "the {side} knee has a net FLEXOR moment ({:.0} xBW-mm) at its deepest flexion ({:.0} deg): the kinetics may be external moments; set \"moments\": \"external\" if so",
                     -l.knee_flexion_moment_bw_mm, l.knee_flexion_deg
                 ));
-            }
+        }
     }
 }

@@ -22,9 +22,9 @@ use crate::anatomy::{JointKind, Side};
 use crate::error::{Error, Result};
 use crate::pipeline::Results;
 use crate::report::{self, COMPONENT_RULES, PeakRule};
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use serde::{Deserialize, Serialize};
 
 /// Left side: Okabe-Ito blue.
@@ -50,7 +50,8 @@ const FLAG_COLOR: RGBColor = RGBColor(0xD0, 0xD0, 0xD0);
 /// Frame status colours, indexed by [`crate::pipeline::LegStatus::severity`]: exact, relaxed
 /// bounds, reserve, skipped, unsolved (Okabe-Ito, orange darkened to ochre; unsolved
 /// vermillion, the alarm). Each has at least 3:1 contrast on white.
-pub const STATUS_COLORS: [RGBColor; 5] = [RGBColor(0x00, 0x9E, 0x73), OCHRE, RGBColor(0xCC, 0x79, 0xA7), RGBColor(0x00, 0x00, 0x00), RGBColor(0xD5, 0x5E, 0x00)];
+pub const STATUS_COLORS: [RGBColor; 5] =
+    [RGBColor(0x00, 0x9E, 0x73), OCHRE, RGBColor(0xCC, 0x79, 0xA7), RGBColor(0x00, 0x00, 0x00), RGBColor(0xD5, 0x5E, 0x00)];
 /// Frame status names, indexed by [`crate::pipeline::LegStatus::severity`].
 pub const STATUS_NAMES: [&str; 5] = ["exact", "relaxed bounds", "reserve moments", "skipped", "unsolved"];
 
@@ -119,7 +120,11 @@ impl RunSeries {
             s.patellofemoral_bw[i] = r.frames.iter().map(|p| p[i].patellofemoral_bw).collect();
             s.status[i] = r.frames.iter().map(|p| p[i].status.severity()).collect();
         }
-        s.muscles = r.muscles.iter().map(|m| MuscleLabel { side: m.side, name: m.name.clone(), short: m.short.clone(), group: m.group.clone() }).collect();
+        s.muscles = r
+            .muscles
+            .iter()
+            .map(|m| MuscleLabel { side: m.side, name: m.name.clone(), short: m.short.clone(), group: m.group.clone() })
+            .collect();
         s.forces_n = r.forces_n.clone();
         s.input_outliers = r.input_outliers().into_iter().map(u8::from).collect();
         s
@@ -298,13 +303,20 @@ fn legend_strip<'a>(area: &Area<'a>, entries: &[Entry], sc: Scale, below: bool) 
         let key_h = sc.px(6.0);
         let line = |color: RGBColor, dashed: bool| {
             let dash = if dashed { sc.px(7.0) } else { key_w };
-            plotters::element::DashedPathElement::new(vec![(x, y), (x + key_w, y)], dash.max(1) as u32, sc.px(4.0).max(1) as u32, line_style(color, sc))
+            plotters::element::DashedPathElement::new(
+                vec![(x, y), (x + key_w, y)],
+                dash.max(1) as u32,
+                sc.px(4.0).max(1) as u32,
+                line_style(color, sc),
+            )
         };
         let fill = |color: RGBColor, opacity: f64| Rectangle::new([(x, y - key_h), (x + key_w, y + key_h)], color.mix(opacity).filled());
         match e.key {
             Key::Line { color, dashed } => legend.draw(&line(color, dashed)),
             Key::Fill { color, opacity } => legend.draw(&fill(color, opacity)),
-            Key::LineOverFill { color, dashed, opacity } => legend.draw(&fill(color, opacity)).and_then(|_| legend.draw(&line(color, dashed))),
+            Key::LineOverFill { color, dashed, opacity } => {
+                legend.draw(&fill(color, opacity)).and_then(|_| legend.draw(&line(color, dashed)))
+            }
             Key::Marker(side) => {
                 draw_marker(side, (x + key_w / 2, y), sc, |shapes| {
                     for shape in shapes {
@@ -359,8 +371,13 @@ fn legend_layout(entries: &[Entry], height: u32, sc: Scale) -> (i32, usize, i32)
 fn draw_marker<C: Copy>(side: Side, at: C, sc: Scale, mut draw: impl FnMut(Vec<DynMarker<C>>) -> Result<()>) -> Result<()> {
     let (c, r) = (side_color(side), marker_size(side, sc));
     let shapes = match side {
-        Side::Left => vec![DynMarker::Circle(Circle::new(at, r + 1, BLACK.filled())), DynMarker::Circle(Circle::new(at, r - 1, c.filled()))],
-        Side::Right => vec![DynMarker::Triangle(TriangleMarker::new(at, r + 2, BLACK.filled())), DynMarker::Triangle(TriangleMarker::new(at, r, c.filled()))],
+        Side::Left => {
+            vec![DynMarker::Circle(Circle::new(at, r + 1, BLACK.filled())), DynMarker::Circle(Circle::new(at, r - 1, c.filled()))]
+        }
+        Side::Right => vec![
+            DynMarker::Triangle(TriangleMarker::new(at, r + 2, BLACK.filled())),
+            DynMarker::Triangle(TriangleMarker::new(at, r, c.filled())),
+        ],
     };
     draw(shapes)
 }
@@ -502,7 +519,9 @@ fn time_chart(area: &Area<'_>, s: &RunSeries, title: &str, y_label: &str, lines:
         let style = line_style(l.color, sc);
         for run in finite_runs(t, &l.y) {
             if l.dashed {
-                chart.draw_series(DashedLineSeries::new(run, sc.px(7.0).max(1) as u32, sc.px(4.0).max(1) as u32, style)).map_err(plot_error)?;
+                chart
+                    .draw_series(DashedLineSeries::new(run, sc.px(7.0).max(1) as u32, sc.px(4.0).max(1) as u32, style))
+                    .map_err(plot_error)?;
             } else {
                 chart.draw_series(LineSeries::new(run, style)).map_err(plot_error)?;
             }
@@ -592,8 +611,17 @@ fn distal_name(joint: JointKind) -> &'static str {
 /// `wide`: the panel spans the drawing's width (room for the distal frame's words).
 fn jcf_panels(joint: JointKind, wide: bool) -> [(String, &'static str); 4] {
     let j = joint.name();
-    let dp = if wide { format!("{j} contact force DP (×BW), compression −, in the {} frame", distal_name(joint)) } else { format!("{j} DP (×BW), compression −, {} frame", distal_name(joint)) };
-    [(dp, "DP (×BW)"), (format!("{j} AP (×BW), anterior +"), "AP (×BW)"), (format!("{j} ML (×BW), medial +"), "ML (×BW)"), (format!("{j} contact force |F| (×BW)"), "|F| (×BW)")]
+    let dp = if wide {
+        format!("{j} contact force DP (×BW), compression −, in the {} frame", distal_name(joint))
+    } else {
+        format!("{j} DP (×BW), compression −, {} frame", distal_name(joint))
+    };
+    [
+        (dp, "DP (×BW)"),
+        (format!("{j} AP (×BW), anterior +"), "AP (×BW)"),
+        (format!("{j} ML (×BW), medial +"), "ML (×BW)"),
+        (format!("{j} contact force |F| (×BW)"), "|F| (×BW)"),
+    ]
 }
 
 /// The panels' grid for `columns` a row of four panels (1: stacked, 2: 2 × 2, 4: a row).
@@ -614,7 +642,9 @@ pub fn jcf_svg(s: &RunSeries, joint: JointKind, width: u32, height: u32, columns
     let (rows, cols) = grid(columns)?;
     let sc = Scale::of(width);
     let panels = jcf_panels(joint, cols == 1);
-    let side_lines = |k: usize| -> Vec<Line> { Side::BOTH.iter().map(|&side| side_line(format!("{side}"), side, s.jcf_series(side, joint, k).to_vec())).collect() };
+    let side_lines = |k: usize| -> Vec<Line> {
+        Side::BOTH.iter().map(|&side| side_line(format!("{side}"), side, s.jcf_series(side, joint, k).to_vec())).collect()
+    };
     svg(width, height, |root| {
         let area = with_legend(root, &time_legend(s, &side_lines(0), true), sc)?;
         for (k, (area, (title, y))) in area.split_evenly((rows, cols)).iter().zip(&panels).enumerate() {
@@ -633,7 +663,15 @@ pub fn knee_flexion_svg(s: &RunSeries, width: u32, height: u32) -> Result<String
 
 /// One quantity per leg against time (`series`, left then right), both legs in one chart, each
 /// side's largest value marked with `decimals` ([`PeakRule::Largest`], as the summary finds it).
-fn per_side_svg(s: &RunSeries, series: &[Vec<f64>; 2], decimals: usize, title: &str, y_label: &str, width: u32, height: u32) -> Result<String> {
+fn per_side_svg(
+    s: &RunSeries,
+    series: &[Vec<f64>; 2],
+    decimals: usize,
+    title: &str,
+    y_label: &str,
+    width: u32,
+    height: u32,
+) -> Result<String> {
     s.validate()?;
     let sc = Scale::of(width);
     svg(width, height, |root| {
@@ -671,7 +709,12 @@ pub fn muscles_svg(s: &RunSeries, muscles: &[usize], width: u32, height: u32) ->
                 names.push(&ml.name);
                 names.len() - 1
             });
-            Line { label: format!("{} {}", ml.side, ml.name), color: MUSCLE_COLORS[k % MUSCLE_COLORS.len()], dashed: ml.side == Side::Right, y: s.muscle_series(m) }
+            Line {
+                label: format!("{} {}", ml.side, ml.name),
+                color: MUSCLE_COLORS[k % MUSCLE_COLORS.len()],
+                dashed: ml.side == Side::Right,
+                y: s.muscle_series(m),
+            }
         })
         .collect();
     // Short names (`left RF`) when the full ones would take more than a third of the width.
@@ -697,7 +740,8 @@ pub fn status_svg(s: &RunSeries, width: u32, height: u32) -> Result<String> {
     let (t0, t1) = time_span(t);
     let half = if n > 1 { 0.5 * (t1 - t0) / (n - 1) as f64 } else { 0.005 };
     svg(width, height, |root| {
-        let entries: Vec<Entry> = STATUS_NAMES.iter().zip(STATUS_COLORS).map(|(name, c)| Entry::new(*name, Key::Fill { color: c, opacity: 1.0 })).collect();
+        let entries: Vec<Entry> =
+            STATUS_NAMES.iter().zip(STATUS_COLORS).map(|(name, c)| Entry::new(*name, Key::Fill { color: c, opacity: 1.0 })).collect();
         let area = with_legend(root, &entries, sc)?;
         let (w, _) = area.dim_in_pixel();
         let y_area = sc.px(TICK_PX * 4.6);
@@ -763,8 +807,18 @@ pub fn whatif_svg(baseline: &RunSeries, modified: &RunSeries, sides: &[Side], wi
         let mut lines = Vec::new();
         for &side in sides {
             let dashed = side == Side::Right;
-            lines.push(Line { label: format!("{side} baseline"), color: BASELINE_COLOR, dashed, y: baseline.jcf_series(side, JointKind::Knee, k).to_vec() });
-            lines.push(Line { label: format!("{side} what-if"), color: side_color(side), dashed, y: modified.jcf_series(side, JointKind::Knee, k).to_vec() });
+            lines.push(Line {
+                label: format!("{side} baseline"),
+                color: BASELINE_COLOR,
+                dashed,
+                y: baseline.jcf_series(side, JointKind::Knee, k).to_vec(),
+            });
+            lines.push(Line {
+                label: format!("{side} what-if"),
+                color: side_color(side),
+                dashed,
+                y: modified.jcf_series(side, JointKind::Knee, k).to_vec(),
+            });
         }
         lines
     };

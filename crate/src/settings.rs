@@ -459,7 +459,11 @@ impl MarkerFilter {
     pub fn check(&self, path: &str) -> Result<(), String> {
         let c = self.cutoff_hz;
         if c != 0.0 && !MARKER_CUTOFF_HZ.contains(c) {
-            return Err(format!("{path}.cutoff_hz: {} is out of range; expected 0 (no filtering) or {}", number(c), MARKER_CUTOFF_HZ.describe()));
+            return Err(format!(
+                "{path}.cutoff_hz: {} is out of range; expected 0 (no filtering) or {}",
+                number(c),
+                MARKER_CUTOFF_HZ.describe()
+            ));
         }
         check_count(&format!("{path}.order"), self.order, FILTER_ORDER.0, FILTER_ORDER.1)?;
         check_count(&format!("{path}.max_gap_frames"), self.max_gap_frames, 0, 100)

@@ -141,7 +141,12 @@ pub fn frozen_joints(poses: &SegmentPoses, motion: &Motion) -> Vec<crate::input:
     use crate::anatomy::Side;
     let mut flags = Vec::new();
     for side in Side::BOTH {
-        let chain = [Segment::PELVIS, Segment::new(SegmentKind::Thigh, side), Segment::new(SegmentKind::Shank, side), Segment::new(SegmentKind::Foot, side)];
+        let chain = [
+            Segment::PELVIS,
+            Segment::new(SegmentKind::Thigh, side),
+            Segment::new(SegmentKind::Shank, side),
+            Segment::new(SegmentKind::Foot, side),
+        ];
         for w in chain.windows(2) {
             let (p, d) = (w[0], w[1]);
             let mut first: Option<(crate::geom::Mat3, crate::geom::Mat3)> = None;

@@ -93,28 +93,62 @@ impl Fragments {
 #[serde(tag = "op", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Edit {
     /// Set a field of a JSON file by a path like `force_plates.plates[0].cop` (created if absent).
-    SetJson { #[serde(default)] file: Option<String>, path: String, value: Value },
+    SetJson {
+        #[serde(default)]
+        file: Option<String>,
+        path: String,
+        value: Value,
+    },
     /// Remove a field of a JSON file.
-    RemoveJson { #[serde(default)] file: Option<String>, path: String },
+    RemoveJson {
+        #[serde(default)]
+        file: Option<String>,
+        path: String,
+    },
     /// Set one cell.
     SetCell { file: String, row: usize, column: usize, value: String },
     /// Replace text (every occurrence, or the first `count`).
-    Replace { #[serde(default)] file: Option<String>, from: String, to: String, #[serde(default)] count: Option<usize> },
+    Replace {
+        #[serde(default)]
+        file: Option<String>,
+        from: String,
+        to: String,
+        #[serde(default)]
+        count: Option<usize>,
+    },
     /// Keep the first `fields` fields of a row (a short row, a row cut mid-way).
     CutRow { file: String, row: usize, fields: usize },
     /// Insert a line (`text`, without its line end) before `row`.
     InsertRow { file: String, row: usize, text: String },
     /// Delete `count` (default 1) rows from `row`.
-    DeleteRows { file: String, row: usize, #[serde(default)] count: Option<usize> },
+    DeleteRows {
+        file: String,
+        row: usize,
+        #[serde(default)]
+        count: Option<usize>,
+    },
     /// Insert a copy of `row` after it.
     DuplicateRow { file: String, row: usize },
     /// Keep the first `rows` lines (each with its line end), or the first `bytes` bytes (cut
     /// back to a character boundary).
-    Truncate { #[serde(default)] file: Option<String>, #[serde(default)] rows: Option<usize>, #[serde(default)] bytes: Option<usize> },
+    Truncate {
+        #[serde(default)]
+        file: Option<String>,
+        #[serde(default)]
+        rows: Option<usize>,
+        #[serde(default)]
+        bytes: Option<usize>,
+    },
     /// Prepend a UTF-8 BOM.
-    Bom { #[serde(default)] file: Option<String> },
+    Bom {
+        #[serde(default)]
+        file: Option<String>,
+    },
     /// Convert line ends to CRLF.
-    Crlf { #[serde(default)] file: Option<String> },
+    Crlf {
+        #[serde(default)]
+        file: Option<String>,
+    },
     /// Remove a file from the source.
     RemoveFile { file: String },
     /// Set a file's whole text.
@@ -154,7 +188,12 @@ pub fn base(name: &str, demo: &dyn Fn(&str) -> String) -> Base {
     let description = if plates { "kneeload-plates.json" } else { "kneeload.json" };
     files.insert(description.to_string(), demo(description));
     if name.ends_with("-short") || name == "demo-trc" {
-        for (n, rows) in [("motion.txt", SHORT_FRAMES), ("kinetics.txt", SHORT_FRAMES), ("forceplates.txt", SHORT_FRAMES * 10), ("emg.txt", SHORT_FRAMES * 10)] {
+        for (n, rows) in [
+            ("motion.txt", SHORT_FRAMES),
+            ("kinetics.txt", SHORT_FRAMES),
+            ("forceplates.txt", SHORT_FRAMES * 10),
+            ("emg.txt", SHORT_FRAMES * 10),
+        ] {
             let cut = cut_v3d(&files[n], rows);
             files.insert(n.to_string(), cut);
         }
@@ -179,7 +218,15 @@ fn to_opensim(files: &mut BTreeMap<String, String>) {
             }
             s.components = vec![String::new(); 3];
         }
-        let sf = SignalFile { file: name.to_string(), format: FileFormat::Trc, rate_hz: Some(100.0), length_unit: Some("mm".into()), items: None, time: None, ..sf };
+        let sf = SignalFile {
+            file: name.to_string(),
+            format: FileFormat::Trc,
+            rate_hz: Some(100.0),
+            length_unit: Some("mm".into()),
+            items: None,
+            time: None,
+            ..sf
+        };
         kneeload::io::trc::write_with(&sf, &WriteOptions { decimals: Some(4) }).unwrap()
     };
     let st = parse(files, "static.txt");
@@ -236,7 +283,8 @@ fn json_path(path: &str) -> Vec<Result<String, usize>> {
 }
 
 fn json_edit(text: &str, path: &str, value: Option<&Value>) -> Result<String, String> {
-    let mut root: Value = serde_json::from_str(text.trim_start_matches('\u{feff}')).map_err(|e| format!("set_json on a file that is not JSON: {e}"))?;
+    let mut root: Value =
+        serde_json::from_str(text.trim_start_matches('\u{feff}')).map_err(|e| format!("set_json on a file that is not JSON: {e}"))?;
     let parts = json_path(path);
     let (last, head) = parts.split_last().ok_or("empty JSON path")?;
     let mut v = &mut root;
@@ -294,7 +342,8 @@ pub fn apply(edit: &Edit, files: &mut BTreeMap<String, String>, desc: &str) -> R
             let mut ls = lines(&get(files, file)?);
             let r = row_of(&ls, *row, file)?;
             let line = &ls[r];
-            let (body, end) = line.strip_suffix("\r\n").map(|b| (b, "\r\n")).or_else(|| line.strip_suffix('\n').map(|b| (b, "\n"))).unwrap_or((line, ""));
+            let (body, end) =
+                line.strip_suffix("\r\n").map(|b| (b, "\r\n")).or_else(|| line.strip_suffix('\n').map(|b| (b, "\n"))).unwrap_or((line, ""));
             let sep = if body.contains('\t') { '\t' } else { ',' };
             let mut cells: Vec<String> = body.split(sep).map(String::from).collect();
             if *column == cells.len() + 1 {
@@ -322,7 +371,13 @@ pub fn apply(edit: &Edit, files: &mut BTreeMap<String, String>, desc: &str) -> R
         Edit::CutRow { file, row, fields } => {
             let mut ls = lines(&get(files, file)?);
             let r = row_of(&ls, *row, file)?;
-            let end = if ls[r].ends_with("\r\n") { "\r\n" } else if ls[r].ends_with('\n') { "\n" } else { "" };
+            let end = if ls[r].ends_with("\r\n") {
+                "\r\n"
+            } else if ls[r].ends_with('\n') {
+                "\n"
+            } else {
+                ""
+            };
             let body = ls[r].trim_end_matches(['\r', '\n']).to_string();
             let sep = if body.contains('\t') { '\t' } else { ',' };
             ls[r] = body.split(sep).take(*fields).collect::<Vec<_>>().join(&sep.to_string()) + end;

@@ -124,7 +124,12 @@ pub fn within<T: Send + 'static>(limit: std::time::Duration, f: impl FnOnce() ->
         .expect("spawn a guarded thread");
     match rx.recv_timeout(limit) {
         Ok(Ok(v)) => Guarded::Done(v),
-        Ok(Err(p)) => Guarded::Panicked(p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_else(|| "a panic without a message".into())),
+        Ok(Err(p)) => Guarded::Panicked(
+            p.downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| p.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "a panic without a message".into()),
+        ),
         Err(_) => Guarded::TimedOut,
     }
 }

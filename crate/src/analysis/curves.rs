@@ -106,8 +106,12 @@ pub fn knee_curves(model: &ScaledModel, db: &Database, side: Side, angles_deg: &
     for (k, &deg) in angles_deg.iter().enumerate() {
         let p = posed(leg, &pelvis, deg);
         let angles = frames::joint_angles(&p.pelvis, &p.thigh, &p.shank, &p.foot);
-        paths::leg_lines(leg, &p, &angles, &mut ws, &mut lines)
-            .map_err(|paths::PathError::Degenerate { muscle }| Error::Model(format!("{side} {}: two consecutive path points coincide at knee flexion {deg} deg", db.muscles[leg.muscles[muscle].index].name)))?;
+        paths::leg_lines(leg, &p, &angles, &mut ws, &mut lines).map_err(|paths::PathError::Degenerate { muscle }| {
+            Error::Model(format!(
+                "{side} {}: two consecutive path points coincide at knee flexion {deg} deg",
+                db.muscles[leg.muscles[muscle].index].name
+            ))
+        })?;
         let c = paths::balance_centre(leg, &p, angles.knee_flexion, JointKind::Knee);
         let axis = p.thigh.vector_to_parent(&leg.knee_axis_in_thigh);
         if k == 0 {
@@ -115,7 +119,13 @@ pub fn knee_curves(model: &ScaledModel, db: &Database, side: Side, angles_deg: &
                 if l.joints[JointKind::Knee.index()].is_some() {
                     let d = &db.muscles[leg.muscles[i].index];
                     crossing.push(i);
-                    muscles.push(MuscleCurve { name: d.name.clone(), short: d.short.clone(), group: d.group.clone(), over_patella: leg.muscles[i].wraps, moment_arm_mm: Vec::new() });
+                    muscles.push(MuscleCurve {
+                        name: d.name.clone(),
+                        short: d.short.clone(),
+                        group: d.group.clone(),
+                        over_patella: leg.muscles[i].wraps,
+                        moment_arm_mm: Vec::new(),
+                    });
                 }
             }
         }
@@ -238,7 +248,9 @@ pub fn model_curves(db: &Database, trial: Option<&Trial>, settings: &Settings) -
 /// The curves as CSV: one row per mechanism and angle; the muscles' columns are
 /// `<short>_knee_flexion_moment_arm_mm`.
 pub fn curves_csv(curves: &[KneeCurves]) -> String {
-    let mut s = String::from("mechanism,knee,side,knee_flexion_deg,patellar_tendon_angle_deg,patellar_force_ratio,effective_quadriceps_moment_arm_mm");
+    let mut s = String::from(
+        "mechanism,knee,side,knee_flexion_deg,patellar_tendon_angle_deg,patellar_force_ratio,effective_quadriceps_moment_arm_mm",
+    );
     if let Some(first) = curves.first() {
         for m in &first.muscles {
             s += &format!(",{}_knee_flexion_moment_arm_mm", m.short);

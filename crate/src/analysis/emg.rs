@@ -108,7 +108,10 @@ pub fn agreement(r: &Results, emg: &Emg, reps: &[Repetition], s: &EmgSettings, p
     let mut out = Vec::new();
     for ch in &emg.channels {
         let mi = r.muscles.iter().position(|m| m.side == ch.side && m.name == ch.muscle).ok_or_else(|| {
-            Error::Model(format!("{}: emg.channels maps \"{}\" to \"{} {}\", which is not a muscle of the model", emg.file, ch.label, ch.side, ch.muscle))
+            Error::Model(format!(
+                "{}: emg.channels maps \"{}\" to \"{} {}\", which is not a muscle of the model",
+                emg.file, ch.label, ch.side, ch.muscle
+            ))
         })?;
         let env = envelope_of(&ch.samples, emg.rate_hz, s, &emg.file)?;
         let env_pts: Vec<crate::geom::Vec3> = env.iter().map(|v| crate::geom::Vec3::new(*v, 0.0, 0.0)).collect();
@@ -157,7 +160,8 @@ pub fn agreement(r: &Results, emg: &Emg, reps: &[Repetition], s: &EmgSettings, p
 /// no agreement). The page shows these very strings;
 /// [`agreement_csv`] writes them.
 pub fn agreement_records(a: &[Agreement]) -> Vec<Vec<String>> {
-    let mut out: Vec<Vec<String>> = vec![["side", "muscle", "channel", "repetition", "r", "see_pct", "p", "note"].iter().map(|h| h.to_string()).collect()];
+    let mut out: Vec<Vec<String>> =
+        vec![["side", "muscle", "channel", "repetition", "r", "see_pct", "p", "note"].iter().map(|h| h.to_string()).collect()];
     for ag in a {
         for rep in &ag.repetitions {
             out.push(vec![
@@ -171,8 +175,21 @@ pub fn agreement_records(a: &[Agreement]) -> Vec<Vec<String>> {
                 String::new(),
             ]);
         }
-        let (r, see) = if ag.repetitions.is_empty() { (String::new(), String::new()) } else { (format!("{:.4}", ag.mean_r), format!("{:.2}", ag.mean_see_pct)) };
-        out.push(vec![ag.side.name().to_string(), ag.muscle.clone(), ag.channel.clone(), "mean".into(), r, see, String::new(), ag.note.clone().unwrap_or_default()]);
+        let (r, see) = if ag.repetitions.is_empty() {
+            (String::new(), String::new())
+        } else {
+            (format!("{:.4}", ag.mean_r), format!("{:.2}", ag.mean_see_pct))
+        };
+        out.push(vec![
+            ag.side.name().to_string(),
+            ag.muscle.clone(),
+            ag.channel.clone(),
+            "mean".into(),
+            r,
+            see,
+            String::new(),
+            ag.note.clone().unwrap_or_default(),
+        ]);
     }
     out
 }

@@ -54,7 +54,16 @@ pub struct GaitSettings {
 
 impl Default for GaitSettings {
     fn default() -> Self {
-        GaitSettings { threshold_n: 20.0, min_phase_s: 0.1, window_s: 0.25, min_excursion_m: 0.05, merge_s: 0.15, min_cycle_s: 0.4, max_cycle_s: 3.0, points: 101 }
+        GaitSettings {
+            threshold_n: 20.0,
+            min_phase_s: 0.1,
+            window_s: 0.25,
+            min_excursion_m: 0.05,
+            merge_s: 0.15,
+            min_cycle_s: 0.4,
+            max_cycle_s: 3.0,
+            points: 101,
+        }
     }
 }
 
@@ -68,7 +77,9 @@ impl GaitSettings {
         Range::closed(0.0, 0.5, "m").check(&format!("{path}.min_excursion_m"), self.min_excursion_m)?;
         Range::closed(0.0, 0.5, "s").check(&format!("{path}.merge_s"), self.merge_s)?;
         Range::closed(0.1, 10.0, "s").check(&format!("{path}.min_cycle_s"), self.min_cycle_s)?;
-        Range::closed(self.min_cycle_s, 10.0, "s").check(&format!("{path}.max_cycle_s"), self.max_cycle_s).map_err(|e| format!("{e} (at least min_cycle_s)"))?;
+        Range::closed(self.min_cycle_s, 10.0, "s")
+            .check(&format!("{path}.max_cycle_s"), self.max_cycle_s)
+            .map_err(|e| format!("{e} (at least min_cycle_s)"))?;
         check_count(&format!("{path}.points"), self.points, 3, 1001)
     }
 }
@@ -208,7 +219,8 @@ fn extremes(values: &[f64], w: usize, excursion: f64, sign: f64) -> Vec<usize> {
 pub fn kinematic_events(heel_ahead: &[f64], toe_ahead: &[f64], side: Side, time: &[f64], rate_hz: f64, s: &GaitSettings) -> Vec<GaitEvent> {
     let w = ((s.window_s * rate_hz).round() as usize).max(1);
     let event = |kind, frame: usize| GaitEvent { side, kind, frame, time_s: time[frame], source: EventSource::Kinematic };
-    let mut out: Vec<GaitEvent> = extremes(heel_ahead, w, s.min_excursion_m, 1.0).into_iter().map(|f| event(EventKind::FootStrike, f)).collect();
+    let mut out: Vec<GaitEvent> =
+        extremes(heel_ahead, w, s.min_excursion_m, 1.0).into_iter().map(|f| event(EventKind::FootStrike, f)).collect();
     out.extend(extremes(toe_ahead, w, s.min_excursion_m, -1.0).into_iter().map(|f| event(EventKind::FootOff, f)));
     out.sort_by_key(|e| e.frame);
     out
@@ -267,7 +279,10 @@ pub fn events(g: &GaitSignals, time: &[f64], rate_hz: f64, s: &GaitSettings) -> 
         let in_contact = |f: usize| vertical.as_deref().is_some_and(|v| v[f] > s.threshold_n);
         let kinematic = kinematic_events(&column(&g.heel_ahead_m), &column(&g.toe_ahead_m), side, time, rate_hz, s);
         for k in kinematic {
-            let nearest = plate.iter().filter(|p| p.kind == k.kind).min_by(|a, b| (a.time_s - k.time_s).abs().total_cmp(&(b.time_s - k.time_s).abs()));
+            let nearest = plate
+                .iter()
+                .filter(|p| p.kind == k.kind)
+                .min_by(|a, b| (a.time_s - k.time_s).abs().total_cmp(&(b.time_s - k.time_s).abs()));
             match nearest {
                 Some(p) if (p.time_s - k.time_s).abs() <= s.merge_s => {
                     agreement.push(EventAgreement { side, kind: k.kind, plate_frame: p.frame, difference_s: k.time_s - p.time_s });
@@ -312,7 +327,8 @@ pub fn cycles(events: &[GaitEvent], time: &[f64], s: &GaitSettings) -> Vec<GaitC
         let strikes: Vec<usize> = mine.iter().filter(|e| e.kind == EventKind::FootStrike).map(|e| e.frame).collect();
         for pair in strikes.windows(2) {
             let (start, end) = (pair[0], pair[1]);
-            let offs: Vec<usize> = mine.iter().filter(|e| e.kind == EventKind::FootOff && e.frame > start && e.frame < end).map(|e| e.frame).collect();
+            let offs: Vec<usize> =
+                mine.iter().filter(|e| e.kind == EventKind::FootOff && e.frame > start && e.frame < end).map(|e| e.frame).collect();
             let duration_s = time[end] - time[start];
             let foot_off = (offs.len() == 1).then(|| offs[0]);
             let note = if offs.len() != 1 {
@@ -473,9 +489,14 @@ pub fn summary_lines(g: &GaitAnalysis) -> Vec<String> {
         out.push(format!("the kinematic events agree with {} plate events within {worst:.3} s", agreement.len()));
     }
     for side in Side::BOTH {
-        let mine: Vec<(&str, &GaitCycle)> = g.trials.iter().flat_map(|t| t.cycles.iter().filter(|c| c.side == side).map(move |c| (t.name.as_str(), c))).collect();
+        let mine: Vec<(&str, &GaitCycle)> =
+            g.trials.iter().flat_map(|t| t.cycles.iter().filter(|c| c.side == side).map(move |c| (t.name.as_str(), c))).collect();
         let complete = mine.iter().filter(|(_, c)| c.complete).count();
-        out.push(format!("{side}: {} gait cycles ({complete} complete), stance {} % of the cycle", mine.len(), crate::io::fixed(g.stance_pct[side.index()], 1)));
+        out.push(format!(
+            "{side}: {} gait cycles ({complete} complete), stance {} % of the cycle",
+            mine.len(),
+            crate::io::fixed(g.stance_pct[side.index()], 1)
+        ));
         for (name, c) in mine.iter().filter(|(_, c)| !c.complete) {
             let of = if g.trials.len() > 1 { format!(" of {name}") } else { String::new() };
             out.push(format!("{side}: the cycle from frame {}{of} is left out: {}", c.start, c.note.as_deref().unwrap_or("")));
@@ -501,10 +522,20 @@ pub fn summary_lines(g: &GaitAnalysis) -> Vec<String> {
 /// The muscle forces over the cycle as CSV: the percent, then each muscle's mean and SD per
 /// side (`left_<muscle>_mean_N`, `left_<muscle>_sd_N` ...).
 pub fn muscles_csv(a: &GaitAnalysis) -> String {
-    let mut rows = vec![std::iter::once("percent".to_string()).chain(a.muscles.iter().flat_map(|m| [format!("{}_{}_mean_N", m.side.name(), m.muscle), format!("{}_{}_sd_N", m.side.name(), m.muscle)])).collect::<Vec<_>>()];
+    let mut rows = vec![
+        std::iter::once("percent".to_string())
+            .chain(
+                a.muscles
+                    .iter()
+                    .flat_map(|m| [format!("{}_{}_mean_N", m.side.name(), m.muscle), format!("{}_{}_sd_N", m.side.name(), m.muscle)]),
+            )
+            .collect::<Vec<_>>(),
+    ];
     let num = |v: Option<&f64>| v.map_or(String::new(), |v| crate::io::fixed(*v, 3));
     for (k, p) in a.percent.iter().enumerate() {
-        rows.push(std::iter::once(crate::io::fixed(*p, 1)).chain(a.muscles.iter().flat_map(|m| [num(m.mean.get(k)), num(m.sd.get(k))])).collect());
+        rows.push(
+            std::iter::once(crate::io::fixed(*p, 1)).chain(a.muscles.iter().flat_map(|m| [num(m.mean.get(k)), num(m.sd.get(k))])).collect(),
+        );
     }
     super::records_csv(&rows)
 }
@@ -572,7 +603,9 @@ pub fn trial_cycles(g: &GaitRun, s: &GaitSettings) -> TrialCycles {
             let series = q.series(r, side);
             curves.push(
                 used.iter()
-                    .filter_map(|c| normalise(&series, c.start, c.end, points).map(|values| CycleCurve { values, peak: peak(&series[c.start..=c.end]) }))
+                    .filter_map(|c| {
+                        normalise(&series, c.start, c.end, points).map(|values| CycleCurve { values, peak: peak(&series[c.start..=c.end]) })
+                    })
                     .collect(),
             );
         }
@@ -614,7 +647,10 @@ pub fn pool(runs: Vec<TrialCycles>, s: &GaitSettings) -> crate::error::Result<Ga
     if let Some(first) = runs.first()
         && let Some(other) = runs.iter().find(|g| g.muscles != first.muscles)
     {
-        return Err(crate::error::Error::Model(format!("the gait analyses pool cycles of one model: trials {} and {} have different muscles", first.gait.name, other.gait.name)));
+        return Err(crate::error::Error::Model(format!(
+            "the gait analyses pool cycles of one model: trials {} and {} have different muscles",
+            first.gait.name, other.gait.name
+        )));
     }
     let shape_ok = |t: &TrialCycles| {
         t.curves.len() == 2 * CURVES.len()
@@ -623,7 +659,12 @@ pub fn pool(runs: Vec<TrialCycles>, s: &GaitSettings) -> crate::error::Result<Ga
             && t.muscle_curves.iter().flatten().all(|c| c.len() == points)
     };
     if let Some(bad) = runs.iter().find(|t| !shape_ok(t)) {
-        return Err(crate::error::Error::Model(format!("trial {}'s normalised cycles do not have {points} points per curve for the {} curves and {} muscles (were they made with other gait settings?)", bad.gait.name, CURVES.len(), bad.muscles.len())));
+        return Err(crate::error::Error::Model(format!(
+            "trial {}'s normalised cycles do not have {points} points per curve for the {} curves and {} muscles (were they made with other gait settings?)",
+            bad.gait.name,
+            CURVES.len(),
+            bad.muscles.len()
+        )));
     }
     let mut curves = Vec::new();
     let mut table = Vec::new();
@@ -655,13 +696,22 @@ pub fn pool(runs: Vec<TrialCycles>, s: &GaitSettings) -> crate::error::Result<Ga
     let stance_peak_summary = Side::BOTH
         .iter()
         .map(|&side| {
-            let both: Vec<&StancePeaks> = trials.iter().flat_map(|t| &t.stance_peaks).filter(|p| p.side == side && p.first_bw.is_finite() && p.second_bw.is_finite()).collect();
+            let both: Vec<&StancePeaks> = trials
+                .iter()
+                .flat_map(|t| &t.stance_peaks)
+                .filter(|p| p.side == side && p.first_bw.is_finite() && p.second_bw.is_finite())
+                .collect();
             let (first_mean_bw, first_sd_bw) = stats::mean_sd(&both.iter().map(|p| p.first_bw).collect::<Vec<_>>());
             let (second_mean_bw, second_sd_bw) = stats::mean_sd(&both.iter().map(|p| p.second_bw).collect::<Vec<_>>());
             StancePeakSummary { side, first_mean_bw, first_sd_bw, second_mean_bw, second_sd_bw, n: both.len() }
         })
         .collect();
-    let stance_pct = Side::BOTH.map(|side| stats::mean_sd(&trials.iter().flat_map(|t| t.cycles.iter().filter(|c| c.complete && c.side == side).map(|c| c.stance_pct)).collect::<Vec<_>>()).0);
+    let stance_pct = Side::BOTH.map(|side| {
+        stats::mean_sd(
+            &trials.iter().flat_map(|t| t.cycles.iter().filter(|c| c.complete && c.side == side).map(|c| c.stance_pct)).collect::<Vec<_>>(),
+        )
+        .0
+    });
     Ok(GaitAnalysis { trials, percent, stance_pct, curves, muscles, table, stance_peak_summary })
 }
 
@@ -699,7 +749,14 @@ pub fn events_csv(a: &GaitAnalysis) -> String {
                 EventSource::Kinematic => "kinematic_zeni",
                 EventSource::File => "marked_in_file",
             };
-            rows.push(vec![t.name.clone(), e.side.name().into(), e.kind.name().into(), e.frame.to_string(), crate::io::fixed(e.time_s, 4), source.into()]);
+            rows.push(vec![
+                t.name.clone(),
+                e.side.name().into(),
+                e.kind.name().into(),
+                e.frame.to_string(),
+                crate::io::fixed(e.time_s, 4),
+                source.into(),
+            ]);
         }
     }
     super::records_csv(&rows)

@@ -268,7 +268,8 @@ pub fn analyse(r: &Results, rate_hz: f64, s: &RepetitionSettings) -> RepetitionA
         .map(|q| {
             let (l, rr) = (&peaks_by[&(q.name(), Side::Left)], &peaks_by[&(q.name(), Side::Right)]);
             // Pairs where both limbs have a peak.
-            let (a, b): (Vec<f64>, Vec<f64>) = l.iter().zip(rr).filter(|(x, y)| x.is_finite() && y.is_finite()).map(|(x, y)| (*x, *y)).unzip();
+            let (a, b): (Vec<f64>, Vec<f64>) =
+                l.iter().zip(rr).filter(|(x, y)| x.is_finite() && y.is_finite()).map(|(x, y)| (*x, *y)).unzip();
             LimbComparison { quantity: *q, test: stats::paired_t(&a, &b) }
         })
         .collect();
@@ -289,7 +290,8 @@ pub fn table_records(a: &RepetitionAnalysis) -> Vec<Vec<String>> {
 /// Table rows (and the between-limb tests, where there are some) as text records: the squat's
 /// Table 3.2 and the gait table share the layout.
 pub fn rows_records(table: &[TableRow], limbs: &[LimbComparison]) -> Vec<Vec<String>> {
-    let header = ["quantity", "unit", "side", "mean_peak", "sd_peak", "cv_peak_pct", "min_sd", "max_sd", "n", "limbs_t", "limbs_df", "limbs_p"];
+    let header =
+        ["quantity", "unit", "side", "mean_peak", "sd_peak", "cv_peak_pct", "min_sd", "max_sd", "n", "limbs_t", "limbs_df", "limbs_p"];
     let mut out = vec![header.iter().map(|h| h.to_string()).collect()];
     for row in table {
         let t = limbs.iter().find(|l| l.quantity == row.quantity).and_then(|l| l.test);

@@ -47,7 +47,8 @@ impl RepetitionSettings {
         Range::closed(0.0, 1.0, "s").check(&format!("{path}.smoothing_s"), self.smoothing_s)?;
         Range::open(0.0, 1.0, "").check(&format!("{path}.enter"), self.enter)?;
         // The others' bounds are their neighbours' values: the message names the neighbour.
-        let within = |field: &str, v: f64, r: Range, bound: &str| r.check(&format!("{path}.{field}"), v).map_err(|e| format!("{e} ({bound})"));
+        let within =
+            |field: &str, v: f64, r: Range, bound: &str| r.check(&format!("{path}.{field}"), v).map_err(|e| format!("{e} ({bound})"));
         within("exit", self.exit, Range::closed(0.0, self.enter, ""), "at most enter")?;
         within("rest", self.rest, Range::closed(0.0, self.exit, ""), "at most exit")?;
         within("full", self.full, Range::closed(self.enter, 1.0, ""), "at least enter")?;

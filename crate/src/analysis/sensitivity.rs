@@ -139,7 +139,9 @@ pub fn changes_csv(rows: &[Change]) -> String {
 
 /// Per-repetition peaks of a knee contact-force component for one side (the repetitions given).
 fn rep_peaks(r: &pipeline::Results, reps: &[Repetition], side: Side, c: usize) -> Vec<f64> {
-    reps.iter().map(|rep| super::peak(&r.frames[rep.start..=rep.end].iter().map(|p| jcf(&p[side.index()], c)).collect::<Vec<_>>())).collect()
+    reps.iter()
+        .map(|rep| super::peak(&r.frames[rep.start..=rep.end].iter().map(|p| jcf(&p[side.index()], c)).collect::<Vec<_>>()))
+        .collect()
 }
 
 /// The GRF sensitivity study. `trial` must give force plates; `fraction` within
@@ -147,7 +149,9 @@ fn rep_peaks(r: &pipeline::Results, reps: &[Repetition], side: Side, c: usize) -
 pub fn grf(trial: &Trial, db: &Database, settings: &Settings, reps: &[Repetition], fraction: f64) -> Result<Vec<Change>> {
     check_grf_fraction("GRF sensitivity fraction", fraction)?;
     if trial.plates.is_none() {
-        return Err(Error::Model("GRF sensitivity needs force plates (a description with \"force_plates\"); this one gives joint kinetics".into()));
+        return Err(Error::Model(
+            "GRF sensitivity needs force plates (a description with \"force_plates\"); this one gives joint kinetics".into(),
+        ));
     }
     let reps: Vec<Repetition> = reps.iter().copied().filter(|r| r.complete).collect();
     if reps.len() < 2 {
@@ -368,27 +372,48 @@ fn mas_rank_value(v: f64) -> f64 {
 /// Summarise MAS outcomes against the baseline: one row per deviation (site, direction, side)
 /// and outcome, with the Kruskal–Wallis p value of deviated against baseline values (ranked at
 /// [`MAS_RANK_RESOLUTION`]; the means and changes are of the values themselves).
-pub fn mas_summary(db: &Database, tasks: &[MasTask], outcomes: &[MasOutcome], baseline: &[Vec<MasOutcome>; 2], delta_m: f64) -> Vec<Change> {
+pub fn mas_summary(
+    db: &Database,
+    tasks: &[MasTask],
+    outcomes: &[MasOutcome],
+    baseline: &[Vec<MasOutcome>; 2],
+    delta_m: f64,
+) -> Vec<Change> {
     let site_list = sites(db);
     let idx = site_muscles(db);
     let mut rows = Vec::new();
     let mut keys: Vec<(Side, usize, usize, i32)> = tasks.iter().map(|t| (t.side, t.site, t.axis, t.sign as i32)).collect();
     keys.dedup();
     for (side, site, axis, sign) in keys {
-        let sel: Vec<(&MasTask, &MasOutcome)> = tasks.iter().zip(outcomes).filter(|(t, _)| t.side == side && t.site == site && t.axis == axis && t.sign as i32 == sign).collect();
+        let sel: Vec<(&MasTask, &MasOutcome)> = tasks
+            .iter()
+            .zip(outcomes)
+            .filter(|(t, _)| t.side == side && t.site == site && t.axis == axis && t.sign as i32 == sign)
+            .collect();
         let base: Vec<&MasOutcome> = sel.iter().map(|(t, _)| &baseline[side.index()][t.repetition]).collect();
         let label = mas_deviation_label(&site_list[site].name, sel[0].0.direction(), delta_m);
         let mut push = |outcome: String, unit: &str, b: Vec<f64>, d: Vec<f64>| {
-            let (rb, rd) = (b.iter().map(|&v| mas_rank_value(v)).collect::<Vec<_>>(), d.iter().map(|&v| mas_rank_value(v)).collect::<Vec<_>>());
+            let (rb, rd) =
+                (b.iter().map(|&v| mas_rank_value(v)).collect::<Vec<_>>(), d.iter().map(|&v| mas_rank_value(v)).collect::<Vec<_>>());
             let p = stats::kruskal_wallis(&[&rb, &rd]).map_or(f64::NAN, |k| k.p);
             rows.push(change_row(&label, side, &outcome, unit, &b, &d, p));
         };
         for (c, name) in JCF_COMPONENTS.iter().enumerate() {
-            push(format!("{name} peak"), "xBW", base.iter().map(|o| o.jcf_peaks[c]).collect(), sel.iter().map(|(_, o)| o.jcf_peaks[c]).collect());
+            push(
+                format!("{name} peak"),
+                "xBW",
+                base.iter().map(|o| o.jcf_peaks[c]).collect(),
+                sel.iter().map(|(_, o)| o.jcf_peaks[c]).collect(),
+            );
         }
         for (k, &i) in idx.iter().enumerate() {
             let name = &db.muscles[i].name;
-            push(format!("{name} peak force"), "N", base.iter().map(|o| o.force_peaks[k]).collect(), sel.iter().map(|(_, o)| o.force_peaks[k]).collect());
+            push(
+                format!("{name} peak force"),
+                "N",
+                base.iter().map(|o| o.force_peaks[k]).collect(),
+                sel.iter().map(|(_, o)| o.force_peaks[k]).collect(),
+            );
             push(
                 format!("{name} knee moment arm"),
                 "mm",
@@ -403,7 +428,14 @@ pub fn mas_summary(db: &Database, tasks: &[MasTask], outcomes: &[MasOutcome], ba
 /// The whole MAS study on a prepared trial: plan, baseline, every simulation, summary.
 /// `trials` within [`MAS_TRIALS`], `delta_m` (m) within [`MAS_DELTA_MM`].
 /// `progress(done, total)` returns false to cancel.
-pub fn mas(p: &Prepared, db: &Database, reps: &[Repetition], trials: usize, delta_m: f64, progress: &mut dyn FnMut(usize, usize) -> bool) -> Result<(Vec<MasTask>, Vec<Change>)> {
+pub fn mas(
+    p: &Prepared,
+    db: &Database,
+    reps: &[Repetition],
+    trials: usize,
+    delta_m: f64,
+    progress: &mut dyn FnMut(usize, usize) -> bool,
+) -> Result<(Vec<MasTask>, Vec<Change>)> {
     check_mas_trials("MAS sensitivity trials", trials)?;
     check_mas_delta_mm("MAS sensitivity displacement", delta_m * 1000.0)?;
     let complete: Vec<Repetition> = reps.iter().copied().filter(|r| r.complete).take(trials).collect();

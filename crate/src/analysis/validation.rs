@@ -54,7 +54,11 @@ pub const MUSCLE_GROUPS: [MuscleGroup; 7] = [
         ours: &["biceps femoris long head", "semimembranosus", "semitendinosus"],
         opensim: &["bifemlh", "semimem", "semiten"],
     },
-    MuscleGroup { name: "gluteus medius", ours: &["gluteus medius anterior", "gluteus medius posterior"], opensim: &["glut_med1", "glut_med2", "glut_med3"] },
+    MuscleGroup {
+        name: "gluteus medius",
+        ours: &["gluteus medius anterior", "gluteus medius posterior"],
+        opensim: &["glut_med1", "glut_med2", "glut_med3"],
+    },
     MuscleGroup { name: "iliopsoas", ours: &["iliacus", "psoas"], opensim: &["iliacus", "psoas"] },
 ];
 
@@ -208,8 +212,10 @@ pub fn compare(r: &Results, jr: &SignalFile, so: &SignalFile, label: &str) -> Re
     let n = r.muscles.len() / 2;
     for side in Side::BOTH {
         let s = if side == Side::Right { "r" } else { "l" };
-        let knee: Vec<&[f64]> = ["x", "y", "z"].iter().map(|a| column(jr, &format!("knee_{s}_on_tibia_{s}_in_tibia_{s}_f{a}"))).collect::<Result<_>>()?;
-        let hip: Vec<&[f64]> = ["x", "y", "z"].iter().map(|a| column(jr, &format!("hip_{s}_on_femur_{s}_in_femur_{s}_f{a}"))).collect::<Result<_>>()?;
+        let knee: Vec<&[f64]> =
+            ["x", "y", "z"].iter().map(|a| column(jr, &format!("knee_{s}_on_tibia_{s}_in_tibia_{s}_f{a}"))).collect::<Result<_>>()?;
+        let hip: Vec<&[f64]> =
+            ["x", "y", "z"].iter().map(|a| column(jr, &format!("hip_{s}_on_femur_{s}_in_femur_{s}_f{a}"))).collect::<Result<_>>()?;
         let mag = |c: &[&[f64]], i: usize| (c[0][i].powi(2) + c[1][i].powi(2) + c[2][i].powi(2)).sqrt() / bw;
         let knee_total: Vec<f64> = (0..jr.frames).map(|i| mag(&knee, i)).collect();
         let knee_comp: Vec<f64> = (0..jr.frames).map(|i| -knee[1][i] / bw).collect();
@@ -270,14 +276,21 @@ pub fn compare(r: &Results, jr: &SignalFile, so: &SignalFile, label: &str) -> Re
                 }
             }
         }
-        let compared = |q: usize| Compared { solved: Agreement::of(&series[q][0].0, &series[q][0].1), muscles_alone: Agreement::of(&series[q][1].0, &series[q][1].1) };
+        let compared = |q: usize| Compared {
+            solved: Agreement::of(&series[q][0].0, &series[q][0].1),
+            muscles_alone: Agreement::of(&series[q][1].0, &series[q][1].1),
+        };
         legs.push(LegValidation {
             side,
             status,
             knee_total: compared(0),
             knee_compression: compared(1),
             hip_total: compared(2),
-            muscles: groups.iter().zip(&mus).map(|((g, _, _), m)| GroupAgreement { group: g.name.to_string(), agreement: Agreement::of(&m.0, &m.1) }).collect(),
+            muscles: groups
+                .iter()
+                .zip(&mus)
+                .map(|((g, _, _), m)| GroupAgreement { group: g.name.to_string(), agreement: Agreement::of(&m.0, &m.1) })
+                .collect(),
         });
     }
     let right = legs.pop().expect("two legs");
@@ -310,21 +323,49 @@ impl Validation {
             let _ = writeln!(
                 t,
                 "{} leg: {} frames: exact {}, relaxed bounds {}, reserve {}, unsolved or skipped {}; balanced by muscles alone {:.1} %",
-                l.side, s.frames, s.exact, s.relaxed_bounds, s.reserve, s.not_solved, s.muscles_alone_pct()
+                l.side,
+                s.frames,
+                s.exact,
+                s.relaxed_bounds,
+                s.reserve,
+                s.not_solved,
+                s.muscles_alone_pct()
             );
-            let _ = writeln!(t, "  {:<22} {:<14} {:>6} {:>9} {:>9} {:>7} {:>8} {:>7}", "quantity (xBW)", "frames", "n", "peak", "OpenSim", "ratio", "RMSE", "r");
+            let _ = writeln!(
+                t,
+                "  {:<22} {:<14} {:>6} {:>9} {:>9} {:>7} {:>8} {:>7}",
+                "quantity (xBW)", "frames", "n", "peak", "OpenSim", "ratio", "RMSE", "r"
+            );
             for (name, c) in [("knee total", &l.knee_total), ("knee compression", &l.knee_compression), ("hip total", &l.hip_total)] {
                 for (set, a) in [("all solved", &c.solved), ("muscles alone", &c.muscles_alone)] {
-                    let _ = writeln!(t, "  {:<22} {:<14} {:>6} {:>9.3} {:>9.3} {:>7.3} {:>8.3} {:>7.3}", name, set, a.frames, a.peak, a.reference_peak, a.peak_ratio, a.rmse, a.r);
+                    let _ = writeln!(
+                        t,
+                        "  {:<22} {:<14} {:>6} {:>9.3} {:>9.3} {:>7.3} {:>8.3} {:>7.3}",
+                        name, set, a.frames, a.peak, a.reference_peak, a.peak_ratio, a.rmse, a.r
+                    );
                 }
             }
-            let _ = writeln!(t, "  {:<22} {:<14} {:>6} {:>9} {:>9} {:>7} {:>8} {:>7}", "muscle group (N)", "frames", "n", "peak", "OpenSim", "ratio", "RMSE", "r");
+            let _ = writeln!(
+                t,
+                "  {:<22} {:<14} {:>6} {:>9} {:>9} {:>7} {:>8} {:>7}",
+                "muscle group (N)", "frames", "n", "peak", "OpenSim", "ratio", "RMSE", "r"
+            );
             for g in &l.muscles {
                 let a = &g.agreement;
-                let _ = writeln!(t, "  {:<22} {:<14} {:>6} {:>9.0} {:>9.0} {:>7.3} {:>8.0} {:>7.3}", g.group, "all solved", a.frames, a.peak, a.reference_peak, a.peak_ratio, a.rmse, a.r);
+                let _ = writeln!(
+                    t,
+                    "  {:<22} {:<14} {:>6} {:>9.0} {:>9.0} {:>7.3} {:>8.0} {:>7.3}",
+                    g.group, "all solved", a.frames, a.peak, a.reference_peak, a.peak_ratio, a.rmse, a.r
+                );
             }
         }
-        let _ = writeln!(t, "validate_knee_rmse_bw={:.3} validate_knee_r={:.3} validate_exact_pct={:.1}", self.knee_rmse_bw(), self.knee_r(), self.exact_pct());
+        let _ = writeln!(
+            t,
+            "validate_knee_rmse_bw={:.3} validate_knee_r={:.3} validate_exact_pct={:.1}",
+            self.knee_rmse_bw(),
+            self.knee_r(),
+            self.exact_pct()
+        );
         t
     }
 }

@@ -104,7 +104,9 @@ pub fn move_attachment(db: &Database, target: &str, sides: &[Side], displacement
     let [a, p, m] = displacement_mm;
     let w = WhatIf {
         name: format!("{target} moved {a} mm anterior, {p} mm proximal, {m} mm medial"),
-        description: format!("The distal attachment of {target} on the {segment} moved {a} mm anteriorly, {p} mm proximally and {m} mm medially (child's segment frame)"),
+        description: format!(
+            "The distal attachment of {target} on the {segment} moved {a} mm anteriorly, {p} mm proximally and {m} mm medially (child's segment frame)"
+        ),
         sides: sides.to_vec(),
         changes: vec![Change::Move { muscles: vec![target.to_string()], segment, displacement_mm }],
     };
@@ -118,10 +120,14 @@ pub fn resolve(db: &Database, name: &str) -> Result<Vec<usize>> {
     if !by_muscle.is_empty() {
         return Ok(by_muscle);
     }
-    let by_site: Vec<usize> = db.muscles.iter().enumerate().filter(|(_, m)| m.distal_site.as_deref() == Some(name)).map(|(i, _)| i).collect();
+    let by_site: Vec<usize> =
+        db.muscles.iter().enumerate().filter(|(_, m)| m.distal_site.as_deref() == Some(name)).map(|(i, _)| i).collect();
     if by_site.is_empty() {
         let names = db.muscles.iter().map(|m| m.name.as_str()).chain(db.muscles.iter().filter_map(|m| m.distal_site.as_deref()));
-        return Err(Error::Model(format!("what-if: \"{name}\" is neither a muscle nor a distal attachment site of the database{}", did_you_mean(name, names))));
+        return Err(Error::Model(format!(
+            "what-if: \"{name}\" is neither a muscle nor a distal attachment site of the database{}",
+            did_you_mean(name, names)
+        )));
     }
     Ok(by_site)
 }
@@ -221,7 +227,10 @@ pub fn apply(model: &ScaledModel, db: &Database, w: &WhatIf) -> Result<ScaledMod
 
 fn single(db: &Database, name: &str) -> Result<usize> {
     db.muscles.iter().position(|m| m.name == name).ok_or_else(|| {
-        Error::Model(format!("what-if: no muscle \"{name}\" in the database{}", did_you_mean(name, db.muscles.iter().map(|m| m.name.as_str()))))
+        Error::Model(format!(
+            "what-if: no muscle \"{name}\" in the database{}",
+            did_you_mean(name, db.muscles.iter().map(|m| m.name.as_str()))
+        ))
     })
 }
 
@@ -249,7 +258,11 @@ pub fn modified_database(db: &Database, model: &ScaledModel, w: &WhatIf, side: S
                     // The pelvis map's linear part carries displacements; on the left it acts on
                     // the mirrored database point.
                     SegmentKind::Pelvis => {
-                        let inv = model.pelvis_map.linear.try_inverse().ok_or_else(|| Error::Model("what-if: the pelvis map is singular".into()))?;
+                        let inv = model
+                            .pelvis_map
+                            .linear
+                            .try_inverse()
+                            .ok_or_else(|| Error::Model("what-if: the pelvis map is singular".into()))?;
                         let d = inv * d_child;
                         if side == Side::Left { mirror_z(&d) } else { d }
                     }
@@ -350,15 +363,23 @@ impl WhatIf {
                     }
                     let length = displacement_mm.iter().map(|v| v * v).sum::<f64>().sqrt();
                     if length == 0.0 {
-                        return Err(format!("{path}: [{shown}] moves the attachment onto itself (expected a displacement other than zero)"));
+                        return Err(format!(
+                            "{path}: [{shown}] moves the attachment onto itself (expected a displacement other than zero)"
+                        ));
                     }
                     if length > MAX_DISPLACEMENT_MM {
-                        return Err(format!("{path}: [{shown}] is {} mm long; expected at most {} mm", n((length * 1000.0).round() / 1000.0), n(MAX_DISPLACEMENT_MM)));
+                        return Err(format!(
+                            "{path}: [{shown}] is {} mm long; expected at most {} mm",
+                            n((length * 1000.0).round() / 1000.0),
+                            n(MAX_DISPLACEMENT_MM)
+                        ));
                     }
                 }
                 Change::Transfer { muscle, to } => {
                     if muscle == to {
-                        return Err(format!("changes[{k}].to: \"{to}\" is the transferred muscle itself (a transfer onto its own insertion changes nothing)"));
+                        return Err(format!(
+                            "changes[{k}].to: \"{to}\" is the transferred muscle itself (a transfer onto its own insertion changes nothing)"
+                        ));
                     }
                 }
             }

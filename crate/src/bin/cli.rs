@@ -277,12 +277,20 @@ enum Cmd {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.cmd {
-        Cmd::Run { input, out, force, solver, model, muscle_strength } => run(&input, &out, force, solver, model.as_deref(), muscle_strength),
+        Cmd::Run { input, out, force, solver, model, muscle_strength } => {
+            run(&input, &out, force, solver, model.as_deref(), muscle_strength)
+        }
         Cmd::Analyse { input, out, force, model } => analyse(&input, &out, force, model.as_deref()),
         Cmd::Batch { input, out, force, model, threads } => batch(&input, &out, force, model.as_deref(), threads),
-        Cmd::Sensitivity { study, input, out, force, model, trials, fraction, delta_mm } => sensitivity(study, &input, &out, force, model.as_deref(), trials, fraction, delta_mm),
-        Cmd::Whatif { input, out, force, preset, side, file, model } => whatif(&input, &out, force, preset.as_deref(), side, file.as_deref(), model.as_deref()),
-        Cmd::Validate { input, reference, model, out, force, every_strength_set } => validate(&input, &reference, model.as_deref(), out.as_deref(), force, every_strength_set),
+        Cmd::Sensitivity { study, input, out, force, model, trials, fraction, delta_mm } => {
+            sensitivity(study, &input, &out, force, model.as_deref(), trials, fraction, delta_mm)
+        }
+        Cmd::Whatif { input, out, force, preset, side, file, model } => {
+            whatif(&input, &out, force, preset.as_deref(), side, file.as_deref(), model.as_deref())
+        }
+        Cmd::Validate { input, reference, model, out, force, every_strength_set } => {
+            validate(&input, &reference, model.as_deref(), out.as_deref(), force, every_strength_set)
+        }
         Cmd::Bench { input, model, repeats, batch } => match batch {
             Some(n) => kneeload::bench::batch(&input, model.as_deref(), n, repeats),
             None => kneeload::bench::bench(&input, model.as_deref(), repeats),
@@ -295,7 +303,9 @@ pub fn main() -> ExitCode {
         Cmd::Curves { out, force, model, trial, knee } => curves(&out, force, model.as_deref(), trial.as_deref(), knee),
         Cmd::Demo { out, force } => demo(&out, force),
         Cmd::ToC3d { input, out, force, plate_type } => to_c3d(&input, &out, force, plate_type),
-        Cmd::ConvertGait2392 { dir, out, force } => kneeload::convert::write_default(&dir, &out, force).map_err(kneeload::Error::Model).map(|()| println!("wrote {}", out.display())),
+        Cmd::ConvertGait2392 { dir, out, force } => kneeload::convert::write_default(&dir, &out, force)
+            .map_err(kneeload::Error::Model)
+            .map(|()| println!("wrote {}", out.display())),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -356,13 +366,21 @@ fn curves(out: &Path, force: bool, model: Option<&Path>, trial: Option<&Path>, k
         };
     }
     let all = curves::model_curves(&db, trial.as_ref(), &settings)?;
-    dir.commit(&[("knee_moment_arms.csv", curves::curves_csv(&all)), ("knee_moment_arms.svg", kneeload::figures::knee_curves_svg(&all, FIGURE_WIDTH, 900)?)])?;
+    dir.commit(&[
+        ("knee_moment_arms.csv", curves::curves_csv(&all)),
+        ("knee_moment_arms.svg", kneeload::figures::knee_curves_svg(&all, FIGURE_WIDTH, 900)?),
+    ])?;
     println!("wrote {}/knee_moment_arms.csv, knee_moment_arms.svg", out.display());
     for c in &all {
         let zero = c.tendon_angle_zero_deg().map_or("none in 0-120".to_string(), |z| format!("{z:.1}"));
         let eqma: Vec<String> = [0.0, 30.0, 60.0, 90.0].iter().map(|&a| format!("{:.1}", c.effective_quadriceps_at(a))).collect();
         let side = if trial.is_some() { format!(" side={}", c.side.name()) } else { String::new() };
-        println!("curves_{}: knee={} tendon_angle_zero_deg={zero} eqma_mm@0/30/60/90={}{side}", c.mechanism.name(), c.knee.name(), eqma.join("/"));
+        println!(
+            "curves_{}: knee={} tendon_angle_zero_deg={zero} eqma_mm@0/30/60/90={}{side}",
+            c.mechanism.name(),
+            c.knee.name(),
+            eqma.join("/")
+        );
     }
     Ok(())
 }
@@ -380,7 +398,8 @@ fn analyse(input: &Path, out: &Path, force: bool, model: Option<&Path>) -> kneel
     }
     let study = kneeload::analysis::study(&results, &trial, &settings)?;
     let a = &study.repetitions;
-    let mut files: Files = vec![("table_3_2.csv".into(), kneeload::analysis::table_csv(a)), ("repetitions.csv".into(), kneeload::analysis::curves_csv(a))];
+    let mut files: Files =
+        vec![("table_3_2.csv".into(), kneeload::analysis::table_csv(a)), ("repetitions.csv".into(), kneeload::analysis::curves_csv(a))];
     if let Some(ag) = &study.emg {
         files.push(("emg_agreement.csv".into(), kneeload::analysis::emg::agreement_csv(ag)));
     }
@@ -402,7 +421,14 @@ fn analyse(input: &Path, out: &Path, force: bool, model: Option<&Path>) -> kneel
     if let Some(ag) = &study.emg {
         for g in ag {
             match &g.note {
-                None => println!("  EMG {} {:<24} R = {:.2}, %SEE = {:.1} ({} repetitions)", g.side.name(), g.muscle, g.mean_r, g.mean_see_pct, g.repetitions.len()),
+                None => println!(
+                    "  EMG {} {:<24} R = {:.2}, %SEE = {:.1} ({} repetitions)",
+                    g.side.name(),
+                    g.muscle,
+                    g.mean_r,
+                    g.mean_see_pct,
+                    g.repetitions.len()
+                ),
                 Some(note) => println!("  EMG {} {:<24} {note}", g.side.name(), g.muscle),
             }
         }
@@ -410,7 +436,15 @@ fn analyse(input: &Path, out: &Path, force: bool, model: Option<&Path>) -> kneel
     let complete = a.repetitions.iter().filter(|r| r.complete).count();
     println!("{} repetitions found ({complete} complete)", a.repetitions.len());
     for row in &a.table {
-        println!("  {:<24} {:<5} mean peak {:>8.3} SD {:>7.3} CV {:>5.1} % ({})", row.quantity.name(), row.side.name(), row.mean_peak, row.sd_peak, row.cv_peak_pct, row.quantity.unit());
+        println!(
+            "  {:<24} {:<5} mean peak {:>8.3} SD {:>7.3} CV {:>5.1} % ({})",
+            row.quantity.name(),
+            row.side.name(),
+            row.mean_peak,
+            row.sd_peak,
+            row.cv_peak_pct,
+            row.quantity.unit()
+        );
     }
     for l in &a.limbs {
         if let Some(t) = l.test {
@@ -443,7 +477,13 @@ fn gait_files(g: &kneeload::analysis::gait::GaitAnalysis, prefix: &str) -> kneel
 }
 
 /// `kneeload analyse` on a walking trial: events, cycles, the gait table, curves and figures.
-fn analyse_gait(results: &kneeload::pipeline::Results, trial: &kneeload::input::Trial, settings: &kneeload::settings::Settings, dir: OutputDir, out: &Path) -> kneeload::Result<()> {
+fn analyse_gait(
+    results: &kneeload::pipeline::Results,
+    trial: &kneeload::input::Trial,
+    settings: &kneeload::settings::Settings,
+    dir: OutputDir,
+    out: &Path,
+) -> kneeload::Result<()> {
     use kneeload::analysis::gait;
     let g = gait::study(results, trial, settings)?;
     let mut files = gait_files(&g, "gait_")?;
@@ -456,7 +496,14 @@ fn analyse_gait(results: &kneeload::pipeline::Results, trial: &kneeload::input::
     }
     for row in g.table.iter().filter(|r| r.n > 0) {
         let sd = if row.n > 1 { format!(" SD {:>7.3}", row.sd_peak) } else { String::new() };
-        println!("  {:<24} {:<5} mean peak {:>8.3}{sd} ({}, n = {})", row.quantity.name(), row.side.name(), row.mean_peak, row.quantity.unit(), row.n);
+        println!(
+            "  {:<24} {:<5} mean peak {:>8.3}{sd} ({}, n = {})",
+            row.quantity.name(),
+            row.side.name(),
+            row.mean_peak,
+            row.quantity.unit(),
+            row.n
+        );
     }
     println!("wrote {}/gait_events.csv, gait_cycles.csv, gait_table.csv, gait_curves.csv, gait_muscles.csv", out.display());
     println!("wrote {}/gait_angle_moments.svg, gait_knee_jcf.svg, gait_hip_ankle_jcf.svg", out.display());
@@ -530,7 +577,13 @@ fn batch(input: &Path, out: &Path, force: bool, model: Option<&Path>, threads: O
         status(&|s| s.unsolved)
     );
     for side in kneeload::anatomy::Side::BOTH {
-        let peaks: Vec<f64> = ran.iter().map(|r| if side == kneeload::anatomy::Side::Left { r.summary.peaks.left.knee_total_bw } else { r.summary.peaks.right.knee_total_bw }).filter(|v| v.is_finite()).collect();
+        let peaks: Vec<f64> = ran
+            .iter()
+            .map(|r| {
+                if side == kneeload::anatomy::Side::Left { r.summary.peaks.left.knee_total_bw } else { r.summary.peaks.right.knee_total_bw }
+            })
+            .filter(|v| v.is_finite())
+            .collect();
         let (m, sd) = kneeload::analysis::stats::mean_sd(&peaks);
         if !peaks.is_empty() {
             println!("{side} knee contact force peak over the trials: {m:.2} (SD {sd:.2}) xBW, n = {}", peaks.len());
@@ -542,16 +595,33 @@ fn batch(input: &Path, out: &Path, force: bool, model: Option<&Path>, threads: O
         }
     }
     println!("wrote {}/session_summary.csv and each trial's <trial>.frames.csv, .muscles.csv, .summary.json", out.display());
-    println!("batch_trials={} batch_frames={frames} batch_seconds={seconds:.3} batch_frames_per_s={:.0}", outcomes.len(), frames as f64 / seconds.max(1e-9));
+    println!(
+        "batch_trials={} batch_frames={frames} batch_seconds={seconds:.3} batch_frames_per_s={:.0}",
+        outcomes.len(),
+        frames as f64 / seconds.max(1e-9)
+    );
     if failed.is_empty() {
         Ok(())
     } else {
-        Err(kneeload::Error::Model(format!("{} of {} trials failed (listed above and in session_summary.csv); the others' results are written", failed.len(), outcomes.len())))
+        Err(kneeload::Error::Model(format!(
+            "{} of {} trials failed (listed above and in session_summary.csv); the others' results are written",
+            failed.len(),
+            outcomes.len()
+        )))
     }
 }
 
 #[allow(clippy::too_many_arguments)]
-fn sensitivity(study: Study, input: &Path, out: &Path, force: bool, model: Option<&Path>, trials: usize, fraction: f64, delta_mm: f64) -> kneeload::Result<()> {
+fn sensitivity(
+    study: Study,
+    input: &Path,
+    out: &Path,
+    force: bool,
+    model: Option<&Path>,
+    trials: usize,
+    fraction: f64,
+    delta_mm: f64,
+) -> kneeload::Result<()> {
     use kneeload::analysis::{self, sensitivity};
     // The flags first, before any file is read.
     match study {
@@ -574,7 +644,14 @@ fn sensitivity(study: Study, input: &Path, out: &Path, force: bool, model: Optio
             let rows = sensitivity::grf(&trial, &db, &settings, &reps, fraction)?;
             dir.commit(&[("grf_sensitivity.csv", sensitivity::changes_csv(&rows))])?;
             for r in rows.iter().filter(|r| r.outcome == "knee_jcf_dp peak") {
-                println!("  {:<40} {:<5} peak compression change {:+.3} xBW ({:+.2} %), p = {:.3}", r.deviation, r.side.name(), r.change, r.change_pct, r.p);
+                println!(
+                    "  {:<40} {:<5} peak compression change {:+.3} xBW ({:+.2} %), p = {:.3}",
+                    r.deviation,
+                    r.side.name(),
+                    r.change,
+                    r.change_pct,
+                    r.p
+                );
             }
             println!("wrote {}/grf_sensitivity.csv ({} rows) in {:.2} s", out.display(), rows.len(), t0.elapsed().as_secs_f64());
         }
@@ -600,7 +677,15 @@ fn sensitivity(study: Study, input: &Path, out: &Path, force: bool, model: Optio
     Ok(())
 }
 
-fn whatif(input: &Path, out: &Path, force: bool, preset: Option<&str>, side: Leg, file: Option<&Path>, model: Option<&Path>) -> kneeload::Result<()> {
+fn whatif(
+    input: &Path,
+    out: &Path,
+    force: bool,
+    preset: Option<&str>,
+    side: Leg,
+    file: Option<&Path>,
+    model: Option<&Path>,
+) -> kneeload::Result<()> {
     use kneeload::analysis::whatif;
     use kneeload::anatomy::Side;
     let side = match side {
@@ -630,7 +715,14 @@ fn whatif(input: &Path, out: &Path, force: bool, preset: Option<&str>, side: Leg
     ])?;
     println!("what-if \"{}\" on the {} leg(s):", w.name, w.sides.iter().map(|s| s.name()).collect::<Vec<_>>().join(" and "));
     for row in &cmp.peaks {
-        println!("  {:<5} {:<28} baseline {:>8.3}  what-if {:>8.3}  change {:>+8.3}", row.side.name(), row.outcome, row.baseline, row.modified, row.modified - row.baseline);
+        println!(
+            "  {:<5} {:<28} baseline {:>8.3}  what-if {:>8.3}  change {:>+8.3}",
+            row.side.name(),
+            row.outcome,
+            row.baseline,
+            row.modified,
+            row.modified - row.baseline
+        );
     }
     println!("wrote {}/whatif_knee.svg", out.display());
     println!("wrote {}/baseline_frames.csv, whatif_frames.csv, whatif_comparison.csv, whatif_database.json", out.display());
@@ -643,7 +735,14 @@ fn read_sto(dir: &Path, name: &str) -> kneeload::Result<kneeload::io::SignalFile
     Ok(kneeload::io::mot::parse(&text, &p.display().to_string())?)
 }
 
-fn validate(input: &Path, reference: &Path, model: Option<&Path>, out: Option<&Path>, force: bool, every_strength_set: bool) -> kneeload::Result<()> {
+fn validate(
+    input: &Path,
+    reference: &Path,
+    model: Option<&Path>,
+    out: Option<&Path>,
+    force: bool,
+    every_strength_set: bool,
+) -> kneeload::Result<()> {
     use kneeload::analysis::validation;
     let dir = out.map(|o| OutputDir::check(o, force, Results::Validate)).transpose()?;
     let trial = kneeload::files::load_trial_path(input)?;
@@ -652,7 +751,9 @@ fn validate(input: &Path, reference: &Path, model: Option<&Path>, out: Option<&P
     let so = read_sto(reference, "subject01_StaticOptimization_force.sto")?;
     let settings = trial.description.settings.clone();
     let id = trial.description.subject.id.as_deref().unwrap_or("trial");
-    let label = |s: &kneeload::settings::Settings| format!("{id}, database {}, muscle_strength {}, pcsa_scaling {}", db.name, s.muscle_strength, s.pcsa_scaling.name());
+    let label = |s: &kneeload::settings::Settings| {
+        format!("{id}, database {}, muscle_strength {}, pcsa_scaling {}", db.name, s.muscle_strength, s.pcsa_scaling.name())
+    };
     if every_strength_set {
         for set in db.strength_set_names().into_iter().filter(|n| *n != settings.muscle_strength) {
             let s = kneeload::settings::Settings { muscle_strength: set.to_string(), ..settings.clone() };
@@ -675,7 +776,14 @@ fn validate(input: &Path, reference: &Path, model: Option<&Path>, out: Option<&P
     Ok(())
 }
 
-fn run(input: &Path, out: &Path, force: bool, solver: Option<Solver>, model: Option<&Path>, muscle_strength: Option<String>) -> kneeload::Result<()> {
+fn run(
+    input: &Path,
+    out: &Path,
+    force: bool,
+    solver: Option<Solver>,
+    model: Option<&Path>,
+    muscle_strength: Option<String>,
+) -> kneeload::Result<()> {
     let t0 = std::time::Instant::now();
     let dir = OutputDir::check(out, force, Results::Run)?;
     let trial = kneeload::files::load_trial_path(input)?;

@@ -63,7 +63,10 @@ pub fn knee_kinematics(g: &Gait2392, keys: &KeyPoints) -> Result<DbKneeKinematic
         let icr = Vec3::new((-dp.x * dr[(1, 1)] + dp.y * dr[(0, 1)]) / det, (-dp.y * dr[(0, 0)] + dp.x * dr[(1, 0)]) / det, 0.0);
         let centre = icr - Vec3::new(kjc.x, kjc.y, 0.0);
         if roll.z.abs() > 1e-9 {
-            return Err(format!("{OSIM_FILE}: knee_r translates the tibia mediolaterally ({:.3} mm at {deg} deg); a planar knee is expected", roll.z * 1e3));
+            return Err(format!(
+                "{OSIM_FILE}: knee_r translates the tibia mediolaterally ({:.3} mm at {deg} deg); a planar knee is expected",
+                roll.z * 1e3
+            ));
         }
         rows.push([deg, round_m(roll.x), round_m(roll.y), round_m(centre.x), round_m(centre.y)]);
     }

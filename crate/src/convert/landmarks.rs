@@ -219,14 +219,18 @@ pub fn landmarks(g: &Gait2392) -> Result<(Vec<DbLandmark>, KeyPoints), String> {
         "RLM",
         &fibula_body,
         lm_p,
-        format!("fibula.vtp ({fibula_body} frame): the most lateral vertex (max Z) within {band} mm of the fibula's lowest vertex: the lateral malleolus"),
+        format!(
+            "fibula.vtp ({fibula_body} frame): the most lateral vertex (max Z) within {band} mm of the fibula's lowest vertex: the lateral malleolus"
+        ),
     )?;
     let (rmm, _) = on_mesh(
         g,
         "RMM",
         &tibia_body,
         mm_p,
-        format!("tibia_r.vtp ({tibia_body} frame): the most medial vertex (min Z) within {band} mm of the tibia's lowest vertex: the medial malleolus"),
+        format!(
+            "tibia_r.vtp ({tibia_body} frame): the most medial vertex (min Z) within {band} mm of the tibia's lowest vertex: the medial malleolus"
+        ),
     )?;
     // TT: the most anterior (max X) point of the anterior tibial border in the proximal third of
     // the tibia (top vertex to ankle joint centre); ties averaged.
@@ -273,14 +277,18 @@ pub fn landmarks(g: &Gait2392) -> Result<(Vec<DbLandmark>, KeyPoints), String> {
         "RLE",
         &femur_body,
         le_p,
-        format!("femur_r.vtp ({femur_body} frame): the most lateral vertex (max Z) within {eb} mm of the femur's lowest vertex: the lateral epicondyle"),
+        format!(
+            "femur_r.vtp ({femur_body} frame): the most lateral vertex (max Z) within {eb} mm of the femur's lowest vertex: the lateral epicondyle"
+        ),
     )?;
     let (rme, me) = on_mesh(
         g,
         "RME",
         &femur_body,
         me_p,
-        format!("femur_r.vtp ({femur_body} frame): the most medial vertex (min Z) within {eb} mm of the femur's lowest vertex: the medial epicondyle"),
+        format!(
+            "femur_r.vtp ({femur_body} frame): the most medial vertex (min Z) within {eb} mm of the femur's lowest vertex: the medial epicondyle"
+        ),
     )?;
     // GT: the most lateral vertex (max Z) of the proximal quarter of the femur (measured along
     // the hip-to-knee-centre line), i.e. the lateral prominence of the greater trochanter.

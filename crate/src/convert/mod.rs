@@ -121,7 +121,12 @@ impl Gait2392 {
             if let Some(j) = model.joint_to(body)
                 && let Some(ax) = j.axes.iter().find(|a| a.is_rotation() && a.function.eval(0.0).abs() > 1e-12)
             {
-                return Err(format!("{OSIM_FILE}: joint {}: {} is {} rad with every coordinate at 0; the reference posture needs zero joint rotations", j.name, ax.name, ax.function.eval(0.0)));
+                return Err(format!(
+                    "{OSIM_FILE}: joint {}: {} is {} rad with every coordinate at 0; the reference posture needs zero joint rotations",
+                    j.name,
+                    ax.name,
+                    ax.function.eval(0.0)
+                ));
             }
             poses.insert(body.to_string(), model.body_in(body, "pelvis", &zero).map_err(|e| format!("{OSIM_FILE}: {e}"))?);
         }

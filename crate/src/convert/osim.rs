@@ -96,7 +96,8 @@ impl Joint {
                         ));
                     }
                     turned = Some(&ax.name);
-                    let axis = nalgebra::Unit::try_new(ax.axis, 1e-12).ok_or_else(|| format!("joint {}: {} has a zero axis", self.name, ax.name))?;
+                    let axis = nalgebra::Unit::try_new(ax.axis, 1e-12)
+                        .ok_or_else(|| format!("joint {}: {} has a zero axis", self.name, ax.name))?;
                     rot = *nalgebra::Rotation3::from_axis_angle(&axis, value).matrix();
                 }
             } else {
@@ -372,7 +373,11 @@ impl OsimModel {
         let bodyset = child(model, "BodySet").and_then(|b| child(b, "objects")).ok_or_else(|| format!("{file}: no <BodySet>"))?;
         for b in bodyset.children().filter(|c| c.has_tag_name("Body")) {
             let bname = b.attribute("name").unwrap_or("").to_string();
-            mass_kg += child(b, "mass").and_then(|c| c.text()).and_then(|t| t.trim().parse::<f64>().ok()).filter(|m| m.is_finite() && *m >= 0.0).ok_or_else(|| format!("{file}: body {bname}: no <mass>"))?;
+            mass_kg += child(b, "mass")
+                .and_then(|c| c.text())
+                .and_then(|t| t.trim().parse::<f64>().ok())
+                .filter(|m| m.is_finite() && *m >= 0.0)
+                .ok_or_else(|| format!("{file}: body {bname}: no <mass>"))?;
             let mut meshes = Vec::new();
             if let Some(g) = child(b, "attached_geometry") {
                 for m in g.children().filter(|c| c.has_tag_name("Mesh")) {
@@ -422,7 +427,10 @@ impl OsimModel {
                 .and_then(|t| t.trim().parse::<f64>().ok())
                 .filter(|f| f.is_finite() && *f > 0.0)
                 .ok_or_else(|| format!("{file}: muscle {mname}: no positive <max_isometric_force>"))?;
-            muscles.insert(mname.clone(), OsimMuscle { name: mname, kind: m.tag_name().name().to_string(), points, n_wraps, max_isometric_force_n: fmax });
+            muscles.insert(
+                mname.clone(),
+                OsimMuscle { name: mname, kind: m.tag_name().name().to_string(), points, n_wraps, max_isometric_force_n: fmax },
+            );
         }
         Ok(OsimModel { name, credits, publications, mass_kg, bodies, joints, muscles })
     }
@@ -541,7 +549,10 @@ mod tests {
         let expect_origin = Vec3::new(0.1, 0.0, 0.0) + offset * (t + turn * Vec3::new(0.0, -0.02, 0.0));
         assert!((f.origin - expect_origin).norm() < 1e-12, "{:?}", f.origin);
         assert!((f.rot - (offset * turn).matrix()).norm() < 1e-12);
-        let two = MODEL.replace("<axis>0 1 0</axis><Constant name=\"function\"><value>0</value>", "<axis>0 1 0</axis><Constant name=\"function\"><value>0.1</value>");
+        let two = MODEL.replace(
+            "<axis>0 1 0</axis><Constant name=\"function\"><value>0</value>",
+            "<axis>0 1 0</axis><Constant name=\"function\"><value>0.1</value>",
+        );
         let two = OsimModel::parse(&two, "x.osim").unwrap();
         assert!(two.body_in("b", "a", &BTreeMap::new()).is_ok());
         assert!(two.body_in("b", "a", &q).unwrap_err().contains("only one joint rotation at a time"));

@@ -53,7 +53,11 @@ pub fn patella(g: &Gait2392, keys: &KeyPoints) -> Result<DbPatella, String> {
     let mut lengths = Vec::new();
     for name in QUADRICEPS {
         let m = g.muscle(name)?;
-        let moving = m.points.iter().find(|p| matches!(p, OsimPathPoint::Moving { .. })).ok_or_else(|| format!("{name} has no patellar moving point"))?;
+        let moving = m
+            .points
+            .iter()
+            .find(|p| matches!(p, OsimPathPoint::Moving { .. }))
+            .ok_or_else(|| format!("{name} has no patellar moving point"))?;
         let p = g.point_in(moving.body(), &moving.location(&zero), "tibia_r")?;
         lengths.push((p - keys.tt).norm());
     }

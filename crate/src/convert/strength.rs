@@ -68,7 +68,8 @@ const RAJAGOPAL: [(&str, &str, f64); 33] = [
 ];
 /// Rajagopal's vastus medialis, intermedius and lateralis (vastus medialis shared with the
 /// study's oblique part).
-const RAJAGOPAL_VASTI: [(&str, &str, f64); 3] = [("vastus intermedius", "vasint_r", 28.289), ("vastus lateralis", "vaslat_r", 85.813), ("vastus medialis", "vasmed_r", 45.797)];
+const RAJAGOPAL_VASTI: [(&str, &str, f64); 3] =
+    [("vastus intermedius", "vasint_r", 28.289), ("vastus lateralis", "vaslat_r", 85.813), ("vastus medialis", "vasmed_r", 45.797)];
 
 /// The two sets' descriptions, for the database's `strength_sets`.
 pub fn sets(commit: &str) -> Vec<StrengthSet> {
@@ -109,19 +110,32 @@ fn gait2392_value(g: &Gait2392, spec: &ComponentSpec) -> Result<Raw, String> {
         PathSource::Gait(n) => Some((f(n)? / 100.0, format!("gait2392 {n} max_isometric_force {} N / 100 N/cm²", f(n)?))),
         PathSource::Quadriceps("vas_med_r") => {
             let v = f("vas_med_r")?;
-            Some((v / 200.0, format!("half of gait2392 vas_med_r max_isometric_force {v} N / 100 N/cm² (shared with vastus medialis oblique, as the study's PCSA share it)")))
+            Some((
+                v / 200.0,
+                format!(
+                    "half of gait2392 vas_med_r max_isometric_force {v} N / 100 N/cm² (shared with vastus medialis oblique, as the study's PCSA share it)"
+                ),
+            ))
         }
         PathSource::Quadriceps(n) => Some((f(n)? / 100.0, format!("gait2392 {n} max_isometric_force {} N / 100 N/cm²", f(n)?))),
         PathSource::VastusMedialisOblique => {
             let v = f("vas_med_r")?;
-            Some((v / 200.0, format!("half of gait2392 vas_med_r max_isometric_force {v} N / 100 N/cm² (shared with vastus medialis, as the study's PCSA share it)")))
+            Some((
+                v / 200.0,
+                format!(
+                    "half of gait2392 vas_med_r max_isometric_force {v} N / 100 N/cm² (shared with vastus medialis, as the study's PCSA share it)"
+                ),
+            ))
         }
         PathSource::GlutealPart { part, dropped, other, .. } => {
             let (p, d, o) = (f(part)?, f(dropped)?, f(other)?);
             let v = p + d * p / (p + o);
             Some((
                 v / 100.0,
-                format!("gait2392 {part} {p} N plus its share of the middle part {dropped} {d} N in proportion to {part} and {other} ({o} N): {:.1} N / 100 N/cm²", v),
+                format!(
+                    "gait2392 {part} {p} N plus its share of the middle part {dropped} {d} N in proportion to {part} and {other} ({o} N): {:.1} N / 100 N/cm²",
+                    v
+                ),
             ))
         }
         PathSource::ObturatorInternus | PathSource::ObturatorExternus => None,
@@ -135,9 +149,16 @@ fn rajagopal_value(g: &Gait2392, spec: &ComponentSpec) -> Result<Raw, String> {
                 let f = |name: &str| g.muscle(name).map(|m| m.max_isometric_force_n);
                 let (p, d, o) = (f(part)?, f(dropped)?, f(other)?);
                 let k = (p + d + o) / (p + o);
-                (v * k, format!("Rajagopal et al. 2016 {n} {v} cm², times {k:.4} for the middle part folded in (gait2392's proportions: ({p} + {d} + {o}) / ({p} + {o}) N)"))
+                (
+                    v * k,
+                    format!(
+                        "Rajagopal et al. 2016 {n} {v} cm², times {k:.4} for the middle part folded in (gait2392's proportions: ({p} + {d} + {o}) / ({p} + {o}) N)"
+                    ),
+                )
             }
-            _ if spec.name == "vastus medialis" => (v / 2.0, format!("half of Rajagopal et al. 2016 {n} {v} cm² (shared with vastus medialis oblique)")),
+            _ if spec.name == "vastus medialis" => {
+                (v / 2.0, format!("half of Rajagopal et al. 2016 {n} {v} cm² (shared with vastus medialis oblique)"))
+            }
             _ => (*v, format!("Rajagopal et al. 2016 {n} {v} cm²")),
         }));
     }
@@ -151,7 +172,9 @@ fn rajagopal_value(g: &Gait2392, spec: &ComponentSpec) -> Result<Raw, String> {
 /// Every component's values in the two sets, in [`COMPONENTS`] order.
 pub fn values(g: &Gait2392) -> Result<Vec<BTreeMap<String, StrengthValue>>, String> {
     let mut out: Vec<BTreeMap<String, StrengthValue>> = vec![BTreeMap::new(); COMPONENTS.len()];
-    for (set, value) in [(GAIT2392, gait2392_value as fn(&Gait2392, &ComponentSpec) -> Result<Raw, String>), (RAJAGOPAL2016, rajagopal_value)] {
+    for (set, value) in
+        [(GAIT2392, gait2392_value as fn(&Gait2392, &ComponentSpec) -> Result<Raw, String>), (RAJAGOPAL2016, rajagopal_value)]
+    {
         let raw: Vec<Raw> = COMPONENTS.iter().map(|c| value(g, c)).collect::<Result<_, _>>()?;
         let mut ratios: Vec<f64> = raw.iter().zip(&COMPONENTS).filter_map(|(r, c)| r.as_ref().map(|(v, _)| v / c.pcsa_cm2)).collect();
         ratios.sort_by(f64::total_cmp);

@@ -34,7 +34,7 @@
 //! unfiltered and reported in [`Filtered::unfiltered_runs`], never silently.
 
 use crate::error::{Error, Result};
-use sci_rs::signal::filter::design::{butter_dyn, DigitalFilter, FilterBandType, FilterOutputType, Sos};
+use sci_rs::signal::filter::design::{DigitalFilter, FilterBandType, FilterOutputType, Sos, butter_dyn};
 use sci_rs::signal::filter::sosfilt_zi_dyn;
 use serde::{Deserialize, Serialize};
 
@@ -157,7 +157,9 @@ impl ButterworthSettings {
                 ));
             }
             if self.cutoff == CutoffConvention::DoublePassCorrected {
-                return Err(format!("{path}.cutoff: double_pass_corrected is defined for low_pass and high_pass filters only; expected per_pass for a band_pass"));
+                return Err(format!(
+                    "{path}.cutoff: double_pass_corrected is defined for low_pass and high_pass filters only; expected per_pass for a band_pass"
+                ));
             }
         }
         Ok(())
@@ -278,9 +280,7 @@ impl ZeroLagFilter {
             }
             (Band::BandPass { low_hz, high_hz }, CutoffConvention::PerPass) => {
                 if !(in_range(low_hz) && in_range(high_hz) && low_hz < high_hz) {
-                    return bad(format!(
-                        "band {low_hz}-{high_hz} Hz must satisfy 0 < low < high < Nyquist frequency {nyq} Hz"
-                    ));
+                    return bad(format!("band {low_hz}-{high_hz} Hz must satisfy 0 < low < high < Nyquist frequency {nyq} Hz"));
                 }
                 (vec![low_hz, high_hz], FilterBandType::Bandpass)
             }
@@ -324,7 +324,11 @@ impl ZeroLagFilter {
         ZeroLagFilter::new(settings, sample_rate_hz).map_err(|e| match e {
             Error::Model(m) => Error::Model(format!(
                 "{path}: {}",
-                m.replacen("Butterworth filter:", &format!("Butterworth filter for {data} at {} Hz ({rate_field}):", crate::settings::number(sample_rate_hz)), 1)
+                m.replacen(
+                    "Butterworth filter:",
+                    &format!("Butterworth filter for {data} at {} Hz ({rate_field}):", crate::settings::number(sample_rate_hz)),
+                    1
+                )
             )),
             other => other,
         })
@@ -492,7 +496,8 @@ pub fn fill_gaps(traj: &mut [crate::geom::Vec3], max: usize) -> Vec<(usize, usiz
             let x = g as f64;
             let mut p = crate::geom::Vec3::zeros();
             for (i, &ki) in knots.iter().enumerate() {
-                let w: f64 = knots.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, &kj)| (x - kj as f64) / (ki as f64 - kj as f64)).product();
+                let w: f64 =
+                    knots.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, &kj)| (x - kj as f64) / (ki as f64 - kj as f64)).product();
                 p += traj[ki] * w;
             }
             traj[g] = p;

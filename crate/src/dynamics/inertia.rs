@@ -27,7 +27,7 @@
 
 use crate::anatomy::SegmentKind;
 use crate::error::{Error, Result};
-use crate::geom::{perpendicular_unit, unit, Mat3, Vec3};
+use crate::geom::{Mat3, Vec3, perpendicular_unit, unit};
 use serde::{Deserialize, Serialize};
 
 /// Which published table of segment inertial parameters to use.
@@ -95,8 +95,7 @@ pub struct SegmentInertia {
 /// Jensen 1989's regression coefficients themselves (quadratic in age, per the AIST human
 /// properties database summary) and its COM and radius-of-gyration regressions were not
 /// found in a citable form, so they are not used.
-pub const JENSEN_MASS_PERCENT: [(f64, [f64; 3]); 3] =
-    [(6.0, [8.5, 4.6, 1.9]), (12.0, [11.0, 5.3, 2.1]), (18.0, [11.4, 4.8, 1.7])];
+pub const JENSEN_MASS_PERCENT: [(f64, [f64; 3]); 3] = [(6.0, [8.5, 4.6, 1.9]), (12.0, [11.0, 5.3, 2.1]), (18.0, [11.4, 4.8, 1.7])];
 
 /// Winter 2009 Table 4.1 (Dempster): `[mass, com from proximal, ρ about the COM]` for thigh,
 /// leg, foot.
@@ -178,7 +177,13 @@ impl SegmentTable {
             SegmentTable::Winter2009 => (winter(i), None),
             SegmentTable::DeLeva1996Male | SegmentTable::DeLeva1996Female => {
                 let [m, c, r_sag, r_trans, r_long] = DE_LEVA[(self == SegmentTable::DeLeva1996Female) as usize][i];
-                let f = SegmentFractions { mass: m / 100.0, com: c / 100.0, k_long: r_long / 100.0, k_ml: r_trans / 100.0, k_third: r_sag / 100.0 };
+                let f = SegmentFractions {
+                    mass: m / 100.0,
+                    com: c / 100.0,
+                    k_long: r_long / 100.0,
+                    k_ml: r_trans / 100.0,
+                    k_third: r_sag / 100.0,
+                };
                 (f, None)
             }
             SegmentTable::Jensen1989 => {
@@ -227,9 +232,9 @@ pub fn scale_fractions(fractions: &SegmentFractions, body_mass_kg: f64, proximal
     };
     // The flexion axis: segment Z made perpendicular to the long axis; for a segment whose long
     // axis were along Z (never so in the pipeline's frames) fall back on X.
-    let z = perpendicular_unit(&Vec3::z(), &u).or_else(|| perpendicular_unit(&Vec3::x(), &u)).ok_or_else(|| {
-        Error::Model("segment inertia: cannot build axes perpendicular to the segment".into())
-    })?;
+    let z = perpendicular_unit(&Vec3::z(), &u)
+        .or_else(|| perpendicular_unit(&Vec3::x(), &u))
+        .ok_or_else(|| Error::Model("segment inertia: cannot build axes perpendicular to the segment".into()))?;
     let t = u.cross(&z);
     let m = fractions.mass * body_mass_kg;
     let l2 = len * len;

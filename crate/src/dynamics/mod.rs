@@ -80,7 +80,9 @@ pub fn from_plates(
         let (fp, fd) = match idset.segment_table.reference_points(SegmentKind::Foot).0 {
             "ankle joint centre" => (Vec3::zeros(), toe),
             _ => {
-                warnings.push(format!("{side} foot: the segment table measures the foot from heel to toe tip; mid(MT1, MT5H) stands in for the toe tip"));
+                warnings.push(format!(
+                    "{side} foot: the segment table measures the foot from heel to toe tip; mid(MT1, MT5H) stands in for the toe tip"
+                ));
                 (calc, toe)
             }
         };
@@ -89,9 +91,10 @@ pub fn from_plates(
         let mut seg = |kind: SegmentKind, p: Vec3, d: Vec3| -> crate::error::Result<inertia::SegmentInertia> {
             let (si, note) = inertia::segment_inertia(idset.segment_table, kind, mass, age, &p, &d)?;
             if let Some(n) = note
-                && !warnings.contains(&n) {
-                    warnings.push(n);
-                }
+                && !warnings.contains(&n)
+            {
+                warnings.push(n);
+            }
             Ok(si)
         };
         inertia.push(newton_euler::LegInertia {
@@ -104,7 +107,8 @@ pub fn from_plates(
     let n = motion.frames();
     let foot_points: Vec<[Option<Vec3>; 2]> = (0..n)
         .map(|f| {
-            Side::BOTH.map(|s| poses.frames[f][Segment::new(SegmentKind::Foot, s).index()].map(|fr| fr.point_to_parent(&foot_mid[s.index()])))
+            Side::BOTH
+                .map(|s| poses.frames[f][Segment::new(SegmentKind::Foot, s).index()].map(|fr| fr.point_to_parent(&foot_mid[s.index()])))
         })
         .collect();
     let records: Vec<plates::PlateRecord> = raw
@@ -145,11 +149,19 @@ pub fn from_plates(
 /// The heel (CALC) and the toe (the middle of MT1 and MT5H) of `side`'s foot in its anatomical
 /// frame (m), from the static trial: the foot's plate-assignment point lies between them and the
 /// gait events' kinematic method follows them.
-pub fn heel_and_toe(trial: &crate::input::Trial, model: &crate::model::scaling::ScaledModel, side: crate::anatomy::Side) -> crate::error::Result<(Vec3, Vec3)> {
+pub fn heel_and_toe(
+    trial: &crate::input::Trial,
+    model: &crate::model::scaling::ScaledModel,
+    side: crate::anatomy::Side,
+) -> crate::error::Result<(Vec3, Vec3)> {
     use crate::anatomy::{Landmark, LandmarkKind};
     let foot = &model.legs[side.index()].static_frames.foot;
     let lm = |k: LandmarkKind| {
-        trial.static_landmarks.get(&Landmark::new(k, side)).copied().ok_or_else(|| crate::error::Error::Model(format!("static trial: landmark {} missing", Landmark::new(k, side))))
+        trial
+            .static_landmarks
+            .get(&Landmark::new(k, side))
+            .copied()
+            .ok_or_else(|| crate::error::Error::Model(format!("static trial: landmark {} missing", Landmark::new(k, side))))
     };
     Ok((foot.point_to_local(&lm(LandmarkKind::CALC)?), foot.point_to_local(&((lm(LandmarkKind::MT1)? + lm(LandmarkKind::MT5H)?) / 2.0))))
 }

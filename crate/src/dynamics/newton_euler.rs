@@ -247,11 +247,7 @@ pub fn inverse_dynamics(
 ) -> Result<JointKinetics> {
     let n = poses.len();
     if ground.len() != n {
-        return Err(Error::Model(format!(
-            "inverse dynamics: {} frames of poses but {} frames of ground reactions",
-            n,
-            ground.len()
-        )));
+        return Err(Error::Model(format!("inverse dynamics: {} frames of poses but {} frames of ground reactions", n, ground.len())));
     }
     if !(sample_rate_hz.is_finite() && sample_rate_hz > 0.0) {
         return Err(Error::Model(format!("inverse dynamics: motion rate {sample_rate_hz} Hz is not positive")));
@@ -264,15 +260,10 @@ pub fn inverse_dynamics(
     let mut frames = vec![[[None; 3]; 2]; n];
     for side in 0..2 {
         let leg = &inertia[side];
-        let pick = |k: usize| -> Vec<Option<Frame>> {
-            poses.iter().map(|p| [p[side].thigh, p[side].shank, p[side].foot][k]).collect()
-        };
+        let pick = |k: usize| -> Vec<Option<Frame>> { poses.iter().map(|p| [p[side].thigh, p[side].shank, p[side].foot][k]).collect() };
         let (thigh_p, shank_p, foot_p) = (pick(0), pick(1), pick(2));
-        let motion = [
-            segment_motion(&thigh_p, &leg.thigh, h),
-            segment_motion(&shank_p, &leg.shank, h),
-            segment_motion(&foot_p, &leg.foot, h),
-        ];
+        let motion =
+            [segment_motion(&thigh_p, &leg.thigh, h), segment_motion(&shank_p, &leg.shank, h), segment_motion(&foot_p, &leg.foot, h)];
         let params = [&leg.thigh, &leg.shank, &leg.foot];
         let segment_poses = [&thigh_p, &shank_p, &foot_p];
         for t in 0..n {

@@ -40,9 +40,9 @@
 //! A frame at which any plate has no data (outside its recording, or a gap) leaves both
 //! feet's loads unknown ([`PlateOutput::unknown`]); inverse dynamics then gives `None` there.
 
-use super::filter::{describe_unfiltered, ButterworthSettings, ZeroLagFilter};
-use super::newton_euler::Ground;
 use super::FootReaction;
+use super::filter::{ButterworthSettings, ZeroLagFilter, describe_unfiltered};
+use super::newton_euler::Ground;
 use crate::anatomy::Side;
 use crate::error::{Error, Result};
 use crate::geom::Vec3;
@@ -165,7 +165,11 @@ enum PlateFrame {
     Missing,
     Unloaded,
     /// Force, moment about the lab origin, surface height.
-    Loaded { force: Vec3, m0: Vec3, height: f64 },
+    Loaded {
+        force: Vec3,
+        m0: Vec3,
+        height: f64,
+    },
 }
 
 /// A plate's load assigned to a foot at a frame: (plate index, force, moment about the lab
@@ -244,12 +248,18 @@ fn process_plate(p: &PlateRecord, times: &[f64], s: &PlateSettings, warnings: &m
             ch[3 + k].push(if ok { m0[k] } else { f64::NAN });
         }
     }
-    let filter = ZeroLagFilter::for_setting(s.filter, p.sample_rate_hz, "settings.inverse_dynamics.plates.filter", &p.name, "force_plates.rate_hz")?;
+    let filter =
+        ZeroLagFilter::for_setting(s.filter, p.sample_rate_hz, "settings.inverse_dynamics.plates.filter", &p.name, "force_plates.rate_hz")?;
     let names = ["Fx", "Fy", "Fz", "M0x", "M0y", "M0z"];
     let mut filt: [Vec<f64>; 6] = std::array::from_fn(|_| Vec::new());
     for k in 0..6 {
         let r = filter.filter(&ch[k]);
-        warnings.extend(describe_unfiltered(&format!("force plate {} {}", p.name, names[k]), &r.unfiltered_runs, p.start_time_s, p.sample_rate_hz));
+        warnings.extend(describe_unfiltered(
+            &format!("force plate {} {}", p.name, names[k]),
+            &r.unfiltered_runs,
+            p.start_time_s,
+            p.sample_rate_hz,
+        ));
         filt[k] = r.values;
     }
     for (f, &t) in times.iter().enumerate() {
@@ -273,9 +283,7 @@ fn process_plate(p: &PlateRecord, times: &[f64], s: &PlateSettings, warnings: &m
             PlateFrame::Unloaded
         };
     }
-    let missing: Vec<usize> = (0..times.len())
-        .filter(|&f| matches!(out[f], PlateFrame::Missing) && !outside.contains(&f))
-        .collect();
+    let missing: Vec<usize> = (0..times.len()).filter(|&f| matches!(out[f], PlateFrame::Missing) && !outside.contains(&f)).collect();
     if let (Some(&a), Some(&b)) = (missing.first(), missing.last()) {
         warnings.push(format!(
             "force plate {}: {} motion frames between {} fall in gaps of its data, and both feet's loads there are unknown",

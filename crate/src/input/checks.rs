@@ -69,7 +69,15 @@ fn better_unit(ratio: f64, declared: LengthUnit) -> Option<LengthUnit> {
 /// measured over expected distances (with the declared unit); `what` words them (`distances
 /// between markers of one segment in motion.txt are`, followed by the lengths), `expected` says
 /// against what.
-pub fn length_unit(ratios: &[f64], declared: LengthUnit, source: &str, what: &str, expected: &str, lengths_m: (f64, f64), file: &str) -> Result<()> {
+pub fn length_unit(
+    ratios: &[f64],
+    declared: LengthUnit,
+    source: &str,
+    what: &str,
+    expected: &str,
+    lengths_m: (f64, f64),
+    file: &str,
+) -> Result<()> {
     let mut r: Vec<f64> = ratios.iter().copied().filter(|x| x.is_finite() && *x > 0.0).collect();
     if r.is_empty() {
         return Ok(());
@@ -81,12 +89,19 @@ pub fn length_unit(ratios: &[f64], declared: LengthUnit, source: &str, what: &st
     }
     let (lo, hi) = lengths_m;
     let shown = |m: f64| m / declared.to_m();
-    let range = if round3(lo) == round3(hi) { number(round3(shown(lo))) } else { format!("{}-{}", number(round3(shown(lo))), number(round3(shown(hi)))) };
+    let range = if round3(lo) == round3(hi) {
+        number(round3(shown(lo)))
+    } else {
+        format!("{}-{}", number(round3(shown(lo))), number(round3(shown(hi))))
+    };
     let base = format!("{source}; {what} {range} {}, {}x {expected}", declared.name(), number(round3(median)));
     match better_unit(median, declared) {
         Some(u) => Err(Error::Input(InputError::file(file, format!("{base}: that suggests {}; correct the unit", u.name())))),
         // No unit explains a factor this large: refuse rather than scale by it.
-        None if !(0.2..=5.0).contains(&median) => Err(Error::Input(InputError::file(file, format!("{base}, which no length unit explains: check the file and the landmark labels")))),
+        None if !(0.2..=5.0).contains(&median) => Err(Error::Input(InputError::file(
+            file,
+            format!("{base}, which no length unit explains: check the file and the landmark labels"),
+        ))),
         None => Ok(()),
     }
 }
@@ -102,13 +117,20 @@ fn round3(v: f64) -> f64 {
 /// Distances between markers fixed to one segment (its tracking markers), static against
 /// motion: the motion's unit must match the static trial's. Returns ratios and the motion
 /// distances (m).
-pub fn cluster_ratios(static_markers: &BTreeMap<String, Vec3>, motion: &BTreeMap<String, Vec<Vec3>>, clusters: &[Vec<String>]) -> (Vec<f64>, Vec<f64>) {
+pub fn cluster_ratios(
+    static_markers: &BTreeMap<String, Vec3>,
+    motion: &BTreeMap<String, Vec<Vec3>>,
+    clusters: &[Vec<String>],
+) -> (Vec<f64>, Vec<f64>) {
     let mut ratios = Vec::new();
     let mut lengths = Vec::new();
     for names in clusters {
         for (i, a) in names.iter().enumerate() {
             for b in &names[i + 1..] {
-                let (Some(sa), Some(sb), Some(ma), Some(mb)) = (static_markers.get(a), static_markers.get(b), motion.get(a), motion.get(b)) else { continue };
+                let (Some(sa), Some(sb), Some(ma), Some(mb)) = (static_markers.get(a), static_markers.get(b), motion.get(a), motion.get(b))
+                else {
+                    continue;
+                };
                 let d_static = (sa - sb).norm();
                 if d_static < 1e-6 {
                     continue;
@@ -135,11 +157,16 @@ pub fn tracking_lists(tracking: &BTreeMap<String, Vec<String>>, description_file
             {
                 return Err(Error::Input(InputError::file(
                     description_file,
-                    format!("tracking.{seg} and tracking.{other} both list marker \"{m}\": a marker is fixed to one segment; remove it from one list"),
+                    format!(
+                        "tracking.{seg} and tracking.{other} both list marker \"{m}\": a marker is fixed to one segment; remove it from one list"
+                    ),
                 )));
             }
             if list.iter().filter(|x| *x == m).count() > 1 {
-                return Err(Error::Input(InputError::file(description_file, format!("tracking.{seg}: marker \"{m}\" is listed twice; list each marker once"))));
+                return Err(Error::Input(InputError::file(
+                    description_file,
+                    format!("tracking.{seg}: marker \"{m}\" is listed twice; list each marker once"),
+                )));
             }
         }
     }
@@ -149,7 +176,13 @@ pub fn tracking_lists(tracking: &BTreeMap<String, Vec<String>>, description_file
 /// Refuse a moment unit the body mass contradicts: the 95th percentile of the joint moments,
 /// per kg, lies far outside what walking or squatting produce (0.02 to 20 N·m/kg; peaks are
 /// 0.5 to 3) and a factor 1000 would bring it inside.
-pub fn moment_unit(moments_nm: &[f64], mass_kg: f64, declared: super::description::MomentUnit, file: &str, description_file: &str) -> Result<()> {
+pub fn moment_unit(
+    moments_nm: &[f64],
+    mass_kg: f64,
+    declared: super::description::MomentUnit,
+    file: &str,
+    description_file: &str,
+) -> Result<()> {
     use super::description::MomentUnit;
     let mut m: Vec<f64> = moments_nm.iter().filter(|x| x.is_finite()).map(|x| x.abs()).collect();
     if m.len() < 10 {
@@ -189,7 +222,14 @@ pub fn moment_unit(moments_nm: &[f64], mass_kg: f64, declared: super::descriptio
 /// Refuse a record whose duration, at the rate the description states, cannot be the motion's:
 /// a wrong `rate_hz` stretches or squeezes it onto the motion. Files with their own time
 /// column are exempt (their times are what they are).
-pub fn record_duration(sf: &SignalFile, rate_hz: f64, motion_duration_s: f64, motion_file: &str, field: &str, description_file: &str) -> Result<()> {
+pub fn record_duration(
+    sf: &SignalFile,
+    rate_hz: f64,
+    motion_duration_s: f64,
+    motion_file: &str,
+    field: &str,
+    description_file: &str,
+) -> Result<()> {
     if sf.time.is_some() || sf.frames < 2 || motion_duration_s <= 0.0 {
         return Ok(());
     }
@@ -248,7 +288,14 @@ pub fn filter_spread(rate_hz: f64, cutoff_hz: f64) -> usize {
 /// Flag markers that move further between two frames than a body can
 /// ([`InputChecks::marker_jump_mm_at_100_hz`], scaled by the rate): the frames around each jump
 /// (spread by the filter, `spread` frames) are input outliers.
-pub fn marker_jumps(sf: &SignalFile, markers: &BTreeMap<String, Vec<Vec3>>, used: &[&str], rate_hz: f64, checks: &InputChecks, spread: usize) -> Vec<InputFlag> {
+pub fn marker_jumps(
+    sf: &SignalFile,
+    markers: &BTreeMap<String, Vec<Vec3>>,
+    used: &[&str],
+    rate_hz: f64,
+    checks: &InputChecks,
+    spread: usize,
+) -> Vec<InputFlag> {
     let limit_m = checks.marker_jump_mm_at_100_hz * 1e-3 * 100.0 / rate_hz;
     let mut flags = Vec::new();
     for name in used {
@@ -296,11 +343,19 @@ pub fn marker_jumps(sf: &SignalFile, markers: &BTreeMap<String, Vec<Vec3>>, used
 /// ([`InputChecks::max_force_bw`], [`InputChecks::max_moment_bw_m`]). `series[f][side][joint]`
 /// holds the joint force (N) and moment (N·m); `source` names where they come from (`kinetics.txt`, or
 /// `inverse dynamics from force plates`), `names` each side's and joint's signal.
-pub fn kinetics_outliers(series: &[[[Option<JointLoad>; 3]; 2]], body_weight_n: f64, checks: &InputChecks, source: &str, names: &dyn Fn(Side, JointKind, &str) -> String) -> Vec<InputFlag> {
+pub fn kinetics_outliers(
+    series: &[[[Option<JointLoad>; 3]; 2]],
+    body_weight_n: f64,
+    checks: &InputChecks,
+    source: &str,
+    names: &dyn Fn(Side, JointKind, &str) -> String,
+) -> Vec<InputFlag> {
     let mut flags = Vec::new();
     for side in Side::BOTH {
         for joint in JointKind::ALL {
-            for (q, limit, unit) in [("force", checks.max_force_bw * body_weight_n, "xBW"), ("moment", checks.max_moment_bw_m * body_weight_n, "xBW·m")] {
+            for (q, limit, unit) in
+                [("force", checks.max_force_bw * body_weight_n, "xBW"), ("moment", checks.max_moment_bw_m * body_weight_n, "xBW·m")]
+            {
                 let mut frames = Vec::new();
                 let mut worst = 0.0f64;
                 for (f, fr) in series.iter().enumerate() {
@@ -346,7 +401,14 @@ pub fn kinetics_outliers(series: &[[[Option<JointLoad>; 3]; 2]], body_weight_n: 
 ///   than [`InputChecks::body_mass_tolerance`] off.
 ///
 /// `feet(side, t)`: the foot's centre (lab frame, m) at time `t`, when known.
-pub fn plates(plates: &[PlateSamples], file: &str, mass_kg: f64, settings: &Settings, feet: &dyn Fn(Side, f64) -> Option<Vec3>, warnings: &mut Vec<String>) -> Result<Vec<InputFlag>> {
+pub fn plates(
+    plates: &[PlateSamples],
+    file: &str,
+    mass_kg: f64,
+    settings: &Settings,
+    feet: &dyn Fn(Side, f64) -> Option<Vec3>,
+    warnings: &mut Vec<String>,
+) -> Result<Vec<InputFlag>> {
     use super::description::PlateFoot;
     let (gravity, threshold_n, checks) = (settings.gravity, settings.inverse_dynamics.plates.contact_threshold_n, &settings.input_checks);
     let bw = mass_kg * gravity;
@@ -362,10 +424,16 @@ pub fn plates(plates: &[PlateSamples], file: &str, mass_kg: f64, settings: &Sett
     for (i, p) in plates.iter().enumerate() {
         let field = format!("force_plates.plates[{i}]");
         if p.force.iter().all(|f| !f.iter().all(|x| x.is_finite())) {
-            return refuse(format!("{} ({field}) has no valid force sample (all NaN or empty): remove it from force_plates.plates, or check its channels", p.name));
+            return refuse(format!(
+                "{} ({field}) has no valid force sample (all NaN or empty): remove it from force_plates.plates, or check its channels",
+                p.name
+            ));
         }
         if p.force.iter().all(|f| f.iter().all(|x| *x == 0.0 || !x.is_finite())) {
-            return refuse(format!("{} ({field}) reads exactly zero throughout: a dead or unconnected plate; remove it from force_plates.plates, or check its channels", p.name));
+            return refuse(format!(
+                "{} ({field}) reads exactly zero throughout: a dead or unconnected plate; remove it from force_plates.plates, or check its channels",
+                p.name
+            ));
         }
         let loaded: Vec<usize> = (0..p.force.len()).filter(|&k| p.force[k].y > threshold_n).collect();
         let side = match p.foot {
@@ -384,7 +452,11 @@ pub fn plates(plates: &[PlateSamples], file: &str, mass_kg: f64, settings: &Sett
                         number(round3(max))
                     ));
                 }
-                None => warnings.push(format!("{file}: {} is never loaded above the contact threshold ({} N): it is not used", p.name, number(threshold_n))),
+                None => warnings.push(format!(
+                    "{file}: {} is never loaded above the contact threshold ({} N): it is not used",
+                    p.name,
+                    number(threshold_n)
+                )),
             }
             continue;
         }
@@ -450,8 +522,12 @@ fn body_mass(plates: &[PlateSamples], file: &str, mass_kg: f64, gravity: f64, th
         }
     }
     let (mean, how) = match best {
-        Some((_, mean, k)) => (mean, format!("in quiet standing ({}-{} s)", number(round3(p0.time[k])), number(round3(p0.time[k + win - 1])))),
-        None if total.iter().filter(|x| **x > threshold_n).count() * 100 >= 98 * n => (total.iter().sum::<f64>() / n as f64, "over the whole trial".to_string()),
+        Some((_, mean, k)) => {
+            (mean, format!("in quiet standing ({}-{} s)", number(round3(p0.time[k])), number(round3(p0.time[k + win - 1]))))
+        }
+        None if total.iter().filter(|x| **x > threshold_n).count() * 100 >= 98 * n => {
+            (total.iter().sum::<f64>() / n as f64, "over the whole trial".to_string())
+        }
         None => return None,
     };
     let plate_mass = mean / gravity;
@@ -476,7 +552,14 @@ fn body_mass(plates: &[PlateSamples], file: &str, mass_kg: f64, gravity: f64, th
 
 /// Plate force samples beyond [`crate::settings::InputChecks::max_force_bw`] flag the motion
 /// frames they fall in (spread by the marker filter, as the kinetics computed from them are).
-pub fn plate_outliers(plates: &[PlateSamples], file: &str, motion_time: &[f64], body_weight: f64, checks: &InputChecks, spread: usize) -> Vec<InputFlag> {
+pub fn plate_outliers(
+    plates: &[PlateSamples],
+    file: &str,
+    motion_time: &[f64],
+    body_weight: f64,
+    checks: &InputChecks,
+    spread: usize,
+) -> Vec<InputFlag> {
     let limit = checks.max_force_bw * body_weight;
     let mut flags = Vec::new();
     for p in plates {

@@ -428,7 +428,9 @@ impl KineticsSignals {
             ))),
             KineticsSignals::Map(m) => {
                 let key = format!("{}_{}_{}", side.name(), joint.name(), quantity);
-                m.get(&key).cloned().ok_or_else(|| Error::Model(format!("kinetics.signals: no entry \"{key}\" (every side, joint and force/moment needs one)")))
+                m.get(&key).cloned().ok_or_else(|| {
+                    Error::Model(format!("kinetics.signals: no entry \"{key}\" (every side, joint and force/moment needs one)"))
+                })
             }
         }
     }
@@ -598,16 +600,24 @@ impl Description {
         }
         let m = self.subject.mass_kg;
         if !(m.is_finite() && (5.0..=250.0).contains(&m)) {
-            return Err(bad("subject.mass_kg", format!("expected a body mass in kg between 5 and 250, found {}", crate::settings::number(m))));
+            return Err(bad(
+                "subject.mass_kg",
+                format!("expected a body mass in kg between 5 and 250, found {}", crate::settings::number(m)),
+            ));
         }
         if let Some(h) = self.subject.height_m
-            && !(h.is_finite() && (0.5..=2.5).contains(&h)) {
-                return Err(bad("subject.height_m", format!("expected a height in metres between 0.5 and 2.5, found {}", crate::settings::number(h))));
-            }
+            && !(h.is_finite() && (0.5..=2.5).contains(&h))
+        {
+            return Err(bad(
+                "subject.height_m",
+                format!("expected a height in metres between 0.5 and 2.5, found {}", crate::settings::number(h)),
+            ));
+        }
         if let Some(a) = self.subject.age_years
-            && !(a.is_finite() && (0.0..=120.0).contains(&a)) {
-                return Err(bad("subject.age_years", format!("expected an age in years, found {}", crate::settings::number(a))));
-            }
+            && !(a.is_finite() && (0.0..=120.0).contains(&a))
+        {
+            return Err(bad("subject.age_years", format!("expected an age in years, found {}", crate::settings::number(a))));
+        }
         if let (Some(up), Some(forward)) = (self.lab.up.stated(), self.lab.forward.stated())
             && up.index_sign().0 == forward.index_sign().0
         {
@@ -619,9 +629,10 @@ impl Description {
             .chain(std::iter::once(("emg.rate_hz", self.emg.as_ref().and_then(|e| e.rate_hz))))
         {
             if let Some(r) = r
-                && !(r.is_finite() && r > 0.0) {
-                    return Err(bad(path, format!("expected a positive sampling rate in Hz, found {}", crate::settings::number(r))));
-                }
+                && !(r.is_finite() && r > 0.0)
+            {
+                return Err(bad(path, format!("expected a positive sampling rate in Hz, found {}", crate::settings::number(r))));
+            }
         }
         if self.kinetics.is_none() && self.force_plates.is_none() {
             return Err(bad("kinetics", "give joint kinetics (\"kinetics\") or force plates (\"force_plates\")".into()));
@@ -633,7 +644,8 @@ impl Description {
             if p.plates.is_empty() && !p.format.is_binary() {
                 return Err(bad("force_plates.plates", "expected at least one plate (only a C3D file describes its own plates)".into()));
             }
-            if p.format.is_binary() && (p.force_on != ForceOn::Subject || p.moment_unit != MomentUnit::default() || p.length_unit.is_some()) {
+            if p.format.is_binary() && (p.force_on != ForceOn::Subject || p.moment_unit != MomentUnit::default() || p.length_unit.is_some())
+            {
                 return Err(bad(
                     "force_plates",
                     "a C3D file's plates are computed from its FORCE_PLATFORM calibration, on the subject, in N, m and N·m: remove force_on, moment_unit and length_unit".into(),
@@ -642,7 +654,10 @@ impl Description {
         }
         for (path, f) in [("static.format", self.static_trial.format), ("motion.format", self.motion.format)] {
             if f == FileFormat::C3dAnalog {
-                return Err(bad(path, "\"c3d-analog\" is a C3D file's analog samples (plates, EMG); its markers are format \"c3d\"".into()));
+                return Err(bad(
+                    path,
+                    "\"c3d-analog\" is a C3D file's analog samples (plates, EMG); its markers are format \"c3d\"".into(),
+                ));
             }
         }
         for key in self.tracking.keys() {

@@ -88,12 +88,18 @@ pub fn best_preset(labels: &[String], names: &BTreeMap<Landmark, String>) -> Pre
 /// A stated preset that finds almost nothing (at most 2 roles, or a tenth) while another finds
 /// at least half of its roles (and 6 or more) is refused: the message is `landmarks.preset: ...`
 /// with what the file names and what would fit.
-pub fn resolve_preset(stated: &str, labels: &[String], names: &BTreeMap<Landmark, String>, static_file: &str) -> Result<(PresetMatch, bool), String> {
+pub fn resolve_preset(
+    stated: &str,
+    labels: &[String],
+    names: &BTreeMap<Landmark, String>,
+    static_file: &str,
+) -> Result<(PresetMatch, bool), String> {
     if stated == AUTO {
         return Ok((best_preset(labels, names), true));
     }
-    let m = match_preset(stated, labels, names)
-        .ok_or_else(|| format!("landmarks.preset: unknown preset \"{stated}\" (expected one of: {}, or \"auto\")", presets::PRESETS.join(", ")))?;
+    let m = match_preset(stated, labels, names).ok_or_else(|| {
+        format!("landmarks.preset: unknown preset \"{stated}\" (expected one of: {}, or \"auto\")", presets::PRESETS.join(", "))
+    })?;
     let best = best_preset(labels, names);
     let almost_nothing = m.matched() <= 2.max(m.of() / 10);
     if almost_nothing && best.preset != m.preset && best.matched() >= 6 && 2 * best.matched() >= best.of() {
@@ -153,9 +159,15 @@ pub struct MissingLandmark {
 /// for: both ASIS; both PSIS or the sacrum; per leg the epicondyles, malleoli, calcaneus and
 /// the 1st and 5th metatarsal heads; the hip centres when `settings.hip_centre` is
 /// `landmarks`.
-pub fn missing_required(found: &BTreeMap<Landmark, String>, looked_for: &BTreeMap<Landmark, String>, labels: &[String], hip_landmarks: bool) -> Vec<MissingLandmark> {
+pub fn missing_required(
+    found: &BTreeMap<Landmark, String>,
+    looked_for: &BTreeMap<Landmark, String>,
+    labels: &[String],
+    hip_landmarks: bool,
+) -> Vec<MissingLandmark> {
     use LandmarkKind::*;
-    let mut need: Vec<(Landmark, &str)> = vec![(Landmark::new(ASIS, Side::Left), "the pelvis frame"), (Landmark::new(ASIS, Side::Right), "the pelvis frame")];
+    let mut need: Vec<(Landmark, &str)> =
+        vec![(Landmark::new(ASIS, Side::Left), "the pelvis frame"), (Landmark::new(ASIS, Side::Right), "the pelvis frame")];
     let psis = Side::BOTH.iter().all(|s| found.contains_key(&Landmark::new(PSIS, *s)));
     if !psis {
         need.push((Landmark::SACRUM, "the pelvis frame (the sacrum, or both PSIS)"));
@@ -226,7 +238,11 @@ pub fn missing_message(static_file: &str, preset: &str, missing: &[MissingLandma
     if missing.len() == 1 {
         format!("static trial {static_file}: {}; {}", list[0], fix.replace("them", "it"))
     } else {
-        format!("static trial {static_file}: {} landmarks the model needs are missing (preset \"{preset}\"): {}; {fix}", missing.len(), list.join("; "))
+        format!(
+            "static trial {static_file}: {} landmarks the model needs are missing (preset \"{preset}\"): {}; {fix}",
+            missing.len(),
+            list.join("; ")
+        )
     }
 }
 
@@ -266,7 +282,14 @@ pub fn up_from_plates(forces: &[Vec<Vec3>]) -> Option<AxisFinding> {
 pub fn up_from_static(pelvis: &[Vec3], feet: &[Vec3], what: &str) -> Option<AxisFinding> {
     let d = centroid(pelvis)? - centroid(feet)?;
     let axis = snap(&d).filter(|_| d.norm() >= 0.25)?;
-    Some(AxisFinding { axis, evidence: format!("static trial: the pelvis {what} lie {:.2} m above the ankle and foot {what} along {}", d.dot(&axis.unit()), axis.name()) })
+    Some(AxisFinding {
+        axis,
+        evidence: format!(
+            "static trial: the pelvis {what} lie {:.2} m above the ankle and foot {what} along {}",
+            d.dot(&axis.unit()),
+            axis.name()
+        ),
+    })
 }
 
 /// Forward from the walk: the pelvis's horizontal travel (across `up`) from its first to its
@@ -282,7 +305,10 @@ pub fn forward_from_walk(pelvis: &[Vec3], up: LabAxis) -> Option<AxisFinding> {
 pub fn forward_from_feet(heel_to_toe: &[Vec3], up: LabAxis) -> Option<AxisFinding> {
     let d = horizontal(&centroid(heel_to_toe)?, up);
     let axis = snap(&d).filter(|_| d.norm() > 0.05)?;
-    Some(AxisFinding { axis, evidence: format!("static trial: heel to toe points along {} (mean {:.0} mm)", axis.name(), d.dot(&axis.unit()) * 1e3) })
+    Some(AxisFinding {
+        axis,
+        evidence: format!("static trial: heel to toe points along {} (mean {:.0} mm)", axis.name(), d.dot(&axis.unit()) * 1e3),
+    })
 }
 
 fn finite(p: &Vec3) -> bool {
@@ -375,11 +401,20 @@ pub fn resolve_up(stated: AxisSetting, e: &UpEvidence, force_on_plate: bool) -> 
 
 /// The forward axis: the stated one checked against the walk (when the pelvis clearly travels)
 /// or else the feet, or the detected one. Errors are `lab.forward: message`.
-pub fn resolve_forward(stated: AxisSetting, walk: Option<AxisFinding>, feet: Option<AxisFinding>, up: LabAxis) -> Result<(LabAxis, bool, String), String> {
+pub fn resolve_forward(
+    stated: AxisSetting,
+    walk: Option<AxisFinding>,
+    feet: Option<AxisFinding>,
+    up: LabAxis,
+) -> Result<(LabAxis, bool, String), String> {
     if let Some(a) = stated.stated()
         && a.index_sign().0 == up.index_sign().0
     {
-        return Err(format!("lab.forward: \"{}\" lies along the up axis {}: set lab.forward to a horizontal axis (or \"auto\")", a.name(), up.name()));
+        return Err(format!(
+            "lab.forward: \"{}\" lies along the up axis {}: set lab.forward to a horizontal axis (or \"auto\")",
+            a.name(),
+            up.name()
+        ));
     }
     let found = walk.or(feet);
     match (stated.stated(), found) {
@@ -463,13 +498,18 @@ pub fn task(pelvis: &[Vec3], feet: [&[Vec3]; 2], up: LabAxis) -> (Task, String) 
     // Each foot's horizontal swing relative to the pelvis (the larger horizontal range).
     let swing = |foot: &[Vec3]| -> f64 {
         let rel: Vec<Vec3> = ok.iter().filter_map(|(f, p)| foot.get(*f).filter(|q| finite(q)).map(|q| horizontal(&(q - *p), up))).collect();
-        (0..3).map(|i| rel.iter().map(|v| v[i]).fold(f64::NEG_INFINITY, f64::max) - rel.iter().map(|v| v[i]).fold(f64::INFINITY, f64::min)).fold(0.0, f64::max)
+        (0..3)
+            .map(|i| rel.iter().map(|v| v[i]).fold(f64::NEG_INFINITY, f64::max) - rel.iter().map(|v| v[i]).fold(f64::INFINITY, f64::min))
+            .fold(0.0, f64::max)
     };
     let swings = [swing(feet[0]), swing(feet[1])];
     if swings.iter().all(|s| *s > 0.5) {
         return (
             Task::Gait,
-            format!("motion: the pelvis travels {travel:.2} m while the feet swing {:.2} / {:.2} m (left / right) back and forth under it (walking on the spot or a treadmill)", swings[0], swings[1]),
+            format!(
+                "motion: the pelvis travels {travel:.2} m while the feet swing {:.2} / {:.2} m (left / right) back and forth under it (walking on the spot or a treadmill)",
+                swings[0], swings[1]
+            ),
         );
     }
     let u = up.unit();
@@ -496,9 +536,22 @@ pub fn task(pelvis: &[Vec3], feet: [&[Vec3]; 2], up: LabAxis) -> (Task, String) 
     let dip = top - lowest;
     let over = if have_feet { "its height above the feet" } else { "its height" };
     if travel < 0.5 && count >= 2 {
-        (Task::Squat, format!("motion: the pelvis goes down and up {count} times ({over} drops by up to {:.0} mm) and travels {travel:.2} m", dip * 1e3))
+        (
+            Task::Squat,
+            format!(
+                "motion: the pelvis goes down and up {count} times ({over} drops by up to {:.0} mm) and travels {travel:.2} m",
+                dip * 1e3
+            ),
+        )
     } else {
-        (Task::Other, format!("motion: the pelvis travels {travel:.2} m and goes down and up {count} time(s) by at least {:.0} mm ({over} drops by up to {:.0} mm)", depth * 1e3, dip * 1e3))
+        (
+            Task::Other,
+            format!(
+                "motion: the pelvis travels {travel:.2} m and goes down and up {count} time(s) by at least {:.0} mm ({over} drops by up to {:.0} mm)",
+                depth * 1e3,
+                dip * 1e3
+            ),
+        )
     }
 }
 
@@ -548,13 +601,19 @@ pub struct LabData<'a> {
 }
 
 /// Landmark kinds of the ankle and foot (the "feet" of the up and task detection).
-const FOOT_KINDS: [LandmarkKind; 7] = [LandmarkKind::LM, LandmarkKind::MM, LandmarkKind::CALC, LandmarkKind::MT1, LandmarkKind::MT5H, LandmarkKind::MT5, LandmarkKind::NT];
+const FOOT_KINDS: [LandmarkKind; 7] =
+    [LandmarkKind::LM, LandmarkKind::MM, LandmarkKind::CALC, LandmarkKind::MT1, LandmarkKind::MT5H, LandmarkKind::MT5, LandmarkKind::NT];
 
 impl LabData<'_> {
     /// The pelvis's labels: `tracking.pelvis` when given, else the pelvic landmarks' labels;
     /// and what they are (`markers` / `landmarks`).
     fn pelvis_labels(&self, landmarks_first: bool) -> (Vec<String>, &'static str) {
-        let lms: Vec<String> = self.landmarks.iter().filter(|(l, _)| matches!(l.kind, LandmarkKind::ASIS | LandmarkKind::PSIS | LandmarkKind::SACRUM)).map(|(_, s)| s.clone()).collect();
+        let lms: Vec<String> = self
+            .landmarks
+            .iter()
+            .filter(|(l, _)| matches!(l.kind, LandmarkKind::ASIS | LandmarkKind::PSIS | LandmarkKind::SACRUM))
+            .map(|(_, s)| s.clone())
+            .collect();
         let tracked = self.tracking.get("pelvis").cloned().unwrap_or_default();
         match (landmarks_first, lms.len() >= 2, tracked.is_empty()) {
             (true, true, _) | (false, true, true) => (lms, "landmarks"),
@@ -589,7 +648,11 @@ impl LabData<'_> {
         (0..n)
             .map(|f| {
                 let ok: Vec<Vec3> = trajs.iter().map(|t| t[f]).filter(finite).collect();
-                if ok.is_empty() || (all && ok.len() < trajs.len()) { Vec3::repeat(f64::NAN) } else { ok.iter().sum::<Vec3>() / ok.len() as f64 }
+                if ok.is_empty() || (all && ok.len() < trajs.len()) {
+                    Vec3::repeat(f64::NAN)
+                } else {
+                    ok.iter().sum::<Vec3>() / ok.len() as f64
+                }
             })
             .collect()
     }
@@ -617,7 +680,12 @@ impl LabData<'_> {
         let foot = |side: Side| -> Vec<Vec3> {
             let labels = match self.tracking.get(&format!("{}_foot", side.name())) {
                 Some(t) => t.clone(),
-                None => self.landmarks.iter().filter(|(l, _)| l.side == Some(side) && FOOT_KINDS.contains(&l.kind)).map(|(_, s)| s.clone()).collect(),
+                None => self
+                    .landmarks
+                    .iter()
+                    .filter(|(l, _)| l.side == Some(side) && FOOT_KINDS.contains(&l.kind))
+                    .map(|(_, s)| s.clone())
+                    .collect(),
             };
             self.track(&labels, false)
         };
@@ -642,11 +710,12 @@ mod tests {
     fn plug_in_gait_full_body_and_lower_body_statics_pick_plug_in_gait() {
         // Vicon's Plug-in Gait full-body marker set (head, trunk, arms, then the lower body; no
         // sacrum marker, the PSIS pair instead; no medial knee or ankle markers).
-        let full: Vec<String> = "LFHD RFHD LBHD RBHD C7 T10 CLAV STRN RBAK LSHO LUPA LELB LFRM LWRA LWRB LFIN RSHO RUPA RELB RFRM RWRA RWRB RFIN \
+        let full: Vec<String> =
+            "LFHD RFHD LBHD RBHD C7 T10 CLAV STRN RBAK LSHO LUPA LELB LFRM LWRA LWRB LFIN RSHO RUPA RELB RFRM RWRA RWRB RFIN \
              LASI RASI LPSI RPSI LTHI LKNE LTIB LANK LHEE LTOE RTHI RKNE RTIB RANK RHEE RTOE"
-            .split_whitespace()
-            .map(String::from)
-            .collect();
+                .split_whitespace()
+                .map(String::from)
+                .collect();
         let m = best_preset(&full, &BTreeMap::new());
         assert_eq!(m.preset, "plug-in-gait");
         assert_eq!((m.matched(), m.of()), (10, 15));
@@ -654,11 +723,17 @@ mod tests {
         missing.sort();
         assert_eq!(missing, ["LME", "LMM", "RME", "RMM", "SACRUM"]);
         // Lower body with the medial extension and a sacrum, labels in lower case: every role.
-        let lower: Vec<String> = "sacr lasi rasi lpsi rpsi lthi lkne lknm ltib lank lmed lhee ltoe rthi rkne rknm rtib rank rmed rhee rtoe".split_whitespace().map(String::from).collect();
+        let lower: Vec<String> = "sacr lasi rasi lpsi rpsi lthi lkne lknm ltib lank lmed lhee ltoe rthi rkne rknm rtib rank rmed rhee rtoe"
+            .split_whitespace()
+            .map(String::from)
+            .collect();
         let m = best_preset(&lower, &BTreeMap::new());
         assert_eq!((m.preset.as_str(), m.matched(), m.of()), ("plug-in-gait", 15, 15));
         // A CAST / IOR static picks cast-ior.
-        let cast: Vec<String> = ["IAS", "IPS", "FTC", "FLE", "FME", "FAX", "TTC", "FAL", "TAM", "FCC", "FM1", "FM5"].iter().flat_map(|l| [format!("L{l}"), format!("R{l}")]).collect();
+        let cast: Vec<String> = ["IAS", "IPS", "FTC", "FLE", "FME", "FAX", "TTC", "FAL", "TAM", "FCC", "FM1", "FM5"]
+            .iter()
+            .flat_map(|l| [format!("L{l}"), format!("R{l}")])
+            .collect();
         assert_eq!(best_preset(&cast, &BTreeMap::new()).preset, "cast-ior");
     }
 
@@ -675,13 +750,16 @@ mod tests {
         let up = LabAxis::PosZ;
         let n = 400;
         let feet = vec![Vec3::new(0.0, 0.0, 0.05); n];
-        let squat: Vec<Vec3> = (0..n).map(|i| Vec3::new(0.0, 0.0, 0.7 - 0.15 * (1.0 - (i as f64 / 100.0 * std::f64::consts::TAU).cos()))).collect();
+        let squat: Vec<Vec3> =
+            (0..n).map(|i| Vec3::new(0.0, 0.0, 0.7 - 0.15 * (1.0 - (i as f64 / 100.0 * std::f64::consts::TAU).cos()))).collect();
         assert_eq!(task(&squat, [&feet, &feet], up).0, Task::Squat);
         let walk: Vec<Vec3> = (0..n).map(|i| Vec3::new(0.0, 1.3 * i as f64 / 100.0, 0.9)).collect();
         assert_eq!(task(&walk, [&feet, &feet], up).0, Task::Gait);
         // On a treadmill: the pelvis stays, the feet swing 0.7 m in antiphase.
         let stay = vec![Vec3::new(0.0, 0.0, 0.9); n];
-        let swing = |phase: f64| -> Vec<Vec3> { (0..n).map(|i| Vec3::new(0.0, 0.35 * (i as f64 / 100.0 * std::f64::consts::TAU + phase).sin(), 0.05)).collect() };
+        let swing = |phase: f64| -> Vec<Vec3> {
+            (0..n).map(|i| Vec3::new(0.0, 0.35 * (i as f64 / 100.0 * std::f64::consts::TAU + phase).sin(), 0.05)).collect()
+        };
         let (l, r) = (swing(0.0), swing(std::f64::consts::PI));
         assert_eq!(task(&stay, [&l, &r], up).0, Task::Gait);
         assert_eq!(task(&stay, [&feet, &feet], up).0, Task::Other);

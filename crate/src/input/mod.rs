@@ -241,7 +241,6 @@ pub struct Trial {
     pub detection: detect::Detection,
 }
 
-
 /// The rotation from lab axes to the canonical frame (X forward, Y up, Z right).
 pub fn lab_rotation(up: description::LabAxis, forward: description::LabAxis) -> Mat3 {
     let axis = |a: description::LabAxis| {
@@ -290,15 +289,20 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
     // Landmark labels: the preset (stated or detected), then the overrides; every landmark the
     // model needs and the static trial lacks is reported at once.
     let static_labels: Vec<String> = static_sf.signals.iter().filter(|s| s.data.len() == 3).map(|s| s.name.clone()).collect();
-    let overrides: BTreeMap<Landmark, String> = desc.landmarks.names.iter().map(|(role, label)| (Landmark::from_name(role).expect("validated"), label.clone())).collect();
-    let (preset, preset_detected) = detect::resolve_preset(&desc.landmarks.preset, &static_labels, &overrides, &st.file).map_err(in_description)?;
+    let overrides: BTreeMap<Landmark, String> =
+        desc.landmarks.names.iter().map(|(role, label)| (Landmark::from_name(role).expect("validated"), label.clone())).collect();
+    let (preset, preset_detected) =
+        detect::resolve_preset(&desc.landmarks.preset, &static_labels, &overrides, &st.file).map_err(in_description)?;
     let mut landmark_labels = BTreeMap::new();
     let mut looked_for = preset.missing.clone();
     for (role, label) in &preset.found {
         if lab_static.contains_key(label) {
             landmark_labels.insert(*role, label.clone());
         } else {
-            warnings.push(format!("{}: landmark {role} (\"{label}\") has no valid sample in the averaged frames; it is treated as missing", st.file));
+            warnings.push(format!(
+                "{}: landmark {role} (\"{label}\") has no valid sample in the averaged frames; it is treated as missing",
+                st.file
+            ));
             looked_for.insert(*role, label.clone());
         }
     }
@@ -357,10 +361,17 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
     let plate_forces = plate_forces(&desc, plates_sf.as_ref());
 
     // Lab axes and task: stated and checked, or detected.
-    let data = detect::LabData { static_markers: &lab_static, landmarks: &landmark_labels, tracking: &desc.tracking, motion: &lab_motion, plate_forces: &plate_forces };
+    let data = detect::LabData {
+        static_markers: &lab_static,
+        landmarks: &landmark_labels,
+        tracking: &desc.tracking,
+        motion: &lab_motion,
+        plate_forces: &plate_forces,
+    };
     let (up, up_detected, up_evidence) = detect::resolve_up(desc.lab.up, &data.up(), force_on_plate).map_err(in_description)?;
     let (walk, feet) = data.forward(up);
-    let (forward, forward_detected, forward_evidence) = detect::resolve_forward(desc.lab.forward, walk, feet, up).map_err(in_description)?;
+    let (forward, forward_detected, forward_evidence) =
+        detect::resolve_forward(desc.lab.forward, walk, feet, up).map_err(in_description)?;
     let lab = detect::LabInfo { up, forward, up_detected, forward_detected, up_evidence, forward_evidence };
     let (found_task, task_evidence) = data.task(up);
     let task = match desc.task {
@@ -425,7 +436,8 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
                 }
             }
             checks::moment_unit(&moments_nm, desc.subject.mass_kg, k.moment_unit, &k.file, description_file)?;
-            let names = |side: Side, joint: JointKind, q: &str| format!("the {side} {joint} {q} ({})", refs[&(side.index(), joint.index(), q)]);
+            let names =
+                |side: Side, joint: JointKind, q: &str| format!("the {side} {joint} {q} ({})", refs[&(side.index(), joint.index(), q)]);
             input_flags.extend(checks::kinetics_outliers(&series, body_weight, &settings.input_checks, &k.file, &names));
             Some(JointKinetics { frames: series })
         }
@@ -514,7 +526,13 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
 }
 
 /// Read the EMG file a description names and map its channels to muscles.
-fn load_emg(e: &description::EmgFile, source: &dyn FileSource, description_file: &str, motion_duration: f64, motion_file: &str) -> Result<Emg> {
+fn load_emg(
+    e: &description::EmgFile,
+    source: &dyn FileSource,
+    description_file: &str,
+    motion_duration: f64,
+    motion_file: &str,
+) -> Result<Emg> {
     use crate::io::FileFormat;
     use description::EmgFormat;
     let sf = match e.format {
@@ -554,7 +572,9 @@ fn emg_channel(sf: &SignalFile, label: &str) -> std::result::Result<Vec<f64>, St
     let hits: Vec<(&crate::io::Signal, usize)> = sf
         .signals
         .iter()
-        .flat_map(|s| s.components.iter().enumerate().filter(|(_, c)| *c == label || format!("{}.{c}", s.name) == label).map(move |(k, _)| (s, k)))
+        .flat_map(|s| {
+            s.components.iter().enumerate().filter(|(_, c)| *c == label || format!("{}.{c}", s.name) == label).map(move |(k, _)| (s, k))
+        })
         .collect();
     match hits.as_slice() {
         [(s, k)] => Ok(s.data[*k].clone()),
@@ -571,7 +591,12 @@ fn emg_channel(sf: &SignalFile, label: &str) -> std::result::Result<Vec<f64>, St
 /// the sample times).
 fn csv_signals(text: &str, file: &str) -> Result<SignalFile> {
     let mut rdr = csv::ReaderBuilder::new().flexible(false).trim(csv::Trim::All).from_reader(text.as_bytes());
-    let headers: Vec<String> = rdr.headers().map_err(|e| Error::Input(InputError::row(file, 1, format!("cannot read the header row: {e}"))))?.iter().map(String::from).collect();
+    let headers: Vec<String> = rdr
+        .headers()
+        .map_err(|e| Error::Input(InputError::row(file, 1, format!("cannot read the header row: {e}"))))?
+        .iter()
+        .map(String::from)
+        .collect();
     if headers.is_empty() || headers.iter().any(|h| h.is_empty()) {
         return Err(Error::Input(InputError::row(file, 1, "expected a header row naming every column")));
     }
@@ -583,7 +608,14 @@ fn csv_signals(text: &str, file: &str) -> Result<SignalFile> {
             let v = if cell.is_empty() || cell.eq_ignore_ascii_case("nan") {
                 f64::NAN
             } else {
-                cell.parse::<f64>().map_err(|_| Error::Input(InputError::cell(file, row, c + 1, format!("\"{cell}\" is not a number (expected a decimal number, or an empty cell / NaN for a gap)"))))?
+                cell.parse::<f64>().map_err(|_| {
+                    Error::Input(InputError::cell(
+                        file,
+                        row,
+                        c + 1,
+                        format!("\"{cell}\" is not a number (expected a decimal number, or an empty cell / NaN for a gap)"),
+                    ))
+                })?
             };
             cols[c].push(v);
         }
@@ -594,11 +626,21 @@ fn csv_signals(text: &str, file: &str) -> Result<SignalFile> {
     if let Some(j) = time_col {
         for (i, w) in cols[j].windows(2).enumerate() {
             if w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater) {
-                return Err(Error::Input(InputError::cell(file, i + 3, j + 1, format!("time {} s is not after the previous row's {} s (expected strictly increasing times)", w[1], w[0]))));
+                return Err(Error::Input(InputError::cell(
+                    file,
+                    i + 3,
+                    j + 1,
+                    format!("time {} s is not after the previous row's {} s (expected strictly increasing times)", w[1], w[0]),
+                )));
             }
         }
         if cols[j].first().is_some_and(|t| t.is_nan()) {
-            return Err(Error::Input(InputError::cell(file, 2, j + 1, "found a gap where the time in s was expected (this column cannot have gaps)")));
+            return Err(Error::Input(InputError::cell(
+                file,
+                2,
+                j + 1,
+                "found a gap where the time in s was expected (this column cannot have gaps)",
+            )));
         }
     }
     let time = time_col.map(|i| cols[i].clone());
@@ -617,12 +659,28 @@ fn csv_signals(text: &str, file: &str) -> Result<SignalFile> {
         })
         .collect();
     let rate_hz = time.as_ref().and_then(|t| (t.len() > 1).then(|| (t.len() - 1) as f64 / (t[t.len() - 1] - t[0])));
-    Ok(SignalFile { file: file.to_string(), format: crate::io::FileFormat::Mot, frames, rate_hz, time, items: None, length_unit: None, first_data_line: 2, signals, header: BTreeMap::new(), events: Vec::new() })
+    Ok(SignalFile {
+        file: file.to_string(),
+        format: crate::io::FileFormat::Mot,
+        frames,
+        rate_hz,
+        time,
+        items: None,
+        length_unit: None,
+        first_data_line: 2,
+        signals,
+        header: BTreeMap::new(),
+        events: Vec::new(),
+    })
 }
 
 /// The static trial a description names: the parsed file, its length unit, and every marker
 /// averaged over the chosen frames, lab frame, m (markers with no valid sample left out).
-fn read_static(desc: &Description, description_file: &str, source: &dyn FileSource) -> Result<(SignalFile, LengthUnit, BTreeMap<String, Vec3>)> {
+fn read_static(
+    desc: &Description,
+    description_file: &str,
+    source: &dyn FileSource,
+) -> Result<(SignalFile, LengthUnit, BTreeMap<String, Vec3>)> {
     let st = &desc.static_trial;
     let static_sf = source.parse(&st.file, st.format)?;
     let static_unit = length_unit(&static_sf, st.length_unit, description_file, "static.length_unit")?;
@@ -664,7 +722,11 @@ fn read_static(desc: &Description, description_file: &str, source: &dyn FileSour
 /// The motion trial a description names: the parsed file, its length unit, rate (Hz), frame
 /// times (s) and marker trajectories, lab frame, m.
 #[allow(clippy::type_complexity)]
-fn read_motion(desc: &Description, description_file: &str, source: &dyn FileSource) -> Result<(SignalFile, LengthUnit, f64, Vec<f64>, BTreeMap<String, Vec<Vec3>>)> {
+fn read_motion(
+    desc: &Description,
+    description_file: &str,
+    source: &dyn FileSource,
+) -> Result<(SignalFile, LengthUnit, f64, Vec<f64>, BTreeMap<String, Vec<Vec3>>)> {
     let mo = &desc.motion;
     let motion_sf = source.parse(&mo.file, mo.format)?;
     let motion_unit = length_unit(&motion_sf, mo.length_unit, description_file, "motion.length_unit")?;
@@ -672,7 +734,10 @@ fn read_motion(desc: &Description, description_file: &str, source: &dyn FileSour
     checks::coordinates(&motion_sf, motion_scale, "motion.length_unit")?;
     let rate = rate_of(&motion_sf, mo.rate_hz, description_file, "motion.rate_hz")?;
     if motion_sf.frames < 3 {
-        return Err(Error::Input(InputError::file(&mo.file, format!("the motion trial has {} frames; at least 3 are needed", motion_sf.frames))));
+        return Err(Error::Input(InputError::file(
+            &mo.file,
+            format!("the motion trial has {} frames; at least 3 are needed", motion_sf.frames),
+        )));
     }
     let time = times_of(&motion_sf, rate)?;
     let mut lab_motion = BTreeMap::new();
@@ -743,12 +808,20 @@ pub fn detect_files(description_text: &str, description_file: &str, source: &dyn
     };
     let forces = plate_forces(&desc, plates_sf.as_ref());
     let labels: Vec<String> = static_sf.signals.iter().filter(|s| s.data.len() == 3).map(|s| s.name.clone()).collect();
-    let overrides: BTreeMap<Landmark, String> = desc.landmarks.names.iter().filter_map(|(r, l)| Some((Landmark::from_name(r)?, l.clone()))).collect();
+    let overrides: BTreeMap<Landmark, String> =
+        desc.landmarks.names.iter().filter_map(|(r, l)| Some((Landmark::from_name(r)?, l.clone()))).collect();
     let preset = detect::best_preset(&labels, &overrides);
-    let found: BTreeMap<Landmark, String> = preset.found.iter().filter(|(_, l)| lab_static.contains_key(*l)).map(|(r, l)| (*r, l.clone())).collect();
+    let found: BTreeMap<Landmark, String> =
+        preset.found.iter().filter(|(_, l)| lab_static.contains_key(*l)).map(|(r, l)| (*r, l.clone())).collect();
     let hip = desc.settings.hip_centre == crate::settings::HipCentreMethod::Landmarks;
     let missing = detect::missing_required(&found, &preset.missing, &labels, hip);
-    let data = detect::LabData { static_markers: &lab_static, landmarks: &found, tracking: &desc.tracking, motion: &lab_motion, plate_forces: &forces };
+    let data = detect::LabData {
+        static_markers: &lab_static,
+        landmarks: &found,
+        tracking: &desc.tracking,
+        motion: &lab_motion,
+        plate_forces: &forces,
+    };
     let force_on_plate = desc.force_plates.as_ref().is_some_and(|p| p.force_on == ForceOn::Plate);
     let (up, up_evidence) = match detect::resolve_up(description::AxisSetting::Auto, &data.up(), force_on_plate) {
         Ok((a, _, e)) => (Some(a), Some(e)),
@@ -785,9 +858,10 @@ fn mapping_error(e: InputError, section: &str, reference: &str, side: Side, join
 /// definition (MOT/STO: metres), never a guess.
 fn length_unit(sf: &SignalFile, given: Option<LengthUnit>, description_file: &str, field: &str) -> Result<LengthUnit> {
     let stated = match &sf.length_unit {
-        Some(u) => Some(LengthUnit::parse(u).ok_or_else(|| {
-            Error::Input(InputError::file(&sf.file, format!("unknown length unit \"{u}\" (expected mm, cm or m)")))
-        })?),
+        Some(u) => Some(
+            LengthUnit::parse(u)
+                .ok_or_else(|| Error::Input(InputError::file(&sf.file, format!("unknown length unit \"{u}\" (expected mm, cm or m)"))))?,
+        ),
         None => None,
     };
     match (stated, given) {
@@ -829,10 +903,9 @@ fn rate_of(sf: &SignalFile, given: Option<f64>, description_file: &str, field: &
         }
     }
     match (sf.rate_hz, given) {
-        (Some(s), Some(g)) if (s - g).abs() > 1e-6 * g.max(1.0) => Err(Error::Input(InputError::file(
-            description_file,
-            format!("{field} is {g} Hz but {} samples at {s} Hz", sf.file),
-        ))),
+        (Some(s), Some(g)) if (s - g).abs() > 1e-6 * g.max(1.0) => {
+            Err(Error::Input(InputError::file(description_file, format!("{field} is {g} Hz but {} samples at {s} Hz", sf.file))))
+        }
         (Some(r), _) | (None, Some(r)) => Ok(r),
         (None, None) => Err(Error::Input(InputError::file(
             description_file,
@@ -852,7 +925,11 @@ fn times_of(sf: &SignalFile, rate: f64) -> Result<Vec<f64>> {
                     &sf.file,
                     sf.line_of(i),
                     1,
-                    format!("{what} {} follows {} on the row before: {what}s must increase strictly (a repeated, reordered or spliced row)", v[i], v[i - 1]),
+                    format!(
+                        "{what} {} follows {} on the row before: {what}s must increase strictly (a repeated, reordered or spliced row)",
+                        v[i],
+                        v[i - 1]
+                    ),
                 )));
             }
         }
@@ -913,7 +990,8 @@ fn usable_tracking(
 ) -> Result<(Vec<String>, Option<String>)> {
     let motion_labels: Vec<String> = lab_motion.keys().cloned().collect();
     let static_labels: Vec<String> = lab_static.keys().cloned().collect();
-    let nearest = |name: &str, labels: &[String]| detect::nearest_label(name, labels).map_or(String::new(), |l| format!("; nearest label: \"{l}\""));
+    let nearest =
+        |name: &str, labels: &[String]| detect::nearest_label(name, labels).map_or(String::new(), |l| format!("; nearest label: \"{l}\""));
     let (mut kept, mut missing_motion, mut missing_static) = (Vec::new(), Vec::new(), Vec::new());
     for name in list {
         match (resolve_label(name, lab_motion), resolve_label(name, lab_static)) {
@@ -957,7 +1035,13 @@ fn usable_tracking(
             ),
         )));
     }
-    let warning = format!("tracking.{key}: the {seg} is tracked by {} of its {} markers ({}); marker(s) {}", kept.len(), list.len(), kept.join(", "), why.join("; marker(s) "));
+    let warning = format!(
+        "tracking.{key}: the {seg} is tracked by {} of its {} markers ({}); marker(s) {}",
+        kept.len(),
+        list.len(),
+        kept.join(", "),
+        why.join("; marker(s) ")
+    );
     Ok((kept, Some(warning)))
 }
 

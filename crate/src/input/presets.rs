@@ -122,7 +122,12 @@ pub fn plates_in(file: &crate::io::SignalFile) -> Vec<crate::input::description:
         let same = |k: &[&str]| file.signals.iter().find(|o| o.name == s.name && o.data.len() == 3 && kind_is(o, k));
         let Some(cop) = same(&["COFP", "COP"]) else { continue };
         let reference = |o: &crate::io::Signal| format!("{}:{}", o.kind.as_deref().unwrap_or_default(), o.name);
-        let p = PlateSignals { force: reference(s), cop: reference(cop), free_moment: same(&["FREEMOMENT"]).map(reference), foot: PlateFoot::Auto };
+        let p = PlateSignals {
+            force: reference(s),
+            cop: reference(cop),
+            free_moment: same(&["FREEMOMENT"]).map(reference),
+            foot: PlateFoot::Auto,
+        };
         if !out.contains(&p) {
             out.push(p);
         }

@@ -65,8 +65,11 @@ fn motion_stem(trial: &Map<String, Value>) -> Option<String> {
 /// Read a session file's text (`file` names it in messages) into its trials' descriptions.
 pub fn parse(text: &str, file: &str) -> Result<Vec<SessionTrial>> {
     let err = |m: String| Error::Input(InputError::file(file, m));
-    let v: Value = serde_json::from_str(text).map_err(|e| Error::Input(InputError::cell(file, e.line(), e.column(), format!("not valid JSON: {e}"))))?;
-    let Value::Object(top) = v else { return Err(err("a session is a JSON object with \"kneeload_session\", \"shared\" and \"trials\"".into())) };
+    let v: Value = serde_json::from_str(text)
+        .map_err(|e| Error::Input(InputError::cell(file, e.line(), e.column(), format!("not valid JSON: {e}"))))?;
+    let Value::Object(top) = v else {
+        return Err(err("a session is a JSON object with \"kneeload_session\", \"shared\" and \"trials\"".into()));
+    };
     for k in top.keys() {
         if !["kneeload_session", "shared", "trials"].contains(&k.as_str()) {
             return Err(err(format!("unknown key \"{k}\" (a session has \"kneeload_session\", \"shared\" and \"trials\")")));
@@ -79,7 +82,10 @@ pub fn parse(text: &str, file: &str) -> Result<Vec<SessionTrial>> {
     }
     let shared = match top.get("shared") {
         Some(Value::Object(m)) => Value::Object(m.clone()),
-        Some(_) => return Err(err("\"shared\" must be an object: the description keys every trial shares (subject, lab, static, landmarks, tracking, settings)".into())),
+        Some(_) => return Err(err(
+            "\"shared\" must be an object: the description keys every trial shares (subject, lab, static, landmarks, tracking, settings)"
+                .into(),
+        )),
         None => Value::Object(Map::new()),
     };
     let Some(Value::Array(trials)) = top.get("trials") else {
@@ -94,10 +100,14 @@ pub fn parse(text: &str, file: &str) -> Result<Vec<SessionTrial>> {
         let name = match t.get("name") {
             Some(Value::String(s)) => s.clone(),
             Some(_) => return Err(err(format!("trials[{i}].name must be text"))),
-            None => motion_stem(t).ok_or_else(|| err(format!("trials[{i}] has neither a \"name\" nor a \"motion\" file to be named after")))?,
+            None => {
+                motion_stem(t).ok_or_else(|| err(format!("trials[{i}] has neither a \"name\" nor a \"motion\" file to be named after")))?
+            }
         };
         if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c)) || name.starts_with('.') {
-            return Err(err(format!("trials[{i}].name \"{name}\" names the trial's output files: use letters, digits, '-', '_' and '.' (not first)")));
+            return Err(err(format!(
+                "trials[{i}].name \"{name}\" names the trial's output files: use letters, digits, '-', '_' and '.' (not first)"
+            )));
         }
         if out.iter().any(|o| o.name == name) {
             return Err(err(format!("trials[{i}]: the name \"{name}\" is used twice; each trial needs its own")));
@@ -106,7 +116,11 @@ pub fn parse(text: &str, file: &str) -> Result<Vec<SessionTrial>> {
         over.remove("name");
         let mut d = shared.clone();
         merge(&mut d, &Value::Object(over));
-        out.push(SessionTrial { label: format!("{file}, trial {name}"), name, description: serde_json::to_string_pretty(&d).expect("a JSON value") });
+        out.push(SessionTrial {
+            label: format!("{file}, trial {name}"),
+            name,
+            description: serde_json::to_string_pretty(&d).expect("a JSON value"),
+        });
     }
     Ok(out)
 }
@@ -162,18 +176,23 @@ fn extension(file: &str) -> &str {
 /// folder (a page has no folders); the described trial keeps its description as it is.
 pub fn from_files(description: &str, label: &str, files: &[GivenFile]) -> Result<Vec<SessionTrial>> {
     let err = |m: String| Error::Input(InputError::file(label, m));
-    let d: Value = serde_json::from_str(description).map_err(|e| Error::Input(InputError::cell(label, e.line(), e.column(), format!("not valid JSON: {e}"))))?;
+    let d: Value = serde_json::from_str(description)
+        .map_err(|e| Error::Input(InputError::cell(label, e.line(), e.column(), format!("not valid JSON: {e}"))))?;
     let file_of = |key: &str| d.get(key).and_then(|v| v.get("file")).and_then(Value::as_str).map(String::from);
-    let Some(motion) = file_of("motion") else { return Err(err("a session needs the description's \"motion\" file: its format picks the trials".into())) };
+    let Some(motion) = file_of("motion") else {
+        return Err(err("a session needs the description's \"motion\" file: its format picks the trials".into()));
+    };
     // A description may name a file with a folder; the files given (dropped on a page) have none.
     let same = |a: &str, b: &str| base(a) == base(b);
     let format_of = |name: &str| files.iter().find(|f| same(&f.name, name)).map(|f| f.format.as_str());
-    let Some(format) = format_of(&motion) else { return Err(err(format!("the motion file \"{motion}\" is not among the files given")))};
+    let Some(format) = format_of(&motion) else { return Err(err(format!("the motion file \"{motion}\" is not among the files given"))) };
     let static_file = file_of("static");
     let companions: Vec<String> = ["kinetics", "force_plates", "emg"].iter().filter_map(|k| file_of(k)).filter(|f| *f != motion).collect();
     let mut motions: Vec<&str> = files
         .iter()
-        .filter(|f| f.format == format && !static_file.as_ref().is_some_and(|s| same(s, &f.name)) && !companions.iter().any(|c| same(c, &f.name)))
+        .filter(|f| {
+            f.format == format && !static_file.as_ref().is_some_and(|s| same(s, &f.name)) && !companions.iter().any(|c| same(c, &f.name))
+        })
         .map(|f| f.name.as_str())
         .collect();
     motions.sort_unstable();
@@ -192,7 +211,11 @@ pub fn from_files(description: &str, label: &str, files: &[GivenFile]) -> Result
         let mut t = d.clone();
         if same(m, &motion) {
             // The described trial itself, as described.
-            out.push(SessionTrial { label: format!("{label}, trial {name}"), name, description: serde_json::to_string_pretty(&t).expect("a JSON value") });
+            out.push(SessionTrial {
+                label: format!("{label}, trial {name}"),
+                name,
+                description: serde_json::to_string_pretty(&t).expect("a JSON value"),
+            });
             continue;
         }
         t["motion"]["file"] = m.into();
@@ -207,18 +230,38 @@ pub fn from_files(description: &str, label: &str, files: &[GivenFile]) -> Result
                 match named.map(|n| format!("{dir}{n}")).filter(|n| files.iter().any(|f| same(&f.name, n))) {
                     Some(n) => n,
                     None => {
-                        let hits: Vec<&str> = files.iter().map(|f| f.name.as_str()).filter(|f| *f != m && extension(f) == ext && (stem(f) == stem(m) || extends(stem(f), stem(m)))).collect();
+                        let hits: Vec<&str> = files
+                            .iter()
+                            .map(|f| f.name.as_str())
+                            .filter(|f| *f != m && extension(f) == ext && (stem(f) == stem(m) || extends(stem(f), stem(m))))
+                            .collect();
                         match hits.as_slice() {
                             [one] => one.to_string(),
-                            [] => return Err(err(format!("trial {name} ({m}) has no {} file: expected a {ext} file named after it, as {given} is for {motion}", key.replace('_', " ")))),
-                            many => return Err(err(format!("trial {name} ({m}) has {} {} files that could be its own ({}): keep one, or list the trials in a {SESSION_FILE}", many.len(), key.replace('_', " "), many.join(", ")))),
+                            [] => {
+                                return Err(err(format!(
+                                    "trial {name} ({m}) has no {} file: expected a {ext} file named after it, as {given} is for {motion}",
+                                    key.replace('_', " ")
+                                )));
+                            }
+                            many => {
+                                return Err(err(format!(
+                                    "trial {name} ({m}) has {} {} files that could be its own ({}): keep one, or list the trials in a {SESSION_FILE}",
+                                    many.len(),
+                                    key.replace('_', " "),
+                                    many.join(", ")
+                                )));
+                            }
                         }
                     }
                 }
             };
             t[key]["file"] = file.into();
         }
-        out.push(SessionTrial { label: format!("{label}, trial {name}"), name, description: serde_json::to_string_pretty(&t).expect("a JSON value") });
+        out.push(SessionTrial {
+            label: format!("{label}, trial {name}"),
+            name,
+            description: serde_json::to_string_pretty(&t).expect("a JSON value"),
+        });
     }
     Ok(out)
 }
@@ -274,7 +317,17 @@ mod tests {
     #[test]
     fn text_trials_find_their_companions_by_name() {
         let d = r#"{"kneeload": 1, "static": {"file": "s/static.trc"}, "motion": {"file": "s/walk1.trc"}, "force_plates": {"file": "s/walk1_grf.mot"}}"#;
-        let files = given(&[("s/static.trc", "trc"), ("s/walk1.trc", "trc"), ("s/walk1_grf.mot", "mot"), ("s/walk2.trc", "trc"), ("s/walk2_grf.mot", "mot"), ("s/walk3 b.trc", "trc"), ("s/walk3 b-plates.mot", "mot"), ("s/walk10.trc", "trc"), ("s/walk10_grf.mot", "mot")]);
+        let files = given(&[
+            ("s/static.trc", "trc"),
+            ("s/walk1.trc", "trc"),
+            ("s/walk1_grf.mot", "mot"),
+            ("s/walk2.trc", "trc"),
+            ("s/walk2_grf.mot", "mot"),
+            ("s/walk3 b.trc", "trc"),
+            ("s/walk3 b-plates.mot", "mot"),
+            ("s/walk10.trc", "trc"),
+            ("s/walk10_grf.mot", "mot"),
+        ]);
         let t = from_files(d, "form", &files).unwrap();
         assert_eq!(t.iter().map(|t| t.name.as_str()).collect::<Vec<_>>(), ["walk1", "walk10", "walk2", "walk3_b"]);
         let plates = |i: usize| serde_json::from_str::<Value>(&t[i].description).unwrap()["force_plates"]["file"].clone();
@@ -284,9 +337,27 @@ mod tests {
         // Not named as walk1's is, but the one .mot named after it.
         assert_eq!(plates(3), "s/walk3 b-plates.mot");
         // A trial without its plates file, or with two, says so.
-        let e = from_files(d, "form", &given(&[("s/static.trc", "trc"), ("s/walk1.trc", "trc"), ("s/walk1_grf.mot", "mot"), ("s/walk2.trc", "trc")])).unwrap_err().to_string();
+        let e = from_files(
+            d,
+            "form",
+            &given(&[("s/static.trc", "trc"), ("s/walk1.trc", "trc"), ("s/walk1_grf.mot", "mot"), ("s/walk2.trc", "trc")]),
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("trial walk2 (s/walk2.trc) has no force plates file: expected a .mot file named after it, as s/walk1_grf.mot is for s/walk1.trc"), "{e}");
-        let e = from_files(d, "form", &given(&[("s/walk1.trc", "trc"), ("s/walk1_grf.mot", "mot"), ("s/walk2.trc", "trc"), ("s/walk2_a.mot", "mot"), ("s/walk2_b.mot", "mot")])).unwrap_err().to_string();
+        let e = from_files(
+            d,
+            "form",
+            &given(&[
+                ("s/walk1.trc", "trc"),
+                ("s/walk1_grf.mot", "mot"),
+                ("s/walk2.trc", "trc"),
+                ("s/walk2_a.mot", "mot"),
+                ("s/walk2_b.mot", "mot"),
+            ]),
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("has 2 force plates files that could be its own (s/walk2_a.mot, s/walk2_b.mot)"), "{e}");
     }
 
@@ -294,7 +365,13 @@ mod tests {
     fn companions_of_the_motion_format_are_not_trials() {
         // Visual3D exports: motion and kinetics in one format; walk02_kinetics is walk02's.
         let d = r#"{"kneeload": 1, "static": {"file": "static.txt"}, "motion": {"file": "walk01.txt"}, "kinetics": {"file": "walk01_kinetics.txt"}}"#;
-        let files = given(&[("static.txt", "v3d"), ("walk01.txt", "v3d"), ("walk01_kinetics.txt", "v3d"), ("walk02.txt", "v3d"), ("walk02_kinetics.txt", "v3d")]);
+        let files = given(&[
+            ("static.txt", "v3d"),
+            ("walk01.txt", "v3d"),
+            ("walk01_kinetics.txt", "v3d"),
+            ("walk02.txt", "v3d"),
+            ("walk02_kinetics.txt", "v3d"),
+        ]);
         let t = from_files(d, "form", &files).unwrap();
         assert_eq!(t.iter().map(|t| t.name.as_str()).collect::<Vec<_>>(), ["walk01", "walk02"]);
         assert_eq!(serde_json::from_str::<Value>(&t[1].description).unwrap()["kinetics"]["file"], "walk02_kinetics.txt");

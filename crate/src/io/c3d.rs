@@ -31,7 +31,8 @@ use crate::geom::Vec3;
 use std::collections::BTreeMap;
 
 /// What a C3D file is, for messages.
-const EXPECTED: &str = "a C3D file (c3d.org): a 512-byte header block whose second byte is 80, a parameter section, then the 3D and analog data";
+const EXPECTED: &str =
+    "a C3D file (c3d.org): a 512-byte header block whose second byte is 80, a parameter section, then the 3D and analog data";
 
 /// Processor type byte (parameter section, 4th byte) -> name.
 fn processor_name(code: u8) -> Option<&'static str> {
@@ -80,21 +81,33 @@ struct Layout {
 fn structure(bytes: &[u8], file: &str) -> Result<Layout, InputError> {
     let err = |m: String| InputError::file(file, m);
     if bytes.len() >= 2 && bytes.len() < 512 && bytes[1] != 0x50 {
-        return Err(err(format!("not a C3D file: the header's second byte is {}, expected 80 (0x50, the C3D key); expected {EXPECTED}", bytes[1])));
+        return Err(err(format!(
+            "not a C3D file: the header's second byte is {}, expected 80 (0x50, the C3D key); expected {EXPECTED}",
+            bytes[1]
+        )));
     }
     if bytes.len() < 512 {
         return Err(err(format!("truncated: {} bytes, but {EXPECTED}", bytes.len())));
     }
     if bytes[1] != 0x50 {
-        return Err(err(format!("not a C3D file: the header's second byte is {}, expected 80 (0x50, the C3D key); expected {EXPECTED}", bytes[1])));
+        return Err(err(format!(
+            "not a C3D file: the header's second byte is {}, expected 80 (0x50, the C3D key); expected {EXPECTED}",
+            bytes[1]
+        )));
     }
     let block = bytes[0] as usize;
     if block < 2 {
-        return Err(err(format!("wrong parameter block: the header's first byte puts the parameter section at block {block}, expected 2 or later (block 1 is the header)")));
+        return Err(err(format!(
+            "wrong parameter block: the header's first byte puts the parameter section at block {block}, expected 2 or later (block 1 is the header)"
+        )));
     }
     let start = (block - 1) * 512;
     if bytes.len() < start + 4 {
-        return Err(err(format!("truncated: the parameter section should start at byte {} (block {block}), but the file has {} bytes", start + 1, bytes.len())));
+        return Err(err(format!(
+            "truncated: the parameter section should start at byte {} (block {block}), but the file has {} bytes",
+            start + 1,
+            bytes.len()
+        )));
     }
     let code = bytes[start + 3];
     let processor = processor_name(code).ok_or_else(|| {
@@ -115,7 +128,9 @@ fn structure(bytes: &[u8], file: &str) -> Result<Layout, InputError> {
         )));
     }
     if block != 2 {
-        return Err(err(format!("wrong parameter block: the header puts the parameter section at block {block}; files with it right after the header (block 2), as every current writer makes them, are read")));
+        return Err(err(format!(
+            "wrong parameter block: the header puts the parameter section at block {block}; files with it right after the header (block 2), as every current writer makes them, are read"
+        )));
     }
     let big = code == 86;
     let points = word(bytes, 2, big) as usize;
@@ -124,7 +139,9 @@ fn structure(bytes: &[u8], file: &str) -> Result<Layout, InputError> {
     let last_frame = word(bytes, 5, big) as usize;
     let data_block = word(bytes, 9, big) as usize;
     if first_frame == 0 || last_frame < first_frame {
-        return Err(err(format!("wrong header: frames {first_frame} to {last_frame} (header words 4 and 5); expected a first frame from 1 and a last frame not before it")));
+        return Err(err(format!(
+            "wrong header: frames {first_frame} to {last_frame} (header words 4 and 5); expected a first frame from 1 and a last frame not before it"
+        )));
     }
     if data_block < block + blocks {
         return Err(err(format!(
@@ -135,7 +152,11 @@ fn structure(bytes: &[u8], file: &str) -> Result<Layout, InputError> {
     }
     let data_start = (data_block - 1) * 512;
     if bytes.len() < data_start {
-        return Err(err(format!("truncated: the data should start at block {data_block} (byte {}), but the file has {} bytes", data_start + 1, bytes.len())));
+        return Err(err(format!(
+            "truncated: the data should start at block {data_block} (byte {}), but the file has {} bytes",
+            data_start + 1,
+            bytes.len()
+        )));
     }
     let params = parameter_structure(&bytes[512..data_start], code, file)?;
     let channels = params.analog_used;
@@ -203,7 +224,8 @@ fn float_of(b: [u8; 4], code: u8) -> f32 {
 /// the shapes it expects; a precise message otherwise. (c3dio indexes these without checks.)
 fn parameter_structure(p: &[u8], code: u8, file: &str) -> Result<ParameterFacts, InputError> {
     let big = code == 86;
-    let bad = |at: usize, m: String| InputError::file(file, format!("wrong parameter block: {m} (parameter section, byte {})", 512 + at + 1));
+    let bad =
+        |at: usize, m: String| InputError::file(file, format!("wrong parameter block: {m} (parameter section, byte {})", 512 + at + 1));
     let u16_at = |i: usize| if big { u16::from_be_bytes([p[i], p[i + 1]]) } else { u16::from_le_bytes([p[i], p[i + 1]]) };
     let mut groups: BTreeMap<i16, String> = BTreeMap::new();
     // (group id, name) -> (type, dims, first data byte)
@@ -239,7 +261,12 @@ fn parameter_structure(p: &[u8], code: u8, file: &str) -> Result<ParameterFacts,
                 -1 | 1 => 1,
                 2 => 2,
                 4 => 4,
-                other => return Err(bad(i, format!("parameter {name} has data type {other}, expected -1 (characters), 1 (bytes), 2 (integers) or 4 (floats)"))),
+                other => {
+                    return Err(bad(
+                        i,
+                        format!("parameter {name} has data type {other}, expected -1 (characters), 1 (bytes), 2 (integers) or 4 (floats)"),
+                    ));
+                }
             };
             let nd = p[i + 1] as usize;
             i += 2;
@@ -263,7 +290,10 @@ fn parameter_structure(p: &[u8], code: u8, file: &str) -> Result<ParameterFacts,
     }
     let count = |dims: &[usize]| dims.iter().product::<usize>();
     let find = |group: &str, name: &str| {
-        params.iter().find(|(g, n, ..)| n == name && groups.get(&(*g as i16)).is_some_and(|gn| gn == group)).map(|(_, _, k, d, at)| (*k, d.clone(), *at))
+        params
+            .iter()
+            .find(|(g, n, ..)| n == name && groups.get(&(*g as i16)).is_some_and(|gn| gn == group))
+            .map(|(_, _, k, d, at)| (*k, d.clone(), *at))
     };
     // An integer scalar (USED): its value, or an error when it has no element.
     let used = |group: &str| -> Result<Option<usize>, InputError> {
@@ -278,9 +308,13 @@ fn parameter_structure(p: &[u8], code: u8, file: &str) -> Result<ParameterFacts,
         }
     };
     // Characters arrays (LABELS ...) count their entries in the last dimension.
-    let entries = |d: &[usize], kind: i8| if kind == -1 { if d.len() >= 2 { d[1..].iter().product() } else { usize::from(!d.is_empty()) } } else { count(d) };
+    let entries = |d: &[usize], kind: i8| {
+        if kind == -1 { if d.len() >= 2 { d[1..].iter().product() } else { usize::from(!d.is_empty()) } } else { count(d) }
+    };
     used("POINT")?;
-    for (group, name) in [("POINT", "RATE"), ("POINT", "SCALE"), ("ANALOG", "RATE"), ("ANALOG", "GEN_SCALE"), ("ANALOG", "BITS"), ("POINT", "FRAMES")] {
+    for (group, name) in
+        [("POINT", "RATE"), ("POINT", "SCALE"), ("ANALOG", "RATE"), ("ANALOG", "GEN_SCALE"), ("ANALOG", "BITS"), ("POINT", "FRAMES")]
+    {
         if let Some((_, d, at)) = find(group, name)
             && count(&d) == 0
         {
@@ -304,9 +338,17 @@ fn parameter_structure(p: &[u8], code: u8, file: &str) -> Result<ParameterFacts,
     {
         for (name, per) in [("TYPE", 1), ("CHANNEL", 6), ("CORNERS", 12), ("ORIGIN", 3)] {
             match find("FORCE_PLATFORM", name) {
-                None => return Err(InputError::file(file, format!("wrong parameter block: FORCE_PLATFORM:USED says {n} plates, but FORCE_PLATFORM:{name} is missing"))),
+                None => {
+                    return Err(InputError::file(
+                        file,
+                        format!("wrong parameter block: FORCE_PLATFORM:USED says {n} plates, but FORCE_PLATFORM:{name} is missing"),
+                    ));
+                }
                 Some((_, d, at)) if count(&d) < per * n => {
-                    return Err(bad(at, format!("FORCE_PLATFORM:{name} has {} values, but FORCE_PLATFORM:USED says {n} plates ({per} each)", count(&d))));
+                    return Err(bad(
+                        at,
+                        format!("FORCE_PLATFORM:{name} has {} values, but FORCE_PLATFORM:USED says {n} plates ({per} each)", count(&d)),
+                    ));
                 }
                 _ => {}
             }
@@ -316,22 +358,32 @@ fn parameter_structure(p: &[u8], code: u8, file: &str) -> Result<ParameterFacts,
             && let Some((_, d, at)) = find("FORCE_PLATFORM", "CHANNEL")
             && d.first().is_none_or(|rows| *rows < 8)
         {
-            return Err(bad(at, format!("FORCE_PLATFORM:CHANNEL has {d:?} dimensions, but a TYPE 3 plate needs 8 channels (Fx12 Fx34 Fy14 Fy23 Fz1 Fz2 Fz3 Fz4): expected [8, {n}]")));
+            return Err(bad(
+                at,
+                format!(
+                    "FORCE_PLATFORM:CHANNEL has {d:?} dimensions, but a TYPE 3 plate needs 8 channels (Fx12 Fx34 Fy14 Fy23 Fz1 Fz2 Fz3 Fz4): expected [8, {n}]"
+                ),
+            ));
         }
         cal_matrices = calibration_matrices(find("FORCE_PLATFORM", "CAL_MATRIX"), &types, code, p, file)?;
     }
     // Character arrays ([length, n]) as trimmed strings.
     let strings_of = |group: &str, name: &str| -> Vec<String> {
         match find(group, name) {
-            Some((-1, d, at)) if d.len() == 2 => (0..d[1]).map(|k| String::from_utf8_lossy(&p[at + k * d[0]..at + (k + 1) * d[0]]).trim().to_string()).collect(),
+            Some((-1, d, at)) if d.len() == 2 => {
+                (0..d[1]).map(|k| String::from_utf8_lossy(&p[at + k * d[0]..at + (k + 1) * d[0]]).trim().to_string()).collect()
+            }
             Some((-1, d, at)) if d.len() == 1 => vec![String::from_utf8_lossy(&p[at..at + d[0]]).trim().to_string()],
             _ => Vec::new(),
         }
     };
     // The points that are a model's outputs, not markers (Plug-in Gait writes its joint angles,
     // forces, moments and powers as points, named in these parameters).
-    let model_outputs: Vec<String> =
-        ["ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS"].iter().flat_map(|n| strings_of("POINT", n)).filter(|l| !l.is_empty()).collect();
+    let model_outputs: Vec<String> = ["ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS"]
+        .iter()
+        .flat_map(|n| strings_of("POINT", n))
+        .filter(|l| !l.is_empty())
+        .collect();
     // Events: EVENT:USED of them, CONTEXTS and LABELS (characters, [length, n]) and TIMES
     // (floats, [2, n]: minutes and seconds).
     let mut events = Vec::new();
@@ -348,14 +400,32 @@ fn parameter_structure(p: &[u8], code: u8, file: &str) -> Result<ParameterFacts,
                 })
                 .collect(),
             // One value per event, seconds: how some writers (c3dio among them) store it.
-            Some((4, d, at)) if d.len() == 1 => (0..d[0]).map(|k| float_of([p[at + 4 * k], p[at + 4 * k + 1], p[at + 4 * k + 2], p[at + 4 * k + 3]], code) as f64).collect(),
-            _ => return Err(InputError::file(file, format!("wrong parameter block: EVENT:USED says {n} events, but EVENT:TIMES is missing or not [2, n] floats"))),
+            Some((4, d, at)) if d.len() == 1 => {
+                (0..d[0]).map(|k| float_of([p[at + 4 * k], p[at + 4 * k + 1], p[at + 4 * k + 2], p[at + 4 * k + 3]], code) as f64).collect()
+            }
+            _ => {
+                return Err(InputError::file(
+                    file,
+                    format!("wrong parameter block: EVENT:USED says {n} events, but EVENT:TIMES is missing or not [2, n] floats"),
+                ));
+            }
         };
         if times.len() < n || labels.len() < n {
-            return Err(InputError::file(file, format!("wrong parameter block: EVENT:USED says {n} events, but EVENT:TIMES has {} and EVENT:LABELS {}", times.len(), labels.len())));
+            return Err(InputError::file(
+                file,
+                format!(
+                    "wrong parameter block: EVENT:USED says {n} events, but EVENT:TIMES has {} and EVENT:LABELS {}",
+                    times.len(),
+                    labels.len()
+                ),
+            ));
         }
         for k in 0..n {
-            events.push(super::FileEvent { context: contexts.get(k).cloned().unwrap_or_default(), label: labels[k].clone(), time_s: times[k] });
+            events.push(super::FileEvent {
+                context: contexts.get(k).cloned().unwrap_or_default(),
+                label: labels[k].clone(),
+                time_s: times[k],
+            });
         }
         events.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
     }
@@ -364,7 +434,13 @@ fn parameter_structure(p: &[u8], code: u8, file: &str) -> Result<ParameterFacts,
 
 /// The FORCE_PLATFORM:TYPE of each of the `n` plates, refused unless it is a type read here
 /// (2, 3 or 4). `found` is the parameter's (type, dimensions, first data byte).
-fn plate_types(found: Option<(i8, Vec<usize>, usize)>, n: usize, u16_at: &dyn Fn(usize) -> u16, p: &[u8], file: &str) -> Result<Vec<i16>, InputError> {
+fn plate_types(
+    found: Option<(i8, Vec<usize>, usize)>,
+    n: usize,
+    u16_at: &dyn Fn(usize) -> u16,
+    p: &[u8],
+    file: &str,
+) -> Result<Vec<i16>, InputError> {
     let Some((kind, _, at)) = found else { return Ok(Vec::new()) };
     let types: Vec<i16> = (0..n).map(|k| if kind == 2 { u16_at(at + 2 * k) as i16 } else { p[at + k] as i8 as i16 }).collect();
     for (k, t) in types.iter().enumerate() {
@@ -390,24 +466,53 @@ fn plate_types(found: Option<(i8, Vec<usize>, usize)>, n: usize, u16_at: &dyn Fn
 /// FORCE_PLATFORM:CAL_MATRIX: floats [6, 6, m], stored a column at a time (c3d.org: element
 /// (1,1,1) first, (6,1,1) ends the first column). `m` is either every plate, or the TYPE 4
 /// plates only, in order (writers do both); any other count is refused.
-fn calibration_matrices(found: Option<(i8, Vec<usize>, usize)>, types: &[i16], code: u8, p: &[u8], file: &str) -> Result<Vec<Option<[[f64; 6]; 6]>>, InputError> {
+fn calibration_matrices(
+    found: Option<(i8, Vec<usize>, usize)>,
+    types: &[i16],
+    code: u8,
+    p: &[u8],
+    file: &str,
+) -> Result<Vec<Option<[[f64; 6]; 6]>>, InputError> {
     let calibrated: Vec<usize> = (0..types.len()).filter(|&k| types[k] == 4).collect();
     let Some(&first) = calibrated.first() else { return Ok(vec![None; types.len()]) };
     let Some((kind, dims, at)) = found else {
-        return Err(InputError::file(file, format!("force plate {} is FORCE_PLATFORM:TYPE 4, but FORCE_PLATFORM:CAL_MATRIX (its 6 x 6 calibration matrix) is missing", first + 1)));
+        return Err(InputError::file(
+            file,
+            format!(
+                "force plate {} is FORCE_PLATFORM:TYPE 4, but FORCE_PLATFORM:CAL_MATRIX (its 6 x 6 calibration matrix) is missing",
+                first + 1
+            ),
+        ));
     };
     let values = dims.iter().product::<usize>();
     if kind != 4 || dims.len() < 2 || dims[0] != 6 || dims[1] != 6 || values % 36 != 0 {
-        return Err(InputError::file(file, format!("wrong parameter block: FORCE_PLATFORM:CAL_MATRIX has type {kind} and dimensions {dims:?}, expected floats [6, 6, plates]")));
+        return Err(InputError::file(
+            file,
+            format!(
+                "wrong parameter block: FORCE_PLATFORM:CAL_MATRIX has type {kind} and dimensions {dims:?}, expected floats [6, 6, plates]"
+            ),
+        ));
     }
     let held = values / 36;
-    let slot = |k: usize| if held >= types.len() { Some(k) } else if held == calibrated.len() { calibrated.iter().position(|c| *c == k) } else { None };
+    let slot = |k: usize| {
+        if held >= types.len() {
+            Some(k)
+        } else if held == calibrated.len() {
+            calibrated.iter().position(|c| *c == k)
+        } else {
+            None
+        }
+    };
     let mut out = vec![None; types.len()];
     for &k in &calibrated {
         let Some(m) = slot(k) else {
             return Err(InputError::file(
                 file,
-                format!("wrong parameter block: FORCE_PLATFORM:CAL_MATRIX holds {held} matrices, expected one per plate ({}) or one per TYPE 4 plate ({})", types.len(), calibrated.len()),
+                format!(
+                    "wrong parameter block: FORCE_PLATFORM:CAL_MATRIX holds {held} matrices, expected one per plate ({}) or one per TYPE 4 plate ({})",
+                    types.len(),
+                    calibrated.len()
+                ),
             ));
         };
         let mut c = [[0.0; 6]; 6];
@@ -418,7 +523,10 @@ fn calibration_matrices(found: Option<(i8, Vec<usize>, usize)>, types: &[i16], c
             }
         }
         if c.iter().flatten().any(|v| !v.is_finite()) || c.iter().flatten().all(|v| *v == 0.0) {
-            return Err(InputError::file(file, format!("FORCE_PLATFORM:CAL_MATRIX of plate {}: the matrix is zero or not finite, expected the plate's calibration", k + 1)));
+            return Err(InputError::file(
+                file,
+                format!("FORCE_PLATFORM:CAL_MATRIX of plate {}: the matrix is zero or not finite, expected the plate's calibration", k + 1),
+            ));
         }
         out[k] = Some(c);
     }
@@ -430,7 +538,11 @@ fn parse_error(e: c3dio::C3dParseError) -> String {
     use c3dio::C3dParseError as E;
     match e {
         E::InvalidProcessorType => "wrong processor type: expected 84 (Intel), 85 (DEC) or 86 (SGI/MIPS)".into(),
-        E::InvalidParameterStartBlock | E::InvalidParametersOffset | E::InvalidParameterData | E::InvalidNextParameter | E::InvalidGroupId => {
+        E::InvalidParameterStartBlock
+        | E::InvalidParametersOffset
+        | E::InvalidParameterData
+        | E::InvalidNextParameter
+        | E::InvalidGroupId => {
             format!("wrong parameter block: the parameter section cannot be read ({e:?}); the file is damaged")
         }
         E::MissingGroup(g) | E::GroupNotFound(g) => format!("the parameter section has no {g} group"),
@@ -439,7 +551,9 @@ fn parse_error(e: c3dio::C3dParseError) -> String {
         E::InsufficientBlocks(what) => format!("truncated: the file ends inside its {what} section"),
         E::NotEnoughData => "truncated: the data section is shorter than the header says".into(),
         E::AnalogBytesPerFrameMismatch | E::AnalogOffsetScaleMismatch | E::InsufficientAnalogOffsets => {
-            format!("wrong parameter block: the ANALOG parameters disagree with each other or with the header ({e:?}: channels, samples per frame, SCALE and OFFSET must match)")
+            format!(
+                "wrong parameter block: the ANALOG parameters disagree with each other or with the header ({e:?}: channels, samples per frame, SCALE and OFFSET must match)"
+            )
         }
         E::FrameRateMismatch(a, b) => format!("wrong parameter block: the header's frame rate {a} Hz and POINT:RATE {b} Hz disagree"),
         E::ScaleFactorMismatch(a, b) => format!("wrong parameter block: the header's scale factor {a} and POINT:SCALE {b} disagree"),
@@ -460,7 +574,9 @@ fn read(bytes: &[u8], file: &str) -> Result<(c3dio::C3d, Layout), InputError> {
     // gets a copy with no events (EVENT:USED 0, the header's event key cleared).
     let hidden;
     let bytes = match layout.event_used {
-        Some((at, kind)) if bytes[at..at + kind.unsigned_abs() as usize].iter().any(|b| *b != 0) || bytes[298..302].iter().any(|b| *b != 0) => {
+        Some((at, kind))
+            if bytes[at..at + kind.unsigned_abs() as usize].iter().any(|b| *b != 0) || bytes[298..302].iter().any(|b| *b != 0) =>
+        {
             let mut b = bytes.to_vec();
             b[at..at + kind.unsigned_abs() as usize].fill(0);
             b[298..302].fill(0);
@@ -470,8 +586,12 @@ fn read(bytes: &[u8], file: &str) -> Result<(c3dio::C3d, Layout), InputError> {
         _ => bytes,
     };
     #[cfg(not(target_arch = "wasm32"))]
-    let parsed = std::panic::catch_unwind(|| c3dio::C3d::from_bytes(bytes).map_err(Box::new))
-        .map_err(|_| InputError::file(file, "wrong parameter block: the parameter section is malformed (the C3D parser could not follow it); the file is damaged"))?;
+    let parsed = std::panic::catch_unwind(|| c3dio::C3d::from_bytes(bytes).map_err(Box::new)).map_err(|_| {
+        InputError::file(
+            file,
+            "wrong parameter block: the parameter section is malformed (the C3D parser could not follow it); the file is damaged",
+        )
+    })?;
     #[cfg(target_arch = "wasm32")]
     let parsed = c3dio::C3d::from_bytes(bytes).map_err(Box::new);
     let c3d = parsed.map_err(|e| InputError::file(file, parse_error(*e)))?;
@@ -484,14 +604,21 @@ pub fn parse(bytes: &[u8], file: &str, format: FileFormat) -> Result<SignalFile,
     let (c3d, layout) = read(bytes, file)?;
     let point_rate = c3d.points.frame_rate as f64;
     if !(point_rate.is_finite() && point_rate > 0.0) {
-        return Err(InputError::file(file, format!("the 3D frame rate (header words 11-12, POINT:RATE) is {point_rate}, expected a positive rate in Hz")));
+        return Err(InputError::file(
+            file,
+            format!("the 3D frame rate (header words 11-12, POINT:RATE) is {point_rate}, expected a positive rate in Hz"),
+        ));
     }
     let frames = c3d.points.rows();
     let header_frames = layout.frames;
     if c3d.points.cols() > 0 && frames < header_frames {
         return Err(InputError::file(
             file,
-            format!("truncated: the header announces {header_frames} frames (frames {} to {}), the data section holds {frames}", layout.first_frame, layout.first_frame + header_frames - 1),
+            format!(
+                "truncated: the header announces {header_frames} frames (frames {} to {}), the data section holds {frames}",
+                layout.first_frame,
+                layout.first_frame + header_frames - 1
+            ),
         ));
     }
     let t0 = (layout.first_frame - 1) as f64 / point_rate;
@@ -506,10 +633,14 @@ pub fn parse(bytes: &[u8], file: &str, format: FileFormat) -> Result<SignalFile,
 /// The markers' label: as written, without a subject prefix (`Jo:LASI`) that every prefixed
 /// label shares (Vicon writes one).
 fn marker_labels(labels: &[String], count: usize) -> Vec<String> {
-    let raw: Vec<String> = (0..count).map(|m| labels.get(m).map(|l| l.trim().to_string()).filter(|l| !l.is_empty()).unwrap_or_else(|| format!("POINT{}", m + 1))).collect();
+    let raw: Vec<String> = (0..count)
+        .map(|m| labels.get(m).map(|l| l.trim().to_string()).filter(|l| !l.is_empty()).unwrap_or_else(|| format!("POINT{}", m + 1)))
+        .collect();
     let prefixes: Vec<&str> = raw.iter().filter_map(|l| l.split_once(':').map(|(p, _)| p)).collect();
     match prefixes.first() {
-        Some(first) if prefixes.iter().all(|p| p == first) => raw.iter().map(|l| l.strip_prefix(&format!("{first}:")).unwrap_or(l).to_string()).collect(),
+        Some(first) if prefixes.iter().all(|p| p == first) => {
+            raw.iter().map(|l| l.strip_prefix(&format!("{first}:")).unwrap_or(l).to_string()).collect()
+        }
         _ => raw,
     }
 }
@@ -650,29 +781,48 @@ fn geometry(p: &c3dio::ForcePlatform, offset: bool, to_m: f64, into: f64, file: 
     Ok(PlateGeometry { centre, axes, origin })
 }
 
-fn analog_file(c3d: &c3dio::C3d, file: &str, t0: f64, mut header: BTreeMap<String, String>, layout: &Layout) -> Result<SignalFile, InputError> {
+fn analog_file(
+    c3d: &c3dio::C3d,
+    file: &str,
+    t0: f64,
+    mut header: BTreeMap<String, String>,
+    layout: &Layout,
+) -> Result<SignalFile, InputError> {
     let a = &c3d.analog;
     let rate = a.rate as f64;
     let samples = a.rows();
     if a.cols() == 0 || samples == 0 {
-        return Err(InputError::file(file, "no analog data (ANALOG:USED is 0): this file has no force plates or EMG to read as c3d-analog; read its markers with format \"c3d\""));
+        return Err(InputError::file(
+            file,
+            "no analog data (ANALOG:USED is 0): this file has no force plates or EMG to read as c3d-analog; read its markers with format \"c3d\"",
+        ));
     }
     if !(rate.is_finite() && rate > 0.0) {
         return Err(InputError::file(file, format!("ANALOG:RATE is {rate}, expected a positive rate in Hz")));
     }
-    let label_of = |ch: usize| a.labels.get(ch).map(|l| l.trim().to_string()).filter(|l| !l.is_empty()).unwrap_or_else(|| format!("channel {}", ch + 1));
+    let label_of = |ch: usize| {
+        a.labels.get(ch).map(|l| l.trim().to_string()).filter(|l| !l.is_empty()).unwrap_or_else(|| format!("channel {}", ch + 1))
+    };
     let point_unit: String = c3d.points.units.iter().collect::<String>().trim().to_string();
     let mut signals = Vec::new();
     if !c3d.forces.is_empty() {
         let to_m = metres_per(&point_unit).ok_or_else(|| {
-            InputError::file(file, format!("POINT:UNITS is \"{point_unit}\": the force plates' corners and origins are in it, expected mm, cm or m"))
+            InputError::file(
+                file,
+                format!("POINT:UNITS is \"{point_unit}\": the force plates' corners and origins are in it, expected mm, cm or m"),
+            )
         })?;
         for (k, p) in c3d.forces.iter().enumerate() {
             let n = k + 1;
             let (fm, offset) = plate_loads(c3d, p, layout.cal_matrices.get(k).copied().flatten(), to_m, file, n)?;
             // The subject pushes into the plate: at the largest load the measured force points
             // along the plate's z or against it, and the transducer lies that way.
-            let into = fm.iter().map(|(f, _)| *f).max_by(|a, b| a.norm().total_cmp(&b.norm())).filter(|f| f.norm() > 20.0).map_or(1.0, |f| f.z.signum());
+            let into = fm
+                .iter()
+                .map(|(f, _)| *f)
+                .max_by(|a, b| a.norm().total_cmp(&b.norm()))
+                .filter(|f| f.norm() > 20.0)
+                .map_or(1.0, |f| f.z.signum());
             let g = geometry(p, offset, to_m, into, file, n)?;
             let mut force: Vec<Vec<f64>> = (0..3).map(|_| Vec::with_capacity(samples)).collect();
             let mut cop: Vec<Vec<f64>> = (0..3).map(|_| Vec::with_capacity(samples)).collect();
@@ -689,7 +839,15 @@ fn analog_file(c3d: &c3dio::C3d, file: &str, t0: f64, mut header: BTreeMap<Strin
             let xyz = || vec!["X".to_string(), "Y".to_string(), "Z".to_string()];
             let cols: Vec<usize> = p.channels[..3].iter().map(|c| *c as usize).collect();
             for (kind, data) in [("FORCE", force), ("COFP", cop), ("FREEMOMENT", free)] {
-                signals.push(Signal { name: name.clone(), kind: Some(kind.into()), folder: None, source: None, components: xyz(), columns: cols.clone(), data });
+                signals.push(Signal {
+                    name: name.clone(),
+                    kind: Some(kind.into()),
+                    folder: None,
+                    source: None,
+                    components: xyz(),
+                    columns: cols.clone(),
+                    data,
+                });
             }
         }
         header.insert("FORCE_PLATFORM:USED".to_string(), c3d.forces.len().to_string());
@@ -738,14 +896,26 @@ fn analog_file(c3d: &c3dio::C3d, file: &str, t0: f64, mut header: BTreeMap<Strin
 ///
 /// The channels are ANALOG:SCALE'd and offset as c3dio reads them; FORCE_PLATFORM:ZERO is not
 /// applied (the exports read here are zeroed by the lab's software).
-fn plate_loads(c3d: &c3dio::C3d, p: &c3dio::ForcePlatform, cal: Option<[[f64; 6]; 6]>, to_m: f64, file: &str, n: usize) -> Result<(Vec<(Vec3, Vec3)>, bool), InputError> {
+fn plate_loads(
+    c3d: &c3dio::C3d,
+    p: &c3dio::ForcePlatform,
+    cal: Option<[[f64; 6]; 6]>,
+    to_m: f64,
+    file: &str,
+    n: usize,
+) -> Result<(Vec<(Vec3, Vec3)>, bool), InputError> {
     let a = &c3d.analog;
     let unit_of = |ch: usize| a.units.get(ch).map(|u| u.trim().to_string()).unwrap_or_default();
-    let label_of = |ch: usize| a.labels.get(ch).map(|l| l.trim().to_string()).filter(|l| !l.is_empty()).unwrap_or_else(|| format!("channel {}", ch + 1));
+    let label_of = |ch: usize| {
+        a.labels.get(ch).map(|l| l.trim().to_string()).filter(|l| !l.is_empty()).unwrap_or_else(|| format!("channel {}", ch + 1))
+    };
     let kistler = p.plate_type == c3dio::ForcePlatformType::Type3;
     let ch: Vec<usize> = p.channels[..if kistler { 8 } else { 6 }].iter().map(|c| *c as usize).collect();
     if let Some(bad) = ch.iter().find(|c| **c == 0 || **c > a.cols()) {
-        return Err(InputError::file(file, format!("FORCE_PLATFORM:CHANNEL of plate {n} names analog channel {bad}, but the file has channels 1 to {}", a.cols())));
+        return Err(InputError::file(
+            file,
+            format!("FORCE_PLATFORM:CHANNEL of plate {n} names analog channel {bad}, but the file has channels 1 to {}", a.cols()),
+        ));
     }
     // Which channels carry forces in N: all of a Kistler's, type 2's first three, none of type
     // 4's (its channels are the transducer's raw outputs; the matrix makes the units).
@@ -759,14 +929,24 @@ fn plate_loads(c3d: &c3dio::C3d, p: &c3dio::ForcePlatform, cal: Option<[[f64; 6]
         let unit = unit_of(c - 1);
         if i < forces {
             if !unit.is_empty() && !unit.eq_ignore_ascii_case("n") {
-                return Err(InputError::file(file, format!("plate {n}'s force channel {} (\"{}\") is in \"{unit}\", expected N (ANALOG:UNITS)", c, label_of(c - 1))));
+                return Err(InputError::file(
+                    file,
+                    format!("plate {n}'s force channel {} (\"{}\") is in \"{unit}\", expected N (ANALOG:UNITS)", c, label_of(c - 1)),
+                ));
             }
         } else if p.plate_type == c3dio::ForcePlatformType::Type2 {
             scale[i] = if unit.is_empty() {
                 to_m // no unit stated: moments in N times the length unit
             } else {
                 newton_metres_per(&unit).ok_or_else(|| {
-                    InputError::file(file, format!("plate {n}'s moment channel {} (\"{}\") is in \"{unit}\", expected N·mm or N·m (ANALOG:UNITS)", c, label_of(c - 1)))
+                    InputError::file(
+                        file,
+                        format!(
+                            "plate {n}'s moment channel {} (\"{}\") is in \"{unit}\", expected N·mm or N·m (ANALOG:UNITS)",
+                            c,
+                            label_of(c - 1)
+                        ),
+                    )
                 })?
             };
         }
@@ -779,20 +959,28 @@ fn plate_loads(c3d: &c3dio::C3d, p: &c3dio::ForcePlatform, cal: Option<[[f64; 6]
             if !(sa.abs() > 1e-4 && sb.abs() > 1e-4) {
                 return Err(InputError::file(
                     file,
-                    format!("FORCE_PLATFORM:ORIGIN of plate {n} (TYPE 3) is ({}, {}, {}): expected a and b, half the sensors' spacing along the plate's x and y, and az0", p.origin[0], p.origin[1], p.origin[2]),
+                    format!(
+                        "FORCE_PLATFORM:ORIGIN of plate {n} (TYPE 3) is ({}, {}, {}): expected a and b, half the sensors' spacing along the plate's x and y, and az0",
+                        p.origin[0], p.origin[1], p.origin[2]
+                    ),
                 ));
             }
             (0..samples)
                 .map(|s| {
                     let v: [f64; 8] = std::array::from_fn(|i| value(s, i));
                     let f = Vec3::new(v[0] + v[1], v[2] + v[3], v[4] + v[5] + v[6] + v[7]);
-                    let m = Vec3::new(sb * (v[4] + v[5] - v[6] - v[7]), sa * (-v[4] + v[5] + v[6] - v[7]), sb * (v[1] - v[0]) + sa * (v[2] - v[3]));
+                    let m = Vec3::new(
+                        sb * (v[4] + v[5] - v[6] - v[7]),
+                        sa * (-v[4] + v[5] + v[6] - v[7]),
+                        sb * (v[1] - v[0]) + sa * (v[2] - v[3]),
+                    );
                     (f, m)
                 })
                 .collect()
         }
         c3dio::ForcePlatformType::Type4 => {
-            let cal = cal.ok_or_else(|| InputError::file(file, format!("force plate {n} is FORCE_PLATFORM:TYPE 4, but has no CAL_MATRIX")))?;
+            let cal =
+                cal.ok_or_else(|| InputError::file(file, format!("force plate {n} is FORCE_PLATFORM:TYPE 4, but has no CAL_MATRIX")))?;
             (0..samples)
                 .map(|s| {
                     let v: [f64; 6] = std::array::from_fn(|i| value(s, i));
@@ -801,7 +989,9 @@ fn plate_loads(c3d: &c3dio::C3d, p: &c3dio::ForcePlatform, cal: Option<[[f64; 6]
                 })
                 .collect()
         }
-        _ => (0..samples).map(|s| (Vec3::new(value(s, 0), value(s, 1), value(s, 2)), Vec3::new(value(s, 3), value(s, 4), value(s, 5)))).collect(),
+        _ => (0..samples)
+            .map(|s| (Vec3::new(value(s, 0), value(s, 1), value(s, 2)), Vec3::new(value(s, 3), value(s, 4), value(s, 5))))
+            .collect(),
     };
     Ok((loads, !kistler))
 }
@@ -903,7 +1093,10 @@ fn record_geometry(p: &PlateRecord) -> Result<PlateGeometry, String> {
 pub fn write(path: &std::path::Path, record: &C3dRecord) -> Result<(), String> {
     use c3dio::{AnalogOffset, ForcePlatform, ForcePlatformType, MarkerPoint};
     let frames = record.markers.first().map_or_else(
-        || record.plates.first().map_or(0, |p| p.force.len()).max(record.channels.first().map_or(0, |c| c.2.len())) / record.analog_per_frame.max(1),
+        || {
+            record.plates.first().map_or(0, |p| p.force.len()).max(record.channels.first().map_or(0, |c| c.2.len()))
+                / record.analog_per_frame.max(1)
+        },
         |m| m.1.len(),
     );
     if frames == 0 || frames > u16::MAX as usize {
@@ -964,7 +1157,16 @@ pub fn write(path: &std::path::Path, record: &C3dRecord) -> Result<(), String> {
                     let (dx, dy) = (m.z / (4.0 * b), m.z / (4.0 * a));
                     let (mx, my) = (m.x / (4.0 * b), m.y / (4.0 * a));
                     let q = fp.z / 4.0;
-                    vec![fp.x / 2.0 - dx, fp.x / 2.0 + dx, fp.y / 2.0 + dy, fp.y / 2.0 - dy, q + mx - my, q + mx + my, q - mx + my, q - mx - my]
+                    vec![
+                        fp.x / 2.0 - dx,
+                        fp.x / 2.0 + dx,
+                        fp.y / 2.0 + dy,
+                        fp.y / 2.0 - dy,
+                        q + mx - my,
+                        q + mx + my,
+                        q - mx + my,
+                        q - mx - my,
+                    ]
                 }
                 (_, Some(inverse)) => {
                     let raw = inverse * nalgebra::Vector6::new(fp.x, fp.y, fp.z, mp.x, mp.y, mp.z);
@@ -979,7 +1181,16 @@ pub fn write(path: &std::path::Path, record: &C3dRecord) -> Result<(), String> {
         let first = columns.len();
         let names: &[(&str, &str)] = match plate.output {
             PlateOutput::SixComponent => &[("Fx", "N"), ("Fy", "N"), ("Fz", "N"), ("Mx", "Nmm"), ("My", "Nmm"), ("Mz", "Nmm")],
-            PlateOutput::Kistler { .. } => &[("Fx12_", "N"), ("Fx34_", "N"), ("Fy14_", "N"), ("Fy23_", "N"), ("Fz1_", "N"), ("Fz2_", "N"), ("Fz3_", "N"), ("Fz4_", "N")],
+            PlateOutput::Kistler { .. } => &[
+                ("Fx12_", "N"),
+                ("Fx34_", "N"),
+                ("Fy14_", "N"),
+                ("Fy23_", "N"),
+                ("Fz1_", "N"),
+                ("Fz2_", "N"),
+                ("Fz3_", "N"),
+                ("Fz4_", "N"),
+            ],
             PlateOutput::Calibrated { .. } => &[("Fx", "V"), ("Fy", "V"), ("Fz", "V"), ("Mx", "V"), ("My", "V"), ("Mz", "V")],
         };
         for (i, (name, unit)) in names.iter().enumerate() {

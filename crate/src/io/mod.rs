@@ -99,7 +99,11 @@ impl FileFormat {
                 return Some(FileFormat::Qtsv);
             }
             if no == 1 && nexus::section_name(line).is_some() {
-                return Some(if nexus::section_name(line) == Some("Devices") && !text.contains("\nTrajectories") { FileFormat::NexusDevices } else { FileFormat::Nexus });
+                return Some(if nexus::section_name(line) == Some("Devices") && !text.contains("\nTrajectories") {
+                    FileFormat::NexusDevices
+                } else {
+                    FileFormat::Nexus
+                });
             }
             if first.eq_ignore_ascii_case("endheader") {
                 return Some(FileFormat::Mot);
@@ -631,17 +635,19 @@ mod text {
     /// Read the data rows: blank lines before the first row are skipped, blank lines at the end
     /// are allowed, a blank line between data rows is an error (it would shift every row
     /// number). Fields beyond `width` must be empty (trailing tabs); a short row is an error.
-    pub(super) fn read_table<'a>(
-        lines: impl Iterator<Item = (usize, &'a str)>,
-        spec: &TableSpec<'_>,
-    ) -> Result<Table, InputError> {
+    pub(super) fn read_table<'a>(lines: impl Iterator<Item = (usize, &'a str)>, spec: &TableSpec<'_>) -> Result<Table, InputError> {
         let file = spec.file;
         let mut required = vec![false; spec.width];
         for &(j, _) in spec.required {
             required[j] = true;
         }
-        let mut fill =
-            Filler { spec, columns: vec![Vec::new(); spec.width], required, decimals_of: spec.decimals_of.unwrap_or(usize::MAX), max_decimals: 0 };
+        let mut fill = Filler {
+            spec,
+            columns: vec![Vec::new(); spec.width],
+            required,
+            decimals_of: spec.decimals_of.unwrap_or(usize::MAX),
+            max_decimals: 0,
+        };
         let mut first_line = 0;
         let mut rows = 0;
         let mut blank_at: Option<usize> = None;
@@ -890,7 +896,12 @@ mod text {
             if v.is_nan() && self.required[j] {
                 let what = spec.required.iter().find(|r| r.0 == j).map_or("a number", |r| r.1);
                 let found = if cell.is_empty() { "an empty cell".to_string() } else { quote(cell) };
-                return Err(InputError::cell(file, no, j + 1, format!("found {found} where {what} was expected (this column cannot have gaps)")));
+                return Err(InputError::cell(
+                    file,
+                    no,
+                    j + 1,
+                    format!("found {found} where {what} was expected (this column cannot have gaps)"),
+                ));
             }
             if j == self.decimals_of {
                 self.max_decimals = self.max_decimals.max(decimals(cell));
@@ -962,10 +973,7 @@ mod text {
                     file,
                     first_line + i + 1,
                     column,
-                    format!(
-                        "time {} s is not after the previous row's {} s (expected strictly increasing times)",
-                        w[1], w[0]
-                    ),
+                    format!("time {} s is not after the previous row's {} s (expected strictly increasing times)", w[1], w[0]),
                 ));
             }
         }
@@ -1048,7 +1056,9 @@ mod text {
                     return Err(InputError::row(
                         file,
                         b,
-                        format!("blank line between data rows (row {no} holds more data; blank lines are allowed only at the end of the file)"),
+                        format!(
+                            "blank line between data rows (row {no} holds more data; blank lines are allowed only at the end of the file)"
+                        ),
                     ));
                 }
                 if rows == 0 {
@@ -1065,14 +1075,24 @@ mod text {
                             file,
                             no,
                             j + 1,
-                            format!("unexpected value {} after the last column (expected {} fields: {})", quote(cell), spec.width, spec.layout),
+                            format!(
+                                "unexpected value {} after the last column (expected {} fields: {})",
+                                quote(cell),
+                                spec.width,
+                                spec.layout
+                            ),
                         ));
                     }
                     let v = reference_value(cell).ok_or_else(|| not_a_number(file, no, j + 1, cell))?;
                     if v.is_nan() && required[j] {
                         let what = spec.required.iter().find(|r| r.0 == j).map_or("a number", |r| r.1);
                         let found = if cell.is_empty() { "an empty cell".to_string() } else { quote(cell) };
-                        return Err(InputError::cell(file, no, j + 1, format!("found {found} where {what} was expected (this column cannot have gaps)")));
+                        return Err(InputError::cell(
+                            file,
+                            no,
+                            j + 1,
+                            format!("found {found} where {what} was expected (this column cannot have gaps)"),
+                        ));
                     }
                     if j == decimals_of {
                         max_decimals = max_decimals.max(decimals(cell));
@@ -1121,12 +1141,61 @@ mod text {
         #[test]
         fn value_agrees_with_the_definition() {
             let cells = [
-                "", "0", "-0", "+0", "-0.0", "0.000000", "-0.000000", "5.", ".5", "+.5", "-.5", ".", "-", "+", "+-1", "--1", "1.2.3",
-                "00012", "1e5", "1E-3", "1.5e-3", "e5", "1e", "inf", "-inf", "+Infinity", "INF", "nan", "NaN", "-nan", "+-NaN", "--nan",
-                "nan1", "1e400", "-1e400", "1e-400", "9007199254740992", "9007199254740993", "9007199254740991", "900719925474099.3",
-                "1234567890123456789", "12345678901234567890", "0.0000000000000000000001", "0.00000000000000000000001",
-                "0.1234567890123456789", "123456789012345678.9", "617.247620", "-88.909790", "101.5119767", "1,5", " 1", "1 ", "0x10",
-                "١", "1\u{a0}",
+                "",
+                "0",
+                "-0",
+                "+0",
+                "-0.0",
+                "0.000000",
+                "-0.000000",
+                "5.",
+                ".5",
+                "+.5",
+                "-.5",
+                ".",
+                "-",
+                "+",
+                "+-1",
+                "--1",
+                "1.2.3",
+                "00012",
+                "1e5",
+                "1E-3",
+                "1.5e-3",
+                "e5",
+                "1e",
+                "inf",
+                "-inf",
+                "+Infinity",
+                "INF",
+                "nan",
+                "NaN",
+                "-nan",
+                "+-NaN",
+                "--nan",
+                "nan1",
+                "1e400",
+                "-1e400",
+                "1e-400",
+                "9007199254740992",
+                "9007199254740993",
+                "9007199254740991",
+                "900719925474099.3",
+                "1234567890123456789",
+                "12345678901234567890",
+                "0.0000000000000000000001",
+                "0.00000000000000000000001",
+                "0.1234567890123456789",
+                "123456789012345678.9",
+                "617.247620",
+                "-88.909790",
+                "101.5119767",
+                "1,5",
+                " 1",
+                "1 ",
+                "0x10",
+                "١",
+                "1\u{a0}",
             ];
             for c in cells {
                 assert!(same(value(c), reference_value(c)), "{c:?}: {:?} vs {:?}", value(c), reference_value(c));
@@ -1176,9 +1245,43 @@ mod text {
         #[test]
         fn read_table_agrees_with_the_definition() {
             let cells = [
-                "1", "2.5", "-3.25", " 4 ", "  617.247620", "0.000000", "-0", "", " ", "NaN", "nan", "-NaN", "+-nan", "inf", "1e3", "1.5e-3",
-                "1,5", "abc", "1 2", "\u{a0}7\u{a0}", "\u{2003}", "é", "\r", "\x0b8\x0c", "5.", ".5", ".", "-", "12345678901234567890",
-                "0.00000000000000000000001", "9007199254740993", "\t", ",", "  ", "\t\t", "0.0017", "1E2",
+                "1",
+                "2.5",
+                "-3.25",
+                " 4 ",
+                "  617.247620",
+                "0.000000",
+                "-0",
+                "",
+                " ",
+                "NaN",
+                "nan",
+                "-NaN",
+                "+-nan",
+                "inf",
+                "1e3",
+                "1.5e-3",
+                "1,5",
+                "abc",
+                "1 2",
+                "\u{a0}7\u{a0}",
+                "\u{2003}",
+                "é",
+                "\r",
+                "\x0b8\x0c",
+                "5.",
+                ".5",
+                ".",
+                "-",
+                "12345678901234567890",
+                "0.00000000000000000000001",
+                "9007199254740993",
+                "\t",
+                ",",
+                "  ",
+                "\t\t",
+                "0.0017",
+                "1E2",
             ];
             let mut r = Lcg(11);
             let mut checked = 0;
@@ -1196,7 +1299,17 @@ mod text {
                     let n = if r.below(4) == 0 { r.below(width + 3) } else { width };
                     let row: Vec<&str> = (0..n)
                         .map(|_| {
-                            let common = ["1", "-2.5", "0.017", "  3.0", "617.247620", "-0.37898285", "101.5119767", "0.00000000", "12345678.123456789"];
+                            let common = [
+                                "1",
+                                "-2.5",
+                                "0.017",
+                                "  3.0",
+                                "617.247620",
+                                "-0.37898285",
+                                "101.5119767",
+                                "0.00000000",
+                                "12345678.123456789",
+                            ];
                             if r.below(3) == 0 { cells[r.below(cells.len())] } else { common[r.below(common.len())] }
                         })
                         .collect();
@@ -1227,7 +1340,8 @@ mod text {
                     (Ok(a), Ok(b)) => {
                         checked += 1;
                         assert_eq!((a.first_line, a.rows, a.max_decimals), (b.first_line, b.rows, b.max_decimals), "{text:?}");
-                        let bits = |t: &Table| t.columns.iter().map(|c| c.iter().map(|v| v.to_bits()).collect::<Vec<_>>()).collect::<Vec<_>>();
+                        let bits =
+                            |t: &Table| t.columns.iter().map(|c| c.iter().map(|v| v.to_bits()).collect::<Vec<_>>()).collect::<Vec<_>>();
                         assert_eq!(bits(a), bits(b), "{text:?}");
                     }
                     (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string(), "{text:?}"),

@@ -45,7 +45,8 @@ const COMPUTED_KEYS: [&str; 6] = ["name", "version", "nRows", "nColumns", "datar
 /// `nRows`/`datarows` and `nColumns`/`datacolumns` (time included) must match the table; times
 /// must strictly increase.
 pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
-    const EXPECTED: &str = "an OpenSim MOT/STO file: header lines, a line \"endheader\", the column names, then one row of numbers per time";
+    const EXPECTED: &str =
+        "an OpenSim MOT/STO file: header lines, a line \"endheader\", the column names, then one row of numbers per time";
     text::not_empty(text, file, EXPECTED)?;
     let mut lines = text::lines(text);
     let mut header: BTreeMap<String, String> = BTreeMap::new();
@@ -92,7 +93,10 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
 
     // Column names.
     let Some((names_row, names_line)) = lines.by_ref().find(|(_, l)| !text::is_blank(l)) else {
-        return Err(InputError::file(file, format!("nothing after \"endheader\" in row {end} (expected the column names, then the numbers)")));
+        return Err(InputError::file(
+            file,
+            format!("nothing after \"endheader\" in row {end} (expected the column names, then the numbers)"),
+        ));
     };
     let names = text::header_fields(names_line, Sep::TabOrSpace);
     let mut column_of: BTreeMap<&str, usize> = BTreeMap::new();
@@ -106,7 +110,10 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
                 file,
                 names_row,
                 j + 1,
-                format!("found the number {} where a column name was expected (the row after \"endheader\" names the columns)", text::quote(name)),
+                format!(
+                    "found the number {} where a column name was expected (the row after \"endheader\" names the columns)",
+                    text::quote(name)
+                ),
             ));
         }
         let is_time = name.eq_ignore_ascii_case("time");

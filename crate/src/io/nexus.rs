@@ -83,26 +83,50 @@ pub fn parse(text: &str, file: &str, format: FileFormat) -> Result<SignalFile, I
             file,
             no,
             1,
-            format!("found {} where a section name was expected ({}){}", text::quote(line.split(',').next().unwrap_or("")), SECTIONS.join(", "), text::looks_like(text, format)),
+            format!(
+                "found {} where a section name was expected ({}){}",
+                text::quote(line.split(',').next().unwrap_or("")),
+                SECTIONS.join(", "),
+                text::looks_like(text, format)
+            ),
         ));
     }
     let Some(section) = all.iter().find(|s| s.name == want) else {
         let have: Vec<&str> = all.iter().map(|s| s.name).collect();
-        let hint = if format == FileFormat::NexusDevices { "export the devices (force plates, EMG) too, or read this file as format \"nexus\"" } else { "export the trajectories too, or read this file as format \"nexus-devices\"" };
+        let hint = if format == FileFormat::NexusDevices {
+            "export the devices (force plates, EMG) too, or read this file as format \"nexus\""
+        } else {
+            "export the trajectories too, or read this file as format \"nexus-devices\""
+        };
         return Err(InputError::file(file, format!("has no {want} section (it has: {}); {hint}", have.join(", "))));
     };
     // The trajectory rate gives every section's frames their time.
     let rate_of = |s: &Section| -> Result<f64, InputError> {
-        let (no, line) = s.lines.first().copied().ok_or_else(|| InputError::row(file, s.row, format!("the {} section ends after its name (expected its sampling rate in Hz on the next row)", s.name)))?;
+        let (no, line) = s.lines.first().copied().ok_or_else(|| {
+            InputError::row(
+                file,
+                s.row,
+                format!("the {} section ends after its name (expected its sampling rate in Hz on the next row)", s.name),
+            )
+        })?;
         let cell = line.split(',').next().unwrap_or("").trim();
         cell.parse::<f64>().ok().filter(|v| v.is_finite() && *v > 0.0).ok_or_else(|| {
-            InputError::cell(file, no, 1, format!("found {} where the {} section's sampling rate was expected (a positive number of Hz)", text::quote(cell), s.name))
+            InputError::cell(
+                file,
+                no,
+                1,
+                format!("found {} where the {} section's sampling rate was expected (a positive number of Hz)", text::quote(cell), s.name),
+            )
         })
     };
     let rate = rate_of(section)?;
     let header = |k: usize, what: &str| -> Result<(usize, Vec<&str>), InputError> {
         let (no, line) = section.lines.get(k).copied().ok_or_else(|| {
-            InputError::row(file, section.lines.last().map_or(section.row, |l| l.0), format!("the {want} section ends before its {what} row (expected a rate, names, components and units rows, then data)"))
+            InputError::row(
+                file,
+                section.lines.last().map_or(section.row, |l| l.0),
+                format!("the {want} section ends before its {what} row (expected a rate, names, components and units rows, then data)"),
+            )
         })?;
         Ok((no, line.split(',').map(str::trim).collect()))
     };
@@ -110,7 +134,15 @@ pub fn parse(text: &str, file: &str, format: FileFormat) -> Result<SignalFile, I
     let (comp_row, comps) = header(2, "components")?;
     let (units_row, units) = header(3, "units")?;
     if comps.first().copied() != Some("Frame") || comps.get(1).copied() != Some("Sub Frame") {
-        return Err(InputError::cell(file, comp_row, 1, format!("found {} where \"Frame,Sub Frame\" was expected (the {want} section's components row starts with them)", text::quote(&comps[..comps.len().min(2)].join(",")))));
+        return Err(InputError::cell(
+            file,
+            comp_row,
+            1,
+            format!(
+                "found {} where \"Frame,Sub Frame\" was expected (the {want} section's components row starts with them)",
+                text::quote(&comps[..comps.len().min(2)].join(","))
+            ),
+        ));
     }
     let mut width = comps.len();
     while width > 2 && comps[width - 1].is_empty() {
@@ -125,16 +157,39 @@ pub fn parse(text: &str, file: &str, format: FileFormat) -> Result<SignalFile, I
     for (j, comp) in comps.iter().enumerate().take(width).skip(2) {
         let name = names.get(j).copied().unwrap_or("");
         if comp.is_empty() {
-            return Err(InputError::cell(file, comp_row, j + 1, format!("empty component name in the {want} section (expected X, Y, Z, Fx ... over every data column)")));
+            return Err(InputError::cell(
+                file,
+                comp_row,
+                j + 1,
+                format!("empty component name in the {want} section (expected X, Y, Z, Fx ... over every data column)"),
+            ));
         }
         if !name.is_empty() {
             let label = if format == FileFormat::Nexus { name.rsplit(':').next().unwrap_or(name).to_string() } else { name.to_string() };
             if let Some(first) = seen.insert(label.clone(), j + 1) {
-                return Err(InputError::cell(file, names_row, j + 1, format!("{} appears twice, in columns {first} and {} (expected names to be unique)", text::quote(&label), j + 1)));
+                return Err(InputError::cell(
+                    file,
+                    names_row,
+                    j + 1,
+                    format!("{} appears twice, in columns {first} and {} (expected names to be unique)", text::quote(&label), j + 1),
+                ));
             }
-            signals.push(Signal { name: label, kind: None, folder: None, source: None, components: Vec::new(), columns: Vec::new(), data: Vec::new() });
+            signals.push(Signal {
+                name: label,
+                kind: None,
+                folder: None,
+                source: None,
+                components: Vec::new(),
+                columns: Vec::new(),
+                data: Vec::new(),
+            });
         } else if j == 2 {
-            return Err(InputError::cell(file, names_row, 3, format!("no name over the first signal column of the {want} section (expected a marker or device name)")));
+            return Err(InputError::cell(
+                file,
+                names_row,
+                3,
+                format!("no name over the first signal column of the {want} section (expected a marker or device name)"),
+            ));
         }
         let s = signals.last_mut().expect("the first column has a name");
         s.components.push(comp.to_string());
@@ -143,7 +198,12 @@ pub fn parse(text: &str, file: &str, format: FileFormat) -> Result<SignalFile, I
     if format == FileFormat::Nexus
         && let Some(s) = signals.iter().find(|s| s.components.len() != 3)
     {
-        return Err(InputError::cell(file, names_row, s.columns[0], format!("marker {} has {} columns (expected X, Y, Z)", text::quote(&s.name), s.components.len())));
+        return Err(InputError::cell(
+            file,
+            names_row,
+            s.columns[0],
+            format!("marker {} has {} columns (expected X, Y, Z)", text::quote(&s.name), s.components.len()),
+        ));
     }
     // The length unit: the markers', or the first centre of pressure's.
     let length_unit = signals

@@ -33,8 +33,11 @@ use std::collections::BTreeMap;
 pub const FIRST_KEY: &str = "NO_OF_FRAMES";
 
 /// The header keys that must be present.
-const REQUIRED: [(&str, &str); 3] =
-    [("NO_OF_FRAMES", "the number of frames"), ("FREQUENCY", "the marker sampling rate in Hz"), ("MARKER_NAMES", "the marker names, one per field")];
+const REQUIRED: [(&str, &str); 3] = [
+    ("NO_OF_FRAMES", "the number of frames"),
+    ("FREQUENCY", "the marker sampling rate in Hz"),
+    ("MARKER_NAMES", "the marker names, one per field"),
+];
 
 /// Parse a QTM 3D TSV export. `file` names the file in messages.
 ///
@@ -72,7 +75,11 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
                 file,
                 1,
                 1,
-                format!("found {} where \"{FIRST_KEY}\" was expected (a Qualisys TSV export starts with NO_OF_FRAMES and the number of frames){}", text::quote(key), text::looks_like(text, FileFormat::Qtsv)),
+                format!(
+                    "found {} where \"{FIRST_KEY}\" was expected (a Qualisys TSV export starts with NO_OF_FRAMES and the number of frames){}",
+                    text::quote(key),
+                    text::looks_like(text, FileFormat::Qtsv)
+                ),
             ));
         }
         if !key.chars().all(|c| c.is_ascii_uppercase() || c.is_ascii_digit() || c == '_') {
@@ -80,7 +87,10 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
                 file,
                 no,
                 1,
-                format!("found {} in the header (expected a key such as FREQUENCY or MARKER_NAMES and its values, or the column names Frame, Time, ...)", text::quote(key)),
+                format!(
+                    "found {} in the header (expected a key such as FREQUENCY or MARKER_NAMES and its values, or the column names Frame, Time, ...)",
+                    text::quote(key)
+                ),
             ));
         }
         let values = &fields[1..];
@@ -91,7 +101,11 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
             key.to_string()
         };
         if let Some(first) = key_row.insert(key.clone(), no) {
-            return Err(InputError::row(file, no, format!("header key {} appears twice, in rows {first} and {no} (expected each once)", text::quote(&key))));
+            return Err(InputError::row(
+                file,
+                no,
+                format!("header key {} appears twice, in rows {first} and {no} (expected each once)", text::quote(&key)),
+            ));
         }
         if key == "MARKER_NAMES" {
             names = values.iter().enumerate().map(|(j, n)| (j + 2, n.to_string())).collect();
@@ -105,9 +119,10 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
     }
     let number = |key: &str, what: &str| -> Result<f64, InputError> {
         let t = header[key].split('\t').next().unwrap_or("");
-        t.parse::<f64>().ok().filter(|v| v.is_finite() && *v >= 0.0).ok_or_else(|| {
-            InputError::cell(file, key_row[key], 2, format!("{key} {} is not a number (expected {what})", text::quote(t)))
-        })
+        t.parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite() && *v >= 0.0)
+            .ok_or_else(|| InputError::cell(file, key_row[key], 2, format!("{key} {} is not a number (expected {what})", text::quote(t))))
     };
     let rate = number("FREQUENCY", "the marker sampling rate in Hz")?;
     if rate <= 0.0 {
@@ -121,7 +136,10 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
             file,
             key_row["DATA_INCLUDED"],
             2,
-            format!("DATA_INCLUDED is {} (expected 3D: export the 3D marker data from QTM; 6DOF and skeleton exports hold no marker coordinates)", text::quote(included)),
+            format!(
+                "DATA_INCLUDED is {} (expected 3D: export the 3D marker data from QTM; 6DOF and skeleton exports hold no marker coordinates)",
+                text::quote(included)
+            ),
         ));
     }
     let names_row = key_row["MARKER_NAMES"];
@@ -134,14 +152,24 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
             return Err(InputError::cell(file, names_row, *col, "empty marker name (expected one name per field after MARKER_NAMES)"));
         }
         if let Some(first) = seen.insert(name, *col) {
-            return Err(InputError::cell(file, names_row, *col, format!("marker {} appears twice, in columns {first} and {col} (expected marker names to be unique)", text::quote(name))));
+            return Err(InputError::cell(
+                file,
+                names_row,
+                *col,
+                format!("marker {} appears twice, in columns {first} and {col} (expected marker names to be unique)", text::quote(name)),
+            ));
         }
     }
     let markers = names.len();
     if header.contains_key("NO_OF_MARKERS") {
         let n = number("NO_OF_MARKERS", "the number of markers")?;
         if n != markers as f64 {
-            return Err(InputError::cell(file, key_row["NO_OF_MARKERS"], 2, format!("NO_OF_MARKERS is {n} but MARKER_NAMES (row {names_row}) names {markers} markers (expected them to agree)")));
+            return Err(InputError::cell(
+                file,
+                key_row["NO_OF_MARKERS"],
+                2,
+                format!("NO_OF_MARKERS is {n} but MARKER_NAMES (row {names_row}) names {markers} markers (expected them to agree)"),
+            ));
         }
     }
 
@@ -156,7 +184,15 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
         let fields = text::header_fields(line, Sep::Tab);
         let cell = |j: usize| fields.get(j).copied().unwrap_or("");
         if cell(1) != "Time" {
-            return Err(InputError::cell(file, no, 2, format!("found {} where \"Time\" was expected (the column names are Frame, Time, then X Y Z for each marker)", text::quote(cell(1)))));
+            return Err(InputError::cell(
+                file,
+                no,
+                2,
+                format!(
+                    "found {} where \"Time\" was expected (the column names are Frame, Time, then X Y Z for each marker)",
+                    text::quote(cell(1))
+                ),
+            ));
         }
         for (k, (_, name)) in names.iter().enumerate() {
             for (a, axis) in ["X", "Y", "Z"].iter().enumerate() {
@@ -166,7 +202,12 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
                         file,
                         no,
                         j + 1,
-                        format!("found {} where \"{name} {axis}\" was expected (MARKER_NAMES, row {names_row}, names marker {} {})", text::quote(cell(j)), k + 1, text::quote(name)),
+                        format!(
+                            "found {} where \"{name} {axis}\" was expected (MARKER_NAMES, row {names_row}, names marker {} {})",
+                            text::quote(cell(j)),
+                            k + 1,
+                            text::quote(name)
+                        ),
                     ));
                 }
             }
@@ -176,18 +217,40 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
                 file,
                 no,
                 3 * markers + 3,
-                format!("column {} has no marker (MARKER_NAMES names {markers} markers, up to column {})", text::quote(cell(2 + 3 * markers)), 2 + 3 * markers),
+                format!(
+                    "column {} has no marker (MARKER_NAMES names {markers} markers, up to column {})",
+                    text::quote(cell(2 + 3 * markers)),
+                    2 + 3 * markers
+                ),
             ));
         }
     }
 
     let width = lead + 3 * markers;
-    let layout = if lead == 2 { format!("Frame, Time and X Y Z for each of the {markers} markers") } else { format!("X Y Z for each of the {markers} markers") };
+    let layout = if lead == 2 {
+        format!("Frame, Time and X Y Z for each of the {markers} markers")
+    } else {
+        format!("X Y Z for each of the {markers} markers")
+    };
     let required: &[(usize, &str)] = if lead == 2 { &[(0, "the frame number (Frame)"), (1, "the time in s (Time)")] } else { &[] };
-    let spec = TableSpec { file, width, sep: Sep::Tab, required, layout: &layout, header_end: last_header, decimals_of: None, rows_hint: text::rows_hint_in(text, width) };
+    let spec = TableSpec {
+        file,
+        width,
+        sep: Sep::Tab,
+        required,
+        layout: &layout,
+        header_end: last_header,
+        decimals_of: None,
+        rows_hint: text::rows_hint_in(text, width),
+    };
     let mut table = text::read_table(lines, &spec)?;
     if frames != table.rows as f64 {
-        return Err(InputError::cell(file, key_row["NO_OF_FRAMES"], 2, format!("NO_OF_FRAMES is {frames} but the file has {}; expected them to agree", table.rows_text())));
+        return Err(InputError::cell(
+            file,
+            key_row["NO_OF_FRAMES"],
+            2,
+            format!("NO_OF_FRAMES is {frames} but the file has {}; expected them to agree", table.rows_text()),
+        ));
     }
     let (items, time) = if lead == 2 {
         text::check_increasing(file, &table.columns[1], table.first_line, 2)?;

@@ -42,7 +42,8 @@ pub const KEY_FILE_NAME: &str = "FileName";
 /// [`KEY_FILE_NAME`] from row 1. `NumMarkers` and `NumFrames`, when present, must match the
 /// marker names and the data rows. Times must strictly increase.
 pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
-    const EXPECTED: &str = "a TRC file: PathFileType, the header names and values, Frame# Time and the marker names, the X Y Z labels, then one row per frame";
+    const EXPECTED: &str =
+        "a TRC file: PathFileType, the header names and values, Frame# Time and the marker names, the X Y Z labels, then one row per frame";
     text::not_empty(text, file, EXPECTED)?;
     let mut lines = text::lines(text);
     let rows = text::header_rows(&mut lines, HEADER_ROWS, file, EXPECTED)?;
@@ -66,7 +67,10 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
             file,
             1,
             2,
-            format!("PathFileType {} is not supported (expected 4, the TRC layout OpenSim and Motion Analysis write)", text::quote(cell(0, 1))),
+            format!(
+                "PathFileType {} is not supported (expected 4, the TRC layout OpenSim and Motion Analysis write)",
+                text::quote(cell(0, 1))
+            ),
         ));
     }
     let mut header = BTreeMap::new();
@@ -82,13 +86,21 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
             file,
             3,
             j + 1,
-            format!("value {} has no header name above it in row 2 (expected a name such as DataRate, NumFrames or Units)", text::quote(values[j])),
+            format!(
+                "value {} has no header name above it in row 2 (expected a name such as DataRate, NumFrames or Units)",
+                text::quote(values[j])
+            ),
         ));
     }
     let mut column_of: BTreeMap<&str, usize> = BTreeMap::new();
     for (j, &name) in names.iter().enumerate() {
         if name.is_empty() {
-            return Err(InputError::cell(file, 2, j + 1, "empty header name (expected names such as DataRate, NumFrames or Units, side by side)"));
+            return Err(InputError::cell(
+                file,
+                2,
+                j + 1,
+                "empty header name (expected names such as DataRate, NumFrames or Units, side by side)",
+            ));
         }
         if let Some(first) = column_of.insert(name, j) {
             return Err(InputError::cell(
@@ -100,7 +112,12 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
         }
         let value = values.get(j).copied().unwrap_or("");
         if value.is_empty() {
-            return Err(InputError::cell(file, 3, j + 1, format!("no value for {name} (expected a value below each header name of row 2)")));
+            return Err(InputError::cell(
+                file,
+                3,
+                j + 1,
+                format!("no value for {name} (expected a value below each header name of row 2)"),
+            ));
         }
         header.insert(name.to_string(), value.to_string());
     }
@@ -112,7 +129,12 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
     };
     let (rate_col, rate_text) = required("DataRate", "the marker sampling rate in Hz")?;
     let rate = rate_text.parse::<f64>().ok().filter(|r| r.is_finite() && *r > 0.0).ok_or_else(|| {
-        InputError::cell(file, 3, rate_col, format!("DataRate {} is not a positive number (expected the sampling rate in Hz)", text::quote(rate_text)))
+        InputError::cell(
+            file,
+            3,
+            rate_col,
+            format!("DataRate {} is not a positive number (expected the sampling rate in Hz)", text::quote(rate_text)),
+        )
     })?;
     let (unit_col, unit_text) = required("Units", "the length unit: mm, cm or m")?;
     let unit = UNITS.iter().find(|u| u.eq_ignore_ascii_case(unit_text)).ok_or_else(|| {
@@ -136,7 +158,10 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
             file,
             4,
             1,
-            format!("found {} where \"Frame#\" was expected (row 4 of a TRC file names the columns: Frame#, Time, then the markers)", text::quote(cell(3, 0))),
+            format!(
+                "found {} where \"Frame#\" was expected (row 4 of a TRC file names the columns: Frame#, Time, then the markers)",
+                text::quote(cell(3, 0))
+            ),
         ));
     }
     if !cell(3, 1).eq_ignore_ascii_case("Time") {
@@ -144,13 +169,20 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
             file,
             4,
             2,
-            format!("found {} where \"Time\" was expected (row 4 of a TRC file names the columns: Frame#, Time, then the markers)", text::quote(cell(3, 1))),
+            format!(
+                "found {} where \"Time\" was expected (row 4 of a TRC file names the columns: Frame#, Time, then the markers)",
+                text::quote(cell(3, 1))
+            ),
         ));
     }
     let marker_row = &rows[3];
     let markers = marker_row.len().saturating_sub(2).div_ceil(3);
     if markers == 0 {
-        return Err(InputError::row(file, 4, "no marker names after Frame# and Time (expected a marker name every 3 columns from column 3)"));
+        return Err(InputError::row(
+            file,
+            4,
+            "no marker names after Frame# and Time (expected a marker name every 3 columns from column 3)",
+        ));
     }
     let mut marker_column: BTreeMap<&str, usize> = BTreeMap::new();
     let mut signals = Vec::with_capacity(markers);
@@ -183,7 +215,12 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
                 file,
                 4,
                 j + 1,
-                format!("marker {} appears twice, in columns {} and {} (expected marker names to be unique)", text::quote(name), first + 1, j + 1),
+                format!(
+                    "marker {} appears twice, in columns {} and {} (expected marker names to be unique)",
+                    text::quote(name),
+                    first + 1,
+                    j + 1
+                ),
             ));
         }
         signals.push(Signal {
@@ -197,7 +234,12 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
         });
     }
     if let Some((col, n)) = num_markers.filter(|&(_, n)| n != markers) {
-        return Err(InputError::cell(file, 3, col, format!("NumMarkers is {n} but row 4 names {markers} markers (expected them to agree)")));
+        return Err(InputError::cell(
+            file,
+            3,
+            col,
+            format!("NumMarkers is {n} but row 4 names {markers} markers (expected them to agree)"),
+        ));
     }
 
     // Row 5: empty below Frame# and Time, then the component labels.
@@ -232,7 +274,11 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
                     file,
                     5,
                     j + 1,
-                    format!("empty component label under marker {} (expected X{n}, Y{n}, Z{n} or similar labels)", text::quote(&s.name), n = k + 1),
+                    format!(
+                        "empty component label under marker {} (expected X{n}, Y{n}, Z{n} or similar labels)",
+                        text::quote(&s.name),
+                        n = k + 1
+                    ),
                 ));
             }
             s.components.push(label.to_string());
@@ -304,7 +350,10 @@ pub fn write_with(file: &SignalFile, options: &WriteOptions) -> Result<String, I
     let unit = file.length_unit.as_deref().filter(|u| UNITS.contains(u)).ok_or_else(|| {
         InputError::file(
             name,
-            format!("cannot write a TRC file with length unit {:?} (expected Some(\"mm\"), Some(\"cm\") or Some(\"m\"), written as Units)", file.length_unit),
+            format!(
+                "cannot write a TRC file with length unit {:?} (expected Some(\"mm\"), Some(\"cm\") or Some(\"m\"), written as Units)",
+                file.length_unit
+            ),
         )
     })?;
     if file.signals.is_empty() {
@@ -313,7 +362,11 @@ pub fn write_with(file: &SignalFile, options: &WriteOptions) -> Result<String, I
     if let Some(s) = file.signals.iter().find(|s| s.components.len() != 3) {
         return Err(InputError::file(
             name,
-            format!("cannot write signal {} as a TRC marker: it has {} components (expected 3: X, Y, Z)", text::quote(&s.name), s.components.len()),
+            format!(
+                "cannot write signal {} as a TRC marker: it has {} components (expected 3: X, Y, Z)",
+                text::quote(&s.name),
+                s.components.len()
+            ),
         ));
     }
 

@@ -219,10 +219,7 @@ impl SegmentPose {
     /// As a [`Frame`].
     pub fn frame(&self) -> Frame {
         let r = &self.rotation;
-        Frame {
-            rot: Mat3::new(r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2]),
-            origin: v3(self.origin),
-        }
+        Frame { rot: Mat3::new(r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2]), origin: v3(self.origin) }
     }
 }
 
@@ -374,7 +371,11 @@ fn check_point(p: &[f64; 3]) -> std::result::Result<(), String> {
         return Err("expected three finite numbers (m)".into());
     }
     match p.iter().find(|c| !POINT_COORDINATE_M.contains(**c)) {
-        Some(c) => Err(format!("a coordinate of {} is out of range; expected {} from the segment frame's origin", crate::settings::number(*c), POINT_COORDINATE_M.describe())),
+        Some(c) => Err(format!(
+            "a coordinate of {} is out of range; expected {} from the segment frame's origin",
+            crate::settings::number(*c),
+            POINT_COORDINATE_M.describe()
+        )),
         None => Ok(()),
     }
 }
@@ -454,13 +455,17 @@ impl Database {
         if self.format_version != DATABASE_FORMAT_VERSION {
             return Err(err(
                 "format_version".into(),
-                format!("expected {DATABASE_FORMAT_VERSION}, found {} (this build reads version {DATABASE_FORMAT_VERSION})", self.format_version),
+                format!(
+                    "expected {DATABASE_FORMAT_VERSION}, found {} (this build reads version {DATABASE_FORMAT_VERSION})",
+                    self.format_version
+                ),
             ));
         }
         if let Some(m) = self.body_mass_kg
-            && !BODY_MASS_KG.contains(m) {
-                return Err(err("body_mass_kg".into(), BODY_MASS_KG.message(m)));
-            }
+            && !BODY_MASS_KG.contains(m)
+        {
+            return Err(err("body_mass_kg".into(), BODY_MASS_KG.message(m)));
+        }
         if self.length_unit != "m" {
             return Err(err("length_unit".into(), format!("expected \"m\", found \"{}\"", self.length_unit)));
         }
@@ -484,7 +489,10 @@ impl Database {
             let Some(role) = Landmark::from_name(&l.name) else {
                 return Err(err(
                     format!("{path}.name"),
-                    format!("\"{}\" is not a landmark name; expected one of the study's names such as RLE, RASIS, LASIS, SACRUM, RHJC", l.name),
+                    format!(
+                        "\"{}\" is not a landmark name; expected one of the study's names such as RLE, RASIS, LASIS, SACRUM, RHJC",
+                        l.name
+                    ),
                 ));
             };
             if role.side == Some(Side::Left) && role.kind.segment() != SegmentKind::Pelvis {
@@ -528,7 +536,9 @@ impl Database {
             if !LIGAMENT_LENGTH_M.contains(p.ligament_length_m) {
                 return Err(err("patella.ligament_length_m".into(), LIGAMENT_LENGTH_M.message(p.ligament_length_m)));
             }
-            for (name, rows, range) in [("tendon_angle_deg", &p.tendon_angle_deg, TENDON_ANGLE_DEG), ("force_ratio", &p.force_ratio, FORCE_RATIO)] {
+            for (name, rows, range) in
+                [("tendon_angle_deg", &p.tendon_angle_deg, TENDON_ANGLE_DEG), ("force_ratio", &p.force_ratio, FORCE_RATIO)]
+            {
                 if rows.len() < 2 {
                     return Err(err(format!("patella.{name}"), "expected at least two rows [knee flexion deg, value]".into()));
                 }
@@ -541,14 +551,20 @@ impl Database {
                         return Err(err(format!("{path}[1]"), range.message(r[1])));
                     }
                     if i > 0 && r[0] <= rows[i - 1][0] {
-                        return Err(err(format!("{path}[0]"), format!("expected knee flexion increasing row by row, found {} after {}", r[0], rows[i - 1][0])));
+                        return Err(err(
+                            format!("{path}[0]"),
+                            format!("expected knee flexion increasing row by row, found {} after {}", r[0], rows[i - 1][0]),
+                        ));
                     }
                 }
             }
         }
         if let Some(k) = &self.knee_kinematics {
             if k.rows.len() < 2 {
-                return Err(err("knee_kinematics.rows".into(), "expected at least two rows [knee flexion deg, roll x, roll y, centre x, centre y]".into()));
+                return Err(err(
+                    "knee_kinematics.rows".into(),
+                    "expected at least two rows [knee flexion deg, roll x, roll y, centre x, centre y]".into(),
+                ));
             }
             for (i, r) in k.rows.iter().enumerate() {
                 let path = format!("knee_kinematics.rows[{i}]");
@@ -559,7 +575,10 @@ impl Database {
                     return Err(err(format!("{path}[{c}]"), KNEE_KINEMATICS_M.message(r[c])));
                 }
                 if i > 0 && r[0] <= k.rows[i - 1][0] {
-                    return Err(err(format!("{path}[0]"), format!("expected knee flexion increasing row by row, found {} after {}", r[0], k.rows[i - 1][0])));
+                    return Err(err(
+                        format!("{path}[0]"),
+                        format!("expected knee flexion increasing row by row, found {} after {}", r[0], k.rows[i - 1][0]),
+                    ));
                 }
             }
         }
@@ -569,7 +588,10 @@ impl Database {
         let mut sets = std::collections::BTreeSet::new();
         for (i, set) in self.strength_sets.iter().enumerate() {
             if set.name == STUDY_STRENGTH || set.name.trim().is_empty() || !sets.insert(set.name.clone()) {
-                return Err(err(format!("strength_sets[{i}].name"), format!("\"{}\" is empty, listed twice or the reserved name \"{STUDY_STRENGTH}\"", set.name)));
+                return Err(err(
+                    format!("strength_sets[{i}].name"),
+                    format!("\"{}\" is empty, listed twice or the reserved name \"{STUDY_STRENGTH}\"", set.name),
+                ));
             }
         }
         for (i, m) in self.muscles.iter().enumerate() {
@@ -577,7 +599,12 @@ impl Database {
                 match m.strength.get(set) {
                     Some(v) if PCSA_CM2.contains(v.pcsa_cm2) => {}
                     Some(v) => return Err(err(format!("muscles[{i}].strength.{set}.pcsa_cm2"), PCSA_CM2.message(v.pcsa_cm2))),
-                    None => return Err(err(format!("muscles[{i}].strength"), format!("muscle \"{}\" has no value for strength set \"{set}\"", m.name))),
+                    None => {
+                        return Err(err(
+                            format!("muscles[{i}].strength"),
+                            format!("muscle \"{}\" has no value for strength set \"{set}\"", m.name),
+                        ));
+                    }
                 }
             }
             if let Some(extra) = m.strength.keys().find(|k| !sets.contains(*k)) {
@@ -606,7 +633,10 @@ impl Database {
                 if p.segment < last {
                     return Err(err(
                         format!("{pp}.segment"),
-                        format!("muscle \"{}\": the path must run proximal to distal, but a {} point follows a {} point", m.name, p.segment, last),
+                        format!(
+                            "muscle \"{}\": the path must run proximal to distal, but a {} point follows a {} point",
+                            m.name, p.segment, last
+                        ),
                     ));
                 }
                 last = p.segment;
@@ -618,17 +648,26 @@ impl Database {
                         return Err(err(format!("{pp}.active.max_deg"), JOINT_ANGLE_DEG.message(r.max_deg)));
                     }
                     if r.min_deg >= r.max_deg {
-                        return Err(err(format!("{pp}.active"), format!("expected min_deg < max_deg, found {} and {}", r.min_deg, r.max_deg)));
+                        return Err(err(
+                            format!("{pp}.active"),
+                            format!("expected min_deg < max_deg, found {} and {}", r.min_deg, r.max_deg),
+                        ));
                     }
                     if j == 0 || j + 1 == m.path.len() {
-                        return Err(err(format!("{pp}.active"), "the origin and insertion cannot be conditional; only via points can".into()));
+                        return Err(err(
+                            format!("{pp}.active"),
+                            "the origin and insertion cannot be conditional; only via points can".into(),
+                        ));
                     }
                 }
             }
             let first = m.path[0].segment;
             let end = m.path[m.path.len() - 1].segment;
             if first == end {
-                return Err(err(format!("{path}.path"), format!("muscle \"{}\" starts and ends on the {first}: it crosses no joint", m.name)));
+                return Err(err(
+                    format!("{path}.path"),
+                    format!("muscle \"{}\" starts and ends on the {first}: it crosses no joint", m.name),
+                ));
             }
             if m.wrap == Some(WrapSurface::PatellarCylinder) && !(first <= SegmentKind::Thigh && end == SegmentKind::Shank) {
                 return Err(err(

@@ -22,7 +22,9 @@ pub struct LandmarkSet<'a> {
 impl LandmarkSet<'_> {
     /// A landmark or an error naming it.
     pub fn need(&self, l: Landmark, purpose: &str) -> Result<Vec3> {
-        (self.get)(l).ok_or_else(|| Error::Model(format!("{}: landmark {l} ({}) is missing; it is needed for {purpose}", self.label, l.kind.description())))
+        (self.get)(l).ok_or_else(|| {
+            Error::Model(format!("{}: landmark {l} ({}) is missing; it is needed for {purpose}", self.label, l.kind.description()))
+        })
     }
     /// A landmark if present.
     pub fn get(&self, l: Landmark) -> Option<Vec3> {
@@ -48,15 +50,19 @@ pub struct Pelvis {
 pub fn pelvis(lm: &LandmarkSet) -> Result<Pelvis> {
     let lasis = lm.need(Landmark::new(LandmarkKind::ASIS, Side::Left), "the pelvis frame")?;
     let rasis = lm.need(Landmark::new(LandmarkKind::ASIS, Side::Right), "the pelvis frame")?;
-    let (back, used_sacrum) = match (lm.get(Landmark::new(LandmarkKind::PSIS, Side::Left)), lm.get(Landmark::new(LandmarkKind::PSIS, Side::Right))) {
-        (Some(l), Some(r)) => ((l + r) / 2.0, false),
-        _ => (
-            lm.get(Landmark::SACRUM).ok_or_else(|| {
-                Error::Model(format!("{}: the pelvis frame needs both PSIS (LPSIS, RPSIS) or the sacrum (SACRUM); none found", lm.label))
-            })?,
-            true,
-        ),
-    };
+    let (back, used_sacrum) =
+        match (lm.get(Landmark::new(LandmarkKind::PSIS, Side::Left)), lm.get(Landmark::new(LandmarkKind::PSIS, Side::Right))) {
+            (Some(l), Some(r)) => ((l + r) / 2.0, false),
+            _ => (
+                lm.get(Landmark::SACRUM).ok_or_else(|| {
+                    Error::Model(format!(
+                        "{}: the pelvis frame needs both PSIS (LPSIS, RPSIS) or the sacrum (SACRUM); none found",
+                        lm.label
+                    ))
+                })?,
+                true,
+            ),
+        };
     let origin = (lasis + rasis) / 2.0;
     let z = unit(&(rasis - lasis)).ok_or_else(|| Error::Model(format!("{}: LASIS and RASIS coincide", lm.label)))?;
     let x = perpendicular_unit(&(origin - back), &z)
@@ -79,7 +85,9 @@ pub fn harrington_hjc_local(p: &Pelvis, side: Side) -> Vec3 {
 pub fn hip_centre(lm: &LandmarkSet, pelvis: &Pelvis, side: Side, method: HipCentreMethod, scaled_database: &Vec3) -> Result<Vec3> {
     match method {
         HipCentreMethod::Harrington2007 => Ok(pelvis.frame.point_to_parent(&harrington_hjc_local(pelvis, side))),
-        HipCentreMethod::Landmarks => lm.need(Landmark::new(LandmarkKind::HJC, side), "the hip joint centre (settings.hip_centre = landmarks)"),
+        HipCentreMethod::Landmarks => {
+            lm.need(Landmark::new(LandmarkKind::HJC, side), "the hip joint centre (settings.hip_centre = landmarks)")
+        }
         HipCentreMethod::ScaledDatabase => Ok(pelvis.frame.point_to_parent(scaled_database)),
     }
 }
@@ -114,7 +122,8 @@ pub fn leg(lm: &LandmarkSet, side: Side, hjc: Vec3) -> Result<Leg> {
     let mt1 = g(MT1, "the foot frame")?;
     let mt5h = g(MT5H, "the foot frame")?;
     let s = side.sign();
-    let undefined = |what: &str| Error::Model(format!("{}: the {side} {what} frame is undefined (its landmarks are collinear or coincide)", lm.label));
+    let undefined =
+        |what: &str| Error::Model(format!("{}: the {side} {what} frame is undefined (its landmarks are collinear or coincide)", lm.label));
 
     let kjc = (le + me) / 2.0;
     let ajc = (lmal + mmal) / 2.0;

@@ -63,13 +63,17 @@ mod tests {
 
     #[test]
     fn the_table_is_interpolated_and_turned_into_the_anatomical_axes() {
-        let db = DbKneeKinematics { rows: vec![[0.0, 0.0, 0.0, -0.01, 0.003], [90.0, 0.018, -0.009, 0.003, -0.016]], source: String::new() };
+        let db =
+            DbKneeKinematics { rows: vec![[0.0, 0.0, 0.0, -0.01, 0.003], [90.0, 0.018, -0.009, 0.003, -0.016]], source: String::new() };
         let k = ScaledKnee::new(&db, &Frame::identity(), 0.5);
         assert!((k.roll(45.0) - Vec3::new(0.0045, -0.00225, 0.0)).norm() < 1e-15);
         assert!((k.centre(120.0) - Vec3::new(0.0015, -0.008, 0.0)).norm() < 1e-15);
         assert!((k.centre(-5.0) - Vec3::new(-0.005, 0.0015, 0.0)).norm() < 1e-15);
         // A body frame turned 90 deg about Z: the body's X is the anatomical Y.
-        let quarter = Frame { rot: *nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::z_axis(), std::f64::consts::FRAC_PI_2).matrix(), origin: Vec3::zeros() };
+        let quarter = Frame {
+            rot: *nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::z_axis(), std::f64::consts::FRAC_PI_2).matrix(),
+            origin: Vec3::zeros(),
+        };
         let t = ScaledKnee::new(&db, &quarter, 1.0);
         assert!((t.roll(90.0) - Vec3::new(0.009, 0.018, 0.0)).norm() < 1e-15);
     }

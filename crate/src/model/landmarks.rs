@@ -17,9 +17,9 @@
 
 use crate::anatomy::{Landmark, LandmarkKind, Side};
 use crate::error::{Error, Result};
+use crate::geom::Vec3;
 use crate::model::database::Database;
 use crate::model::scaling::database_landmarks;
-use crate::geom::Vec3;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -78,12 +78,18 @@ impl MarkerSettings {
     /// force, as the summary lists them).
     pub fn resolved(&self, preset: &str) -> MarkerSettings {
         let g = self.resolve(preset);
-        MarkerSettings { diameter_mm: Some(g.diameter_mm), skin_offset_mm: Some(g.skin_offset_mm), asis_skin_offset_mm: Some(g.asis_skin_offset_mm) }
+        MarkerSettings {
+            diameter_mm: Some(g.diameter_mm),
+            skin_offset_mm: Some(g.skin_offset_mm),
+            asis_skin_offset_mm: Some(g.asis_skin_offset_mm),
+        }
     }
 
     /// Range-check the fields given ([`MARKER_MM`]; `path` is this struct's, `settings.markers`).
     pub fn check(&self, path: &str) -> std::result::Result<(), String> {
-        for (what, v) in [("diameter_mm", self.diameter_mm), ("skin_offset_mm", self.skin_offset_mm), ("asis_skin_offset_mm", self.asis_skin_offset_mm)] {
+        for (what, v) in
+            [("diameter_mm", self.diameter_mm), ("skin_offset_mm", self.skin_offset_mm), ("asis_skin_offset_mm", self.asis_skin_offset_mm)]
+        {
             if let Some(v) = v {
                 MARKER_MM.check(&format!("{path}.{what}"), v)?;
             }
@@ -127,7 +133,13 @@ impl LandmarkPairs {
     /// Pair the subject's static landmarks (`subject`, lab frame, m; `labels`, each role's label
     /// in the files) with the database's. The marker geometry is taken as given: the settings'
     /// values are range-checked where they enter ([`MarkerSettings::check`]).
-    pub fn new(label: &str, subject: &BTreeMap<Landmark, Vec3>, labels: &BTreeMap<Landmark, String>, markers: MarkerGeometry, db: &Database) -> Result<LandmarkPairs> {
+    pub fn new(
+        label: &str,
+        subject: &BTreeMap<Landmark, Vec3>,
+        labels: &BTreeMap<Landmark, String>,
+        markers: MarkerGeometry,
+        db: &Database,
+    ) -> Result<LandmarkPairs> {
         let bone = bony_estimates(label, subject, &markers)?;
         let mut database = database_landmarks(db);
         let mut like = BTreeMap::new();
@@ -166,7 +178,8 @@ impl LandmarkPairs {
 /// swapped or mislabelled).
 fn bony_estimates(label: &str, subject: &BTreeMap<Landmark, Vec3>, markers: &MarkerGeometry) -> Result<BTreeMap<Landmark, Vec3>> {
     let mut out = subject.clone();
-    let mut pairs: Vec<(Landmark, Landmark)> = Side::BOTH.iter().flat_map(|&s| WIDTH_PAIRS.map(|(a, b)| (Landmark::new(a, s), Landmark::new(b, s)))).collect();
+    let mut pairs: Vec<(Landmark, Landmark)> =
+        Side::BOTH.iter().flat_map(|&s| WIDTH_PAIRS.map(|(a, b)| (Landmark::new(a, s), Landmark::new(b, s)))).collect();
     pairs.push((Landmark::new(LandmarkKind::ASIS, Side::Left), Landmark::new(LandmarkKind::ASIS, Side::Right)));
     for (a, b) in pairs {
         let (Some(pa), Some(pb)) = (subject.get(&a), subject.get(&b)) else { continue };

@@ -62,7 +62,11 @@ mod tests {
     use super::*;
 
     fn patella() -> ScaledPatella {
-        ScaledPatella { ligament_length_m: 0.1, tendon_angle_deg: vec![[0.0, 20.0], [90.0, -10.0]], force_ratio: Some(vec![[0.0, 1.1], [90.0, 0.7]]) }
+        ScaledPatella {
+            ligament_length_m: 0.1,
+            tendon_angle_deg: vec![[0.0, 20.0], [90.0, -10.0]],
+            force_ratio: Some(vec![[0.0, 1.1], [90.0, 0.7]]),
+        }
     }
 
     #[test]

@@ -128,7 +128,12 @@ pub struct PathWorkspace {
 /// The patellar cylinder of a leg in the lab.
 pub fn cylinder_in_lab(leg: &ScaledLeg, thigh: &Frame) -> Cylinder {
     let c = &leg.cylinder_in_thigh;
-    Cylinder { centre: thigh.point_to_parent(&c.centre), axis: thigh.vector_to_parent(&c.axis), anterior: thigh.vector_to_parent(&c.anterior), radius: c.radius }
+    Cylinder {
+        centre: thigh.point_to_parent(&c.centre),
+        axis: thigh.vector_to_parent(&c.axis),
+        anterior: thigh.vector_to_parent(&c.anterior),
+        radius: c.radius,
+    }
 }
 
 /// The effective origin P (last active point on the thigh or proximal) and the next point S
@@ -151,15 +156,23 @@ pub fn balance_centre(leg: &ScaledLeg, poses: &LegPoses, knee_deg: f64, joint: J
 /// has its shank points moved by `roll` (shank frame, m): the roll is the tibia's motion on the
 /// femur, so it changes what spans the knee; a shank-to-foot muscle keeps the ankle's geometry
 /// the shank and foot markers give.
-fn active_points(m: &crate::model::scaling::ScaledMuscle, poses: &LegPoses, angles: &JointAngles, roll: &Vec3, pts: &mut Vec<(SegmentKind, Vec3)>) {
+fn active_points(
+    m: &crate::model::scaling::ScaledMuscle,
+    poses: &LegPoses,
+    angles: &JointAngles,
+    roll: &Vec3,
+    pts: &mut Vec<(SegmentKind, Vec3)>,
+) {
     pts.clear();
-    let spans_knee = m.points.first().is_some_and(|p| p.segment <= SegmentKind::Thigh) && m.points.last().is_some_and(|p| p.segment >= SegmentKind::Shank);
+    let spans_knee = m.points.first().is_some_and(|p| p.segment <= SegmentKind::Thigh)
+        && m.points.last().is_some_and(|p| p.segment >= SegmentKind::Shank);
     let roll = if spans_knee { *roll } else { Vec3::zeros() };
     for p in &m.points {
         if let Some(r) = &p.active
-            && !r.contains(angles.of(r.joint)) {
-                continue;
-            }
+            && !r.contains(angles.of(r.joint))
+        {
+            continue;
+        }
         let local = if p.segment == SegmentKind::Shank { p.local + roll } else { p.local };
         pts.push((p.segment, poses.of(p.segment).point_to_parent(&local)));
     }
@@ -176,7 +189,13 @@ fn roll_of(leg: &ScaledLeg, angles: &JointAngles) -> Vec3 {
 /// the leg is then reduced, for this frame, to [`REDUCED_RADIUS_FRACTION`] of the smallest
 /// end-point distance from the axis. With the tendon mechanism the quadriceps run to the
 /// patella point instead ([`crate::model::patella`]).
-pub fn leg_lines(leg: &ScaledLeg, poses: &LegPoses, angles: &JointAngles, ws: &mut PathWorkspace, out: &mut Vec<MuscleLines>) -> Result<Option<WrapReduction>, PathError> {
+pub fn leg_lines(
+    leg: &ScaledLeg,
+    poses: &LegPoses,
+    angles: &JointAngles,
+    ws: &mut PathWorkspace,
+    out: &mut Vec<MuscleLines>,
+) -> Result<Option<WrapReduction>, PathError> {
     // Every entry is overwritten below (a no-op resize frame after frame: the buffer is reused).
     out.resize(leg.muscles.len(), MuscleLines::default());
     let roll = roll_of(leg, angles);
@@ -255,7 +274,14 @@ pub fn leg_lines(leg: &ScaledLeg, poses: &LegPoses, angles: &JointAngles, ws: &m
 }
 
 /// The cylinder's reduction for this frame (see [`leg_lines`]), applied to `cylinder`.
-fn cylinder_reduction(leg: &ScaledLeg, poses: &LegPoses, angles: &JointAngles, roll: &Vec3, ws: &mut PathWorkspace, cylinder: &mut Cylinder) -> Option<WrapReduction> {
+fn cylinder_reduction(
+    leg: &ScaledLeg,
+    poses: &LegPoses,
+    angles: &JointAngles,
+    roll: &Vec3,
+    ws: &mut PathWorkspace,
+    cylinder: &mut Cylinder,
+) -> Option<WrapReduction> {
     // The wrapping muscles' end points: the smallest distance from the axis decides the
     // frame's radius.
     let mut nearest: Option<(f64, usize, &'static str)> = None;

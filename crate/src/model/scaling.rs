@@ -35,8 +35,8 @@ use crate::error::{Error, Result};
 use crate::geom::{Frame, Mat3, Vec3, mirror_z, v3};
 use crate::model::database::{AngleRange, Database};
 use crate::model::frames::{self, LandmarkSet, Leg, Pelvis};
-use crate::model::landmarks::LandmarkPairs;
 use crate::model::knee::ScaledKnee;
+use crate::model::landmarks::LandmarkPairs;
 use crate::model::patella::ScaledPatella;
 use crate::model::wrap::Cylinder;
 use crate::settings::{KneeKinematics, PatellaMechanism, PcsaScaling, Settings};
@@ -299,9 +299,10 @@ pub fn database_landmarks(db: &Database) -> BTreeMap<Landmark, Vec3> {
             let p = db.reference_posture.pose(l.segment).point_to_parent(&v3(l.point));
             m.insert(role, p);
             if (role.kind.segment() != SegmentKind::Pelvis || role.kind == LandmarkKind::HJC)
-                && let Some(Side::Right) = role.side {
-                    m.entry(Landmark::new(role.kind, Side::Left)).or_insert(mirror_z(&p));
-                }
+                && let Some(Side::Right) = role.side
+            {
+                m.entry(Landmark::new(role.kind, Side::Left)).or_insert(mirror_z(&p));
+            }
         }
     }
     // A one-sided pelvis landmark gets its mirror (the database pelvis frame is sagittally symmetric).
@@ -374,7 +375,16 @@ type Getter<'b> = &'b dyn Fn(&Side3) -> Option<f64>;
 impl Measured {
     /// The primary pair if both the subject and the database have it, else the fallback.
     #[allow(clippy::too_many_arguments)]
-    fn pick(&mut self, child: &Side3, db: &Side3, name: &str, segment: SegmentKind, axes: &'static str, primary: (Getter, &str), fallback: (Getter, &str)) -> Result<()> {
+    fn pick(
+        &mut self,
+        child: &Side3,
+        db: &Side3,
+        name: &str,
+        segment: SegmentKind,
+        axes: &'static str,
+        primary: (Getter, &str),
+        fallback: (Getter, &str),
+    ) -> Result<()> {
         let (cv, dv, pair) = match (primary.0(child), primary.0(db)) {
             (Some(cv), Some(dv)) => (cv, dv, primary.1),
             _ => {
@@ -386,10 +396,21 @@ impl Measured {
             }
         };
         if !(cv > 1e-4 && dv > 1e-4 && cv.is_finite() && dv.is_finite()) {
-            return Err(Error::Model(format!("{name} ({pair}): measured {:.1} mm in the subject and {:.1} mm in the database; expected positive lengths", cv * 1e3, dv * 1e3)));
+            return Err(Error::Model(format!(
+                "{name} ({pair}): measured {:.1} mm in the subject and {:.1} mm in the database; expected positive lengths",
+                cv * 1e3,
+                dv * 1e3
+            )));
         }
         self.factors.push(cv / dv);
-        self.measures.push(Measure { name: name.to_string(), segment, axes, pair: pair.to_string(), subject_mm: cv * 1e3, database_mm: dv * 1e3 });
+        self.measures.push(Measure {
+            name: name.to_string(),
+            segment,
+            axes,
+            pair: pair.to_string(),
+            subject_mm: cv * 1e3,
+            database_mm: dv * 1e3,
+        });
         Ok(())
     }
 }
@@ -400,7 +421,8 @@ fn pelvis_measures(child: &Side3, db: &Side3) -> Result<Measured> {
     let mut m = Measured::default();
     let none: Getter = &|_| None;
     // Pelvis depth: PSIS-ASIS on the sides the child has, else SACRUM-RASIS.
-    let have: Vec<Side> = Side::BOTH.into_iter().filter(|&sd| child.l_side(PSIS, sd).is_some() && child.l_side(ASIS, sd).is_some()).collect();
+    let have: Vec<Side> =
+        Side::BOTH.into_iter().filter(|&sd| child.l_side(PSIS, sd).is_some() && child.l_side(ASIS, sd).is_some()).collect();
     let psis_asis = |s: &Side3| -> Option<f64> {
         let v: Vec<f64> = have.iter().filter_map(|&sd| dist(s.l_side(PSIS, sd), s.l_side(ASIS, sd))).collect();
         (!have.is_empty() && v.len() == have.len()).then(|| v.iter().sum::<f64>() / v.len() as f64)
@@ -426,12 +448,44 @@ fn leg_measures(child: &Side3, db: &Side3) -> Result<Measured> {
     let kjc = |s: &Side3| s.leg.map(|l| l.shank.origin);
     let ajc = |s: &Side3| s.leg.map(|l| l.foot.origin);
     let n = |what: &str| format!("{side} {what}");
-    m.pick(child, db, &n("foot length"), SegmentKind::Foot, "X", (&|s| dist(s.l(CALC), s.l(MT5)), "CALC-MT5"), (&|s| dist(s.l(CALC), Some((s.l(MT1)? + s.l(MT5H)?) / 2.0)), "CALC-mid(MT1, MT5H)"))?;
-    m.pick(child, db, &n("foot width"), SegmentKind::Foot, "Y and Z", (&|s| dist(s.l(NT), s.l(MT5)), "NT-MT5"), (&|s| dist(s.l(MT1), s.l(MT5H)), "MT1-MT5H"))?;
-    m.pick(child, db, &n("shank length"), SegmentKind::Shank, "Y", (&|s| dist(s.l(TT), s.l(MM)), "TT-MM"), (&|s| dist(kjc(s), ajc(s)), "KJC-AJC"))?;
+    m.pick(
+        child,
+        db,
+        &n("foot length"),
+        SegmentKind::Foot,
+        "X",
+        (&|s| dist(s.l(CALC), s.l(MT5)), "CALC-MT5"),
+        (&|s| dist(s.l(CALC), Some((s.l(MT1)? + s.l(MT5H)?) / 2.0)), "CALC-mid(MT1, MT5H)"),
+    )?;
+    m.pick(
+        child,
+        db,
+        &n("foot width"),
+        SegmentKind::Foot,
+        "Y and Z",
+        (&|s| dist(s.l(NT), s.l(MT5)), "NT-MT5"),
+        (&|s| dist(s.l(MT1), s.l(MT5H)), "MT1-MT5H"),
+    )?;
+    m.pick(
+        child,
+        db,
+        &n("shank length"),
+        SegmentKind::Shank,
+        "Y",
+        (&|s| dist(s.l(TT), s.l(MM)), "TT-MM"),
+        (&|s| dist(kjc(s), ajc(s)), "KJC-AJC"),
+    )?;
     let malleolar = |s: &Side3| dist(s.l(LM), s.l(MM));
     m.pick(child, db, &n("shank width"), SegmentKind::Shank, "X and Z", (&malleolar, "LM-MM"), (&malleolar, "LM-MM"))?;
-    m.pick(child, db, &n("thigh length"), SegmentKind::Thigh, "Y", (&|s| dist(s.l(GT), s.l(LE)), "GT-LE"), (&|s| dist(Some(s.hjc), kjc(s)), "HJC-KJC"))?;
+    m.pick(
+        child,
+        db,
+        &n("thigh length"),
+        SegmentKind::Thigh,
+        "Y",
+        (&|s| dist(s.l(GT), s.l(LE)), "GT-LE"),
+        (&|s| dist(Some(s.hjc), kjc(s)), "HJC-KJC"),
+    )?;
     let epicondylar = |s: &Side3| dist(s.l(ME), s.l(LE));
     m.pick(child, db, &n("thigh width"), SegmentKind::Thigh, "X and Z", (&epicondylar, "ME-LE"), (&epicondylar, "ME-LE"))?;
     Ok(m)
@@ -441,7 +495,8 @@ fn leg_measures(child: &Side3, db: &Side3) -> Result<Measured> {
 /// than 15 % apart.
 fn factor_warnings(pelvis: &[Measure], legs: [&[Measure]; 2]) -> Vec<String> {
     let mut w = Vec::new();
-    let describe = |m: &Measure| format!("{} measures {:.1} mm in the subject and {:.1} mm in the database", m.pair, m.subject_mm, m.database_mm);
+    let describe =
+        |m: &Measure| format!("{} measures {:.1} mm in the subject and {:.1} mm in the database", m.pair, m.subject_mm, m.database_mm);
     for m in pelvis.iter().chain(legs[0]).chain(legs[1]) {
         let f = m.factor();
         if !(0.5..=2.0).contains(&f) {
@@ -486,7 +541,11 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
     let bone_get = |l: Landmark| pairs.subject_bone.get(&l).copied();
     let bone = LandmarkSet { label: &pairs.label, get: &bone_get };
     let db_get = |l: Landmark| pairs.database.get(&l).copied();
-    let db_label = if pairs.like_for_like.is_empty() { format!("database {}", db.name) } else { format!("database {} (with its marker set)", db.name) };
+    let db_label = if pairs.like_for_like.is_empty() {
+        format!("database {}", db.name)
+    } else {
+        format!("database {} (with its marker set)", db.name)
+    };
     let db_set = LandmarkSet { label: &db_label, get: &db_get };
     let db_pelvis_frame = frames::pelvis(&db_set)?.frame;
     let db_hjc = database_hip_centre(&db_set)?;
@@ -499,7 +558,10 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
     // on MRI), in the frame the scaling uses.
     let bone_pelvis = frames::pelvis(&bone)?;
     let regression_pelvis = Pelvis { frame: pelvis.frame, ..bone_pelvis };
-    let pm = pelvis_measures(&Side3 { lm: child, side: Side::Right, hjc: Vec3::zeros(), leg: None }, &Side3 { lm: &db_set, side: Side::Right, hjc: db_hjc, leg: None })?;
+    let pm = pelvis_measures(
+        &Side3 { lm: child, side: Side::Right, hjc: Vec3::zeros(), leg: None },
+        &Side3 { lm: &db_set, side: Side::Right, hjc: db_hjc, leg: None },
+    )?;
     let (pelvis_x, pelvis_z) = (pm.factors[0], pm.factors[1]);
     let pelvis_factors = Factors { x: pelvis_x, y: (pelvis_x + pelvis_z) / 2.0, z: pelvis_z };
 
@@ -513,14 +575,23 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
         hjc_lab[side.index()] = frames::hip_centre(child, &regression_pelvis, side, settings.hip_centre, &scaled_db)?;
     }
     let h_sub = hjc_lab.map(|h| pelvis.frame.point_to_local(&h));
-    let pelvic: Vec<(Vec3, Vec3)> = [Landmark::new(ASIS, Side::Left), Landmark::new(ASIS, Side::Right), Landmark::new(PSIS, Side::Left), Landmark::new(PSIS, Side::Right), Landmark::SACRUM]
-        .into_iter()
-        .filter_map(|l| Some((db_pelvis.point_to_local(&db_set.get(l)?), pelvis.frame.point_to_local(&child.get(l)?))))
-        .collect();
-    let db_width = (db_set.need(Landmark::new(ASIS, Side::Right), "the pelvis map")? - db_set.need(Landmark::new(ASIS, Side::Left), "the pelvis map")?).norm();
+    let pelvic: Vec<(Vec3, Vec3)> = [
+        Landmark::new(ASIS, Side::Left),
+        Landmark::new(ASIS, Side::Right),
+        Landmark::new(PSIS, Side::Left),
+        Landmark::new(PSIS, Side::Right),
+        Landmark::SACRUM,
+    ]
+    .into_iter()
+    .filter_map(|l| Some((db_pelvis.point_to_local(&db_set.get(l)?), pelvis.frame.point_to_local(&child.get(l)?))))
+    .collect();
+    let db_width = (db_set.need(Landmark::new(ASIS, Side::Right), "the pelvis map")?
+        - db_set.need(Landmark::new(ASIS, Side::Left), "the pelvis map")?)
+    .norm();
     let weight = settings.pelvis_map_regularisation * db_width * db_width;
-    let map = PelvisMap::fit(&pelvis_factors, &pelvic, &[(h_db[0], h_sub[0]), (h_db[1], h_sub[1])], weight)
-        .ok_or_else(|| Error::Model(format!("database {}: its two hip centres coincide, so its pelvis cannot be mapped onto the subject's", db.name)))?;
+    let map = PelvisMap::fit(&pelvis_factors, &pelvic, &[(h_db[0], h_sub[0]), (h_db[1], h_sub[1])], weight).ok_or_else(|| {
+        Error::Model(format!("database {}: its two hip centres coincide, so its pelvis cannot be mapped onto the subject's", db.name))
+    })?;
     let landmark_rms = (pelvic.iter().map(|(p, q)| (map.apply(p) - q).norm_squared()).sum::<f64>() / pelvic.len().max(1) as f64).sqrt();
     let pelvis_scale = PelvisScale {
         factors: pelvis_factors,
@@ -553,12 +624,18 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
     };
     // The database's shank body axes in its shank anatomical axes (the knee block's vectors
     // are in the body's).
-    let shank_body_to_anatomical = Frame { rot: db_frame(SegmentKind::Shank).rot.transpose() * db.reference_posture.pose(SegmentKind::Shank).rot, origin: Vec3::zeros() };
+    let shank_body_to_anatomical = Frame {
+        rot: db_frame(SegmentKind::Shank).rot.transpose() * db.reference_posture.pose(SegmentKind::Shank).rot,
+        origin: Vec3::zeros(),
+    };
     let mut legs = Vec::with_capacity(2);
     for side in Side::BOTH {
         let hjc = hjc_lab[side.index()];
         let leg = frames::leg(child, side, hjc)?;
-        let m = leg_measures(&Side3 { lm: child, side, hjc, leg: Some(&leg) }, &Side3 { lm: &db_set, side: Side::Right, hjc: db_hjc, leg: Some(&db_leg) })?;
+        let m = leg_measures(
+            &Side3 { lm: child, side, hjc, leg: Some(&leg) },
+            &Side3 { lm: &db_set, side: Side::Right, hjc: db_hjc, leg: Some(&db_leg) },
+        )?;
         let f = |i: usize| m.factors[i];
         let scale = LegScale {
             pelvis: pelvis_factors,
@@ -589,7 +666,10 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
                 })
                 .collect();
             let base = dm.pcsa_in(&settings.muscle_strength).ok_or_else(|| {
-                Error::Model(format!("database {}: muscle \"{}\" has no PCSA in strength set \"{}\"", db.name, dm.name, settings.muscle_strength))
+                Error::Model(format!(
+                    "database {}: muscle \"{}\" has no PCSA in strength set \"{}\"",
+                    db.name, dm.name, settings.muscle_strength
+                ))
             })?;
             let pcsa = base
                 * match settings.pcsa_scaling {
@@ -597,13 +677,7 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
                     PcsaScaling::Transverse => scale.of(dm.belly_segment).transverse_product(dm.belly_segment),
                     PcsaScaling::None => 1.0,
                 };
-            muscles.push(ScaledMuscle {
-                index,
-                pcsa_cm2: pcsa,
-                f_max_n: sigma_pa * pcsa * 1e-4,
-                wraps: dm.wrap.is_some(),
-                points,
-            });
+            muscles.push(ScaledMuscle { index, pcsa_cm2: pcsa, f_max_n: sigma_pa * pcsa * 1e-4, wraps: dm.wrap.is_some(), points });
         }
         let knee_axis = leg.thigh.vector_to_local(&leg.knee_axis);
         let kjc_in_thigh = leg.thigh.point_to_local(&leg.shank.origin);
@@ -639,7 +713,15 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
         ));
     }
     let like_for_like = pairs.like_for_like.iter().map(|(role, label)| format!("{role} = {label}")).collect();
-    Ok(ScaledModel { static_pelvis: pelvis, pelvis: pelvis_scale, pelvis_map: map, database_frames: db_frames, legs: [left, right], warnings, like_for_like })
+    Ok(ScaledModel {
+        static_pelvis: pelvis,
+        pelvis: pelvis_scale,
+        pelvis_map: map,
+        database_frames: db_frames,
+        legs: [left, right],
+        warnings,
+        like_for_like,
+    })
 }
 
 impl ScaledLeg {

@@ -99,7 +99,9 @@
 #![allow(clippy::needless_range_loop)]
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, PowerConeT, SolverStatus, SupportedConeT, ZeroConeT};
+use clarabel::solver::{
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, PowerConeT, SolverStatus, SupportedConeT, ZeroConeT,
+};
 
 use super::fast::{cholesky, cholesky_solve};
 use super::{QpProblem, QpStatus, SolverSettings};

@@ -82,7 +82,8 @@ pub const PIVOT_THRESHOLD: f64 = 1e-12;
 pub const CERTIFICATE_MARGIN: f64 = 1e-10;
 
 /// The message of [`QpStatus::Failed`] for a problem whose cost is not a diagonal quadratic.
-const NOT_DIAGONAL_QP: &str = "fast solver: the cost has linear or cubic terms; only diagonal quadratic costs are solved here (use Clarabel)";
+const NOT_DIAGONAL_QP: &str =
+    "fast solver: the cost has linear or cubic terms; only diagonal quadratic costs are solved here (use Clarabel)";
 
 /// Most evaluations of `ψ` in one line search (it normally needs one or two).
 const LINE_SEARCH_EVALUATIONS: usize = 60;
@@ -728,9 +729,13 @@ impl ReserveSolver {
         let rho = reserve_weight;
         let finite = p.a.iter().chain(&p.b).chain(&p.lower).chain(&p.upper).chain(&p.linear).all(|x| x.is_finite());
         // Every variable strictly convex: a quadratic term, or a cubic one (no linear-only cost).
-        let convex = (0..n).all(|i| p.w[i] >= 0.0 && p.cubic[i] >= 0.0 && p.w[i].is_finite() && p.cubic[i].is_finite() && (p.w[i] > 0.0 || p.cubic[i] > 0.0));
+        let convex = (0..n).all(|i| {
+            p.w[i] >= 0.0 && p.cubic[i] >= 0.0 && p.w[i].is_finite() && p.cubic[i].is_finite() && (p.w[i] > 0.0 || p.cubic[i] > 0.0)
+        });
         if !(finite && rho > 0.0 && rho.is_finite() && convex) {
-            return QpStatus::Failed("reserve solver: non-finite data, infinite bounds, or a variable without quadratic or cubic cost".into());
+            return QpStatus::Failed(
+                "reserve solver: non-finite data, infinite bounds, or a variable without quadratic or cubic cost".into(),
+            );
         }
         if p.lower.iter().zip(&p.upper).any(|(l, u)| l > u) {
             return QpStatus::Infeasible;
@@ -770,7 +775,13 @@ impl ReserveSolver {
             for i in 0..n {
                 let (q, g, l, u) = (self.q[i], self.grad[i], p.lower[i], p.upper[i]);
                 let tol = RESERVE_KKT_TOLERANCE * self.mag[i] + RESERVE_KKT_FLOOR;
-                kkt &= if q <= l { g >= -tol } else if q >= u { g <= tol } else { g.abs() <= tol };
+                kkt &= if q <= l {
+                    g >= -tol
+                } else if q >= u {
+                    g <= tol
+                } else {
+                    g.abs() <= tol
+                };
                 dist = dist.max((q - (q - g / self.qdiag[i]).max(l).min(u)).abs());
             }
             if kkt {
@@ -906,11 +917,8 @@ fn cost_change(p: &QpProblem, i: usize, q: f64, delta: f64) -> f64 {
         return quadratic;
     }
     let x = q + delta;
-    let cubic = if q >= 0.0 && x >= 0.0 {
-        delta * (3.0 * q * q + 3.0 * q * delta + delta * delta)
-    } else {
-        x.abs().powi(3) - q.abs().powi(3)
-    };
+    let cubic =
+        if q >= 0.0 && x >= 0.0 { delta * (3.0 * q * q + 3.0 * q * delta + delta * delta) } else { x.abs().powi(3) - q.abs().powi(3) };
     p.linear[i] * delta + quadratic + p.cubic[i] * cubic
 }
 

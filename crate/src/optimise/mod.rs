@@ -224,8 +224,13 @@ pub enum CostFunction {
 
 impl CostFunction {
     /// All five, in the order of the table above.
-    pub const ALL: [CostFunction; 5] =
-        [CostFunction::SumForces, CostFunction::SquaredForces, CostFunction::SumStresses, CostFunction::SquaredStresses, CostFunction::CubedStresses];
+    pub const ALL: [CostFunction; 5] = [
+        CostFunction::SumForces,
+        CostFunction::SquaredForces,
+        CostFunction::SumStresses,
+        CostFunction::SquaredStresses,
+        CostFunction::CubedStresses,
+    ];
 
     /// Snake-case name, as in the settings.
     pub fn name(self) -> &'static str {

@@ -99,7 +99,11 @@ pub fn frames_csv(r: &Results) -> String {
 fn outlier_notes(r: &Results) -> Vec<Vec<String>> {
     let mut out = vec![Vec::new(); r.frames.len()];
     for flag in r.input_flags.iter().filter(|f| f.kind.excludes_frames()) {
-        let words = format!("{}: {}", serde_json::to_value(flag.kind).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default(), flag.signal);
+        let words = format!(
+            "{}: {}",
+            serde_json::to_value(flag.kind).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default(),
+            flag.signal
+        );
         for &f in &flag.frames {
             if let Some(o) = out.get_mut(f) {
                 o.push(words.clone());
@@ -390,7 +394,8 @@ pub enum PeakRule {
 }
 
 /// The rule of each contact force component of [`crate::plots::COMPONENTS`] (DP, AP, ML, total).
-pub const COMPONENT_RULES: [PeakRule; 4] = [PeakRule::MostNegative, PeakRule::LargestMagnitude, PeakRule::LargestMagnitude, PeakRule::Largest];
+pub const COMPONENT_RULES: [PeakRule; 4] =
+    [PeakRule::MostNegative, PeakRule::LargestMagnitude, PeakRule::LargestMagnitude, PeakRule::Largest];
 
 /// Whether a leg-frame counts for the peaks: the muscles balanced it alone (status `exact` or
 /// `relaxed_bounds`, by [`LegStatus::severity`]) and no input flag marks the frame as an outlier.
@@ -489,7 +494,9 @@ pub fn summary(r: &Results, runtime_s: f64) -> Summary {
             if l.status.solved() {
                 max_res = max_res.max(l.residual_nm);
             }
-            if l.solver == Some(crate::optimise::SolverKind::Clarabel) && r.model.parameters.solver.solver == crate::optimise::SolverKind::Fast {
+            if l.solver == Some(crate::optimise::SolverKind::Clarabel)
+                && r.model.parameters.solver.solver == crate::optimise::SolverKind::Fast
+            {
                 fallbacks += 1;
             }
             let unsolved = matches!(l.status, LegStatus::Unsolved(_));
@@ -557,7 +564,14 @@ pub fn summary_text(s: &Summary, subject: Option<&str>) -> String {
         "KneeLoad{who}: {} frames; exact {}, relaxed bounds {}, reserve {}, skipped {}, unsolved {}; max moment residual {:.2e} N·m; solver {}; {:.2} s\n",
         s.frames, s.solved_exact, s.relaxed_bounds, s.reserve_used, s.skipped, s.unsolved, s.max_moment_residual_nm, s.solver, s.runtime_s
     );
-    t += &format!("model: {} {}; patella: {}; knee: {}; kinetics: {}\n", s.model.name, s.model.version, s.model.patella.short(), s.model.knee.kinematics.name(), s.kinetics_source);
+    t += &format!(
+        "model: {} {}; patella: {}; knee: {}; kinetics: {}\n",
+        s.model.name,
+        s.model.version,
+        s.model.patella.short(),
+        s.model.knee.kinematics.name(),
+        s.kinetics_source
+    );
     let det = |d: bool| if d { "detected" } else { "stated" };
     let lab = &s.lab;
     t += &format!(
@@ -576,7 +590,9 @@ pub fn summary_text(s: &Summary, subject: Option<&str>) -> String {
         det(s.task_detected),
         s.task_evidence
     );
-    let study = |key: &str| s.study_reference.as_ref().and_then(|r| r.rows.iter().find(|row| row.key == key)).map(ReferenceRow::text).unwrap_or_default();
+    let study = |key: &str| {
+        s.study_reference.as_ref().and_then(|r| r.rows.iter().find(|row| row.key == key)).map(ReferenceRow::text).unwrap_or_default()
+    };
     t += "peak knee JCF (xBW)      left     right";
     t += if s.study_reference.is_some() { "    the study's squat (children)\n" } else { "\n" };
     let row = |name: &str, l: f64, r: f64, study: &str| {
@@ -610,7 +626,10 @@ pub fn summary_text(s: &Summary, subject: Option<&str>) -> String {
         t += &format!("input flag: {}\n", flag.message);
     }
     if s.input_outlier_frames > 0 {
-        t += &format!("input flag: {} frame(s) with input outliers are left out of the peaks (input_outliers in frames.csv)\n", s.input_outlier_frames);
+        t += &format!(
+            "input flag: {} frame(s) with input outliers are left out of the peaks (input_outliers in frames.csv)\n",
+            s.input_outlier_frames
+        );
     }
     t
 }

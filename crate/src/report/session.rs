@@ -49,7 +49,8 @@ impl TrialReport {
     pub fn new(name: &str, trial: &Trial, results: &Results, summary: &Summary, seconds: f64) -> TrialReport {
         let task = results.detection.task.task;
         let gait_settings = trial.description.settings.analysis.gait.clone();
-        let gait = (task == Task::Gait).then(|| gait::trial_cycles(&gait::GaitRun { results, name, rate_hz: trial.motion.rate_hz }, &gait_settings));
+        let gait = (task == Task::Gait)
+            .then(|| gait::trial_cycles(&gait::GaitRun { results, name, rate_hz: trial.motion.rate_hz }, &gait_settings));
         TrialReport {
             name: name.to_string(),
             task,
@@ -106,7 +107,10 @@ const SIDE: [&str; 11] = [
 /// mean and SD of every number over the trials that ran, then the totals of the frame counts.
 /// `gait` is the session's pooled analysis ([`gait()`]), whose trials give the cycles.
 pub fn summary_records(entries: &[SessionEntry], gait: Option<&GaitAnalysis>) -> Vec<Vec<String>> {
-    let mut header: Vec<String> = ["trial", "status", "task", "frames", "exact", "relaxed_bounds", "reserve", "skipped", "unsolved", "seconds"].map(String::from).to_vec();
+    let mut header: Vec<String> =
+        ["trial", "status", "task", "frames", "exact", "relaxed_bounds", "reserve", "skipped", "unsolved", "seconds"]
+            .map(String::from)
+            .to_vec();
     for side in ["left", "right"] {
         header.extend(SIDE.iter().map(|k| format!("{side}_{k}")));
     }
@@ -118,19 +122,37 @@ pub fn summary_records(entries: &[SessionEntry], gait: Option<&GaitAnalysis>) ->
     for e in entries {
         match &e.report {
             Ok(r) => {
-                let mut v = vec![r.frames as f64, r.solved_exact as f64, r.relaxed_bounds as f64, r.reserve_used as f64, r.skipped as f64, r.unsolved as f64, r.seconds];
+                let mut v = vec![
+                    r.frames as f64,
+                    r.solved_exact as f64,
+                    r.relaxed_bounds as f64,
+                    r.reserve_used as f64,
+                    r.skipped as f64,
+                    r.unsolved as f64,
+                    r.seconds,
+                ];
                 let trial = gait.and_then(|g| g.trials.iter().find(|t| t.name == e.name));
                 for side in Side::BOTH {
                     let p = match side {
                         Side::Left => &r.peaks.left,
                         Side::Right => &r.peaks.right,
                     };
-                    v.extend([p.knee_total_bw, p.knee_dp_bw, p.knee_ap_bw, p.knee_ml_bw, p.hip_total_bw, p.ankle_total_bw, p.knee_flexion_max_deg]);
+                    v.extend([
+                        p.knee_total_bw,
+                        p.knee_dp_bw,
+                        p.knee_ap_bw,
+                        p.knee_ml_bw,
+                        p.hip_total_bw,
+                        p.ankle_total_bw,
+                        p.knee_flexion_max_deg,
+                    ]);
                     let (cycles, stance, first, second) = match trial {
                         Some(t) => {
                             let used: Vec<&gait::GaitCycle> = t.cycles.iter().filter(|c| c.complete && c.side == side).collect();
                             let peaks: Vec<&gait::StancePeaks> = t.stance_peaks.iter().filter(|p| p.side == side).collect();
-                            let mean = |f: &dyn Fn(&gait::StancePeaks) -> f64| mean_sd(&peaks.iter().map(|p| f(p)).filter(|v| v.is_finite()).collect::<Vec<_>>()).0;
+                            let mean = |f: &dyn Fn(&gait::StancePeaks) -> f64| {
+                                mean_sd(&peaks.iter().map(|p| f(p)).filter(|v| v.is_finite()).collect::<Vec<_>>()).0
+                            };
                             let stance = mean_sd(&used.iter().map(|c| c.stance_pct).collect::<Vec<_>>()).0;
                             (used.len() as f64, stance, mean(&|p| p.first_bw), mean(&|p| p.second_bw))
                         }

@@ -73,7 +73,11 @@ pub fn analyses() -> Result<JsValue, JsValue> {
 /// `gait_muscles.csv`; `cycles` the cycles' CSV as text records; `lines` the CLI's summary
 /// lines (events, cycles, stance, the knee's stance peaks); `figures` the
 /// [`analysis::gait::GaitAnalysis`] for [`GaitFigures`].
-fn gait_analyses(r: &crate::pipeline::Results, trial: &crate::input::Trial, settings: &crate::settings::Settings) -> Result<JsValue, JsValue> {
+fn gait_analyses(
+    r: &crate::pipeline::Results,
+    trial: &crate::input::Trial,
+    settings: &crate::settings::Settings,
+) -> Result<JsValue, JsValue> {
     let g = analysis::gait::study(r, trial, settings).map_err(|e| error_value(&e))?;
     gait_object(&g)
 }
@@ -136,7 +140,8 @@ impl AnalysisFigures {
     /// From the `figures` of [`analyses`].
     #[wasm_bindgen(constructor)]
     pub fn new(figures: &JsValue) -> Result<AnalysisFigures, JsValue> {
-        let study: StudyAnalyses = serde_wasm_bindgen::from_value(figures.clone()).map_err(|e| JsValue::from_str(&format!("analysis figures: {e}")))?;
+        let study: StudyAnalyses =
+            serde_wasm_bindgen::from_value(figures.clone()).map_err(|e| JsValue::from_str(&format!("analysis figures: {e}")))?;
         Ok(AnalysisFigures { study })
     }
 
@@ -213,7 +218,12 @@ pub fn whatif_choices() -> Result<JsValue, JsValue> {
         let presets = whatif::presets(Side::Right).into_iter().map(|w| PresetInfo { name: w.name, description: w.description }).collect();
         let mut targets: Vec<Target> = sensitivity::sites(db)
             .into_iter()
-            .map(|site| Target { name: site.name, kind: "site", segment: site.segment, muscles: site.muscles.iter().map(|&i| db.muscles[i].name.clone()).collect() })
+            .map(|site| Target {
+                name: site.name,
+                kind: "site",
+                segment: site.segment,
+                muscles: site.muscles.iter().map(|&i| db.muscles[i].name.clone()).collect(),
+            })
             .collect();
         for m in &db.muscles {
             let segment = whatif::distal_segment(db, &m.name).map_err(|e| error_value(&e))?;

@@ -14,16 +14,16 @@
 
 use crate::anatomy::{JointKind, Landmark, LandmarkKind, Side};
 use crate::error::Error;
+use crate::input::Trial;
 use crate::input::{MemorySource, description::KineticsSignals, load_trial, presets};
 use crate::io::FileFormat;
 use crate::model::database::Database;
+use crate::optimise::CostFunction;
 use crate::pipeline::{self, Results, RunHooks};
 use crate::plots::{self, MuscleLabel, RunSeries};
 use crate::report;
-use js_sys::{Array, Float64Array, Function, Object, Reflect, Uint8Array};
-use crate::input::Trial;
-use crate::optimise::CostFunction;
 use crate::settings::{KneeKinematics, Overrides, PatellaMechanism, PatellarForceRatio, Settings};
+use js_sys::{Array, Float64Array, Function, Object, Reflect, Uint8Array};
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 use wasm_bindgen::prelude::*;
@@ -119,10 +119,17 @@ impl RunOptions {
 
 /// Loads a trial, the database and the settings as [`run`] does: the one place the page's
 /// options meet the description.
-pub(crate) fn load_session_inputs(description_text: &str, description_name: &str, files: &Object, options: &RunOptions) -> Result<(Trial, Database, Settings), JsValue> {
+pub(crate) fn load_session_inputs(
+    description_text: &str,
+    description_name: &str,
+    files: &Object,
+    options: &RunOptions,
+) -> Result<(Trial, Database, Settings), JsValue> {
     let trial = load_trial(description_text, description_name, &memory_source(files)?).map_err(|e| error_value(&e))?;
     let db = match &options.database {
-        Some(text) => Database::from_json(text, options.database_name.as_deref().unwrap_or("database.json")).map_err(|e| error_value(&e))?,
+        Some(text) => {
+            Database::from_json(text, options.database_name.as_deref().unwrap_or("database.json")).map_err(|e| error_value(&e))?
+        }
         None => Database::default_database(),
     };
     let settings = options.apply(&trial.description.settings, &db).map_err(|e| error_value(&e))?;
@@ -173,8 +180,19 @@ impl DbInfo {
             description: "each muscle's own pcsa_cm2 (Brand et al. 1982 in the built-in database)".into(),
             default: crate::model::database::STUDY_STRENGTH == crate::settings::DEFAULT_MUSCLE_STRENGTH,
         }];
-        strength_sets.extend(db.strength_sets.iter().map(|s| StrengthInfo { name: s.name.clone(), description: s.description.clone(), default: s.name == crate::settings::DEFAULT_MUSCLE_STRENGTH }));
-        DbInfo { muscles_per_leg: db.muscles.len(), name: db.name, version: db.version, description: db.description, credits: db.credits, strength_sets }
+        strength_sets.extend(db.strength_sets.iter().map(|s| StrengthInfo {
+            name: s.name.clone(),
+            description: s.description.clone(),
+            default: s.name == crate::settings::DEFAULT_MUSCLE_STRENGTH,
+        }));
+        DbInfo {
+            muscles_per_leg: db.muscles.len(),
+            name: db.name,
+            version: db.version,
+            description: db.description,
+            credits: db.credits,
+            strength_sets,
+        }
     }
 }
 
@@ -204,13 +222,37 @@ struct ErrorInfo {
 /// The error object the page receives for a library error.
 pub fn error_value(e: &Error) -> JsValue {
     let info = match e {
-        Error::Input(i) => ErrorInfo { message: e.to_string(), detail: i.message.clone(), kind: "input", file: Some(i.file.clone()), row: i.row, column: i.column, path: None },
-        Error::Database { file, path, message } => {
-            ErrorInfo { message: e.to_string(), detail: message.clone(), kind: "database", file: Some(file.clone()), row: None, column: None, path: Some(path.clone()) }
+        Error::Input(i) => ErrorInfo {
+            message: e.to_string(),
+            detail: i.message.clone(),
+            kind: "input",
+            file: Some(i.file.clone()),
+            row: i.row,
+            column: i.column,
+            path: None,
+        },
+        Error::Database { file, path, message } => ErrorInfo {
+            message: e.to_string(),
+            detail: message.clone(),
+            kind: "database",
+            file: Some(file.clone()),
+            row: None,
+            column: None,
+            path: Some(path.clone()),
+        },
+        Error::Model(m) => {
+            ErrorInfo { message: m.clone(), detail: m.clone(), kind: "model", file: None, row: None, column: None, path: None }
         }
-        Error::Model(m) => ErrorInfo { message: m.clone(), detail: m.clone(), kind: "model", file: None, row: None, column: None, path: None },
         // The CLI's --out only; never raised in the page.
-        Error::Output { path, message } => ErrorInfo { message: e.to_string(), detail: message.clone(), kind: "output", file: Some(path.clone()), row: None, column: None, path: None },
+        Error::Output { path, message } => ErrorInfo {
+            message: e.to_string(),
+            detail: message.clone(),
+            kind: "output",
+            file: Some(path.clone()),
+            row: None,
+            column: None,
+            path: None,
+        },
     };
     serde_wasm_bindgen::to_value(&info).unwrap_or_else(|_| JsValue::from_str(&e.to_string()))
 }
@@ -307,7 +349,11 @@ impl FilePreset {
         if labels.is_empty() {
             return Vec::new();
         }
-        presets::PRESETS.iter().filter_map(|p| crate::input::detect::match_preset(p, labels, &Default::default())).map(|m| FilePreset::from_match(&m)).collect()
+        presets::PRESETS
+            .iter()
+            .filter_map(|p| crate::input::detect::match_preset(p, labels, &Default::default()))
+            .map(|m| FilePreset::from_match(&m))
+            .collect()
     }
 }
 
@@ -332,7 +378,18 @@ pub fn inspect_file_bytes(name: &str, bytes: &[u8]) -> Result<JsValue, JsValue> 
 
 fn inspect(name: &str, bytes: &[u8], format: Option<FileFormat>) -> Result<JsValue, JsValue> {
     let Some(format) = format else {
-        return to_js(&FileInfo { format: None, frames: 0, rate_hz: None, length_unit: None, signals: vec![], vectors: vec![], plates: vec![], landmark_preset: None, landmark_presets: vec![], error: None });
+        return to_js(&FileInfo {
+            format: None,
+            frames: 0,
+            rate_hz: None,
+            length_unit: None,
+            signals: vec![],
+            vectors: vec![],
+            plates: vec![],
+            landmark_preset: None,
+            landmark_presets: vec![],
+            error: None,
+        });
     };
     let info = match format.parse_bytes(bytes, name) {
         Ok(sf) => {
@@ -407,7 +464,13 @@ struct Roles {
 pub fn mapping_roles() -> Result<JsValue, JsValue> {
     let mut landmarks: Vec<Landmark> = Landmark::study29();
     landmarks.extend(Side::BOTH.map(|s| Landmark::new(LandmarkKind::HJC, s)));
-    let landmarks = landmarks.into_iter().map(|l| Role { role: l.name(), description: format!("{}{}", l.side.map(|s| format!("{s} ")).unwrap_or_default(), l.kind.description()) }).collect();
+    let landmarks = landmarks
+        .into_iter()
+        .map(|l| Role {
+            role: l.name(),
+            description: format!("{}{}", l.side.map(|s| format!("{s} ")).unwrap_or_default(), l.kind.description()),
+        })
+        .collect();
     let presets = presets::PRESETS
         .iter()
         .map(|p| (p.to_string(), presets::preset(p).expect("listed preset").into_iter().map(|(l, label)| (l.name(), label)).collect()))
@@ -437,7 +500,13 @@ pub fn mapping_roles() -> Result<JsValue, JsValue> {
 /// (typed arrays, see [`RunSeries`]). The session (trial, database, settings, results) stays
 /// here for [`frames_csv`], [`muscles_csv`] and the analyses.
 #[wasm_bindgen]
-pub fn run(description_text: &str, description_name: &str, files: &Object, options: &JsValue, progress: Option<Function>) -> Result<JsValue, JsValue> {
+pub fn run(
+    description_text: &str,
+    description_name: &str,
+    files: &Object,
+    options: &JsValue,
+    progress: Option<Function>,
+) -> Result<JsValue, JsValue> {
     LAST.with(|l| l.borrow_mut().take());
     let t0 = performance_now();
     let options = RunOptions::from_js(options)?;
@@ -445,7 +514,10 @@ pub fn run(description_text: &str, description_name: &str, files: &Object, optio
     let mut cb = |done: usize, total: usize| -> bool {
         match &progress {
             // A callback that throws or returns anything but `false` lets the run go on.
-            Some(f) => f.call2(&JsValue::NULL, &JsValue::from(done as u32), &JsValue::from(total as u32)).map(|v| v != JsValue::FALSE).unwrap_or(true),
+            Some(f) => f
+                .call2(&JsValue::NULL, &JsValue::from(done as u32), &JsValue::from(total as u32))
+                .map(|v| v != JsValue::FALSE)
+                .unwrap_or(true),
             None => true,
         }
     };
@@ -483,7 +555,12 @@ pub fn run(description_text: &str, description_name: &str, files: &Object, optio
 /// moment_arm_mm}], tendon_angle_deg, force_ratio, effective_quadriceps_mm}]` (NaN kept), for
 /// [`knee_curves_svg`] on the main thread. Errors as [`run`]'s.
 #[wasm_bindgen]
-pub fn curves(description_text: Option<String>, description_name: &str, files: Option<Object>, options: &JsValue) -> Result<JsValue, JsValue> {
+pub fn curves(
+    description_text: Option<String>,
+    description_name: &str,
+    files: Option<Object>,
+    options: &JsValue,
+) -> Result<JsValue, JsValue> {
     use crate::analysis::curves;
     let options = RunOptions::from_js(options)?;
     let (trial, db, settings) = match description_text {
@@ -493,7 +570,9 @@ pub fn curves(description_text: Option<String>, description_name: &str, files: O
         }
         None => {
             let db = match &options.database {
-                Some(text) => Database::from_json(text, options.database_name.as_deref().unwrap_or("database.json")).map_err(|e| error_value(&e))?,
+                Some(text) => {
+                    Database::from_json(text, options.database_name.as_deref().unwrap_or("database.json")).map_err(|e| error_value(&e))?
+                }
                 None => Database::default_database(),
             };
             let settings = options.apply(&Settings::default(), &db).map_err(|e| error_value(&e))?;
@@ -511,7 +590,8 @@ pub fn curves(description_text: Option<String>, description_name: &str, files: O
 /// page's main thread: 2 × 2 panels of one leg (the right one when there are both).
 #[wasm_bindgen]
 pub fn knee_curves_svg(curves: &JsValue, width: u32, height: u32) -> Result<String, JsValue> {
-    let c: Vec<crate::analysis::curves::KneeCurves> = serde_wasm_bindgen::from_value(curves.clone()).map_err(|e| JsValue::from_str(&format!("knee curves: {e}")))?;
+    let c: Vec<crate::analysis::curves::KneeCurves> =
+        serde_wasm_bindgen::from_value(curves.clone()).map_err(|e| JsValue::from_str(&format!("knee curves: {e}")))?;
     crate::figures::knee_curves_svg(&c, width, height).map_err(|e| error_value(&e))
 }
 
@@ -610,7 +690,8 @@ impl Plots {
     /// A joint's (`hip`, `knee`, `ankle`) contact force components against time, both legs,
     /// the four panels in `columns` columns (1: stacked, 2: a 2 × 2 grid for the printed report).
     pub fn jcf_svg(&self, joint: &str, width: u32, height: u32, columns: u32) -> Result<String, JsValue> {
-        let j = JointKind::ALL.into_iter().find(|j| j.name() == joint).ok_or_else(|| JsValue::from_str(&format!("unknown joint {joint}")))?;
+        let j =
+            JointKind::ALL.into_iter().find(|j| j.name() == joint).ok_or_else(|| JsValue::from_str(&format!("unknown joint {joint}")))?;
         plots::jcf_svg(&self.series, j, width, height, columns).map_err(|e| error_value(&e))
     }
 

@@ -14,8 +14,8 @@
 //!   main thread (plotters measures text through the document).
 
 use super::{RunOptions, error_value, load_session_inputs, set, to_js, with_session};
-use crate::analysis::{self, repetitions::Repetition, sensitivity};
 use crate::analysis::sensitivity::{Change, MasOutcome, MasTask};
+use crate::analysis::{self, repetitions::Repetition, sensitivity};
 use crate::model::database::Database;
 use crate::pipeline::{self, Prepared};
 use js_sys::{Array, Function, Object};
@@ -47,7 +47,8 @@ thread_local! {
 }
 
 fn with_mas<T>(f: impl FnOnce(&MasWorker) -> Result<T, JsValue>) -> Result<T, JsValue> {
-    MAS.with(|m| m.borrow().as_ref().map(f)).unwrap_or_else(|| Err(JsValue::from_str("attachment-site study: this worker has not prepared the trial (mas_prepare)")))
+    MAS.with(|m| m.borrow().as_ref().map(f))
+        .unwrap_or_else(|| Err(JsValue::from_str("attachment-site study: this worker has not prepared the trial (mas_prepare)")))
 }
 
 fn from_js<T: serde::de::DeserializeOwned>(v: &JsValue, what: &str) -> Result<T, JsValue> {
@@ -75,7 +76,14 @@ fn changes_to_js(rows: &[Change]) -> Result<JsValue, JsValue> {
 /// Returns `{tasks, repetitions, ms}`: the plan's size ([`sensitivity::mas_plan`]), the
 /// repetitions used and the time taken, ms. An error if fewer than 2 complete repetitions.
 #[wasm_bindgen]
-pub fn mas_prepare(description_text: &str, description_name: &str, files: &Object, options: &JsValue, trials: Option<u32>, delta_mm: Option<f64>) -> Result<JsValue, JsValue> {
+pub fn mas_prepare(
+    description_text: &str,
+    description_name: &str,
+    files: &Object,
+    options: &JsValue,
+    trials: Option<u32>,
+    delta_mm: Option<f64>,
+) -> Result<JsValue, JsValue> {
     MAS.with(|m| m.borrow_mut().take());
     let t0 = super::performance_now();
     let trials = trials.map_or(MAS_DEFAULT_TRIALS, |t| t as usize);
@@ -86,9 +94,17 @@ pub fn mas_prepare(description_text: &str, description_name: &str, files: &Objec
     let (trial, db, settings) = load_session_inputs(description_text, description_name, files, &options)?;
     let prepared = pipeline::prepare(&trial, &db, &settings).map_err(|e| error_value(&e))?;
     let base = pipeline::run_prepared(&prepared, &db, Default::default()).map_err(|e| error_value(&e))?;
-    let reps: Vec<Repetition> = analysis::analyse(&base, trial.motion.rate_hz, &settings.analysis.repetitions).repetitions.into_iter().filter(|r| r.complete).take(trials).collect();
+    let reps: Vec<Repetition> = analysis::analyse(&base, trial.motion.rate_hz, &settings.analysis.repetitions)
+        .repetitions
+        .into_iter()
+        .filter(|r| r.complete)
+        .take(trials)
+        .collect();
     if reps.len() < 2 {
-        return Err(error_value(&crate::Error::Model(format!("MAS sensitivity needs at least 2 complete repetitions; found {}", reps.len()))));
+        return Err(error_value(&crate::Error::Model(format!(
+            "MAS sensitivity needs at least 2 complete repetitions; found {}",
+            reps.len()
+        ))));
     }
     let plan = sensitivity::mas_plan(&db, reps.len());
     let delta_m = delta_mm / 1000.0;
@@ -108,7 +124,10 @@ pub fn mas_run_tasks(indices: &[u32], progress: Option<Function>) -> Result<JsVa
     with_mas(|w| {
         let out = Array::new();
         for (k, &i) in indices.iter().enumerate() {
-            let task = w.plan.get(i as usize).ok_or_else(|| JsValue::from_str(&format!("attachment-site study: no task {i} in a plan of {}", w.plan.len())))?;
+            let task = w
+                .plan
+                .get(i as usize)
+                .ok_or_else(|| JsValue::from_str(&format!("attachment-site study: no task {i} in a plan of {}", w.plan.len())))?;
             let o = sensitivity::mas_run(&w.prepared, &w.db, &w.reps, task, w.delta_m).map_err(|e| error_value(&e))?;
             out.push(&to_js(&o)?);
             if let Some(f) = &progress {
@@ -161,7 +180,8 @@ pub fn mas_bars_svg(rows: &JsValue, outcome: &str, width: u32, height: u32) -> R
 pub fn grf_sensitivity(fraction: Option<f64>) -> Result<JsValue, JsValue> {
     with_session(|s| {
         let reps = analysis::analyse(&s.results, s.trial.motion.rate_hz, &s.settings.analysis.repetitions).repetitions;
-        let rows = sensitivity::grf(&s.trial, &s.db, &s.settings, &reps, fraction.unwrap_or(GRF_DEFAULT_FRACTION)).map_err(|e| error_value(&e))?;
+        let rows =
+            sensitivity::grf(&s.trial, &s.db, &s.settings, &reps, fraction.unwrap_or(GRF_DEFAULT_FRACTION)).map_err(|e| error_value(&e))?;
         changes_to_js(&rows)
     })
 }

@@ -35,7 +35,8 @@ pub fn session_trials(description_text: &str, description_name: &str, files: &Js
     let trials: Vec<SessionTrial> = if is_session {
         session::parse(description_text, description_name)
     } else {
-        let files: Vec<GivenFile> = serde_wasm_bindgen::from_value(files.clone()).map_err(|e| JsValue::from_str(&format!("session files: {e}")))?;
+        let files: Vec<GivenFile> =
+            serde_wasm_bindgen::from_value(files.clone()).map_err(|e| JsValue::from_str(&format!("session files: {e}")))?;
         session::from_files(description_text, description_name, &files)
     }
     .map_err(|e| error_value(&e))?;
@@ -76,7 +77,8 @@ struct EntryJs {
 /// `cycles_csv`, `events_csv`, `muscles_csv`, `lines`, `figures`).
 #[wasm_bindgen]
 pub fn session_summary(entries: &JsValue) -> Result<JsValue, JsValue> {
-    let given: Vec<EntryJs> = serde_wasm_bindgen::from_value(entries.clone()).map_err(|e| JsValue::from_str(&format!("session entries: {e}")))?;
+    let given: Vec<EntryJs> =
+        serde_wasm_bindgen::from_value(entries.clone()).map_err(|e| JsValue::from_str(&format!("session entries: {e}")))?;
     let entries: Vec<SessionEntry> = given
         .into_iter()
         .map(|e| SessionEntry {
@@ -93,9 +95,13 @@ pub fn session_summary(entries: &JsValue) -> Result<JsValue, JsValue> {
     let out = Object::new();
     set(&out, "csv", &JsValue::from_str(&crate::analysis::records_csv(&records)));
     set(&out, "records", &to_js(&records)?);
-    set(&out, "gait", &match &gait {
-        Some(g) => super::analyses::gait_object(g)?,
-        None => JsValue::NULL,
-    });
+    set(
+        &out,
+        "gait",
+        &match &gait {
+            Some(g) => super::analyses::gait_object(g)?,
+            None => JsValue::NULL,
+        },
+    );
     Ok(out.into())
 }
