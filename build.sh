@@ -7,8 +7,10 @@
 #                            (the demo child is one click away: "Load demo child"); Ctrl-C stops it.
 #                            KNEELOAD_NO_SERVE=1 skips the server.
 #   bash build.sh page       build the offline page only
-#   bash build.sh test       build and run every test: native, wasm in headless Chrome, the page end
+#   bash build.sh test       the gates (rustfmt, clippy -D warnings natively and for wasm32), then
+#                            build and run every test: native, wasm in headless Chrome, the page end
 #                            to end (what .ci/run runs)
+#   bash build.sh gates      the gates alone
 #   bash build.sh bench      benchmark the native pipeline and both QP solvers on the demo child
 #   bash build.sh bench-web  benchmark the page in headless Chromium: worker us/frame, time to the
 #                            first plot, size of dist/kneeload.html
@@ -86,6 +88,22 @@ build_native() {
     cargo build --release --locked --bin kneeload
 }
 
+# The gates that keep the code as it is written (build.sh test runs them first): rustfmt's
+# layout (rustfmt.toml), clippy with warnings as errors on every target natively and for wasm32
+# (lib.rs also warns on undocumented public items), so a lint or a missing doc fails the test.
+gates() {
+    setup_web
+    local c
+    for c in rustfmt clippy; do
+        if ! cargo "$([ $c = rustfmt ] && echo fmt || echo clippy)" --version >/dev/null 2>&1; then
+            rustup component add "$c"
+        fi
+    done
+    cargo fmt --check
+    cargo clippy --all-targets --locked -- -D warnings
+    cargo clippy --all-targets --locked --target "$WASM_TARGET" -- -D warnings
+}
+
 # The wasm library, wasm-bindgen's no-modules glue, wasm-opt from npm's binaryen (never Debian's:
 # its wasm-opt 108 breaks wasm-bindgen output), then the page.
 build_page() {
@@ -131,6 +149,7 @@ case "${1:-build}" in
         serve
         ;;
     test)
+        gates
         build_native
         cargo test --locked --no-fail-fast
         setup_web
@@ -149,6 +168,9 @@ case "${1:-build}" in
         "$TARGET_DIR/release/kneeload" analyse fixtures/demo-child --out out/e2e/cli-analyse --force
         "$TARGET_DIR/release/kneeload" whatif fixtures/demo-child --out out/e2e/cli-whatif --force --preset "anteromedial tibial tubercle transfer" --side right
         node --test tests/e2e/
+        ;;
+    gates)
+        gates
         ;;
     bench)
         build_native
@@ -187,7 +209,7 @@ case "${1:-build}" in
         node tests/e2e/bench-mas.js "$TARGET_DIR/release/kneeload"
         ;;
     *)
-        echo "usage: bash build.sh [build|page|demo|test|validate|bench|bench-web|bench-mas]" >&2
+        echo "usage: bash build.sh [build|page|demo|test|gates|validate|bench|bench-web|bench-mas]" >&2
         exit 2
         ;;
 esac

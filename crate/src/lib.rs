@@ -13,6 +13,8 @@
 //! [`loads`] (joint and patellofemoral contact forces) -> [`report`] (CSV, summary). [`pipeline::run`] is the one
 //! entry point the CLI, the bench and the web worker call.
 
+#![warn(missing_docs)]
+
 pub mod analysis;
 pub mod anatomy;
 pub mod demo;
