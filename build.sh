@@ -90,7 +90,8 @@ build_native() {
 
 # The gates that keep the code as it is written (build.sh test runs them first): rustfmt's
 # layout (rustfmt.toml), clippy with warnings as errors on every target natively and for wasm32
-# (lib.rs also warns on undocumented public items), so a lint or a missing doc fails the test.
+# (lib.rs also warns on undocumented public items), and rustdoc refusing a broken link in the
+# docs, so a lint, a missing doc or a link to a moved item fails the test.
 gates() {
     setup_web
     local c
@@ -102,6 +103,7 @@ gates() {
     cargo fmt --check
     cargo clippy --all-targets --locked -- -D warnings
     cargo clippy --all-targets --locked --target "$WASM_TARGET" -- -D warnings
+    RUSTDOCFLAGS="-D rustdoc::broken_intra_doc_links" cargo doc --no-deps --lib --locked
 }
 
 # The wasm library, wasm-bindgen's no-modules glue, wasm-opt from npm's binaryen (never Debian's:

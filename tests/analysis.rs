@@ -5,8 +5,10 @@
 
 mod common;
 
-use kneeload::analysis::repetitions::{self, RepetitionSettings};
+use kneeload::analysis::repetitions::{self};
+
 use kneeload::analysis::stats;
+use kneeload::settings::RepetitionSettings;
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol * b.abs().max(1e-300)

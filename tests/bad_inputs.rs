@@ -64,7 +64,8 @@ fn every_catalogued_bad_input_has_its_outcome() {
 /// name the setting and the data (a library caller's settings, a rate no file states).
 #[test]
 fn butterworth_errors_name_their_setting_and_data() {
-    use kneeload::dynamics::filter::{ButterworthSettings, CutoffConvention, ZeroLagFilter, check_below_nyquist};
+    use kneeload::dynamics::filter::ZeroLagFilter;
+    use kneeload::settings::{ButterworthSettings, CutoffConvention, check_below_nyquist};
     let named = |s: ButterworthSettings, rate: f64| {
         ZeroLagFilter::for_setting(s, rate, "settings.marker_filter", "motion.txt", "motion.rate_hz").unwrap_err().to_string()
     };

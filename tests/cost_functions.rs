@@ -14,9 +14,10 @@ use common::{fixture, trial};
 use kneeload::anatomy::Side;
 use kneeload::model::database::Database;
 use kneeload::optimise::fast::FastSolver;
-use kneeload::optimise::{CostFunction, LegSolution, LegSolver, QpProblem, QpStatus, Relaxation, SolverKind, SolverSettings};
+use kneeload::optimise::{LegSolution, LegSolver, QpProblem, QpStatus, Relaxation};
 use kneeload::pipeline::{self, LegStatus, Results, RunHooks};
 use kneeload::settings::Settings;
+use kneeload::settings::{CostFunction, SolverKind, SolverSettings};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -175,7 +176,7 @@ fn the_criteria_differ_as_their_closed_forms_say() {
 // ---------------------------------------------------------------------------------------------
 // The cubic criterion against an independent method
 
-/// Activation bounds from a previous activation `q0` (model.md §8): t_up 3 ms, t_down 34 ms.
+/// Activation bounds from a previous activation `q0` (method.md §8): t_up 3 ms, t_down 34 ms.
 fn activation_bounds(q0: f64, dt: f64) -> (f64, f64) {
     let lower = q0 - (1.0 - (-dt / 0.034).exp()) * q0;
     let upper = q0 + (1.0 - (-dt / 0.003).exp()) * (1.0 - q0);

@@ -1,6 +1,6 @@
 #![cfg(not(target_arch = "wasm32"))] // reads files and uses the native-only converter
 //! The default musculoskeletal database (crate/data/gait2392-kneeload.json, embedded) and its
-//! converter from OpenSim gait2392 (model.md §5-§7).
+//! converter from OpenSim gait2392 (method.md §5-§7).
 
 mod common;
 
@@ -12,7 +12,7 @@ use serde_json::{Value, json};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// model.md §6 PCSA table (Brand et al. 1982, as listed by the study), cm², with the study's
+/// method.md §6 PCSA table (Brand et al. 1982, as listed by the study), cm², with the study's
 /// names as in the mapping table (model.md abbreviates "ant.-sup." and "post.-inf.").
 #[allow(clippy::approx_constant)] // 6.28 cm² is a PCSA, not tau
 const PCSA: [(&str, f64); 42] = [
@@ -184,7 +184,7 @@ fn the_three_added_components_exist_and_say_they_were_derived() {
         let m = muscle(&db, name);
         assert!(m.source.starts_with("Derived: gait2392 has no"), "{name}: {}", m.source);
     }
-    // model.md §6: obturator externus pelvis -> thigh with two thigh vias; obturator internus
+    // method.md §6: obturator externus pelvis -> thigh with two thigh vias; obturator internus
     // shares the gemelli's insertion; VMO ends at the tibial tuberosity with the other quadriceps.
     let oe = muscle(&db, "obturator externus");
     let segs: Vec<SegmentKind> = oe.path.iter().map(|p| p.segment).collect();
@@ -305,7 +305,7 @@ fn osim_and_marker_readers_agree_with_the_derived_csv_tables() {
 fn reference_posture_lines_of_action_make_anatomical_sense() {
     let db = db();
     let kjc = (lm(&db, "RLE") + lm(&db, "RME")) / 2.0;
-    // The patellar cylinder of model.md §7 at the default k = 0.5.
+    // The patellar cylinder of method.md §7 at the default k = 0.5.
     let (le, me) = (lm(&db, "RLE"), lm(&db, "RME"));
     let radius = 0.5 * (le - me).norm();
     let axis = (le - me).normalize();

@@ -1,7 +1,7 @@
 #![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! The demo child end to end: the generator is consistent and reproducible, both descriptions
 //! run, agree with each other and with the generator's exact kinetics, every solved frame
-//! balances its moments, and the peaks are plausible against the study (model.md §12).
+//! balances its moments, and the peaks are plausible against the study (method.md §12).
 
 mod common;
 
@@ -55,7 +55,7 @@ fn joint_kinetics_run_is_exact_balanced_and_plausible() {
         assert!((1.5..=4.0).contains(&p.knee_total_bw), "{side} peak total knee JCF {} xBW (defaults)", p.knee_total_bw);
         println!("defaults, {side}: total {:.2} DP {:.2} AP {:.2} ML {:.2} xBW", p.knee_total_bw, p.knee_dp_bw, p.knee_ap_bw, p.knee_ml_bw);
     }
-    // Plausibility against the study (model.md §12), with the study's own model choices: Brand
+    // Plausibility against the study (method.md §12), with the study's own model choices: Brand
     // et al.'s PCSA scaled by the transverse factors. The AP/compression ratio is reported, not
     // asserted: with the specified patellar cylinder the tendon leaves the cylinder tangentially
     // and tilts anteriorly at depth, so the shear stays small (see the README, "Known limits").
@@ -105,7 +105,7 @@ fn force_plate_path_agrees_with_the_generators_kinetics_and_the_kinetics_path() 
     let (motion, _) = kneeload::pipeline::filtered_motion(&tp.motion, &settings).unwrap();
     let model = kneeload::pipeline::scaled_model(&tp, &db, &settings).unwrap();
     let poses = kneeload::subject::segment_poses(&tp, &motion, &model).unwrap();
-    let (id, _, _) = kneeload::dynamics::from_plates(&tp, &motion, &model, &poses, &settings).unwrap();
+    let (id, _, _) = kneeload::pipeline::from_plates(&tp, &motion, &model, &poses, &settings).unwrap();
     // Skip the filter's end transients (0.3 s each end).
     let frames = 30..exact.frames.len() - 30;
     for side in Side::BOTH {
@@ -131,7 +131,7 @@ fn force_plate_path_agrees_with_the_generators_kinetics_and_the_kinetics_path() 
         assert!(rel < 0.05, "peak total knee JCF: kinetics {} vs plates {} xBW", a.knee_total_bw, b.knee_total_bw);
     }
     for side in Side::BOTH {
-        let d = rms(frames.clone().map(|f| rk.frames[f][side.index()].jcf[1].dp - rp.frames[f][side.index()].jcf[1].dp));
+        let d = rms(frames.clone().map(|f| rk.frames[f][side.index()].knee_jcf().dp - rp.frames[f][side.index()].knee_jcf().dp));
         assert!(d < 0.1, "{side} knee DP RMS difference between the paths: {d} xBW");
     }
 }

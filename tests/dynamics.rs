@@ -5,14 +5,17 @@
 mod common;
 
 use kneeload::anatomy::SegmentKind;
-use kneeload::dynamics::FootReaction;
-use kneeload::dynamics::filter::{ButterworthSettings, CutoffConvention, Run, ZeroLagFilter, filtfilt};
-use kneeload::dynamics::inertia::{JENSEN_MASS_PERCENT, SegmentFractions, SegmentInertia, SegmentTable, scale_fractions, segment_inertia};
+use kneeload::dynamics::filter::{Run, ZeroLagFilter, filtfilt};
+use kneeload::dynamics::inertia::{JENSEN_MASS_PERCENT, SegmentFractions, SegmentInertia, scale_fractions, segment_inertia};
 use kneeload::dynamics::newton_euler::{
     ANKLE, Ground, HIP, KNEE, LegInertia, LegPose, NewtonEulerSettings, inverse_dynamics, rotation_log,
 };
-use kneeload::dynamics::plates::{DoublePlate, PlateRecord, PlateSettings, process_plates};
+use kneeload::dynamics::plates::{PlateRecord, process_plates};
 use kneeload::geom::{Frame, Mat3, Vec3};
+use kneeload::kinetics::FootReaction;
+use kneeload::settings::SegmentTable;
+use kneeload::settings::{ButterworthSettings, CutoffConvention};
+use kneeload::settings::{DoublePlate, PlateSettings};
 use nalgebra::{Rotation3, Unit};
 use std::f64::consts::PI;
 
@@ -404,7 +407,7 @@ fn statics_joint_loads_balance_the_ground_reaction_and_the_weights() {
 fn standing_knee_force_compresses_the_shank() {
     // A child of 35 kg standing still on both feet, each carrying half the body weight under
     // the ankle. The thigh pushes DOWN on the shank: in the lab and in the shank frame the
-    // force's Y is negative (model.md §2: compression negative), of magnitude half the body
+    // force's Y is negative (method.md §2: compression negative), of magnitude half the body
     // weight less the shank and foot weight.
     let leg = child_leg();
     let pose = standing_pose();

@@ -5,8 +5,9 @@
 mod common;
 
 use common::{fixture, trial};
-use kneeload::analysis::emg::{self, EmgSettings};
+use kneeload::analysis::emg::{self};
 use kneeload::input::{MemorySource, load_trial};
+use kneeload::settings::EmgSettings;
 
 #[test]
 fn the_envelope_of_an_amplitude_modulated_burst_follows_its_amplitude() {

@@ -78,8 +78,9 @@ fn located(e: &Error, names: &[&str]) -> bool {
         }
         Error::Database { file, path, .. } => names.contains(&file.as_str()) && !path.is_empty(),
         Error::Model(m) => names.iter().any(|n| m.contains(n)) || m.contains("settings."),
-        // Nothing here writes results: an output error would be a fault.
-        Error::Output { .. } => false,
+        // Nothing here writes results, cancels, draws, reads a file by name or takes options:
+        // any of these would be a fault, and an internal error is a bug.
+        Error::Output { .. } | Error::Cancelled(_) | Error::Io { .. } | Error::Plot(_) | Error::Usage(_) | Error::Internal(_) => false,
     }
 }
 

@@ -9,9 +9,11 @@ mod common;
 
 use common::{fixture, shared};
 use kneeload::analysis::curves::interpolate;
-use kneeload::analysis::gait::{self, EventKind, EventSource, GaitEvent, GaitSettings};
+use kneeload::analysis::gait::{self, EventSource, GaitEvent};
 use kneeload::anatomy::Side;
+use kneeload::io::EventKind;
 use kneeload::pipeline::GaitSignals;
+use kneeload::settings::GaitSettings;
 
 const RATE: f64 = 100.0;
 

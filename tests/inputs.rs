@@ -524,8 +524,9 @@ fn a_strength_set_the_database_lacks_is_refused_with_its_sets() {
 /// call: the result is checked, with the database the run will use.
 #[test]
 fn overridden_settings_are_checked() {
-    use kneeload::optimise::{CostFunction, SolverKind};
-    use kneeload::settings::{Overrides, Settings};
+    use kneeload::pipeline::Overrides;
+    use kneeload::settings::Settings;
+    use kneeload::settings::{CostFunction, SolverKind};
     let db = Database::default_database();
     let page = Overrides { cost_function: Some(CostFunction::CubedStresses), ..Overrides::default() };
     let s = page.apply(&Settings::default(), &db).unwrap();

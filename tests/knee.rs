@@ -135,7 +135,7 @@ fn the_contact_force_through_the_instantaneous_centre_closes_the_knee_s_balance_
                 );
                 largest_shift = largest_shift.max(shift.abs());
                 // The reported contact force is that same C, in the shank frame.
-                let reported = r.frames[f][side.index()].jcf[1];
+                let reported = r.frames[f][side.index()].knee_jcf();
                 let local = poses.shank.vector_to_local(&contact) / r.body_weight_n;
                 assert!((reported.ap - local.x).abs() < 1e-12 && (reported.dp - local.y).abs() < 1e-12, "frame {f} {side}");
             }
@@ -175,7 +175,7 @@ fn the_rolling_knee_brings_the_demo_s_shear_at_depth_into_the_published_range() 
             for side in Side::BOTH {
                 let legs: Vec<_> = r.frames.iter().map(|p| &p[side.index()]).collect();
                 let f = (0..legs.len()).max_by(|a, b| legs[*a].knee_flexion_deg.total_cmp(&legs[*b].knee_flexion_deg)).unwrap();
-                let (ap, dp) = (legs[f].jcf[1].ap, legs[f].jcf[1].dp);
+                let (ap, dp) = (legs[f].knee_jcf().ap, legs[f].knee_jcf().dp);
                 let ratio = ap.abs() / dp.abs();
                 println!("{patella:?} {knee:?} {side}: at {:.1} deg AP {ap:.2} DP {dp:.2} xBW, ratio {ratio:.3}", legs[f].knee_flexion_deg);
                 assert!(ap > 0.0, "{side}: the femur pushes the tibia forwards at depth");

@@ -9,11 +9,12 @@ mod common;
 use common::{fixture, run, trial};
 use kneeload::anatomy::Side;
 use kneeload::model::database::Database;
-use kneeload::optimise::{LegSolver, QpProblem, Relaxation, SolverSettings};
+use kneeload::optimise::{LegSolver, QpProblem, Relaxation};
 use kneeload::pipeline::{self, BALANCED_NAMES, LegStatus, Results};
 use kneeload::plots::{self, RunSeries};
 use kneeload::report;
 use kneeload::settings::Settings;
+use kneeload::settings::SolverSettings;
 
 /// frames.csv as a header and rows of cells.
 fn table(csv: &str) -> (Vec<String>, Vec<Vec<String>>) {
@@ -203,7 +204,7 @@ fn muscles_at_capacity_are_counted_and_flag_the_peaks_they_shape() {
     // The peak's value and frame: the knee total's is the summary's peak and time.
     let k = &s.peaks.left.at_capacity[3];
     assert_eq!((k.value, k.time_s), (s.peaks.left.knee_total_bw, s.peaks.left.knee_total_time_s));
-    assert_eq!(r.frames[k.frame][0].jcf[1].total(), k.value);
+    assert_eq!(r.frames[k.frame][0].knee_jcf().total(), k.value);
     assert_eq!(
         k.note,
         format!(

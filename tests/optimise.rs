@@ -1,5 +1,5 @@
 #![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
-//! Per-leg QP solvers and the fallback ladder (model.md §8): closed-form hinge cases, agreement of
+//! Per-leg QP solvers and the fallback ladder (method.md §8): closed-form hinge cases, agreement of
 //! the fast solver with Clarabel on problems of the real shape, infeasibility with certificates,
 //! the ladder's rungs, and warm starts.
 
@@ -8,7 +8,8 @@
 
 use kneeload::optimise::clarabel::ClarabelSolver;
 use kneeload::optimise::fast::FastSolver;
-use kneeload::optimise::{LegSolver, QpProblem, QpStatus, Relaxation, SolverKind, SolverSettings};
+use kneeload::optimise::{LegSolver, QpProblem, QpStatus, Relaxation};
+use kneeload::settings::{SolverKind, SolverSettings};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -163,7 +164,7 @@ fn moment_matrix(rng: &mut ChaCha8Rng, scale: f64) -> Vec<f64> {
     a
 }
 
-/// Activation bounds from a previous activation `q0` (model.md §8): t_up 3 ms, t_down 34 ms.
+/// Activation bounds from a previous activation `q0` (method.md §8): t_up 3 ms, t_down 34 ms.
 fn activation_bounds(q0: f64, dt: f64) -> (f64, f64) {
     let lower = q0 - (1.0 - (-dt / 0.034).exp()) * q0;
     let upper = q0 + (1.0 - (-dt / 0.003).exp()) * (1.0 - q0);

@@ -1,5 +1,5 @@
 #![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
-//! The patellar mechanism (model.md §7b) against published data, and the model's
+//! The patellar mechanism (method.md §7b) against published data, and the model's
 //! physics with it: the tendon angle against the in-vivo curves, continuity, moment balance
 //! with the ligament's line, the patella's own equilibrium, and the study's analyses running
 //! with it.
@@ -250,7 +250,7 @@ fn the_tendon_tilts_the_shear_back_as_the_knee_flexes() {
 
 #[test]
 fn every_cost_function_and_both_solvers_run_with_the_tendon() {
-    use kneeload::optimise::{CostFunction, SolverKind};
+    use kneeload::settings::{CostFunction, SolverKind};
     let t = trial(&fixture("demo-child"));
     let db = Database::default_database();
     for cost in [

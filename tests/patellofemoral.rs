@@ -1,7 +1,7 @@
 #![cfg(not(target_arch = "wasm32"))] // native: runs the CLI or reads files; the wasm tests are tests/web*.rs
 //! The patellofemoral contact force (`LegFrame::patellofemoral_bw`, frames.csv's
 //! `<side>_patellofemoral_bw`, the summary's `patellofemoral_bw` peak) recomputed here from the
-//! frame's poses and muscle forces, from the mechanism's definition (model.md §7, §7b), on
+//! frame's poses and muscle forces, from the mechanism's definition (method.md §7, §7b), on
 //! the demo child: with the tendon, the femur's push on the point patella balancing each
 //! quadriceps component's tendon pull and its ligament's, `|Σ f_i (u_q,i + r u_l,i)|`; with the
 //! cylinder, what the wrapped tendons press on it, `|Σ f_i (u_1,i + u_2,i)|` with u_1, u_2 the

@@ -30,10 +30,10 @@ fn series_hold_the_results() {
     for f in [0, 700, r.frames.len() - 1] {
         for side in Side::BOTH {
             let leg = &r.frames[f][side.index()];
-            assert_eq!(s.jcf_series(side, JointKind::Knee, 0)[f], leg.jcf[1].dp);
-            assert_eq!(s.jcf_series(side, JointKind::Hip, 1)[f], leg.jcf[0].ap);
-            assert_eq!(s.jcf_series(side, JointKind::Ankle, 2)[f], leg.jcf[2].ml);
-            assert_eq!(s.jcf_series(side, JointKind::Knee, 3)[f], leg.jcf[1].total());
+            assert_eq!(s.jcf_series(side, JointKind::Knee, 0)[f], leg.knee_jcf().dp);
+            assert_eq!(s.jcf_series(side, JointKind::Hip, 1)[f], leg.hip_jcf().ap);
+            assert_eq!(s.jcf_series(side, JointKind::Ankle, 2)[f], leg.ankle_jcf().ml);
+            assert_eq!(s.jcf_series(side, JointKind::Knee, 3)[f], leg.knee_jcf().total());
             assert_eq!(s.knee_flexion_deg[side.index()][f], leg.knee_flexion_deg);
             assert_eq!(s.patellofemoral_bw[side.index()][f], leg.patellofemoral_bw);
         }
@@ -228,10 +228,10 @@ fn a_larger_value_in_a_left_out_frame_is_not_marked() {
     let mut r = demo_run();
     let n = r.frames.len();
     // The left knee's largest force, made larger still, in frames an input flag leaves out.
-    let g = (0..n).max_by(|a, b| r.frames[*a][0].jcf[1].total().total_cmp(&r.frames[*b][0].jcf[1].total())).unwrap();
-    let c = r.frames[g][0].jcf[1];
-    r.frames[g][0].jcf[1] = ContactForce { ap: 1.3 * c.ap, dp: 1.3 * c.dp, ml: 1.3 * c.ml };
-    let global = r.frames[g][0].jcf[1].total();
+    let g = (0..n).max_by(|a, b| r.frames[*a][0].knee_jcf().total().total_cmp(&r.frames[*b][0].knee_jcf().total())).unwrap();
+    let c = r.frames[g][0].knee_jcf();
+    r.frames[g][0].jcf[JointKind::Knee.index()] = ContactForce { ap: 1.3 * c.ap, dp: 1.3 * c.dp, ml: 1.3 * c.ml };
+    let global = r.frames[g][0].knee_jcf().total();
     r.input_flags.push(InputFlag {
         kind: InputFlagKind::KineticsOutlier,
         signal: "test".into(),
@@ -239,14 +239,14 @@ fn a_larger_value_in_a_left_out_frame_is_not_marked() {
         message: "test".into(),
     });
     // The right knee's most compressive frame needed reserve moments.
-    let h = (0..n).min_by(|a, b| r.frames[*a][1].jcf[1].dp.total_cmp(&r.frames[*b][1].jcf[1].dp)).unwrap();
+    let h = (0..n).min_by(|a, b| r.frames[*a][1].knee_jcf().dp.total_cmp(&r.frames[*b][1].knee_jcf().dp)).unwrap();
     r.frames[h][1].status = LegStatus::Reserve;
     let summary = report::summary(&r, 0.0);
     let s = RunSeries::from_results(&r);
     assert_eq!(s.input_outliers.iter().filter(|o| **o == 1).count(), 7);
     let (left, right) = (&summary.peaks.left, &summary.peaks.right);
     assert!(left.knee_total_bw < global - 0.5, "the summary leaves the outlier out: {} vs {global}", left.knee_total_bw);
-    assert!(right.knee_dp_bw > r.frames[h][1].jcf[1].dp, "the summary leaves the reserve frame out");
+    assert!(right.knee_dp_bw > r.frames[h][1].knee_jcf().dp, "the summary leaves the reserve frame out");
     let svg = plots::jcf_svg(&s, JointKind::Knee, 1000, 720, 1).unwrap();
     let l = peak_labels(&svg, LEFT);
     assert_eq!(l[3], printed(left.knee_total_bw, 3));

@@ -6,8 +6,9 @@ mod common;
 
 use common::{fixture, shared, trial};
 use kneeload::model::database::Database;
-use kneeload::optimise::{LegSolver, SolverKind};
+use kneeload::optimise::LegSolver;
 use kneeload::pipeline::{self, BALANCED, RunHooks};
+use kneeload::settings::SolverKind;
 use kneeload::settings::{PatellaMechanism, Settings};
 
 fn agree(path: &std::path::Path) {

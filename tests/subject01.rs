@@ -130,7 +130,7 @@ fn moments_against_id(
 #[test]
 fn subject01_joint_moments_follow_opensim_inverse_dynamics() {
     // The moments the optimisation balances, from KneeLoad's own inverse dynamics of the force
-    // plates (model.md §10), against OpenSim's inverse dynamics of the same trial
+    // plates (method.md §10), against OpenSim's inverse dynamics of the same trial
     // (InverseDynamicsOutput.sto: the generalised forces of gait2392's coordinates, N·m). Signs:
     // OpenSim's ankle_angle, knee_angle (extension positive) and hip_flexion moments take
     // KneeLoad's signs for both legs; hip_adduction is about the pelvis's +X for the right leg
@@ -178,7 +178,7 @@ fn subject01_joint_moments_follow_opensim_inverse_dynamics() {
 
 #[test]
 fn subject01_like_for_like_meets_the_validation_targets() {
-    // model.md §13's targets with OpenSim's own two geometric choices, the rolling knee and the
+    // method.md §13's targets with OpenSim's own two geometric choices, the rolling knee and the
     // scaled database's hip centre, beside KneeLoad's defaults (the hinge and Harrington's hip
     // centre, the test above): knee total r >= 0.95, RMSE <= 0.4 xBW, peak within 15 %, >= 95 %
     // of frames by muscles alone. Today: peaks 0.91 / 1.14, RMSE 0.32 / 0.31, r 0.979 / 0.975.

@@ -6,9 +6,9 @@ mod common;
 
 use common::{fixture, run, trial};
 use kneeload::anatomy::{Landmark, Side};
-use kneeload::dynamics::JointLoad;
 use kneeload::geom::{Vec3, mirror_z};
 use kneeload::input::Trial;
+use kneeload::kinetics::JointLoad;
 use kneeload::settings::PatellaMechanism;
 use std::collections::BTreeMap;
 

@@ -8,7 +8,7 @@
   const MAPPING_KEY = "kneeload.mapping.v1";
   const AXES = ["+X", "-X", "+Y", "-Y", "+Z", "-Z"];
   const UNITS = ["m", "cm", "mm"];
-  // The hip centres are computed (model.md §5) unless the lab labels its own: never missing.
+  // The hip centres are computed (method.md §5) unless the lab labels its own: never missing.
   const optionalRole = (role) => /HJC$/.test(role);
   const SEGMENTS = ["pelvis", "left_thigh", "left_shank", "left_foot", "right_thigh", "right_shank", "right_foot"];
   // A first guess at technical clusters (CAST) from common marker names; the user checks it.

@@ -1,5 +1,5 @@
 //! Names a biomechanist recognises: sides, segments, joints and the study's 29 landmark roles
-//! (model.md §3, Appendix B of the study).
+//! (method.md §3, Appendix B of the study).
 
 use serde::{Deserialize, Serialize};
 use std::fmt;

@@ -141,7 +141,7 @@ fn run_one(t: &BatchTrial, source: &(dyn FileSource + Sync), db: &Database) -> R
         Ok(r) => r,
         Err(p) => {
             let what = p.downcast_ref::<String>().cloned().or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_default();
-            Err(Error::Model(format!("internal error while running {} (a KneeLoad bug; please report it): {what}", t.name)))
+            Err(Error::Internal(format!("internal error while running {} (a KneeLoad bug; please report it): {what}", t.name)))
         }
     }
 }
@@ -180,8 +180,8 @@ pub fn run(
     slots.into_inner().unwrap_or_else(|p| p.into_inner()).into_iter().map(|o| o.expect("every trial ran")).collect()
 }
 
-/// The outcomes as the session's entries ([`session::SessionEntry`]: each trial's report, or
-/// its error message), for [`session::gait`] and [`session::summary_csv`].
+/// The outcomes as the session's entries ([`session::SessionEntry`](crate::report::session::SessionEntry): each trial's report, or
+/// its error message), for [`session::gait`](crate::report::session::gait) and [`session::summary_csv`](crate::report::session::summary_csv).
 pub fn entries(outcomes: &[TrialOutcome]) -> Vec<SessionEntry> {
     outcomes
         .iter()

@@ -8,8 +8,9 @@
 
 use crate::anatomy::Side;
 use crate::error::Result;
-use crate::optimise::{LegSolver, QpProblem, SolverKind};
+use crate::optimise::{LegSolver, QpProblem};
 use crate::pipeline::{self, RunHooks};
+use crate::settings::SolverKind;
 use std::path::Path;
 use std::time::Instant;
 
@@ -108,10 +109,11 @@ pub fn bench(input: &Path, model: Option<&Path>, repeats: usize) -> Result<Vec<S
 pub fn batch(input: &Path, model: Option<&Path>, n: usize, repeats: usize) -> Result<Vec<String>> {
     use crate::batch::{BatchTrial, run};
     if !(1..=1000).contains(&n) {
-        return Err(crate::error::Error::Model(format!("--batch must be 1 to 1000 trials, not {n}")));
+        return Err(crate::error::Error::Usage(format!("--batch must be 1 to 1000 trials, not {n}")));
     }
     let path = crate::files::description_path(input);
-    let text = std::fs::read_to_string(&path).map_err(|e| crate::error::Error::Model(format!("cannot read {}: {e}", path.display())))?;
+    let text =
+        std::fs::read_to_string(&path).map_err(|e| crate::error::Error::Io { path: path.display().to_string(), message: e.to_string() })?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     // As in a real session the trials share the static trial (parsed once) but each has its own
     // motion, kinetics, plates and EMG files: each trial names them by its own path (`./` i

@@ -5,7 +5,7 @@
 //! about 85° knee flexion, hold about 1 s, ascend), feet flat on two force plates, hands behind
 //! the neck. The generator:
 //!
-//! 1. defines the child's skeleton in anatomical segment frames (model.md §4): the 29 study
+//! 1. defines the child's skeleton in anatomical segment frames (method.md §4): the 29 study
 //!    landmarks are the default database's, expressed in its anatomical frames and scaled per
 //!    segment and axis by child-to-adult factors (about 0.74; diagonal scaling keeps every frame
 //!    rule exact), the hip centres are Harrington's from the scaled pelvis, the right navicular
@@ -33,10 +33,11 @@
 //!    descriptions: `kneeload.json` (joint kinetics) and `kneeload-plates.json` (force plates).
 
 use crate::anatomy::{JointKind, Landmark, LandmarkKind, Segment, SegmentKind, Side};
-use crate::dynamics::inertia::{SegmentInertia, SegmentTable, segment_inertia};
+use crate::dynamics::inertia::{SegmentInertia, segment_inertia};
 use crate::error::{Error, Result};
 use crate::geom::{Frame, Mat3, Vec3, mirror_z, unit};
 use crate::io::{Signal, SignalFile};
+use crate::settings::SegmentTable;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use std::collections::BTreeMap;
@@ -424,8 +425,8 @@ struct Instant {
     poses: Poses,
     /// Acceleration of the upper body's centre of mass (for the consistency check).
     ub_acc: Vec3,
-    grf: [crate::dynamics::FootReaction; 2],
-    kinetics: [[crate::dynamics::JointLoad; 3]; 2],
+    grf: [crate::kinetics::FootReaction; 2],
+    kinetics: [[crate::kinetics::JointLoad; 3]; 2],
 }
 
 fn instant(sk: &Skeleton, t: f64) -> Result<Instant> {
@@ -463,10 +464,10 @@ fn instant(sk: &Skeleton, t: f64) -> Result<Instant> {
     let zc = |s: Side| foot_pose(sk, s).point_to_parent(&Vec3::new(0.04, 0.0, 0.0)).z;
     let (zl, zr) = (zc(Side::Left), zc(Side::Right));
     let r_left = (zr - z_eff) / (zr - zl);
-    let mut grf = [crate::dynamics::FootReaction::default(); 2];
+    let mut grf = [crate::kinetics::FootReaction::default(); 2];
     for side in Side::BOTH {
         let share = if side == Side::Left { r_left } else { 1.0 - r_left };
-        grf[side.index()] = crate::dynamics::FootReaction {
+        grf[side.index()] = crate::kinetics::FootReaction {
             force: f_tot * share,
             cop: Vec3::new(x_cop, 0.0, if side == Side::Left { zl } else { zr }),
             free_moment: Vec3::new(0.0, free, 0.0),
@@ -474,7 +475,7 @@ fn instant(sk: &Skeleton, t: f64) -> Result<Instant> {
     }
     // Bottom-up Newton-Euler per leg with the exact kinematics: the load the proximal segment
     // applies to the distal one at its origin (joint centre).
-    let mut kinetics = [[crate::dynamics::JointLoad::default(); 3]; 2];
+    let mut kinetics = [[crate::kinetics::JointLoad::default(); 3]; 2];
     for side in Side::BOTH {
         let base = 1 + 3 * side.index();
         let gr = &grf[side.index()];
@@ -487,7 +488,7 @@ fn instant(sk: &Skeleton, t: f64) -> Result<Instant> {
             let fp = (b.a - g) * b.m - fd;
             // Σ M about the COM: (r_p - c) × F_p + M_p + (r_d - c) × F_d + M_d = dH.
             let mp = b.dh - (origin - b.c).cross(&fp) - (at - b.c).cross(&fd) - md;
-            kinetics[side.index()][joint.index()] = crate::dynamics::JointLoad { force: fp, moment: mp };
+            kinetics[side.index()][joint.index()] = crate::kinetics::JointLoad { force: fp, moment: mp };
             fd = -fp;
             md = -mp;
             at = origin;
@@ -679,8 +680,7 @@ fn synthetic_emg(files: &BTreeMap<String, String>, samples: usize) -> Result<Str
     let n = r.muscles.len();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(SEED + 1);
     let white = Normal::new(0.0, 1.0).expect("valid");
-    let band =
-        crate::dynamics::filter::ZeroLagFilter::new(crate::dynamics::filter::ButterworthSettings::band_pass(2, 20.0, 450.0), PLATE_HZ)?;
+    let band = crate::dynamics::filter::ZeroLagFilter::new(crate::settings::ButterworthSettings::band_pass(2, 20.0, 450.0), PLATE_HZ)?;
     let flexion: Vec<f64> = r.frames.iter().map(|p| p[Side::Right.index()].knee_flexion_deg).collect();
     let max_flexion = flexion.iter().cloned().fold(0.0, f64::max);
     let at = |series: &[f64], t: f64| -> f64 {
@@ -779,7 +779,7 @@ Noise: markers 0.7 mm, forces 1.5 N, centres of pressure 1 mm, free moments 0.05
 /// The generator's exact ground reactions and joint kinetics at time `t` (canonical lab frame),
 /// and the whole-body check: the residual of the upper body's Newton equation when loaded by
 /// both hips (N), which is zero for a consistent trial. For tests.
-pub fn exact_state(t: f64) -> Result<([crate::dynamics::FootReaction; 2], [[crate::dynamics::JointLoad; 3]; 2], f64)> {
+pub fn exact_state(t: f64) -> Result<([crate::kinetics::FootReaction; 2], [[crate::kinetics::JointLoad; 3]; 2], f64)> {
     let sk = skeleton()?;
     let st = instant(&sk, t)?;
     let a = st.ub_acc;

@@ -69,6 +69,31 @@ pub enum Error {
     /// landmark, segment, muscle or frame.
     #[error("{0}")]
     Model(String),
+    /// The caller stopped the run or study (the page's Cancel, a progress callback returning
+    /// `false`); the message says how far it got.
+    #[error("{0}")]
+    Cancelled(String),
+    /// A file the command names could not be read (the operating system's reason in the
+    /// message); input files the description lists are [`Error::Input`].
+    #[error("cannot read {path}: {message}")]
+    Io {
+        /// The file as given.
+        path: String,
+        /// The operating system's reason.
+        message: String,
+    },
+    /// A plot or figure cannot be drawn from what it was given (no such curve, mismatched
+    /// runs, a drawing backend failure); the message names the plot.
+    #[error("{0}")]
+    Plot(String),
+    /// A command's option or argument is outside what it accepts (`--threads 0`); the message
+    /// names the option and the allowed values.
+    #[error("{0}")]
+    Usage(String),
+    /// A failure inside KneeLoad itself (a caught panic): a bug to report, not a problem with
+    /// the input.
+    #[error("{0}")]
+    Internal(String),
     /// A command's `--out` cannot receive its results (a file where a folder is needed, results
     /// already there without `--force`, another command's or a user's files) or could not be
     /// written; see [`crate::output`].

@@ -1,4 +1,4 @@
-//! The study's figures (model.md §11) as SVG text, drawn with plotters' SVG backend from the
+//! The study's figures (method.md §11) as SVG text, drawn with plotters' SVG backend from the
 //! analyses' own results, for the CLI (`kneeload analyse`, `kneeload sensitivity mas`) and the
 //! page (drawn on its main thread, as [`crate::plots`] explains):
 //!
@@ -55,7 +55,7 @@ pub fn gait_figure(figure: u32) -> Option<&'static [Quantity]> {
 /// Gait figure `figure` ([`gait_figure`]) of a gait analysis: mean ± SD over the gait cycle per
 /// side, each side's mean foot off dotted, two panels a row, `width` × `height` pixels.
 pub fn gait_mean_sd_svg(g: &crate::analysis::gait::GaitAnalysis, figure: u32, width: u32, height: u32) -> Result<String> {
-    let q = gait_figure(figure).ok_or_else(|| Error::Model(format!("figure: no gait figure {figure} (1, 2 or 3)")))?;
+    let q = gait_figure(figure).ok_or_else(|| Error::Plot(format!("figure: no gait figure {figure} (1, 2 or 3)")))?;
     cycle_mean_sd_svg(&g.percent, &g.curves, &Cycle::Gait { foot_off_pct: g.stance_pct }, q, 2, width, height)
 }
 
@@ -235,7 +235,7 @@ pub fn cycle_mean_sd_svg(
     for q in quantities {
         let curves: Vec<&Curve> = Side::BOTH.iter().filter_map(|s| all.iter().find(|c| c.quantity == *q && c.side == *s)).collect();
         if curves.is_empty() {
-            return Err(Error::Model(format!("figure: the analysis has no {} curve", q.name())));
+            return Err(Error::Plot(format!("figure: the analysis has no {} curve", q.name())));
         }
         panels.push((*q, curves));
     }
@@ -264,7 +264,7 @@ pub fn cycle_mean_sd_svg(
 /// (flexing) solid and ascent (extending) dashed, in the leg's colour.
 pub fn jcf_angle_svg(loops: &[AngleLoop], width: u32, height: u32) -> Result<String> {
     if loops.is_empty() {
-        return Err(Error::Model("figure: no complete repetition to draw against the knee angle".into()));
+        return Err(Error::Plot("figure: no complete repetition to draw against the knee angle".into()));
     }
     let points = |l: &AngleLoop| l.descent.iter().chain(&l.ascent).copied().collect::<Vec<_>>();
     let angles: Vec<f64> = loops.iter().flat_map(points).map(|p| p.knee_flexion_deg).collect();
@@ -311,7 +311,7 @@ pub fn emg_height(channels: usize) -> u32 {
 /// over the cycle, titled with the mean R and %SEE over repetitions; 3 panels a row.
 pub fn emg_svg(agreements: &[Agreement], width: u32, height: u32) -> Result<String> {
     if agreements.is_empty() {
-        return Err(Error::Model("figure: no sEMG channel to draw".into()));
+        return Err(Error::Plot("figure: no sEMG channel to draw".into()));
     }
     let columns = agreements.len().min(3);
     let rows = agreements.len().div_ceil(columns);
@@ -407,7 +407,7 @@ pub fn outcome_label(outcome: &str, unit: &str) -> String {
 pub fn mas_bars_svg(rows: &[Change], outcome: &str, width: u32, height: u32) -> Result<String> {
     let bars = mas_bars(rows, outcome);
     if bars.is_empty() {
-        return Err(Error::Model(format!("figure: no attachment-site results for \"{outcome}\"")));
+        return Err(Error::Plot(format!("figure: no attachment-site results for \"{outcome}\"")));
     }
     let mut sites: Vec<&str> = Vec::new();
     for b in &bars {
@@ -642,7 +642,7 @@ pub const KNEE_CURVES_TITLES: [&str; 4] = [
 /// mechanism (the cylinder grey and dashed, the tendon black). One legend of the mechanisms
 /// below the panels.
 pub fn knee_curves_svg(curves: &[KneeCurves], width: u32, height: u32) -> Result<String> {
-    let first = curves.first().ok_or_else(|| Error::Model("figure: no knee moment-arm curves to draw".into()))?;
+    let first = curves.first().ok_or_else(|| Error::Plot("figure: no knee moment-arm curves to draw".into()))?;
     let side = if curves.iter().any(|c| c.side == Side::Right) { Side::Right } else { first.side };
     let leg: Vec<&KneeCurves> = curves.iter().filter(|c| c.side == side).collect();
     let find = |m: PatellaMechanism| leg.iter().copied().find(|c| c.mechanism == m);

@@ -1,4 +1,4 @@
-//! Joint contact forces (model.md §9) and the report's sign conventions (§2).
+//! Joint contact forces (method.md §9) and the report's sign conventions (§2).
 //!
 //! C_j = R_j - Σ_i f_i e_ij in the lab (R_j the net joint force on the distal segment, e_ij
 //! the unit pull of muscle i across joint j on the distal side, times the force it carries per
@@ -48,7 +48,7 @@ pub fn contact_force_lab(net_force: &Vec3, joint: usize, forces_n: &[f64], lines
 }
 
 /// The femur's push on the patella (lab, N): the sum over the muscles over the patella of
-/// their force times [`MuscleLines::patellofemoral`] (model.md §7b; with the cylinder,
+/// their force times [`MuscleLines::patellofemoral`] (method.md §7b; with the cylinder,
 /// the force the wrapped tendons press on it).
 pub fn patellofemoral_force_lab(forces_n: &[f64], lines: &[MuscleLines]) -> Vec3 {
     forces_n.iter().zip(lines).map(|(f, l)| l.patellofemoral * *f).sum()

@@ -10,7 +10,7 @@
 //! which readers with any common colour-vision deficiency can tell apart; the dash keeps them
 //! apart in grey print too). Flagged frames (any status but `exact`: relaxed bounds, reserve,
 //! skipped, unsolved) and frames an input flag leaves out of the peaks are shaded grey on every
-//! time axis. The summary's peaks ([`crate::report::peak_frame`], the same function) are marked
+//! time axis. The summary's peaks ([`crate::analysis::peaks::peak_frame`], the same function) are marked
 //! where they are: a filled circle (left) or triangle (right) with the value as the table
 //! prints it.
 //!
@@ -18,10 +18,10 @@
 //! are laid out, so it hides no data; fonts scale with the drawing's width ([`Scale`]) so that a
 //! 1000 px wide plot printed about 700 px (CSS) wide has tick labels of 8 pt.
 
+use crate::analysis::peaks::{self, COMPONENT_RULES, PeakRule};
 use crate::anatomy::{JointKind, Side};
 use crate::error::{Error, Result};
 use crate::pipeline::Results;
-use crate::report::{self, COMPONENT_RULES, PeakRule};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -158,14 +158,14 @@ impl RunSeries {
             && self.status.iter().all(|v| v.len() == n)
             && self.forces_n.len() == n * self.muscles.len()
             && self.input_outliers.len() == n;
-        if ok { Ok(()) } else { Err(Error::Model("plot series: array lengths do not match the number of frames".into())) }
+        if ok { Ok(()) } else { Err(Error::Plot("plot series: array lengths do not match the number of frames".into())) }
     }
 
     /// The frame of the summary's peak of `values` (one per frame of `side`) under `rule`:
-    /// [`report::peak_frame`] over the frames [`report::in_peaks`] counts, as the summary takes it.
+    /// [`peaks::peak_frame`] over the frames [`peaks::in_peaks`] counts, as the summary takes it.
     pub fn peak_frame(&self, side: Side, values: &[f64], rule: PeakRule) -> Option<usize> {
         let status = &self.status[side.index()];
-        report::peak_frame(values, |f| report::in_peaks(status[f], self.input_outliers[f] != 0), rule)
+        peaks::peak_frame(values, |f| peaks::in_peaks(status[f], self.input_outliers[f] != 0), rule)
     }
 
     /// Runs of consecutive flagged frames (any side not `exact`, or an input outlier), as time
@@ -433,7 +433,7 @@ pub fn side_color(side: Side) -> RGBColor {
 }
 
 pub(crate) fn plot_error<E: std::fmt::Debug>(e: E) -> Error {
-    Error::Model(format!("plot: {e:?}"))
+    Error::Plot(format!("plot: {e:?}"))
 }
 
 /// Finite range of some series, padded by 5 % (a flat or empty series gets a unit range).
@@ -628,7 +628,7 @@ fn jcf_panels(joint: JointKind, wide: bool) -> [(String, &'static str); 4] {
 fn grid(columns: u32) -> Result<(usize, usize)> {
     match columns {
         1 | 2 | 4 => Ok((4 / columns as usize, columns as usize)),
-        _ => Err(Error::Model(format!("plot: {columns} columns: the four panels go in 1, 2 or 4 columns"))),
+        _ => Err(Error::Plot(format!("plot: {columns} columns: the four panels go in 1, 2 or 4 columns"))),
     }
 }
 
@@ -696,7 +696,7 @@ pub fn patellofemoral_svg(s: &RunSeries, mechanism: &str, width: u32, height: u3
 pub fn muscles_svg(s: &RunSeries, muscles: &[usize], width: u32, height: u32) -> Result<String> {
     s.validate()?;
     if let Some(m) = muscles.iter().find(|m| **m >= s.muscles.len()) {
-        return Err(Error::Model(format!("plot: muscle {m} does not exist (there are {})", s.muscles.len())));
+        return Err(Error::Plot(format!("plot: muscle {m} does not exist (there are {})", s.muscles.len())));
     }
     let sc = Scale::of(width);
     // One colour per muscle name, the same on both sides.
@@ -799,7 +799,7 @@ pub fn whatif_svg(baseline: &RunSeries, modified: &RunSeries, sides: &[Side], wi
     baseline.validate()?;
     modified.validate()?;
     if baseline.time_s != modified.time_s {
-        return Err(Error::Model("plot: the baseline and the what-if runs have different frames".into()));
+        return Err(Error::Plot("plot: the baseline and the what-if runs have different frames".into()));
     }
     let sc = Scale::of(width);
     let panels = jcf_panels(JointKind::Knee, true);

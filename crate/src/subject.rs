@@ -1,4 +1,4 @@
-//! The subject's segment poses per motion frame (model.md §4): each segment's tracking markers
+//! The subject's segment poses per motion frame (method.md §4): each segment's tracking markers
 //! (a technical cluster, or the landmarks themselves) are registered to its anatomical frame in
 //! the static trial (CAST, Cappozzo et al. 1995), and in every motion frame a least-squares rigid
 //! fit of those markers carries the anatomical frame. Fewer than three usable markers on a

@@ -24,7 +24,7 @@
     hip_jcf_total: "hip contact force, total",
     ankle_jcf_total: "ankle contact force, total",
   };
-  // The summary's peak fields (report::SidePeaks), as the results' peaks table names them.
+  // The summary's peak fields (analysis::peaks::SidePeaks), as the results' peaks table names them.
   const PEAKS = {
     knee_dp_bw: "knee DP, compression − (×BW)",
     knee_ap_bw: "knee AP, anterior + (×BW)",

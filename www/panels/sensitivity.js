@@ -1,4 +1,4 @@
-// The sensitivity panel (model.md §11; the CLI's `kneeload sensitivity grf|mas`), shown after a
+// The sensitivity panel (method.md §11; the CLI's `kneeload sensitivity grf|mas`), shown after a
 // run:
 // - Ground reactions ±5 %: the page's worker reruns the last run's force-plate trial with each
 //   GRF component scaled (wasm `grf_sensitivity`); the change in peak (Table 3.4) and in the mean

@@ -1,4 +1,4 @@
-//! Knee moment-arm curves, as researchers check a model (model.md §7, §7b): for one
+//! Knee moment-arm curves, as researchers check a model (method.md §7, §7b): for one
 //! scaled leg posed at its static posture with only the knee flexed (the shank and foot turned
 //! about the thigh's Z axis through the knee centre, the hip and ankle angles kept), every
 //! knee-crossing muscle's knee flexion moment arm, the patellar tendon angle, the ligament's

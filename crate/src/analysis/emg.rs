@@ -1,4 +1,4 @@
-//! Surface-EMG agreement (model.md §11): each raw channel is band-pass filtered (default
+//! Surface-EMG agreement (method.md §11): each raw channel is band-pass filtered (default
 //! 40–450 Hz), full-wave rectified and low-pass filtered (default 40 Hz) to a linear envelope,
 //! all zero-lag Butterworth filters whose orders and cut-offs are settings ([`EmgSettings`]);
 //! the envelope is sampled at the motion frames. For every complete repetition, the envelope and
@@ -9,43 +9,12 @@
 
 use super::repetitions::{self, Repetition};
 use super::stats;
-use crate::dynamics::filter::{ButterworthSettings, ZeroLagFilter};
+use crate::dynamics::filter::ZeroLagFilter;
 use crate::error::{Error, Result};
 use crate::input::{Emg, interpolate};
 use crate::pipeline::Results;
+use crate::settings::EmgSettings;
 use serde::{Deserialize, Serialize};
-
-/// EMG processing settings.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct EmgSettings {
-    /// Band-pass before rectification. Default order 2 per pass (zero lag), 40–450 Hz. Range:
-    /// order 1 to 8, frequencies 1 to 5000 Hz ([`EMG_FILTER_HZ`]) and below the EMG's Nyquist
-    /// frequency.
-    pub band_pass: ButterworthSettings,
-    /// Low-pass of the rectified signal (the linear envelope). Default order 2 per pass, 40 Hz.
-    /// Range as `band_pass`.
-    pub envelope: ButterworthSettings,
-}
-
-/// The frequency range of the [`EmgSettings`] filters: surface EMG carries power up to about
-/// 500 Hz and is sampled at up to about 10 kHz.
-pub const EMG_FILTER_HZ: crate::settings::Range = crate::settings::Range::closed(1.0, 5000.0, "Hz");
-
-impl EmgSettings {
-    /// Range-check both filters (`path` is this struct's, `settings.analysis.emg`); against the
-    /// EMG's sampling rate they are checked in [`agreement`].
-    pub fn check(&self, path: &str) -> std::result::Result<(), String> {
-        self.band_pass.check(&format!("{path}.band_pass"), EMG_FILTER_HZ)?;
-        self.envelope.check(&format!("{path}.envelope"), EMG_FILTER_HZ)
-    }
-}
-
-impl Default for EmgSettings {
-    fn default() -> Self {
-        EmgSettings { band_pass: ButterworthSettings::emg_band_pass(), envelope: ButterworthSettings::emg_envelope() }
-    }
-}
 
 /// The linear envelope of a raw EMG signal sampled at `rate_hz` (same units as the input).
 pub fn envelope(raw: &[f64], rate_hz: f64, s: &EmgSettings) -> Result<Vec<f64>> {

@@ -22,87 +22,10 @@
 
 use super::{Curve, Quantity, TableRow, peak, stats};
 use crate::anatomy::Side;
+use crate::io::EventKind;
 use crate::pipeline::{GaitSignals, Results};
+use crate::settings::GaitSettings;
 use serde::{Deserialize, Serialize};
-
-/// Gait event and cycle settings.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct GaitSettings {
-    /// Vertical ground reaction above which a foot is on a plate, N. Default 20. Range: 5 to
-    /// 200 N (below 5 N plate noise, above 200 N a child's loading response is missed).
-    pub threshold_n: f64,
-    /// Shortest contact, and shortest gap between two contacts, that counts, s. Default 0.1.
-    /// Range: 0 to 0.5 s (a child's stance lasts about 0.4 to 0.7 s).
-    pub min_phase_s: f64,
-    /// Half-width of the window in which a kinematic event is a local extreme, s. Default
-    /// 0.25. Range: 0.05 to 1 s.
-    pub window_s: f64,
-    /// How far a kinematic extreme must stand out from the rest of its window, m. Default
-    /// 0.05. Range: 0 to 0.5 m.
-    pub min_excursion_m: f64,
-    /// A kinematic event this close to a plate event of the same foot and kind is the same
-    /// event (the plate's is kept), s. Default 0.15. Range: 0 to 0.5 s.
-    pub merge_s: f64,
-    /// Shortest gait cycle, s. Default 0.4. Range: 0.1 to `max_cycle_s`.
-    pub min_cycle_s: f64,
-    /// Longest gait cycle, s. Default 3. Range: `min_cycle_s` to 10 s.
-    pub max_cycle_s: f64,
-    /// Points of a normalised cycle (0 to 100 %). Default 101 (1 % steps). Range: 3 to 1001.
-    pub points: usize,
-}
-
-impl Default for GaitSettings {
-    fn default() -> Self {
-        GaitSettings {
-            threshold_n: 20.0,
-            min_phase_s: 0.1,
-            window_s: 0.25,
-            min_excursion_m: 0.05,
-            merge_s: 0.15,
-            min_cycle_s: 0.4,
-            max_cycle_s: 3.0,
-            points: 101,
-        }
-    }
-}
-
-impl GaitSettings {
-    /// Range-check the fields (`path` is this struct's, `settings.analysis.gait`).
-    pub fn check(&self, path: &str) -> Result<(), String> {
-        use crate::settings::{Range, check_count};
-        Range::closed(5.0, 200.0, "N").check(&format!("{path}.threshold_n"), self.threshold_n)?;
-        Range::closed(0.0, 0.5, "s").check(&format!("{path}.min_phase_s"), self.min_phase_s)?;
-        Range::closed(0.05, 1.0, "s").check(&format!("{path}.window_s"), self.window_s)?;
-        Range::closed(0.0, 0.5, "m").check(&format!("{path}.min_excursion_m"), self.min_excursion_m)?;
-        Range::closed(0.0, 0.5, "s").check(&format!("{path}.merge_s"), self.merge_s)?;
-        Range::closed(0.1, 10.0, "s").check(&format!("{path}.min_cycle_s"), self.min_cycle_s)?;
-        Range::closed(self.min_cycle_s, 10.0, "s")
-            .check(&format!("{path}.max_cycle_s"), self.max_cycle_s)
-            .map_err(|e| format!("{e} (at least min_cycle_s)"))?;
-        check_count(&format!("{path}.points"), self.points, 3, 1001)
-    }
-}
-
-/// Foot strike or foot off.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum EventKind {
-    /// The foot's first contact with the ground.
-    FootStrike,
-    /// The foot leaves the ground.
-    FootOff,
-}
-
-impl EventKind {
-    /// As written in files (`foot_strike`, `foot_off`).
-    pub fn name(self) -> &'static str {
-        match self {
-            EventKind::FootStrike => "foot_strike",
-            EventKind::FootOff => "foot_off",
-        }
-    }
-}
 
 /// Where an event was found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -114,23 +37,6 @@ pub enum EventSource {
     Kinematic,
     /// Marked in the motion file by the lab (a C3D's EVENT group).
     File,
-}
-
-/// A file's event as a foot event, when it is one: context `Left` / `Right` (or `L` / `R`),
-/// label `Foot Strike` (`Foot Contact`, `Heel Strike`) or `Foot Off` (`Toe Off`), any case.
-pub fn marked_event(e: &crate::io::FileEvent) -> Option<(Side, EventKind, f64)> {
-    let side = match e.context.trim().to_ascii_lowercase().as_str() {
-        "left" | "l" => Side::Left,
-        "right" | "r" => Side::Right,
-        _ => return None,
-    };
-    let label: String = e.label.to_ascii_lowercase().chars().filter(|c| c.is_ascii_alphabetic()).collect();
-    let kind = match label.as_str() {
-        "footstrike" | "footcontact" | "heelstrike" | "initialcontact" => EventKind::FootStrike,
-        "footoff" | "toeoff" => EventKind::FootOff,
-        _ => return None,
-    };
-    e.time_s.is_finite().then_some((side, kind, e.time_s))
 }
 
 /// One gait event.

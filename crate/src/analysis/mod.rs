@@ -1,10 +1,11 @@
-//! The study's analyses (model.md §11) on the results of a run: repetitions and their
+//! The study's analyses (method.md §11) on the results of a run: repetitions and their
 //! normalised mean and SD curves, Table 3.2, and (in submodules) statistics, sEMG agreement and
 //! the sensitivity studies.
 
 pub mod curves;
 pub mod emg;
 pub mod gait;
+pub mod peaks;
 pub mod repetitions;
 pub mod sensitivity;
 pub mod stats;
@@ -13,7 +14,8 @@ pub mod whatif;
 
 use crate::anatomy::Side;
 use crate::pipeline::{LegFrame, LegStatus, Results};
-use repetitions::{Repetition, RepetitionSettings};
+use crate::settings::RepetitionSettings;
+use repetitions::Repetition;
 use serde::{Deserialize, Serialize};
 
 /// A per-frame quantity of one leg that the analyses summarise.
@@ -96,13 +98,13 @@ impl Quantity {
             Quantity::KneeFlexionMoment => l.knee_flexion_moment_bw_mm,
             Quantity::KneeAdductionMoment => l.knee_adduction_moment_bw_mm,
             Quantity::KneeRotationMoment => l.knee_rotation_moment_bw_mm,
-            Quantity::KneeDp => jcf(l.jcf[1].dp),
-            Quantity::KneeAp => jcf(l.jcf[1].ap),
-            Quantity::KneeMl => jcf(l.jcf[1].ml),
-            Quantity::KneeTotal => jcf(l.jcf[1].total()),
+            Quantity::KneeDp => jcf(l.knee_jcf().dp),
+            Quantity::KneeAp => jcf(l.knee_jcf().ap),
+            Quantity::KneeMl => jcf(l.knee_jcf().ml),
+            Quantity::KneeTotal => jcf(l.knee_jcf().total()),
             Quantity::KneeFlexion => l.knee_flexion_deg,
-            Quantity::HipTotal => jcf(l.jcf[0].total()),
-            Quantity::AnkleTotal => jcf(l.jcf[2].total()),
+            Quantity::HipTotal => jcf(l.hip_jcf().total()),
+            Quantity::AnkleTotal => jcf(l.ankle_jcf().total()),
         }
     }
     /// The whole trial's series for one side.
@@ -199,7 +201,7 @@ pub struct RepetitionAnalysis {
 /// Everything `kneeload analyse` computes from a run, as the page gets it too.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StudyAnalyses {
-    /// Repetitions, normalised curves, Table 3.2 (model.md §11).
+    /// Repetitions, normalised curves, Table 3.2 (method.md §11).
     pub repetitions: RepetitionAnalysis,
     /// Knee contact force against knee angle per complete repetition and side (Fig. 3.3).
     pub loops: Vec<AngleLoop>,

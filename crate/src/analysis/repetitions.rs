@@ -1,4 +1,4 @@
-//! Repetitions of a squat (model.md §11): found from the knee flexion angle, then time-normalised
+//! Repetitions of a squat (method.md §11): found from the knee flexion angle, then time-normalised
 //! to 0–100 % with the maximum knee flexion at 50 % (a piecewise-linear warp).
 //!
 //! Detection, every threshold a documented setting ([`RepetitionSettings`]):
@@ -14,53 +14,8 @@
 //! 4. a repetition whose peak does not reach `full` (default 70 %) of the depth, or that is cut by
 //!    the trial's ends, is reported as partial and left out of the statistics.
 
+use crate::settings::RepetitionSettings;
 use serde::{Deserialize, Serialize};
-
-/// Repetition detection settings (fractions of the trial's squat depth). The fractions must
-/// keep their order, `0 <= rest <= exit <= enter <= full <= 1` (the hysteresis and the
-/// extension outwards need it), with `enter` strictly between 0 and 1.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct RepetitionSettings {
-    /// Moving-average window of the angle before detection, s. Default 0.1. Range: 0 (no
-    /// smoothing) to 1 s (a squat lasts a few seconds).
-    pub smoothing_s: f64,
-    /// A repetition starts above this fraction of the depth. Default 0.30. Range: more than 0
-    /// and less than 1.
-    pub enter: f64,
-    /// It ends below this fraction. Default 0.15. Range: 0 to `enter`.
-    pub exit: f64,
-    /// Start and end extend outwards while the angle is above this fraction. Default 0.10.
-    /// Range: 0 to `exit`.
-    pub rest: f64,
-    /// A repetition must reach this fraction of the depth to count. Default 0.70. Range:
-    /// `enter` to 1.
-    pub full: f64,
-    /// Points of a normalised curve (0 to 100 %). Default 101 (1 % steps). Range: 3 to 1001.
-    pub points: usize,
-}
-
-impl RepetitionSettings {
-    /// Range-check the fields (`path` is this struct's, `settings.analysis.repetitions`).
-    pub fn check(&self, path: &str) -> Result<(), String> {
-        use crate::settings::{Range, check_count};
-        Range::closed(0.0, 1.0, "s").check(&format!("{path}.smoothing_s"), self.smoothing_s)?;
-        Range::open(0.0, 1.0, "").check(&format!("{path}.enter"), self.enter)?;
-        // The others' bounds are their neighbours' values: the message names the neighbour.
-        let within =
-            |field: &str, v: f64, r: Range, bound: &str| r.check(&format!("{path}.{field}"), v).map_err(|e| format!("{e} ({bound})"));
-        within("exit", self.exit, Range::closed(0.0, self.enter, ""), "at most enter")?;
-        within("rest", self.rest, Range::closed(0.0, self.exit, ""), "at most exit")?;
-        within("full", self.full, Range::closed(self.enter, 1.0, ""), "at least enter")?;
-        check_count(&format!("{path}.points"), self.points, 3, 1001)
-    }
-}
-
-impl Default for RepetitionSettings {
-    fn default() -> Self {
-        RepetitionSettings { smoothing_s: 0.1, enter: 0.30, exit: 0.15, rest: 0.10, full: 0.70, points: 101 }
-    }
-}
 
 /// One detected repetition: frame indices into the trial.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

@@ -1,4 +1,4 @@
-//! The study's sensitivity analyses (model.md §11).
+//! The study's sensitivity analyses (method.md §11).
 //!
 //! - **GRF**: each ground-reaction component (lab forward, vertical and medio-lateral, in turn)
 //!   scaled by 1 ± `fraction` (default 5 %) on every plate, inverse dynamics and the model rerun;
@@ -58,7 +58,7 @@ fn jcf(l: &pipeline::LegFrame, c: usize) -> f64 {
     if !matches!(l.status, LegStatus::Exact | LegStatus::RelaxedBounds) {
         return f64::NAN;
     }
-    let k = &l.jcf[1];
+    let k = &l.knee_jcf();
     [k.dp, k.ap, k.ml, k.total()][c]
 }
 
@@ -448,7 +448,7 @@ pub fn mas(
     for (k, t) in tasks.iter().enumerate() {
         outcomes.push(mas_run(p, db, &complete, t, delta_m)?);
         if !progress(k + 1, tasks.len()) {
-            return Err(Error::Model(format!("cancelled after {} of {} simulations", k + 1, tasks.len())));
+            return Err(Error::Cancelled(format!("cancelled after {} of {} simulations", k + 1, tasks.len())));
         }
     }
     let rows = mas_summary(db, &tasks, &outcomes, &baseline, delta_m);

@@ -1,4 +1,4 @@
-//! The study's statistics (model.md §11): paired t test, Kruskal–Wallis H test with the tie
+//! The study's statistics (method.md §11): paired t test, Kruskal–Wallis H test with the tie
 //! correction, and simple linear regression with R, the standard error of the estimate and the
 //! slope's p value. Distributions from `statrs`.
 

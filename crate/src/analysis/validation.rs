@@ -258,7 +258,7 @@ pub fn compare(r: &Results, jr: &SignalFile, so: &SignalFile, label: &str) -> Re
                 continue;
             }
             let alone = matches!(leg.status, LegStatus::Exact | LegStatus::RelaxedBounds);
-            let ours = [leg.jcf[1].total(), -leg.jcf[1].dp, leg.jcf[0].total()];
+            let ours = [leg.knee_jcf().total(), -leg.knee_jcf().dp, leg.hip_jcf().total()];
             let theirs = [ij.at(&knee_total, t), ij.at(&knee_comp, t), ij.at(&hip_total, t)];
             for q in 0..3 {
                 series[q][0].0.push(ours[q]);

@@ -1,4 +1,4 @@
-//! Surgical what-ifs (model.md §11): move a muscle attachment (or a group's shared distal site)
+//! Surgical what-ifs (method.md §11): move a muscle attachment (or a group's shared distal site)
 //! in the child's segment frame, or transfer a muscle's distal attachment to another muscle's,
 //! then rerun and compare with the baseline. The same moves drive the attachment-site
 //! sensitivity study ([`super::sensitivity`]).
@@ -461,9 +461,10 @@ pub fn compare(trial: &crate::input::Trial, db: &Database, settings: &crate::set
     let mut changed = prep.clone();
     changed.model = apply(&prep.model, db, w)?;
     let modified = crate::pipeline::run_prepared(&changed, db, Default::default())?;
-    let (sb, sm) = (crate::report::summary(&baseline, 0.0), crate::report::summary(&modified, 0.0));
+    let (ob, om) = (baseline.input_outliers(), modified.input_outliers());
     let mut peaks = Vec::new();
-    for (side, b, m) in [(Side::Left, &sb.peaks.left, &sm.peaks.left), (Side::Right, &sb.peaks.right, &sm.peaks.right)] {
+    for side in Side::BOTH {
+        let (b, m) = (&super::peaks::side_peaks(&baseline, side, &ob), &super::peaks::side_peaks(&modified, side, &om));
         for (name, x, y) in [
             ("knee_dp_bw", b.knee_dp_bw, m.knee_dp_bw),
             ("knee_ap_bw", b.knee_ap_bw, m.knee_ap_bw),
@@ -507,7 +508,7 @@ pub fn comparison_csv(c: &Comparison) -> String {
     for (k, t) in c.baseline.time.iter().enumerate() {
         let mut row = vec![crate::io::exact(*t)];
         for side in Side::BOTH {
-            let (b, m) = (&c.baseline.frames[k][side.index()].jcf[1], &c.modified.frames[k][side.index()].jcf[1]);
+            let (b, m) = (&c.baseline.frames[k][side.index()].knee_jcf(), &c.modified.frames[k][side.index()].knee_jcf());
             for (x, y) in [(b.dp, m.dp), (b.ap, m.ap), (b.ml, m.ml), (b.total(), m.total())] {
                 row.extend([f(x), f(y), f(y - x)]);
             }

@@ -18,8 +18,8 @@
 //! holds files the command does not write.
 
 use clap::{Parser, Subcommand, ValueEnum};
-use kneeload::optimise::SolverKind;
 use kneeload::output::{OutputDir, Results};
+use kneeload::settings::SolverKind;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -516,7 +516,7 @@ fn batch(input: &Path, out: &Path, force: bool, model: Option<&Path>, threads: O
     use kneeload::batch;
     use std::io::{IsTerminal, Write};
     if threads == Some(0) {
-        return Err(kneeload::Error::Model("--threads must be at least 1".into()));
+        return Err(kneeload::Error::Usage("--threads must be at least 1".into()));
     }
     let dir = OutputDir::check(out, force, Results::Batch)?;
     let trials = batch::discover(input)?;
@@ -698,10 +698,11 @@ fn whatif(
     let w: whatif::WhatIf = match (preset, file) {
         (Some(name), _) => whatif::preset(name, side)?,
         (None, Some(f)) => {
-            let text = std::fs::read_to_string(f).map_err(|e| kneeload::Error::Model(format!("cannot read {}: {e}", f.display())))?;
+            let text =
+                std::fs::read_to_string(f).map_err(|e| kneeload::Error::Io { path: f.display().to_string(), message: e.to_string() })?;
             whatif::WhatIf::from_json_for(&text, &f.display().to_string(), &db)?
         }
-        (None, None) => return Err(kneeload::Error::Model("give --preset NAME or --file WHATIF.json".into())),
+        (None, None) => return Err(kneeload::Error::Usage("give --preset NAME or --file WHATIF.json".into())),
     };
     let settings = trial.description.settings.clone();
     let cmp = whatif::compare(&trial, &db, &settings, &w)?;
@@ -731,7 +732,7 @@ fn whatif(
 
 fn read_sto(dir: &Path, name: &str) -> kneeload::Result<kneeload::io::SignalFile> {
     let p = dir.join(name);
-    let text = std::fs::read_to_string(&p).map_err(|e| kneeload::Error::Model(format!("cannot read {}: {e}", p.display())))?;
+    let text = std::fs::read_to_string(&p).map_err(|e| kneeload::Error::Io { path: p.display().to_string(), message: e.to_string() })?;
     Ok(kneeload::io::mot::parse(&text, &p.display().to_string())?)
 }
 
@@ -788,7 +789,7 @@ fn run(
     let dir = OutputDir::check(out, force, Results::Run)?;
     let trial = kneeload::files::load_trial_path(input)?;
     let db = kneeload::files::load_database(model)?;
-    let overrides = kneeload::settings::Overrides {
+    let overrides = kneeload::pipeline::Overrides {
         solver: solver.map(|s| match s {
             Solver::Fast => SolverKind::Fast,
             Solver::Clarabel => SolverKind::Clarabel,

@@ -1,10 +1,9 @@
-//! The three components gait2392 lacks (model.md §6), derived from documented anatomy with
+//! The three components gait2392 lacks (method.md §6), derived from documented anatomy with
 //! geometric constructions on gait2392's attachment points and bone meshes. Each function
 //! returns the path and the lead of its source note, which states the rule and the numbers it
 //! gave. Frames: pelvis and femur_r (thigh) body frames, m.
 
-use super::landmarks::KeyPoints;
-use super::muscles::{PATELLAR_K, distance_from_epicondylar_axis};
+use super::landmarks::{KeyPoints, PATELLAR_K, distance_from_epicondylar_axis};
 use super::vtp::{Mesh, extreme};
 use super::{Gait2392, mm, mm3, round_point};
 use crate::anatomy::SegmentKind;
@@ -215,7 +214,7 @@ pub fn obturator_internus(g: &Gait2392) -> Result<(Vec<DbPathPoint>, String), St
 }
 
 /// Obturator externus: origin on the external surface of the obturator membrane, passing
-/// below and then behind the femoral neck into the trochanteric fossa (model.md §6: pelvis ->
+/// below and then behind the femoral neck into the trochanteric fossa (method.md §6: pelvis ->
 /// thigh with two thigh vias).
 ///
 /// Rule, in the femur_r frame (origin = femoral head centre H, checked to be the hip joint

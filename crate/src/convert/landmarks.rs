@@ -1,4 +1,4 @@
-//! The database landmarks (the study's palpated landmarks, model.md §3): bony points located on
+//! The database landmarks (the study's palpated landmarks, method.md §3): bony points located on
 //! the gait2392 bone meshes by the geometric rules below, and the hip joint centre from the hip
 //! joint. Each rule is also written into the landmark's `source` field.
 //!
@@ -312,4 +312,15 @@ pub fn landmarks(g: &Gait2392) -> Result<(Vec<DbLandmark>, KeyPoints), String> {
 
     let list = vec![lasis, rasis, lpsis, rpsis, sacrum, rmt1, rnt, rmt5h, rmt5, rcalc, rlm, rmm, rtt, rfh, rle, rme, rgt, rhjc];
     Ok((list, KeyPoints { hjc, le, me, gt, tt }))
+}
+
+/// The patellar cylinder of method.md §7 at its default size, in the thigh frame: the axis
+/// through the epicondyle markers, radius `PATELLAR_K` x epicondylar width.
+pub const PATELLAR_K: f64 = 0.5;
+
+/// Distance of `p` from the epicondylar axis (the line through `le` and `me`), m.
+pub fn distance_from_epicondylar_axis(p: &Vec3, le: &Vec3, me: &Vec3) -> f64 {
+    let a = (le - me).normalize();
+    let d = p - me;
+    (d - a * a.dot(&d)).norm()
 }

@@ -1,5 +1,5 @@
 //! The converter that derives KneeLoad's default musculoskeletal database from OpenSim gait2392
-//! (model.md §5-§7), run by `kneeload convert-gait2392 <DIR> --out FILE`. Native only: the
+//! (method.md §5-§7), run by `kneeload convert-gait2392 <DIR> --out FILE`. Native only: the
 //! product embeds the JSON this writes (`crate/data/gait2392-kneeload.json`) and never reads
 //! the gait2392 files at run time.
 //!
@@ -110,7 +110,7 @@ impl Gait2392 {
             .find(|w| w.len() == 40)
             .ok_or_else(|| format!("{PROVENANCE_FILE}: no 40-digit source commit found"))?
             .to_string();
-        // Every coordinate at 0: the reference posture (model.md §5, database.rs), where every
+        // Every coordinate at 0: the reference posture (method.md §5, database.rs), where every
         // joint rotation must be zero (the segment rotations are then the offset frames').
         let zero = BTreeMap::new();
         let mut poses = BTreeMap::new();

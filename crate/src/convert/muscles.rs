@@ -1,13 +1,12 @@
-//! The 42 muscle components of the right leg (model.md §6): the study's names, short labels,
+//! The 42 muscle components of the right leg (method.md §6): the study's names, short labels,
 //! functional groups, Brand et al. (1982) PCSA, belly segments and distal attachment sites,
 //! and how each path is obtained from gait2392.
 
 use super::derived;
-use super::landmarks::KeyPoints;
+use super::landmarks::{KeyPoints, PATELLAR_K, distance_from_epicondylar_axis};
 use super::osim::{OsimMuscle, OsimPathPoint};
 use super::{Gait2392, mm, round_deg, round_point};
 use crate::anatomy::{JointKind, SegmentKind};
-use crate::geom::Vec3;
 use crate::model::database::{AngleRange, DbMuscle, DbPathPoint, WrapSurface};
 use std::collections::BTreeMap;
 
@@ -19,7 +18,7 @@ pub enum PathSource {
     Gait(&'static str),
     /// A gait2392 quadriceps muscle: its femoral condylar conditional via points are dropped and
     /// its patellar moving point is replaced by the tibial tuberosity; it wraps over the patellar
-    /// cylinder (model.md §7).
+    /// cylinder (method.md §7).
     Quadriceps(&'static str),
     /// One of two KneeLoad parts of a three-part gait2392 muscle: `part`'s geometry, with the
     /// middle part `dropped` (its PCSA share folded into the two parts).
@@ -50,7 +49,7 @@ pub struct ComponentSpec {
     pub short: &'static str,
     /// Functional group, for the page.
     pub group: &'static str,
-    /// PCSA, cm² (Brand et al. 1982, as listed in model.md §6).
+    /// PCSA, cm² (Brand et al. 1982, as listed in method.md §6).
     pub pcsa_cm2: f64,
     /// Segment whose transverse scale factors scale the PCSA.
     pub belly: SegmentKind,
@@ -510,17 +509,6 @@ pub const COMPONENTS: [ComponentSpec; 42] = [
 
 /// The gait2392 right-leg muscles deliberately left out, with why.
 pub const OMITTED: [(&str, &str); 1] = [("per_tert_r", "peroneus tertius is not one of the study's 42 components")];
-
-/// The patellar cylinder of model.md §7 at its default size, in the thigh frame: the axis
-/// through the epicondyle markers, radius `PATELLAR_K` x epicondylar width.
-pub const PATELLAR_K: f64 = 0.5;
-
-/// Distance of `p` from the epicondylar axis (the line through `le` and `me`), m.
-pub fn distance_from_epicondylar_axis(p: &Vec3, le: &Vec3, me: &Vec3) -> f64 {
-    let a = (le - me).normalize();
-    let d = p - me;
-    (d - a * a.dot(&d)).norm()
-}
 
 /// A conditional via point's range, converted from the gait2392 coordinate (rad) to the model's
 /// clinical convention (deg: hip and knee flexion, ankle dorsiflexion positive), and a phrase

@@ -1,4 +1,4 @@
-//! The database's patellar mechanism block (model.md §7b): the ligament length from
+//! The database's patellar mechanism block (method.md §7b): the ligament length from
 //! gait2392's own patella-tracking points, the patellar tendon angle and force ratio from the
 //! literature.
 

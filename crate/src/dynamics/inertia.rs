@@ -1,5 +1,5 @@
 //! Segment inertial parameters of the thigh, shank (leg) and foot from published tables, scaled
-//! to the subject's body mass and segment lengths (model.md §10).
+//! to the subject's body mass and segment lengths (method.md §10).
 //!
 //! A table gives, per segment, as fractions:
 //! * `mass`: segment mass / body mass;
@@ -28,33 +28,7 @@
 use crate::anatomy::SegmentKind;
 use crate::error::{Error, Result};
 use crate::geom::{Mat3, Vec3, perpendicular_unit, unit};
-use serde::{Deserialize, Serialize};
-
-/// Which published table of segment inertial parameters to use.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum SegmentTable {
-    /// Paediatric, age-dependent MASS fractions after R.K. Jensen (boys 4–20 yr, the Laurentian
-    /// longitudinal study), with centre-of-mass positions and radii of gyration from Dempster
-    /// via Winter 2009 (Jensen's own COM and gyration regressions could not be found; see
-    /// [`JENSEN_MASS_PERCENT`]). Default (model.md §10).
-    ///
-    /// Mass fractions are interpolated linearly in age between the tabulated ages 6, 12 and
-    /// 18 yr and held at the end values outside that span (with a note). Without an age, the
-    /// Winter 2009 (Dempster, adult) mass fractions are used, with a note.
-    #[default]
-    Jensen1989,
-    /// Dempster (1955) via D.A. Winter, Biomechanics and Motor Control of Human Movement, 4th ed.
-    /// (Wiley, 2009), Table 4.1: mass fraction, COM from the proximal end, radius of gyration
-    /// about the COM. Winter gives no longitudinal radius of gyration: `k_long` is taken from
-    /// de Leva 1996 (male) and said so.
-    Winter2009,
-    /// P. de Leva, Adjustments to Zatsiorsky–Seluyanov's segment inertia parameters,
-    /// J Biomech 29:1223–1230 (1996), Table 4, males (young adult athletes).
-    DeLeva1996Male,
-    /// de Leva 1996, Table 4, females.
-    DeLeva1996Female,
-}
+use crate::settings::SegmentTable;
 
 /// A segment's inertial fractions from a table; see the module docs for the meaning.
 #[derive(Clone, Copy, Debug, PartialEq)]

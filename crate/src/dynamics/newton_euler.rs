@@ -1,4 +1,4 @@
-//! Bottom-up Newton–Euler inverse dynamics of each leg (Winter 2009, ch. 5; model.md §10).
+//! Bottom-up Newton–Euler inverse dynamics of each leg (Winter 2009, ch. 5; method.md §10).
 //!
 //! Per leg and motion frame, foot, then shank, then thigh. For each segment of mass `m`, COM
 //! `c`, inertia `I_G` about the COM (rotated into the lab: `R I_local Rᵀ`), COM acceleration
@@ -11,7 +11,7 @@
 //! ```
 //!
 //! `F_p`, `M_p` are the force and the moment (about `r_p`) that the proximal segment applies
-//! to this one: exactly the [`JointLoad`] convention (model.md §2), so the ankle load is the
+//! to this one: exactly the [`JointLoad`] convention (method.md §2), so the ankle load is the
 //! foot's `(F_p, M_p)`, the knee load the shank's, the hip load the thigh's. For the foot,
 //! `F_d`, `M_d` are the ground reaction at the centre of pressure plus the free moment (zero
 //! without contact); the shank's distal load is minus the foot's proximal load, at the ankle
@@ -38,9 +38,9 @@
 //! leaves the whole leg `None`, a missing thigh only the hip.
 
 use super::inertia::SegmentInertia;
-use super::{FootReaction, JointKinetics, JointLoad};
 use crate::error::{Error, Result};
 use crate::geom::{Frame, Mat3, Vec3};
+use crate::kinetics::{FootReaction, JointKinetics, JointLoad};
 use serde::{Deserialize, Serialize};
 
 /// Index of the hip in a `[Option<JointLoad>; 3]`.

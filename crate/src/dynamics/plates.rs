@@ -1,5 +1,5 @@
 //! Force-plate processing: filtering, resampling to the motion frames, centre-of-pressure
-//! reconstruction, contact threshold and foot-to-plate assignment (model.md §10).
+//! reconstruction, contact threshold and foot-to-plate assignment (method.md §10).
 //!
 //! Input per plate ([`PlateRecord`]): samples at the plate rate of the force ON THE SUBJECT
 //! (N), the centre of pressure (COP, m) and the free moment (N·m), in the canonical lab frame
@@ -40,13 +40,13 @@
 //! A frame at which any plate has no data (outside its recording, or a gap) leaves both
 //! feet's loads unknown ([`PlateOutput::unknown`]); inverse dynamics then gives `None` there.
 
-use super::FootReaction;
-use super::filter::{ButterworthSettings, ZeroLagFilter, describe_unfiltered};
+use super::filter::{ZeroLagFilter, describe_unfiltered};
 use super::newton_euler::Ground;
 use crate::anatomy::Side;
 use crate::error::{Error, Result};
 use crate::geom::Vec3;
-use serde::{Deserialize, Serialize};
+use crate::kinetics::FootReaction;
+use crate::settings::{DoublePlate, PlateSettings};
 
 /// One force plate's record, canonical lab frame, SI units.
 #[derive(Clone, Debug, PartialEq)]
@@ -66,66 +66,6 @@ pub struct PlateRecord {
     /// The foot the description says stands on this plate; `None` = assign from the foot
     /// positions. A forced plate skips the distance rule (the user said so).
     pub foot: Option<Side>,
-}
-
-/// What to do when one foot is assigned two plates at the same frame.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum DoublePlate {
-    /// Sum the loads and warn. Default.
-    #[default]
-    SumAndWarn,
-    /// Fail with an error naming the foot, plates and time.
-    Error,
-}
-
-/// Force-plate processing settings; see the module docs.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct PlateSettings {
-    /// Low-pass filter of force and moment channels. Default 2nd order per pass, 10 Hz. Range:
-    /// order 1 to 8, frequencies 1 to 500 Hz ([`PLATE_FILTER_HZ`]) and below the plates'
-    /// Nyquist frequency.
-    pub filter: ButterworthSettings,
-    /// Vertical force below which a plate gives no force, N. Default 20 N. Range: 1 to 200 N
-    /// ([`CONTACT_THRESHOLD_N`]: below 1 N plate noise counts as contact and the COP, force
-    /// over force, is noise; 200 N is over half a small child's body weight).
-    pub contact_threshold_n: f64,
-    /// Largest mean horizontal COP-to-foot distance for an assignment, m. Default 0.20 m.
-    /// Range: more than 0 and at most 1 m ([`MAX_ASSIGN_DISTANCE_M`]: farther than a leg's
-    /// length the plate cannot be under that foot).
-    pub max_assign_distance_m: f64,
-    /// Two plates under one foot at once. Default [`DoublePlate::SumAndWarn`].
-    pub double_plate: DoublePlate,
-}
-
-impl Default for PlateSettings {
-    fn default() -> Self {
-        PlateSettings {
-            filter: ButterworthSettings::force_plates(),
-            contact_threshold_n: 20.0,
-            max_assign_distance_m: 0.20,
-            double_plate: DoublePlate::SumAndWarn,
-        }
-    }
-}
-
-/// [`PlateSettings::filter`]'s frequency range: force content of human movement lies below
-/// some tens of Hz (impacts reach a few hundred).
-pub const PLATE_FILTER_HZ: crate::settings::Range = crate::settings::Range::closed(1.0, 500.0, "Hz");
-/// [`PlateSettings::contact_threshold_n`]'s range.
-pub const CONTACT_THRESHOLD_N: crate::settings::Range = crate::settings::Range::closed(1.0, 200.0, "N");
-/// [`PlateSettings::max_assign_distance_m`]'s range.
-pub const MAX_ASSIGN_DISTANCE_M: crate::settings::Range = crate::settings::Range::above(0.0, 1.0, "m");
-
-impl PlateSettings {
-    /// Range-check the fields (`path` is this struct's, `settings.inverse_dynamics.plates`); the
-    /// filter against the plates' rate is checked when they are processed.
-    pub fn check(&self, path: &str) -> std::result::Result<(), String> {
-        self.filter.check(&format!("{path}.filter"), PLATE_FILTER_HZ)?;
-        CONTACT_THRESHOLD_N.check(&format!("{path}.contact_threshold_n"), self.contact_threshold_n)?;
-        MAX_ASSIGN_DISTANCE_M.check(&format!("{path}.max_assign_distance_m"), self.max_assign_distance_m)
-    }
 }
 
 /// Ground reactions per motion frame and foot.

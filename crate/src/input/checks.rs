@@ -10,10 +10,10 @@
 use super::description::LengthUnit;
 use super::{InputFlag, InputFlagKind, PlateSamples};
 use crate::anatomy::{JointKind, Side};
-use crate::dynamics::JointLoad;
 use crate::error::{Error, InputError, Result};
 use crate::geom::Vec3;
 use crate::io::SignalFile;
+use crate::kinetics::JointLoad;
 use crate::settings::{InputChecks, Settings, number};
 use std::collections::BTreeMap;
 

@@ -313,7 +313,7 @@ pub struct MotionFile {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum MomentConvention {
-    /// Net internal moment of the proximal on the distal segment (model.md §2). Default.
+    /// Net internal moment of the proximal on the distal segment (method.md §2). Default.
     #[default]
     Internal,
     /// External moments: the signs of forces and moments are flipped on reading.

@@ -155,7 +155,7 @@ pub struct MissingLandmark {
     pub nearest: Option<String>,
 }
 
-/// The roles the model cannot do without (model.md §4; no fallback in §5), with what each is
+/// The roles the model cannot do without (method.md §4; no fallback in §5), with what each is
 /// for: both ASIS; both PSIS or the sacrum; per leg the epicondyles, malleoli, calcaneus and
 /// the 1st and 5th metatarsal heads; the hip centres when `settings.hip_centre` is
 /// `landmarks`.

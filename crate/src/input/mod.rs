@@ -11,10 +11,10 @@ pub mod presets;
 pub mod session;
 
 use crate::anatomy::{JointKind, Landmark, Segment, SegmentKind, Side};
-use crate::dynamics::{JointKinetics, JointLoad};
 use crate::error::{Error, InputError, Result};
 use crate::geom::{Mat3, Vec3};
 use crate::io::SignalFile;
+use crate::kinetics::{JointKinetics, JointLoad};
 use description::{Description, ForceOn, LengthUnit, MomentConvention, PlateFoot};
 use std::collections::BTreeMap;
 

@@ -1,7 +1,7 @@
 //! Landmark naming presets: how common marker sets name the study's landmark roles.
 //!
 //! A preset maps a role (canonical name, [`Landmark::name`]) to the label a lab uses. Roles a
-//! marker set does not have are absent; the model then uses the documented fallback (model.md
+//! marker set does not have are absent; the model then uses the documented fallback (method.md
 //! §5) and says so. The description's `landmarks.names` overrides any entry.
 
 use crate::anatomy::{Landmark, LandmarkKind, Side};

@@ -996,7 +996,7 @@ fn plate_loads(
     Ok((loads, !kistler))
 }
 
-/// One plate to write ([`write`]): its geometry and, per analog sample, the ground reaction on
+/// One plate to write ([`write()`]): its geometry and, per analog sample, the ground reaction on
 /// the subject (lab, N), its centre of pressure (lab, m; NaN when unloaded) and the free moment
 /// (lab, N·m).
 #[cfg(not(target_arch = "wasm32"))]
@@ -1031,7 +1031,7 @@ pub const EXAMPLE_CALIBRATION: [[f64; 6]; 6] = [
     [800.0, -700.0, 600.0, -1500.0, 2000.0, 60_000.0],
 ];
 
-/// How [`write`] stores a plate: the FORCE_PLATFORM:TYPE and its channels ([`plate_loads`]
+/// How [`write()`] stores a plate: the FORCE_PLATFORM:TYPE and its channels (`plate_loads`
 /// reads each back).
 #[cfg(not(target_arch = "wasm32"))]
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -1056,7 +1056,7 @@ pub enum PlateOutput {
     },
 }
 
-/// What [`write`] puts in a C3D file.
+/// What [`write()`] puts in a C3D file.
 #[cfg(not(target_arch = "wasm32"))]
 #[derive(Clone, Debug, Default)]
 pub struct C3dRecord {

@@ -7,6 +7,7 @@
 //! that belongs to [`crate::input`]). Gaps are `NaN`. Errors name the file, the 1-based row
 //! (line) and column (field), and what was expected.
 
+use crate::anatomy::Side;
 use crate::error::InputError;
 use crate::geom::Vec3;
 use std::collections::BTreeMap;
@@ -207,6 +208,46 @@ pub struct FileEvent {
     pub label: String,
     /// Its time, s, on the file's clock (frame 1 at 0 for C3D).
     pub time_s: f64,
+}
+
+/// Foot strike or foot off.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EventKind {
+    /// The foot's first contact with the ground.
+    FootStrike,
+    /// The foot leaves the ground.
+    FootOff,
+}
+
+impl EventKind {
+    /// As written in files (`foot_strike`, `foot_off`).
+    pub fn name(self) -> &'static str {
+        match self {
+            EventKind::FootStrike => "foot_strike",
+            EventKind::FootOff => "foot_off",
+        }
+    }
+}
+
+impl FileEvent {
+    /// A file's event as a foot event, when it is one: context `Left` / `Right` (or `L` / `R`),
+    /// label `Foot Strike` (`Foot Contact`, `Heel Strike`) or `Foot Off` (`Toe Off`), any case.
+    pub fn foot_event(&self) -> Option<(Side, EventKind, f64)> {
+        let e = self;
+        let side = match e.context.trim().to_ascii_lowercase().as_str() {
+            "left" | "l" => Side::Left,
+            "right" | "r" => Side::Right,
+            _ => return None,
+        };
+        let label: String = e.label.to_ascii_lowercase().chars().filter(|c| c.is_ascii_alphabetic()).collect();
+        let kind = match label.as_str() {
+            "footstrike" | "footcontact" | "heelstrike" | "initialcontact" => EventKind::FootStrike,
+            "footoff" | "toeoff" => EventKind::FootOff,
+            _ => return None,
+        };
+        e.time_s.is_finite().then_some((side, kind, e.time_s))
+    }
 }
 
 impl SignalFile {

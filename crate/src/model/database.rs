@@ -1,4 +1,4 @@
-//! The musculoskeletal database (model.md §6): a readable, diffable JSON file describing ONE right
+//! The musculoskeletal database (method.md §6): a readable, diffable JSON file describing ONE right
 //! leg and the pelvis in the database's own segment frames. The left leg is its mirror image
 //! (z -> -z). The default database is derived from OpenSim gait2392 by
 //! `kneeload convert-gait2392` and embedded in the binary; `--model FILE` replaces it at run time.
@@ -63,7 +63,7 @@ pub struct Database {
     /// values every muscle carries in `strength`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub strength_sets: Vec<StrengthSet>,
-    /// The patellar mechanism of `settings.patella = "tendon"` (model.md §7b): the
+    /// The patellar mechanism of `settings.patella = "tendon"` (method.md §7b): the
     /// patellar ligament's angle and force ratio against knee flexion, with their sources.
     /// Databases without it run only with the cylinder.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -77,7 +77,7 @@ pub struct Database {
     pub muscles: Vec<DbMuscle>,
 }
 
-/// The patellar mechanism (model.md §7b): a point patella on the patellar ligament, which
+/// The patellar mechanism (method.md §7b): a point patella on the patellar ligament, which
 /// runs from each quadriceps component's tibial insertion (the tibial tuberosity) at the
 /// published patellar tendon angle, and carries `force_ratio` times the quadriceps force.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -268,7 +268,7 @@ pub struct DbMarker {
 #[serde(rename_all = "snake_case")]
 pub enum WrapSurface {
     /// The muscle runs over the patella: over the thigh-fixed cylinder through the epicondyles
-    /// with `settings.patella = "cylinder"` (model.md §7), to the patella point of
+    /// with `settings.patella = "cylinder"` (method.md §7), to the patella point of
     /// [`DbPatella`] with `"tendon"` (§7b).
     PatellarCylinder,
 }

@@ -1,4 +1,4 @@
-//! Segment anatomical frames and joint centres from landmarks (model.md §4).
+//! Segment anatomical frames and joint centres from landmarks (method.md §4).
 //!
 //! The same rules build the child's frames (static-trial landmarks in the lab) and the
 //! database's (its landmarks placed in its pelvis frame by the reference posture), which is what

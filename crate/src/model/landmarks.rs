@@ -1,5 +1,5 @@
 //! Which subject and database positions are compared when the database is scaled (the
-//! method's "skin markers are not bone", model.md §5a): bone with bone, marker with marker.
+//! method's "skin markers are not bone", method.md §5a): bone with bone, marker with marker.
 //!
 //! A marker's centre sits one marker radius plus skin and soft tissue off the bone, so a width
 //! measured between two markers (knee, ankle, pelvis) is wider than the bone's. Two cases:
@@ -20,6 +20,7 @@ use crate::error::{Error, Result};
 use crate::geom::Vec3;
 use crate::model::database::Database;
 use crate::model::scaling::database_landmarks;
+use crate::settings::MarkerSettings;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -54,30 +55,12 @@ impl MarkerGeometry {
     }
 }
 
-/// The marker settings of a description: each `None` takes the landmark preset's default.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
-#[serde(default, deny_unknown_fields)]
-pub struct MarkerSettings {
-    /// Marker diameter, mm. Default 14 for the skin-marker presets (`opensim-gait2392`,
-    /// `plug-in-gait`), 0 for palpated or digitised landmarks (`study`, `cast-ior`).
-    pub diameter_mm: Option<f64>,
-    /// Skin and soft tissue under the knee and ankle markers, mm. Default 5 for the skin-marker
-    /// presets, 0 otherwise.
-    pub skin_offset_mm: Option<f64>,
-    /// Skin and soft tissue under the ASIS markers, mm. Default 0.
-    pub asis_skin_offset_mm: Option<f64>,
-}
-
-/// The range of every [`MarkerSettings`] field: 0 to 50 mm (a 50 mm marker or 5 cm of soft
-/// tissue over an epicondyle is already far beyond any lab's; the width pairs are then refused
-/// as too narrow anyway).
-pub const MARKER_MM: crate::settings::Range = crate::settings::Range::closed(0.0, 50.0, "mm");
-
 impl MarkerSettings {
-    /// These settings with every field the preset's default left out filled in (the values in
-    /// force, as the summary lists them).
-    pub fn resolved(&self, preset: &str) -> MarkerSettings {
-        let g = self.resolve(preset);
+    /// These settings with every field left out filled in from `defaults` (the landmark
+    /// preset's, [`crate::input::presets::marker_geometry`]): the values in force, as the
+    /// summary lists them.
+    pub fn resolved(&self, defaults: MarkerGeometry) -> MarkerSettings {
+        let g = self.resolve(defaults);
         MarkerSettings {
             diameter_mm: Some(g.diameter_mm),
             skin_offset_mm: Some(g.skin_offset_mm),
@@ -85,21 +68,10 @@ impl MarkerSettings {
         }
     }
 
-    /// Range-check the fields given ([`MARKER_MM`]; `path` is this struct's, `settings.markers`).
-    pub fn check(&self, path: &str) -> std::result::Result<(), String> {
-        for (what, v) in
-            [("diameter_mm", self.diameter_mm), ("skin_offset_mm", self.skin_offset_mm), ("asis_skin_offset_mm", self.asis_skin_offset_mm)]
-        {
-            if let Some(v) = v {
-                MARKER_MM.check(&format!("{path}.{what}"), v)?;
-            }
-        }
-        Ok(())
-    }
-
-    /// The geometry in force for a landmark preset.
-    pub fn resolve(&self, preset: &str) -> MarkerGeometry {
-        let d = crate::input::presets::marker_geometry(preset);
+    /// The geometry in force: these settings, each field left out taken from `defaults` (the
+    /// landmark preset's, [`crate::input::presets::marker_geometry`]).
+    pub fn resolve(&self, defaults: MarkerGeometry) -> MarkerGeometry {
+        let d = defaults;
         MarkerGeometry {
             diameter_mm: self.diameter_mm.unwrap_or(d.diameter_mm),
             skin_offset_mm: self.skin_offset_mm.unwrap_or(d.skin_offset_mm),

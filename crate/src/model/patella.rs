@@ -1,4 +1,4 @@
-//! The patellar mechanism of `settings.patella = "tendon"` (model.md §7b).
+//! The patellar mechanism of `settings.patella = "tendon"` (method.md §7b).
 //!
 //! A point patella sits on the patellar ligament, which runs from each quadriceps component's
 //! tibial insertion (the tibial tuberosity) at the published patellar tendon angle α(θ) for the

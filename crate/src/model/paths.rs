@@ -1,4 +1,4 @@
-//! Muscle lines of action at the hip, knee and ankle for one leg and frame (model.md §7).
+//! Muscle lines of action at the hip, knee and ankle for one leg and frame (method.md §7).
 //!
 //! For joint j between proximal segment P and distal segment D, the active path (conditional
 //! via points dropped when their joint angle is out of range; the quadriceps' wrap tangent
@@ -98,7 +98,7 @@ pub enum PathError {
 
 /// The patellar cylinder of one leg in one frame, when a wrapping muscle's end point lay inside
 /// the leg's cylinder: the radius was reduced for this frame to just inside that end point
-/// (model.md §7: the frame is kept and flagged, never skipped).
+/// (method.md §7: the frame is kept and flagged, never skipped).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WrapReduction {
     /// The leg's cylinder radius, m.

@@ -1,4 +1,4 @@
-//! Anisotropic scaling of the database to the child (Kepple et al. 1994; model.md §5, study
+//! Anisotropic scaling of the database to the child (Kepple et al. 1994; method.md §5, study
 //! Table 2.1), and the scaled model it produces.
 //!
 //! Per segment and axis, factor s = (landmark distance in the child) / (the same distance in the
@@ -15,7 +15,7 @@
 //! alike): thigh length HJC-KJC, shank length KJC-AJC, foot length CALC-mid(MT1, MT5H), foot
 //! width MT1-MT5H; pelvis X uses the mean of both sides' PSIS-ASIS distances when both sides
 //! exist, one side when only one does, and SACRUM-RASIS when neither PSIS is present (a
-//! KneeLoad choice: model.md gives no pelvis fallback). A scaled point is
+//! KneeLoad choice: the study gives no pelvis fallback). A scaled point is
 //! p_child = diag(sx, sy, sz) p_db in the segment's anatomical frame. PCSA (of the strength set
 //! in force) scales by `settings.pcsa_scaling`: by (subject mass / database mass)^(2/3)
 //! (default), by the product of the belly segment's two transverse factors (the study's rule),
@@ -683,7 +683,7 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
         let kjc_in_thigh = leg.thigh.point_to_local(&leg.shank.origin);
         let anterior = crate::geom::perpendicular_unit(&Vec3::x(), &knee_axis)
             .ok_or_else(|| Error::Model(format!("{side} thigh: the epicondylar axis is parallel to the thigh's anterior axis")))?;
-        // The radius follows the bone, never the skin markers (model.md §7, §5a).
+        // The radius follows the bone, never the skin markers (method.md §7, §5a).
         let bony_width = pairs.bony_epicondylar_width_m(side).unwrap_or(leg.epicondylar_width_m);
         let cylinder = Cylinder { centre: kjc_in_thigh, axis: knee_axis, anterior, radius: settings.wrap_radius_factor * bony_width };
         legs.push(ScaledLeg {

@@ -1,4 +1,4 @@
-//! The quadriceps wrap over a thigh-fixed cylinder standing in for the patella (model.md §7;
+//! The quadriceps wrap over a thigh-fixed cylinder standing in for the patella (method.md §7;
 //! Modenese et al. 2010, Charlton & Johnson 2001), in closed form.
 //!
 //! Cylinder frame: origin at the centre (KJC), e_z the epicondylar axis (oriented to the

@@ -104,7 +104,8 @@ use clarabel::solver::{
 };
 
 use super::fast::{cholesky, cholesky_solve};
-use super::{QpProblem, QpStatus, SolverSettings};
+use super::{QpProblem, QpStatus};
+use crate::settings::SolverSettings;
 
 /// Clarabel's gap (absolute and relative) and feasibility tolerances (see the module documentation).
 pub const TOLERANCE: f64 = 1e-12;

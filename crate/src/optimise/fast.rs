@@ -64,7 +64,8 @@
 //! 3 to 8; for n = 42, m = 5 that is about 1.5 µs per warm solve and 5 to 8 µs per cold one
 //! (release build, median).
 
-use super::{QpProblem, QpStatus, SolverSettings};
+use super::{QpProblem, QpStatus};
+use crate::settings::SolverSettings;
 
 /// Relative size of the Levenberg–Marquardt-like term `μ D` added to the generalised Hessian
 /// when the free set does not span all `m` rows. Small, so the step stays a Newton step on the

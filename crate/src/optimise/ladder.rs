@@ -1,8 +1,9 @@
-//! The fallback ladder of model.md §8 for one leg, with the solvers' workspaces and warm starts.
+//! The fallback ladder of method.md §8 for one leg, with the solvers' workspaces and warm starts.
 
 use super::clarabel::ClarabelSolver;
 use super::fast::{FastSolver, ReserveSolver};
-use super::{LegSolution, QpProblem, QpSolution, QpStatus, Relaxation, SolverKind, SolverSettings};
+use super::{LegSolution, QpProblem, QpSolution, QpStatus, Relaxation};
+use crate::settings::{SolverKind, SolverSettings};
 
 /// Which problem of the ladder a solver call is for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -33,7 +34,7 @@ enum Rung {
 /// and warm starts and the scratch problems of rungs 2 and 3, so a frame allocates only its
 /// [`LegSolution`].
 ///
-/// Rungs (model.md §8), each flagged in [`LegSolution::relaxation`]:
+/// Rungs (method.md §8), each flagged in [`LegSolution::relaxation`]:
 ///
 /// 1. the problem as given;
 /// 2. if rung 1 is infeasible (or no solver could decide it): activation bounds replaced by

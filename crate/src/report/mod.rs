@@ -1,21 +1,12 @@
 //! Outputs of a run: `frames.csv`, `muscles.csv` and `summary.json`. The CLI and the web page
 //! write them with these same functions, so their files are identical.
 //!
-//! Peaks (per side, over the frames the muscles balanced alone, i.e. status `exact` or
-//! `relaxed_bounds`, and not marked as input outliers ([`Results::input_outliers`]); frames that needed reserve moments have muscle forces distorted by the
-//! reserves' weight and are left out of the peaks, and counted in `reserve_used`; `unsolved` and
-//! `skipped` frames have no forces): `knee_dp_bw` is the most negative distal-proximal component
-//! (peak compression); `knee_ap_bw` and `knee_ml_bw` are the values of largest magnitude, with
-//! their signs; `knee_total_bw` the largest magnitude of the whole force;
-//! `knee_flexion_moment_bw_mm` the largest external knee flexion moment; `patellofemoral_bw` the
-//! largest patellofemoral contact force magnitude. A peak taken from a
-//! frame where muscles of that leg were at capacity (force = f_max, [`crate::pipeline::at_capacity`])
-//! is listed in [`SidePeaks::at_capacity`] with those muscles, and the terminal summary warns
-//! of it: the solution there was limited by muscle strength.
+//! The summary's peaks are defined in [`crate::analysis::peaks`].
 //!
 //! Times in the CSVs are written at full precision ([`crate::io::exact`]), every other number
 //! with fixed decimals ([`crate::io::fixed`]).
 
+use crate::analysis::peaks::{SidePeaks, side_peaks};
 use crate::anatomy::{JointKind, Side};
 use crate::pipeline::{BALANCED_NAMES, LegFrame, LegStatus, ModelInfo, Results};
 use serde::{Deserialize, Serialize};
@@ -158,67 +149,6 @@ pub fn muscles_csv(r: &Results) -> String {
     String::from_utf8(w.into_inner().expect("in-memory CSV")).expect("UTF-8")
 }
 
-/// Peaks of one side (see the module docs for definitions).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct SidePeaks {
-    /// Most negative knee DP component (peak compression), ×BW.
-    pub knee_dp_bw: f64,
-    /// Knee AP component of largest magnitude, ×BW (anterior +).
-    pub knee_ap_bw: f64,
-    /// Knee ML component of largest magnitude, ×BW (medial +).
-    pub knee_ml_bw: f64,
-    /// Largest knee contact force magnitude, ×BW.
-    pub knee_total_bw: f64,
-    /// Largest external knee flexion moment, ×BW·mm.
-    pub knee_flexion_moment_bw_mm: f64,
-    /// Largest patellofemoral contact force magnitude, ×BW ([`LegFrame::patellofemoral_bw`]).
-    pub patellofemoral_bw: f64,
-    /// Largest hip contact force magnitude, ×BW.
-    pub hip_total_bw: f64,
-    /// Largest ankle contact force magnitude, ×BW.
-    pub ankle_total_bw: f64,
-    /// Peak knee flexion, deg.
-    pub knee_flexion_max_deg: f64,
-    /// Time of the peak knee contact force, s.
-    pub knee_total_time_s: f64,
-    /// The peaks above (all but the time) taken from a frame where muscles of this leg were at
-    /// capacity, in field order; empty when none was.
-    pub at_capacity: Vec<PeakAtCapacity>,
-}
-
-/// A peak of [`SidePeaks`] that comes from a frame where muscles were at capacity (force =
-/// f_max, [`crate::pipeline::at_capacity`]): the optimisation there was limited by muscle
-/// strength, so the peak depends on the strength assumed (σ_max, PCSA) more than elsewhere.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct PeakAtCapacity {
-    /// The [`SidePeaks`] field (`knee_total_bw`, `knee_dp_bw`, ...).
-    pub peak: String,
-    /// The peak's value, in that field's unit (×BW, ×BW·mm or deg).
-    pub value: f64,
-    /// Frame the peak comes from (0-based).
-    pub frame: usize,
-    /// Its time, s.
-    pub time_s: f64,
-    /// That leg's muscles at capacity in that frame, database names (as many as
-    /// [`LegFrame::muscles_at_capacity`] counts).
-    pub muscles: Vec<String>,
-    /// The warning in words, as the terminal summary and the page show it.
-    pub note: String,
-}
-
-/// The peaks of [`SidePeaks`] (the field, words, unit, decimals), in field order.
-const PEAKS: [(&str, &str, &str, usize); 9] = [
-    ("knee_dp_bw", "knee contact force DP", "xBW", 3),
-    ("knee_ap_bw", "knee contact force AP", "xBW", 3),
-    ("knee_ml_bw", "knee contact force ML", "xBW", 3),
-    ("knee_total_bw", "knee contact force total", "xBW", 3),
-    ("knee_flexion_moment_bw_mm", "external knee flexion moment", "xBW-mm", 1),
-    ("patellofemoral_bw", "patellofemoral contact force total", "xBW", 3),
-    ("hip_total_bw", "hip contact force total", "xBW", 3),
-    ("ankle_total_bw", "ankle contact force total", "xBW", 3),
-    ("knee_flexion_max_deg", "knee flexion", "deg", 1),
-];
-
 /// Per-side frame counts.
 #[derive(Clone, Debug, PartialEq, Serialize, Default)]
 pub struct Counts {
@@ -318,7 +248,7 @@ pub struct Summary {
     pub study_reference: Option<StudyReference>,
 }
 
-/// Values the study reported, to read a run's peaks beside (model.md §12: plausibility anchors
+/// Values the study reported, to read a run's peaks beside (method.md §12: plausibility anchors
 /// for a comparable child and task, not test oracles).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct StudyReference {
@@ -365,7 +295,7 @@ impl ReferenceRow {
     }
 }
 
-/// The study's squat values of its child (model.md §12), when they apply: the task is a squat
+/// The study's squat values of its child (method.md §12), when they apply: the task is a squat
 /// and the subject a child (`age_years` given and under 18). `None` otherwise: the study's
 /// squat is no reference for walking, nor for an adult or a subject of unknown age.
 pub fn study_reference(task: crate::input::detect::Task, age_years: Option<f64>) -> Option<StudyReference> {
@@ -382,104 +312,6 @@ pub fn study_reference(task: crate::input::detect::Task, age_years: Option<f64>)
     })
 }
 
-/// How a series' peak is chosen (the module docs' definitions).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum PeakRule {
-    /// The most negative value (DP: peak compression).
-    MostNegative,
-    /// The value of largest magnitude, with its sign (AP, ML).
-    LargestMagnitude,
-    /// The largest value (magnitudes, the flexion moment, knee flexion).
-    Largest,
-}
-
-/// The rule of each contact force component of [`crate::plots::COMPONENTS`] (DP, AP, ML, total).
-pub const COMPONENT_RULES: [PeakRule; 4] =
-    [PeakRule::MostNegative, PeakRule::LargestMagnitude, PeakRule::LargestMagnitude, PeakRule::Largest];
-
-/// Whether a leg-frame counts for the peaks: the muscles balanced it alone (status `exact` or
-/// `relaxed_bounds`, by [`LegStatus::severity`]) and no input flag marks the frame as an outlier.
-pub fn in_peaks(status_severity: u8, input_outlier: bool) -> bool {
-    status_severity <= LegStatus::RelaxedBounds.severity() && !input_outlier
-}
-
-/// The frame of the peak of `values` (one per frame) under `rule`, over the frames where
-/// `counts(frame)`; the first of equal values; `None` when no counted frame has a number. The
-/// summary's peaks and the plots' peak markers both come from here.
-pub fn peak_frame(values: &[f64], counts: impl Fn(usize) -> bool, rule: PeakRule) -> Option<usize> {
-    let mut best: Option<usize> = None;
-    for (f, v) in values.iter().enumerate() {
-        if v.is_nan() || !counts(f) {
-            continue;
-        }
-        let better = match best.map(|b| values[b]) {
-            None => true,
-            Some(now) => match rule {
-                PeakRule::MostNegative => *v < now,
-                PeakRule::LargestMagnitude => v.abs() > now.abs(),
-                PeakRule::Largest => *v > now,
-            },
-        };
-        if better {
-            best = Some(f);
-        }
-    }
-    best
-}
-
-fn peaks(r: &Results, side: Side, outliers: &[bool]) -> SidePeaks {
-    let legs: Vec<&LegFrame> = r.frames.iter().map(|p| &p[side.index()]).collect();
-    let counts = |f: usize| in_peaks(legs[f].status.severity(), outliers[f]);
-    let column = |v: fn(&LegFrame) -> f64| legs.iter().map(|l| v(l)).collect::<Vec<f64>>();
-    // Per peak (PEAKS order): the values per frame and the rule.
-    let columns: [(Vec<f64>, PeakRule); 9] = [
-        (column(|l| l.jcf[1].dp), COMPONENT_RULES[0]),
-        (column(|l| l.jcf[1].ap), COMPONENT_RULES[1]),
-        (column(|l| l.jcf[1].ml), COMPONENT_RULES[2]),
-        (column(|l| l.jcf[1].total()), COMPONENT_RULES[3]),
-        (column(|l| l.knee_flexion_moment_bw_mm), PeakRule::Largest),
-        (column(|l| l.patellofemoral_bw), PeakRule::Largest),
-        (column(|l| l.jcf[0].total()), COMPONENT_RULES[3]),
-        (column(|l| l.jcf[2].total()), COMPONENT_RULES[3]),
-        (column(|l| l.knee_flexion_deg), PeakRule::Largest),
-    ];
-    // Per peak: value and frame.
-    let best: [(f64, Option<usize>); 9] = columns.map(|(v, rule)| {
-        let f = peak_frame(&v, counts, rule);
-        (f.map_or(f64::NAN, |f| v[f]), f)
-    });
-    let mut at_capacity = Vec::new();
-    for ((name, words, unit, decimals), (value, frame)) in PEAKS.iter().zip(best) {
-        let Some(f) = frame else { continue };
-        let muscles: Vec<String> = r.muscles_at_capacity(f, side).into_iter().map(|m| m.name.clone()).collect();
-        if muscles.is_empty() {
-            continue;
-        }
-        let n = muscles.len();
-        let note = format!(
-            "{side} peak {words} {} {unit} (at {:.3} s) comes from a frame with {n} muscle{} at capacity (force = f_max): {}; the solution there was limited by muscle strength",
-            num(value, *decimals),
-            r.time[f],
-            if n == 1 { "" } else { "s" },
-            muscles.join(", ")
-        );
-        at_capacity.push(PeakAtCapacity { peak: name.to_string(), value, frame: f, time_s: r.time[f], muscles, note });
-    }
-    SidePeaks {
-        knee_dp_bw: best[0].0,
-        knee_ap_bw: best[1].0,
-        knee_ml_bw: best[2].0,
-        knee_total_bw: best[3].0,
-        knee_flexion_moment_bw_mm: best[4].0,
-        patellofemoral_bw: best[5].0,
-        hip_total_bw: best[6].0,
-        ankle_total_bw: best[7].0,
-        knee_flexion_max_deg: best[8].0,
-        knee_total_time_s: best[3].1.map_or(f64::NAN, |f| r.time[f]),
-        at_capacity,
-    }
-}
-
 /// Build the summary of a run.
 pub fn summary(r: &Results, runtime_s: f64) -> Summary {
     let outliers = r.input_outliers();
@@ -494,8 +326,8 @@ pub fn summary(r: &Results, runtime_s: f64) -> Summary {
             if l.status.solved() {
                 max_res = max_res.max(l.residual_nm);
             }
-            if l.solver == Some(crate::optimise::SolverKind::Clarabel)
-                && r.model.parameters.solver.solver == crate::optimise::SolverKind::Fast
+            if l.solver == Some(crate::settings::SolverKind::Clarabel)
+                && r.model.parameters.solver.solver == crate::settings::SolverKind::Fast
             {
                 fallbacks += 1;
             }
@@ -523,7 +355,7 @@ pub fn summary(r: &Results, runtime_s: f64) -> Summary {
         kinetics_source: r.kinetics_source.clone(),
         body_weight_n: r.body_weight_n,
         model: r.model.clone(),
-        peaks: BySide { left: peaks(r, Side::Left, &outliers), right: peaks(r, Side::Right, &outliers) },
+        peaks: BySide { left: side_peaks(r, Side::Left, &outliers), right: side_peaks(r, Side::Right, &outliers) },
         warnings: r.warnings.clone(),
         flagged,
         input_flags: r.input_flags.clone(),
@@ -554,7 +386,7 @@ pub fn summary_json(s: &Summary) -> String {
     out
 }
 
-/// The summary as a few lines for a terminal; the study's values (model.md §12: plausibility
+/// The summary as a few lines for a terminal; the study's values (method.md §12: plausibility
 /// anchors for a comparable child and task, not test oracles) in a column only when they apply
 /// ([`Summary::study_reference`]).
 pub fn summary_text(s: &Summary, subject: Option<&str>) -> String {

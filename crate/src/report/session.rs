@@ -5,13 +5,15 @@
 //! workers) and be summed up in one place by the same functions: the page's session table and
 //! CSV are the CLI's.
 
-use super::{BySide, SidePeaks, Summary};
-use crate::analysis::gait::{self, GaitAnalysis, GaitSettings, TrialCycles};
+use super::{BySide, Summary};
+use crate::analysis::gait::{self, GaitAnalysis, TrialCycles};
+use crate::analysis::peaks::SidePeaks;
 use crate::analysis::stats::mean_sd;
 use crate::anatomy::Side;
 use crate::input::Trial;
 use crate::input::detect::Task;
 use crate::pipeline::Results;
+use crate::settings::GaitSettings;
 use serde::{Deserialize, Serialize};
 
 /// What a session keeps of one trial that ran.

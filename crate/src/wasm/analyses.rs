@@ -1,4 +1,4 @@
-//! The page's analyses: the study's analyses (model.md §11) and the surgical what-if on the
+//! The page's analyses: the study's analyses (method.md §11) and the surgical what-if on the
 //! worker's last run ([`super::Session`]), the model database a page loads, and the figures of
 //! both, drawn on the main thread (plotters measures text through the document).
 //!
@@ -15,8 +15,8 @@ use crate::analysis::{self, StudyAnalyses, sensitivity, whatif};
 use crate::anatomy::{SegmentKind, Side};
 use crate::figures;
 use crate::model::database::Database;
-use crate::optimise::CostFunction;
 use crate::plots::{self, RunSeries};
+use crate::settings::CostFunction;
 use js_sys::Object;
 use serde::{Deserialize, Serialize};
 use wasm_bindgen::prelude::*;

@@ -18,11 +18,12 @@ use crate::input::Trial;
 use crate::input::{MemorySource, description::KineticsSignals, load_trial, presets};
 use crate::io::FileFormat;
 use crate::model::database::Database;
-use crate::optimise::CostFunction;
+use crate::pipeline::Overrides;
 use crate::pipeline::{self, Results, RunHooks};
 use crate::plots::{self, MuscleLabel, RunSeries};
 use crate::report;
-use crate::settings::{KneeKinematics, Overrides, PatellaMechanism, PatellarForceRatio, Settings};
+use crate::settings::CostFunction;
+use crate::settings::{KneeKinematics, PatellaMechanism, PatellarForceRatio, Settings};
 use js_sys::{Array, Float64Array, Function, Object, Reflect, Uint8Array};
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
@@ -210,7 +211,8 @@ struct ErrorInfo {
     message: String,
     /// What is wrong, without the place.
     detail: String,
-    /// `input`, `database` or `model`.
+    /// The error's variant: `input`, `database`, `model`, `cancelled`, `io`, `plot`, `usage`,
+    /// `internal` (the CLI's `output` never reaches the page).
     kind: &'static str,
     file: Option<String>,
     row: Option<usize>,
@@ -240,9 +242,25 @@ pub fn error_value(e: &Error) -> JsValue {
             column: None,
             path: Some(path.clone()),
         },
-        Error::Model(m) => {
-            ErrorInfo { message: m.clone(), detail: m.clone(), kind: "model", file: None, row: None, column: None, path: None }
+        Error::Model(m) | Error::Cancelled(m) | Error::Plot(m) | Error::Usage(m) | Error::Internal(m) => {
+            let kind = match e {
+                Error::Model(_) => "model",
+                Error::Cancelled(_) => "cancelled",
+                Error::Plot(_) => "plot",
+                Error::Usage(_) => "usage",
+                _ => "internal",
+            };
+            ErrorInfo { message: m.clone(), detail: m.clone(), kind, file: None, row: None, column: None, path: None }
         }
+        Error::Io { path, message } => ErrorInfo {
+            message: e.to_string(),
+            detail: message.clone(),
+            kind: "io",
+            file: Some(path.clone()),
+            row: None,
+            column: None,
+            path: None,
+        },
         // The CLI's --out only; never raised in the page.
         Error::Output { path, message } => ErrorInfo {
             message: e.to_string(),

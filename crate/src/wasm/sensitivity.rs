@@ -1,4 +1,4 @@
-//! The sensitivity studies' bindings (model.md §11; the CLI's `kneeload sensitivity grf|mas`).
+//! The sensitivity studies' bindings (method.md §11; the CLI's `kneeload sensitivity grf|mas`).
 //!
 //! - **GRF** ([`grf_sensitivity`]): runs in the page's worker on the last run's session (a
 //!   force-plate trial), as the CLI does: the repetitions of the run, each ground-reaction

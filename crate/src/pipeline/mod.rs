@@ -6,23 +6,27 @@
 //! compute the lines of action, solve the static-optimisation QP with its fallback ladder, and
 //! the joint contact forces.
 
+mod inverse_dynamics;
+
+pub use inverse_dynamics::{from_plates, heel_and_toe};
+
 use crate::anatomy::{JointKind, Segment, SegmentKind, Side};
-use crate::dynamics::JointLoad;
 use crate::error::{Error, Result};
 use crate::geom::Vec3;
 use crate::input::{InputFlag, Motion, Trial};
+use crate::kinetics::JointLoad;
 use crate::loads::{ContactForce, contact_force_lab, patellofemoral_force_lab};
 use crate::model::database::Database;
 use crate::model::frames::{self, JointAngles};
 use crate::model::landmarks::LandmarkPairs;
 use crate::model::paths::{self, LegPoses, MuscleLines, PathError, PathWorkspace};
 use crate::model::scaling::{self, LegScale, PelvisScale, ScaledLeg, ScaledModel};
-use crate::optimise::{LegSolver, QpProblem, Relaxation, SolverKind};
-use crate::settings::{KneeKinematics, PatellaMechanism, PatellarForceRatio, Settings};
+use crate::optimise::{LegSolver, QpProblem, Relaxation};
+use crate::settings::{CostFunction, KneeKinematics, PatellaMechanism, PatellarForceRatio, Settings, SolverKind};
 use crate::subject::{self, SegmentPoses};
 use serde::Serialize;
 
-/// Number of balanced moment components per leg (model.md §8): ankle flexion, knee flexion,
+/// Number of balanced moment components per leg (method.md §8): ankle flexion, knee flexion,
 /// hip flexion, hip ab/adduction, hip rotation.
 pub const BALANCED: usize = 5;
 /// Names of the balanced components, in row order.
@@ -83,7 +87,7 @@ pub const CAPACITY_TOLERANCE: f64 = 1e-6;
 
 /// Whether a muscle force (N) is at the muscle's capacity `f_max_n` (N, `σ_max × PCSA`): full
 /// activation to [`CAPACITY_TOLERANCE`]. Only full activation counts, not a frame's lower
-/// activation upper bound (model.md §8): a muscle at `f_max` cannot help more whatever the
+/// activation upper bound (method.md §8): a muscle at `f_max` cannot help more whatever the
 /// bounds, which is what limits the solution clinically. False for NaN.
 pub fn at_capacity(force_n: f64, f_max_n: f64) -> bool {
     force_n >= (1.0 - CAPACITY_TOLERANCE) * f_max_n
@@ -100,7 +104,8 @@ pub struct LegFrame {
     pub knee_flexion_deg: f64,
     /// Ankle dorsiflexion, deg.
     pub ankle_dorsiflexion_deg: f64,
-    /// Joint contact forces at hip, knee, ankle, in the distal segment frames, ×BW.
+    /// Joint contact forces at hip, knee, ankle ([`JointKind::index`]; by name
+    /// [`LegFrame::hip_jcf`], [`LegFrame::knee_jcf`], [`LegFrame::ankle_jcf`]), in the distal segment frames, ×BW.
     pub jcf: [ContactForce; 3],
     /// Patellofemoral contact force, its magnitude, ×BW: the femur's push on the patella
     /// balancing the quadriceps tendon and the patellar ligament (with the cylinder, on the
@@ -138,6 +143,21 @@ pub struct LegFrame {
 }
 
 impl LegFrame {
+    /// The hip's contact force (thigh frame, ×BW).
+    pub fn hip_jcf(&self) -> ContactForce {
+        self.jcf[JointKind::Hip.index()]
+    }
+
+    /// The knee's contact force (shank frame, ×BW).
+    pub fn knee_jcf(&self) -> ContactForce {
+        self.jcf[JointKind::Knee.index()]
+    }
+
+    /// The ankle's contact force (foot frame, ×BW).
+    pub fn ankle_jcf(&self) -> ContactForce {
+        self.jcf[JointKind::Ankle.index()]
+    }
+
     fn skipped(reason: String, angles: Option<JointAngles>) -> LegFrame {
         let a = angles.unwrap_or(JointAngles { hip_flexion: f64::NAN, knee_flexion: f64::NAN, ankle_dorsiflexion: f64::NAN });
         LegFrame {
@@ -376,7 +396,7 @@ pub struct GaitSignals {
     pub toe_ahead_m: Vec<[f64; 2]>,
     /// Foot strikes and foot offs the motion file marks (a C3D's events the lab set), by foot:
     /// `(side, kind, time s)`. Empty when it marks none.
-    pub marked: Vec<(crate::anatomy::Side, crate::analysis::gait::EventKind, f64)>,
+    pub marked: Vec<(crate::anatomy::Side, crate::io::EventKind, f64)>,
 }
 
 /// The gait signals of a prepared trial (`ground` from the force plates when there are some).
@@ -400,7 +420,7 @@ fn gait_signals(
     });
     // Feet without the static landmarks get no kinematic signal (NaN), not an error: the
     // kinematic events are a fallback.
-    let points = Side::BOTH.map(|side| crate::dynamics::heel_and_toe(trial, model, side).ok());
+    let points = Side::BOTH.map(|side| heel_and_toe(trial, model, side).ok());
     let n = poses.frames.len();
     let (mut heel_ahead_m, mut toe_ahead_m) = (vec![[f64::NAN; 2]; n], vec![[f64::NAN; 2]; n]);
     for (f, segs) in poses.frames.iter().enumerate() {
@@ -418,7 +438,7 @@ fn gait_signals(
             toe_ahead_m[f][side.index()] = (foot.point_to_parent(&toe) - pelvis.origin).dot(&ahead);
         }
     }
-    let marked = trial.motion.events.iter().filter_map(crate::analysis::gait::marked_event).collect();
+    let marked = trial.motion.events.iter().filter_map(crate::io::FileEvent::foot_event).collect();
     GaitSignals { vertical_grf_n, heel_ahead_m, toe_ahead_m, marked }
 }
 
@@ -463,7 +483,7 @@ pub struct RunHooks<'a> {
     pub problems: Option<&'a mut Vec<(Side, QpProblem)>>,
 }
 
-/// The motion trial filtered as the settings say (model.md §10: 6 Hz by default), and a
+/// The motion trial filtered as the settings say (method.md §10: 6 Hz by default), and a
 /// warning for every stretch between gaps too short to filter (left unfiltered).
 pub fn filtered_motion(motion: &Motion, settings: &Settings) -> Result<(Motion, Vec<String>)> {
     let f = &settings.marker_filter;
@@ -493,8 +513,8 @@ pub fn filtered_motion(motion: &Motion, settings: &Settings) -> Result<(Motion, 
     if f.cutoff_hz <= 0.0 {
         return Ok((out, warnings));
     }
-    crate::dynamics::filter::check_below_nyquist("settings.marker_filter.cutoff_hz", f.cutoff_hz, motion.rate_hz, &motion.file)?;
-    let spec = crate::dynamics::filter::ButterworthSettings::low_pass(f.order, f.cutoff_hz);
+    crate::settings::check_below_nyquist("settings.marker_filter.cutoff_hz", f.cutoff_hz, motion.rate_hz, &motion.file)?;
+    let spec = crate::settings::ButterworthSettings::low_pass(f.order, f.cutoff_hz);
     let filter = crate::dynamics::filter::ZeroLagFilter::for_setting(
         spec,
         motion.rate_hz,
@@ -528,7 +548,7 @@ pub fn filtered_motion(motion: &Motion, settings: &Settings) -> Result<(Motion, 
 /// Scale the database to the child of `trial`.
 pub fn scaled_model(trial: &Trial, db: &Database, settings: &Settings) -> Result<ScaledModel> {
     let label = format!("static trial {}", trial.static_file);
-    let markers = settings.markers.resolve(&trial.detection.landmark_preset.name);
+    let markers = settings.markers.resolve(crate::input::presets::marker_geometry(&trial.detection.landmark_preset.name));
     let pairs = LandmarkPairs::new(&label, &trial.static_landmarks, &trial.landmark_labels, markers, db)?;
     scaling::scale_model(&pairs, trial.mass_kg, db, settings)
 }
@@ -553,7 +573,7 @@ pub struct Prepared {
     /// Segment poses per frame.
     pub poses: SegmentPoses,
     /// Joint kinetics per frame.
-    pub kinetics: crate::dynamics::JointKinetics,
+    pub kinetics: crate::kinetics::JointKinetics,
     /// Where the kinetics came from.
     pub kinetics_source: String,
     /// What the gait events are found from.
@@ -580,7 +600,10 @@ pub fn prepare(trial: &Trial, db: &Database, settings: &Settings) -> Result<Prep
     db.check_strength_set(&settings.muscle_strength)?;
     // The marker geometry in force (the landmark preset's defaults filled in), as the summary
     // lists it.
-    let settings = &Settings { markers: settings.markers.resolved(&trial.detection.landmark_preset.name), ..settings.clone() };
+    let settings = &Settings {
+        markers: settings.markers.resolved(crate::input::presets::marker_geometry(&trial.detection.landmark_preset.name)),
+        ..settings.clone()
+    };
     let (motion, filter_warnings) = filtered_motion(&trial.motion, settings)?;
     let model = scaled_model(trial, db, settings)?;
     subject::check_cluster_placement(trial, &model)?;
@@ -597,7 +620,7 @@ pub fn prepare(trial: &Trial, db: &Database, settings: &Settings) -> Result<Prep
     let (kinetics, kinetics_source, ground) = match (&trial.kinetics, &trial.plates) {
         (Some(k), _) => (k.clone(), "joint kinetics file".to_string(), None),
         (None, Some(_)) => {
-            let (k, ground, w) = crate::dynamics::from_plates(trial, &motion, &model, &poses, settings)?;
+            let (k, ground, w) = from_plates(trial, &motion, &model, &poses, settings)?;
             warnings.extend(w);
             let names = |side: Side, joint: JointKind, q: &str| format!("the {side} {joint} {q}");
             input_flags.extend(crate::input::checks::kinetics_outliers(
@@ -628,7 +651,7 @@ pub fn prepare(trial: &Trial, db: &Database, settings: &Settings) -> Result<Prep
     })
 }
 
-/// Per-frame activation-bound steps (model.md §8): the largest rise and fall of an activation
+/// Per-frame activation-bound steps (method.md §8): the largest rise and fall of an activation
 /// in one frame, as fractions of the room left.
 fn activation_steps(p: &Prepared) -> (f64, f64) {
     let dt = 1.0 / p.motion.rate_hz;
@@ -735,7 +758,7 @@ pub fn run_prepared(prep: &Prepared, db: &Database, mut hooks: RunHooks) -> Resu
             && ((f + 1) % 100 == 0 || f + 1 == frames_n)
             && !cb(f + 1, frames_n)
         {
-            return Err(Error::Model(format!("cancelled after {} of {frames_n} frames", f + 1)));
+            return Err(Error::Cancelled(format!("cancelled after {} of {frames_n} frames", f + 1)));
         }
     }
     check_moment_sign(&frames, &mut warnings);
@@ -901,7 +924,7 @@ fn solve_leg_frame(
     }
     let problem = &mut st.problem;
     fill_problem(leg, &p, angles.knee_flexion, &st.lines, &loads, problem);
-    // Activation bounds from the previous frame (model.md §8), in activation units.
+    // Activation bounds from the previous frame (method.md §8), in activation units.
     match (&st.prev_q, settings.activation.enabled) {
         (Some(q), true) => {
             for ((qi, lo), hi) in q.iter().zip(problem.lower.iter_mut()).zip(problem.upper.iter_mut()) {
@@ -976,7 +999,7 @@ fn solve_leg_frame(
     }
 }
 
-/// model.md §2: warn when the moments look external (a net knee FLEXOR moment at the bottom
+/// method.md §2: warn when the moments look external (a net knee FLEXOR moment at the bottom
 /// of a squat or other deep knee flexion).
 fn check_moment_sign(frames: &[[LegFrame; 2]], warnings: &mut Vec<String>) {
     for side in Side::BOTH {
@@ -994,5 +1017,53 @@ fn check_moment_sign(frames: &[[LegFrame; 2]], warnings: &mut Vec<String>) {
                     -l.knee_flexion_moment_bw_mm, l.knee_flexion_deg
                 ));
         }
+    }
+}
+
+/// The settings a run's caller overrides beside the description: the CLI's `run --solver`, the
+/// page's model choices. [`Overrides::apply`] is the one place they meet the
+/// description's settings, and checks the result.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Overrides {
+    /// `settings.solver.solver` (the CLI's `--solver`).
+    pub solver: Option<SolverKind>,
+    /// `settings.cost_function` (the page's criterion).
+    pub cost_function: Option<CostFunction>,
+    /// `settings.muscle_strength` (the CLI's `--muscle-strength`, the page's strength set).
+    pub muscle_strength: Option<String>,
+    /// `settings.patella` (the page's patellar mechanism).
+    pub patella: Option<PatellaMechanism>,
+    /// `settings.patellar_force_ratio` (the page's ligament force ratio).
+    pub patellar_force_ratio: Option<PatellarForceRatio>,
+    /// `settings.knee` (the page's knee kinematics).
+    pub knee: Option<KneeKinematics>,
+}
+
+impl Overrides {
+    /// `settings` with these overrides, checked for the run with database `db`
+    /// ([`Settings::validate`], then [`Database::check_strength_set`](Database::check_strength_set)).
+    pub fn apply(&self, settings: &Settings, db: &Database) -> Result<Settings> {
+        let mut s = settings.clone();
+        if let Some(k) = self.solver {
+            s.solver.solver = k;
+        }
+        if let Some(c) = self.cost_function {
+            s.cost_function = c;
+        }
+        if let Some(m) = &self.muscle_strength {
+            s.muscle_strength = m.clone();
+        }
+        if let Some(p) = self.patella {
+            s.patella = p;
+        }
+        if let Some(r) = self.patellar_force_ratio {
+            s.patellar_force_ratio = r;
+        }
+        if let Some(k) = self.knee {
+            s.knee = k;
+        }
+        s.validate()?;
+        db.check_strength_set(&s.muscle_strength)?;
+        Ok(s)
     }
 }

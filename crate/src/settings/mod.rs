@@ -1,5 +1,5 @@
-//! Every model parameter, named, documented and changeable (model.md: "every default is a
-//! named, documented, user-changeable parameter"). A description file can override any of them
+//! Every model parameter, named, documented and changeable (docs/method.md: every default is a
+//! named, documented, user-changeable parameter). A description file can override any of them
 //! under `"settings"`; the CLI overrides the solver. `summary.json` lists the values in force.
 //!
 //! Every numeric setting has an allowed range, given in its documentation and checked by
@@ -8,17 +8,30 @@
 //! message names the field as a description writes it, the value and the range:
 //! `settings.gravity: 0 is out of range; expected 9.7 to 9.9 m/s²`.
 
-use crate::dynamics::inertia::SegmentTable;
-use crate::dynamics::plates::PlateSettings;
-use crate::model::landmarks::MarkerSettings;
-use crate::optimise::{CostFunction, SolverSettings};
+//!
+//! The settings are plain data and this module is a leaf of the pipeline: the types of every
+//! stage's settings live here (one submodule per stage, re-exported here) and the stage that
+//! uses them gives them their behaviour, so settings never import the stages that read them.
+
+mod analysis;
+mod dynamics;
+mod filter;
+mod markers;
+mod solver;
+
+pub use analysis::{EMG_FILTER_HZ, EmgSettings, GaitSettings, RepetitionSettings};
+pub use dynamics::{CONTACT_THRESHOLD_N, DoublePlate, MAX_ASSIGN_DISTANCE_M, PLATE_FILTER_HZ, PlateSettings, SegmentTable};
+pub use filter::{Band, ButterworthSettings, CutoffConvention, check_below_nyquist};
+pub use markers::{MARKER_MM, MarkerSettings};
+pub use solver::{CostFunction, MAX_ITERATIONS, RESERVE_WEIGHT, SolverKind, SolverSettings, TOLERANCE_NM};
+
 use serde::{Deserialize, Serialize};
 
 /// How the hip joint centre is found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum HipCentreMethod {
-    /// Harrington et al. 2007 regression from pelvic width and depth (model.md §4). Default.
+    /// Harrington et al. 2007 regression from pelvic width and depth (method.md §4). Default.
     Harrington2007,
     /// Use static-trial landmarks LHJC and RHJC (for example a functional centre computed by
     /// the lab, or a known centre in a test).
@@ -46,7 +59,7 @@ pub enum PcsaScaling {
     /// Geometric similarity: every PCSA times (subject mass / database mass)^(2/3). Robust to
     /// where skin markers sit; default (see the README's validation table).
     BodyMass,
-    /// The study's rule (model.md §5): the product of the muscle's belly segment's two
+    /// The study's rule (method.md §5): the product of the muscle's belly segment's two
     /// transverse scale factors.
     Transverse,
     /// The database's PCSA unchanged (OpenSim's practice when it scales gait2392).
@@ -64,17 +77,17 @@ impl PcsaScaling {
     }
 }
 
-/// What the quadriceps pull on at the knee (model.md §7, §7b).
+/// What the quadriceps pull on at the knee (method.md §7, §7b).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum PatellaMechanism {
     /// The study's: the quadriceps wrap over a thigh-fixed cylinder concentric with the knee
-    /// and pull the tibia at its tuberosity along the wrap's last tangent (model.md §7).
+    /// and pull the tibia at its tuberosity along the wrap's last tangent (method.md §7).
     Cylinder,
     /// A point patella on the patellar ligament: the ligament leaves the tibial tuberosity at
     /// the published patellar tendon angle for the knee's flexion and carries r(θ) times the
     /// quadriceps force to the tibia; the femur takes the rest as the patellofemoral force
-    /// (model.md §7b; the database's `patella` block gives the curves and their sources).
+    /// (method.md §7b; the database's `patella` block gives the curves and their sources).
     Tendon,
 }
 
@@ -134,7 +147,7 @@ impl PatellarForceRatio {
 }
 
 /// Activation-dynamics bounds between frames (Pierrynowski & Morrison 1985; Edwards et al.
-/// 2008; model.md §8).
+/// 2008; method.md §8).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ActivationBounds {
@@ -154,7 +167,7 @@ impl Default for ActivationBounds {
     }
 }
 
-/// Filtering of the motion data before segment poses are built (model.md §10).
+/// Filtering of the motion data before segment poses are built (method.md §10).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MarkerFilter {
@@ -183,7 +196,7 @@ impl Default for MarkerFilter {
     }
 }
 
-/// Inverse dynamics from force plates (model.md §10).
+/// Inverse dynamics from force plates (method.md §10).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
 pub struct InverseDynamicsSettings {
@@ -195,16 +208,16 @@ pub struct InverseDynamicsSettings {
     pub plates: PlateSettings,
 }
 
-/// Settings of the study's analyses (model.md §11).
+/// Settings of the study's analyses (method.md §11).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
 pub struct AnalysisSettings {
     /// Repetition detection and normalisation.
-    pub repetitions: crate::analysis::repetitions::RepetitionSettings,
+    pub repetitions: RepetitionSettings,
     /// sEMG envelope processing.
-    pub emg: crate::analysis::emg::EmgSettings,
+    pub emg: EmgSettings,
     /// Gait events and cycles.
-    pub gait: crate::analysis::gait::GaitSettings,
+    pub gait: GaitSettings,
 }
 
 /// All model parameters.
@@ -226,16 +239,16 @@ pub struct Settings {
     /// Criterion minimised per leg and frame (Glitsch & Baumann 1997): `sum_forces`,
     /// `squared_forces`, `sum_stresses`, `squared_stresses` or `cubed_stresses` (see
     /// [`CostFunction`] for how each is formulated and solved). Default `squared_stresses`, the
-    /// study's (model.md §8).
+    /// study's (method.md §8).
     pub cost_function: CostFunction,
     /// Activation bounds between frames.
     pub activation: ActivationBounds,
     /// Patellar wrap cylinder radius as a fraction of the child's epicondylar width (LE-ME).
-    /// Default 0.5 (model.md §7: an assumption that gives a wrapped knee moment arm of about
+    /// Default 0.5 (method.md §7: an assumption that gives a wrapped knee moment arm of about
     /// 4-5 cm in an adult, not a measured value). Range: more than 0 and at most 1 (a
     /// cylinder as wide as the knee's whole width already stands far out of the femur).
     pub wrap_radius_factor: f64,
-    /// What the quadriceps pull on at the knee: `cylinder` (the study's, model.md §7) or
+    /// What the quadriceps pull on at the knee: `cylinder` (the study's, method.md §7) or
     /// `tendon` (a patella on the patellar ligament, §7b). Default [`DEFAULT_PATELLA`] (see the
     /// README's validation table for why). `tendon` needs a database with a `patella` block
     /// (checked where the database is known).
@@ -439,7 +452,7 @@ pub const PELVIS_MAP_REGULARISATION: Range = Range::closed(1e-3, 1e3, "");
 /// [`MarkerFilter::cutoff_hz`]'s range when filtering (0 turns filtering off).
 pub const MARKER_CUTOFF_HZ: Range = Range::closed(1.0, 100.0, "Hz");
 /// The order of one pass of every Butterworth filter of the settings ([`MarkerFilter::order`],
-/// [`crate::dynamics::filter::ButterworthSettings::order`]).
+/// [`crate::settings::ButterworthSettings::order`]).
 pub const FILTER_ORDER: (usize, usize) = (1, 8);
 /// [`Settings::gravity`]'s range.
 pub const GRAVITY: Range = Range::closed(9.7, 9.9, "m/s²");
@@ -499,54 +512,6 @@ impl Settings {
     /// same message).
     pub fn validate(&self) -> crate::Result<()> {
         self.check().map_err(crate::Error::Model)
-    }
-}
-
-/// The settings a run's caller overrides beside the description: the CLI's `run --solver`, the
-/// page's model choices. [`Overrides::apply`] is the one place they meet the
-/// description's settings, and checks the result.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Overrides {
-    /// `settings.solver.solver` (the CLI's `--solver`).
-    pub solver: Option<crate::optimise::SolverKind>,
-    /// `settings.cost_function` (the page's criterion).
-    pub cost_function: Option<CostFunction>,
-    /// `settings.muscle_strength` (the CLI's `--muscle-strength`, the page's strength set).
-    pub muscle_strength: Option<String>,
-    /// `settings.patella` (the page's patellar mechanism).
-    pub patella: Option<PatellaMechanism>,
-    /// `settings.patellar_force_ratio` (the page's ligament force ratio).
-    pub patellar_force_ratio: Option<PatellarForceRatio>,
-    /// `settings.knee` (the page's knee kinematics).
-    pub knee: Option<KneeKinematics>,
-}
-
-impl Overrides {
-    /// `settings` with these overrides, checked for the run with database `db`
-    /// ([`Settings::validate`], then [`Database::check_strength_set`](crate::model::database::Database::check_strength_set)).
-    pub fn apply(&self, settings: &Settings, db: &crate::model::database::Database) -> crate::Result<Settings> {
-        let mut s = settings.clone();
-        if let Some(k) = self.solver {
-            s.solver.solver = k;
-        }
-        if let Some(c) = self.cost_function {
-            s.cost_function = c;
-        }
-        if let Some(m) = &self.muscle_strength {
-            s.muscle_strength = m.clone();
-        }
-        if let Some(p) = self.patella {
-            s.patella = p;
-        }
-        if let Some(r) = self.patellar_force_ratio {
-            s.patellar_force_ratio = r;
-        }
-        if let Some(k) = self.knee {
-            s.knee = k;
-        }
-        s.validate()?;
-        db.check_strength_set(&s.muscle_strength)?;
-        Ok(s)
     }
 }
 
