@@ -526,9 +526,10 @@ fn every_criterion_balances_every_demo_frame_with_correct_flags() {
                     }
                     LegStatus::Skipped(_) | LegStatus::Unsolved(_) => unreachable!(),
                 }
-                // The linear and cubic optima are certified here (the quadratic ones by the
-                // fast = Clarabel agreement tests).
-                if !cost.is_diagonal_qp() && leg.status == LegStatus::Exact {
+                // Every optimum is certified here, by conditions checked in this file with its
+                // own elimination (free_multipliers), independent of both solvers' linear algebra:
+                // the quadratic ones (fast solver) as well as the linear and cubic ones (Clarabel).
+                if leg.status == LegStatus::Exact {
                     // Undo the rounding of f / f_max at the bounds (checked above to 1e-12).
                     let q: Vec<f64> = (0..n).map(|i| q[i].clamp(p.lower[i], p.upper[i])).collect();
                     assert_kkt(p, &q, 1e-8, &what);
@@ -541,6 +542,7 @@ fn every_criterion_balances_every_demo_frame_with_correct_flags() {
         }
         assert!(next.next().is_none());
         assert!(solved >= 2 * r.frames.len() * 9 / 10, "{cost:?}: only {solved} leg-frames solved");
+        assert!(kkt >= solved * 9 / 10, "{cost:?}: only {kkt} of {solved} leg-frames exact and certified");
         // Recruitment as the criteria's forms say: a linear optimum is a vertex, with at most 5
         // muscles (the balanced axes) strictly between their activation bounds; the quadratic
         // and cubic criteria share among many.

@@ -30,6 +30,7 @@
 
 pub mod clarabel;
 pub mod fast;
+mod polish;
 mod ladder;
 
 pub use ladder::LegSolver;
