@@ -256,26 +256,15 @@ fn a_subject_identical_to_the_database_keeps_every_moment_arm() {
     // database's unscaled geometry in its reference posture.
     let db = Database::default_database();
     let lm = kneeload::model::scaling::database_landmarks(&db);
-    let reference = {
-        let s = Settings { hip_centre: HipCentreMethod::Landmarks, ..Default::default() };
-        let m = kneeload::model::scaling::scale_model(
-            &kneeload::model::landmarks::LandmarkPairs::on_bone("db", &lm, &db),
-            db.body_mass_kg.unwrap(),
-            &db,
-            &s,
-        )
-        .unwrap();
-        kneeload_arms(&m, &db, None)
-    };
-    for method in [HipCentreMethod::ScaledDatabase, HipCentreMethod::Landmarks] {
+    // The database scaled onto its own landmarks, with the hip centre found by `method`.
+    let identity = |method: HipCentreMethod| {
         let s = Settings { hip_centre: method, ..Default::default() };
-        let m = kneeload::model::scaling::scale_model(
-            &kneeload::model::landmarks::LandmarkPairs::on_bone("db", &lm, &db),
-            db.body_mass_kg.unwrap(),
-            &db,
-            &s,
-        )
-        .unwrap();
+        let pairs = kneeload::model::landmarks::LandmarkPairs::on_bone("db", &lm, &db);
+        kneeload::model::scaling::scale_model(&pairs, db.body_mass_kg.unwrap(), &db, &s).unwrap()
+    };
+    let reference = kneeload_arms(&identity(HipCentreMethod::Landmarks), &db, None);
+    for method in [HipCentreMethod::ScaledDatabase, HipCentreMethod::Landmarks] {
+        let m = identity(method);
         assert!(
             (m.pelvis_map.linear - nalgebra::Matrix3::identity()).norm() < 1e-12 && m.pelvis_map.offset.norm() < 1e-15,
             "{method:?}: {:?}",

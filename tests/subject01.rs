@@ -23,6 +23,19 @@ fn sto(path: &std::path::Path) -> kneeload::io::SignalFile {
     kneeload::io::mot::parse(&std::fs::read_to_string(path).unwrap(), &name).unwrap()
 }
 
+/// The run compared with OpenSim's static optimisation and joint reaction of subject01
+/// (`dir` the shared subject01-walk folder).
+fn against_opensim(r: &kneeload::pipeline::Results, dir: &std::path::Path) -> validation::Validation {
+    let refdir = dir.join("reference_SO_JR");
+    validation::compare(
+        r,
+        &sto(&refdir.join("subject01_JointReaction_knee_hip_ankle.sto")),
+        &sto(&refdir.join("subject01_StaticOptimization_force.sto")),
+        "test",
+    )
+    .unwrap()
+}
+
 #[test]
 fn subject01_loads_follow_opensim() {
     let Some(dir) = shared("subject01-walk") else { return };
@@ -43,14 +56,7 @@ fn subject01_loads_follow_opensim() {
         "{:?}",
         r.warnings
     );
-    let refdir = dir.join("reference_SO_JR");
-    let v = validation::compare(
-        &r,
-        &sto(&refdir.join("subject01_JointReaction_knee_hip_ankle.sto")),
-        &sto(&refdir.join("subject01_StaticOptimization_force.sto")),
-        "test",
-    )
-    .unwrap();
+    let v = against_opensim(&r, &dir);
     println!("{}", v.table());
     for leg in &v.legs {
         let side = leg.side;
@@ -187,14 +193,7 @@ fn subject01_like_for_like_meets_the_validation_targets() {
     let s = Settings { knee: KneeKinematics::Rolling, hip_centre: HipCentreMethod::ScaledDatabase, ..t.description.settings.clone() };
     let r = common::run(&t, Some(s));
     assert_eq!(r.model.knee.kinematics, KneeKinematics::Rolling);
-    let refdir = dir.join("reference_SO_JR");
-    let v = validation::compare(
-        &r,
-        &sto(&refdir.join("subject01_JointReaction_knee_hip_ankle.sto")),
-        &sto(&refdir.join("subject01_StaticOptimization_force.sto")),
-        "test",
-    )
-    .unwrap();
+    let v = against_opensim(&r, &dir);
     println!("{}", v.table());
     for leg in &v.legs {
         let (side, a) = (leg.side, &leg.knee_total.solved);

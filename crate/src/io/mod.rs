@@ -234,19 +234,18 @@ impl FileEvent {
     /// A file's event as a foot event, when it is one: context `Left` / `Right` (or `L` / `R`),
     /// label `Foot Strike` (`Foot Contact`, `Heel Strike`) or `Foot Off` (`Toe Off`), any case.
     pub fn foot_event(&self) -> Option<(Side, EventKind, f64)> {
-        let e = self;
-        let side = match e.context.trim().to_ascii_lowercase().as_str() {
+        let side = match self.context.trim().to_ascii_lowercase().as_str() {
             "left" | "l" => Side::Left,
             "right" | "r" => Side::Right,
             _ => return None,
         };
-        let label: String = e.label.to_ascii_lowercase().chars().filter(|c| c.is_ascii_alphabetic()).collect();
+        let label: String = self.label.to_ascii_lowercase().chars().filter(|c| c.is_ascii_alphabetic()).collect();
         let kind = match label.as_str() {
             "footstrike" | "footcontact" | "heelstrike" | "initialcontact" => EventKind::FootStrike,
             "footoff" | "toeoff" => EventKind::FootOff,
             _ => return None,
         };
-        e.time_s.is_finite().then_some((side, kind, e.time_s))
+        self.time_s.is_finite().then_some((side, kind, self.time_s))
     }
 }
 

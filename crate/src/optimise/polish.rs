@@ -169,7 +169,6 @@ fn reduced_solve(p: &QpProblem, regime: &[i8], q: &mut [f64], lambda: &mut [f64]
     let mut factor = None;
     let mut diag = vec![0.0; m];
     let mut rhs = vec![0.0; m];
-    let mut full_rank = true;
     for _ in 0..steps {
         hm.fill(0.0);
         diag.fill(0.0);
@@ -197,7 +196,6 @@ fn reduced_solve(p: &QpProblem, regime: &[i8], q: &mut [f64], lambda: &mut [f64]
             }
         }
         factor = factorise(&hm, m, 0.0).filter(|f| (0..m).all(|k| f.l_dirty()[(k, k)].powi(2) > 1e-12 * diag[k]));
-        full_rank = factor.is_some();
         lambda.copy_from_slice(&rhs);
         if let Some(f) = &factor {
             solve_in_place(f, lambda);
@@ -241,7 +239,7 @@ fn reduced_solve(p: &QpProblem, regime: &[i8], q: &mut [f64], lambda: &mut [f64]
     // With large multipliers (reserves: 2ρ r per N·m) a free q_i = (Aᵀλ)_i / 2w_i is a small
     // difference of large terms; refine q itself on the moment residual, whose corrections are
     // small (no cancellation).
-    if let Some(f) = factor.as_ref().filter(|_| full_rank) {
+    if let Some(f) = &factor {
         let mut e = vec![0.0; m];
         for _ in 0..2 {
             for k in 0..m {
@@ -256,5 +254,5 @@ fn reduced_solve(p: &QpProblem, regime: &[i8], q: &mut [f64], lambda: &mut [f64]
             }
         }
     }
-    full_rank
+    factor.is_some()
 }

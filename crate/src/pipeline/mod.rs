@@ -1041,7 +1041,7 @@ pub struct Overrides {
 
 impl Overrides {
     /// `settings` with these overrides, checked for the run with database `db`
-    /// ([`Settings::validate`], then [`Database::check_strength_set`](Database::check_strength_set)).
+    /// ([`Settings::validate`], then [`Database::check_strength_set`]).
     pub fn apply(&self, settings: &Settings, db: &Database) -> Result<Settings> {
         let mut s = settings.clone();
         if let Some(k) = self.solver {

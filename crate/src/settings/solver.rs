@@ -30,7 +30,7 @@ impl SolverKind {
 /// With `f_i = f_max,i q_i` and `f_max,i = σ_max A_i` (method.md §5; `A_i` the PCSA), a stress is
 /// `f_i / A_i = σ_max q_i` for every muscle, so the stress criteria weight all muscles alike and
 /// the force criteria weight them by `f_max,i`. Each criterion is written in activation units and
-/// divided by a positive constant that does not move its minimiser ([`CostFunction::set_cost`](crate::settings::CostFunction::set_cost)):
+/// divided by a positive constant that does not move its minimiser ([`CostFunction::set_cost`]):
 ///
 /// | criterion | cost | in activations (what [`QpProblem`](crate::optimise::QpProblem) carries) | solved by |
 /// |---|---|---|---|

@@ -223,6 +223,8 @@ struct ErrorInfo {
 
 /// The error object the page receives for a library error.
 pub fn error_value(e: &Error) -> JsValue {
+    let message_only =
+        |m: &String, kind| ErrorInfo { message: m.clone(), detail: m.clone(), kind, file: None, row: None, column: None, path: None };
     let info = match e {
         Error::Input(i) => ErrorInfo {
             message: e.to_string(),
@@ -242,16 +244,11 @@ pub fn error_value(e: &Error) -> JsValue {
             column: None,
             path: Some(path.clone()),
         },
-        Error::Model(m) | Error::Cancelled(m) | Error::Plot(m) | Error::Usage(m) | Error::Internal(m) => {
-            let kind = match e {
-                Error::Model(_) => "model",
-                Error::Cancelled(_) => "cancelled",
-                Error::Plot(_) => "plot",
-                Error::Usage(_) => "usage",
-                _ => "internal",
-            };
-            ErrorInfo { message: m.clone(), detail: m.clone(), kind, file: None, row: None, column: None, path: None }
-        }
+        Error::Model(m) => message_only(m, "model"),
+        Error::Cancelled(m) => message_only(m, "cancelled"),
+        Error::Plot(m) => message_only(m, "plot"),
+        Error::Usage(m) => message_only(m, "usage"),
+        Error::Internal(m) => message_only(m, "internal"),
         Error::Io { path, message } => ErrorInfo {
             message: e.to_string(),
             detail: message.clone(),
@@ -331,6 +328,25 @@ struct FileInfo {
     error: Option<JsValue>,
 }
 
+impl FileInfo {
+    /// A file that gave nothing: not recognised (`format` `None`), or recognised and refused
+    /// with `error`.
+    fn unread(format: Option<&'static str>, error: Option<JsValue>) -> FileInfo {
+        FileInfo {
+            format,
+            frames: 0,
+            rate_hz: None,
+            length_unit: None,
+            signals: vec![],
+            vectors: vec![],
+            plates: vec![],
+            landmark_preset: None,
+            landmark_presets: vec![],
+            error,
+        }
+    }
+}
+
 /// How a landmark preset matches a marker file's labels.
 #[derive(Serialize)]
 struct FilePreset {
@@ -396,18 +412,7 @@ pub fn inspect_file_bytes(name: &str, bytes: &[u8]) -> Result<JsValue, JsValue> 
 
 fn inspect(name: &str, bytes: &[u8], format: Option<FileFormat>) -> Result<JsValue, JsValue> {
     let Some(format) = format else {
-        return to_js(&FileInfo {
-            format: None,
-            frames: 0,
-            rate_hz: None,
-            length_unit: None,
-            signals: vec![],
-            vectors: vec![],
-            plates: vec![],
-            landmark_preset: None,
-            landmark_presets: vec![],
-            error: None,
-        });
+        return to_js(&FileInfo::unread(None, None));
     };
     let info = match format.parse_bytes(bytes, name) {
         Ok(sf) => {
@@ -429,18 +434,7 @@ fn inspect(name: &str, bytes: &[u8], format: Option<FileFormat>) -> Result<JsVal
                 error: None,
             }
         }
-        Err(e) => FileInfo {
-            format: Some(format.name()),
-            frames: 0,
-            rate_hz: None,
-            length_unit: None,
-            signals: vec![],
-            vectors: vec![],
-            plates: vec![],
-            landmark_preset: None,
-            landmark_presets: vec![],
-            error: Some(error_value(&Error::Input(e))),
-        },
+        Err(e) => FileInfo::unread(Some(format.name()), Some(error_value(&Error::Input(e)))),
     };
     let v = to_js(&info)?;
     Reflect::set(&v, &JsValue::from_str("error"), info.error.as_ref().unwrap_or(&JsValue::NULL))?;
