@@ -8,9 +8,10 @@
 #                            KNEELOAD_NO_SERVE=1 skips the server.
 #   bash build.sh page       build the offline page only
 #   bash build.sh test       the gates (rustfmt, clippy -D warnings natively and for wasm32), then
-#                            build and run every test: native, wasm in headless Chrome, the page end
-#                            to end (what .ci/run runs)
+#                            build and run every test: native, wasm in headless Chrome and Firefox,
+#                            the scripts' type check, the page end to end (what .ci/run runs)
 #   bash build.sh gates      the gates alone
+#   bash build.sh typecheck  build the page, then type-check every script (TypeScript on its JSDoc)
 #   bash build.sh bench      benchmark the native pipeline and both QP solvers on the demo child
 #   bash build.sh bench-web  benchmark the page in headless Chromium: worker us/frame, time to the
 #                            first plot, size of dist/kneeload.html
@@ -76,10 +77,13 @@ setup_browser() {
         apt-get update
         apt-get install -y chromium chromium-driver firefox-esr
     fi
-    # wasm-pack runs the wasm tests (with the wasm-bindgen on PATH and Debian's chromedriver,
-    # so it downloads nothing).
+    # wasm-pack runs the wasm tests (with the wasm-bindgen on PATH, Debian's chromedriver and
+    # geckodriver from crates.io, which Debian does not package, so it downloads nothing itself).
     if ! command -v wasm-pack >/dev/null 2>&1; then
         cargo install wasm-pack --locked
+    fi
+    if ! command -v geckodriver >/dev/null 2>&1; then
+        cargo install geckodriver --locked
     fi
 }
 
@@ -106,13 +110,30 @@ gates() {
     RUSTDOCFLAGS="-D rustdoc::broken_intra_doc_links" cargo doc --no-deps --lib --locked
 }
 
+# Every script of the page, its worker, its build and its tests is type-checked by TypeScript
+# from its JSDoc (www/tsconfig*.json, tests/e2e/tsconfig.json; the library's exports as
+# wasm-bindgen declares them in pkg/kneeload.d.ts, so a renamed export or a misspelt worker
+# command fails), and each says so to editors with `// @ts-check`.
+typecheck() {
+    setup_web
+    local f missing=0
+    for f in www/*.js www/panels/*.js tests/e2e/*.js; do
+        if ! head -1 "$f" | grep -qx '// @ts-check'; then
+            echo "$f: the first line must be // @ts-check" >&2
+            missing=1
+        fi
+    done
+    [ "$missing" = 0 ]
+    npm run -s typecheck
+}
+
 # The wasm library, wasm-bindgen's no-modules glue, wasm-opt from npm's binaryen (never Debian's:
 # its wasm-opt 108 breaks wasm-bindgen output), then the page.
 build_page() {
     setup_web
     cargo build --release --locked --lib --target "$WASM_TARGET"
     rm -rf pkg
-    wasm-bindgen --target no-modules --no-typescript --out-dir pkg "$TARGET_DIR/$WASM_TARGET/release/kneeload.wasm"
+    wasm-bindgen --target no-modules --out-dir pkg "$TARGET_DIR/$WASM_TARGET/release/kneeload.wasm"
     node_modules/.bin/wasm-opt -O3 --strip-debug --strip-producers pkg/kneeload_bg.wasm -o pkg/kneeload_bg.wasm
     node www/build-page.js pkg dist
 }
@@ -156,11 +177,14 @@ case "${1:-build}" in
         cargo test --locked --no-fail-fast
         setup_web
         setup_browser
-        # The library through wasm in headless Chrome (flags in webdriver.json), as researchers run
-        # wasm tests: every test target is built for wasm32 from the root (the native-only test
-        # files and the CLI compile to nothing there) and tests/web*.rs run.
+        # The library through wasm in headless Chrome (flags in webdriver.json) and Firefox, as
+        # researchers run wasm tests: every test target is built for wasm32 from the root (the
+        # native-only test files and the CLI compile to nothing there) and tests/web*.rs run; the
+        # second browser reuses the first one's build.
         wasm-pack test --headless --chrome --release --chromedriver /usr/bin/chromedriver -- --locked
+        wasm-pack test --headless --firefox --release --geckodriver "$(command -v geckodriver)" -- --locked
         build_page
+        typecheck
         # The page end to end against the CLI's files.
         "$TARGET_DIR/release/kneeload" run fixtures/demo-child --out out/e2e/cli --force
         "$TARGET_DIR/release/kneeload" run fixtures/demo-child/kneeload-plates.json --out out/e2e/cli-plates --force
@@ -173,6 +197,10 @@ case "${1:-build}" in
         ;;
     gates)
         gates
+        ;;
+    typecheck)
+        build_page
+        typecheck
         ;;
     bench)
         build_native

@@ -1,9 +1,13 @@
+// @ts-check
 // KneeLoad's page: a thin UI over the wasm library. The model runs in a Web Worker (worker.js);
 // plots are drawn here, on the main thread, by the same wasm module (plotters measures text
 // through `document`). Nothing leaves the browser: the page's Content-Security-Policy forbids
 // network connections, and only the landmark/signal name mapping is kept (localStorage).
 "use strict";
 (() => {
+  // An element of index.html by id. `any`: its kind (input, select, table, ...) is fixed by
+  // index.html, which the type check does not read.
+  /** @type {(id: string) => any} */
   const $ = (id) => document.getElementById(id);
   const MAPPING_KEY = "kneeload.mapping.v1";
   const AXES = ["+X", "-X", "+Y", "-Y", "+Z", "-Z"];
@@ -25,8 +29,6 @@
     roles: null,
     worker: null,
     workerReady: null,
-    seq: 0,
-    pending: new Map(),
     wasmBytes: null,
     result: null,
     summary: null,
@@ -63,61 +65,29 @@
     return URL.createObjectURL(new Blob([el.textContent], { type: "text/javascript" }));
   }
 
+  // The page's worker (one run at a time): a crash fails what it had pending and starts another.
   function startWorker() {
-    const w = new Worker(workerUrl());
-    w.onmessage = onWorkerMessage;
-    w.onerror = (ev) => {
-      ev.preventDefault();
-      failAll({ message: "The computation stopped unexpectedly (" + (ev.message || "worker error") + "). The page has restarted it; you can run again.", kind: "panic" });
-      restartWorker();
-    };
-    state.worker = w;
-    state.workerReady = call("init", { wasm: state.wasmBytes });
-    // Commands posted after "init" wait in the worker's queue; if init fails, they all fail.
-    state.workerReady.catch((e) => failAll(e));
+    state.worker = new KneeLoadWorkerClient(workerUrl(), {
+      what: "The computation",
+      crashNote: "The page has restarted it; you can run again.",
+      onCrash: (client, error) => {
+        if (state.worker === client) startWorker();
+      },
+    });
+    state.workerReady = state.worker.call(KNEELOAD_COMMANDS.init, { wasm: state.wasmBytes });
+    // boot and the commands after init see a failed init; this promise's own rejection is theirs.
+    state.workerReady.catch(() => {});
     return state.workerReady;
   }
 
-  function restartWorker() {
-    if (state.worker) state.worker.terminate();
-    state.worker = null;
-    startWorker();
-  }
-
-  function failAll(error) {
-    for (const p of state.pending.values()) p.reject(error);
-    state.pending.clear();
-  }
-
-  function call(cmd, payload, onProgress) {
-    const id = ++state.seq;
-    return new Promise((resolve, reject) => {
-      state.pending.set(id, { resolve, reject, onProgress });
-      state.worker.postMessage(Object.assign({ id, cmd }, payload || {}));
-    });
-  }
-
-  // Posted at once (the worker handles its messages in order, "init" first), so that a Cancel
-  // right after a Run always finds the run pending.
+  /**
+   * A command to the page's worker (KNEELOAD_COMMANDS), posted at once.
+   * @param {KneeLoadCommand} cmd
+   * @param {object} [payload]
+   * @param {(done: number, total: number) => void} [onProgress]
+   */
   function request(cmd, payload, onProgress) {
-    return call(cmd, payload, onProgress);
-  }
-
-  function onWorkerMessage(ev) {
-    const m = ev.data;
-    const p = state.pending.get(m.id);
-    if (!p) return;
-    if (m.progress) {
-      if (p.onProgress) p.onProgress(m.done, m.total);
-      return;
-    }
-    state.pending.delete(m.id);
-    if (m.ok) {
-      p.resolve(m);
-    } else {
-      if (m.dead) restartWorker(); // a panicked wasm instance is not reused
-      p.reject(m.error);
-    }
+    return state.worker.call(cmd, payload, onProgress);
   }
 
   // ---------- messages ----------
@@ -234,7 +204,7 @@
       const f = state.files.get(name);
       if (!f || isJsonName(name)) continue;
       try {
-        const m = await request("inspect", f.bytes ? { name, bytes: f.bytes } : { name, text: f.text });
+        const m = await request(KNEELOAD_COMMANDS.inspect, f.bytes ? { name, bytes: f.bytes } : { name, text: f.text });
         f.info = m.info;
       } catch (e) {
         // A cancelled run takes the queued inspections with it: they are asked again.
@@ -681,7 +651,7 @@
     if (!(d.subject.mass_kg >= 5 && d.subject.mass_kg <= 250)) d.subject.mass_kg = 50;
     const text = JSON.stringify(d);
     try {
-      const m = await request("detect", { description: text, name: "the form", files: filesObject(text) });
+      const m = await request(KNEELOAD_COMMANDS.detect, { description: text, name: "the form", files: filesObject(text) });
       const x = m.detected || {};
       const lab = x.lab || {};
       const parts = [];
@@ -728,6 +698,7 @@
 
   // The control a library error is about: a form field named by the JSON path its message
   // starts with, a segment's tracking markers, the landmark mapping, or a data file's row.
+  /** @type {[RegExp, string][]} */
   const FIELD_CONTROLS = [
     [/^subject\.mass_kg/, "f-mass"],
     [/^subject\.height_m/, "f-height"],
@@ -806,7 +777,7 @@
     try {
       const files = filesObject(desc.text);
       const options = runOptions();
-      const m = await request("run", { description: desc.text, name: desc.name, files, options }, (done, total) => {
+      const m = await request(KNEELOAD_COMMANDS.run, { description: desc.text, name: desc.name, files, options }, (done, total) => {
         $("progress").max = total;
         $("progress").value = done;
         $("progress-text").textContent = done + " / " + total + " frames";
@@ -819,7 +790,7 @@
       updateNav();
       $("results-h").focus({ preventScroll: true });
       $("results").scrollIntoView({ block: "start" });
-      request("exports").then((x) => {
+      request(KNEELOAD_COMMANDS.exports).then((x) => {
         state.exports = x;
         setExportsEnabled(true);
       }, (e) => {
@@ -851,10 +822,9 @@
   function cancelRun() {
     if (!state.running) return;
     // A run is one call into the library: stopping the worker is the only way to stop it at once.
-    state.worker.terminate();
-    state.worker = null;
-    failAll({ kind: "cancelled", message: "Run cancelled. The files are still loaded; you can run again." });
+    const old = state.worker;
     startWorker();
+    old.terminate({ kind: "cancelled", message: "Run cancelled. The files are still loaded; you can run again." });
     inspectAll(dataFiles().filter((n) => !state.files.get(n).info)).then(() => {
       fileRows();
       fillMapping();
@@ -870,7 +840,7 @@
     $("demo").disabled = true;
     $("demo-plates").disabled = true;
     try {
-      const m = await request("demo", { platesToo });
+      const m = await request(KNEELOAD_COMMANDS.demo, { platesToo });
       perf.demoMs = m.ms;
       state.files.clear();
       for (const [name, text] of Object.entries(m.files)) {
@@ -897,7 +867,7 @@
 
   // The section navigation lists the sections there are.
   function updateNav() {
-    for (const a of document.querySelectorAll("#section-nav a[data-needs]")) {
+    for (const a of /** @type {NodeListOf<HTMLElement>} */ (document.querySelectorAll("#section-nav a[data-needs]"))) {
       const s = $(a.dataset.needs);
       a.classList.toggle("hidden", !s || s.classList.contains("hidden"));
     }
@@ -1017,7 +987,7 @@
   }
 
   function selectedMuscles() {
-    const boxes = document.querySelectorAll("#muscle-groups input[data-muscle]:checked");
+    const boxes = /** @type {NodeListOf<HTMLInputElement>} */ (document.querySelectorAll("#muscle-groups input[data-muscle]:checked"));
     const sides = { left: $("ms-left") ? $("ms-left").checked : true, right: $("ms-right") ? $("ms-right").checked : true };
     const names = new Set([...boxes].map((b) => b.dataset.muscle));
     const out = [];
@@ -1141,6 +1111,7 @@
     const peaks = el("table", { id: "peaks" }, el("caption", {}, "Peaks per side, over the frames the muscles balanced alone" + (s.input_outlier_frames ? " (input outliers left out)" : "")));
     peaks.append(el("thead", {}, row(["", "left", "right", ...(ref ? ["the study's squat (children)"] : [])], true)));
     const tb = el("tbody");
+    /** @type {[string, string, number][]} the peak's key, its label, its decimals */
     const P = [
       ["knee_total_bw", "knee contact force, total (×BW)", 3],
       ["knee_dp_bw", "knee DP, compression − (×BW)", 3],
@@ -1310,8 +1281,9 @@
       if (e.dataTransfer && e.dataTransfer.files.length) addFiles(e.dataTransfer.files);
     });
     $("file-input").addEventListener("change", (e) => {
-      if (e.target.files.length) addFiles(e.target.files);
-      e.target.value = "";
+      const input = /** @type {HTMLInputElement} */ (e.target);
+      if (input.files.length) addFiles(input.files);
+      input.value = "";
     });
     $("demo").addEventListener("click", () => loadDemo(false));
     $("demo-plates").addEventListener("click", () => loadDemo(true));
@@ -1324,13 +1296,14 @@
     });
     // Another description describes other trials: the session panel finds them again.
     $("desc-select").addEventListener("change", (e) => {
-      chooseDescription(e.target.value);
+      chooseDescription(/** @type {HTMLSelectElement} */ (e.target).value);
       filesNotice();
     });
     // A form change rebuilds the description; the mapping tables are redrawn only when the chosen
     // files change (a redraw under the mouse would eat the click that caused the change).
     const FILE_FIELDS = ["f-static", "f-motion", "f-kinetics", "f-plates", "f-source"];
-    $("form").addEventListener("change", (e) => {
+    $("form").addEventListener("change", (ev) => {
+      const e = { target: /** @type {HTMLElement} */ (ev.target) };
       if (e.target.id === "f-source") state.formSourceChosen = true;
       if (e.target.id === "f-source" || e.target.id === "f-plates") showSource();
       showUnits();
@@ -1349,7 +1322,7 @@
     });
     // Enter in a field of the form or the mapping runs the model (selects keep Enter for themselves).
     $("describe").addEventListener("keydown", (e) => {
-      if (e.key === "Enter" && e.target.tagName === "INPUT" && !e.isComposing) {
+      if (e.key === "Enter" && /** @type {HTMLElement} */ (e.target).tagName === "INPUT" && !e.isComposing) {
         e.preventDefault();
         runModel();
       }
@@ -1357,7 +1330,7 @@
     // The mapping's own inputs are not part of the form: their changes stay as edited.
     $("preset").addEventListener("change", (e) => {
       if (!state.mapping) return;
-      state.mapping.preset = e.target.value;
+      state.mapping.preset = /** @type {HTMLSelectElement} */ (e.target).value;
       mappingEdited();
       fillMapping();
     });
@@ -1488,10 +1461,10 @@
     runModel,
     bench: async (repeats) => {
       const d = descriptionToRun();
-      const m = await request("bench", { description: d.text, name: d.name, files: filesObject(d.text), repeats });
+      const m = await request(KNEELOAD_COMMANDS.bench, { description: d.text, name: d.name, files: filesObject(d.text), repeats });
       return { ms: m.ms, frames: state.summary ? state.summary.frames : null };
     },
-    panicTest: () => request("panic-test").catch((e) => {
+    panicTest: () => request(KNEELOAD_COMMANDS.panicTest).catch((e) => {
       showError(e);
       return e;
     }),

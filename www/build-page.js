@@ -1,7 +1,9 @@
+// @ts-check
 // Assembles the page from www/ and wasm-bindgen's `--target no-modules` output:
 //   node www/build-page.js <pkg dir> <dist dir>
 // - <dist>/kneeload.html: ONE self-contained file (works from file://): the wasm gzip-compressed
-//   and base64-encoded in a non-executed <script> element, the worker's source (glue + worker.js)
+//   and base64-encoded in a non-executed <script> element, the worker's source (glue, protocol.js,
+//   worker.js)
 //   in another (the page starts it from a Blob URL), the glue, app.js and style.css inline. The
 //   Content-Security-Policy allows exactly these inline scripts and style (by SHA-256), wasm
 //   compilation and blob: workers, and forbids every network connection (connect-src 'none').
@@ -22,15 +24,18 @@ const www = __dirname;
 const read = (p) => fs.readFileSync(p, "utf8");
 const glue = read(path.join(pkg, "kneeload.js"));
 const wasm = fs.readFileSync(path.join(pkg, "kneeload_bg.wasm"));
+// The worker's commands (protocol.js) go first in both the worker's and the page's script.
+const protocolJs = read(path.join(www, "protocol.js"));
 const workerJs = read(path.join(www, "worker.js"));
-// The page's script: app.js, then every panel of www/panels/ in name order (each a plain script
-// that registers itself with app.js's `KneeLoad.panels`).
+// The page's script: the protocol and its client (worker-client.js), app.js, then every panel of
+// www/panels/ in name order (each a plain script that registers itself with app.js's
+// `KneeLoadPanels`).
 const panelDir = path.join(www, "panels");
 const panels = fs.existsSync(panelDir) ? fs.readdirSync(panelDir).filter((f) => f.endsWith(".js")).sort() : [];
-const appJs = [read(path.join(www, "app.js")), ...panels.map((f) => read(path.join(panelDir, f)))].join("\n");
+const appJs = [protocolJs, read(path.join(www, "worker-client.js")), read(path.join(www, "app.js")), ...panels.map((f) => read(path.join(panelDir, f)))].join("\n");
 const css = read(path.join(www, "style.css"));
 const template = read(path.join(www, "index.html"));
-const workerSrc = glue + "\n" + workerJs;
+const workerSrc = [glue, protocolJs, workerJs].join("\n");
 
 const sha = (text) => "'sha256-" + crypto.createHash("sha256").update(text, "utf8").digest("base64") + "'";
 // Text inside a <script> element must not close it.

@@ -1,3 +1,4 @@
+// @ts-check
 // The page's analyses panel end to end (`bash build.sh test` builds dist/ and the CLI's
 // out/e2e/cli-analyse/ and out/e2e/cli-whatif/ first): dist/kneeload.html through file://, the
 // demo child run, Table 3.2's CSV export against the CLI's table_3_2.csv byte for byte (and
@@ -90,7 +91,7 @@ test("what-if: the tibial tubercle transfer's saved database is the CLI's, and i
   const { page, errors } = await openPage();
   await page.click("#demo");
   await page.waitForSelector('#analyses:not(.hidden) figure[data-plot="fig-3-1"] svg', { timeout: 90000 });
-  await page.waitForFunction((tt) => [...document.querySelectorAll("#wi-preset option")].some((o) => o.value === tt), TT);
+  await page.waitForFunction((tt) => [.../** @type {NodeListOf<HTMLOptionElement>} */ (document.querySelectorAll("#wi-preset option"))].some((o) => o.value === tt), TT);
   // Keyboard: the preset mode is the default; choose the preset and the leg, run.
   await page.selectOption("#wi-preset", TT);
   await page.selectOption("#wi-side", "right");

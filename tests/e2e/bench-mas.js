@@ -1,3 +1,4 @@
+// @ts-check
 // The attachment-site study's bench (`bash build.sh bench-mas`): the 420 simulations on the demo
 // child,
 // - natively: `kneeload sensitivity mas fixtures/demo-child` (release), its printed

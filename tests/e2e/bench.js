@@ -1,3 +1,4 @@
+// @ts-check
 // The page's bench (`bash build.sh bench-web`): in headless Chromium, through file://,
 // - first_plot_ms: from opening dist/kneeload.html#demo (the page loads the demo child at once,
 //   as a click on "Load demo child" does: generated in the worker, run, plotted) to the knee

@@ -1,3 +1,4 @@
+// @ts-check
 // Shared by the end-to-end test and the page bench: Debian's Chromium driven by playwright-core
 // (never `npx playwright install`: it downloads a browser), the page opened through file://.
 "use strict";

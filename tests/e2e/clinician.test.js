@@ -1,3 +1,4 @@
+// @ts-check
 // The page as a clinician meets it (issue 10): real trials without a description, messages next
 // to what caused them, the keyboard, plain words, the printed report, an accessibility scan.
 // dist/kneeload.html through file:// in headless Chromium; `bash build.sh test` builds dist/ and
@@ -278,7 +279,7 @@ test("a missing landmark: every missing role in one message, with the label look
   await page.selectOption("#f-up", "+Z");
   await page.selectOption("#f-forward", "+Y");
   // The mapping says so before the run, and is open.
-  assert.equal(await page.evaluate(() => document.getElementById("mapping").open), true);
+  assert.equal(await page.evaluate(() => /** @type {HTMLDetailsElement} */ (document.getElementById("mapping")).open), true);
   assert.match(await page.textContent("#preset-status"), /LLE/);
   assert.match(await page.textContent("#preset-status"), /RME/);
   await page.click("#run");
@@ -437,7 +438,7 @@ test("results first: at 1366×768 the subject, the peaks and the knee plot come 
   assert.ok((await top("#peaks")) - start < 400, "the peaks within the first screen");
   assert.ok((await top('figure[data-plot="knee"]')) - start < 800, "the knee plot within about a screen");
   // The parameters are folded, with readable names.
-  assert.equal(await page.evaluate(() => document.getElementById("run-details").open), false);
+  assert.equal(await page.evaluate(() => /** @type {HTMLDetailsElement} */ (document.getElementById("run-details")).open), false);
   const names = await page.locator("#parameters tbody th").allTextContents();
   assert.ok(names.some((n) => n === "inverse dynamics › plates › filter › band › low pass › cutoff (Hz)"), names.slice(0, 5).join(" | "));
   assert.ok(names.every((n) => !/_/.test(n) || /f_max/.test(n)), names.filter((n) => /_/.test(n)).join(" | "));

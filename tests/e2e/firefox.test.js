@@ -1,3 +1,4 @@
+// @ts-check
 // The single-file page in Firefox (Debian's firefox-esr, driven by puppeteer-core over WebDriver
 // BiDi; playwright-core can drive only its own Firefox build, which would be a download): opened
 // through file://, the demo child loaded and run, the shown peaks against the CLI's

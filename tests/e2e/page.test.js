@@ -1,3 +1,4 @@
+// @ts-check
 // The page end to end (node's test runner; `bash build.sh test` builds dist/ and the CLI's
 // out/e2e/cli/ first): dist/kneeload.html opened through file:// in headless Chromium, the demo
 // child loaded and run, the shown peaks against the CLI's summary.json, the exported frames.csv
@@ -68,7 +69,7 @@ test("the demo child: shown peaks and exported frames.csv equal the CLI's", asyn
   assert.deepEqual(await page.locator("#at-capacity li").allTextContents(), atCapacity);
 
   // Exports: frames.csv byte for byte, muscles.csv too.
-  await page.waitForFunction(() => !document.getElementById("export-frames").disabled);
+  await page.waitForFunction(() => !(/** @type {HTMLButtonElement} */ (document.getElementById("export-frames")).disabled));
   for (const [button, file] of [["#export-frames", "frames.csv"], ["#export-muscles", "muscles.csv"]]) {
     const [download] = await Promise.all([page.waitForEvent("download"), page.click(button)]);
     assert.equal(download.suggestedFilename(), file);
@@ -116,7 +117,7 @@ test("a malformed export: the message names the file, row and column", async () 
   assert.match(shown, /file motion\.txt, row 20, column 4/);
   assert.match(shown, /"12,5" is not a number/);
   assert.match(shown, /decimal separator must be a point/);
-  assert.equal(await page.evaluate(() => document.querySelector("#files tr.message-at").previousElementSibling.dataset.file), "motion.txt");
+  assert.equal(await page.evaluate(() => /** @type {HTMLElement} */ (document.querySelector("#files tr.message-at").previousElementSibling).dataset.file), "motion.txt");
   assert.equal(await page.evaluate(() => document.activeElement.classList.contains("error")), true);
   // Running says the same, once, in the same place.
   await page.click("#run");
@@ -173,7 +174,7 @@ test("no description: the form and the mapping step describe the trial, and the 
   await page.fill("#f-motion-rate", "100");
   await page.fill("#f-kinetics-rate", "100");
   // The study's names are all there: the preset is detected and the mapping step stays folded.
-  assert.equal(await page.evaluate(() => document.getElementById("mapping").open), false, "a complete mapping is folded");
+  assert.equal(await page.evaluate(() => /** @type {HTMLDetailsElement} */ (document.getElementById("mapping")).open), false, "a complete mapping is folded");
   assert.match(await page.textContent("#mapping summary"), /preset study, complete/);
   await page.click("#mapping summary");
   assert.equal(await page.inputValue("#tr-left_thigh"), "LTH1, LTH2, LTH3, LTH4");
@@ -255,8 +256,8 @@ test("dist/web/ served over http (the intranet layout) works and fetches only it
     res.writeHead(200, { "Content-Type": types[path.extname(file)] || "application/octet-stream" });
     fs.createReadStream(file).pipe(res);
   });
-  await new Promise((r) => server.listen(0, "127.0.0.1", r));
-  const origin = "http://127.0.0.1:" + server.address().port;
+  await new Promise((r) => server.listen(0, "127.0.0.1", () => r(null)));
+  const origin = "http://127.0.0.1:" + /** @type {import("net").AddressInfo} */ (server.address()).port;
   requests = [];
   const page = await browser.context.newPage();
   const errors = [];

@@ -1,3 +1,4 @@
+// @ts-check
 // The panels as a clinician meets them (issue 10), end to end in headless Chromium through
 // file:// (`bash build.sh page` first; no CLI output needed):
 // - a message sits right after the control that caused it and takes the focus (the GRF study on
@@ -87,14 +88,14 @@ test("messages: next to the control that caused them, focused, in plain words", 
   assert.doesNotMatch(await page.textContent("#wi-status"), /Done/);
 
   // A malformed database file: the folded settings open, the message under the file control.
-  assert.equal(await page.evaluate(() => document.getElementById("model-details").open), false);
+  assert.equal(await page.evaluate(() => /** @type {HTMLDetailsElement} */ (document.getElementById("model-details")).open), false);
   await page.setInputFiles("#db-file", { name: "clinic-db.json", mimeType: "application/json", buffer: Buffer.from('{ "name": "clinic", "muscles": [ ') });
   await page.waitForSelector("#model-panel .error", { timeout: 30000 });
   m = await messageAfter(page, "#db-file");
   assert.ok(m.isMessage, "the database message follows the file control");
   assert.ok(m.focused, "the database message has the focus");
   assert.ok(m.inView, "the database message is in view");
-  assert.equal(await page.evaluate(() => document.getElementById("model-details").open), true, "the settings opened to show it");
+  assert.equal(await page.evaluate(() => /** @type {HTMLDetailsElement} */ (document.getElementById("model-details")).open), true, "the settings opened to show it");
   assert.match(m.text, /clinic-db\.json/, "names the file");
   assert.match(m.text, /cannot be used; the database in use is unchanged/);
   assert.match(m.text, /the file ends before the JSON is complete/, "says what is wrong in plain words");
@@ -186,7 +187,7 @@ test("the GRF tables in words; printed, only the chosen result sections and none
 
   // The expert settings: folded, closed, after the results, the settings in force in the summary.
   const model = await page.evaluate(() => {
-    const d = document.getElementById("model-details");
+    const d = /** @type {HTMLDetailsElement} */ (document.getElementById("model-details"));
     const after = !!(document.getElementById("results").compareDocumentPosition(document.getElementById("model-panel")) & Node.DOCUMENT_POSITION_FOLLOWING);
     return { open: d.open, after, last: document.querySelector("main > section:last-of-type").id, summary: d.querySelector("summary").textContent };
   });
@@ -199,7 +200,7 @@ test("the GRF tables in words; printed, only the chosen result sections and none
   await page.click("#model-details > summary");
   const unnamed = await page.evaluate(() =>
     [...document.querySelectorAll("#model-panel, #analyses, #sensitivity")]
-      .flatMap((s) => [...s.querySelectorAll("input, select, button, summary")])
+      .flatMap((s) => [.../** @type {NodeListOf<HTMLInputElement>} */ (s.querySelectorAll("input, select, button, summary"))])
       .filter((c) => {
         const name = (c.labels && [...c.labels].map((l) => l.textContent).join(" ").trim()) || c.getAttribute("aria-label") || (/^(BUTTON|SUMMARY)$/.test(c.tagName) && c.textContent.trim());
         return !name || c.tabIndex < 0;

@@ -1,3 +1,4 @@
+// @ts-check
 // The README's pictures: the demo child's results at 1366×768 and 1920×1080, as the page shows
 // them after a run (dist/kneeload.html through file://). Not a test: `bash build.sh screenshots`
 // writes docs/img/results-<width>x<height>.png, to be committed when the page's look changes.

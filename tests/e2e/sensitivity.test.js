@@ -1,3 +1,4 @@
+// @ts-check
 // The sensitivity panel end to end (`bash build.sh test` builds dist/ and runs the CLI's
 // `sensitivity mas fixtures/demo-child --out out/e2e/cli-mas` and `sensitivity grf
 // fixtures/demo-child/kneeload-plates.json --out out/e2e/cli-grf` first): dist/kneeload.html through
@@ -50,7 +51,7 @@ test("the attachment-site study on the pool: progress to the total, the CLI's CS
   const seen = [];
   await page.exposeFunction("klProgressSeen", (done, total) => seen.push([done, total]));
   await page.evaluate(() => {
-    const p = document.getElementById("mas-progress");
+    const p = /** @type {HTMLProgressElement} */ (document.getElementById("mas-progress"));
     new MutationObserver(() => window.klProgressSeen(p.value, p.max)).observe(p, { attributes: true });
   });
   await page.click("#mas-run");

@@ -1,3 +1,4 @@
+// @ts-check
 // The page's analyses panel (appended to app.js by build-page.js): the study's analyses of the
 // last run (Table 3.2, repetitions.csv, Fig. 3.1-3.3, the sEMG agreement and Fig. 3.5; for a
 // walk, the gait analyses: events, cycles, the gait table and the cycle figures), the
@@ -11,11 +12,14 @@
 (() => {
   const K = window.KneeLoadPanels;
   const { el, request, showError, download } = K;
+  // An element of index.html by id. `any`: its kind (input, select, table, ...) is fixed by
+  // index.html, which the type check does not read.
+  /** @type {(id: string) => any} */
   const $ = (id) => document.getElementById(id);
   // Plain labels (www/panels/common.js, loaded after this file: looked up when used).
   const L = {
-    quantity: (...a) => window.KneeLoadLabels.quantity(...a),
-    peak: (...a) => window.KneeLoadLabels.peak(...a),
+    quantity: (name, u) => window.KneeLoadLabels.quantity(name, u),
+    peak: (key) => window.KneeLoadLabels.peak(key),
   };
   // Readable names of the optimisation criteria (the library's snake-case names are the values).
   const COST_LABELS = {
@@ -166,7 +170,7 @@
     const caption = $("curves-caption");
     let c;
     try {
-      c = (await request("curves", payload)).curves;
+      c = (await request(KNEELOAD_COMMANDS.curves, payload)).curves;
     } catch (e) {
       if (seq !== st.curvesSeq || (e && e.kind === "cancelled")) return;
       caption.textContent = "The knee moment-arm curves could not be computed: " + (e && (e.detail || e.message) ? e.detail || e.message : e);
@@ -276,7 +280,7 @@
   // ---------- analyses ----------
 
   async function showAnalyses(seq) {
-    const m = await request("analyses");
+    const m = await request(KNEELOAD_COMMANDS.analyses);
     if (seq !== st.seq) return; // a newer run came
     const a = m.analyses;
     st.analyses = a;
@@ -341,7 +345,7 @@
   // ---------- what-if ----------
 
   async function loadChoices(seq) {
-    const m = await request("whatif-choices");
+    const m = await request(KNEELOAD_COMMANDS.whatifChoices);
     if (seq !== st.seq) return;
     const c = m.choices;
     st.choices = c;
@@ -399,7 +403,7 @@
     $("wi-run").disabled = true;
     $("wi-status").textContent = "Running the baseline and the what-if…";
     try {
-      const m = await request("whatif", { choice: c });
+      const m = await request(KNEELOAD_COMMANDS.whatif, { choice: c });
       const r = m.whatif;
       st.whatif = r;
       const what = whatifName(r);
@@ -466,8 +470,9 @@
 
   function wire() {
     $("db-file").addEventListener("change", (e) => {
-      if (e.target.files.length) loadDatabase(e.target.files[0]);
-      e.target.value = "";
+      const input = /** @type {HTMLInputElement} */ (e.target);
+      if (input.files.length) loadDatabase(input.files[0]);
+      input.value = "";
     });
     $("db-builtin").addEventListener("click", useBuiltin);
     for (const [id, key] of MODEL_SELECTS) {

@@ -1,3 +1,4 @@
+// @ts-check
 // Shared by the panels (appended after analyses.js, before sensitivity.js, by build-page.js):
 // - plain labels with units for the library's column names and outcome keys (the tables show
 //   these; the CSV exports keep the library's names, byte for byte the CLI's);
@@ -5,7 +6,7 @@
 //   checkbox "Include in the printed report", unchecked by default; unchecked, the section
 //   carries `no-print`;
 // - WorkerPool: workers of a panel's own (the attachment-site study, a session's trials), each
-//   speaking the page worker's protocol ({id, cmd} in; {id, ok, ...} or {id, progress} out).
+//   a WorkerClient of the page worker's protocol (www/protocol.js).
 "use strict";
 (() => {
   const UNITS = { xBW: "×BW", "xBW-mm": "×BW·mm", deg: "deg", N: "N", mm: "mm" };
@@ -56,7 +57,7 @@
 
   function wireReportSections() {
     for (const section of document.querySelectorAll(".report-section")) {
-      const box = section.querySelector(".report-include input[type=checkbox]");
+      const box = /** @type {HTMLInputElement | null} */ (section.querySelector(".report-include input[type=checkbox]"));
       if (!box) continue;
       const sync = () => section.classList.toggle("no-print", !box.checked);
       box.checked = false;
@@ -68,10 +69,10 @@
 
   // ---------- a pool of workers ----------
 
-  // A call fails alone (its promise rejects with the worker's error object); a worker that
-  // stops (a panic) fails the calls it had, and `crashed` says whether it did; `terminate` stops
-  // every worker and fails every pending call with its reason. What one failure means for the
-  // rest is the caller's choice: the MAS study stops, a session goes on with the next trial.
+  // Workers of a panel's own, each a WorkerClient (www/worker-client.js): a call fails alone, a
+  // worker that stops (a panic) fails the calls it had and its `dead` says why; `terminate`
+  // stops every worker and fails every pending call with its reason. What one failure means for
+  // the rest is the caller's choice: the MAS study stops, a session goes on with the next trial.
   class WorkerPool {
     // How many workers a pool starts for `tasks` tasks: one per core
     // (navigator.hardwareConcurrency, at least 1, at most 8), or `override` (the tests' choice),
@@ -81,78 +82,45 @@
       return Math.max(1, Math.min(cores, tasks === undefined ? cores : tasks));
     }
 
+    /** @param {string} what the pool's work, for messages ("the attachment-site study") */
     constructor(what) {
-      this.what = what; // "the attachment-site study", for messages
+      this.what = what;
+      /** @type {KneeLoadWorkerClient[]} */
       this.workers = [];
-      this.pending = new Map(); // id -> {resolve, reject, onProgress, worker}
-      this.seq = 0;
+      /** Why the pool was stopped (an error object), or null. */
       this.stopped = null;
     }
 
+    /** A new worker in the pool (the caller initialises it). */
     add() {
-      const w = new Worker(window.KneeLoadPanels.workerUrl());
-      w.onmessage = (ev) => this.onMessage(ev.data);
-      w.onerror = (ev) => {
-        ev.preventDefault();
-        this.crash(w, { kind: "panic", message: "A worker of " + this.what + " stopped unexpectedly (" + (ev.message || "worker error") + ")." });
-      };
+      const w = new KneeLoadWorkerClient(window.KneeLoadPanels.workerUrl(), { what: "A worker of " + this.what });
       this.workers.push(w);
       return w;
     }
 
+    /**
+     * @param {KneeLoadWorkerClient} w one of the pool's workers
+     * @param {KneeLoadCommand} cmd
+     * @param {object} [payload]
+     * @param {(done: number, total: number) => void} [onProgress]
+     */
     call(w, cmd, payload, onProgress) {
       if (this.stopped) return Promise.reject(this.stopped);
-      const id = ++this.seq;
-      return new Promise((resolve, reject) => {
-        this.pending.set(id, { resolve, reject, onProgress, worker: w });
-        w.postMessage(Object.assign({ id, cmd }, payload || {}));
-      });
+      return w.call(cmd, payload, onProgress);
     }
 
-    onMessage(m) {
-      const p = this.pending.get(m.id);
-      if (!p) return;
-      if (m.progress) {
-        if (p.onProgress) p.onProgress(m.done, m.total);
-        return;
-      }
-      this.pending.delete(m.id);
-      if (m.ok) p.resolve(m);
-      else {
-        // A panicked wasm instance is not reused: its later calls fail at once.
-        if (m.dead) this.crash(p.worker, m.error);
-        p.reject(m.error);
-      }
-    }
-
-    // Worker `w` is gone: its pending calls fail with `error`, later calls to it too.
-    crash(w, error) {
-      w.dead = error;
-      w.terminate();
-      for (const [id, p] of this.pending) {
-        if (p.worker === w) {
-          this.pending.delete(id);
-          p.reject(error);
-        }
-      }
-    }
-
-    // A worker in place of a crashed one (the caller re-initialises it).
+    /** A worker in place of a crashed one (the caller re-initialises it). @param {KneeLoadWorkerClient} w */
     replace(w) {
       const k = this.workers.indexOf(w);
-      const fresh = this.add();
-      if (k >= 0) {
-        this.workers.splice(k, 1);
-      }
-      return fresh;
+      if (k >= 0) this.workers.splice(k, 1);
+      return this.add();
     }
 
+    /** @param {object} [reason] */
     terminate(reason) {
-      for (const w of this.workers) w.terminate();
-      this.workers = [];
       if (!this.stopped) this.stopped = reason || { kind: "cancelled", message: "stopped" };
-      for (const p of this.pending.values()) p.reject(this.stopped);
-      this.pending.clear();
+      for (const w of this.workers) w.terminate(this.stopped);
+      this.workers = [];
     }
   }
   window.KneeLoadPanels.WorkerPool = WorkerPool;

@@ -1,3 +1,4 @@
+// @ts-check
 // The sensitivity panel (method.md §11; the CLI's `kneeload sensitivity grf|mas`), shown after a
 // run:
 // - Ground reactions ±5 %: the page's worker reruns the last run's force-plate trial with each
@@ -13,6 +14,9 @@
 "use strict";
 (() => {
   const P = window.KneeLoadPanels;
+  // An element of index.html by id. `any`: its kind (input, select, table, ...) is fixed by
+  // index.html, which the type check does not read.
+  /** @type {(id: string) => any} */
   const $ = (id) => document.getElementById(id);
   const el = P.el;
   const L = () => window.KneeLoadLabels; // www/panels/common.js
@@ -73,11 +77,11 @@
       const n = poolSize();
       const workers = [];
       for (let k = 0; k < n; k++) workers.push(pool.add());
-      await Promise.all(workers.map((w) => pool.call(w, "init", { wasm })));
-      if (opts.panicTest) await pool.call(workers[workers.length - 1], "panic-test");
+      await Promise.all(workers.map((w) => pool.call(w, KNEELOAD_COMMANDS.init, { wasm })));
+      if (opts.panicTest) await pool.call(workers[workers.length - 1], KNEELOAD_COMMANDS.panicTest);
       $("mas-progress-text").textContent = "preparing the trial in " + n + " workers…";
       const prep = { description: run.description.text, name: run.description.name, files: run.files, options: run.options, trials: opts.trials, deltaMm: opts.deltaMm };
-      const plans = await Promise.all(workers.map((w) => pool.call(w, "mas-prepare", prep)));
+      const plans = await Promise.all(workers.map((w) => pool.call(w, KNEELOAD_COMMANDS.masPrepare, prep)));
       const tPrepared = performance.now();
       const total = plans[0].plan.tasks;
       const outcomes = new Array(total);
@@ -93,7 +97,7 @@
           const indices = [];
           for (let i = next; i < Math.min(total, next + chunk); i++) indices.push(i);
           next += indices.length;
-          const m = await pool.call(workers[k], "mas-run", { indices }, (done) => {
+          const m = await pool.call(workers[k], KNEELOAD_COMMANDS.masRun, { indices }, (done) => {
             partial[k] = done;
             report();
           });
@@ -105,8 +109,8 @@
       };
       // The first worker gives the baseline (10 simulations) before its share of the plan.
       let baseline = null;
-      await Promise.all(workers.map((w, k) => (k === 0 ? pool.call(w, "mas-baseline").then((m) => ((baseline = m.baseline), feed(0))) : feed(k))));
-      const m = await pool.call(workers[0], "mas-summary", { outcomes, baseline });
+      await Promise.all(workers.map((w, k) => (k === 0 ? pool.call(w, KNEELOAD_COMMANDS.masBaseline).then((m) => ((baseline = m.baseline), feed(0))) : feed(k))));
+      const m = await pool.call(workers[0], KNEELOAD_COMMANDS.masSummary, { outcomes, baseline });
       const ms = performance.now() - t0;
       pool.terminate({ kind: "cancelled", message: "the study is over" });
       state.mas = m.summary;
@@ -193,7 +197,7 @@
     $("grf-status").textContent = "rerunning the trial with each ground-reaction component ±5 %…";
     const t0 = performance.now();
     try {
-      const m = await P.request("grf", { fraction: 0.05 });
+      const m = await P.request(KNEELOAD_COMMANDS.grf, { fraction: 0.05 });
       state.grf = m.grf;
       showGrf(m.grf);
       return { ms: performance.now() - t0 };

@@ -1,3 +1,4 @@
+// @ts-check
 // The session panel: many trials of one subject dropped at once (the CLI's `kneeload batch`).
 // The trials are those of a dropped kneeload-session.json, or those the library finds among the
 // dropped files for the trial the form (or the description file) describes: every file of the
@@ -11,6 +12,9 @@
 "use strict";
 (() => {
   const P = window.KneeLoadPanels;
+  // An element of index.html by id. `any`: its kind (input, select, table, ...) is fixed by
+  // index.html, which the type check does not read.
+  /** @type {(id: string) => any} */
   const $ = (id) => document.getElementById(id);
   const el = P.el;
 
@@ -71,7 +75,7 @@
       if (candidates < 2) return show(null, null);
     }
     try {
-      const m = await P.request("session-trials", { description: from.text, name: from.name, files });
+      const m = await P.request(KNEELOAD_COMMANDS.sessionTrials, { description: from.text, name: from.name, files });
       if (seq !== state.seq) return;
       show(m.trials.length >= 2 || session ? m.trials : null, null, from);
     } catch (e) {
@@ -129,7 +133,7 @@
   }
 
   function mark(name, text, failed) {
-    const li = [...$("session-list").children].find((x) => x.dataset.trial === name);
+    const li = [...$("session-list").children].find((/** @type {HTMLElement} */ x) => x.dataset.trial === name);
     if (!li) return;
     let out = li.querySelector(".outcome");
     if (!out) li.append((out = el("span", { class: "outcome" })));
@@ -158,14 +162,14 @@
     let failed = 0;
     try {
       const wasm = P.wasmBytes();
-      const start = async (w) => (await pool.call(w, "init", { wasm }), w);
+      const start = async (w) => (await pool.call(w, KNEELOAD_COMMANDS.init, { wasm }), w);
       const workers = await Promise.all(Array.from({ length: n }, () => start(pool.add())));
       const feed = async (w) => {
         while (next < trials.length) {
           const i = next++;
           const t = trials[i];
           try {
-            const m = await pool.call(w, "session-trial", { trial: t.name, description: t.description, label: t.label, files: P.filesFor(t.description), options });
+            const m = await pool.call(w, KNEELOAD_COMMANDS.sessionTrial, { trial: t.name, description: t.description, label: t.label, files: P.filesFor(t.description), options });
             entries[i] = { name: t.name, report: m.report };
             const cycles = (side) => m.report.gait.gait.cycles.filter((c) => c.complete && c.side === side).length;
             mark(t.name, m.report.task + ", " + m.report.frames + " frames" + (m.report.gait ? ", complete gait cycles: " + cycles("left") + " left, " + cycles("right") + " right" : ""));
@@ -182,7 +186,7 @@
         }
       };
       await Promise.all(workers.map(feed));
-      const m = await pool.call(workers.find((w) => !w.dead) || (await start(pool.add())), "session-summary", { entries });
+      const m = await pool.call(workers.find((w) => !w.dead) || (await start(pool.add())), KNEELOAD_COMMANDS.sessionSummary, { entries });
       const ms = performance.now() - t0;
       pool.terminate({ kind: "cancelled", message: "the session is over" });
       state.summary = m.summary;
