@@ -104,10 +104,12 @@ gates() {
             rustup component add "$c"
         fi
     done
-    cargo fmt --check
-    cargo clippy --all-targets --locked -- -D warnings
+    cargo fmt --all --check
+    # The workspace natively (the product and its database converter, crate/convert); for wasm32
+    # the product alone (the converter is a native tool).
+    cargo clippy --workspace --all-targets --locked -- -D warnings
     cargo clippy --all-targets --locked --target "$WASM_TARGET" -- -D warnings
-    RUSTDOCFLAGS="-D rustdoc::broken_intra_doc_links" cargo doc --no-deps --lib --locked
+    RUSTDOCFLAGS="-D rustdoc::broken_intra_doc_links" cargo doc --workspace --no-deps --lib --locked
 }
 
 # Every script of the page, its worker, its build and its tests is type-checked by TypeScript
@@ -174,7 +176,7 @@ case "${1:-build}" in
     test)
         gates
         build_native
-        cargo test --locked --no-fail-fast
+        cargo test --workspace --locked --no-fail-fast
         setup_web
         setup_browser
         # The library through wasm in headless Chrome (flags in webdriver.json) and Firefox, as

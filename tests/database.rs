@@ -1,6 +1,7 @@
-#![cfg(not(target_arch = "wasm32"))] // reads files and uses the native-only converter
-//! The default musculoskeletal database (crate/data/gait2392-kneeload.json, embedded) and its
-//! converter from OpenSim gait2392 (method.md §5-§7).
+#![cfg(not(target_arch = "wasm32"))] // reads files
+//! The default musculoskeletal database (crate/data/gait2392-kneeload.json, embedded): its
+//! content, geometry and the refusal of malformed databases (method.md §5-§7). Its converter
+//! from OpenSim gait2392 is tested with the converter (crate/convert/tests/gait2392.rs).
 
 mod common;
 
@@ -10,7 +11,7 @@ use kneeload::geom::{Vec3, v3};
 use kneeload::model::database::{DEFAULT_DATABASE_JSON, Database, DbMuscle};
 use serde_json::{Value, json};
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// method.md §6 PCSA table (Brand et al. 1982, as listed by the study), cm², with the study's
 /// names as in the mapping table (model.md abbreviates "ant.-sup." and "post.-inf.").
@@ -209,94 +210,6 @@ fn the_knee_crossing_components_carry_the_study_s_seven_distal_sites() {
     }
 }
 
-// ------------------------------------------------------------ regeneration ----
-
-#[test]
-fn regenerating_from_gait2392_gives_the_committed_file_byte_for_byte() {
-    let Some(dir) = shared("data/gait2392") else { return skip("regeneration from gait2392") };
-    let db = kneeload::convert::convert_gait2392(&dir).unwrap();
-    let fresh = db.to_json();
-    if fresh != DEFAULT_DATABASE_JSON {
-        let line = fresh.lines().zip(DEFAULT_DATABASE_JSON.lines()).position(|(a, b)| a != b);
-        panic!(
-            "crate/data/gait2392-kneeload.json is stale (first differing line {line:?}); regenerate with `cargo test --test database -- --ignored regenerate_default_database`"
-        );
-    }
-    // And a second run is identical (no hidden state or ordering).
-    assert_eq!(kneeload::convert::convert_gait2392(&dir).unwrap().to_json(), fresh);
-}
-
-/// Regenerate the committed default database from ../shared/data/gait2392:
-/// `cargo test --test database -- --ignored regenerate_default_database`.
-#[test]
-#[ignore]
-fn regenerate_default_database() {
-    let dir = shared("data/gait2392").expect("../shared/data/gait2392 is needed to regenerate");
-    let out = Path::new(env!("CARGO_MANIFEST_DIR")).join("crate/data/gait2392-kneeload.json");
-    kneeload::convert::write_default(&dir, &out, true).unwrap();
-}
-
-/// The .osim reader against the convenience tables re-tabulated from the same files
-/// (derived_*.csv): every right-leg path point, joint offset and marker.
-#[test]
-fn osim_and_marker_readers_agree_with_the_derived_csv_tables() {
-    use kneeload::convert::osim::{Function, OsimModel, OsimPathPoint};
-    let Some(dir) = shared("data/gait2392") else { return skip("the readers against derived_*.csv") };
-    let model = OsimModel::parse(&std::fs::read_to_string(dir.join("gait2392_thelen2003muscle.osim")).unwrap(), "osim").unwrap();
-    let num = |s: &str| s.parse::<f64>().unwrap();
-    let mut rows = csv::Reader::from_path(dir.join("derived_gait2392_right_pathpoints.csv")).unwrap();
-    let mut n = 0;
-    for rec in rows.records() {
-        let r = rec.unwrap();
-        let m = &model.muscles[&r[0]];
-        let p = &m.points[r[1].parse::<usize>().unwrap()];
-        assert_eq!(p.body(), &r[3], "{} {}", &r[0], &r[1]);
-        let want = Vec3::new(num(&r[4]), num(&r[5]), num(&r[6]));
-        let got = match p {
-            OsimPathPoint::Moving { functions, .. } => {
-                // The table gives each coordinate function at its middle knot.
-                let at_mid = |f: &Function| match f {
-                    Function::Spline(s) => {
-                        let (x, _) = s.knots();
-                        f.eval(x[x.len() / 2])
-                    }
-                    _ => panic!("moving point without spline"),
-                };
-                Vec3::new(at_mid(&functions[0]), at_mid(&functions[1]), at_mid(&functions[2]))
-            }
-            _ => p.location(&BTreeMap::new()),
-        };
-        assert!((got - want).norm() < 1e-12, "{} {}: {got:?} vs {want:?}", &r[0], &r[1]);
-        if let OsimPathPoint::Conditional { coordinate, range, .. } = p {
-            assert_eq!(coordinate, &r[7]);
-            let rr: Vec<f64> = r[8].split_whitespace().map(num).collect();
-            assert_eq!(range.to_vec(), rr);
-        }
-        n += 1;
-    }
-    assert!(n > 150, "{n} path points compared");
-    let mut joints = csv::Reader::from_path(dir.join("derived_gait2392_right_joints.csv")).unwrap();
-    for rec in joints.records() {
-        let r = rec.unwrap();
-        let j = model.joints.iter().find(|j| j.name == r[0]).unwrap();
-        let t: Vec<f64> = r[3].split_whitespace().map(num).collect();
-        assert_eq!(j.parent_offset.origin, Vec3::new(t[0], t[1], t[2]), "{}", &r[0]);
-        assert!(r[5].starts_with(j.child_body.as_str()), "{}", &r[0]);
-    }
-    let markers = kneeload::convert::markers::parse_marker_set(
-        &std::fs::read_to_string(dir.join("gait2392_Scale_MarkerSet.xml")).unwrap(),
-        "markers",
-    )
-    .unwrap();
-    let mut table = csv::Reader::from_path(dir.join("derived_gait2392_Scale_MarkerSet_markers.csv")).unwrap();
-    for rec in table.records() {
-        let r = rec.unwrap();
-        let m = markers.iter().find(|m| m.name == r[0]).unwrap();
-        assert_eq!(m.body, &r[1]);
-        assert!((m.location - Vec3::new(num(&r[2]), num(&r[3]), num(&r[4]))).norm() < 1e-12, "{}", &r[0]);
-    }
-}
-
 // ---------------------------------------------------------------- geometry ----
 
 /// In the reference posture (upright, knee extended) the pelvis frame's axes are the limb's
@@ -416,20 +329,6 @@ fn landmarks_lie_where_anatomy_puts_them_with_adult_dimensions() {
     }
     let foot_len = (lm(&db, "RCALC") - (lm(&db, "RMT1") + lm(&db, "RMT5H")) / 2.0).norm();
     assert!(foot_len > 0.14 && foot_len < 0.22, "heel to metatarsal heads {:.1} cm", foot_len * 100.0);
-}
-
-#[test]
-fn mesh_landmarks_agree_with_nearby_gait2392_markers() {
-    let Some(file) = shared("data/gait2392/gait2392_Scale_MarkerSet.xml") else { return skip("mesh landmarks against markers") };
-    let markers = kneeload::convert::markers::parse_marker_set(&std::fs::read_to_string(file).unwrap(), "markers").unwrap();
-    let marker = |n: &str| markers.iter().find(|m| m.name == n).unwrap().location;
-    let db = db();
-    let local = |n: &str| v3(db.landmarks.iter().find(|l| l.name == n).unwrap().point);
-    // Skin markers lie 1-3 cm off the bone surface the mesh landmarks are on.
-    assert!((local("RCALC") - marker("R.Heel")).norm() < 0.025);
-    assert!((local("RMT1") - marker("R.Toe.Med")).norm() < 0.02);
-    assert!((local("RFH") - marker("R.Shank.Upper")).norm() < 0.015);
-    assert!((local("RTT") - marker("R.Shank.Front")).norm() < 0.015);
 }
 
 // -------------------------------------------------------- malformed files ----

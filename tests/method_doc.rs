@@ -29,7 +29,7 @@ fn every_cited_section_of_the_method_exists() {
         .collect();
     assert!(sections.len() >= 16, "docs/method.md has only the sections {sections:?}");
     let mut files = Vec::new();
-    for dir in ["crate/src", "www", "tests"] {
+    for dir in ["crate", "www", "tests"] {
         sources(&root.join(dir), &mut files);
     }
     files.push(root.join("README.md"));

@@ -77,12 +77,6 @@ fn an_out_that_is_a_file_is_refused_before_the_run() {
         refused(&cli(&args), &message);
     }
     assert_eq!(std::fs::read_to_string(&out).unwrap(), "a user's file\n");
-    // The database file: a folder is refused, an existing file kept without --force.
-    let o = cli(&["convert-gait2392", "no-such-gait2392", "--out", s(&base)]);
-    refused(&o, &format!("--out {}: is a folder; give a file name", base.display()));
-    let o = cli(&["convert-gait2392", "no-such-gait2392", "--out", s(&out)]);
-    refused(&o, &format!("--out {}: already exists; add --force to replace it, or choose another --out", out.display()));
-    assert_eq!(std::fs::read_to_string(&out).unwrap(), "a user's file\n");
     assert_eq!(snapshot(&base).len(), 1, "nothing else written: {:?}", snapshot(&base).keys());
     std::fs::remove_dir_all(&base).ok();
 }

@@ -19,8 +19,11 @@
 //! - on its results: [`analysis`] (peaks, repetitions, gait cycles, sEMG, sensitivity,
 //!   what-ifs), then the outputs [`report`] (CSV, summary), [`plots`] and [`figures`], and
 //!   [`demo`] (the built-in child);
-//! - the shells: natively `files`, `output`, `batch`, `bench` and `convert` (the CLI in
-//!   crate/src/bin is above them all), in the browser `wasm`.
+//! - the shells: natively `files`, `output`, `batch` and `bench` (the CLI in crate/src/bin is
+//!   above them all), in the browser `wasm`.
+//!
+//! The converter that regenerates the default database from OpenSim gait2392 is a separate tool
+//! of the workspace (crate/convert, `kneeload-convert`), built on this library's database types.
 
 #![warn(missing_docs)]
 
@@ -55,8 +58,6 @@ pub mod output;
 pub mod batch;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod bench;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod convert;
 
 #[cfg(target_arch = "wasm32")]
 pub mod wasm;

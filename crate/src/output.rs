@@ -336,7 +336,7 @@ impl Drop for OutputDir {
     }
 }
 
-/// A single output file (`convert-gait2392 --out FILE`) checked before the work; written to a
+/// A single output file (the database converter's `--out FILE`) checked before the work; written to a
 /// hidden file beside it and renamed over it by [`OutputFile::commit`].
 #[derive(Debug)]
 pub struct OutputFile {

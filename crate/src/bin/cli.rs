@@ -11,7 +11,6 @@
 //! - `kneeload demo --out <DIR> [--force]`: regenerate the synthetic demo child
 //! - `kneeload to-c3d <INPUT> --out <DIR> [--force]`: a trial's files as C3D (static.c3d,
 //!   motion.c3d with its plates and EMG, kneeload.json)
-//! - `kneeload convert-gait2392 <DIR> --out <FILE> [--force]`: regenerate the default database
 //!
 //! Every `--out` is checked before the run and written only when complete, through
 //! [`kneeload::output`]: an existing one is replaced only with `--force`, and never when it
@@ -260,18 +259,6 @@ enum Cmd {
         #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(2..=4))]
         plate_type: u8,
     },
-    /// Regenerate the default database from OpenSim gait2392 (../shared/data/gait2392).
-    #[command(name = "convert-gait2392")]
-    ConvertGait2392 {
-        /// The gait2392 folder.
-        dir: PathBuf,
-        /// The database file to write (written whole or not at all).
-        #[arg(long)]
-        out: PathBuf,
-        /// Replace an existing file.
-        #[arg(long)]
-        force: bool,
-    },
 }
 
 pub fn main() -> ExitCode {
@@ -303,9 +290,6 @@ pub fn main() -> ExitCode {
         Cmd::Curves { out, force, model, trial, knee } => curves(&out, force, model.as_deref(), trial.as_deref(), knee),
         Cmd::Demo { out, force } => demo(&out, force),
         Cmd::ToC3d { input, out, force, plate_type } => to_c3d(&input, &out, force, plate_type),
-        Cmd::ConvertGait2392 { dir, out, force } => kneeload::convert::write_default(&dir, &out, force)
-            .map_err(kneeload::Error::Model)
-            .map(|()| println!("wrote {}", out.display())),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

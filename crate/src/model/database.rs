@@ -1,7 +1,7 @@
 //! The musculoskeletal database (method.md §6): a readable, diffable JSON file describing ONE right
 //! leg and the pelvis in the database's own segment frames. The left leg is its mirror image
-//! (z -> -z). The default database is derived from OpenSim gait2392 by
-//! `kneeload convert-gait2392` and embedded in the binary; `--model FILE` replaces it at run time.
+//! (z -> -z). The default database is derived from OpenSim gait2392 by the workspace's
+//! converter (`kneeload-convert gait2392`, crate/convert) and embedded in the binary; `--model FILE` replaces it at run time.
 //!
 //! Units: metres for points, cm² for PCSA, degrees for joint-angle ranges.
 //! Frames: each point is given in the frame of the segment it is fixed to (for the default

@@ -1,7 +1,8 @@
 //! The converter that derives KneeLoad's default musculoskeletal database from OpenSim gait2392
-//! (method.md §5-§7), run by `kneeload convert-gait2392 <DIR> --out FILE`. Native only: the
-//! product embeds the JSON this writes (`crate/data/gait2392-kneeload.json`) and never reads
-//! the gait2392 files at run time.
+//! (docs/method.md §5-§7), run by `kneeload-convert gait2392 <DIR> --out FILE`. A tool of the
+//! repository, not part of the product: the product embeds the JSON this writes
+//! (`crate/data/gait2392-kneeload.json`) and never reads the gait2392 files, nor links this
+//! crate (nor its XML reader).
 //!
 //! Inputs, all in `DIR` (for example `../shared/data/gait2392`): the model
 //! `gait2392_thelen2003muscle.osim` (the source of truth: joints, muscle paths), the marker set
@@ -26,14 +27,45 @@ pub mod spline;
 pub mod strength;
 pub mod vtp;
 
-use crate::anatomy::SegmentKind;
-use crate::geom::{Frame, Mat3, Vec3};
-use crate::model::database::{DATABASE_FORMAT, DATABASE_FORMAT_VERSION, Database, ReferencePosture, SegmentPose};
+use kneeload::anatomy::SegmentKind;
+use kneeload::geom::{Frame, Mat3, Vec3};
+use kneeload::model::database::{DATABASE_FORMAT, DATABASE_FORMAT_VERSION, Database, ReferencePosture, SegmentPose};
 use markers::Marker;
 use osim::OsimModel;
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use vtp::Mesh;
+
+/// Why a conversion failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ConvertError {
+    /// A source file could not be read (the operating system's reason).
+    #[error("cannot read {}: {message}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's reason.
+        message: String,
+    },
+    /// The gait2392 files are not what the converter expects (a body, muscle, marker or mesh
+    /// missing, a malformed element, a changed licence); the message names the file and the
+    /// element.
+    #[error("{0}")]
+    Source(String),
+    /// The converted database fails KneeLoad's own checks of a database.
+    #[error("the converted database is not valid: {0}")]
+    Invalid(kneeload::Error),
+    /// `--out` cannot receive the file, or it could not be written.
+    #[error("{0}")]
+    Output(kneeload::Error),
+}
+
+/// The readers' and derivations' messages (each names its file and element) are source errors.
+impl From<String> for ConvertError {
+    fn from(message: String) -> Self {
+        ConvertError::Source(message)
+    }
+}
 
 /// The model file read from the gait2392 folder.
 pub const OSIM_FILE: &str = "gait2392_thelen2003muscle.osim";
@@ -65,9 +97,9 @@ pub struct Gait2392 {
     pub meshes: BTreeMap<String, Mesh>,
 }
 
-fn read(dir: &Path, name: &str) -> Result<String, String> {
-    let p = dir.join(name);
-    std::fs::read_to_string(&p).map_err(|e| format!("cannot read {}: {e}", p.display()))
+fn read(dir: &Path, name: &str) -> Result<String, ConvertError> {
+    let path = dir.join(name);
+    std::fs::read_to_string(&path).map_err(|e| ConvertError::Read { path, message: e.to_string() })
 }
 
 /// Round a length (m) to 0.1 µm, far below any anatomical meaning, so that output bytes do not
@@ -101,7 +133,7 @@ pub fn mm3(p: &Vec3) -> String {
 
 impl Gait2392 {
     /// Read and parse the gait2392 folder.
-    pub fn load(dir: &Path) -> Result<Gait2392, String> {
+    pub fn load(dir: &Path) -> Result<Gait2392, ConvertError> {
         let model = OsimModel::parse(&read(dir, OSIM_FILE)?, OSIM_FILE)?;
         let markers = markers::parse_marker_set(&read(dir, MARKER_FILE)?, MARKER_FILE)?;
         let prov = read(dir, PROVENANCE_FILE)?;
@@ -116,7 +148,7 @@ impl Gait2392 {
         let mut poses = BTreeMap::new();
         for body in SEGMENT_BODIES.iter().map(|(_, b)| *b).chain(FOOT_FOLDED_BODIES) {
             if !model.bodies.contains_key(body) {
-                return Err(format!("{OSIM_FILE}: no body {body}"));
+                return Err(format!("{OSIM_FILE}: no body {body}").into());
             }
             if let Some(j) = model.joint_to(body)
                 && let Some(ax) = j.axes.iter().find(|a| a.is_rotation() && a.function.eval(0.0).abs() > 1e-12)
@@ -126,7 +158,8 @@ impl Gait2392 {
                     j.name,
                     ax.name,
                     ax.function.eval(0.0)
-                ));
+                )
+                .into());
             }
             poses.insert(body.to_string(), model.body_in(body, "pelvis", &zero).map_err(|e| format!("{OSIM_FILE}: {e}"))?);
         }
@@ -229,7 +262,7 @@ fn model_authors(credits: &str) -> String {
 }
 
 /// Derive the default database from the gait2392 folder `dir` (see the module docs).
-pub fn convert_gait2392(dir: &Path) -> Result<Database, String> {
+pub fn convert_gait2392(dir: &Path) -> Result<Database, ConvertError> {
     let g = Gait2392::load(dir)?;
     let (landmarks, keys) = landmarks::landmarks(&g)?;
     let marker_set = landmarks::marker_set(&g)?;
@@ -271,7 +304,9 @@ pub fn convert_gait2392(dir: &Path) -> Result<Database, String> {
     let licence = if g.model.credits.contains("CCBY 3.0") || g.model.credits.contains("CC BY 3.0") {
         "Creative Commons Attribution 3.0 (CC BY 3.0, http://creativecommons.org/licenses/by/3.0/)"
     } else {
-        return Err(format!("{OSIM_FILE}: the <credits> no longer state the CC BY 3.0 licence; check the licence before converting"));
+        return Err(ConvertError::Source(format!(
+            "{OSIM_FILE}: the <credits> no longer state the CC BY 3.0 licence; check the licence before converting"
+        )));
     };
     let credits = vec![
         format!(
@@ -287,7 +322,7 @@ pub fn convert_gait2392(dir: &Path) -> Result<Database, String> {
             model_authors(&g.model.credits)
         ),
         "PCSA: Brand R.A., Crowninshield R.D., Wittstock C.E., Pedersen D.R., Clark C.R., van Krieken F.M. (1982) A model of lower extremity \
-         muscular anatomy. J Biomech Eng 104:304-310; values as listed by the study (docs/model.md §6)."
+         muscular anatomy. J Biomech Eng 104:304-310; values as listed by the study (KneeLoad's docs/method.md §6)."
             .to_string(),
     ];
     let db = Database {
@@ -296,7 +331,7 @@ pub fn convert_gait2392(dir: &Path) -> Result<Database, String> {
         name: "gait2392 (KneeLoad default)".into(),
         version: "2.0.0".into(),
         description: format!(
-            "Adult generic right leg and pelvis for KneeLoad, derived from OpenSim gait2392 (model {}) by kneeload convert-gait2392: 42 muscle \
+            "Adult generic right leg and pelvis for KneeLoad, derived from OpenSim gait2392 (model {}) by kneeload-convert gait2392: 42 muscle \
              components named as the study lists them, with Brand et al. (1982) PCSA; bony landmarks located on the gait2392 bone meshes by the rules in \
              their source notes, and the gait2392 marker set's virtual skin markers for scaling skin-marker data like for like. Points in metres in the gait2392 body frames (pelvis, femur_r, tibia_r, \
              calcn_r), rounded to 0.1 µm; angle ranges in degrees (0.001 deg), hip and knee flexion and ankle dorsiflexion positive.",
@@ -313,15 +348,15 @@ pub fn convert_gait2392(dir: &Path) -> Result<Database, String> {
         knee_kinematics: Some(knee::knee_kinematics(&g, &keys)?),
         muscles,
     };
-    db.validate("converted gait2392").map_err(|e| e.to_string())?;
+    db.validate("converted gait2392").map_err(ConvertError::Invalid)?;
     Ok(db)
 }
 
 /// Convert `dir` (see [`convert_gait2392`]) and write the pretty JSON to `out_path`, which is
-/// checked first and replaced only when complete ([`crate::output::OutputFile`]); an existing
+/// checked first and replaced only when complete ([`kneeload::output::OutputFile`]); an existing
 /// file only with `force`.
-pub fn write_default(dir: &Path, out_path: &Path, force: bool) -> Result<(), String> {
-    let file = crate::output::OutputFile::check(out_path, force).map_err(|e| e.to_string())?;
+pub fn write_default(dir: &Path, out_path: &Path, force: bool) -> Result<(), ConvertError> {
+    let file = kneeload::output::OutputFile::check(out_path, force).map_err(ConvertError::Output)?;
     let db = convert_gait2392(dir)?;
-    file.commit(db.to_json()).map_err(|e| e.to_string())
+    file.commit(db.to_json()).map_err(ConvertError::Output)
 }

@@ -2,7 +2,7 @@
 //! the body frame). Both the OpenSim 3 form (`<body>`) and the OpenSim 4 form
 //! (`<socket_parent_frame>`) are read.
 
-use crate::geom::Vec3;
+use kneeload::geom::Vec3;
 
 /// A marker of the set.
 #[derive(Clone, Debug, PartialEq)]

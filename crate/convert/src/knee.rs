@@ -8,8 +8,8 @@
 use super::Gait2392;
 use super::landmarks::KeyPoints;
 use super::{OSIM_FILE, round_m};
-use crate::geom::{Frame, Vec3};
-use crate::model::database::DbKneeKinematics;
+use kneeload::geom::{Frame, Vec3};
+use kneeload::model::database::DbKneeKinematics;
 use std::collections::BTreeMap;
 
 /// The knee's coordinate in gait2392.

@@ -5,7 +5,7 @@
 use super::Gait2392;
 use super::landmarks::KeyPoints;
 use super::osim::OsimPathPoint;
-use crate::model::database::DbPatella;
+use kneeload::model::database::DbPatella;
 use std::collections::BTreeMap;
 
 /// The quadriceps whose moving (patellar) points give the ligament length.

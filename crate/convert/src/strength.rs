@@ -20,7 +20,7 @@
 
 use super::Gait2392;
 use super::muscles::{COMPONENTS, ComponentSpec, PathSource};
-use crate::model::database::{StrengthSet, StrengthValue};
+use kneeload::model::database::{StrengthSet, StrengthValue};
 use std::collections::BTreeMap;
 
 /// Name of the gait2392 set.

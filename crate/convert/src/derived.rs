@@ -6,9 +6,9 @@
 use super::landmarks::{KeyPoints, PATELLAR_K, distance_from_epicondylar_axis};
 use super::vtp::{Mesh, extreme};
 use super::{Gait2392, mm, mm3, round_point};
-use crate::anatomy::SegmentKind;
-use crate::geom::{Mat3, Vec3, perpendicular_unit, unit};
-use crate::model::database::DbPathPoint;
+use kneeload::anatomy::SegmentKind;
+use kneeload::geom::{Mat3, Vec3, perpendicular_unit, unit};
+use kneeload::model::database::DbPathPoint;
 use std::collections::{BTreeMap, VecDeque};
 
 /// Pixel size of the sagittal projection used to find the obturator foramen, m.

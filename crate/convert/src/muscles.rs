@@ -6,8 +6,8 @@ use super::derived;
 use super::landmarks::{KeyPoints, PATELLAR_K, distance_from_epicondylar_axis};
 use super::osim::{OsimMuscle, OsimPathPoint};
 use super::{Gait2392, mm, round_deg, round_point};
-use crate::anatomy::{JointKind, SegmentKind};
-use crate::model::database::{AngleRange, DbMuscle, DbPathPoint, WrapSurface};
+use kneeload::anatomy::{JointKind, SegmentKind};
+use kneeload::model::database::{AngleRange, DbMuscle, DbPathPoint, WrapSurface};
 use std::collections::BTreeMap;
 
 /// Where a component's path comes from.

@@ -15,8 +15,8 @@
 
 use super::vtp::{Mesh, extreme};
 use super::{Gait2392, mm, round_point};
-use crate::geom::{Vec3, mirror_z};
-use crate::model::database::{DbLandmark, DbMarker, DbMarkerSet};
+use kneeload::geom::{Vec3, mirror_z};
+use kneeload::model::database::{DbLandmark, DbMarker, DbMarkerSet};
 
 /// Landmark positions the muscle rules reuse, each in its own segment's frame (m).
 #[derive(Clone, Debug)]

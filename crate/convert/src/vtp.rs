@@ -2,7 +2,7 @@
 //! gait2392, and the few geometric queries the landmark and muscle rules need. Coordinates in
 //! metres, in the frame of the body the mesh is attached to.
 
-use crate::geom::Vec3;
+use kneeload::geom::Vec3;
 use roxmltree::Node;
 
 /// A triangulated surface.

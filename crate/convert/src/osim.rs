@@ -3,7 +3,7 @@
 //! muscles' path points. Lengths in metres, angles in radians, as in the file.
 
 use super::spline::SimmSpline;
-use crate::geom::{Frame, Mat3, Vec3};
+use kneeload::geom::{Frame, Mat3, Vec3};
 use roxmltree::Node;
 use std::collections::BTreeMap;
 
@@ -309,7 +309,7 @@ fn parse_joint(j: Node) -> Result<Joint, String> {
         let w = format!("{what}, {an}");
         let coord = text_of(ta, "coordinates", &w)?;
         let axis = vec3_of(ta, "axis", &w)?;
-        let axis = crate::geom::unit(&axis).ok_or_else(|| format!("{w}: zero axis"))?;
+        let axis = kneeload::geom::unit(&axis).ok_or_else(|| format!("{w}: zero axis"))?;
         let fnode = ta
             .children()
             .find(|c| c.is_element() && c.attribute("name") == Some("function"))
