@@ -183,3 +183,24 @@ fn bindings_refuse_settings_out_of_range() {
     let err = kneeload::wasm::sensitivity::grf_sensitivity(Some(5.0)).unwrap_err();
     assert_eq!(field(&err, "message").as_string().unwrap(), "GRF sensitivity fraction: 5 is out of range; expected 0 to 0.5");
 }
+
+/// Every error reaches JS in one shape, `{message, detail, kind, ...}`, never a bare string: a
+/// call the bindings cannot serve as asked is kind "usage", naming the argument.
+#[wasm_bindgen_test]
+fn a_malformed_argument_is_a_usage_error_object_naming_it() {
+    let files = fixture_object();
+    let options = Object::new();
+    Reflect::set(&options, &JsValue::from_str("cost_function"), &JsValue::from_str("sum_of_everything")).unwrap();
+    let err = kneeload::wasm::run(fixture_text("kneeload.json"), "kneeload.json", &files, &options, None).unwrap_err();
+    assert!(err.as_string().is_none(), "an object, not a string");
+    assert_eq!(field(&err, "kind").as_string().unwrap(), "usage");
+    let message = field(&err, "message").as_string().unwrap();
+    assert!(message.starts_with("run options: ") && message.contains("sum_of_everything"), "the message: {message:?}");
+    assert_eq!(field(&err, "detail").as_string().unwrap(), message);
+    // Files that are neither text nor bytes.
+    let bad = Object::new();
+    Reflect::set(&bad, &JsValue::from_str("motion.txt"), &JsValue::from_f64(3.0)).unwrap();
+    let err = kneeload::wasm::run(fixture_text("kneeload.json"), "kneeload.json", &bad, &JsValue::UNDEFINED, None).unwrap_err();
+    assert_eq!(field(&err, "kind").as_string().unwrap(), "usage");
+    assert_eq!(field(&err, "message").as_string().unwrap(), "files: \"motion.txt\" is neither text nor bytes (a Uint8Array)");
+}

@@ -10,7 +10,7 @@
 //! Every number is the library's; the CSV texts and table records are the very strings the CLI
 //! writes.
 
-use super::{error_value, series_from_js, series_to_js, set, to_js, with_session};
+use super::{error_value, from_js, series_from_js, series_to_js, set, to_js, usage_error, with_session};
 use crate::analysis::{self, StudyAnalyses, sensitivity, whatif};
 use crate::anatomy::{SegmentKind, Side};
 use crate::figures;
@@ -110,7 +110,7 @@ impl GaitFigures {
     /// From the `figures` of a gait [`analyses`].
     #[wasm_bindgen(constructor)]
     pub fn new(figures: &JsValue) -> Result<GaitFigures, JsValue> {
-        let gait = serde_wasm_bindgen::from_value(figures.clone()).map_err(|e| JsValue::from_str(&format!("gait figures: {e}")))?;
+        let gait = from_js(figures, "gait figures")?;
         Ok(GaitFigures { gait })
     }
 
@@ -118,7 +118,7 @@ impl GaitFigures {
     /// moments, 2 the knee contact force components, 3 the hip and ankle contact forces.
     pub fn mean_sd_svg(&self, figure: u32, width: u32, height: u32) -> Result<String, JsValue> {
         if figures::gait_figure(figure).is_none() {
-            return Err(JsValue::from_str(&format!("no gait figure {figure} (1, 2 or 3)")));
+            return Err(usage_error(format!("no gait figure {figure} (1, 2 or 3)")));
         }
         figures::gait_mean_sd_svg(&self.gait, figure, width, height).map_err(|e| error_value(&e))
     }
@@ -136,8 +136,7 @@ impl AnalysisFigures {
     /// From the `figures` of [`analyses`].
     #[wasm_bindgen(constructor)]
     pub fn new(figures: &JsValue) -> Result<AnalysisFigures, JsValue> {
-        let study: StudyAnalyses =
-            serde_wasm_bindgen::from_value(figures.clone()).map_err(|e| JsValue::from_str(&format!("analysis figures: {e}")))?;
+        let study: StudyAnalyses = from_js(figures, "analysis figures")?;
         Ok(AnalysisFigures { study })
     }
 
@@ -147,7 +146,7 @@ impl AnalysisFigures {
         let q: &[analysis::Quantity] = match figure {
             1 => &figures::FIGURE_3_1,
             2 => &figures::FIGURE_3_2,
-            _ => return Err(JsValue::from_str(&format!("no mean ± SD figure 3.{figure} (1 or 2)"))),
+            _ => return Err(usage_error(format!("no mean ± SD figure 3.{figure} (1 or 2)"))),
         };
         figures::mean_sd_svg(&self.study.repetitions, q, 2, width, height).map_err(|e| error_value(&e))
     }
@@ -252,7 +251,7 @@ enum Choice {
 /// series for [`whatif_svg`].
 #[wasm_bindgen]
 pub fn run_whatif(choice: &JsValue) -> Result<JsValue, JsValue> {
-    let choice: Choice = serde_wasm_bindgen::from_value(choice.clone()).map_err(|e| JsValue::from_str(&format!("what-if choice: {e}")))?;
+    let choice: Choice = from_js(choice, "what-if choice")?;
     with_session(|s| {
         let w = match &choice {
             Choice::Preset { name, side } => whatif::preset(name, *side),
@@ -277,7 +276,7 @@ pub fn run_whatif(choice: &JsValue) -> Result<JsValue, JsValue> {
 /// for `sides` (`["left"]`, `["right"]` or both), from the series [`run_whatif`] returned.
 #[wasm_bindgen]
 pub fn whatif_svg(baseline: &JsValue, modified: &JsValue, sides: &JsValue, width: u32, height: u32) -> Result<String, JsValue> {
-    let sides: Vec<Side> = serde_wasm_bindgen::from_value(sides.clone()).map_err(|e| JsValue::from_str(&format!("what-if sides: {e}")))?;
+    let sides: Vec<Side> = from_js(sides, "what-if sides")?;
     let (b, m): (RunSeries, RunSeries) = (series_from_js(baseline)?, series_from_js(modified)?);
     plots::whatif_svg(&b, &m, &sides, width, height).map_err(|e| error_value(&e))
 }

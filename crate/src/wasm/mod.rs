@@ -113,7 +113,7 @@ impl RunOptions {
         if v.is_undefined() || v.is_null() {
             return Ok(RunOptions::default());
         }
-        serde_wasm_bindgen::from_value(v.clone()).map_err(|e| JsValue::from_str(&format!("run options: {e}")))
+        from_js(v, "run options")
     }
 }
 
@@ -268,11 +268,32 @@ pub fn error_value(e: &Error) -> JsValue {
             path: None,
         },
     };
-    serde_wasm_bindgen::to_value(&info).unwrap_or_else(|_| JsValue::from_str(&e.to_string()))
+    serde_wasm_bindgen::to_value(&info).unwrap_or_else(|_| {
+        // Serialising a struct of strings and numbers does not fail; if it ever did, the page
+        // still gets the one shape of error.
+        let o = Object::new();
+        set(&o, "message", &JsValue::from_str(&e.to_string()));
+        set(&o, "detail", &JsValue::from_str(&e.to_string()));
+        set(&o, "kind", &JsValue::from_str("internal"));
+        o.into()
+    })
+}
+
+/// A call the bindings cannot serve as asked (an argument of the wrong shape, a figure that does
+/// not exist, no run yet), as every error reaches JS: `{message, detail, kind: "usage"}`
+/// ([`error_value`] of [`Error::Usage`]). The message names the argument and what was expected.
+pub(crate) fn usage_error(message: impl Into<String>) -> JsValue {
+    error_value(&Error::Usage(message.into()))
+}
+
+/// An argument from JS as `T`; `what` names it in the error ([`usage_error`]).
+pub(crate) fn from_js<T: serde::de::DeserializeOwned>(v: &JsValue, what: &str) -> Result<T, JsValue> {
+    serde_wasm_bindgen::from_value(v.clone()).map_err(|e| usage_error(format!("{what}: {e}")))
 }
 
 fn to_js<T: Serialize>(v: &T) -> Result<JsValue, JsValue> {
-    v.serialize(&serde_wasm_bindgen::Serializer::json_compatible()).map_err(|e| JsValue::from_str(&e.to_string()))
+    v.serialize(&serde_wasm_bindgen::Serializer::json_compatible())
+        .map_err(|e| error_value(&Error::Internal(format!("a result could not be passed to the page: {e}"))))
 }
 
 fn set(o: &Object, key: &str, v: &JsValue) {
@@ -282,7 +303,7 @@ fn set(o: &Object, key: &str, v: &JsValue) {
 
 fn get(o: &JsValue, key: &str) -> Result<JsValue, JsValue> {
     let v = Reflect::get(o, &JsValue::from_str(key))?;
-    if v.is_undefined() { Err(JsValue::from_str(&format!("plot series: no field {key}"))) } else { Ok(v) }
+    if v.is_undefined() { Err(usage_error(format!("plot series: no field {key}"))) } else { Ok(v) }
 }
 
 /// The demo child's files, generated here (deterministic; the same bytes as
@@ -607,8 +628,7 @@ pub fn curves(
 /// page's main thread: 2 × 2 panels of one leg (the right one when there are both).
 #[wasm_bindgen]
 pub fn knee_curves_svg(curves: &JsValue, width: u32, height: u32) -> Result<String, JsValue> {
-    let c: Vec<crate::analysis::curves::KneeCurves> =
-        serde_wasm_bindgen::from_value(curves.clone()).map_err(|e| JsValue::from_str(&format!("knee curves: {e}")))?;
+    let c: Vec<crate::analysis::curves::KneeCurves> = from_js(curves, "knee curves")?;
     crate::figures::knee_curves_svg(&c, width, height).map_err(|e| error_value(&e))
 }
 
@@ -618,7 +638,7 @@ fn memory_source(files: &Object) -> Result<MemorySource, JsValue> {
     for entry in Object::entries(files).iter() {
         let pair = Array::from(&entry);
         let Some(name) = pair.get(0).as_string() else {
-            return Err(JsValue::from_str("files: expected an object of file name -> text or bytes"));
+            return Err(usage_error("files: expected an object of file name -> text or bytes"));
         };
         let value = pair.get(1);
         if let Some(text) = value.as_string() {
@@ -626,7 +646,7 @@ fn memory_source(files: &Object) -> Result<MemorySource, JsValue> {
         } else if value.is_instance_of::<Uint8Array>() {
             source.binary.insert(name, Uint8Array::from(value).to_vec());
         } else {
-            return Err(JsValue::from_str(&format!("files: \"{name}\" is neither text nor bytes (a Uint8Array)")));
+            return Err(usage_error(format!("files: \"{name}\" is neither text nor bytes (a Uint8Array)")));
         }
     }
     Ok(source)
@@ -634,7 +654,7 @@ fn memory_source(files: &Object) -> Result<MemorySource, JsValue> {
 
 /// `f` on the last run's session (an error before the first run).
 pub(crate) fn with_session<T>(f: impl FnOnce(&Session) -> Result<T, JsValue>) -> Result<T, JsValue> {
-    LAST.with(|l| l.borrow().as_ref().map(f)).unwrap_or_else(|| Err(JsValue::from_str("no results yet: run the model first")))
+    LAST.with(|l| l.borrow().as_ref().map(f)).unwrap_or_else(|| Err(usage_error("no results yet: run the model first")))
 }
 
 fn with_last(f: impl FnOnce(&Results) -> String) -> Result<String, JsValue> {
@@ -675,7 +695,7 @@ fn series_from_js(v: &JsValue) -> Result<RunSeries, JsValue> {
         Ok([f64s(a.get(0)), f64s(a.get(1))])
     };
     let status = Array::from(&get(v, "status")?);
-    let muscles: Vec<MuscleLabel> = serde_wasm_bindgen::from_value(get(v, "muscles")?).map_err(|e| JsValue::from_str(&e.to_string()))?;
+    let muscles: Vec<MuscleLabel> = from_js(&get(v, "muscles")?, "plot series muscles")?;
     let s = RunSeries {
         time_s: f64s(get(v, "time_s")?),
         jcf: pair("jcf")?,
@@ -707,8 +727,7 @@ impl Plots {
     /// A joint's (`hip`, `knee`, `ankle`) contact force components against time, both legs,
     /// the four panels in `columns` columns (1: stacked, 2: a 2 × 2 grid for the printed report).
     pub fn jcf_svg(&self, joint: &str, width: u32, height: u32, columns: u32) -> Result<String, JsValue> {
-        let j =
-            JointKind::ALL.into_iter().find(|j| j.name() == joint).ok_or_else(|| JsValue::from_str(&format!("unknown joint {joint}")))?;
+        let j = JointKind::ALL.into_iter().find(|j| j.name() == joint).ok_or_else(|| usage_error(format!("unknown joint {joint}")))?;
         plots::jcf_svg(&self.series, j, width, height, columns).map_err(|e| error_value(&e))
     }
 

@@ -13,7 +13,7 @@
 //!   split does not matter). The figures (Fig. 4.1-4.4, [`mas_bars_svg`]) are drawn on the page's
 //!   main thread (plotters measures text through the document).
 
-use super::{RunOptions, error_value, load_session_inputs, set, to_js, with_session};
+use super::{RunOptions, error_value, from_js, load_session_inputs, set, to_js, usage_error, with_session};
 use crate::analysis::sensitivity::{Change, MasOutcome, MasTask};
 use crate::analysis::{self, repetitions::Repetition, sensitivity};
 use crate::model::database::Database;
@@ -48,11 +48,7 @@ thread_local! {
 
 fn with_mas<T>(f: impl FnOnce(&MasWorker) -> Result<T, JsValue>) -> Result<T, JsValue> {
     MAS.with(|m| m.borrow().as_ref().map(f))
-        .unwrap_or_else(|| Err(JsValue::from_str("attachment-site study: this worker has not prepared the trial (mas_prepare)")))
-}
-
-fn from_js<T: serde::de::DeserializeOwned>(v: &JsValue, what: &str) -> Result<T, JsValue> {
-    serde_wasm_bindgen::from_value(v.clone()).map_err(|e| JsValue::from_str(&format!("{what}: {e}")))
+        .unwrap_or_else(|| Err(usage_error("attachment-site study: this worker has not prepared the trial (mas_prepare)")))
 }
 
 /// The rows as the page shows and exports them: `{records, csv, rows}`: `records` the text
@@ -128,7 +124,7 @@ pub fn mas_run_tasks(indices: &[u32], progress: Option<Function>) -> Result<JsVa
             let task = w
                 .plan
                 .get(i as usize)
-                .ok_or_else(|| JsValue::from_str(&format!("attachment-site study: no task {i} in a plan of {}", w.plan.len())))?;
+                .ok_or_else(|| usage_error(format!("attachment-site study: no task {i} in a plan of {}", w.plan.len())))?;
             let o = sensitivity::mas_run(&w.prepared, &w.db, &w.reps, task, w.delta_m).map_err(|e| error_value(&e))?;
             out.push(&to_js(&o)?);
             if let Some(f) = &progress {
@@ -157,7 +153,7 @@ pub fn mas_summarise(outcomes: &JsValue, baseline: &JsValue) -> Result<JsValue, 
     let baseline: [Vec<MasOutcome>; 2] = from_js(baseline, "attachment-site baseline")?;
     with_mas(|w| {
         if outcomes.len() != w.plan.len() {
-            return Err(JsValue::from_str(&format!("attachment-site study: {} outcomes for a plan of {}", outcomes.len(), w.plan.len())));
+            return Err(usage_error(format!("attachment-site study: {} outcomes for a plan of {}", outcomes.len(), w.plan.len())));
         }
         changes_to_js(&sensitivity::mas_summary(&w.db, &w.plan, &outcomes, &baseline, w.delta_m))
     })

@@ -9,7 +9,7 @@
 //! - [`session_summary`] (one worker, at the end): `session_summary.csv` and the walks' pooled
 //!   gait analysis, from every trial's report or error.
 
-use super::{RunOptions, error_value, load_session_inputs, performance_now, set, to_js};
+use super::{RunOptions, error_value, from_js, load_session_inputs, performance_now, set, to_js};
 use crate::input::session::{self, GivenFile, SessionTrial};
 use crate::pipeline::{self, RunHooks};
 use crate::report::{self, session::SessionEntry, session::TrialReport};
@@ -35,8 +35,7 @@ pub fn session_trials(description_text: &str, description_name: &str, files: &Js
     let trials: Vec<SessionTrial> = if is_session {
         session::parse(description_text, description_name)
     } else {
-        let files: Vec<GivenFile> =
-            serde_wasm_bindgen::from_value(files.clone()).map_err(|e| JsValue::from_str(&format!("session files: {e}")))?;
+        let files: Vec<GivenFile> = from_js(files, "session files")?;
         session::from_files(description_text, description_name, &files)
     }
     .map_err(|e| error_value(&e))?;
@@ -77,8 +76,7 @@ struct EntryJs {
 /// `cycles_csv`, `events_csv`, `muscles_csv`, `lines`, `figures`).
 #[wasm_bindgen]
 pub fn session_summary(entries: &JsValue) -> Result<JsValue, JsValue> {
-    let given: Vec<EntryJs> =
-        serde_wasm_bindgen::from_value(entries.clone()).map_err(|e| JsValue::from_str(&format!("session entries: {e}")))?;
+    let given: Vec<EntryJs> = from_js(entries, "session entries")?;
     let entries: Vec<SessionEntry> = given
         .into_iter()
         .map(|e| SessionEntry {
