@@ -324,56 +324,13 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
     let files = TrialFiles::new(source, &desc);
     let source: &dyn FileSource = &files;
     let mut warnings = Vec::new();
-    let in_description = |m: String| Error::Input(InputError::file(description_file, m));
 
     // Static trial, averaged, in the lab frame (m).
     let st = &desc.static_trial;
     let (static_sf, static_unit, lab_static) = read_static(&desc, description_file, source)?;
 
-    // The static trial's unit against the subject's size: its markers span, from the feet to
-    // the pelvis (or the head), about half the body height (the largest extent along a lab
-    // axis: the vertical one for a standing subject, known before the lab axes are).
-    if let Some(extent) = vertical_extent(&lab_static) {
-        let (expected, against) = match desc.subject.height_m {
-            Some(h) => (0.55 * h, format!("about half the subject's height of {h} m (subject.height_m)")),
-            None => (0.5, "the half metre or more that markers from the feet to the pelvis span".to_string()),
-        };
-        let unit = static_unit;
-        checks::length_unit(
-            &[extent / expected],
-            unit,
-            &checks::unit_source(&static_sf, "static.length_unit", unit),
-            &format!("the markers of {} span a height of", st.file),
-            &against,
-            (extent, extent),
-            description_file,
-        )?;
-    }
-    // Landmark labels: the preset (stated or detected), then the overrides; every landmark the
-    // model needs and the static trial lacks is reported at once.
-    let static_labels: Vec<String> = static_sf.signals.iter().filter(|s| s.data.len() == 3).map(|s| s.name.clone()).collect();
-    let overrides: BTreeMap<Landmark, String> =
-        desc.landmarks.names.iter().map(|(role, label)| (Landmark::from_name(role).expect("validated"), label.clone())).collect();
-    let (preset, preset_detected) =
-        detect::resolve_preset(&desc.landmarks.preset, &static_labels, &overrides, &st.file).map_err(in_description)?;
-    let mut landmark_labels = BTreeMap::new();
-    let mut looked_for = preset.missing.clone();
-    for (role, label) in &preset.found {
-        if lab_static.contains_key(label) {
-            landmark_labels.insert(*role, label.clone());
-        } else {
-            warnings.push(format!(
-                "{}: landmark {role} (\"{label}\") has no valid sample in the averaged frames; it is treated as missing",
-                st.file
-            ));
-            looked_for.insert(*role, label.clone());
-        }
-    }
-    let hip_landmarks = desc.settings.hip_centre == crate::settings::HipCentreMethod::Landmarks;
-    let missing = detect::missing_required(&landmark_labels, &looked_for, &static_labels, hip_landmarks);
-    if !missing.is_empty() {
-        return Err(Error::Model(detect::missing_message(&st.file, &preset.preset, &missing)));
-    }
+    check_static_height(&desc, description_file, &static_sf, static_unit, &lab_static)?;
+    let (preset, preset_detected, landmark_labels) = resolve_landmarks(&desc, description_file, &static_sf, &lab_static, &mut warnings)?;
 
     // Motion trial, in the lab frame (m).
     let mo = &desc.motion;
@@ -382,37 +339,8 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
 
     // Tracking markers per segment (the motion's length unit is checked with them, before the
     // lab axes are looked for in the motion).
-    checks::tracking_lists(&desc.tracking, description_file)?;
-    let mut tracking: [Vec<String>; 7] = Default::default();
-    for seg in Segment::ALL {
-        let list = match desc.tracking.get(&seg.key()) {
-            Some(list) => {
-                let (kept, warning) = usable_tracking(seg, list, &lab_static, &lab_motion, &st.file, &mo.file, &motion_sf)?;
-                warnings.extend(warning);
-                kept
-            }
-            None => landmark_labels
-                .iter()
-                .filter(|(l, lab)| tracks(**l, seg) && lab_motion.contains_key(*lab) && lab_static.contains_key(*lab))
-                .map(|(_, lab)| lab.clone())
-                .collect(),
-        };
-        tracking[seg.index()] = list;
-    }
-
-    // The motion's length unit against the static trial's: distances within each segment's
-    // marker cluster are the same in both.
-    let (ratios, lengths) = checks::cluster_ratios(&lab_static, &lab_motion, &tracking);
-    let span = lengths.iter().fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(*x), b.max(*x)));
-    checks::length_unit(
-        &ratios,
-        motion_unit,
-        &checks::unit_source(&motion_sf, "motion.length_unit", motion_unit),
-        &format!("distances between markers of one segment in {} are", mo.file),
-        &format!("the same distances in the static trial {}", st.file),
-        span,
-        description_file,
-    )?;
+    let tracking =
+        tracking_markers(&desc, description_file, &landmark_labels, &lab_static, &lab_motion, &motion_sf, motion_unit, &mut warnings)?;
 
     // The plates' forces on the subject, lab frame, for the up axis (read again below with
     // every check; a force signal that cannot be read is reported there).
@@ -431,23 +359,8 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
         motion: &lab_motion,
         plate_forces: &plate_forces,
     };
-    let (up, up_detected, up_evidence) = detect::resolve_up(desc.lab.up, &data.up(), force_on_plate).map_err(in_description)?;
-    let (walk, feet) = data.forward(up);
-    let (forward, forward_detected, forward_evidence) =
-        detect::resolve_forward(desc.lab.forward, walk, feet, up).map_err(in_description)?;
-    let lab = detect::LabInfo { up, forward, up_detected, forward_detected, up_evidence, forward_evidence };
-    let (found_task, task_evidence) = data.task(up);
-    let task = match desc.task {
-        description::TaskSetting::Auto => detect::TaskInfo { task: found_task, detected: true, evidence: task_evidence },
-        stated => {
-            let t = if stated == description::TaskSetting::Squat { detect::Task::Squat } else { detect::Task::Gait };
-            if found_task != t && found_task != detect::Task::Other {
-                warnings.push(format!("task: stated \"{}\", but the motion looks like {} ({task_evidence})", t.name(), found_task.name()));
-            }
-            detect::TaskInfo { task: t, detected: false, evidence: task_evidence }
-        }
-    };
-    let rot = lab_rotation(up, forward);
+    let (lab, task) = lab_and_task(&desc, description_file, &data, force_on_plate, &mut warnings)?;
+    let rot = lab_rotation(lab.up, lab.forward);
     let static_markers: BTreeMap<String, Vec3> = lab_static.iter().map(|(k, p)| (k.clone(), rot * p)).collect();
     let markers: BTreeMap<String, Vec<Vec3>> = lab_motion.into_iter().map(|(k, t)| (k, t.iter().map(|p| rot * p).collect())).collect();
 
@@ -464,101 +377,18 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
     input_flags.extend(checks::marker_jumps(&motion_sf, &motion.markers, &used, rate, &settings.input_checks, spread));
     let body_weight = desc.subject.mass_kg * settings.gravity;
 
-    // Joint kinetics.
+    // Joint kinetics, then the force plates, each resampled to the motion's frames.
+    let frames = TrialFrames { motion: &motion, rot, body_weight_n: body_weight, description_file };
     let kinetics = match &desc.kinetics {
         None => None,
-        Some(k) => {
-            let sf = source.parse(&k.file, k.format, ParseOptions::default())?;
-            let krate = rate_of(&sf, k.rate_hz, description_file, "kinetics.rate_hz")?;
-            checks::record_duration(&sf, krate, motion_duration, &mo.file, "kinetics.rate_hz", description_file)?;
-            let ktime = times_of(&sf, krate)?;
-            let mut refs: BTreeMap<(usize, usize, &str), String> = BTreeMap::new();
-            let mut moments_nm = Vec::new();
-            let sign = match k.moments {
-                MomentConvention::Internal => 1.0,
-                MomentConvention::External => -1.0,
-            };
-            let mut series: Vec<[[Option<JointLoad>; 3]; 2]> = vec![[[None; 3]; 2]; motion.frames()];
-            for side in Side::BOTH {
-                for joint in JointKind::ALL {
-                    let fref = k.signals.reference(side, joint, "force")?;
-                    let mref = k.signals.reference(side, joint, "moment")?;
-                    let force = sf.vector3(&fref).map_err(|e| mapping_error(e, "kinetics", &fref, side, joint, "force"))?;
-                    let moment = sf.vector3(&mref).map_err(|e| mapping_error(e, "kinetics", &mref, side, joint, "moment"))?;
-                    moments_nm.extend(moment.iter().map(|m| m.norm() * k.moment_unit.to_nm()));
-                    refs.insert((side.index(), joint.index(), "force"), fref);
-                    refs.insert((side.index(), joint.index(), "moment"), mref);
-                    for (f, t) in motion.time.iter().enumerate() {
-                        let fv = interpolate(&ktime, &force, *t);
-                        let mv = interpolate(&ktime, &moment, *t);
-                        if let (Some(fv), Some(mv)) = (fv, mv) {
-                            series[f][side.index()][joint.index()] =
-                                Some(JointLoad { force: rot * fv * sign, moment: rot * mv * (sign * k.moment_unit.to_nm()) });
-                        }
-                    }
-                }
-            }
-            checks::moment_unit(&moments_nm, desc.subject.mass_kg, k.moment_unit, &k.file, description_file)?;
-            let names =
-                |side: Side, joint: JointKind, q: &str| format!("the {side} {joint} {q} ({})", refs[&(side.index(), joint.index(), q)]);
-            input_flags.extend(checks::kinetics_outliers(&series, body_weight, &settings.input_checks, &k.file, &names));
-            Some(JointKinetics { frames: series })
-        }
+        Some(k) => Some(read_kinetics(k, &desc, source, &frames, &mut input_flags)?),
     };
 
-    // Force plates.
     let plates = match &desc.force_plates {
         None => None,
         Some(p) => {
             let sf = plates_sf.as_ref().expect("parsed above");
-            let prate = rate_of(sf, p.rate_hz, description_file, "force_plates.rate_hz")?;
-            checks::record_duration(sf, prate, motion_duration, &mo.file, "force_plates.rate_hz", description_file)?;
-            let cop_scale = length_unit(sf, p.length_unit, description_file, "force_plates.length_unit")?.to_m();
-            let ptime: Vec<f64> = times_of(sf, prate)?.iter().map(|t| t + p.offset_s).collect();
-            let sign = match p.force_on {
-                ForceOn::Subject => 1.0,
-                ForceOn::Plate => -1.0,
-            };
-            let mut out = Vec::new();
-            let listed = p.signals(sf);
-            if listed.is_empty() {
-                return Err(Error::Input(InputError::file(
-                    &p.file,
-                    "holds no force plates (FORCE_PLATFORM:USED is 0 or absent): give the trial's joint kinetics instead, or the file its lab's plate parameters",
-                )));
-            }
-            for (i, ps) in listed.iter().enumerate() {
-                let name = format!("plate {} ({})", i + 1, ps.force);
-                let what = |e: InputError, field: &str, r: &str| {
-                    Error::Input(InputError { message: format!("force_plates.plates[{i}].{field} = \"{r}\": {}", e.message), ..e })
-                };
-                let force = sf.vector3(&ps.force).map_err(|e| what(e, "force", &ps.force))?;
-                let cop = sf.vector3(&ps.cop).map_err(|e| what(e, "cop", &ps.cop))?;
-                let free = match &ps.free_moment {
-                    Some(r) => sf.vector3(r).map_err(|e| what(e, "free_moment", r))?,
-                    None => vec![Vec3::zeros(); sf.frames],
-                };
-                // Unloaded plates often export NaN centres of pressure: keep them as NaN for
-                // the plate processing to ignore, but a NaN force is a gap in the data.
-                out.push(PlateSamples {
-                    name,
-                    rate_hz: prate,
-                    time: ptime.clone(),
-                    force: force.iter().map(|f| rot * f * sign).collect(),
-                    cop: cop.iter().map(|c| rot * c * cop_scale).collect(),
-                    free_moment: free.iter().map(|m| rot * m * (sign * p.moment_unit.to_nm())).collect(),
-                    foot: ps.foot,
-                });
-            }
-            // Each foot's centre per motion frame, once: the check asks at every loaded sample.
-            let centres = Side::BOTH.map(|side| foot_centres(&motion, &tracking, side));
-            let feet = |side: Side, t: f64| {
-                let f = motion.time.partition_point(|x| *x < t).min(motion.frames().saturating_sub(1));
-                centres[side.index()].get(f).copied().flatten()
-            };
-            input_flags.extend(checks::plates(&out, &p.file, desc.subject.mass_kg, settings, &feet, &mut warnings)?);
-            input_flags.extend(checks::plate_outliers(&out, &p.file, &motion.time, body_weight, &settings.input_checks, spread));
-            Some(out)
+            Some(read_plates(p, sf, &desc, &frames, &tracking, spread, &mut input_flags, &mut warnings)?)
         }
     };
 
@@ -586,6 +416,279 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
         input_flags,
         detection: detect::Detection { lab, landmark_preset: detect::PresetInfo::of_match(&preset, preset_detected), task },
     })
+}
+
+/// The static trial's length unit against the subject's size: its markers span, from the feet
+/// to the pelvis (or the head), about half the body height (the largest extent along a lab axis:
+/// the vertical one for a standing subject, known before the lab axes are).
+fn check_static_height(
+    desc: &Description,
+    description_file: &str,
+    static_sf: &SignalFile,
+    static_unit: LengthUnit,
+    lab_static: &BTreeMap<String, Vec3>,
+) -> Result<()> {
+    if let Some(extent) = vertical_extent(lab_static) {
+        let (expected, against) = match desc.subject.height_m {
+            Some(h) => (0.55 * h, format!("about half the subject's height of {h} m (subject.height_m)")),
+            None => (0.5, "the half metre or more that markers from the feet to the pelvis span".to_string()),
+        };
+        let unit = static_unit;
+        checks::length_unit(
+            &[extent / expected],
+            unit,
+            &checks::unit_source(static_sf, "static.length_unit", unit),
+            &format!("the markers of {} span a height of", desc.static_trial.file),
+            &against,
+            (extent, extent),
+            description_file,
+        )?;
+    }
+    Ok(())
+}
+
+/// The landmark roles' labels in the static trial: the preset (stated or detected), then the
+/// description's overrides; a label without a valid averaged sample counts as missing (with a
+/// warning), and every landmark the model needs and the trial lacks is reported at once.
+fn resolve_landmarks(
+    desc: &Description,
+    description_file: &str,
+    static_sf: &SignalFile,
+    lab_static: &BTreeMap<String, Vec3>,
+    warnings: &mut Vec<String>,
+) -> Result<(detect::PresetMatch, bool, BTreeMap<Landmark, String>)> {
+    let st = &desc.static_trial;
+    let static_labels: Vec<String> = static_sf.signals.iter().filter(|s| s.data.len() == 3).map(|s| s.name.clone()).collect();
+    let overrides: BTreeMap<Landmark, String> =
+        desc.landmarks.names.iter().map(|(role, label)| (Landmark::from_name(role).expect("validated"), label.clone())).collect();
+    let (preset, preset_detected) = detect::resolve_preset(&desc.landmarks.preset, &static_labels, &overrides, &st.file)
+        .map_err(|m| Error::Input(InputError::file(description_file, m)))?;
+    let mut landmark_labels = BTreeMap::new();
+    let mut looked_for = preset.missing.clone();
+    for (role, label) in &preset.found {
+        if lab_static.contains_key(label) {
+            landmark_labels.insert(*role, label.clone());
+        } else {
+            warnings.push(format!(
+                "{}: landmark {role} (\"{label}\") has no valid sample in the averaged frames; it is treated as missing",
+                st.file
+            ));
+            looked_for.insert(*role, label.clone());
+        }
+    }
+    let hip_landmarks = desc.settings.hip_centre == crate::settings::HipCentreMethod::Landmarks;
+    let missing = detect::missing_required(&landmark_labels, &looked_for, &static_labels, hip_landmarks);
+    if !missing.is_empty() {
+        return Err(Error::Model(detect::missing_message(&st.file, &preset.preset, &missing)));
+    }
+    Ok((preset, preset_detected, landmark_labels))
+}
+
+/// Each segment's tracking markers: the description's list, kept to the markers both trials have
+/// (at least three not on one line, the missing ones warned about, else refused:
+/// `usable_tracking`), or else the landmarks on that segment; and the motion's length unit checked against the static trial's
+/// on them (distances within a segment's cluster are the same in both).
+#[allow(clippy::too_many_arguments)]
+fn tracking_markers(
+    desc: &Description,
+    description_file: &str,
+    landmark_labels: &BTreeMap<Landmark, String>,
+    lab_static: &BTreeMap<String, Vec3>,
+    lab_motion: &BTreeMap<String, Vec<Vec3>>,
+    motion_sf: &SignalFile,
+    motion_unit: LengthUnit,
+    warnings: &mut Vec<String>,
+) -> Result<[Vec<String>; 7]> {
+    let (st, mo) = (&desc.static_trial, &desc.motion);
+    checks::tracking_lists(&desc.tracking, description_file)?;
+    let mut tracking: [Vec<String>; 7] = Default::default();
+    for seg in Segment::ALL {
+        let list = match desc.tracking.get(&seg.key()) {
+            Some(list) => {
+                let (kept, warning) = usable_tracking(seg, list, lab_static, lab_motion, &st.file, &mo.file, motion_sf)?;
+                warnings.extend(warning);
+                kept
+            }
+            None => landmark_labels
+                .iter()
+                .filter(|(l, lab)| tracks(**l, seg) && lab_motion.contains_key(*lab) && lab_static.contains_key(*lab))
+                .map(|(_, lab)| lab.clone())
+                .collect(),
+        };
+        tracking[seg.index()] = list;
+    }
+
+    // The motion's length unit against the static trial's: distances within each segment's
+    // marker cluster are the same in both.
+    let (ratios, lengths) = checks::cluster_ratios(lab_static, lab_motion, &tracking);
+    let span = lengths.iter().fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(*x), b.max(*x)));
+    checks::length_unit(
+        &ratios,
+        motion_unit,
+        &checks::unit_source(motion_sf, "motion.length_unit", motion_unit),
+        &format!("distances between markers of one segment in {} are", mo.file),
+        &format!("the same distances in the static trial {}", st.file),
+        span,
+        description_file,
+    )?;
+    Ok(tracking)
+}
+
+/// The lab's up and forward axes and the task: each as stated (and checked against the data,
+/// a disagreement on the task is a warning) or detected, with the evidence.
+fn lab_and_task(
+    desc: &Description,
+    description_file: &str,
+    data: &detect::LabData,
+    force_on_plate: bool,
+    warnings: &mut Vec<String>,
+) -> Result<(detect::LabInfo, detect::TaskInfo)> {
+    let in_description = |m: String| Error::Input(InputError::file(description_file, m));
+    let (up, up_detected, up_evidence) = detect::resolve_up(desc.lab.up, &data.up(), force_on_plate).map_err(in_description)?;
+    let (walk, feet) = data.forward(up);
+    let (forward, forward_detected, forward_evidence) =
+        detect::resolve_forward(desc.lab.forward, walk, feet, up).map_err(in_description)?;
+    let lab = detect::LabInfo { up, forward, up_detected, forward_detected, up_evidence, forward_evidence };
+    let (found_task, task_evidence) = data.task(up);
+    let task = match desc.task {
+        description::TaskSetting::Auto => detect::TaskInfo { task: found_task, detected: true, evidence: task_evidence },
+        stated => {
+            let t = if stated == description::TaskSetting::Squat { detect::Task::Squat } else { detect::Task::Gait };
+            if found_task != t && found_task != detect::Task::Other {
+                warnings.push(format!("task: stated \"{}\", but the motion looks like {} ({task_evidence})", t.name(), found_task.name()));
+            }
+            detect::TaskInfo { task: t, detected: false, evidence: task_evidence }
+        }
+    };
+    Ok((lab, task))
+}
+
+/// What the kinetics and plates are resampled to: the motion's frames, the lab-to-canonical
+/// rotation, the body weight (N) the outlier checks compare with, and the description's file
+/// name for messages.
+struct TrialFrames<'a> {
+    motion: &'a Motion,
+    rot: Mat3,
+    body_weight_n: f64,
+    description_file: &'a str,
+}
+
+impl TrialFrames<'_> {
+    /// The motion's duration, s.
+    fn duration_s(&self) -> f64 {
+        self.motion.time.last().copied().unwrap_or(0.0) - self.motion.time.first().copied().unwrap_or(0.0)
+    }
+}
+
+/// The joint kinetics file, read, checked (its rate, duration and moment unit) and resampled to
+/// the motion's frames in the canonical frame, internal moments in N·m; its outliers go to
+/// `input_flags`.
+fn read_kinetics(
+    k: &description::KineticsFile,
+    desc: &Description,
+    source: &dyn FileSource,
+    frames: &TrialFrames,
+    input_flags: &mut Vec<InputFlag>,
+) -> Result<JointKinetics> {
+    let sf = source.parse(&k.file, k.format, ParseOptions::default())?;
+    let krate = rate_of(&sf, k.rate_hz, frames.description_file, "kinetics.rate_hz")?;
+    checks::record_duration(&sf, krate, frames.duration_s(), &frames.motion.file, "kinetics.rate_hz", frames.description_file)?;
+    let ktime = times_of(&sf, krate)?;
+    let mut refs: BTreeMap<(usize, usize, &str), String> = BTreeMap::new();
+    let mut moments_nm = Vec::new();
+    let sign = match k.moments {
+        MomentConvention::Internal => 1.0,
+        MomentConvention::External => -1.0,
+    };
+    let mut series: Vec<[[Option<JointLoad>; 3]; 2]> = vec![[[None; 3]; 2]; frames.motion.frames()];
+    for side in Side::BOTH {
+        for joint in JointKind::ALL {
+            let fref = k.signals.reference(side, joint, "force")?;
+            let mref = k.signals.reference(side, joint, "moment")?;
+            let force = sf.vector3(&fref).map_err(|e| mapping_error(e, "kinetics", &fref, side, joint, "force"))?;
+            let moment = sf.vector3(&mref).map_err(|e| mapping_error(e, "kinetics", &mref, side, joint, "moment"))?;
+            moments_nm.extend(moment.iter().map(|m| m.norm() * k.moment_unit.to_nm()));
+            refs.insert((side.index(), joint.index(), "force"), fref);
+            refs.insert((side.index(), joint.index(), "moment"), mref);
+            for (f, t) in frames.motion.time.iter().enumerate() {
+                let fv = interpolate(&ktime, &force, *t);
+                let mv = interpolate(&ktime, &moment, *t);
+                if let (Some(fv), Some(mv)) = (fv, mv) {
+                    series[f][side.index()][joint.index()] =
+                        Some(JointLoad { force: frames.rot * fv * sign, moment: frames.rot * mv * (sign * k.moment_unit.to_nm()) });
+                }
+            }
+        }
+    }
+    checks::moment_unit(&moments_nm, desc.subject.mass_kg, k.moment_unit, &k.file, frames.description_file)?;
+    let names = |side: Side, joint: JointKind, q: &str| format!("the {side} {joint} {q} ({})", refs[&(side.index(), joint.index(), q)]);
+    input_flags.extend(checks::kinetics_outliers(&series, frames.body_weight_n, &desc.settings.input_checks, &k.file, &names));
+    Ok(JointKinetics { frames: series })
+}
+
+/// The force plates' samples, read and checked (rate, duration, centre-of-pressure unit, every
+/// plate against the feet), in the canonical frame, forces on the subject (N, m, N·m); what the
+/// checks flag goes to `input_flags` and `warnings`.
+#[allow(clippy::too_many_arguments)]
+fn read_plates(
+    p: &description::PlatesFile,
+    sf: &SignalFile,
+    desc: &Description,
+    frames: &TrialFrames,
+    tracking: &[Vec<String>; 7],
+    spread: usize,
+    input_flags: &mut Vec<InputFlag>,
+    warnings: &mut Vec<String>,
+) -> Result<Vec<PlateSamples>> {
+    let prate = rate_of(sf, p.rate_hz, frames.description_file, "force_plates.rate_hz")?;
+    checks::record_duration(sf, prate, frames.duration_s(), &frames.motion.file, "force_plates.rate_hz", frames.description_file)?;
+    let cop_scale = length_unit(sf, p.length_unit, frames.description_file, "force_plates.length_unit")?.to_m();
+    let ptime: Vec<f64> = times_of(sf, prate)?.iter().map(|t| t + p.offset_s).collect();
+    let sign = match p.force_on {
+        ForceOn::Subject => 1.0,
+        ForceOn::Plate => -1.0,
+    };
+    let mut out = Vec::new();
+    let listed = p.signals(sf);
+    if listed.is_empty() {
+        return Err(Error::Input(InputError::file(
+            &p.file,
+            "holds no force plates (FORCE_PLATFORM:USED is 0 or absent): give the trial's joint kinetics instead, or the file its lab's plate parameters",
+        )));
+    }
+    for (i, ps) in listed.iter().enumerate() {
+        let name = format!("plate {} ({})", i + 1, ps.force);
+        let what = |e: InputError, field: &str, r: &str| {
+            Error::Input(InputError { message: format!("force_plates.plates[{i}].{field} = \"{r}\": {}", e.message), ..e })
+        };
+        let force = sf.vector3(&ps.force).map_err(|e| what(e, "force", &ps.force))?;
+        let cop = sf.vector3(&ps.cop).map_err(|e| what(e, "cop", &ps.cop))?;
+        let free = match &ps.free_moment {
+            Some(r) => sf.vector3(r).map_err(|e| what(e, "free_moment", r))?,
+            None => vec![Vec3::zeros(); sf.frames],
+        };
+        // Unloaded plates often export NaN centres of pressure: keep them as NaN for
+        // the plate processing to ignore, but a NaN force is a gap in the data.
+        out.push(PlateSamples {
+            name,
+            rate_hz: prate,
+            time: ptime.clone(),
+            force: force.iter().map(|f| frames.rot * f * sign).collect(),
+            cop: cop.iter().map(|c| frames.rot * c * cop_scale).collect(),
+            free_moment: free.iter().map(|m| frames.rot * m * (sign * p.moment_unit.to_nm())).collect(),
+            foot: ps.foot,
+        });
+    }
+    // Each foot's centre per motion frame, once: the check asks at every loaded sample.
+    let (motion, settings) = (frames.motion, &desc.settings);
+    let centres = Side::BOTH.map(|side| foot_centres(motion, tracking, side));
+    let feet = |side: Side, t: f64| {
+        let f = motion.time.partition_point(|x| *x < t).min(motion.frames().saturating_sub(1));
+        centres[side.index()].get(f).copied().flatten()
+    };
+    input_flags.extend(checks::plates(&out, &p.file, desc.subject.mass_kg, settings, &feet, warnings)?);
+    input_flags.extend(checks::plate_outliers(&out, &p.file, &motion.time, frames.body_weight_n, &settings.input_checks, spread));
+    Ok(out)
 }
 
 /// Read the EMG file a description names and map its channels to muscles.

@@ -47,39 +47,101 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
     text::not_empty(text, file, EXPECTED)?;
     let mut lines = text::lines(text);
     let rows = text::header_rows(&mut lines, HEADER_ROWS, file, EXPECTED)?;
-    let cell = |r: usize, j: usize| rows[r].get(j).copied().unwrap_or("");
+    let mut header = path_file_type(&rows, text, file)?;
+    let HeaderFields { rate_hz: rate, unit, num_frames, num_markers } = header_fields(&rows, file, &mut header)?;
+    let mut signals = marker_names(&rows, file, num_markers)?;
+    component_labels(&rows, file, &mut signals)?;
+    let markers = signals.len();
+    let width = 2 + 3 * markers;
+    let layout = format!("Frame#, Time and 3 coordinates for each of the {markers} markers");
+    let spec = TableSpec {
+        file,
+        width,
+        sep: Sep::Tab,
+        required: &[(0, "the frame number (Frame#)"), (1, "the time in s (Time)")],
+        layout: &layout,
+        header_end: HEADER_ROWS,
+        decimals_of: None,
+        rows_hint: lines.rows_hint(width),
+    };
+    let mut table = text::read_table(lines, &spec)?;
+    if let Some((col, n)) = num_frames.filter(|&(_, n)| n != table.rows) {
+        return Err(InputError::cell(
+            file,
+            3,
+            col,
+            format!("NumFrames is {n} but the file has {}; expected them to agree", table.rows_text()),
+        ));
+    }
+    text::check_increasing(file, &table.columns[1], table.first_line, 2)?;
+    table.move_into(&mut signals);
+    Ok(SignalFile {
+        file: file.to_string(),
+        format: FileFormat::Trc,
+        frames: table.rows,
+        rate_hz: Some(rate),
+        time: Some(std::mem::take(&mut table.columns[1])),
+        items: Some(std::mem::take(&mut table.columns[0])),
+        length_unit: Some(unit.to_string()),
+        first_data_line: table.first_line,
+        signals,
+        header,
+        events: Vec::new(),
+    })
+}
 
-    // Row 1.
-    if cell(0, 0) != "PathFileType" {
+/// The cell at row `r`, column `j` (0-based) of the header rows, or "" past a row's end.
+fn cell<'a>(rows: &[Vec<&'a str>], r: usize, j: usize) -> &'a str {
+    rows[r].get(j).copied().unwrap_or("")
+}
+
+/// Row 1, `PathFileType 4 (X/Y/Z) <file name>`: the header keys it gives.
+fn path_file_type(rows: &[Vec<&str>], text: &str, file: &str) -> Result<BTreeMap<String, String>, InputError> {
+    if cell(rows, 0, 0) != "PathFileType" {
         return Err(InputError::cell(
             file,
             1,
             1,
             format!(
                 "found {} where \"PathFileType\" was expected (a TRC file starts with PathFileType, 4, (X/Y/Z) and the file name){}",
-                text::quote(cell(0, 0)),
+                text::quote(cell(rows, 0, 0)),
                 text::looks_like(text, FileFormat::Trc)
             ),
         ));
     }
-    if cell(0, 1) != "4" {
+    if cell(rows, 0, 1) != "4" {
         return Err(InputError::cell(
             file,
             1,
             2,
             format!(
                 "PathFileType {} is not supported (expected 4, the TRC layout OpenSim and Motion Analysis write)",
-                text::quote(cell(0, 1))
+                text::quote(cell(rows, 0, 1))
             ),
         ));
     }
     let mut header = BTreeMap::new();
     header.insert(KEY_PATH_FILE_TYPE.to_string(), "4".to_string());
-    if !cell(0, 3).is_empty() {
-        header.insert(KEY_FILE_NAME.to_string(), cell(0, 3).to_string());
+    if !cell(rows, 0, 3).is_empty() {
+        header.insert(KEY_FILE_NAME.to_string(), cell(rows, 0, 3).to_string());
     }
+    Ok(header)
+}
 
-    // Rows 2-3: names and values.
+/// The header fields of rows 2-3 that the reader uses.
+struct HeaderFields {
+    /// DataRate, Hz.
+    rate_hz: f64,
+    /// Units, as the file spells the unit (one of [`UNITS`], any case).
+    unit: &'static str,
+    /// NumFrames and NumMarkers with their column (1-based), when given.
+    num_frames: Option<(usize, usize)>,
+    num_markers: Option<(usize, usize)>,
+}
+
+/// Rows 2-3: header names and their values, each name once with a value (into `header`);
+/// DataRate and Units required, NumFrames and NumMarkers whole numbers when given.
+fn header_fields(rows: &[Vec<&str>], file: &str, header: &mut BTreeMap<String, String>) -> Result<HeaderFields, InputError> {
     let (names, values) = (&rows[1], &rows[2]);
     if let Some(j) = values.len().checked_sub(1).filter(|&j| j >= names.len()) {
         return Err(InputError::cell(
@@ -151,27 +213,31 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
     };
     let num_frames = count("NumFrames", "the number of frames")?;
     let num_markers = count("NumMarkers", "the number of markers")?;
+    Ok(HeaderFields { rate_hz: rate, unit, num_frames, num_markers })
+}
 
-    // Row 4: Frame#, Time, then a marker name every 3 columns.
-    if cell(3, 0) != "Frame#" {
+/// Row 4: Frame#, Time, then a marker name every 3 columns, each once: one signal per marker
+/// (its components still to be read), checked against NumMarkers when given.
+fn marker_names(rows: &[Vec<&str>], file: &str, num_markers: Option<(usize, usize)>) -> Result<Vec<Signal>, InputError> {
+    if cell(rows, 3, 0) != "Frame#" {
         return Err(InputError::cell(
             file,
             4,
             1,
             format!(
                 "found {} where \"Frame#\" was expected (row 4 of a TRC file names the columns: Frame#, Time, then the markers)",
-                text::quote(cell(3, 0))
+                text::quote(cell(rows, 3, 0))
             ),
         ));
     }
-    if !cell(3, 1).eq_ignore_ascii_case("Time") {
+    if !cell(rows, 3, 1).eq_ignore_ascii_case("Time") {
         return Err(InputError::cell(
             file,
             4,
             2,
             format!(
                 "found {} where \"Time\" was expected (row 4 of a TRC file names the columns: Frame#, Time, then the markers)",
-                text::quote(cell(3, 1))
+                text::quote(cell(rows, 3, 1))
             ),
         ));
     }
@@ -189,19 +255,19 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
     for k in 0..markers {
         let j = 2 + 3 * k;
         for off in 1..3 {
-            if !cell(3, j + off).is_empty() {
+            if !cell(rows, 3, j + off).is_empty() {
                 return Err(InputError::cell(
                     file,
                     4,
                     j + off + 1,
                     format!(
                         "marker name {} is not in a marker's first column (expected a name every 3 columns: 3, 6, 9, ..., with 2 empty cells after each)",
-                        text::quote(cell(3, j + off))
+                        text::quote(cell(rows, 3, j + off))
                     ),
                 ));
             }
         }
-        let name = cell(3, j);
+        let name = cell(rows, 3, j);
         if name.is_empty() {
             return Err(InputError::cell(
                 file,
@@ -241,18 +307,23 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
             format!("NumMarkers is {n} but row 4 names {markers} markers (expected them to agree)"),
         ));
     }
+    Ok(signals)
+}
 
-    // Row 5: empty below Frame# and Time, then the component labels.
+/// Row 5: empty below Frame# and Time, then each marker's three component labels (into
+/// `signals`).
+fn component_labels(rows: &[Vec<&str>], file: &str, signals: &mut [Signal]) -> Result<(), InputError> {
+    let markers = signals.len();
     let width = 2 + 3 * markers;
     for j in 0..2 {
-        if !cell(4, j).is_empty() {
+        if !cell(rows, 4, j).is_empty() {
             return Err(InputError::cell(
                 file,
                 5,
                 j + 1,
                 format!(
                     "found {} where an empty cell was expected (row 5 of a TRC file holds the X Y Z labels under the marker names, and nothing under Frame# and Time)",
-                    text::quote(cell(4, j))
+                    text::quote(cell(rows, 4, j))
                 ),
             ));
         }
@@ -262,13 +333,13 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
             file,
             5,
             j + 1,
-            format!("label {} has no marker above it (row 4 names {markers} markers, up to column {width})", text::quote(cell(4, j))),
+            format!("label {} has no marker above it (row 4 names {markers} markers, up to column {width})", text::quote(cell(rows, 4, j))),
         ));
     }
     for (k, s) in signals.iter_mut().enumerate() {
         for axis in 0..3 {
             let j = 2 + 3 * k + axis;
-            let label = cell(4, j);
+            let label = cell(rows, 4, j);
             if label.is_empty() {
                 return Err(InputError::cell(
                     file,
@@ -284,42 +355,7 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
             s.components.push(label.to_string());
         }
     }
-
-    let layout = format!("Frame#, Time and 3 coordinates for each of the {markers} markers");
-    let spec = TableSpec {
-        file,
-        width,
-        sep: Sep::Tab,
-        required: &[(0, "the frame number (Frame#)"), (1, "the time in s (Time)")],
-        layout: &layout,
-        header_end: HEADER_ROWS,
-        decimals_of: None,
-        rows_hint: lines.rows_hint(width),
-    };
-    let mut table = text::read_table(lines, &spec)?;
-    if let Some((col, n)) = num_frames.filter(|&(_, n)| n != table.rows) {
-        return Err(InputError::cell(
-            file,
-            3,
-            col,
-            format!("NumFrames is {n} but the file has {}; expected them to agree", table.rows_text()),
-        ));
-    }
-    text::check_increasing(file, &table.columns[1], table.first_line, 2)?;
-    table.move_into(&mut signals);
-    Ok(SignalFile {
-        file: file.to_string(),
-        format: FileFormat::Trc,
-        frames: table.rows,
-        rate_hz: Some(rate),
-        time: Some(std::mem::take(&mut table.columns[1])),
-        items: Some(std::mem::take(&mut table.columns[0])),
-        length_unit: Some(unit.to_string()),
-        first_data_line: table.first_line,
-        signals,
-        header,
-        events: Vec::new(),
-    })
+    Ok(())
 }
 
 /// Write a TRC file that [`parse`] reads back to the same markers, with full precision (see

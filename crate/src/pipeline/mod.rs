@@ -690,46 +690,89 @@ pub struct LegRun {
     pub knee_moment_arms_m: Vec<f64>,
 }
 
+/// What every leg-frame of a run reads besides its leg and that leg's state: the poses and
+/// kinetics of every frame, the settings, and what follows from them once (body weight, N; the
+/// activation-bound steps of method.md §8, fractions of the room left per frame).
+struct FrameInputs<'a> {
+    poses: &'a SegmentPoses,
+    kinetics: &'a crate::kinetics::JointKinetics,
+    settings: &'a Settings,
+    body_weight_n: f64,
+    up_step: f64,
+    down_step: f64,
+    db: &'a Database,
+}
+
+impl<'a> FrameInputs<'a> {
+    fn of(p: &'a Prepared, db: &'a Database) -> Self {
+        let (up_step, down_step) = activation_steps(p);
+        FrameInputs {
+            poses: &p.poses,
+            kinetics: &p.kinetics,
+            settings: &p.settings,
+            body_weight_n: p.body_weight_n,
+            up_step,
+            down_step,
+            db,
+        }
+    }
+}
+
+/// The one per-frame loop of a run: every leg of `legs` (each with its own state, so the
+/// activation bounds follow that leg's previous frame) over `frames`, in frame order, the legs of
+/// a frame in the order given. Muscle forces go to `forces_n` (N, `[(k * legs + j) * n + i]` for
+/// the k-th frame of the range, leg j, muscle i). `each(f, j, &frame, &state)` sees every
+/// leg-frame as it is solved; returning `false` stops the loop there (a cancelled run). Returns
+/// the leg-frames in the same order as the forces.
+fn solve_frames(
+    inputs: &FrameInputs,
+    legs: &mut [(&ScaledLeg, LegState)],
+    frames: std::ops::Range<usize>,
+    forces_n: &mut [f64],
+    mut each: impl FnMut(usize, usize, &LegFrame, &LegState) -> bool,
+) -> Vec<LegFrame> {
+    let mut out = Vec::with_capacity(frames.len() * legs.len());
+    let mut k = 0;
+    for f in frames {
+        for (j, (leg, st)) in legs.iter_mut().enumerate() {
+            let n = leg.muscles.len();
+            let lf = solve_leg_frame(inputs, leg, st, f, &mut forces_n[k * n..(k + 1) * n]);
+            k += 1;
+            let go_on = each(f, j, &lf, st);
+            out.push(lf);
+            if !go_on {
+                return out;
+            }
+        }
+    }
+    out
+}
+
 /// Optimise one leg over `frames` with the given scaled leg (possibly modified) and the
 /// prepared poses and kinetics. Activation bounds start from `[0, 1]` at the range's first
 /// frame.
 pub fn simulate_leg(p: &Prepared, leg: &ScaledLeg, frames: std::ops::Range<usize>, db: &Database, knee_arms: bool) -> LegRun {
     let n = leg.muscles.len();
-    let (up, down) = activation_steps(p);
-    let mut st = LegState::new(leg, &p.settings);
-    let len = frames.len();
-    let mut out = LegRun { frames: Vec::with_capacity(len), forces_n: vec![f64::NAN; len * n], knee_moment_arms_m: Vec::new() };
-    if knee_arms {
-        out.knee_moment_arms_m = vec![f64::NAN; len * n];
-    }
-    for (k, f) in frames.enumerate() {
-        let forces = &mut out.forces_n[k * n..(k + 1) * n];
-        let lf = solve_leg_frame(
-            leg,
-            &p.poses,
-            f,
-            p.kinetics.frames[f][leg.side.index()],
-            &mut st,
-            &p.settings,
-            p.body_weight_n,
-            up,
-            down,
-            forces,
-            db,
-        );
+    let inputs = FrameInputs::of(p, db);
+    let (first, len) = (frames.start, frames.len());
+    let mut forces_n = vec![f64::NAN; len * n];
+    let mut knee_moment_arms_m = if knee_arms { vec![f64::NAN; len * n] } else { Vec::new() };
+    let mut legs = [(leg, LegState::new(leg, &p.settings))];
+    let frames = solve_frames(&inputs, &mut legs, frames, &mut forces_n, |f, _, lf, st| {
         if knee_arms && lf.status.solved() {
+            let k = f - first;
             let poses = leg_poses(&p.poses, f, leg.side).expect("solved frames have poses");
             let axis = poses.thigh.vector_to_parent(&leg.knee_axis_in_thigh);
             let c = paths::balance_centre(leg, &poses, lf.knee_flexion_deg, JointKind::Knee);
             for (i, l) in st.lines.iter().enumerate() {
                 if let Some(line) = &l.joints[JointKind::Knee.index()] {
-                    out.knee_moment_arms_m[k * n + i] = line.moment_arm(&c).dot(&axis);
+                    knee_moment_arms_m[k * n + i] = line.moment_arm(&c).dot(&axis);
                 }
             }
         }
-        out.frames.push(lf);
-    }
-    out
+        true
+    });
+    LegRun { frames, forces_n, knee_moment_arms_m }
 }
 
 /// Run the model on a trial, with the settings it carries.
@@ -739,35 +782,36 @@ pub fn run(trial: &Trial, db: &Database, hooks: RunHooks) -> Result<Results> {
 
 /// Run the per-frame optimisation of a prepared trial.
 pub fn run_prepared(prep: &Prepared, db: &Database, mut hooks: RunHooks) -> Result<Results> {
-    let (motion, model, poses, kinetics, settings) = (&prep.motion, &prep.model, &prep.poses, &prep.kinetics, &prep.settings);
+    let (motion, model, settings) = (&prep.motion, &prep.model, &prep.settings);
     let mut warnings = prep.warnings.clone();
     let bw = prep.body_weight_n;
     let n = db.muscles.len();
     let frames_n = motion.frames();
-    let (up_step, down_step) = activation_steps(prep);
-    let mut states: Vec<LegState> = (0..2).map(|s| LegState::new(&model.legs[s], settings)).collect();
-    let mut frames = Vec::with_capacity(frames_n);
+    let inputs = FrameInputs::of(prep, db);
+    // Both legs, left first (Side::BOTH), frame by frame.
+    let mut legs = Side::BOTH.map(|side| (&model.legs[side.index()], LegState::new(&model.legs[side.index()], settings)));
     let mut forces = vec![f64::NAN; frames_n * 2 * n];
-    for f in 0..frames_n {
-        let mut pair: [Option<LegFrame>; 2] = [None, None];
-        for side in Side::BOTH {
-            let st = &mut states[side.index()];
-            let leg = &model.legs[side.index()];
-            let out = &mut forces[(f * 2 + side.index()) * n..(f * 2 + side.index() + 1) * n];
-            let lf = solve_leg_frame(leg, poses, f, kinetics.frames[f][side.index()], st, settings, bw, up_step, down_step, out, db);
-            if let (Some(p), true) = (hooks.problems.as_deref_mut(), lf.status.solved()) {
-                p.push((side, st.problem.clone()));
-            }
-            pair[side.index()] = Some(lf);
+    let mut cancelled_at = None;
+    let solved = solve_frames(&inputs, &mut legs, 0..frames_n, &mut forces, |f, j, lf, st| {
+        if let (Some(p), true) = (hooks.problems.as_deref_mut(), lf.status.solved()) {
+            p.push((Side::BOTH[j], st.problem.clone()));
         }
-        frames.push(pair.map(|l| l.expect("both legs")));
-        if let Some(cb) = hooks.progress.as_deref_mut()
+        let frame_done = j == 1;
+        if frame_done
+            && let Some(cb) = hooks.progress.as_deref_mut()
             && ((f + 1) % 100 == 0 || f + 1 == frames_n)
             && !cb(f + 1, frames_n)
         {
-            return Err(Error::Cancelled(format!("cancelled after {} of {frames_n} frames", f + 1)));
+            cancelled_at = Some(f + 1);
+            return false;
         }
+        true
+    });
+    if let Some(done) = cancelled_at {
+        return Err(Error::Cancelled(format!("cancelled after {done} of {frames_n} frames")));
     }
+    let mut solved = solved.into_iter();
+    let frames: Vec<[LegFrame; 2]> = (0..frames_n).map(|_| [0, 1].map(|_| solved.next().expect("both legs of every frame"))).collect();
     check_moment_sign(&frames, &mut warnings);
 
     let mut muscles = Vec::with_capacity(2 * n);
@@ -882,21 +926,13 @@ pub fn fill_problem(leg: &ScaledLeg, p: &LegPoses, knee_deg: f64, lines: &[Muscl
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn solve_leg_frame(
-    leg: &ScaledLeg,
-    poses: &SegmentPoses,
-    f: usize,
-    loads: [Option<JointLoad>; 3],
-    st: &mut LegState,
-    settings: &Settings,
-    bw: f64,
-    up_step: f64,
-    down_step: f64,
-    forces_out: &mut [f64],
-    db: &Database,
-) -> LegFrame {
+/// Frame `f` of one leg: its lines of action, the QP with the activation bounds its state
+/// carries from the previous frame, the solve and the contact forces. Muscle forces (N) go to
+/// `forces_out`; the state is updated for the next frame.
+fn solve_leg_frame(inputs: &FrameInputs, leg: &ScaledLeg, st: &mut LegState, f: usize, forces_out: &mut [f64]) -> LegFrame {
+    let FrameInputs { poses, kinetics, settings, body_weight_n: bw, up_step, down_step, db } = *inputs;
     let side = leg.side;
+    let loads = kinetics.frames[f][side.index()];
     let p = match leg_poses(poses, f, side) {
         Ok(p) => p,
         Err(seg) => {
@@ -976,6 +1012,7 @@ fn solve_leg_frame(
         }
         patellofemoral_bw = patellofemoral_force_lab(forces_out, &st.lines).norm() / bw;
     }
+    let knee = &loads[JointKind::Knee.index()];
     let knee_axis = p.thigh.vector_to_parent(&leg.knee_axis_in_thigh);
     let mut reserve = [f64::NAN; BALANCED];
     if solved {
@@ -992,11 +1029,11 @@ fn solve_leg_frame(
         ankle_dorsiflexion_deg: angles.ankle_dorsiflexion,
         jcf,
         patellofemoral_bw,
-        knee_flexion_moment_bw_mm: loads[1].moment.dot(&knee_axis) / bw * 1000.0,
+        knee_flexion_moment_bw_mm: knee.moment.dot(&knee_axis) / bw * 1000.0,
         // External = minus the internal moment; adduction and internal rotation of the tibia are
         // negative rotations about +X and +Y for the right leg, positive for the left.
-        knee_adduction_moment_bw_mm: -side.sign() * loads[1].moment.dot(&p.shank.x()) / bw * 1000.0,
-        knee_rotation_moment_bw_mm: -side.sign() * loads[1].moment.dot(&p.shank.y()) / bw * 1000.0,
+        knee_adduction_moment_bw_mm: -side.sign() * knee.moment.dot(&p.shank.x()) / bw * 1000.0,
+        knee_rotation_moment_bw_mm: -side.sign() * knee.moment.dot(&p.shank.y()) / bw * 1000.0,
         residual_nm: if solved { sol.residual_nm } else { f64::NAN },
         balanced_moments_nm,
         reserve_nm: reserve,
