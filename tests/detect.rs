@@ -139,7 +139,7 @@ fn every_missing_landmark_is_reported_at_once_with_the_nearest_label() {
     let mut d = demo(false);
     d["landmarks"]["names"] = json!({"LLE": "L.LE", "RMM": "RMMAL", "RASIS": "R_ASIS"});
     let e = load(&d, &demo_source()).unwrap_err();
-    let Error::Model(m) = &e else { panic!("expected the model error, got {e}") };
+    let Error::Data(m) = &e else { panic!("expected the data error, got {e}") };
     println!("{m}");
     assert!(m.starts_with("static trial static.txt: 3 landmarks the model needs are missing (preset \"study\"): "), "{m}");
     for (role, label, nearest) in [("RASIS", "R_ASIS", "RASIS"), ("LLE", "L.LE", "LLE"), ("RMM", "RMMAL", "RMM")] {

@@ -58,7 +58,8 @@ const HOSTILE: [&str; 16] = [
 ///   names one of the files in its message; or it is a file the description names and the
 ///   source lacks (`file not provided`, named by the description's own text);
 /// - a database's error (`Error::Database`) names the file given and a JSON path;
-/// - a model error (`Error::Model`) names one of the files or a `settings.` path.
+/// - a data or setting error (`Error::Data`, `Error::Setting`) names one of the files or a
+///   `settings.` path.
 fn located(e: &Error, names: &[&str]) -> bool {
     const WHOLE_FILE: [&str; 5] =
         ["the file is empty", "inside the header", "the file has no data rows", "no \"endheader\" line", "nothing after \"endheader\""];
@@ -77,7 +78,7 @@ fn located(e: &Error, names: &[&str]) -> bool {
                     || names.iter().any(|n| i.message.contains(n)))
         }
         Error::Database { file, path, .. } => names.contains(&file.as_str()) && !path.is_empty(),
-        Error::Model(m) => names.iter().any(|n| m.contains(n)) || m.contains("settings."),
+        Error::Data(m) | Error::Setting(m) => names.iter().any(|n| m.contains(n)) || m.contains("settings."),
         // Nothing here writes results, cancels, draws, reads a file by name or takes options:
         // any of these would be a fault, and an internal error is a bug.
         Error::Output { .. } | Error::Cancelled(_) | Error::Io { .. } | Error::Plot(_) | Error::Usage(_) | Error::Internal(_) => false,

@@ -46,7 +46,7 @@ pub const REPEATS: (usize, usize) = (1, 1000);
 /// Run the benchmark (`repeats` timed runs, `--repeats`, within [`REPEATS`]); returns the
 /// lines to print.
 pub fn bench(input: &Path, model: Option<&Path>, repeats: usize) -> Result<Vec<String>> {
-    crate::settings::check_count("--repeats", repeats, REPEATS.0, REPEATS.1).map_err(crate::Error::Model)?;
+    crate::settings::check_count("--repeats", repeats, REPEATS.0, REPEATS.1).map_err(crate::Error::Usage)?;
     let mut lines = Vec::new();
     let mut parse = Vec::new();
     let mut trial = None;
@@ -117,8 +117,8 @@ pub fn batch(input: &Path, model: Option<&Path>, n: usize, repeats: usize) -> Re
     // As in a real session the trials share the static trial (parsed once) but each has its own
     // motion, kinetics, plates and EMG files: each trial names them by its own path (`./` i
     // times), so nothing but the static is shared, though the files are the same.
-    let base: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| crate::error::Error::Model(format!("{}: {e}", path.display())))?;
+    let base: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| crate::error::Error::Input(crate::error::InputError::file(&path.display().to_string(), e.to_string())))?;
     let trials: Vec<BatchTrial> = (0..n)
         .map(|i| {
             let mut d = base.clone();

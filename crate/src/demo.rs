@@ -308,7 +308,7 @@ fn leg_chain(sk: &Skeleton, hjc: Vec3, ajc: Vec3, side: Side) -> Result<(Frame, 
     let dn = d.norm();
     let u = d / dn;
     if dn >= thigh_l + shank_l {
-        return Err(Error::Model("demo generator: the leg cannot reach the floor".into()));
+        return Err(Error::Data("demo generator: the leg cannot reach the floor".into()));
     }
     let a = (thigh_l * thigh_l - shank_l * shank_l + dn * dn) / (2.0 * dn);
     let h = (thigh_l * thigh_l - a * a).sqrt();
@@ -383,7 +383,7 @@ fn pose_at(sk: &Skeleton, t: f64) -> Result<Poses> {
         fb = f(b)?;
     }
     if fb.abs() > 1e-12 {
-        return Err(Error::Model(format!("demo generator: balance not found at t = {t:.3} s")));
+        return Err(Error::Data(format!("demo generator: balance not found at t = {t:.3} s")));
     }
     body_at(sk, t, b)
 }

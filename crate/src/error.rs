@@ -64,11 +64,17 @@ pub enum Error {
         /// What was found and what was expected.
         message: String,
     },
-    /// The inputs are readable but the model cannot be built from them (for example a landmark
-    /// needed for a segment frame is missing and has no fallback). The message names the
-    /// landmark, segment, muscle or frame.
+    /// The inputs are readable but cannot be used for what was asked: a landmark a segment's
+    /// axes need is missing and has no fallback, tracking markers lie on one line, plates'
+    /// samples disagree, a squat analysis is asked of a walk. The message names the landmark,
+    /// segment, plate, muscle, trial or frame, and what would do.
     #[error("{0}")]
-    Model(String),
+    Data(String),
+    /// A setting, or a study's or a what-if's choice, is outside what it accepts or asks for
+    /// what the database or the data cannot give (`settings.pcsa_scaling = body_mass` with a
+    /// database that has no body mass). The message names the setting and what it accepts.
+    #[error("{0}")]
+    Setting(String),
     /// The caller stopped the run or study (the page's Cancel, a progress callback returning
     /// `false`); the message says how far it got.
     #[error("{0}")]

@@ -47,7 +47,7 @@ pub fn segment_poses(trial: &Trial, motion: &Motion, model: &ScaledModel) -> Res
         let statics: Vec<Vec3> = labels.iter().map(|l| trial.static_markers[l]).collect();
         if labels.len() < 3 || rigid_fit(&statics, &statics).is_none() {
             let hint = if seg.kind == SegmentKind::Pelvis { "pelvis" } else { "a cluster" };
-            return Err(Error::Model(format!(
+            return Err(Error::Data(format!(
                 "{seg}: {} tracking marker(s) ({}) are in both the static trial {} and the motion trial {}; at least 3 non-collinear are needed. List {hint} markers under \"tracking\": {{\"{}\": [...]}} in the description",
                 labels.len(),
                 if labels.is_empty() { "none".to_string() } else { labels.join(", ") },
@@ -117,7 +117,7 @@ pub fn check_cluster_placement(trial: &Trial, model: &ScaledModel) -> Result<()>
                 let Some(p) = trial.static_markers.get(label) else { continue };
                 let d = to_segment(p, &a, &b);
                 if d > width + CLUSTER_MARGIN_M {
-                    return Err(Error::Model(format!(
+                    return Err(Error::Data(format!(
                         "tracking.{}: marker \"{label}\" lies {:.0} mm from the {seg}'s bone line in the static trial {} (at most {:.0} mm: the segment's width {:.0} mm plus {:.0} mm): it is not on the {seg}; check the tracking lists and the marker labels",
                         seg.key(),
                         d * 1e3,

@@ -490,7 +490,7 @@ pub fn run(case: &Case, base: &Base) -> Result<Got, String> {
             Some("analyse") => {
                 kneeload::analysis::study(&results, &trial.with_settings(settings.clone()))?;
             }
-            Some(other) => return Err(kneeload::Error::Model(format!("catalogue: unknown run \"{other}\""))),
+            Some(other) => return Err(kneeload::Error::Usage(format!("catalogue: unknown run \"{other}\""))),
         }
         let flags = results
             .input_flags

@@ -9,9 +9,11 @@ use kneeload::pipeline::{self, Results, RunHooks};
 use kneeload::settings::Settings;
 use std::path::{Path, PathBuf};
 
-/// The package root.
+/// The repository's root (the workspace's: these helpers also serve crate/convert's tests, whose
+/// package root is two levels down).
 pub fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    let package = Path::new(env!("CARGO_MANIFEST_DIR"));
+    package.ancestors().find(|p| p.join("crate/src/lib.rs").is_file()).unwrap_or(package).to_path_buf()
 }
 
 /// `fixtures/<name>`.

@@ -107,7 +107,7 @@ pub fn knee_curves(model: &ScaledModel, db: &Database, side: Side, angles_deg: &
         let p = posed(leg, &pelvis, deg);
         let angles = frames::joint_angles(&p.pelvis, &p.thigh, &p.shank, &p.foot);
         paths::leg_lines(leg, &p, &angles, &mut ws, &mut lines).map_err(|paths::PathError::Degenerate { muscle }| {
-            Error::Model(format!(
+            Error::Data(format!(
                 "{side} {}: two consecutive path points coincide at knee flexion {deg} deg",
                 db.muscles[leg.muscles[muscle].index].name
             ))

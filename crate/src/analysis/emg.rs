@@ -77,7 +77,7 @@ pub fn agreement(r: &Results, emg: &Emg, reps: &[Repetition], s: &EmgSettings, p
     let mut out = Vec::new();
     for ch in &emg.channels {
         let mi = r.muscles.iter().position(|m| m.side == ch.side && m.name == ch.muscle).ok_or_else(|| {
-            Error::Model(format!(
+            Error::Setting(format!(
                 "{}: emg.channels maps \"{}\" to \"{} {}\", which is not a muscle of the model",
                 emg.file, ch.label, ch.side, ch.muscle
             ))

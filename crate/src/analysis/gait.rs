@@ -365,7 +365,7 @@ pub fn study(r: &Results, trial: &crate::input::Trial) -> crate::error::Result<G
     settings.validate()?;
     let task = &r.detection.task;
     if task.task != crate::input::detect::Task::Gait {
-        return Err(crate::error::Error::Model(format!(
+        return Err(crate::error::Error::Data(format!(
             "the gait analyses (events, cycles, the gait table) need a walking trial, and this trial's task is {}. If the trial is a walk, state \"task\": \"gait\" in its description",
             task.described()
         )));
@@ -554,7 +554,7 @@ pub fn pool(runs: Vec<TrialCycles>, s: &GaitSettings) -> crate::error::Result<Ga
     if let Some(first) = runs.first()
         && let Some(other) = runs.iter().find(|g| g.muscles != first.muscles)
     {
-        return Err(crate::error::Error::Model(format!(
+        return Err(crate::error::Error::Data(format!(
             "the gait analyses pool cycles of one model: trials {} and {} have different muscles",
             first.gait.name, other.gait.name
         )));
@@ -566,7 +566,7 @@ pub fn pool(runs: Vec<TrialCycles>, s: &GaitSettings) -> crate::error::Result<Ga
             && t.muscle_curves.iter().flatten().all(|c| c.len() == points)
     };
     if let Some(bad) = runs.iter().find(|t| !shape_ok(t)) {
-        return Err(crate::error::Error::Model(format!(
+        return Err(crate::error::Error::Data(format!(
             "trial {}'s normalised cycles do not have {points} points per curve for the {} curves and {} muscles (were they made with other gait settings?)",
             bad.gait.name,
             CURVES.len(),

@@ -38,17 +38,17 @@ pub const MAS_TRIALS: (usize, usize) = (2, 100);
 
 /// Check a GRF deviation (`name` names it in the message: the CLI's `--fraction`).
 pub fn check_grf_fraction(name: &str, fraction: f64) -> Result<()> {
-    GRF_FRACTION.check(name, fraction).map_err(Error::Model)
+    GRF_FRACTION.check(name, fraction).map_err(Error::Setting)
 }
 
 /// Check an attachment displacement in mm (`name` names it in the message: `--delta-mm`).
 pub fn check_mas_delta_mm(name: &str, delta_mm: f64) -> Result<()> {
-    MAS_DELTA_MM.check(name, delta_mm).map_err(Error::Model)
+    MAS_DELTA_MM.check(name, delta_mm).map_err(Error::Setting)
 }
 
 /// Check the number of repetitions simulated per deviation (`name` names it: `--trials`).
 pub fn check_mas_trials(name: &str, trials: usize) -> Result<()> {
-    crate::settings::check_count(name, trials, MAS_TRIALS.0, MAS_TRIALS.1).map_err(Error::Model)
+    crate::settings::check_count(name, trials, MAS_TRIALS.0, MAS_TRIALS.1).map_err(Error::Setting)
 }
 
 /// The knee contact-force components the studies report.
@@ -149,13 +149,13 @@ fn rep_peaks(r: &pipeline::Results, reps: &[Repetition], side: Side, c: usize) -
 pub fn grf(trial: &Trial, db: &Database, reps: &[Repetition], fraction: f64) -> Result<Vec<Change>> {
     check_grf_fraction("GRF sensitivity fraction", fraction)?;
     if trial.plates.is_none() {
-        return Err(Error::Model(
+        return Err(Error::Data(
             "GRF sensitivity needs force plates (a description with \"force_plates\"); this one gives joint kinetics".into(),
         ));
     }
     let reps: Vec<Repetition> = reps.iter().copied().filter(|r| r.complete).collect();
     if reps.len() < 2 {
-        return Err(Error::Model(format!("GRF sensitivity needs at least 2 complete repetitions; found {}", reps.len())));
+        return Err(Error::Data(format!("GRF sensitivity needs at least 2 complete repetitions; found {}", reps.len())));
     }
     let base = pipeline::run(trial, db, Default::default())?;
     let points = 101;
@@ -335,7 +335,7 @@ pub fn mas_run(p: &Prepared, db: &Database, reps: &[Repetition], task: &MasTask,
     for &i in &site.muscles {
         whatif::move_points(&mut leg, i, site.segment, &d)?;
     }
-    let rep = reps.get(task.repetition).ok_or_else(|| Error::Model(format!("MAS: repetition {} not found", task.repetition + 1)))?;
+    let rep = reps.get(task.repetition).ok_or_else(|| Error::Data(format!("MAS: repetition {} not found", task.repetition + 1)))?;
     Ok(outcome(p, db, &leg, rep))
 }
 
@@ -440,7 +440,7 @@ pub fn mas(
     check_mas_delta_mm("MAS sensitivity displacement", delta_m * 1000.0)?;
     let complete: Vec<Repetition> = reps.iter().copied().filter(|r| r.complete).take(trials).collect();
     if complete.len() < 2 {
-        return Err(Error::Model(format!("MAS sensitivity needs at least 2 complete repetitions; found {}", complete.len())));
+        return Err(Error::Data(format!("MAS sensitivity needs at least 2 complete repetitions; found {}", complete.len())));
     }
     let tasks = mas_plan(db, complete.len());
     let baseline = mas_baseline(p, db, &complete);

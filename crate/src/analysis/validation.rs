@@ -205,8 +205,8 @@ fn column<'a>(f: &'a SignalFile, name: &str) -> Result<&'a [f64]> {
 /// `knee_{r,l}_on_tibia_{r,l}_in_tibia_{r,l}_f{x,y,z}` and `hip_{r,l}_on_femur_{r,l}_in_femur_{r,l}_f{x,y,z}`)
 /// and static-optimisation forces (`so`: a `.sto` with gait2392 muscle columns, N).
 pub fn compare(r: &Results, jr: &SignalFile, so: &SignalFile, label: &str) -> Result<Validation> {
-    let jr_time = jr.time.as_deref().ok_or_else(|| Error::Model(format!("{}: no time column", jr.file)))?;
-    let so_time = so.time.as_deref().ok_or_else(|| Error::Model(format!("{}: no time column", so.file)))?;
+    let jr_time = jr.time.as_deref().ok_or_else(|| Error::Data(format!("{}: no time column", jr.file)))?;
+    let so_time = so.time.as_deref().ok_or_else(|| Error::Data(format!("{}: no time column", so.file)))?;
     let bw = r.body_weight_n;
     let mut legs = Vec::with_capacity(2);
     let n = r.muscles.len() / 2;
@@ -231,7 +231,7 @@ pub fn compare(r: &Results, jr: &SignalFile, so: &SignalFile, label: &str) -> Re
                             .iter()
                             .position(|x| x.name == *m)
                             .map(|i| i + side.index() * n)
-                            .ok_or_else(|| Error::Model(format!("validation: the database has no muscle \"{m}\" (group {})", g.name)))
+                            .ok_or_else(|| Error::Data(format!("validation: the database has no muscle \"{m}\" (group {})", g.name)))
                     })
                     .collect::<Result<Vec<_>>>()?;
                 let theirs = g.opensim.iter().map(|m| column(so, &format!("{m}_{s}"))).collect::<Result<Vec<_>>>()?;

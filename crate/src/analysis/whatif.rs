@@ -75,7 +75,9 @@ pub fn presets(side: Side) -> Vec<WhatIf> {
 pub fn preset(name: &str, side: Side) -> Result<WhatIf> {
     let all = presets(side);
     let names = all.iter().map(|w| format!("\"{}\"", w.name)).collect::<Vec<_>>().join(", ");
-    all.into_iter().find(|w| w.name == name).ok_or_else(|| Error::Model(format!("no what-if preset \"{name}\" (expected one of: {names})")))
+    all.into_iter()
+        .find(|w| w.name == name)
+        .ok_or_else(|| Error::Setting(format!("no what-if preset \"{name}\" (expected one of: {names})")))
 }
 
 /// The segment holding the distal attachment of `name` (a muscle or a shared distal site): the
@@ -85,7 +87,7 @@ pub fn distal_segment(db: &Database, name: &str) -> Result<SegmentKind> {
     let seg = |i: usize| db.muscles[i].path.last().expect("validated database: every path has points").segment;
     let first = seg(idx[0]);
     if idx.iter().any(|&i| seg(i) != first) {
-        return Err(Error::Model(format!("what-if: the muscles of \"{name}\" insert on different segments; move them one by one")));
+        return Err(Error::Setting(format!("what-if: the muscles of \"{name}\" insert on different segments; move them one by one")));
     }
     Ok(first)
 }
@@ -95,10 +97,10 @@ pub fn distal_segment(db: &Database, name: &str) -> Result<SegmentKind> {
 /// proximal, medial, mm, in the child's segment frame, on each of `sides` (at least one).
 pub fn move_attachment(db: &Database, target: &str, sides: &[Side], displacement_mm: [f64; 3]) -> Result<WhatIf> {
     if sides.is_empty() {
-        return Err(Error::Model("what-if: choose at least one leg".into()));
+        return Err(Error::Setting("what-if: choose at least one leg".into()));
     }
     if displacement_mm.iter().any(|v| !v.is_finite()) {
-        return Err(Error::Model("what-if: the displacement must be three numbers (mm anterior, proximal, medial)".into()));
+        return Err(Error::Setting("what-if: the displacement must be three numbers (mm anterior, proximal, medial)".into()));
     }
     let segment = distal_segment(db, target)?;
     let [a, p, m] = displacement_mm;
@@ -110,7 +112,7 @@ pub fn move_attachment(db: &Database, target: &str, sides: &[Side], displacement
         sides: sides.to_vec(),
         changes: vec![Change::Move { muscles: vec![target.to_string()], segment, displacement_mm }],
     };
-    w.check_with(db).map_err(|m| Error::Model(format!("what-if: {m}")))?;
+    w.check_with(db).map_err(|m| Error::Setting(format!("what-if: {m}")))?;
     Ok(w)
 }
 
@@ -124,7 +126,7 @@ pub fn resolve(db: &Database, name: &str) -> Result<Vec<usize>> {
         db.muscles.iter().enumerate().filter(|(_, m)| m.distal_site.as_deref() == Some(name)).map(|(i, _)| i).collect();
     if by_site.is_empty() {
         let names = db.muscles.iter().map(|m| m.name.as_str()).chain(db.muscles.iter().filter_map(|m| m.distal_site.as_deref()));
-        return Err(Error::Model(format!(
+        return Err(Error::Setting(format!(
             "what-if: \"{name}\" is neither a muscle nor a distal attachment site of the database{}",
             did_you_mean(name, names)
         )));
@@ -189,14 +191,14 @@ pub fn move_points(leg: &mut ScaledLeg, i: usize, segment: SegmentKind, d: &Vec3
         moved += 1;
     }
     if moved == 0 {
-        return Err(Error::Model(format!("what-if: muscle {i} has no point on the {segment}")));
+        return Err(Error::Data(format!("what-if: muscle {i} has no point on the {segment}")));
     }
     Ok(())
 }
 
 /// Apply a what-if's changes to the legs it names (checked first, [`WhatIf::check_with`]).
 pub fn apply(model: &ScaledModel, db: &Database, w: &WhatIf) -> Result<ScaledModel> {
-    w.check_with(db).map_err(|m| Error::Model(format!("what-if \"{}\": {m}", w.name)))?;
+    w.check_with(db).map_err(|m| Error::Setting(format!("what-if \"{}\": {m}", w.name)))?;
     let mut out = model.clone();
     for side in &w.sides {
         let leg = &mut out.legs[side.index()];
@@ -227,7 +229,7 @@ pub fn apply(model: &ScaledModel, db: &Database, w: &WhatIf) -> Result<ScaledMod
 
 fn single(db: &Database, name: &str) -> Result<usize> {
     db.muscles.iter().position(|m| m.name == name).ok_or_else(|| {
-        Error::Model(format!(
+        Error::Setting(format!(
             "what-if: no muscle \"{name}\" in the database{}",
             did_you_mean(name, db.muscles.iter().map(|m| m.name.as_str()))
         ))
@@ -262,7 +264,7 @@ pub fn modified_database(db: &Database, model: &ScaledModel, w: &WhatIf, side: S
                             .pelvis_map
                             .linear
                             .try_inverse()
-                            .ok_or_else(|| Error::Model("what-if: the pelvis map is singular".into()))?;
+                            .ok_or_else(|| Error::Data("what-if: the pelvis map is singular".into()))?;
                         let d = inv * d_child;
                         if side == Side::Left { mirror_z(&d) } else { d }
                     }
@@ -449,7 +451,7 @@ impl Comparison {
 
     /// The changed database as saved (`whatif_database.json`): made on the what-if's first leg.
     pub fn saved_database(&self, db: &Database) -> Result<Database> {
-        let side = *self.whatif.sides.first().ok_or_else(|| Error::Model("what-if: no leg to save the changes of".into()))?;
+        let side = *self.whatif.sides.first().ok_or_else(|| Error::Setting("what-if: no leg to save the changes of".into()))?;
         self.database(db, side)
     }
 }

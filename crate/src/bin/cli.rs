@@ -580,7 +580,7 @@ fn batch(input: &Path, out: &Path, force: bool, model: Option<&Path>, threads: O
     if failed.is_empty() {
         Ok(())
     } else {
-        Err(kneeload::Error::Model(format!(
+        Err(kneeload::Error::Data(format!(
             "{} of {} trials failed (listed above and in session_summary.csv); the others' results are written",
             failed.len(),
             outcomes.len()

@@ -87,7 +87,7 @@ impl ZeroLagFilter {
     /// strictly between 0 and the Nyquist frequency (also after the double-pass correction), or
     /// below [`MIN_NORMALISED_CUTOFF`] of it.
     pub fn new(settings: ButterworthSettings, sample_rate_hz: f64) -> Result<Self> {
-        let bad = |m: String| Err(Error::Model(format!("Butterworth filter: {m}")));
+        let bad = |m: String| Err(Error::Setting(format!("Butterworth filter: {m}")));
         if settings.order == 0 || settings.order > 20 {
             return bad(format!("order {} must be between 1 and 20", settings.order));
         }
@@ -158,7 +158,7 @@ impl ZeroLagFilter {
     /// user must know which setting or file to change.
     pub fn for_setting(settings: ButterworthSettings, sample_rate_hz: f64, path: &str, data: &str, rate_field: &str) -> Result<Self> {
         ZeroLagFilter::new(settings, sample_rate_hz).map_err(|e| match e {
-            Error::Model(m) => Error::Model(format!(
+            Error::Setting(m) => Error::Setting(format!(
                 "{path}: {}",
                 m.replacen(
                     "Butterworth filter:",

@@ -90,7 +90,7 @@ fn limb_index(kind: SegmentKind) -> Result<usize> {
         SegmentKind::Thigh => Ok(0),
         SegmentKind::Shank => Ok(1),
         SegmentKind::Foot => Ok(2),
-        SegmentKind::Pelvis => Err(Error::Model("segment inertia: the tables here cover the thigh, shank and foot, not the pelvis".into())),
+        SegmentKind::Pelvis => Err(Error::Data("segment inertia: the tables here cover the thigh, shank and foot, not the pelvis".into())),
     }
 }
 
@@ -171,7 +171,7 @@ impl SegmentTable {
                         )),
                     ),
                     Some(a) if !(a.is_finite() && a > 0.0) => {
-                        return Err(Error::Model(format!("segment inertia: age {a} years is not a positive number")));
+                        return Err(Error::Data(format!("segment inertia: age {a} years is not a positive number")));
                     }
                     Some(a) => {
                         f.mass = jensen_mass_percent(i, a) / 100.0;
@@ -196,19 +196,19 @@ impl SegmentTable {
 /// mass or a segment shorter than 1 mm.
 pub fn scale_fractions(fractions: &SegmentFractions, body_mass_kg: f64, proximal: &Vec3, distal: &Vec3) -> Result<SegmentInertia> {
     if !(body_mass_kg.is_finite() && body_mass_kg > 0.0) {
-        return Err(Error::Model(format!("segment inertia: body mass {body_mass_kg} kg is not positive")));
+        return Err(Error::Data(format!("segment inertia: body mass {body_mass_kg} kg is not positive")));
     }
     let d = distal - proximal;
     let len = d.norm();
     let u = match unit(&d) {
         Some(u) if len >= 1e-3 => u,
-        _ => return Err(Error::Model(format!("segment inertia: segment length {len} m is too short"))),
+        _ => return Err(Error::Data(format!("segment inertia: segment length {len} m is too short"))),
     };
     // The flexion axis: segment Z made perpendicular to the long axis; for a segment whose long
     // axis were along Z (never so in the pipeline's frames) fall back on X.
     let z = perpendicular_unit(&Vec3::z(), &u)
         .or_else(|| perpendicular_unit(&Vec3::x(), &u))
-        .ok_or_else(|| Error::Model("segment inertia: cannot build axes perpendicular to the segment".into()))?;
+        .ok_or_else(|| Error::Data("segment inertia: cannot build axes perpendicular to the segment".into()))?;
     let t = u.cross(&z);
     let m = fractions.mass * body_mass_kg;
     let l2 = len * len;

@@ -247,13 +247,13 @@ pub fn inverse_dynamics(
 ) -> Result<JointKinetics> {
     let n = poses.len();
     if ground.len() != n {
-        return Err(Error::Model(format!("inverse dynamics: {} frames of poses but {} frames of ground reactions", n, ground.len())));
+        return Err(Error::Data(format!("inverse dynamics: {} frames of poses but {} frames of ground reactions", n, ground.len())));
     }
     if !(sample_rate_hz.is_finite() && sample_rate_hz > 0.0) {
-        return Err(Error::Model(format!("inverse dynamics: motion rate {sample_rate_hz} Hz is not positive")));
+        return Err(Error::Data(format!("inverse dynamics: motion rate {sample_rate_hz} Hz is not positive")));
     }
     if n < 4 {
-        return Err(Error::Model(format!("inverse dynamics needs at least 4 frames, got {n}")));
+        return Err(Error::Data(format!("inverse dynamics needs at least 4 frames, got {n}")));
     }
     let h = 1.0 / sample_rate_hz;
     let g = Vec3::from(settings.gravity);

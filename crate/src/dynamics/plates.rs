@@ -131,7 +131,7 @@ fn fmt_span(times: &[f64], a: usize, b: usize) -> String {
 fn process_plate(p: &PlateRecord, times: &[f64], s: &PlateSettings, warnings: &mut Vec<String>) -> Result<Vec<PlateFrame>> {
     let n = p.force.len();
     if p.cop.len() != n || p.free_moment.len() != n {
-        return Err(Error::Model(format!(
+        return Err(Error::Data(format!(
             "force plate {}: {} force, {} COP and {} free-moment samples differ",
             p.name,
             n,
@@ -140,7 +140,7 @@ fn process_plate(p: &PlateRecord, times: &[f64], s: &PlateSettings, warnings: &m
         )));
     }
     if !(p.sample_rate_hz.is_finite() && p.sample_rate_hz > 0.0 && p.start_time_s.is_finite()) {
-        return Err(Error::Model(format!(
+        return Err(Error::Data(format!(
             "force plate {}: sampling rate {} Hz / start time {} s invalid",
             p.name, p.sample_rate_hz, p.start_time_s
         )));
@@ -248,7 +248,7 @@ pub fn process_plates(
 ) -> Result<PlateOutput> {
     let nf = frame_times_s.len();
     if foot_points.len() != nf {
-        return Err(Error::Model(format!("force plates: {} frame times but {} frames of foot points", nf, foot_points.len())));
+        return Err(Error::Data(format!("force plates: {} frame times but {} frames of foot points", nf, foot_points.len())));
     }
     let mut warnings = Vec::new();
     let mut unknown = vec![[false; 2]; nf];
@@ -366,7 +366,7 @@ pub fn process_plates(
             );
             match settings.double_plate {
                 DoublePlate::SumAndWarn => warnings.push(format!("{msg}: their loads were summed")),
-                DoublePlate::Error => return Err(Error::Model(format!("{msg}; a foot must bear on one plate at a time"))),
+                DoublePlate::Error => return Err(Error::Data(format!("{msg}; a foot must bear on one plate at a time"))),
             }
         }
     }

@@ -414,7 +414,7 @@ pub fn plates(
     let bw = mass_kg * gravity;
     let refuse = |m: String| Err(Error::Input(InputError::file(file, m)));
     if threshold_n >= bw {
-        return Err(Error::Model(format!(
+        return Err(Error::Setting(format!(
             "settings.inverse_dynamics.plates.contact_threshold_n: {} N is at or above the subject's body weight ({} N for {} kg): no contact could ever be found; expected a threshold well below it (default 20 N)",
             number(threshold_n),
             number(round3(bw)),

@@ -423,13 +423,13 @@ impl KineticsSignals {
             KineticsSignals::Preset(p) if p == "v3d" => {
                 Ok(format!("{}{}_{}", side.letter(), joint.name().to_ascii_uppercase(), quantity.to_ascii_uppercase()))
             }
-            KineticsSignals::Preset(p) => Err(Error::Model(format!(
+            KineticsSignals::Preset(p) => Err(Error::Setting(format!(
                 "kinetics.signals: unknown preset \"{p}\" (expected \"v3d\", or a map from roles such as left_knee_moment to signal names)"
             ))),
             KineticsSignals::Map(m) => {
                 let key = format!("{}_{}_{}", side.name(), joint.name(), quantity);
                 m.get(&key).cloned().ok_or_else(|| {
-                    Error::Model(format!("kinetics.signals: no entry \"{key}\" (every side, joint and force/moment needs one)"))
+                    Error::Setting(format!("kinetics.signals: no entry \"{key}\" (every side, joint and force/moment needs one)"))
                 })
             }
         }

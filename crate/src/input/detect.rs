@@ -221,7 +221,7 @@ pub fn nearest_label(wanted: &str, labels: &[String]) -> Option<String> {
 }
 
 /// The refusal of a run whose static trial lacks landmarks the model needs: every one, with
-/// the label looked for and the nearest label in the file (an `Error::Model`, as the frame
+/// the label looked for and the nearest label in the file (an `Error::Data`, as the frame
 /// builders' own message).
 pub fn missing_message(static_file: &str, preset: &str, missing: &[MissingLandmark]) -> String {
     let one = |m: &MissingLandmark| {

@@ -479,7 +479,7 @@ fn resolve_landmarks(
     let hip_landmarks = desc.settings.hip_centre == crate::settings::HipCentreMethod::Landmarks;
     let missing = detect::missing_required(&landmark_labels, &looked_for, &static_labels, hip_landmarks);
     if !missing.is_empty() {
-        return Err(Error::Model(detect::missing_message(&st.file, &preset.preset, &missing)));
+        return Err(Error::Data(detect::missing_message(&st.file, &preset.preset, &missing)));
     }
     Ok((preset, preset_detected, landmark_labels))
 }

@@ -409,7 +409,7 @@ impl Database {
         if self.strength_set_names().contains(&set) {
             Ok(())
         } else {
-            Err(Error::Model(format!(
+            Err(Error::Setting(format!(
                 "settings.muscle_strength: \"{set}\" is not a strength set of database {} (expected one of: {})",
                 self.name,
                 self.strength_set_names().join(", ")

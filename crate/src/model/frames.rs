@@ -23,7 +23,7 @@ impl LandmarkSet<'_> {
     /// A landmark or an error naming it.
     pub fn need(&self, l: Landmark, purpose: &str) -> Result<Vec3> {
         (self.get)(l).ok_or_else(|| {
-            Error::Model(format!("{}: landmark {l} ({}) is missing; it is needed for {purpose}", self.label, l.kind.description()))
+            Error::Data(format!("{}: landmark {l} ({}) is missing; it is needed for {purpose}", self.label, l.kind.description()))
         })
     }
     /// A landmark if present.
@@ -55,18 +55,15 @@ pub fn pelvis(lm: &LandmarkSet) -> Result<Pelvis> {
             (Some(l), Some(r)) => ((l + r) / 2.0, false),
             _ => (
                 lm.get(Landmark::SACRUM).ok_or_else(|| {
-                    Error::Model(format!(
-                        "{}: the pelvis frame needs both PSIS (LPSIS, RPSIS) or the sacrum (SACRUM); none found",
-                        lm.label
-                    ))
+                    Error::Data(format!("{}: the pelvis frame needs both PSIS (LPSIS, RPSIS) or the sacrum (SACRUM); none found", lm.label))
                 })?,
                 true,
             ),
         };
     let origin = (lasis + rasis) / 2.0;
-    let z = unit(&(rasis - lasis)).ok_or_else(|| Error::Model(format!("{}: LASIS and RASIS coincide", lm.label)))?;
+    let z = unit(&(rasis - lasis)).ok_or_else(|| Error::Data(format!("{}: LASIS and RASIS coincide", lm.label)))?;
     let x = perpendicular_unit(&(origin - back), &z)
-        .ok_or_else(|| Error::Model(format!("{}: the PSIS/sacrum lies on the inter-ASIS line; the pelvis frame is undefined", lm.label)))?;
+        .ok_or_else(|| Error::Data(format!("{}: the PSIS/sacrum lies on the inter-ASIS line; the pelvis frame is undefined", lm.label)))?;
     let y = z.cross(&x);
     Ok(Pelvis { frame: Frame::from_axes(origin, x, y, z), width_m: (rasis - lasis).norm(), depth_m: (origin - back).norm(), used_sacrum })
 }
@@ -123,7 +120,7 @@ pub fn leg(lm: &LandmarkSet, side: Side, hjc: Vec3) -> Result<Leg> {
     let mt5h = g(MT5H, "the foot frame")?;
     let s = side.sign();
     let undefined =
-        |what: &str| Error::Model(format!("{}: the {side} {what} frame is undefined (its landmarks are collinear or coincide)", lm.label));
+        |what: &str| Error::Data(format!("{}: the {side} {what} frame is undefined (its landmarks are collinear or coincide)", lm.label));
 
     let kjc = (le + me) / 2.0;
     let ajc = (lmal + mmal) / 2.0;

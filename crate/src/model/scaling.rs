@@ -391,12 +391,12 @@ impl Measured {
                 self.fallbacks.push(format!("{name}: {} instead of {}", fallback.1, primary.1));
                 match (fallback.0(child), fallback.0(db)) {
                     (Some(cv), Some(dv)) => (cv, dv, fallback.1),
-                    _ => return Err(Error::Model(format!("{name}: neither {} nor {} can be measured", primary.1, fallback.1))),
+                    _ => return Err(Error::Data(format!("{name}: neither {} nor {} can be measured", primary.1, fallback.1))),
                 }
             }
         };
         if !(cv > 1e-4 && dv > 1e-4 && cv.is_finite() && dv.is_finite()) {
-            return Err(Error::Model(format!(
+            return Err(Error::Data(format!(
                 "{name} ({pair}): measured {:.1} mm in the subject and {:.1} mm in the database; expected positive lengths",
                 cv * 1e3,
                 dv * 1e3
@@ -527,7 +527,7 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
     let mass_factor = match settings.pcsa_scaling {
         PcsaScaling::BodyMass => {
             let m_db = db.body_mass_kg.ok_or_else(|| {
-                Error::Model(format!(
+                Error::Setting(format!(
                     "settings.pcsa_scaling = body_mass needs the database's body mass, and database {} has no body_mass_kg: add it, or set pcsa_scaling to transverse or none",
                     db.name
                 ))
@@ -590,7 +590,7 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
     .norm();
     let weight = settings.pelvis_map_regularisation * db_width * db_width;
     let map = PelvisMap::fit(&pelvis_factors, &pelvic, &[(h_db[0], h_sub[0]), (h_db[1], h_sub[1])], weight).ok_or_else(|| {
-        Error::Model(format!("database {}: its two hip centres coincide, so its pelvis cannot be mapped onto the subject's", db.name))
+        Error::Data(format!("database {}: its two hip centres coincide, so its pelvis cannot be mapped onto the subject's", db.name))
     })?;
     let landmark_rms = (pelvic.iter().map(|(p, q)| (map.apply(p) - q).norm_squared()).sum::<f64>() / pelvic.len().max(1) as f64).sqrt();
     let pelvis_scale = PelvisScale {
@@ -607,7 +607,7 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
     let db_patella = match settings.patella {
         PatellaMechanism::Cylinder => None,
         PatellaMechanism::Tendon => Some(db.patella.as_ref().ok_or_else(|| {
-            Error::Model(format!(
+            Error::Setting(format!(
                 "settings.patella: \"tendon\" needs the database's \"patella\" block (the patellar tendon angle and force ratio against knee flexion); database {} has none: set settings.patella to \"cylinder\" or add the block",
                 db.name
             ))
@@ -616,7 +616,7 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
     let db_knee = match settings.knee {
         KneeKinematics::Hinge => None,
         KneeKinematics::Rolling => Some(db.knee_kinematics.as_ref().ok_or_else(|| {
-            Error::Model(format!(
+            Error::Setting(format!(
                 "settings.knee: \"rolling\" needs the database's \"knee_kinematics\" block (the tibia's roll and the knee's instantaneous centre against knee flexion); database {} has none: set settings.knee to \"hinge\" or add the block",
                 db.name
             ))
@@ -666,7 +666,7 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
                 })
                 .collect();
             let base = dm.pcsa_in(&settings.muscle_strength).ok_or_else(|| {
-                Error::Model(format!(
+                Error::Data(format!(
                     "database {}: muscle \"{}\" has no PCSA in strength set \"{}\"",
                     db.name, dm.name, settings.muscle_strength
                 ))
@@ -682,7 +682,7 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
         let knee_axis = leg.thigh.vector_to_local(&leg.knee_axis);
         let kjc_in_thigh = leg.thigh.point_to_local(&leg.shank.origin);
         let anterior = crate::geom::perpendicular_unit(&Vec3::x(), &knee_axis)
-            .ok_or_else(|| Error::Model(format!("{side} thigh: the epicondylar axis is parallel to the thigh's anterior axis")))?;
+            .ok_or_else(|| Error::Data(format!("{side} thigh: the epicondylar axis is parallel to the thigh's anterior axis")))?;
         // The radius follows the bone, never the skin markers (method.md §7, §5a).
         let bony_width = pairs.bony_epicondylar_width_m(side).unwrap_or(leg.epicondylar_width_m);
         let cylinder = Cylinder { centre: kjc_in_thigh, axis: knee_axis, anterior, radius: settings.wrap_radius_factor * bony_width };

@@ -19,7 +19,7 @@ pub fn from_plates(
     use crate::anatomy::{Segment, SegmentKind, Side};
     use crate::error::Error;
     use crate::input::description::PlateFoot;
-    let raw = trial.plates.as_ref().ok_or_else(|| Error::Model("no force plates in the description".into()))?;
+    let raw = trial.plates.as_ref().ok_or_else(|| Error::Data("no force plates in the description".into()))?;
     let mut warnings = Vec::new();
     let idset = &settings.inverse_dynamics;
     // A foot's reference point for plate assignment: the middle of CALC and mid(MT1, MT5H).
@@ -115,7 +115,7 @@ pub fn heel_and_toe(
             .static_landmarks
             .get(&Landmark::new(k, side))
             .copied()
-            .ok_or_else(|| crate::error::Error::Model(format!("static trial: landmark {} missing", Landmark::new(k, side))))
+            .ok_or_else(|| crate::error::Error::Data(format!("static trial: landmark {} missing", Landmark::new(k, side))))
     };
     Ok((foot.point_to_local(&lm(LandmarkKind::CALC)?), foot.point_to_local(&((lm(LandmarkKind::MT1)? + lm(LandmarkKind::MT5H)?) / 2.0))))
 }

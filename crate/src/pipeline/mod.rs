@@ -639,7 +639,7 @@ pub fn prepare(trial: &Trial, db: &Database) -> Result<Prepared> {
             ));
             (k, "inverse dynamics from force plates".to_string(), Some(ground))
         }
-        (None, None) => return Err(Error::Model("no joint kinetics and no force plates".into())),
+        (None, None) => return Err(Error::Data("no joint kinetics and no force plates".into())),
     };
     let gait_signals = gait_signals(trial, &model, &poses, ground.as_deref());
     Ok(Prepared {

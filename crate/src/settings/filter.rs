@@ -151,7 +151,7 @@ impl ButterworthSettings {
 pub fn check_below_nyquist(path: &str, f_hz: f64, sample_rate_hz: f64, data: &str) -> Result<()> {
     let n = crate::settings::number;
     if !(sample_rate_hz.is_finite() && sample_rate_hz > 0.0) {
-        return Err(Error::Model(format!(
+        return Err(Error::Setting(format!(
             "{path}: cannot filter {data}: its sampling rate is {} Hz (expected a positive number of Hz)",
             n(sample_rate_hz)
         )));
@@ -160,7 +160,7 @@ pub fn check_below_nyquist(path: &str, f_hz: f64, sample_rate_hz: f64, data: &st
     if f_hz < nyq {
         Ok(())
     } else {
-        Err(Error::Model(format!(
+        Err(Error::Setting(format!(
             "{path}: {} Hz is not below the Nyquist frequency of {data} ({} Hz: half its {} Hz sampling rate)",
             n(f_hz),
             n(nyq),

@@ -508,10 +508,10 @@ impl Settings {
         self.input_checks.check("settings.input_checks")
     }
 
-    /// [`Settings::check`] as the library's error ([`Error::Model`](crate::Error::Model), the
+    /// [`Settings::check`] as the library's error ([`Error::Setting`](crate::Error::Setting), the
     /// same message).
     pub fn validate(&self) -> crate::Result<()> {
-        self.check().map_err(crate::Error::Model)
+        self.check().map_err(crate::Error::Setting)
     }
 }
 

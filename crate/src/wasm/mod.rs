@@ -210,8 +210,8 @@ struct ErrorInfo {
     message: String,
     /// What is wrong, without the place.
     detail: String,
-    /// The error's variant: `input`, `database`, `model`, `cancelled`, `io`, `plot`, `usage`,
-    /// `internal` (the CLI's `output` never reaches the page).
+    /// The error's variant: `input`, `database`, `data`, `setting`, `cancelled`, `io`, `plot`,
+    /// `usage`, `internal` (the CLI's `output` never reaches the page).
     kind: &'static str,
     file: Option<String>,
     row: Option<usize>,
@@ -243,7 +243,8 @@ pub fn error_value(e: &Error) -> JsValue {
             column: None,
             path: Some(path.clone()),
         },
-        Error::Model(m) => message_only(m, "model"),
+        Error::Data(m) => message_only(m, "data"),
+        Error::Setting(m) => message_only(m, "setting"),
         Error::Cancelled(m) => message_only(m, "cancelled"),
         Error::Plot(m) => message_only(m, "plot"),
         Error::Usage(m) => message_only(m, "usage"),

@@ -98,7 +98,7 @@ pub fn mas_prepare(
         .take(trials)
         .collect();
     if reps.len() < 2 {
-        return Err(error_value(&crate::Error::Model(format!(
+        return Err(error_value(&crate::Error::Data(format!(
             "MAS sensitivity needs at least 2 complete repetitions; found {}",
             reps.len()
         ))));
