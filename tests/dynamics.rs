@@ -11,7 +11,7 @@ use kneeload::dynamics::newton_euler::{
     ANKLE, Ground, HIP, KNEE, LegInertia, LegPose, NewtonEulerSettings, inverse_dynamics, rotation_log,
 };
 use kneeload::dynamics::plates::{PlateRecord, process_plates};
-use kneeload::geom::{Frame, Mat3, Vec3};
+use kneeload::geom::{Mat3, Pose, Vec3};
 use kneeload::kinetics::FootReaction;
 use kneeload::settings::SegmentTable;
 use kneeload::settings::{ButterworthSettings, CutoffConvention};
@@ -358,13 +358,13 @@ fn standing_pose() -> LegPose {
     let ajc = kjc + r_sh * Vec3::new(0.0, -0.33, 0.0);
     let r_ft = rot(Vec3::new(0.0, 1.0, 0.2), 0.2);
     LegPose {
-        thigh: Some(Frame { rot: r_th, origin: hjc }),
-        shank: Some(Frame { rot: r_sh, origin: kjc }),
-        foot: Some(Frame { rot: r_ft, origin: ajc }),
+        thigh: Some(Pose { rot: r_th, origin: hjc }),
+        shank: Some(Pose { rot: r_sh, origin: kjc }),
+        foot: Some(Pose { rot: r_ft, origin: ajc }),
     }
 }
 
-fn lab_com(p: &Option<Frame>, s: &SegmentInertia) -> Vec3 {
+fn lab_com(p: &Option<Pose>, s: &SegmentInertia) -> Vec3 {
     p.unwrap().point_to_parent(&s.com)
 }
 
@@ -440,7 +440,7 @@ struct Motion {
 }
 
 impl Motion {
-    fn at(&self, t: f64, p: &Vec3) -> (Frame, Vec3, Vec3, Vec3) {
+    fn at(&self, t: f64, p: &Vec3) -> (Pose, Vec3, Vec3, Vec3) {
         let [aa, wa, pa] = self.a;
         let [bb, wb, pb] = self.b;
         let (a, ad, add) = (aa * (wa * t + pa).sin(), aa * wa * (wa * t + pa).cos(), -aa * wa * wa * (wa * t + pa).sin());
@@ -456,7 +456,7 @@ impl Motion {
         let o_acc = -Vec3::new(ox * wx * wx * (wx * t).sin(), oy * wy * wy * (wy * t).cos(), oz * wz * wz * (wz * t).sin());
         let rho = r * p;
         let acc = o_acc + al.cross(&rho) + w.cross(&w.cross(&rho));
-        (Frame { rot: r, origin }, w, al, acc)
+        (Pose { rot: r, origin }, w, al, acc)
     }
 }
 

@@ -5,9 +5,9 @@
 mod common;
 
 use kneeload::anatomy::{JointKind, Landmark, LandmarkKind, SegmentKind, Side};
-use kneeload::geom::{Frame, Vec3, v3};
+use kneeload::geom::{Pose, Vec3, v3};
+use kneeload::model::anatomical::{self, LandmarkSet};
 use kneeload::model::database::Database;
-use kneeload::model::frames::{self, LandmarkSet};
 use kneeload::model::landmarks::LandmarkPairs;
 use kneeload::model::paths::{self, LegPoses, PathWorkspace};
 use kneeload::model::scaling::{self, ScaledModel, database_landmarks};
@@ -87,7 +87,7 @@ fn flexed(m: &ScaledModel, deg: f64) -> LegPoses {
     let axis = nalgebra::Unit::new_normalize(st.knee_axis);
     // Flexion is a negative rotation about the +Z (right-pointing) knee axis.
     let r = Rotation3::from_axis_angle(&axis, -deg.to_radians()).into_inner();
-    let about = |f: &Frame| Frame { rot: r * f.rot, origin: st.shank.origin + r * (f.origin - st.shank.origin) };
+    let about = |f: &Pose| Pose { rot: r * f.rot, origin: st.shank.origin + r * (f.origin - st.shank.origin) };
     LegPoses { pelvis: m.static_pelvis.frame, thigh: st.thigh, shank: about(&st.shank), foot: about(&st.foot) }
 }
 
@@ -95,7 +95,7 @@ fn flexed(m: &ScaledModel, deg: f64) -> LegPoses {
 fn knee_arms(m: &ScaledModel, deg: f64) -> Vec<(f64, f64)> {
     let leg = &m.legs[1];
     let p = flexed(m, deg);
-    let angles = frames::joint_angles(&p.pelvis, &p.thigh, &p.shank, &p.foot);
+    let angles = anatomical::joint_angles(&p.pelvis, &p.thigh, &p.shank, &p.foot);
     let mut ws = PathWorkspace::default();
     let mut lines = Vec::new();
     paths::leg_lines(leg, &p, &angles, &mut ws, &mut lines).unwrap();
@@ -150,13 +150,13 @@ fn frames_follow_the_rules_on_the_database() {
     let lm = database_landmarks(&db);
     let get = |l: Landmark| lm.get(&l).copied();
     let set = LandmarkSet { label: "db", get: &get };
-    let p = frames::pelvis(&set).unwrap();
+    let p = anatomical::pelvis(&set).unwrap();
     {
         let f = p.frame;
         assert!((f.rot.determinant() - 1.0).abs() < 1e-12);
     }
     let hjc = lm[&Landmark::new(LandmarkKind::HJC, Side::Right)];
-    let leg = frames::leg(&set, Side::Right, hjc).unwrap();
+    let leg = anatomical::leg(&set, Side::Right, hjc).unwrap();
     for f in [leg.thigh, leg.shank, leg.foot] {
         assert!((f.rot.transpose() * f.rot - nalgebra::Matrix3::identity()).norm() < 1e-12);
         assert!((f.rot.determinant() - 1.0).abs() < 1e-12);
@@ -174,7 +174,7 @@ fn an_end_point_inside_the_cylinder_shrinks_the_radius_for_the_frame_and_keeps_i
     // The knee at 60 deg; find how far the wrapping muscles' end points lie from the axis.
     let base = scale(&db, &lm, &s);
     let p = flexed(&base, 60.0);
-    let angles = frames::joint_angles(&p.pelvis, &p.thigh, &p.shank, &p.foot);
+    let angles = anatomical::joint_angles(&p.pelvis, &p.thigh, &p.shank, &p.foot);
     let mut ws = PathWorkspace::default();
     let mut lines = Vec::new();
     assert_eq!(

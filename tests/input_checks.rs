@@ -362,14 +362,14 @@ fn a_cluster_on_the_wrong_segment_is_refused() {
 #[test]
 fn a_frozen_joint_is_flagged() {
     use kneeload::anatomy::{Segment, SegmentKind, Side};
-    use kneeload::geom::{Frame, Mat3};
+    use kneeload::geom::{Mat3, Pose};
     let t = common::trial(&fixture("demo-child"));
     let db = Database::default_database();
     let prep = kneeload::pipeline::prepare(&t, &db).unwrap();
     assert!(kneeload::subject::frozen_joints(&prep.poses, &prep.motion).is_empty());
     let mut poses = prep.poses.clone();
     let (thigh, shank) = (Segment::new(SegmentKind::Thigh, Side::Left).index(), Segment::new(SegmentKind::Shank, Side::Left).index());
-    let offset: Frame = {
+    let offset: Pose = {
         let (a, b) = (poses.frames[0][thigh].unwrap(), poses.frames[0][shank].unwrap());
         a.inverse().compose(&b)
     };

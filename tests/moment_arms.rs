@@ -95,7 +95,7 @@ fn kneeload_arms(model: &ScaledModel, db: &Database, axes: Option<&BTreeMap<Stri
     for leg in &model.legs {
         let st = &leg.static_frames;
         let poses = LegPoses { pelvis: model.static_pelvis.frame, thigh: st.thigh, shank: st.shank, foot: st.foot };
-        let angles = kneeload::model::frames::joint_angles(&poses.pelvis, &poses.thigh, &poses.shank, &poses.foot);
+        let angles = kneeload::model::anatomical::joint_angles(&poses.pelvis, &poses.thigh, &poses.shank, &poses.foot);
         let mut lines = Vec::new();
         paths::leg_lines(leg, &poses, &angles, &mut PathWorkspace::default(), &mut lines).unwrap();
         let own = kneeload::pipeline::balanced_axes(leg, &poses);

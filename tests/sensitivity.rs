@@ -43,7 +43,7 @@ fn a_moved_insertion_changes_the_knee_moment_arm_by_the_geometric_amount() {
     let bfsh = db.muscles.iter().position(|m| m.name == "biceps femoris short head").unwrap();
     let f = rep.peak;
     let poses = pipeline::leg_poses(&p.poses, f, side).unwrap();
-    let angles = kneeload::model::frames::joint_angles(&poses.pelvis, &poses.thigh, &poses.shank, &poses.foot);
+    let angles = kneeload::model::anatomical::joint_angles(&poses.pelvis, &poses.thigh, &poses.shank, &poses.foot);
     let mut ws = Default::default();
     let mut lines = Vec::new();
     kneeload::model::paths::leg_lines(leg, &poses, &angles, &mut ws, &mut lines).unwrap();

@@ -35,7 +35,7 @@
 use crate::anatomy::{JointKind, Landmark, LandmarkKind, Segment, SegmentKind, Side};
 use crate::dynamics::inertia::{SegmentInertia, segment_inertia};
 use crate::error::{Error, Result};
-use crate::geom::{Frame, Mat3, Vec3, mirror_z, unit};
+use crate::geom::{Mat3, Pose, Vec3, mirror_z, unit};
 use crate::io::{Signal, SignalFile};
 use crate::settings::SegmentTable;
 use rand::SeedableRng;
@@ -192,10 +192,10 @@ fn skeleton() -> Result<Skeleton> {
     let db = crate::model::database::Database::default_database();
     let db_lm = crate::model::scaling::database_landmarks(&db);
     let get = |l: Landmark| db_lm.get(&l).copied();
-    let set = crate::model::frames::LandmarkSet { label: "demo generator", get: &get };
-    let db_pelvis = crate::model::frames::pelvis(&set)?;
+    let set = crate::model::anatomical::LandmarkSet { label: "demo generator", get: &get };
+    let db_pelvis = crate::model::anatomical::pelvis(&set)?;
     let db_hjc = db_lm[&Landmark::new(HJC, Side::Right)];
-    let db_leg = crate::model::frames::leg(&set, Side::Right, db_hjc)?;
+    let db_leg = crate::model::anatomical::leg(&set, Side::Right, db_hjc)?;
     let frame_of = |seg: SegmentKind| match seg {
         SegmentKind::Pelvis => db_pelvis.frame,
         SegmentKind::Thigh => db_leg.thigh,
@@ -291,18 +291,18 @@ impl Skeleton {
 }
 
 /// The seven segment poses (canonical lab frame) at one instant, indexed as [`Segment::ALL`].
-type Poses = [Frame; 7];
+type Poses = [Pose; 7];
 
 /// Fixed foot poses on the floor.
-fn foot_pose(sk: &Skeleton, side: Side) -> Frame {
+fn foot_pose(sk: &Skeleton, side: Side) -> Pose {
     // Toe-out: the left foot turns to the left (-Z), the right to the right.
     let yaw = axis_rotation(1, side.sign() * -TOE_OUT);
-    Frame { rot: yaw, origin: Vec3::new(0.0, sk.ankle_h, side.sign() * HALF_STANCE) }
+    Pose { rot: yaw, origin: Vec3::new(0.0, sk.ankle_h, side.sign() * HALF_STANCE) }
 }
 
 /// Leg chain IK: thigh and shank frames from the hip centre, the fixed ankle centre and the
 /// knee's forward direction; the knee is a hinge whose axis is normal to the leg plane.
-fn leg_chain(sk: &Skeleton, hjc: Vec3, ajc: Vec3, side: Side) -> Result<(Frame, Frame)> {
+fn leg_chain(sk: &Skeleton, hjc: Vec3, ajc: Vec3, side: Side) -> Result<(Pose, Pose)> {
     let (thigh_l, shank_l) = (sk.thigh_l, sk.shank_l);
     let d = ajc - hjc;
     let dn = d.norm();
@@ -319,7 +319,7 @@ fn leg_chain(sk: &Skeleton, hjc: Vec3, ajc: Vec3, side: Side) -> Result<(Frame, 
     let z = unit(&(ajc - kjc).cross(&(kjc - hjc))).expect("leg not straight");
     let ty = (hjc - kjc) / thigh_l;
     let sy = (kjc - ajc) / shank_l;
-    Ok((Frame::from_axes(hjc, ty.cross(&z), ty, z), Frame::from_axes(kjc, sy.cross(&z), sy, z)))
+    Ok((Pose::from_axes(hjc, ty.cross(&z), ty, z), Pose::from_axes(kjc, sy.cross(&z), sy, z)))
 }
 
 /// Pose of the whole body at time `t` for a given pelvis tilt `tilt` (rad, anterior +).
@@ -338,8 +338,8 @@ fn body_at(sk: &Skeleton, t: f64, tilt: f64) -> Result<Poses> {
     let rotation = 1.5f64.to_radians() * s;
     let rot = axis_rotation(2, -tilt) * axis_rotation(0, -obliquity) * axis_rotation(1, rotation);
     let hjc_mid_local = (sk.hjc_local[0] + sk.hjc_local[1]) / 2.0;
-    let pelvis = Frame { rot, origin: mid_hjc - rot * hjc_mid_local };
-    let mut poses = [Frame::identity(); 7];
+    let pelvis = Pose { rot, origin: mid_hjc - rot * hjc_mid_local };
+    let mut poses = [Pose::identity(); 7];
     poses[0] = pelvis;
     for side in Side::BOTH {
         let foot = foot_pose(sk, side);

@@ -1,6 +1,6 @@
 //! Geometry shared by every stage: 3-vectors, rigid frames and the least-squares rigid fit.
 //!
-//! Units are whatever the caller uses (the pipeline uses metres). A [`Frame`] maps local
+//! Units are whatever the caller uses (the pipeline uses metres). A [`Pose`] maps local
 //! coordinates to its parent's: `p_parent = rot * p_local + origin`; the columns of `rot` are the
 //! local X, Y, Z axes expressed in the parent.
 
@@ -11,24 +11,26 @@ pub type Vec3 = Vector3<f64>;
 /// A 3×3 matrix.
 pub type Mat3 = Matrix3<f64>;
 
-/// A right-handed orthonormal frame (a rigid pose) in a parent frame.
+/// A rigid pose: a right-handed orthonormal coordinate frame (a segment's anatomical axes, say)
+/// in a parent frame. Called a pose so that "frame" in this code means a time sample only where
+/// the two meet (`poses.frames[f]`: frame f's segment poses).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Frame {
+pub struct Pose {
     /// Columns: the frame's X, Y, Z unit axes in parent coordinates.
     pub rot: Mat3,
     /// The frame's origin in parent coordinates.
     pub origin: Vec3,
 }
 
-impl Frame {
+impl Pose {
     /// The parent frame itself.
     pub fn identity() -> Self {
-        Frame { rot: Mat3::identity(), origin: Vec3::zeros() }
+        Pose { rot: Mat3::identity(), origin: Vec3::zeros() }
     }
 
     /// A frame from its origin and its three axes (assumed orthonormal and right-handed).
     pub fn from_axes(origin: Vec3, x: Vec3, y: Vec3, z: Vec3) -> Self {
-        Frame { rot: Mat3::from_columns(&[x, y, z]), origin }
+        Pose { rot: Mat3::from_columns(&[x, y, z]), origin }
     }
 
     /// The local X axis in parent coordinates.
@@ -66,22 +68,22 @@ impl Frame {
     }
 
     /// `self ∘ inner`: the frame `inner` (given in this frame) expressed in this frame's parent.
-    pub fn compose(&self, inner: &Frame) -> Frame {
-        Frame { rot: self.rot * inner.rot, origin: self.point_to_parent(&inner.origin) }
+    pub fn compose(&self, inner: &Pose) -> Pose {
+        Pose { rot: self.rot * inner.rot, origin: self.point_to_parent(&inner.origin) }
     }
 
     /// The parent expressed in this frame.
-    pub fn inverse(&self) -> Frame {
+    pub fn inverse(&self) -> Pose {
         let rt = self.rot.transpose();
-        Frame { rot: rt, origin: -(rt * self.origin) }
+        Pose { rot: rt, origin: -(rt * self.origin) }
     }
 
     /// The mirror image of this frame through the parent's sagittal plane z = 0 (for frames
     /// whose local axes follow the X anterior, Y proximal, Z right convention, the mirrored frame
     /// keeps that convention): origin z -> -z, and the rotation conjugated by diag(1, 1, -1).
-    pub fn mirrored_z(&self) -> Frame {
+    pub fn mirrored_z(&self) -> Pose {
         let s = Mat3::from_diagonal(&Vec3::new(1.0, 1.0, -1.0));
-        Frame { rot: s * self.rot * s, origin: Vec3::new(self.origin.x, self.origin.y, -self.origin.z) }
+        Pose { rot: s * self.rot * s, origin: Vec3::new(self.origin.x, self.origin.y, -self.origin.z) }
     }
 }
 
@@ -109,7 +111,7 @@ pub fn perpendicular_unit(v: &Vec3, axis: &Vec3) -> Option<Vec3> {
 ///
 /// Returns `None` with fewer than three points or when the reference points are (nearly)
 /// collinear, so a pose is never invented from insufficient data.
-pub fn rigid_fit(reference: &[Vec3], current: &[Vec3]) -> Option<(Frame, f64)> {
+pub fn rigid_fit(reference: &[Vec3], current: &[Vec3]) -> Option<(Pose, f64)> {
     let n = reference.len();
     if n < 3 || current.len() != n {
         return None;
@@ -145,7 +147,7 @@ pub fn rigid_fit(reference: &[Vec3], current: &[Vec3]) -> Option<(Frame, f64)> {
     }
     let rot = svd_rotation(&h)?;
     let origin = c_cur - rot * c_ref;
-    let frame = Frame { rot, origin };
+    let frame = Pose { rot, origin };
     let ss: f64 = reference.iter().zip(current).map(|(r, c)| (frame.point_to_parent(r) - c).norm_squared()).sum();
     Some((frame, (ss * inv_n).sqrt()))
 }
@@ -264,7 +266,7 @@ impl RigidFitter {
 
     /// Fit the current positions (one per reference point; non-finite ones are treated as
     /// missing). `None` with fewer than three usable, non-collinear points.
-    pub fn fit(&mut self, current: &[Vec3]) -> Option<(Frame, f64)> {
+    pub fn fit(&mut self, current: &[Vec3]) -> Option<(Pose, f64)> {
         debug_assert_eq!(current.len(), self.reference.len());
         let all = current.iter().all(|p| p.iter().all(|x| x.is_finite()));
         if !all {
@@ -288,7 +290,7 @@ impl RigidFitter {
             h += (c - c_cur) * (r - self.centroid).transpose();
         }
         let rot = self.rotation(&h)?;
-        let frame = Frame { rot, origin: c_cur - rot * self.centroid };
+        let frame = Pose { rot, origin: c_cur - rot * self.centroid };
         let ss: f64 = self.reference.iter().zip(current).map(|(r, c)| (frame.point_to_parent(r) - c).norm_squared()).sum();
         Some((frame, (ss / n).sqrt()))
     }
@@ -307,7 +309,7 @@ mod tests {
     #[test]
     fn rigid_fit_recovers_a_known_pose() {
         let rot = nalgebra::Rotation3::from_euler_angles(0.3, -0.2, 1.1).into_inner();
-        let truth = Frame { rot, origin: Vec3::new(0.1, -2.0, 0.5) };
+        let truth = Pose { rot, origin: Vec3::new(0.1, -2.0, 0.5) };
         let pts = [Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.1, 0.0, 0.0), Vec3::new(0.0, 0.2, 0.0), Vec3::new(0.0, 0.0, 0.3)];
         let cur: Vec<Vec3> = pts.iter().map(|p| truth.point_to_parent(p)).collect();
         let (f, rms) = rigid_fit(&pts, &cur).unwrap();
@@ -323,7 +325,7 @@ mod tests {
         for k in 0..200 {
             let t = k as f64 * 0.02;
             let rot = nalgebra::Rotation3::from_euler_angles(0.3 * t.sin(), -0.2 + 0.5 * t, 1.1 * t.cos()).into_inner();
-            let truth = Frame { rot, origin: Vec3::new(0.1 * t, -2.0, 0.5) };
+            let truth = Pose { rot, origin: Vec3::new(0.1 * t, -2.0, 0.5) };
             // Noisy, deterministic.
             let cur: Vec<Vec3> =
                 pts.iter().enumerate().map(|(i, p)| truth.point_to_parent(p) + Vec3::repeat(1e-3 * ((i + k) as f64).sin())).collect();
@@ -348,7 +350,7 @@ mod tests {
         for k in 0..200 {
             let t = k as f64 * 0.02;
             let rot = nalgebra::Rotation3::from_euler_angles(0.3 * t.sin(), -0.2 + 0.5 * t, 1.1 * t.cos()).into_inner();
-            let truth = Frame { rot, origin: Vec3::new(0.1 * t, -2.0, 0.5) };
+            let truth = Pose { rot, origin: Vec3::new(0.1 * t, -2.0, 0.5) };
             let cur: Vec<Vec3> = pts
                 .iter()
                 .enumerate()
@@ -372,10 +374,10 @@ mod tests {
     #[test]
     fn mirrored_frame_is_right_handed() {
         let rot = nalgebra::Rotation3::from_euler_angles(0.3, -0.2, 1.1).into_inner();
-        let f = Frame { rot, origin: Vec3::new(0.1, 0.2, 0.3) }.mirrored_z();
+        let f = Pose { rot, origin: Vec3::new(0.1, 0.2, 0.3) }.mirrored_z();
         assert!((f.rot.determinant() - 1.0).abs() < 1e-12);
         let p = Vec3::new(0.3, -0.1, 0.05);
-        let q = Frame { rot, origin: Vec3::new(0.1, 0.2, 0.3) }.point_to_parent(&p);
+        let q = Pose { rot, origin: Vec3::new(0.1, 0.2, 0.3) }.point_to_parent(&p);
         assert!((f.point_to_parent(&mirror_z(&p)) - mirror_z(&q)).norm() < 1e-12);
     }
 }

@@ -8,7 +8,7 @@
 //! taken to act at the joint centre.
 
 use crate::anatomy::Side;
-use crate::geom::{Frame, Vec3};
+use crate::geom::{Pose, Vec3};
 use crate::model::paths::MuscleLines;
 
 /// A joint contact force in the distal segment's frame, ×BW.
@@ -30,7 +30,7 @@ impl ContactForce {
         (self.ap * self.ap + self.dp * self.dp + self.ml * self.ml).sqrt()
     }
     /// From a lab-frame force on the distal segment, N.
-    pub fn from_lab(c_lab: &Vec3, distal: &Frame, side: Side, body_weight_n: f64) -> ContactForce {
+    pub fn from_lab(c_lab: &Vec3, distal: &Pose, side: Side, body_weight_n: f64) -> ContactForce {
         let l = distal.vector_to_local(c_lab) / body_weight_n;
         ContactForce { ap: l.x, dp: l.y, ml: -side.sign() * l.z }
     }

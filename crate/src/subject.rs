@@ -7,7 +7,7 @@
 
 use crate::anatomy::{Segment, SegmentKind};
 use crate::error::{Error, Result};
-use crate::geom::{Frame, RigidFitter, Vec3, rigid_fit};
+use crate::geom::{Pose, RigidFitter, Vec3, rigid_fit};
 use crate::input::{Motion, Trial};
 use crate::model::scaling::ScaledModel;
 
@@ -15,7 +15,7 @@ use crate::model::scaling::ScaledModel;
 #[derive(Clone, Debug, PartialEq)]
 pub struct SegmentPoses {
     /// `frames[f][segment]`: the anatomical frame in the lab, or `None` when not trackable.
-    pub frames: Vec<[Option<Frame>; 7]>,
+    pub frames: Vec<[Option<Pose>; 7]>,
     /// Largest RMS marker residual of the rigid fits over the trial, m (a soft-tissue and
     /// labelling check).
     pub max_fit_rms_m: f64,
@@ -27,11 +27,11 @@ pub struct SegmentPoses {
 struct Tracker {
     labels: Vec<String>,
     statics: Vec<Vec3>,
-    anatomical: Frame,
+    anatomical: Pose,
 }
 
 /// The static anatomical frame of a segment.
-fn static_frame(model: &ScaledModel, seg: Segment) -> Frame {
+fn static_frame(model: &ScaledModel, seg: Segment) -> Pose {
     match seg.side {
         None => model.static_pelvis.frame,
         Some(side) => model.legs[side.index()].static_frame(seg.kind, &model.static_pelvis.frame),

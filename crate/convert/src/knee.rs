@@ -8,7 +8,7 @@
 use super::Gait2392;
 use super::landmarks::KeyPoints;
 use super::{OSIM_FILE, round_m};
-use kneeload::geom::{Frame, Vec3};
+use kneeload::geom::{Pose, Vec3};
 use kneeload::model::database::DbKneeKinematics;
 use std::collections::BTreeMap;
 
@@ -23,7 +23,7 @@ const H: f64 = 1e-6;
 
 /// The tibia_r frame in the femur_r frame at knee flexion `deg` (gait2392's sign: knee_angle_r
 /// is minus the flexion, checked by the caller).
-fn tibia_in_femur(g: &Gait2392, q_per_deg: f64, deg: f64) -> Result<Frame, String> {
+fn tibia_in_femur(g: &Gait2392, q_per_deg: f64, deg: f64) -> Result<Pose, String> {
     let j = g.model.joint_to("tibia_r").ok_or_else(|| format!("{OSIM_FILE}: no joint to tibia_r"))?;
     let q = BTreeMap::from([(KNEE_COORDINATE.to_string(), deg * q_per_deg)]);
     j.child_in_parent(&q).map_err(|e| format!("{OSIM_FILE}: {e}"))

@@ -28,7 +28,7 @@ pub mod strength;
 pub mod vtp;
 
 use kneeload::anatomy::SegmentKind;
-use kneeload::geom::{Frame, Mat3, Vec3};
+use kneeload::geom::{Mat3, Pose, Vec3};
 use kneeload::model::database::{DATABASE_FORMAT, DATABASE_FORMAT_VERSION, Database, ReferencePosture, SegmentPose};
 use markers::Marker;
 use osim::OsimModel;
@@ -92,7 +92,7 @@ pub struct Gait2392 {
     /// The opensim-models commit named in PROVENANCE.md.
     pub commit: String,
     /// Body name -> pose of its frame in the pelvis frame with all coordinates at 0.
-    pub poses: BTreeMap<String, Frame>,
+    pub poses: BTreeMap<String, Pose>,
     /// Mesh file name -> mesh (in the frame of the body carrying it).
     pub meshes: BTreeMap<String, Mesh>,
 }
@@ -172,7 +172,7 @@ impl Gait2392 {
     }
 
     /// A body's pose in the pelvis frame at zero coordinates.
-    pub fn pose(&self, body: &str) -> Result<Frame, String> {
+    pub fn pose(&self, body: &str) -> Result<Pose, String> {
         self.poses.get(body).copied().ok_or_else(|| format!("{OSIM_FILE}: no body {body} below the pelvis"))
     }
 

@@ -3,7 +3,7 @@
 //! muscles' path points. Lengths in metres, angles in radians, as in the file.
 
 use super::spline::SimmSpline;
-use kneeload::geom::{Frame, Mat3, Vec3};
+use kneeload::geom::{Mat3, Pose, Vec3};
 use roxmltree::Node;
 use std::collections::BTreeMap;
 
@@ -64,9 +64,9 @@ pub struct Joint {
     /// Child body name (`tibia_r`).
     pub child_body: String,
     /// The parent offset frame in the parent body frame.
-    pub parent_offset: Frame,
+    pub parent_offset: Pose,
     /// The child offset frame in the child body frame.
-    pub child_offset: Frame,
+    pub child_offset: Pose,
     /// Coordinate names of the joint.
     pub coordinates: Vec<String>,
     /// The six transform axes, in file order (rotations first).
@@ -81,7 +81,7 @@ impl Joint {
     /// zero posture): with one, the rotation is about its axis whatever the order; OpenSim
     /// composes two or more in a way this converter does not need to reproduce, so they are
     /// reported as an error rather than guessed.
-    pub fn child_in_parent(&self, q: &BTreeMap<String, f64>) -> Result<Frame, String> {
+    pub fn child_in_parent(&self, q: &BTreeMap<String, f64>) -> Result<Pose, String> {
         let mut translation = Vec3::zeros();
         let mut rot = Mat3::identity();
         let mut turned: Option<&str> = None;
@@ -104,7 +104,7 @@ impl Joint {
                 translation += ax.axis * value;
             }
         }
-        let mobilizer = Frame { rot, origin: translation };
+        let mobilizer = Pose { rot, origin: translation };
         Ok(self.parent_offset.compose(&mobilizer).compose(&self.child_offset.inverse()))
     }
 
@@ -280,7 +280,7 @@ fn function_from_element(f: Node, what: &str) -> Result<Function, String> {
     }
 }
 
-fn offset_frame(joint: Node, socket: &str, what: &str) -> Result<(String, Frame), String> {
+fn offset_frame(joint: Node, socket: &str, what: &str) -> Result<(String, Pose), String> {
     let frame_name = text_of(joint, socket, what)?;
     let frames = child(joint, "frames").ok_or_else(|| format!("{what}: missing <frames>"))?;
     let f = frames
@@ -291,7 +291,7 @@ fn offset_frame(joint: Node, socket: &str, what: &str) -> Result<(String, Frame)
     let body = body_of_socket(&text_of(f, "socket_parent", &w)?);
     let t = vec3_of(f, "translation", &w)?;
     let o = vec3_of(f, "orientation", &w)?;
-    Ok((body, Frame { rot: xyz_body_fixed(o), origin: t }))
+    Ok((body, Pose { rot: xyz_body_fixed(o), origin: t }))
 }
 
 fn parse_joint(j: Node) -> Result<Joint, String> {
@@ -447,7 +447,7 @@ impl OsimModel {
 
     /// The pose of `body`'s frame in `root`'s frame with every coordinate at the value in `q`
     /// (0 when absent), composing the joints from `root` down to `body`.
-    pub fn body_in(&self, body: &str, root: &str, q: &BTreeMap<String, f64>) -> Result<Frame, String> {
+    pub fn body_in(&self, body: &str, root: &str, q: &BTreeMap<String, f64>) -> Result<Pose, String> {
         let mut chain = Vec::new();
         let mut b = body.to_string();
         while b != root {
@@ -455,7 +455,7 @@ impl OsimModel {
             chain.push(j);
             b = j.parent_body.clone();
         }
-        let mut pose = Frame::identity();
+        let mut pose = Pose::identity();
         for j in chain.iter().rev() {
             pose = pose.compose(&j.child_in_parent(q)?);
         }

@@ -20,10 +20,10 @@
 
 use crate::anatomy::{JointKind, Side};
 use crate::error::{Error, Result};
-use crate::geom::{Frame, Mat3};
+use crate::geom::{Mat3, Pose};
 use crate::input::Trial;
+use crate::model::anatomical;
 use crate::model::database::Database;
-use crate::model::frames;
 use crate::model::landmarks::LandmarkPairs;
 use crate::model::paths::{self, LegPoses, MuscleLines, PathWorkspace};
 use crate::model::scaling::{self, ScaledLeg, ScaledModel};
@@ -75,14 +75,14 @@ pub struct KneeCurves {
 }
 
 /// The leg's static poses with the knee flexed to `knee_deg`.
-pub fn posed(leg: &ScaledLeg, pelvis: &Frame, knee_deg: f64) -> LegPoses {
+pub fn posed(leg: &ScaledLeg, pelvis: &Pose, knee_deg: f64) -> LegPoses {
     let s = &leg.static_frames;
-    let now = frames::joint_angles(pelvis, &s.thigh, &s.shank, &s.foot).knee_flexion;
+    let now = anatomical::joint_angles(pelvis, &s.thigh, &s.shank, &s.foot).knee_flexion;
     // Knee flexion is minus the Z rotation of the shank relative to the thigh.
     let rz = Rotation3::from_axis_angle(&nalgebra::Vector3::z_axis(), -(knee_deg - now).to_radians()).into_inner();
     let turn: Mat3 = s.thigh.rot * rz * s.thigh.rot.transpose();
     let centre = s.shank.origin;
-    let about = |f: &Frame| Frame { rot: turn * f.rot, origin: centre + turn * (f.origin - centre) };
+    let about = |f: &Pose| Pose { rot: turn * f.rot, origin: centre + turn * (f.origin - centre) };
     LegPoses { pelvis: *pelvis, thigh: s.thigh, shank: about(&s.shank), foot: about(&s.foot) }
 }
 
@@ -105,7 +105,7 @@ pub fn knee_curves(model: &ScaledModel, db: &Database, side: Side, angles_deg: &
     let (mut ws, mut lines) = (PathWorkspace::default(), Vec::<MuscleLines>::new());
     for (k, &deg) in angles_deg.iter().enumerate() {
         let p = posed(leg, &pelvis, deg);
-        let angles = frames::joint_angles(&p.pelvis, &p.thigh, &p.shank, &p.foot);
+        let angles = anatomical::joint_angles(&p.pelvis, &p.thigh, &p.shank, &p.foot);
         paths::leg_lines(leg, &p, &angles, &mut ws, &mut lines).map_err(|paths::PathError::Degenerate { muscle }| {
             Error::Data(format!(
                 "{side} {}: two consecutive path points coincide at knee flexion {deg} deg",

@@ -39,7 +39,7 @@
 
 use super::inertia::SegmentInertia;
 use crate::error::{Error, Result};
-use crate::geom::{Frame, Mat3, Vec3};
+use crate::geom::{Mat3, Pose, Vec3};
 use crate::kinetics::{FootReaction, JointKinetics, JointLoad};
 use serde::{Deserialize, Serialize};
 
@@ -66,11 +66,11 @@ pub enum Ground {
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct LegPose {
     /// Thigh frame (origin HJC).
-    pub thigh: Option<Frame>,
+    pub thigh: Option<Pose>,
     /// Shank frame (origin KJC).
-    pub shank: Option<Frame>,
+    pub shank: Option<Pose>,
     /// Foot frame (origin AJC).
-    pub foot: Option<Frame>,
+    pub foot: Option<Pose>,
 }
 
 /// Inertial parameters of one leg's segments, each in its own segment frame.
@@ -202,7 +202,7 @@ fn angular_motion(r: &[Option<Mat3>], h: f64) -> (Vec<Option<Vec3>>, Vec<Option<
     (omega, alpha)
 }
 
-fn segment_motion(poses: &[Option<Frame>], inertia: &SegmentInertia, h: f64) -> SegmentMotion {
+fn segment_motion(poses: &[Option<Pose>], inertia: &SegmentInertia, h: f64) -> SegmentMotion {
     let com: Vec<Option<Vec3>> = poses.iter().map(|p| p.map(|f| f.point_to_parent(&inertia.com))).collect();
     let rot: Vec<Option<Mat3>> = poses.iter().map(|p| p.map(|f| f.rot)).collect();
     let acc = second_derivative(&com, h);
@@ -260,7 +260,7 @@ pub fn inverse_dynamics(
     let mut frames = vec![[[None; 3]; 2]; n];
     for side in 0..2 {
         let leg = &inertia[side];
-        let pick = |k: usize| -> Vec<Option<Frame>> { poses.iter().map(|p| [p[side].thigh, p[side].shank, p[side].foot][k]).collect() };
+        let pick = |k: usize| -> Vec<Option<Pose>> { poses.iter().map(|p| [p[side].thigh, p[side].shank, p[side].foot][k]).collect() };
         let (thigh_p, shank_p, foot_p) = (pick(0), pick(1), pick(2));
         let motion =
             [segment_motion(&thigh_p, &leg.thigh, h), segment_motion(&shank_p, &leg.shank, h), segment_motion(&foot_p, &leg.foot, h)];

@@ -12,7 +12,7 @@
 
 use crate::anatomy::{JointKind, Landmark, LandmarkKind, SegmentKind, Side};
 use crate::error::{Error, Result};
-use crate::geom::{Frame, Mat3, Vec3, v3};
+use crate::geom::{Mat3, Pose, Vec3, v3};
 use crate::settings::Range;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -192,7 +192,7 @@ pub struct ReferencePosture {
 
 impl ReferencePosture {
     /// The pose of a segment's frame in the pelvis frame.
-    pub fn pose(&self, seg: SegmentKind) -> Frame {
+    pub fn pose(&self, seg: SegmentKind) -> Pose {
         let p = match seg {
             SegmentKind::Pelvis => &self.pelvis,
             SegmentKind::Thigh => &self.thigh,
@@ -216,10 +216,10 @@ pub struct SegmentPose {
 }
 
 impl SegmentPose {
-    /// As a [`Frame`].
-    pub fn frame(&self) -> Frame {
+    /// As a [`Pose`].
+    pub fn frame(&self) -> Pose {
         let r = &self.rotation;
-        Frame { rot: Mat3::new(r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2]), origin: v3(self.origin) }
+        Pose { rot: Mat3::new(r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2]), origin: v3(self.origin) }
     }
 }
 

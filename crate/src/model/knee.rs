@@ -15,7 +15,7 @@
 //! in both sagittal components: the roll and the centre follow the femoral condyles' size. The
 //! left leg's are the same vectors (they have no mediolateral component).
 
-use crate::geom::{Frame, Vec3};
+use crate::geom::{Pose, Vec3};
 use crate::model::database::{DbKneeKinematics, table_row};
 
 /// The rolling knee of one scaled leg.
@@ -29,7 +29,7 @@ pub struct ScaledKnee {
 impl ScaledKnee {
     /// From the database's block: each vector turned from the database's shank body axes into
     /// its shank anatomical axes (`body_to_anatomical`, a rotation) and scaled by `factor`.
-    pub fn new(db: &DbKneeKinematics, body_to_anatomical: &Frame, factor: f64) -> ScaledKnee {
+    pub fn new(db: &DbKneeKinematics, body_to_anatomical: &Pose, factor: f64) -> ScaledKnee {
         let turn = |x: f64, y: f64| body_to_anatomical.vector_to_parent(&Vec3::new(x, y, 0.0)) * factor;
         let rows = db
             .rows
@@ -65,12 +65,12 @@ mod tests {
     fn the_table_is_interpolated_and_turned_into_the_anatomical_axes() {
         let db =
             DbKneeKinematics { rows: vec![[0.0, 0.0, 0.0, -0.01, 0.003], [90.0, 0.018, -0.009, 0.003, -0.016]], source: String::new() };
-        let k = ScaledKnee::new(&db, &Frame::identity(), 0.5);
+        let k = ScaledKnee::new(&db, &Pose::identity(), 0.5);
         assert!((k.roll(45.0) - Vec3::new(0.0045, -0.00225, 0.0)).norm() < 1e-15);
         assert!((k.centre(120.0) - Vec3::new(0.0015, -0.008, 0.0)).norm() < 1e-15);
         assert!((k.centre(-5.0) - Vec3::new(-0.005, 0.0015, 0.0)).norm() < 1e-15);
         // A body frame turned 90 deg about Z: the body's X is the anatomical Y.
-        let quarter = Frame {
+        let quarter = Pose {
             rot: *nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::z_axis(), std::f64::consts::FRAC_PI_2).matrix(),
             origin: Vec3::zeros(),
         };

@@ -10,7 +10,7 @@
 //! on the patella balances the two: `F_pf = -f (u_q + r u_l)`, with u_q the unit pull of the
 //! tendon towards its thigh point and u_l that of the ligament towards the tuberosity.
 
-use crate::geom::{Frame, Vec3};
+use crate::geom::{Pose, Vec3};
 use crate::model::database::{DbPatella, table_value};
 use crate::settings::PatellarForceRatio;
 
@@ -51,7 +51,7 @@ impl ScaledPatella {
 
     /// The patella point (lab, m) of a component inserting at `insertion` (lab, m) on a shank
     /// posed at `shank`, at knee flexion `knee_deg`.
-    pub fn patella_point(&self, insertion: &Vec3, shank: &Frame, knee_deg: f64) -> Vec3 {
+    pub fn patella_point(&self, insertion: &Vec3, shank: &Pose, knee_deg: f64) -> Vec3 {
         let a = self.tendon_angle_deg(knee_deg).to_radians();
         insertion + shank.vector_to_parent(&Vec3::new(a.sin(), a.cos(), 0.0)) * self.ligament_length_m
     }
@@ -72,7 +72,7 @@ mod tests {
     #[test]
     fn the_patella_lies_on_the_ligament_at_the_tabulated_angle() {
         let p = patella();
-        let shank = Frame::identity();
+        let shank = Pose::identity();
         let s = Vec3::new(0.03, -0.07, 0.0);
         for (knee, angle) in [(0.0, 20.0), (45.0, 5.0), (90.0, -10.0), (120.0, -10.0), (-5.0, 20.0)] {
             let d = p.patella_point(&s, &shank, knee) - s;

@@ -13,8 +13,8 @@
 //! Everything here is in the lab frame, m.
 
 use crate::anatomy::{JointKind, SegmentKind};
-use crate::geom::{Frame, Vec3, unit};
-use crate::model::frames::JointAngles;
+use crate::geom::{Pose, Vec3, unit};
+use crate::model::anatomical::JointAngles;
 use crate::model::scaling::ScaledLeg;
 use crate::model::wrap::{Cylinder, Wrap};
 
@@ -22,19 +22,19 @@ use crate::model::wrap::{Cylinder, Wrap};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LegPoses {
     /// Pelvis.
-    pub pelvis: Frame,
+    pub pelvis: Pose,
     /// Thigh.
-    pub thigh: Frame,
+    pub thigh: Pose,
     /// Shank.
-    pub shank: Frame,
+    pub shank: Pose,
     /// Foot.
-    pub foot: Frame,
+    pub foot: Pose,
 }
 
 impl LegPoses {
     /// The pose of a segment.
     #[inline]
-    pub fn of(&self, seg: SegmentKind) -> &Frame {
+    pub fn of(&self, seg: SegmentKind) -> &Pose {
         match seg {
             SegmentKind::Pelvis => &self.pelvis,
             SegmentKind::Thigh => &self.thigh,
@@ -126,7 +126,7 @@ pub struct PathWorkspace {
 }
 
 /// The patellar cylinder of a leg in the lab.
-pub fn cylinder_in_lab(leg: &ScaledLeg, thigh: &Frame) -> Cylinder {
+pub fn cylinder_in_lab(leg: &ScaledLeg, thigh: &Pose) -> Cylinder {
     let c = &leg.cylinder_in_thigh;
     Cylinder {
         centre: thigh.point_to_parent(&c.centre),

@@ -32,9 +32,9 @@
 
 use crate::anatomy::{Landmark, LandmarkKind, SegmentKind, Side};
 use crate::error::{Error, Result};
-use crate::geom::{Frame, Mat3, Vec3, mirror_z, v3};
+use crate::geom::{Mat3, Pose, Vec3, mirror_z, v3};
+use crate::model::anatomical::{self, LandmarkSet, Leg, Pelvis};
 use crate::model::database::{AngleRange, Database};
-use crate::model::frames::{self, LandmarkSet, Leg, Pelvis};
 use crate::model::knee::ScaledKnee;
 use crate::model::landmarks::LandmarkPairs;
 use crate::model::patella::ScaledPatella;
@@ -279,7 +279,7 @@ pub struct ScaledModel {
     /// The database's anatomical frames the scaling used (pelvis, thigh, shank, foot; in its
     /// pelvis frame): built from its bony landmarks, or from its virtual markers for the roles
     /// compared like for like.
-    pub database_frames: [Frame; 4],
+    pub database_frames: [Pose; 4],
     /// Left, right.
     pub legs: [ScaledLeg; 2],
     /// Scaling warnings: factors outside 0.5-2.0 and left-right differences over 15 %, each
@@ -321,21 +321,21 @@ fn database_hip_centre(set: &LandmarkSet) -> Result<Vec3> {
     match set.get(Landmark::new(LandmarkKind::HJC, Side::Right)) {
         Some(p) => Ok(p),
         None => {
-            let pelvis = frames::pelvis(set)?;
-            Ok(pelvis.frame.point_to_parent(&frames::harrington_hjc_local(&pelvis, Side::Right)))
+            let pelvis = anatomical::pelvis(set)?;
+            Ok(pelvis.frame.point_to_parent(&anatomical::harrington_hjc_local(&pelvis, Side::Right)))
         }
     }
 }
 
 /// The database's anatomical frames (pelvis, thigh, shank, foot, in chain order) in its pelvis
 /// frame, built by the same rules as the child's.
-pub fn database_frames(db: &Database) -> Result<[Frame; 4]> {
+pub fn database_frames(db: &Database) -> Result<[Pose; 4]> {
     let lm = database_landmarks(db);
     let get = |l: Landmark| lm.get(&l).copied();
     let label = format!("database {}", db.name);
     let set = LandmarkSet { label: &label, get: &get };
-    let pelvis = frames::pelvis(&set)?;
-    let leg = frames::leg(&set, Side::Right, database_hip_centre(&set)?)?;
+    let pelvis = anatomical::pelvis(&set)?;
+    let leg = anatomical::leg(&set, Side::Right, database_hip_centre(&set)?)?;
     Ok([pelvis.frame, leg.thigh, leg.shank, leg.foot])
 }
 
@@ -547,16 +547,16 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
         format!("database {} (with its marker set)", db.name)
     };
     let db_set = LandmarkSet { label: &db_label, get: &db_get };
-    let db_pelvis_frame = frames::pelvis(&db_set)?.frame;
+    let db_pelvis_frame = anatomical::pelvis(&db_set)?.frame;
     let db_hjc = database_hip_centre(&db_set)?;
-    let db_leg = frames::leg(&db_set, Side::Right, db_hjc)?;
+    let db_leg = anatomical::leg(&db_set, Side::Right, db_hjc)?;
     let db_frames = [db_pelvis_frame, db_leg.thigh, db_leg.shank, db_leg.foot];
     let db_frame = |seg: SegmentKind| db_frames[seg.chain_index()];
 
-    let pelvis = frames::pelvis(child)?;
+    let pelvis = anatomical::pelvis(child)?;
     // Harrington's regression takes the bony pelvic width and depth (its landmarks were located
     // on MRI), in the frame the scaling uses.
-    let bone_pelvis = frames::pelvis(&bone)?;
+    let bone_pelvis = anatomical::pelvis(&bone)?;
     let regression_pelvis = Pelvis { frame: pelvis.frame, ..bone_pelvis };
     let pm = pelvis_measures(
         &Side3 { lm: child, side: Side::Right, hjc: Vec3::zeros(), leg: None },
@@ -572,7 +572,7 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
     let mut hjc_lab = [Vec3::zeros(); 2];
     for side in Side::BOTH {
         let scaled_db = h_db[side.index()].component_mul(&pelvis_factors.vec());
-        hjc_lab[side.index()] = frames::hip_centre(child, &regression_pelvis, side, settings.hip_centre, &scaled_db)?;
+        hjc_lab[side.index()] = anatomical::hip_centre(child, &regression_pelvis, side, settings.hip_centre, &scaled_db)?;
     }
     let h_sub = hjc_lab.map(|h| pelvis.frame.point_to_local(&h));
     let pelvic: Vec<(Vec3, Vec3)> = [
@@ -624,14 +624,14 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
     };
     // The database's shank body axes in its shank anatomical axes (the knee block's vectors
     // are in the body's).
-    let shank_body_to_anatomical = Frame {
+    let shank_body_to_anatomical = Pose {
         rot: db_frame(SegmentKind::Shank).rot.transpose() * db.reference_posture.pose(SegmentKind::Shank).rot,
         origin: Vec3::zeros(),
     };
     let mut legs = Vec::with_capacity(2);
     for side in Side::BOTH {
         let hjc = hjc_lab[side.index()];
-        let leg = frames::leg(child, side, hjc)?;
+        let leg = anatomical::leg(child, side, hjc)?;
         let m = leg_measures(
             &Side3 { lm: child, side, hjc, leg: Some(&leg) },
             &Side3 { lm: &db_set, side: Side::Right, hjc: db_hjc, leg: Some(&db_leg) },
@@ -726,7 +726,7 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
 
 impl ScaledLeg {
     /// The static-trial frame of a segment (lab).
-    pub fn static_frame(&self, seg: SegmentKind, pelvis: &Frame) -> Frame {
+    pub fn static_frame(&self, seg: SegmentKind, pelvis: &Pose) -> Pose {
         match seg {
             SegmentKind::Pelvis => *pelvis,
             SegmentKind::Thigh => self.static_frames.thigh,

@@ -16,8 +16,8 @@ use crate::geom::Vec3;
 use crate::input::{InputFlag, Motion, Trial};
 use crate::kinetics::JointLoad;
 use crate::loads::{ContactForce, contact_force_lab, patellofemoral_force_lab};
+use crate::model::anatomical::{self, JointAngles};
 use crate::model::database::Database;
-use crate::model::frames::{self, JointAngles};
 use crate::model::landmarks::LandmarkPairs;
 use crate::model::paths::{self, LegPoses, MuscleLines, PathError, PathWorkspace};
 use crate::model::scaling::{self, LegScale, PelvisScale, ScaledLeg, ScaledModel};
@@ -940,7 +940,7 @@ fn solve_leg_frame(inputs: &FrameInputs, leg: &ScaledLeg, st: &mut LegState, f: 
             return LegFrame::skipped(format!("{seg} pose missing (fewer than 3 tracking markers in this frame)"), None);
         }
     };
-    let angles = frames::joint_angles(&p.pelvis, &p.thigh, &p.shank, &p.foot);
+    let angles = anatomical::joint_angles(&p.pelvis, &p.thigh, &p.shank, &p.foot);
     let loads = match loads {
         [Some(h), Some(k), Some(a)] => [h, k, a],
         _ => {

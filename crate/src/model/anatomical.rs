@@ -7,7 +7,7 @@
 
 use crate::anatomy::{Landmark, LandmarkKind, Side};
 use crate::error::{Error, Result};
-use crate::geom::{Frame, Vec3, perpendicular_unit, unit};
+use crate::geom::{Pose, Vec3, perpendicular_unit, unit};
 use crate::settings::HipCentreMethod;
 
 /// Landmark positions in one common frame (lab or database pelvis), with a label for messages
@@ -37,7 +37,7 @@ impl LandmarkSet<'_> {
 pub struct Pelvis {
     /// Origin mid-ASIS; Z = unit(RASIS - LASIS); X anterior in the plane of the ASIS and the
     /// mid-PSIS (or sacrum); Y = Z × X.
-    pub frame: Frame,
+    pub frame: Pose,
     /// Inter-ASIS width PW, m.
     pub width_m: f64,
     /// Mid-ASIS to mid-PSIS (or sacrum) depth PD, m.
@@ -65,7 +65,7 @@ pub fn pelvis(lm: &LandmarkSet) -> Result<Pelvis> {
     let x = perpendicular_unit(&(origin - back), &z)
         .ok_or_else(|| Error::Data(format!("{}: the PSIS/sacrum lies on the inter-ASIS line; the pelvis frame is undefined", lm.label)))?;
     let y = z.cross(&x);
-    Ok(Pelvis { frame: Frame::from_axes(origin, x, y, z), width_m: (rasis - lasis).norm(), depth_m: (origin - back).norm(), used_sacrum })
+    Ok(Pelvis { frame: Pose::from_axes(origin, x, y, z), width_m: (rasis - lasis).norm(), depth_m: (origin - back).norm(), used_sacrum })
 }
 
 /// Harrington et al. 2007 hip joint centre, in the pelvis frame, m:
@@ -93,12 +93,12 @@ pub fn hip_centre(lm: &LandmarkSet, pelvis: &Pelvis, side: Side, method: HipCent
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Leg {
     /// Thigh: origin HJC, Y = unit(HJC - KJC), Z ⟂ Y in the plane of HJC, LE, ME pointing right.
-    pub thigh: Frame,
+    pub thigh: Pose,
     /// Shank: origin KJC, Y = unit(KJC - AJC), Z ⟂ Y in the plane of KJC, LM, MM pointing right.
-    pub shank: Frame,
+    pub shank: Pose,
     /// Foot: origin AJC, X = unit(mid(MT1, MT5H) - CALC), Z ⟂ X in the plane of CALC, MT1, MT5H
     /// pointing right, Y = Z × X.
-    pub foot: Frame,
+    pub foot: Pose,
     /// Knee flexion axis: unit(LE - ME) oriented to +Z (the epicondylar axis).
     pub knee_axis: Vec3,
     /// Ankle flexion axis: the malleolar axis, oriented to +Z.
@@ -131,15 +131,15 @@ pub fn leg(lm: &LandmarkSet, side: Side, hjc: Vec3) -> Result<Leg> {
 
     let ty = unit(&(hjc - kjc)).ok_or_else(|| undefined("thigh"))?;
     let tz = perpendicular_unit(&epi_right, &ty).ok_or_else(|| undefined("thigh"))?;
-    let thigh = Frame::from_axes(hjc, ty.cross(&tz), ty, tz);
+    let thigh = Pose::from_axes(hjc, ty.cross(&tz), ty, tz);
 
     let sy = unit(&(kjc - ajc)).ok_or_else(|| undefined("shank"))?;
     let sz = perpendicular_unit(&mal_right, &sy).ok_or_else(|| undefined("shank"))?;
-    let shank = Frame::from_axes(kjc, sy.cross(&sz), sy, sz);
+    let shank = Pose::from_axes(kjc, sy.cross(&sz), sy, sz);
 
     let fx = unit(&((mt1 + mt5h) / 2.0 - calc)).ok_or_else(|| undefined("foot"))?;
     let fz = perpendicular_unit(&foot_right, &fx).ok_or_else(|| undefined("foot"))?;
-    let foot = Frame::from_axes(ajc, fx, fz.cross(&fx), fz);
+    let foot = Pose::from_axes(ajc, fx, fz.cross(&fx), fz);
 
     Ok(Leg {
         thigh,
@@ -177,14 +177,14 @@ impl JointAngles {
 }
 
 /// The Z rotation of a Z-X-Y Cardan decomposition of `distal` relative to `proximal`, deg.
-pub fn cardan_z_deg(proximal: &Frame, distal: &Frame) -> f64 {
+pub fn cardan_z_deg(proximal: &Pose, distal: &Pose) -> f64 {
     let r = proximal.rot.tr_mul(&distal.rot);
     // R = Rz(a) Rx(b) Ry(c): its second column is (-sin a cos b, cos a cos b, sin b).
     (-r[(0, 1)]).atan2(r[(1, 1)]).to_degrees()
 }
 
 /// Hip, knee and ankle angles from segment poses.
-pub fn joint_angles(pelvis: &Frame, thigh: &Frame, shank: &Frame, foot: &Frame) -> JointAngles {
+pub fn joint_angles(pelvis: &Pose, thigh: &Pose, shank: &Pose, foot: &Pose) -> JointAngles {
     JointAngles {
         hip_flexion: cardan_z_deg(pelvis, thigh),
         // Knee flexion moves the shank posteriorly: a negative rotation about +Z.
@@ -200,16 +200,16 @@ mod tests {
 
     #[test]
     fn cardan_z_recovers_a_pure_flexion() {
-        let a = Frame::identity();
+        let a = Pose::identity();
         for deg in [-30.0f64, 0.0, 45.0, 100.0] {
-            let b = Frame { rot: Rotation3::from_axis_angle(&Vec3::z_axis(), deg.to_radians()).into_inner(), origin: Vec3::zeros() };
+            let b = Pose { rot: Rotation3::from_axis_angle(&Vec3::z_axis(), deg.to_radians()).into_inner(), origin: Vec3::zeros() };
             assert!((cardan_z_deg(&a, &b) - deg).abs() < 1e-12);
         }
     }
 
     #[test]
     fn harrington_is_symmetric_and_in_millimetres() {
-        let p = Pelvis { frame: Frame::identity(), width_m: 0.2, depth_m: 0.15, used_sacrum: false };
+        let p = Pelvis { frame: Pose::identity(), width_m: 0.2, depth_m: 0.15, used_sacrum: false };
         let r = harrington_hjc_local(&p, Side::Right);
         let l = harrington_hjc_local(&p, Side::Left);
         assert!((r.x - (-0.24 * 150.0 - 9.9) / 1000.0).abs() < 1e-15);
