@@ -5,6 +5,7 @@
 
 mod common;
 
+use common::{shared_path as shared, skip};
 use kneeload::Error;
 use kneeload::anatomy::{Landmark, LandmarkKind, SegmentKind, Side};
 use kneeload::geom::{Vec3, v3};
@@ -81,14 +82,6 @@ const KNEE_SITES: [(&str, &str); 14] = [
 
 const QUADRICEPS: [&str; 5] = ["rectus femoris", "vastus lateralis", "vastus medialis", "vastus intermedius", "vastus medialis oblique"];
 const HAMSTRINGS: [&str; 4] = ["biceps femoris long head", "biceps femoris short head", "semimembranosus", "semitendinosus"];
-
-fn shared(rel: &str) -> Option<PathBuf> {
-    common::shared_path(rel)
-}
-
-fn skip(what: &str) {
-    println!("SKIPPED: ../shared is absent, so {what} was not checked");
-}
 
 fn db() -> Database {
     Database::default_database()

@@ -16,7 +16,7 @@ use kneeload::settings::{PatellaMechanism, Settings};
 /// The KKT conditions of `q` for `p`, with multipliers of its own: in the box; `λ` the least
 /// squares fit of the free variables' stationarity `φ_i'(q_i) = (Aᵀλ)_i` (a variable is free
 /// when more than 1e-9 inside its bounds); then for every variable `g_i = φ_i'(q_i) - (Aᵀλ)_i`
-/// zero when free, `>= 0` at its lower bound, `<= 0` at its upper one, each to `tol` times the
+/// zero when free, `>= 0` at its lower bound, `<= 0` at its upper one, each relative to the
 /// gradient's magnitude. Returns the worst relative violation.
 fn kkt_violation(p: &QpProblem, q: &[f64]) -> f64 {
     use nalgebra::{DMatrix, DVector};

@@ -40,6 +40,11 @@ pub fn shared_path(rel: &str) -> Option<PathBuf> {
     None
 }
 
+/// Says that a test's part needing ../shared was skipped ([`shared_path`] found it absent).
+pub fn skip(what: &str) {
+    println!("SKIPPED: ../shared is absent, so {what} was not checked");
+}
+
 /// `../shared/data/<name>` ([`shared_path`]).
 pub fn shared(name: &str) -> Option<PathBuf> {
     shared_path(&format!("data/{name}"))

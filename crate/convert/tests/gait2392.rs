@@ -8,19 +8,12 @@
 #[path = "../../../tests/common/mod.rs"]
 mod common;
 
+use common::{shared_path as shared, skip};
 use kneeload::geom::{Vec3, v3};
 use kneeload::model::database::{DEFAULT_DATABASE_JSON, Database};
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
-
-fn shared(rel: &str) -> Option<PathBuf> {
-    common::shared_path(rel)
-}
-
-fn skip(what: &str) {
-    println!("SKIPPED: ../shared is absent, so {what} was not checked");
-}
 
 fn db() -> Database {
     Database::default_database()

@@ -335,7 +335,6 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
     // Motion trial, in the lab frame (m).
     let mo = &desc.motion;
     let (motion_sf, motion_unit, rate, time, lab_motion) = read_motion(&desc, description_file, source)?;
-    let motion_duration = time.last().copied().unwrap_or(0.0) - time.first().copied().unwrap_or(0.0);
 
     // Tracking markers per segment (the motion's length unit is checked with them, before the
     // lab axes are looked for in the motion).
@@ -394,7 +393,7 @@ pub fn load_trial(description_text: &str, description_file: &str, source: &dyn F
 
     let emg = match &desc.emg {
         None => None,
-        Some(e) => Some(load_emg(e, desc.force_plates.as_ref(), source, description_file, motion_duration, &mo.file)?),
+        Some(e) => Some(load_emg(e, desc.force_plates.as_ref(), source, description_file, frames.duration_s(), &mo.file)?),
     };
 
     let static_file = st.file.clone();
