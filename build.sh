@@ -194,7 +194,7 @@ case "${1:-build}" in
         "$TARGET_DIR/release/kneeload" sensitivity mas fixtures/demo-child --out out/e2e/cli-mas --force
         "$TARGET_DIR/release/kneeload" sensitivity grf fixtures/demo-child/kneeload-plates.json --out out/e2e/cli-grf --force
         "$TARGET_DIR/release/kneeload" analyse fixtures/demo-child --out out/e2e/cli-analyse --force
-        "$TARGET_DIR/release/kneeload" whatif fixtures/demo-child --out out/e2e/cli-whatif --force --preset "anteromedial tibial tubercle transfer" --side right
+        "$TARGET_DIR/release/kneeload" whatif fixtures/demo-child --out out/e2e/cli-whatif --force --procedure "anteromedial tibial tubercle transfer" --side right
         node --test tests/e2e/
         ;;
     gates)

@@ -224,7 +224,7 @@ fn mas_bar_heights_are_the_summarys_changes() {
 fn whatif_figure_puts_the_baseline_beside_the_change() {
     let t = trial(&fixture("demo-child"));
     let db = Database::default_database();
-    let w = analysis::whatif::presets(Side::Right).into_iter().next().unwrap();
+    let w = analysis::whatif::procedures(Side::Right).into_iter().next().unwrap();
     let c = analysis::whatif::compare(&t, &db, &w).unwrap();
     let (b, m) = (kneeload::plots::RunSeries::from_results(&c.baseline), kneeload::plots::RunSeries::from_results(&c.modified));
     let svg = kneeload::plots::whatif_svg(&b, &m, &w.sides, 1000, 900).unwrap();

@@ -374,7 +374,7 @@ fn mutated_inputs_never_panic_hang_or_refuse_without_a_location() {
         fuzz_json("database", DEFAULT_DATABASE_JSON, "database.json", n / 2, &mut rng, |t, name| Database::from_json(t, name).map(|_| ()));
     failures.extend(f);
     report.push(format!("database: {c:?}"));
-    let whatif = serde_json::to_string_pretty(&kneeload::analysis::whatif::presets(kneeload::anatomy::Side::Right)[0]).unwrap();
+    let whatif = serde_json::to_string_pretty(&kneeload::analysis::whatif::procedures(kneeload::anatomy::Side::Right)[0]).unwrap();
     let (f, c) = fuzz_json("what-if", &whatif, "whatif.json", n, &mut rng, |t, name| {
         WhatIf::from_json_for(t, name, &Database::default_database()).map(|_| ())
     });

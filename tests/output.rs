@@ -71,6 +71,8 @@ fn an_out_that_is_a_file_is_refused_before_the_run() {
         vec!["analyse", s(&demo), "--out", s(&out), "--force"],
         vec!["sensitivity", "mas", s(&demo), "--out", s(&out)],
         vec!["sensitivity", "grf", s(&demo), "--out", s(&out)],
+        vec!["whatif", s(&demo), "--out", s(&out), "--procedure", "anteromedial tibial tubercle transfer"],
+        // `--preset`, the former name, is still read.
         vec!["whatif", s(&demo), "--out", s(&out), "--preset", "anteromedial tibial tubercle transfer"],
         vec!["demo", "--out", s(&out), "--force"],
     ] {

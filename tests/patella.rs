@@ -288,9 +288,12 @@ fn a_tubercle_transfer_and_the_sensitivity_studies_run_with_the_tendon() {
     let s = Settings { patella: PatellaMechanism::Tendon, ..t.description.settings.clone() };
     // Anteromedialisation moves the tuberosity forward: with the ligament's line that lengthens
     // the extensor arm, so the quadriceps need less force and the knee less compression.
-    let c =
-        whatif::compare(&t.with_settings(s.clone()), &db, &whatif::preset("anteromedial tibial tubercle transfer", Side::Right).unwrap())
-            .unwrap();
+    let c = whatif::compare(
+        &t.with_settings(s.clone()),
+        &db,
+        &whatif::procedure("anteromedial tibial tubercle transfer", Side::Right).unwrap(),
+    )
+    .unwrap();
     let peak = |side: Side, what: &str| c.peaks.iter().find(|p| p.side == side && p.outcome == what).unwrap().clone();
     let dp = peak(Side::Right, "knee_dp_bw");
     assert!(dp.modified > dp.baseline + 0.05, "right compression {:.3} -> {:.3} xBW", dp.baseline, dp.modified);

@@ -102,7 +102,7 @@ fn grf_sensitivity_scales_compression_with_the_vertical_reaction_only() {
 fn whatif_file_and_database_round_trip() {
     let (t, db, p, _) = demo();
     for side in Side::BOTH {
-        for w in whatif::presets(side) {
+        for w in whatif::procedures(side) {
             let text = serde_json::to_string_pretty(&w).unwrap();
             assert_eq!(whatif::WhatIf::from_json(&text, "w.json").unwrap(), w);
             let changed = whatif::apply(&p.model, &db, &w).unwrap();
@@ -128,7 +128,7 @@ fn whatif_file_and_database_round_trip() {
 #[test]
 fn tibial_tubercle_anteriorisation_moves_the_knee_shear_anteriorly() {
     let (t, db, _, _) = demo();
-    let w = whatif::presets(Side::Right).into_iter().next().unwrap();
+    let w = whatif::procedures(Side::Right).into_iter().next().unwrap();
     let c = whatif::compare(&t, &db, &w).unwrap();
     let get = |side: Side, name: &str| c.peaks.iter().find(|p| p.side == side && p.outcome == name).unwrap();
     // The untouched leg is unchanged, bit for bit.
@@ -143,14 +143,14 @@ fn tibial_tubercle_anteriorisation_moves_the_knee_shear_anteriorly() {
 }
 
 #[test]
-fn presets_by_name_and_attachment_moves_build_the_same_whatifs() {
+fn procedures_by_name_and_attachment_moves_build_the_same_whatifs() {
     let db = Database::default_database();
-    let tt = whatif::preset("anteromedial tibial tubercle transfer", Side::Left).unwrap();
-    assert_eq!(tt, whatif::presets(Side::Left)[0]);
-    let e = whatif::preset("knee replacement", Side::Right).unwrap_err().to_string();
+    let tt = whatif::procedure("anteromedial tibial tubercle transfer", Side::Left).unwrap();
+    assert_eq!(tt, whatif::procedures(Side::Left)[0]);
+    let e = whatif::procedure("knee replacement", Side::Right).unwrap_err().to_string();
     assert!(
         e.contains(
-            "no what-if preset \"knee replacement\" (expected one of: \"anteromedial tibial tubercle transfer\", \"rectus femoris transfer"
+            "no what-if procedure \"knee replacement\" (expected one of: \"anteromedial tibial tubercle transfer\", \"rectus femoris transfer"
         ),
         "{e}"
     );

@@ -47,7 +47,7 @@ fn options(v: Value) -> JsValue {
 }
 
 fn tt_choice() -> JsValue {
-    options(json!({"kind": "preset", "name": reference::WHATIF_PRESET, "side": "right"}))
+    options(json!({"kind": "procedure", "name": reference::WHATIF_PROCEDURE, "side": "right"}))
 }
 
 #[wasm_bindgen_test]
@@ -92,10 +92,10 @@ fn analyses_binding_gives_the_native_table_and_emg_agreement() {
 fn whatif_binding_gives_the_native_comparison() {
     let want = reference();
     run(&JsValue::UNDEFINED).unwrap();
-    // The choices: the presets, the shared sites (with their segment), every muscle.
+    // The choices: the procedures, the shared sites (with their segment), every muscle.
     let choices = json_of(&kneeload::wasm::whatif_choices().unwrap());
-    let presets: Vec<&str> = choices["presets"].as_array().unwrap().iter().map(|p| p["name"].as_str().unwrap()).collect();
-    assert_eq!(presets, ["anteromedial tibial tubercle transfer", "rectus femoris transfer to the sartorius insertion"]);
+    let procedures: Vec<&str> = choices["procedures"].as_array().unwrap().iter().map(|p| p["name"].as_str().unwrap()).collect();
+    assert_eq!(procedures, ["anteromedial tibial tubercle transfer", "rectus femoris transfer to the sartorius insertion"]);
     let targets = choices["targets"].as_array().unwrap();
     let qt = targets.iter().find(|t| t["name"] == "quadriceps tendon").expect("the quadriceps tendon site");
     assert_eq!((qt["kind"].as_str(), qt["segment"].as_str()), (Some("site"), Some("shank")));
@@ -118,7 +118,7 @@ fn whatif_binding_gives_the_native_comparison() {
     reference::compare(&db, &w["database"], 1e-12, "database").unwrap();
     // The what-if's own description, reusable as the CLI's --file.
     let spec = whatif::WhatIf::from_json(&text(&out, "whatif"), "whatif.json").unwrap();
-    assert_eq!(spec, whatif::preset(reference::WHATIF_PRESET, kneeload::anatomy::Side::Right).unwrap());
+    assert_eq!(spec, whatif::procedure(reference::WHATIF_PROCEDURE, kneeload::anatomy::Side::Right).unwrap());
     // The figure, drawn on the main thread.
     let svg = kneeload::wasm::whatif_svg(&field(&out, "baseline"), &field(&out, "modified"), &field(&out, "sides"), 900, 900).unwrap();
     assert!(svg.contains("right baseline") && svg.contains("right what-if"), "what-if figure legend");
@@ -138,8 +138,8 @@ fn whatif_binding_gives_the_native_comparison() {
     ))
     .unwrap_err();
     assert!(text(&err, "message").contains("at least one leg"));
-    let err = kneeload::wasm::run_whatif(&options(json!({"kind": "preset", "name": "knee replacement", "side": "left"}))).unwrap_err();
-    assert!(text(&err, "message").contains("no what-if preset \"knee replacement\""));
+    let err = kneeload::wasm::run_whatif(&options(json!({"kind": "procedure", "name": "knee replacement", "side": "left"}))).unwrap_err();
+    assert!(text(&err, "message").contains("no what-if procedure \"knee replacement\""));
 }
 
 #[wasm_bindgen_test]

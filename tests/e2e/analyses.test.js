@@ -26,7 +26,7 @@ let requests = [];
 test.before(async () => {
   assert.ok(fs.existsSync(PAGE), PAGE + " is missing: run bash build.sh page");
   assert.ok(fs.existsSync(path.join(CLI_ANALYSE, "table_3_2.csv")), "the CLI's analyses are missing: kneeload analyse fixtures/demo-child --out out/e2e/cli-analyse");
-  assert.ok(fs.existsSync(path.join(CLI_WHATIF, "whatif_database.json")), "the CLI's what-if is missing: kneeload whatif fixtures/demo-child --out out/e2e/cli-whatif --preset '" + TT + "'");
+  assert.ok(fs.existsSync(path.join(CLI_WHATIF, "whatif_database.json")), "the CLI's what-if is missing: kneeload whatif fixtures/demo-child --out out/e2e/cli-whatif --procedure '" + TT + "'");
   browser = await launch();
   browser.context.on("request", (r) => requests.push(r.url()));
 });
@@ -91,9 +91,9 @@ test("what-if: the tibial tubercle transfer's saved database is the CLI's, and i
   const { page, errors } = await openPage();
   await page.click("#demo");
   await page.waitForSelector('#analyses:not(.hidden) figure[data-plot="fig-3-1"] svg', { timeout: 90000 });
-  await page.waitForFunction((tt) => [.../** @type {NodeListOf<HTMLOptionElement>} */ (document.querySelectorAll("#wi-preset option"))].some((o) => o.value === tt), TT);
-  // Keyboard: the preset mode is the default; choose the preset and the leg, run.
-  await page.selectOption("#wi-preset", TT);
+  await page.waitForFunction((tt) => [.../** @type {NodeListOf<HTMLOptionElement>} */ (document.querySelectorAll("#wi-procedure option"))].some((o) => o.value === tt), TT);
+  // Keyboard: the procedure mode is the default; choose the procedure and the leg, run.
+  await page.selectOption("#wi-procedure", TT);
   await page.selectOption("#wi-side", "right");
   await page.focus("#wi-run");
   await page.keyboard.press("Enter");

@@ -35,7 +35,7 @@ async function openWithDemo(button) {
   await page.click(button || "#demo");
   await page.waitForSelector('#analyses:not(.hidden) figure[data-plot="fig-3-1"] svg', { timeout: 120000 });
   await page.waitForSelector("#sensitivity:not(.hidden)");
-  await page.waitForFunction(() => document.querySelectorAll("#wi-preset option").length > 0);
+  await page.waitForFunction(() => document.querySelectorAll("#wi-procedure option").length > 0);
   return { page, errors };
 }
 
@@ -115,8 +115,8 @@ test("plain words: the tables' labels, a failed what-if, Enter runs the what-if,
   assert.ok(headers.includes("p, left vs right (paired t)"), "Table 3.2's p column in words: " + headers.join(" | "));
   assert.ok((await page.locator("#table-3-2 tbody td", { hasText: "knee DP, compression − (×BW)" }).count()) === 2);
 
-  // A preset what-if, then a custom one the library refuses (a zero move): no stale "Done".
-  await page.selectOption("#wi-preset", "anteromedial tibial tubercle transfer");
+  // A procedure what-if, then a custom one the library refuses (a zero move): no stale "Done".
+  await page.selectOption("#wi-procedure", "anteromedial tibial tubercle transfer");
   await page.click("#wi-run");
   await page.waitForFunction(() => /^Done: /.test(document.getElementById("wi-status").textContent), null, { timeout: 90000 });
   assert.match(await page.textContent("#wi-shown"), /anteromedial tibial tubercle transfer \(right leg\)/);

@@ -74,13 +74,13 @@ pub fn compare(got: &Value, want: &Value, tol: f64, at: &str) -> Result<(), Stri
     }
 }
 
-/// The what-if the analyses reference holds: this preset on the right leg.
-pub const WHATIF_PRESET: &str = "anteromedial tibial tubercle transfer";
+/// The what-if the analyses reference holds: this procedure on the right leg.
+pub const WHATIF_PROCEDURE: &str = "anteromedial tibial tubercle transfer";
 
 /// The page's analyses on the demo child, as the library computes them (kept natively in
 /// `tests/data/demo-analyses-reference.json` by `tests/web_reference.rs`, checked against the
 /// wasm bindings by `tests/web_analyses.rs`): Table 3.2 and the sEMG agreement as text records;
-/// the [`WHATIF_PRESET`] what-if on the right leg (its peak records and values, every
+/// the [`WHATIF_PROCEDURE`] what-if on the right leg (its peak records and values, every
 /// [`STRIDE`]-th row of its comparison, the saved modified database) and the peaks of a run with
 /// that saved database.
 pub fn analyses_reference(trial: &kneeload::input::Trial, db: &kneeload::model::database::Database) -> Value {
@@ -88,7 +88,7 @@ pub fn analyses_reference(trial: &kneeload::input::Trial, db: &kneeload::model::
     let settings = &trial.description.settings;
     let r = kneeload::pipeline::run(&trial.with_settings(settings.clone()), db, Default::default()).expect("the demo runs");
     let study = analysis::study(&r, &trial.with_settings(settings.clone())).expect("the demo's analyses");
-    let w = whatif::preset(WHATIF_PRESET, kneeload::anatomy::Side::Right).expect("a preset");
+    let w = whatif::procedure(WHATIF_PROCEDURE, kneeload::anatomy::Side::Right).expect("a procedure");
     let cmp = whatif::compare(&trial.with_settings(settings.clone()), db, &w).expect("the what-if runs");
     let saved = cmp.saved_database(db).expect("the changed database");
     let again =
@@ -103,7 +103,7 @@ pub fn analyses_reference(trial: &kneeload::input::Trial, db: &kneeload::model::
         "table_3_2": analysis::table_records(&study.repetitions),
         "emg_agreement": emg::agreement_records(study.emg.as_deref().unwrap_or(&[])),
         "whatif": {
-            "preset": WHATIF_PRESET,
+            "procedure": WHATIF_PROCEDURE,
             "side": "right",
             "peak_records": whatif::peak_records(&cmp),
             "peaks": serde_json::to_value(&cmp.peaks).expect("peaks serialise"),

@@ -349,10 +349,10 @@
     if (seq !== st.seq) return;
     const c = m.choices;
     st.choices = c;
-    const keep = $("wi-preset").value;
-    $("wi-preset").replaceChildren(...c.presets.map((p) => el("option", { value: p.name, textContent: p.name })));
-    if (c.presets.some((p) => p.name === keep)) $("wi-preset").value = keep;
-    presetChanged();
+    const keep = $("wi-procedure").value;
+    $("wi-procedure").replaceChildren(...c.procedures.map((p) => el("option", { value: p.name, textContent: p.name })));
+    if (c.procedures.some((p) => p.name === keep)) $("wi-procedure").value = keep;
+    procedureChanged();
     const keepT = $("wi-target").value;
     const groups = [
       ["shared distal attachment sites", c.targets.filter((t) => t.kind === "site")],
@@ -364,14 +364,14 @@
     if (c.targets.some((t) => t.name === keepT)) $("wi-target").value = keepT;
   }
 
-  function presetChanged() {
-    const p = st.choices && st.choices.presets.find((x) => x.name === $("wi-preset").value);
-    $("wi-preset-description").textContent = p ? p.description : "";
+  function procedureChanged() {
+    const p = st.choices && st.choices.procedures.find((x) => x.name === $("wi-procedure").value);
+    $("wi-procedure-description").textContent = p ? p.description : "";
   }
 
   function modeChanged() {
     const custom = $("wi-mode-custom").checked;
-    $("wi-preset-box").classList.toggle("hidden", custom);
+    $("wi-procedure-box").classList.toggle("hidden", custom);
     $("wi-custom-box").classList.toggle("hidden", !custom);
   }
 
@@ -381,7 +381,7 @@
   }
 
   function choice() {
-    if ($("wi-mode-preset").checked) return { kind: "preset", name: $("wi-preset").value, side: $("wi-side").value };
+    if ($("wi-mode-procedure").checked) return { kind: "procedure", name: $("wi-procedure").value, side: $("wi-side").value };
     const sides = ["left", "right"].filter((s) => $("wi-" + s).checked);
     return { kind: "move", target: $("wi-target").value, sides, displacement_mm: [mm("wi-anterior"), mm("wi-proximal"), mm("wi-medial")] };
   }
@@ -492,9 +492,9 @@
     gaitExport("export-gait-events", "gait_events.csv", "events_csv");
     gaitExport("export-gait-muscles", "gait_muscles.csv", "muscles_csv");
     $("export-emg").addEventListener("click", () => st.analyses && st.analyses.emg && download("emg_agreement.csv", st.analyses.emg.csv, "text/csv"));
-    $("wi-mode-preset").addEventListener("change", modeChanged);
+    $("wi-mode-procedure").addEventListener("change", modeChanged);
     $("wi-mode-custom").addEventListener("change", modeChanged);
-    $("wi-preset").addEventListener("change", presetChanged);
+    $("wi-procedure").addEventListener("change", procedureChanged);
     $("wi-run").addEventListener("click", runWhatif);
     // Enter in a displacement field runs the what-if, as a form's submit would.
     for (const id of ["wi-anterior", "wi-proximal", "wi-medial"]) {

@@ -53,8 +53,8 @@ pub struct WhatIf {
     pub changes: Vec<Change>,
 }
 
-/// The built-in presets for `side`.
-pub fn presets(side: Side) -> Vec<WhatIf> {
+/// The built-in procedures for `side`: named surgical what-ifs.
+pub fn procedures(side: Side) -> Vec<WhatIf> {
     vec![
         WhatIf {
             name: "anteromedial tibial tubercle transfer".into(),
@@ -71,13 +71,13 @@ pub fn presets(side: Side) -> Vec<WhatIf> {
     ]
 }
 
-/// The preset called `name` for `side` (an error listing the presets when there is none).
-pub fn preset(name: &str, side: Side) -> Result<WhatIf> {
-    let all = presets(side);
+/// The procedure called `name` for `side` (an error listing the procedures when there is none).
+pub fn procedure(name: &str, side: Side) -> Result<WhatIf> {
+    let all = procedures(side);
     let names = all.iter().map(|w| format!("\"{}\"", w.name)).collect::<Vec<_>>().join(", ");
     all.into_iter()
         .find(|w| w.name == name)
-        .ok_or_else(|| Error::Setting(format!("no what-if preset \"{name}\" (expected one of: {names})")))
+        .ok_or_else(|| Error::Setting(format!("no what-if procedure \"{name}\" (expected one of: {names})")))
 }
 
 /// The segment holding the distal attachment of `name` (a muscle or a shared distal site): the

@@ -153,10 +153,11 @@ enum Cmd {
         /// Replace the results already in --out (never a folder holding other files).
         #[arg(long)]
         force: bool,
-        /// A preset (`anteromedial tibial tubercle transfer`, `rectus femoris transfer to the sartorius insertion`).
-        #[arg(long, conflicts_with = "file")]
-        preset: Option<String>,
-        /// The leg the preset applies to.
+        /// A named procedure (`anteromedial tibial tubercle transfer`, `rectus femoris transfer to the sartorius
+        /// insertion`); `--preset` is its former name.
+        #[arg(long, alias = "preset", conflicts_with = "file")]
+        procedure: Option<String>,
+        /// The leg the procedure applies to.
         #[arg(long, value_enum, default_value_t = Leg::Right)]
         side: Leg,
         /// A what-if JSON file (name, description, sides, changes).
@@ -272,8 +273,8 @@ pub fn main() -> ExitCode {
         Cmd::Sensitivity { study, input, out, force, model, trials, fraction, delta_mm } => {
             sensitivity(study, &input, &out, force, model.as_deref(), trials, fraction, delta_mm)
         }
-        Cmd::Whatif { input, out, force, preset, side, file, model } => {
-            whatif(&input, &out, force, preset.as_deref(), side, file.as_deref(), model.as_deref())
+        Cmd::Whatif { input, out, force, procedure, side, file, model } => {
+            whatif(&input, &out, force, procedure.as_deref(), side, file.as_deref(), model.as_deref())
         }
         Cmd::Validate { input, reference, model, out, force, every_strength_set } => {
             validate(&input, &reference, model.as_deref(), out.as_deref(), force, every_strength_set)
@@ -658,7 +659,7 @@ fn whatif(
     input: &Path,
     out: &Path,
     force: bool,
-    preset: Option<&str>,
+    procedure: Option<&str>,
     side: Leg,
     file: Option<&Path>,
     model: Option<&Path>,
@@ -672,14 +673,14 @@ fn whatif(
     let dir = OutputDir::check(out, force, Results::WhatIf)?;
     let trial = kneeload::files::load_trial_path(input)?;
     let db = kneeload::files::load_database(model)?;
-    let w: whatif::WhatIf = match (preset, file) {
-        (Some(name), _) => whatif::preset(name, side)?,
+    let w: whatif::WhatIf = match (procedure, file) {
+        (Some(name), _) => whatif::procedure(name, side)?,
         (None, Some(f)) => {
             let text =
                 std::fs::read_to_string(f).map_err(|e| kneeload::Error::Io { path: f.display().to_string(), message: e.to_string() })?;
             whatif::WhatIf::from_json_for(&text, &f.display().to_string(), &db)?
         }
-        (None, None) => return Err(kneeload::Error::Usage("give --preset NAME or --file WHATIF.json".into())),
+        (None, None) => return Err(kneeload::Error::Usage("give --procedure NAME or --file WHATIF.json".into())),
     };
     let cmp = whatif::compare(&trial, &db, &w)?;
     let (sb, sm) = (kneeload::plots::RunSeries::from_results(&cmp.baseline), kneeload::plots::RunSeries::from_results(&cmp.modified));

@@ -13,6 +13,7 @@
 use super::{error_value, from_js, series_from_js, series_to_js, set, to_js, usage_error, with_session};
 use crate::analysis::{self, StudyAnalyses, sensitivity, whatif};
 use crate::anatomy::{SegmentKind, Side};
+use crate::error::Error;
 use crate::figures;
 use crate::model::database::Database;
 use crate::plots::{self, RunSeries};
@@ -179,7 +180,7 @@ impl AnalysisFigures {
 }
 
 #[derive(Serialize)]
-struct PresetInfo {
+struct ProcedureInfo {
     name: String,
     description: String,
 }
@@ -198,19 +199,20 @@ struct Target {
 
 #[derive(Serialize)]
 struct Choices {
-    presets: Vec<PresetInfo>,
+    procedures: Vec<ProcedureInfo>,
     targets: Vec<Target>,
 }
 
-/// What a what-if can be made of on the last run's database: `{presets: [{name, description}],
-/// targets: [{name, kind, segment, muscles}]}`: the presets ([`whatif::presets`]), then the
+/// What a what-if can be made of on the last run's database: `{procedures: [{name, description}],
+/// targets: [{name, kind, segment, muscles}]}`: the procedures ([`whatif::procedures`]), then the
 /// shared distal attachment sites ([`sensitivity::sites`], `kind: "site"`) and every muscle
 /// (`kind: "muscle"`), each with the segment its distal attachment is on.
 #[wasm_bindgen]
 pub fn whatif_choices() -> Result<JsValue, JsValue> {
     with_session(|s| {
         let db = &s.db;
-        let presets = whatif::presets(Side::Right).into_iter().map(|w| PresetInfo { name: w.name, description: w.description }).collect();
+        let procedures =
+            whatif::procedures(Side::Right).into_iter().map(|w| ProcedureInfo { name: w.name, description: w.description }).collect();
         let mut targets: Vec<Target> = sensitivity::sites(db)
             .into_iter()
             .map(|site| Target {
@@ -224,7 +226,7 @@ pub fn whatif_choices() -> Result<JsValue, JsValue> {
             let segment = whatif::distal_segment(db, &m.name).map_err(|e| error_value(&e))?;
             targets.push(Target { name: m.name.clone(), kind: "muscle", segment, muscles: vec![m.name.clone()] });
         }
-        to_js(&Choices { presets, targets })
+        to_js(&Choices { procedures, targets })
     })
 }
 
@@ -232,15 +234,15 @@ pub fn whatif_choices() -> Result<JsValue, JsValue> {
 #[derive(Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 enum Choice {
-    /// A preset ([`whatif::preset`]) on one leg.
-    Preset { name: String, side: Side },
+    /// A named procedure ([`whatif::procedure`]) on one leg.
+    Procedure { name: String, side: Side },
     /// A moved attachment ([`whatif::move_attachment`]): displacement anterior, proximal,
     /// medial, mm, in the child's segment frame.
     Move { target: String, sides: Vec<Side>, displacement_mm: [f64; 3] },
 }
 
 /// A what-if on the last run's trial, database and settings ([`whatif::compare`], as `kneeload
-/// whatif`). `choice` is `{kind: "preset", name, side}` (a preset on the `left` or `right` leg)
+/// whatif`). `choice` is `{kind: "procedure", name, side}` (a procedure on the `left` or `right` leg)
 /// or `{kind: "move", target, sides, displacement_mm: [anterior, proximal, medial]}` (mm, in
 /// the child's frame of the segment the target's distal attachment is on; medial means medial
 /// on either leg). Returns `{whatif, sides, peaks, comparison_csv, database_json, baseline,
@@ -254,14 +256,16 @@ pub fn run_whatif(choice: &JsValue) -> Result<JsValue, JsValue> {
     let choice: Choice = from_js(choice, "what-if choice")?;
     with_session(|s| {
         let w = match &choice {
-            Choice::Preset { name, side } => whatif::preset(name, *side),
+            Choice::Procedure { name, side } => whatif::procedure(name, *side),
             Choice::Move { target, sides, displacement_mm } => whatif::move_attachment(&s.db, target, sides, *displacement_mm),
         }
         .map_err(|e| error_value(&e))?;
         let cmp = whatif::compare(&s.trial, &s.db, &w).map_err(|e| error_value(&e))?;
         let database = cmp.saved_database(&s.db).map_err(|e| error_value(&e))?;
         let out = Object::new();
-        set(&out, "whatif", &JsValue::from_str(&(serde_json::to_string_pretty(&w).map_err(|e| JsValue::from_str(&e.to_string()))? + "\n")));
+        let whatif_json = serde_json::to_string_pretty(&w)
+            .map_err(|e| error_value(&Error::Internal(format!("the what-if could not be written as JSON: {e}"))))?;
+        set(&out, "whatif", &JsValue::from_str(&(whatif_json + "\n")));
         set(&out, "sides", &to_js(&w.sides)?);
         set(&out, "peaks", &to_js(&whatif::peak_records(&cmp))?);
         set(&out, "comparison_csv", &JsValue::from_str(&whatif::comparison_csv(&cmp)));
