@@ -181,7 +181,13 @@ fn a_walking_trial_gets_no_squat_analyses() {
     let r = common::run(&t, None);
     assert_eq!(r.detection.task.task, kneeload::input::detect::Task::Gait);
     let e = kneeload::analysis::study(&r, &t).unwrap_err().to_string();
-    assert!(e.starts_with("the study's squat analyses (repetitions, Table 3.2, Fig. 3.1-3.3) need a squat trial, and this trial's task is gait (detected: motion: the pelvis travels"), "{e}");
+    assert!(
+        e.starts_with(
+            "the study's squat analyses (repetitions, Table 3.2, Fig. 3.1-3.3) need a squat \
+             trial, and this trial's task is gait (detected: motion: the pelvis travels"
+        ),
+        "{e}"
+    );
     assert!(e.contains("; a walk gets the gait analyses instead (events, cycles, the gait table: analysis::gait)."), "{e}");
     assert!(e.ends_with("state \"task\": \"squat\" in its description"), "{e}");
     // (`kneeload analyse` gives a walk the gait analyses: tests/gait.rs.)

@@ -79,11 +79,13 @@ fn butterworth_errors_name_their_setting_and_data() {
     );
     assert_eq!(
         named(ButterworthSettings::low_pass(2, 50.0), 100.0),
-        "settings.marker_filter: Butterworth filter for motion.txt at 100 Hz (motion.rate_hz): cutoff 50 Hz must be between 0 and the Nyquist frequency 50 Hz"
+        "settings.marker_filter: Butterworth filter for motion.txt at 100 Hz \
+         (motion.rate_hz): cutoff 50 Hz must be between 0 and the Nyquist frequency 50 Hz"
     );
     assert_eq!(
         named(ButterworthSettings::emg_band_pass().with_cutoff(CutoffConvention::DoublePassCorrected), 1000.0),
-        "settings.marker_filter: Butterworth filter for motion.txt at 1000 Hz (motion.rate_hz): the double-pass cutoff correction is defined here for low- and high-pass filters only"
+        "settings.marker_filter: Butterworth filter for motion.txt at 1000 Hz (motion.rate_hz): \
+         the double-pass cutoff correction is defined here for low- and high-pass filters only"
     );
     assert!(
         ZeroLagFilter::for_setting(ButterworthSettings::markers(), 100.0, "settings.marker_filter", "motion.txt", "motion.rate_hz").is_ok()
@@ -91,7 +93,14 @@ fn butterworth_errors_name_their_setting_and_data() {
     // Found by the fuzzer: a motion rate of 1e17 Hz made sci-rs panic; 1e9 Hz gave a DC gain of 1.14.
     for rate in [1e9, 1e17, 1e300] {
         let e = named(ButterworthSettings::markers(), rate);
-        assert!(e.starts_with(&format!("settings.marker_filter: Butterworth filter for motion.txt at {} Hz (motion.rate_hz): cutoff 6 Hz is less than 1e-5 of the Nyquist frequency", kneeload::settings::number(rate))), "{e}");
+        assert!(
+            e.starts_with(&format!(
+                "settings.marker_filter: Butterworth filter for motion.txt at {} Hz \
+                 (motion.rate_hz): cutoff 6 Hz is less than 1e-5 of the Nyquist frequency",
+                kneeload::settings::number(rate)
+            )),
+            "{e}"
+        );
         assert!(e.ends_with("too narrow to design in double precision (check the sampling rate)"), "{e}");
     }
     assert!(
@@ -99,7 +108,8 @@ fn butterworth_errors_name_their_setting_and_data() {
     );
     assert_eq!(
         check_below_nyquist("settings.analysis.emg.band_pass.band.band_pass.low_hz", 40.0, -1000.0, "emg.txt").unwrap_err().to_string(),
-        "settings.analysis.emg.band_pass.band.band_pass.low_hz: cannot filter emg.txt: its sampling rate is -1000 Hz (expected a positive number of Hz)"
+        "settings.analysis.emg.band_pass.band.band_pass.low_hz: cannot filter \
+         emg.txt: its sampling rate is -1000 Hz (expected a positive number of Hz)"
     );
 }
 
@@ -124,6 +134,7 @@ fn database_bom_and_the_pages_custom_whatif() {
     let e = whatif::move_attachment(&db, "gastrocnemius", &[Side::Left], [5.0, 0.0, 0.0]).unwrap_err().to_string();
     assert_eq!(
         e,
-        "what-if: \"gastrocnemius\" is neither a muscle nor a distal attachment site of the database (did you mean \"gastrocnemius lateral\", \"gastrocnemius medial\", \"gastrocnemii\"?)"
+        "what-if: \"gastrocnemius\" is neither a muscle nor a distal attachment site of the database \
+         (did you mean \"gastrocnemius lateral\", \"gastrocnemius medial\", \"gastrocnemii\"?)"
     );
 }

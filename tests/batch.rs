@@ -87,11 +87,22 @@ fn a_session_pools_its_walks_and_reports_the_trial_that_fails() {
         p["file"] = file.into();
         p
     };
-    let walk = |name: &str| serde_json::json!({ "name": name, "motion": { "file": d("subject01_walk1.trc"), "format": "trc" }, "force_plates": plates(d("subject01_walk1_grf.mot")) });
+    let walk = |name: &str| {
+        serde_json::json!({
+            "name": name,
+            "motion": { "file": d("subject01_walk1.trc"), "format": "trc" },
+            "force_plates": plates(d("subject01_walk1_grf.mot"))
+        })
+    };
     let session = serde_json::json!({
         "kneeload_session": 1,
         "shared": shared_keys,
-        "trials": [walk("walk1"), walk("walk1-again"), { "name": "walk2", "motion": { "file": "walk2.trc", "format": "trc" }, "force_plates": plates(d("subject01_walk1_grf.mot")) }, walk("walk1-third")],
+        "trials": [
+            walk("walk1"),
+            walk("walk1-again"),
+            { "name": "walk2", "motion": { "file": "walk2.trc", "format": "trc" }, "force_plates": plates(d("subject01_walk1_grf.mot")) },
+            walk("walk1-third")
+        ],
     });
     let sdir = temp("s01-session");
     std::fs::create_dir_all(&sdir).unwrap();

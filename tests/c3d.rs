@@ -500,7 +500,12 @@ fn subject01_through_c3d_gives_opensim_s_walk_the_same_loads_and_a_c3d_session_r
     o.remove("motion");
     o["force_plates"].as_object_mut().unwrap().remove("file");
     let trials: Vec<serde_json::Value> = (1..=3)
-        .map(|k| serde_json::json!({ "motion": { "file": format!("walk{k}.c3d"), "format": "c3d" }, "force_plates": { "file": format!("walk{k}.c3d") } }))
+        .map(|k| {
+            serde_json::json!({
+                "motion": { "file": format!("walk{k}.c3d"), "format": "c3d" },
+                "force_plates": { "file": format!("walk{k}.c3d") }
+            })
+        })
         .collect();
     let session = serde_json::json!({ "kneeload_session": 1, "shared": shared_part, "trials": trials });
     std::fs::write(c3d.join("kneeload-session.json"), serde_json::to_string_pretty(&session).unwrap()).unwrap();

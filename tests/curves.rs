@@ -273,7 +273,8 @@ fn the_out_folder_is_checked_before_and_replaced_only_with_force() {
     assert_eq!(
         String::from_utf8_lossy(&again.stderr).trim(),
         format!(
-            "error: --out {}: already holds results (knee_moment_arms.csv, knee_moment_arms.svg); add --force to replace them, or choose another --out",
+            "error: --out {}: already holds results (knee_moment_arms.csv, \
+             knee_moment_arms.svg); add --force to replace them, or choose another --out",
             out.display()
         )
     );

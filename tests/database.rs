@@ -549,7 +549,8 @@ fn an_unknown_strength_set_and_a_database_without_a_mass_are_refused_by_name() {
     let e = kneeload::pipeline::run(&t.with_settings(s.clone()), &db, Default::default()).unwrap_err().to_string();
     assert_eq!(
         e,
-        "settings.muscle_strength: \"brand\" is not a strength set of database gait2392 (KneeLoad default) (expected one of: study, gait2392, rajagopal2016)"
+        "settings.muscle_strength: \"brand\" is not a strength set of database \
+         gait2392 (KneeLoad default) (expected one of: study, gait2392, rajagopal2016)"
     );
     let mut no_mass = db.clone();
     no_mass.body_mass_kg = None;

@@ -125,7 +125,8 @@ fn a_preset_that_names_nothing_is_refused_with_the_one_that_fits() {
     let m = refusal(load(&d, &source), "landmarks.preset");
     assert_eq!(
         m,
-        "landmarks.preset: subject01_static.trc names none of the \"study\" labels (LASIS, RASIS, LPSIS, ...); \"opensim-gait2392\" finds 17 of 17: set landmarks.preset to \"opensim-gait2392\" or \"auto\""
+        "landmarks.preset: subject01_static.trc names none of the \"study\" labels (LASIS, RASIS, LPSIS, \
+         ...); \"opensim-gait2392\" finds 17 of 17: set landmarks.preset to \"opensim-gait2392\" or \"auto\""
     );
     // And the other way round on the demo child.
     let mut d = demo(false);

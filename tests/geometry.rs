@@ -286,7 +286,8 @@ fn skin_marker_widths_are_brought_to_the_bone_for_scaling_and_the_wrap_radius() 
     let e = LandmarkPairs::new("static trial s.trc", &narrow, &labels, MarkerGeometry::SKIN_MARKERS, &db).unwrap_err().to_string();
     assert_eq!(
         e,
-        "static trial s.trc: LLE and LME are 20.0 mm apart, which leaves less than 10 mm of bone once each end is brought in by its marker radius and skin offset (12.0 + 12.0 mm, settings.markers): check the marker settings and the landmark labels"
+        "static trial s.trc: LLE and LME are 20.0 mm apart, which leaves less than 10 mm of bone once each end is brought in by \
+         its marker radius and skin offset (12.0 + 12.0 mm, settings.markers): check the marker settings and the landmark labels"
     );
 }
 

@@ -122,7 +122,8 @@ fn a_wrong_static_length_unit_is_diagnosed() {
     d["static"]["length_unit"] = json!("mm");
     assert_eq!(
         error_of(&d, &demo_files()),
-        "kneeload.json: static.length_unit says mm; the markers of static.txt span a height of 0.764 mm, 0.00105x about half the subject's height of 1.32 m (subject.height_m): that suggests m; correct the unit"
+        "kneeload.json: static.length_unit says mm; the markers of static.txt span a height of 0.764 mm, \
+         0.00105x about half the subject's height of 1.32 m (subject.height_m): that suggests m; correct the unit"
     );
     // The other way: millimetre data declared as metres.
     let mut files = demo_files();
@@ -167,7 +168,8 @@ fn frame_numbers_must_increase() {
     set_cell(&mut files, "kinetics.txt", 50, 1, "40");
     assert_eq!(
         error_of(&description("kneeload.json"), &files),
-        "kinetics.txt, row 50, column 1: frame number 40 follows 44 on the row before: frame numbers must increase strictly (a repeated, reordered or spliced row)"
+        "kinetics.txt, row 50, column 1: frame number 40 follows 44 on the row before: \
+         frame numbers must increase strictly (a repeated, reordered or spliced row)"
     );
 }
 
@@ -203,7 +205,8 @@ fn a_plate_rate_that_stretches_the_record_is_refused() {
     d["force_plates"]["rate_hz"] = json!(100.0);
     assert_eq!(
         error_of(&d, &demo_files()),
-        "kneeload.json: force_plates.rate_hz is 100 Hz, so the 23001 samples of forceplates.txt last 230 s, but the motion (motion.txt) lasts 23 s; at 1000 Hz they would match: check force_plates.rate_hz (and the motion's rate)"
+        "kneeload.json: force_plates.rate_hz is 100 Hz, so the 23001 samples of forceplates.txt last 230 s, but the \
+         motion (motion.txt) lasts 23 s; at 1000 Hz they would match: check force_plates.rate_hz (and the motion's rate)"
     );
 }
 
@@ -273,7 +276,8 @@ fn dead_empty_and_unloaded_plates_are_refused() {
     map_columns(&mut files, "forceplates.txt", &[11, 12, 13], |_| 0.0);
     assert_eq!(
         error_of(&d, &files),
-        "forceplates.txt: plate 2 (FORCE:FP2) (force_plates.plates[1]) reads exactly zero throughout: a dead or unconnected plate; remove it from force_plates.plates, or check its channels"
+        "forceplates.txt: plate 2 (FORCE:FP2) (force_plates.plates[1]) reads exactly zero throughout: \
+         a dead or unconnected plate; remove it from force_plates.plates, or check its channels"
     );
     let mut files = demo_files();
     map_columns(&mut files, "forceplates.txt", &[11, 12, 13], |_| f64::NAN);
@@ -287,7 +291,13 @@ fn dead_empty_and_unloaded_plates_are_refused() {
     let mut d2 = d.clone();
     d2["force_plates"]["plates"][1]["foot"] = json!("right");
     let e = error_of(&d2, &files);
-    assert!(e.starts_with("forceplates.txt: plate 2 (FORCE:FP2) (force_plates.plates[1]) is assigned to the right foot but never reaches the contact threshold of 20 N"), "{e}");
+    assert!(
+        e.starts_with(
+            "forceplates.txt: plate 2 (FORCE:FP2) (force_plates.plates[1]) is assigned \
+             to the right foot but never reaches the contact threshold of 20 N"
+        ),
+        "{e}"
+    );
 }
 
 #[test]
@@ -297,7 +307,8 @@ fn a_contact_threshold_above_the_body_weight_is_refused() {
     d["settings"] = json!({ "inverse_dynamics": { "plates": { "contact_threshold_n": 190.0 } } });
     assert_eq!(
         error_of(&d, &demo_files()),
-        "settings.inverse_dynamics.plates.contact_threshold_n: 190 N is at or above the subject's body weight (177 N for 18 kg): no contact could ever be found; expected a threshold well below it (default 20 N)"
+        "settings.inverse_dynamics.plates.contact_threshold_n: 190 N is at or above the subject's body weight \
+         (177 N for 18 kg): no contact could ever be found; expected a threshold well below it (default 20 N)"
     );
 }
 
@@ -328,7 +339,13 @@ fn a_plate_assignment_the_centres_of_pressure_contradict_is_refused() {
     assert!(outcome(&d, &demo_files()).is_ok());
     d["force_plates"]["plates"][0]["foot"] = json!("right");
     let e = error_of(&d, &demo_files());
-    assert!(e.starts_with("forceplates.txt: plate 1 (FORCE:FP1) (force_plates.plates[0]) is assigned to the right foot, but while loaded its centre of pressure lies "), "{e}");
+    assert!(
+        e.starts_with(
+            "forceplates.txt: plate 1 (FORCE:FP1) (force_plates.plates[0]) is \
+             assigned to the right foot, but while loaded its centre of pressure lies "
+        ),
+        "{e}"
+    );
     assert!(
         e.ends_with(
             " mm nearer the left foot (median): the assignment contradicts the centres of pressure; set \"foot\": \"left\" or \"auto\""
@@ -343,7 +360,8 @@ fn a_marker_listed_for_two_segments_is_refused() {
     d["tracking"]["left_shank"] = json!(["LSH1", "LSH2", "LTH1"]);
     assert_eq!(
         error_of(&d, &demo_files()),
-        "kneeload.json: tracking.left_thigh and tracking.left_shank both list marker \"LTH1\": a marker is fixed to one segment; remove it from one list"
+        "kneeload.json: tracking.left_thigh and tracking.left_shank both list \
+         marker \"LTH1\": a marker is fixed to one segment; remove it from one list"
     );
 }
 

@@ -69,7 +69,8 @@ fn unknown_landmark_preset() {
     d["landmarks"]["preset"] = serde_json::json!("vicon");
     assert_eq!(
         error_of(&d, &demo_files()),
-        "kneeload.json: landmarks.preset: unknown preset \"vicon\" (expected one of: study, opensim-gait2392, plug-in-gait, cast-ior, or \"auto\")"
+        "kneeload.json: landmarks.preset: unknown preset \"vicon\" (expected \
+         one of: study, opensim-gait2392, plug-in-gait, cast-ior, or \"auto\")"
     );
 }
 
@@ -99,7 +100,10 @@ fn tracking_marker_not_in_the_motion_file() {
     d["tracking"]["left_thigh"] = serde_json::json!(["LTH1", "LTH2", "LTH9"]);
     let e = error_of(&d, &demo_files());
     assert!(
-        e.starts_with("motion.txt: tracking.left_thigh: marker(s) not in the motion file motion.txt: \"LTH9\"; nearest label: \"LTH1\"; the left thigh keeps 2 (LTH1, LTH2), and a segment needs at least 3 markers not on one line (the motion file has: "),
+        e.starts_with(
+            "motion.txt: tracking.left_thigh: marker(s) not in the motion file motion.txt: \"LTH9\"; nearest label: \"LTH1\"; \
+             the left thigh keeps 2 (LTH1, LTH2), and a segment needs at least 3 markers not on one line (the motion file has: "
+        ),
         "{e}"
     );
 }
@@ -117,7 +121,9 @@ fn a_cluster_missing_one_of_four_markers_runs_on_the_other_three() {
         ["LTH1", "LTH2", "LTH3"]
     );
     assert!(
-        t.warnings.iter().any(|w| w == "tracking.left_thigh: the left thigh is tracked by 3 of its 4 markers (LTH1, LTH2, LTH3); marker(s) not in the motion file motion.txt: \"LTH9\"; nearest label: \"LTH1\""),
+        t.warnings.iter().any(|w| w
+            == "tracking.left_thigh: the left thigh is tracked by 3 of its 4 markers (LTH1, LTH2, \
+                LTH3); marker(s) not in the motion file motion.txt: \"LTH9\"; nearest label: \"LTH1\""),
         "{:?}",
         t.warnings
     );
@@ -136,7 +142,8 @@ fn too_few_tracking_markers() {
     d["tracking"]["right_foot"] = serde_json::json!(["RFT1", "RFT2"]);
     assert_eq!(
         error_of(&d, &demo_files()),
-        "right foot: 2 tracking marker(s) (RFT1, RFT2) are in both the static trial static.txt and the motion trial motion.txt; at least 3 non-collinear are needed. List a cluster markers under \"tracking\": {\"right_foot\": [...]} in the description"
+        "right foot: 2 tracking marker(s) (RFT1, RFT2) are in both the static trial static.txt and the motion trial motion.txt; at \
+         least 3 non-collinear are needed. List a cluster markers under \"tracking\": {\"right_foot\": [...]} in the description"
     );
 }
 
@@ -162,7 +169,8 @@ fn landmark_needed_for_a_frame_is_missing() {
     *s = lines.join("\n") + "\n";
     assert_eq!(
         error_of(&demo_description(), &files),
-        "static trial static.txt: landmark RLE (lateral femoral epicondyle) is missing; it is needed for the thigh frame and knee centre (looked for \"RLE\", nearest label in the file \"RLEX\"); map it with landmarks.names (role -> label) or choose landmarks.preset"
+        "static trial static.txt: landmark RLE (lateral femoral epicondyle) is missing; it is needed for the thigh frame and knee centre \
+         (looked for \"RLE\", nearest label in the file \"RLEX\"); map it with landmarks.names (role -> label) or choose landmarks.preset"
     );
 }
 
@@ -345,7 +353,8 @@ fn every_setting_out_of_range_is_refused_with_its_path_and_range() {
         (
             "muscle_strength",
             json!(" "),
-            "settings.muscle_strength: expected the name of one of the database's strength sets (such as \"study\" or \"gait2392\"), found an empty name",
+            "settings.muscle_strength: expected the name of one of the database's \
+             strength sets (such as \"study\" or \"gait2392\"), found an empty name",
         ),
         ("activation.t_up_s", json!(0), "settings.activation.t_up_s: 0 is out of range; expected more than 0 and less than 1 s"),
         ("activation.t_down_s", json!(1.5), "settings.activation.t_down_s: 1.5 is out of range; expected more than 0 and less than 1 s"),
@@ -417,12 +426,14 @@ fn every_setting_out_of_range_is_refused_with_its_path_and_range() {
         (
             "analysis.emg.band_pass",
             json!({ "order": 2, "band": { "band_pass": { "low_hz": 40, "high_hz": 30 } } }),
-            "settings.analysis.emg.band_pass.band.band_pass.high_hz: 30 is out of range; expected more than low_hz (40) and at most 5000 Hz",
+            "settings.analysis.emg.band_pass.band.band_pass.high_hz: 30 is \
+             out of range; expected more than low_hz (40) and at most 5000 Hz",
         ),
         (
             "analysis.emg.band_pass",
             json!({ "order": 2, "band": { "band_pass": { "low_hz": 40, "high_hz": 450 } }, "cutoff": "double_pass_corrected" }),
-            "settings.analysis.emg.band_pass.cutoff: double_pass_corrected is defined for low_pass and high_pass filters only; expected per_pass for a band_pass",
+            "settings.analysis.emg.band_pass.cutoff: double_pass_corrected is defined \
+             for low_pass and high_pass filters only; expected per_pass for a band_pass",
         ),
         (
             "analysis.emg.envelope",
@@ -491,7 +502,8 @@ fn a_filter_cutoff_at_or_above_the_nyquist_frequency_is_refused() {
     );
     assert_eq!(
         error_of(&d, &files),
-        "settings.inverse_dynamics.plates.filter.band.low_pass.cutoff_hz: 500 Hz is not below the Nyquist frequency of forceplates.txt (500 Hz: half its 1000 Hz sampling rate)"
+        "settings.inverse_dynamics.plates.filter.band.low_pass.cutoff_hz: 500 Hz is not below \
+         the Nyquist frequency of forceplates.txt (500 Hz: half its 1000 Hz sampling rate)"
     );
     // The sEMG filters are checked by the analyses, against the EMG's rate.
     let d = with_setting(
@@ -505,7 +517,8 @@ fn a_filter_cutoff_at_or_above_the_nyquist_frequency_is_refused() {
     let e = kneeload::analysis::study(&r, &t.with_settings(s.clone())).unwrap_err().to_string();
     assert_eq!(
         e,
-        "settings.analysis.emg.band_pass.band.band_pass.high_hz: 600 Hz is not below the Nyquist frequency of emg.txt (500 Hz: half its 1000 Hz sampling rate)"
+        "settings.analysis.emg.band_pass.band.band_pass.high_hz: 600 Hz is not below \
+         the Nyquist frequency of emg.txt (500 Hz: half its 1000 Hz sampling rate)"
     );
 }
 
@@ -515,7 +528,8 @@ fn a_strength_set_the_database_lacks_is_refused_with_its_sets() {
     let d = with_setting(demo_description(), "muscle_strength", serde_json::json!("brand1982"));
     assert_eq!(
         error_of(&d, &demo_files()),
-        "settings.muscle_strength: \"brand1982\" is not a strength set of database gait2392 (KneeLoad default) (expected one of: study, gait2392, rajagopal2016)"
+        "settings.muscle_strength: \"brand1982\" is not a strength set of database \
+         gait2392 (KneeLoad default) (expected one of: study, gait2392, rajagopal2016)"
     );
 }
 
@@ -620,7 +634,8 @@ fn the_cli_runs_the_muscle_strength_set_it_is_given() {
     assert_eq!(o.status.code(), Some(2));
     assert_eq!(
         String::from_utf8_lossy(&o.stderr),
-        "error: settings.muscle_strength: \"brand\" is not a strength set of database gait2392 (KneeLoad default) (expected one of: study, gait2392, rajagopal2016)\n"
+        "error: settings.muscle_strength: \"brand\" is not a strength set of database \
+         gait2392 (KneeLoad default) (expected one of: study, gait2392, rajagopal2016)\n"
     );
     assert!(!out.exists(), "nothing written");
     let o = std::process::Command::new(cli)

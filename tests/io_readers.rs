@@ -168,11 +168,15 @@ fn small_trc() -> String {
 /// A small valid MOT file.
 /// A Qualisys TSV export (QTM 2.13+ layout) of one marker over two frames, unseen in the second.
 fn small_qtsv() -> String {
-    "NO_OF_FRAMES\t2\nNO_OF_MARKERS\t1\nFREQUENCY\t100\nDATA_INCLUDED\t3D\nMARKER_NAMES\tA\nFrame\tTime\tA X\tA Y\tA Z\n1\t0.000\t1.5\t2\t3\n2\t0.010\t0.000\t0.000\t0.000\n".to_string()
+    "NO_OF_FRAMES\t2\nNO_OF_MARKERS\t1\nFREQUENCY\t100\nDATA_INCLUDED\t3D\nMARKER_NAMES\tA\n\
+     Frame\tTime\tA X\tA Y\tA Z\n1\t0.000\t1.5\t2\t3\n2\t0.010\t0.000\t0.000\t0.000\n"
+        .to_string()
 }
 
 fn small_nexus() -> String {
-    "Devices\n200\n,,FP1 - Force,,\nFrame,Sub Frame,Fx,Fy,Fz\n,,N,N,N\n1,0,1,2,3\n1,1,1,2,4\n2,0,1,2,5\n\nTrajectories\n100\n,,S:A,,\nFrame,Sub Frame,X,Y,Z\n,,mm,mm,mm\n1,,1.5,2,3\n2,,,,\n".to_string()
+    "Devices\n200\n,,FP1 - Force,,\nFrame,Sub Frame,Fx,Fy,Fz\n,,N,N,N\n1,0,1,2,3\n1,1,1,2,4\n2,0,1,2,5\n\n\
+     Trajectories\n100\n,,S:A,,\nFrame,Sub Frame,X,Y,Z\n,,mm,mm,mm\n1,,1.5,2,3\n2,,,,\n"
+        .to_string()
 }
 
 fn small_mot() -> String {
@@ -409,7 +413,8 @@ fn trc_writer_refuses_what_the_format_cannot_hold() {
     no_unit.length_unit = Some("in".into());
     assert_eq!(
         trc::write(&no_unit).unwrap_err().to_string(),
-        "walk.trc: cannot write a TRC file with length unit Some(\"in\") (expected Some(\"mm\"), Some(\"cm\") or Some(\"m\"), written as Units)"
+        "walk.trc: cannot write a TRC file with length unit Some(\"in\") \
+         (expected Some(\"mm\"), Some(\"cm\") or Some(\"m\"), written as Units)"
     );
     let mut scalar = f.clone();
     scalar.signals[1].components.pop();
@@ -459,7 +464,8 @@ fn mot_small_file_reads_as_written() {
 
 #[test]
 fn mot_space_separated_and_opensim4_sto_header() {
-    let text = "DataRate=100.000000\nDataType=double\nversion=3\nOpenSimVersion=4.2\nendheader\n  TIME   knee_angle_r  hip_flexion_r\n 1.00  10.5 20\n 1.01  11 21.25\n 1.02 12 22\n";
+    let text = "DataRate=100.000000\nDataType=double\nversion=3\n\
+                OpenSimVersion=4.2\nendheader\n  TIME   knee_angle_r  hip_flexion_r\n 1.00  10.5 20\n 1.01  11 21.25\n 1.02 12 22\n";
     let f = mot::parse(text, "ik.sto").unwrap();
     assert_eq!(f.time, Some(vec![1.0, 1.01, 1.02]));
     assert_eq!(f.rate_hz, Some(100.0));
@@ -661,25 +667,31 @@ fn v3d_malformed_messages() {
     );
     assert_eq!(
         err_v3d(&with_line(7, "2\t0,625\t1\t1\t1")),
-        "static.txt, row 7, column 2: \"0,625\" is not a number (expected a decimal number, or an empty cell / NaN for a gap; the decimal separator must be a point, not a comma)"
+        "static.txt, row 7, column 2: \"0,625\" is not a number (expected a decimal number, \
+         or an empty cell / NaN for a gap; the decimal separator must be a point, not a comma)"
     );
     assert_eq!(
         err_v3d(&with_line(5, "FRAME\tX\tY\tZ\tZ")),
-        "static.txt, row 5, column 1: found \"FRAME\" where \"ITEM\" was expected (a Visual3D export has 5 header rows: source files, signal names, signal types, folders, then ITEM and the component labels)"
+        "static.txt, row 5, column 1: found \"FRAME\" where \"ITEM\" was expected (a Visual3D export has 5 \
+         header rows: source files, signal names, signal types, folders, then ITEM and the component labels)"
     );
     // Row 1 (source files) left out entirely.
     let four_rows: String = base.lines().skip(1).collect::<Vec<_>>().join("\n");
     assert_eq!(
         err_v3d(&four_rows),
-        "static.txt, row 5, column 1: found \"1\" where \"ITEM\" was expected (a Visual3D export has 5 header rows: source files, signal names, signal types, folders, then ITEM and the component labels); row 4 starts with ITEM, so this file has 4 header rows where Visual3D writes 5 (the 1st, with the source files, may be empty but must be there)"
+        "static.txt, row 5, column 1: found \"1\" where \"ITEM\" was expected (a Visual3D export has 5 header rows: source \
+         files, signal names, signal types, folders, then ITEM and the component labels); row 4 starts with ITEM, so this \
+         file has 4 header rows where Visual3D writes 5 (the 1st, with the source files, may be empty but must be there)"
     );
     assert_eq!(
         err_v3d(&with_line(3, "\tLINK_MODEL_BASED\tLINK_MODEL_BASED\tLINK_MODEL_BASED\tFORCE\tFORCE")),
-        "static.txt, row 3, column 6: \"FORCE\" lies beyond the last component label (row 5 has ITEM and 4 labels, up to column 5); the header rows must have the same width"
+        "static.txt, row 3, column 6: \"FORCE\" lies beyond the last component label (row \
+         5 has ITEM and 4 labels, up to column 5); the header rows must have the same width"
     );
     assert_eq!(
         err_v3d(&with_line(2, "\tRKNEE\tRKNEE\tRKNEE")),
-        "static.txt, row 2, column 5: empty signal name (expected the name of the signal whose component \"Z\" is in column 5; the header rows must have the same width)"
+        "static.txt, row 2, column 5: empty signal name (expected the name of the signal \
+         whose component \"Z\" is in column 5; the header rows must have the same width)"
     );
     assert_eq!(
         err_v3d(&with_line(7, "2\t0.625\t1")),
@@ -687,7 +699,8 @@ fn v3d_malformed_messages() {
     );
     assert_eq!(
         err_v3d(&with_line(7, "2\t0.625\t1\t1\t1\t\t7")),
-        "static.txt, row 7, column 7: unexpected value \"7\" after the last column (expected 5 fields: ITEM and 4 data columns, as in the header)"
+        "static.txt, row 7, column 7: unexpected value \"7\" after the last \
+         column (expected 5 fields: ITEM and 4 data columns, as in the header)"
     );
     assert_eq!(
         err_v3d(&with_line(7, "\t0.625\t1\t1\t1")),
@@ -709,15 +722,18 @@ fn v3d_malformed_messages() {
     .join("\n");
     assert_eq!(
         err_v3d(&twice),
-        "static.txt, row 2, column 4: signal \"RKNEE\" (LINK_MODEL_BASED, PROCESSED, from a.c3d) repeats the signal that starts in column 2 (expected each signal once, its columns side by side)"
+        "static.txt, row 2, column 4: signal \"RKNEE\" (LINK_MODEL_BASED, PROCESSED, from a.c3d) repeats \
+         the signal that starts in column 2 (expected each signal once, its columns side by side)"
     );
     assert_eq!(
         err_v3d(&with_line(5, "ITEM\tX\tY\tX\tZ")),
-        "static.txt, row 5, column 4: component \"X\" of signal \"RKNEE\" (LINK_MODEL_BASED, PROCESSED, from C:\\data\\squat01.c3d) appears twice, in columns 2 and 4 (expected each component once per signal)"
+        "static.txt, row 5, column 4: component \"X\" of signal \"RKNEE\" (LINK_MODEL_BASED, PROCESSED, from \
+         C:\\data\\squat01.c3d) appears twice, in columns 2 and 4 (expected each component once per signal)"
     );
     assert_eq!(
         err_v3d("\tC:\\a.c3d\n\tRKNEE\n\tLINK_MODEL_BASED\n"),
-        "static.txt: the file ends after row 3, inside the header (expected 5 header rows: source files, signal names, signal types, folders, then ITEM and the component labels, then one row per frame)"
+        "static.txt: the file ends after row 3, inside the header (expected 5 header rows: source files, \
+         signal names, signal types, folders, then ITEM and the component labels, then one row per frame)"
     );
     assert_eq!(
         err_v3d(&base.lines().take(5).collect::<Vec<_>>().join("\n")),
@@ -725,11 +741,13 @@ fn v3d_malformed_messages() {
     );
     assert_eq!(
         err_v3d("\u{feff}\r\n \t\r\n"),
-        "static.txt: the file is empty (expected a Visual3D ASCII export: 5 header rows: source files, signal names, signal types, folders, then ITEM and the component labels, then one row per frame)"
+        "static.txt: the file is empty (expected a Visual3D ASCII export: 5 header rows: source files, \
+         signal names, signal types, folders, then ITEM and the component labels, then one row per frame)"
     );
     assert_eq!(
         err_v3d(&small_trc()),
-        "static.txt, row 1, column 1: found \"PathFileType\" where an empty cell was expected (the first 4 header rows of a Visual3D export start with an empty cell, above ITEM); this looks like a TRC marker file"
+        "static.txt, row 1, column 1: found \"PathFileType\" where an empty cell was expected (the first 4 header \
+         rows of a Visual3D export start with an empty cell, above ITEM); this looks like a TRC marker file"
     );
 }
 
@@ -743,7 +761,8 @@ fn trc_malformed_messages() {
     );
     assert_eq!(
         err_trc(&small_mot()),
-        "walk.trc, row 1, column 1: found \"grf.mot\" where \"PathFileType\" was expected (a TRC file starts with PathFileType, 4, (X/Y/Z) and the file name); this looks like a MOT/STO file"
+        "walk.trc, row 1, column 1: found \"grf.mot\" where \"PathFileType\" was expected (a TRC \
+         file starts with PathFileType, 4, (X/Y/Z) and the file name); this looks like a MOT/STO file"
     );
     assert_eq!(
         err_trc(&with_line(3, "100.00\t100.00\t3\t2\tinch\t100.00\t1\t3")),
@@ -769,11 +788,13 @@ fn trc_malformed_messages() {
         err_trc(
             &with_line(2, "CameraRate\tNumFrames\tNumMarkers\tUnits").replace("100.00\t100.00\t3\t2\tmm\t100.00\t1\t3", "100\t3\t2\tmm")
         ),
-        "walk.trc, row 2: no DataRate header (expected the marker sampling rate in Hz; the header names are DataRate, CameraRate, NumFrames, NumMarkers, Units, OrigDataRate, OrigDataStartFrame, OrigNumFrames)"
+        "walk.trc, row 2: no DataRate header (expected the marker sampling rate in Hz; the header names are \
+         DataRate, CameraRate, NumFrames, NumMarkers, Units, OrigDataRate, OrigDataStartFrame, OrigNumFrames)"
     );
     assert_eq!(
         err_trc(&with_line(4, "Frame#\tTime\tRASI\t\tLASI\t")),
-        "walk.trc, row 4, column 5: marker name \"LASI\" is not in a marker's first column (expected a name every 3 columns: 3, 6, 9, ..., with 2 empty cells after each)"
+        "walk.trc, row 4, column 5: marker name \"LASI\" is not in a marker's first column \
+         (expected a name every 3 columns: 3, 6, 9, ..., with 2 empty cells after each)"
     );
     assert_eq!(
         err_trc(&with_line(4, "Frame#\tTime\tRASI\t\t\tRASI\t\t")),
@@ -787,7 +808,8 @@ fn trc_malformed_messages() {
     let no_labels: String = base.lines().enumerate().filter(|(i, _)| *i != 4 && *i != 5).map(|(_, l)| l).collect::<Vec<_>>().join("\n");
     assert_eq!(
         err_trc(&no_labels),
-        "walk.trc, row 5, column 1: found \"1\" where an empty cell was expected (row 5 of a TRC file holds the X Y Z labels under the marker names, and nothing under Frame# and Time)"
+        "walk.trc, row 5, column 1: found \"1\" where an empty cell was expected (row 5 of a TRC \
+         file holds the X Y Z labels under the marker names, and nothing under Frame# and Time)"
     );
     assert_eq!(
         err_trc(&with_line(5, "")),
@@ -795,15 +817,18 @@ fn trc_malformed_messages() {
     );
     assert_eq!(
         err_trc(&with_line(9, "3\t0.02\t2\t3\t4\t5\t6")),
-        "walk.trc, row 9, column 8: the row ends after 7 fields (expected 8 fields: Frame#, Time and 3 coordinates for each of the 2 markers)"
+        "walk.trc, row 9, column 8: the row ends after 7 fields (expected 8 \
+         fields: Frame#, Time and 3 coordinates for each of the 2 markers)"
     );
     assert_eq!(
         err_trc(&with_line(4, "Frame\tTime\tRASI\t\t\tLASI")),
-        "walk.trc, row 4, column 1: found \"Frame\" where \"Frame#\" was expected (row 4 of a TRC file names the columns: Frame#, Time, then the markers)"
+        "walk.trc, row 4, column 1: found \"Frame\" where \"Frame#\" was expected \
+         (row 4 of a TRC file names the columns: Frame#, Time, then the markers)"
     );
     assert_eq!(
         err_trc("PathFileType\t4\t(X/Y/Z)\twalk.trc\nDataRate\n"),
-        "walk.trc: the file ends after row 2, inside the header (expected a TRC file: PathFileType, the header names and values, Frame# Time and the marker names, the X Y Z labels, then one row per frame)"
+        "walk.trc: the file ends after row 2, inside the header (expected a TRC file: PathFileType, the \
+         header names and values, Frame# Time and the marker names, the X Y Z labels, then one row per frame)"
     );
 }
 
@@ -813,11 +838,13 @@ fn mot_malformed_messages() {
     let with_line = |n: usize, line: &str| replace_line(&base, n, line);
     assert_eq!(
         err_mot(&base.replace("endheader\n", "")),
-        "grf.mot: no \"endheader\" line (expected an OpenSim MOT/STO file: header lines, a line \"endheader\", the column names, then one row of numbers per time)"
+        "grf.mot: no \"endheader\" line (expected an OpenSim MOT/STO file: header lines, \
+         a line \"endheader\", the column names, then one row of numbers per time)"
     );
     assert_eq!(
         err_mot(&small_trc()),
-        "grf.mot: no \"endheader\" line (expected an OpenSim MOT/STO file: header lines, a line \"endheader\", the column names, then one row of numbers per time); this looks like a TRC marker file"
+        "grf.mot: no \"endheader\" line (expected an OpenSim MOT/STO file: header lines, a line \
+         \"endheader\", the column names, then one row of numbers per time); this looks like a TRC marker file"
     );
     assert_eq!(
         err_mot(&with_line(3, "nRows=1501")),
@@ -870,7 +897,8 @@ fn mot_malformed_messages() {
     );
     assert_eq!(
         err_mot("\n\n"),
-        "grf.mot: the file is empty (expected an OpenSim MOT/STO file: header lines, a line \"endheader\", the column names, then one row of numbers per time)"
+        "grf.mot: the file is empty (expected an OpenSim MOT/STO file: header lines, \
+         a line \"endheader\", the column names, then one row of numbers per time)"
     );
 }
 
@@ -977,7 +1005,8 @@ fn huge_rows_are_handled() {
     // 200 000 columns of one signal, all with the same component: found without quadratic work.
     assert_eq!(
         f.unwrap_err().to_string(),
-        "wide.txt, row 5, column 3: component \"A\" of signal \"A\" (A, A, from A) appears twice, in columns 2 and 3 (expected each component once per signal)"
+        "wide.txt, row 5, column 3: component \"A\" of signal \"A\" (A, A, from A) \
+         appears twice, in columns 2 and 3 (expected each component once per signal)"
     );
     let header = format!("x\nendheader\ntime{}\n", (0..100_000).map(|j| format!("\tc{j}")).collect::<String>());
     let row = format!("0{}\n", "\t1.5".repeat(100_000));

@@ -194,7 +194,8 @@ fn print_comparison(method: HipCentreMethod, db: &Database, p: &Pairs, own: &Pai
         for coord in COORDS {
             let (within, n, median, caps) = compare(pp, db, coord);
             println!(
-                "{side} {coord} {what}: {within} of {n} main arms within 15 %, median difference {:.1} %; capacity + {:.0} vs {:.0} N·m ({:+.1} %), - {:.0} vs {:.0} N·m ({:+.1} %)",
+                "{side} {coord} {what}: {within} of {n} main arms within 15 %, median difference \
+                 {:.1} %; capacity + {:.0} vs {:.0} N·m ({:+.1} %), - {:.0} vs {:.0} N·m ({:+.1} %)",
                 median * 100.0,
                 caps[0].0,
                 caps[0].1,

@@ -13,14 +13,16 @@ use std::fmt::Write as _;
 /// Two plates' worth of devices at 1000 Hz (10 sub frames a frame) and two markers at 100 Hz.
 fn small() -> String {
     let mut s = String::from(
-        "Devices\n1000\n,,Force Plate #1 - Force,,,Force Plate #1 - CoP,,,EMG - Voltage,\nFrame,Sub Frame,Fx,Fy,Fz,Cx,Cy,Cz,L_VL,R_VL\n,,N,N,N,mm,mm,mm,V,V\n",
+        "Devices\n1000\n,,Force Plate #1 - Force,,,Force Plate #1 - CoP,,,EMG - Voltage,\n\
+         Frame,Sub Frame,Fx,Fy,Fz,Cx,Cy,Cz,L_VL,R_VL\n,,N,N,N,mm,mm,mm,V,V\n",
     );
     for f in 1..=2 {
         for sub in 0..10 {
             writeln!(s, "{f},{sub},0.5,-1.25,{},210.5,300.25,0,0.001,-0.002", 300 + 10 * (f - 1) + sub).unwrap();
         }
     }
-    s += "\nTrajectories\n100\n,,Jo:LASI,,,Jo:RASI,,\nFrame,Sub Frame,X,Y,Z,X,Y,Z\n,,mm,mm,mm,mm,mm,mm\n1,,617.2,1055.3,170.8,639.6,1044.3,-88.9\n2,,618,1055,171,,,\n";
+    s += "\nTrajectories\n100\n,,Jo:LASI,,,Jo:RASI,,\nFrame,Sub Frame,X,Y,Z,X,Y,Z\n,,mm,mm,mm,mm,mm,mm\n\
+          1,,617.2,1055.3,170.8,639.6,1044.3,-88.9\n2,,618,1055,171,,,\n";
     s
 }
 
@@ -101,7 +103,8 @@ fn a_broken_nexus_export_is_refused_with_its_row_and_column() {
         (
             base.split("\nTrajectories").next().unwrap().to_string(),
             FileFormat::Nexus,
-            "walk01.csv: has no Trajectories section (it has: Devices); export the trajectories too, or read this file as format \"nexus-devices\"",
+            "walk01.csv: has no Trajectories section (it has: Devices); export \
+             the trajectories too, or read this file as format \"nexus-devices\"",
         ),
         (
             base.replace("Trajectories\n100\n", "Trajectories\n100\n\n"),

@@ -30,7 +30,8 @@ fn cell<'a>(header: &[String], row: &'a [String], name: &str) -> &'a str {
 
 /// What the solvers say on a problem whose moments are NaN (fast, reserve and Clarabel, in the
 /// order the ladder tries them).
-const NAN_FAILURE: &str = "fast solver: non-finite data or non-positive weight; reserve solver: non-finite data, infinite bounds, or a variable without quadratic or cubic cost; clarabel: non-finite data or a negative (non-convex) cost coefficient";
+const NAN_FAILURE: &str = "fast solver: non-finite data or non-positive weight; reserve solver: non-finite data, infinite bounds, or a \
+                           variable without quadratic or cubic cost; clarabel: non-finite data or a negative (non-convex) cost coefficient";
 
 #[test]
 fn the_ladder_says_why_it_found_no_optimum() {
@@ -134,7 +135,10 @@ fn an_unsolved_leg_frame_is_shown_as_such_everywhere() {
         "{text}"
     );
     assert!(
-        text.contains("warning: 1 left leg-frame is unsolved: no solver reached an optimum, so there are no muscle or contact forces (status `unsolved` in frames.csv, the note says why)\n"),
+        text.contains(
+            "warning: 1 left leg-frame is unsolved: no solver reached an optimum, so there are \
+             no muscle or contact forces (status `unsolved` in frames.csv, the note says why)\n"
+        ),
         "{text}"
     );
 
@@ -208,7 +212,8 @@ fn muscles_at_capacity_are_counted_and_flag_the_peaks_they_shape() {
     assert_eq!(
         k.note,
         format!(
-            "left peak knee contact force total {:.3} xBW (at {:.3} s) comes from a frame with {} muscles at capacity (force = f_max): {}; the solution there was limited by muscle strength",
+            "left peak knee contact force total {:.3} xBW (at {:.3} s) comes from a frame with {} \
+             muscles at capacity (force = f_max): {}; the solution there was limited by muscle strength",
             k.value,
             k.time_s,
             k.muscles.len(),

@@ -115,7 +115,8 @@ fn existing_results_are_kept_without_force_and_replaced_with_it() {
     refused(
         &o,
         &format!(
-            "--out {}: holds results of another command (frames.csv of kneeload run, muscles.csv of kneeload run, summary.json of kneeload run), which kneeload analyse does not write; --force replaces only kneeload analyse's own results: choose another --out",
+            "--out {}: holds results of another command (frames.csv of kneeload run, muscles.csv of kneeload run, summary.json of kneeload \
+             run), which kneeload analyse does not write; --force replaces only kneeload analyse's own results: choose another --out",
             out.display()
         ),
     );
@@ -124,7 +125,8 @@ fn existing_results_are_kept_without_force_and_replaced_with_it() {
     refused(
         &o,
         &format!(
-            "--out {}: holds results of another command (validation.json of kneeload validate), which kneeload run does not write; --force replaces only kneeload run's own results: choose another --out",
+            "--out {}: holds results of another command (validation.json of kneeload validate), which kneeload \
+             run does not write; --force replaces only kneeload run's own results: choose another --out",
             out.display()
         ),
     );
@@ -165,7 +167,8 @@ fn a_folder_holding_other_files_is_never_replaced() {
         refused(
             &cli(&args),
             &format!(
-                "--out {}: holds files kneeload run does not write (data/, notes.txt); --force never replaces such a folder: choose another --out",
+                "--out {}: holds files kneeload run does not write (data/, notes.txt); \
+                 --force never replaces such a folder: choose another --out",
                 out.display()
             ),
         );
@@ -210,7 +213,8 @@ fn demo_force_regenerates_a_copy_of_the_fixture() {
     refused(
         &o,
         &format!(
-            "--out {}: already holds results (README.md, emg.txt, forceplates.txt, kinetics.txt, kneeload-plates.json and 3 more); add --force to replace them, or choose another --out",
+            "--out {}: already holds results (README.md, emg.txt, forceplates.txt, kinetics.txt, \
+             kneeload-plates.json and 3 more); add --force to replace them, or choose another --out",
             out.display()
         ),
     );

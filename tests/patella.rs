@@ -113,7 +113,9 @@ fn knee_moment_arms_are_continuous_in_knee_angle() {
 }
 
 #[test]
-#[ignore = "not met yet: about the hinge 59.6 / 47.6 / 31.6 / 17.0 mm at 0 / 30 / 60 / 90 deg, about the rolling knee's instantaneous centre 71.1 / 56.4 / 40.1 / 26.7 mm: the ligament leaves gait2392's tuberosity (RTT, 74 mm below KJC) at van Eijden's angle (README, Known limits)"]
+#[ignore = "not met yet: about the hinge 59.6 / 47.6 / 31.6 / 17.0 mm at 0 / 30 / 60 / 90 deg, about \
+            the rolling knee's instantaneous centre 71.1 / 56.4 / 40.1 / 26.7 mm: the ligament leaves \
+            gait2392's tuberosity (RTT, 74 mm below KJC) at van Eijden's angle (README, Known limits)"]
 fn acceptance_the_effective_quadriceps_moment_arm_lies_in_the_in_vivo_range_at_0_30_60_90_deg() {
     let c = neutral(PatellaMechanism::Tendon);
     let gait2392: Vec<(f64, f64)> = opensim("vas_int_r");

@@ -99,7 +99,8 @@ fn a_broken_qtm_export_is_refused_with_its_row_and_column() {
         (base.replace("RASI X\tRASI Y", "RASI X\tRASIY"), "row 14, column 7: found \"RASIY\" where \"RASI Y\" was expected"),
         (
             base.replace("\t1054.500\t", "\t1054,500\t"),
-            "row 17, column 4: \"1054,500\" is not a number (expected a decimal number, or an empty cell / NaN for a gap; the decimal separator must be a point, not a comma)",
+            "row 17, column 4: \"1054,500\" is not a number (expected a decimal number, or an \
+             empty cell / NaN for a gap; the decimal separator must be a point, not a comma)",
         ),
         (
             base.replace("\t-88.500\n", "\n"),

@@ -120,7 +120,15 @@ fn whatif_file_and_database_round_trip() {
             }
         }
     }
-    let bad = whatif::WhatIf::from_json(r#"{"name": "x", "description": "", "sides": ["right"], "changes": [{"kind": "move", "muscles": ["vastus lateralis"], "segment": "tibia", "displacement_mm": [1, 0, 0]}]}"#, "w.json").unwrap_err().to_string();
+    let bad = whatif::WhatIf::from_json(
+        concat!(
+            r#"{"name": "x", "description": "", "sides": ["right"], "#,
+            r#""changes": [{"kind": "move", "muscles": ["vastus lateralis"], "segment": "tibia", "displacement_mm": [1, 0, 0]}]}"#
+        ),
+        "w.json",
+    )
+    .unwrap_err()
+    .to_string();
     // (serde reports internally tagged enums at the list entry.)
     assert!(bad.contains("changes[0]: \"tibia\" is not one of pelvis, thigh, shank, foot"), "{bad}");
 }
@@ -150,7 +158,8 @@ fn procedures_by_name_and_attachment_moves_build_the_same_whatifs() {
     let e = whatif::procedure("knee replacement", Side::Right).unwrap_err().to_string();
     assert!(
         e.contains(
-            "no what-if procedure \"knee replacement\" (expected one of: \"anteromedial tibial tubercle transfer\", \"rectus femoris transfer"
+            "no what-if procedure \"knee replacement\" (expected one of: \
+             \"anteromedial tibial tubercle transfer\", \"rectus femoris transfer"
         ),
         "{e}"
     );

@@ -52,7 +52,10 @@ fn subject01_loads_follow_opensim() {
     }
     // Harrington's centre and gait2392's pelvis disagree by 3.8 cm in this subject: said so.
     assert!(
-        r.warnings.iter().any(|w| w.starts_with("pelvis map: the hip centres (harrington2007) lie 37.6 / 37.6 mm (left / right) from where the database's pelvis, scaled, puts them")),
+        r.warnings.iter().any(|w| w.starts_with(
+            "pelvis map: the hip centres (harrington2007) lie 37.6 / 37.6 mm \
+             (left / right) from where the database's pelvis, scaled, puts them"
+        )),
         "{:?}",
         r.warnings
     );

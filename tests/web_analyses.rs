@@ -176,7 +176,8 @@ fn a_saved_whatif_database_runs_as_natively() {
     let err = run(&options(json!({"muscle_strength": "brand"}))).unwrap_err();
     assert_eq!(
         text(&err, "message"),
-        "settings.muscle_strength: \"brand\" is not a strength set of database gait2392 (KneeLoad default) (expected one of: study, gait2392, rajagopal2016)"
+        "settings.muscle_strength: \"brand\" is not a strength set of database \
+         gait2392 (KneeLoad default) (expected one of: study, gait2392, rajagopal2016)"
     );
 }
 

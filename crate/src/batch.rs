@@ -79,7 +79,8 @@ pub fn discover(input: &Path) -> Result<Vec<BatchTrial>> {
                 return Err(Error::Input(InputError::file(
                     &file.display().to_string(),
                     format!(
-                        "names the trial \"{name}\" as {} does (a description and a subfolder of one name): rename one, or list the trials in a {SESSION_FILE}",
+                        "names the trial \"{name}\" as {} does (a description and a subfolder \
+                         of one name): rename one, or list the trials in a {SESSION_FILE}",
                         other.label
                     ),
                 )));
@@ -94,7 +95,8 @@ pub fn discover(input: &Path) -> Result<Vec<BatchTrial>> {
         return Err(Error::Input(InputError::file(
             &input.display().to_string(),
             format!(
-                "holds no {SESSION_FILE}, no description (a *.json with \"kneeload\": 1) and no subfolder with a kneeload.json: nothing to run"
+                "holds no {SESSION_FILE}, no description (a *.json with \"kneeload\": \
+                 1) and no subfolder with a kneeload.json: nothing to run"
             ),
         )));
     }
@@ -180,8 +182,10 @@ pub fn run(
     slots.into_inner().unwrap_or_else(|p| p.into_inner()).into_iter().map(|o| o.expect("every trial ran")).collect()
 }
 
-/// The outcomes as the session's entries ([`session::SessionEntry`](crate::report::session::SessionEntry): each trial's report, or
-/// its error message), for [`session::gait`](crate::report::session::gait) and [`session::summary_csv`](crate::report::session::summary_csv).
+/// The outcomes as the session's entries
+/// ([`session::SessionEntry`](crate::report::session::SessionEntry): each trial's report, or its
+/// error message), for [`session::gait`](crate::report::session::gait) and
+/// [`session::summary_csv`](crate::report::session::summary_csv).
 pub fn entries(outcomes: &[TrialOutcome]) -> Vec<SessionEntry> {
     outcomes
         .iter()

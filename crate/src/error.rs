@@ -486,7 +486,8 @@ mod tests {
             ),
             (
                 "{\"subject\": {\"mass_kg\": 35}}\n}",
-                "the JSON is malformed here (line 2, column 1): there is more after the end of the JSON (a second object, or a stray character?)",
+                "the JSON is malformed here (line 2, column 1): there is more after \
+                 the end of the JSON (a second object, or a stray character?)",
                 "trailing",
             ),
             (
@@ -496,32 +497,38 @@ mod tests {
             ),
             (
                 "{\"subject\": {mass_kg: 35}}",
-                "subject: the JSON is malformed here (line 1, column 14): a field's name in double quotes was expected (a stray comma, or a name without quotes?)",
+                "subject: the JSON is malformed here (line 1, column 14): a field's name \
+                 in double quotes was expected (a stray comma, or a name without quotes?)",
                 "key must",
             ),
             (
                 "{\"subject\": {\"mass_kg\": 35 \"id\": \"a\"}}",
-                "subject: the JSON is malformed here (line 1, column 28): a comma or the object's closing } was expected (is a comma missing between two fields?)",
+                "subject: the JSON is malformed here (line 1, column 28): a comma or the \
+                 object's closing } was expected (is a comma missing between two fields?)",
                 "`",
             ),
             (
                 "{\"subject\": {\"mass_kg\": }}",
-                "subject.mass_kg: the JSON is malformed here (line 1, column 25): a value was expected (a number, text in double quotes, true, false, null, an object { } or a list [ ])",
+                "subject.mass_kg: the JSON is malformed here (line 1, column 25): a value was expected \
+                 (a number, text in double quotes, true, false, null, an object { } or a list [ ])",
                 "expected value",
             ),
             (
                 "{\"subject\": {\"mass_kg\": 35, \"id\": \"C:\\data\"}}",
-                "subject.id: the JSON is malformed here (line 1, column 39): a backslash in text must start an escape such as \\\\ or \\n (write a Windows path with / or \\\\)",
+                "subject.id: the JSON is malformed here (line 1, column 39): a backslash in text \
+                 must start an escape such as \\\\ or \\n (write a Windows path with / or \\\\)",
                 "invalid escape",
             ),
             (
                 "{\"subject\": {\"mass_kg\": 35, \"frames\": [1 2]}}",
-                "subject.frames: the JSON is malformed here (line 1, column 42): a comma or the list's closing ] was expected (is a comma missing between two values?)",
+                "subject.frames: the JSON is malformed here (line 1, column 42): a comma or \
+                 the list's closing ] was expected (is a comma missing between two values?)",
                 "`",
             ),
             (
                 "{\"subject\": {\"mass_kg\": tru}}",
-                "subject.mass_kg: the JSON is malformed here (line 1, column 28): a word that is not true, false or null (text goes in double quotes)",
+                "subject.mass_kg: the JSON is malformed here (line 1, column 28): a \
+                 word that is not true, false or null (text goes in double quotes)",
                 "ident",
             ),
             ("", "the file is empty (expected a JSON object, { ... })", "EOF"),

@@ -60,7 +60,8 @@ pub fn write_trial_c3d(trial: &Trial, dir: &Path, output: &crate::io::c3d::Plate
             let k = (a / rate).round();
             if k < 1.0 || (a / rate - k).abs() > 1e-6 {
                 return Err(fail(format!(
-                    "the plates' (or EMG's) rate {a} Hz is not a whole multiple of the motion's {rate} Hz: C3D keeps a whole number of analog samples per frame"
+                    "the plates' (or EMG's) rate {a} Hz is not a whole multiple of the \
+                     motion's {rate} Hz: C3D keeps a whole number of analog samples per frame"
                 )));
             }
             k as usize

@@ -71,8 +71,9 @@ impl Results {
         }
     }
 
-    /// Every file the command may write (analyse writes its sEMG files only for a trial with
-    /// sEMG, the squat files for a squat and the gait files for a walk). `commit` refuses any other name, so this list cannot fall behind the commands.
+    /// Every file the command may write (analyse writes its sEMG files only for a trial with sEMG,
+    /// the squat files for a squat and the gait files for a walk). `commit` refuses any other name,
+    /// so this list cannot fall behind the commands.
     pub fn files(self) -> Vec<String> {
         match self {
             Results::Run => ["frames.csv", "muscles.csv", "summary.json"].map(String::from).to_vec(),
@@ -236,7 +237,8 @@ fn inspect(out: &Path, force: bool, results: Results) -> Result<()> {
         return Err(error(
             out,
             format!(
-                "holds results of another command ({}), which {cmd} does not write; --force replaces only {cmd}'s own results: choose another --out",
+                "holds results of another command ({}), which {cmd} does not write; \
+                 --force replaces only {cmd}'s own results: choose another --out",
                 list(&named)
             ),
         ));

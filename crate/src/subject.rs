@@ -48,7 +48,8 @@ pub fn segment_poses(trial: &Trial, motion: &Motion, model: &ScaledModel) -> Res
         if labels.len() < 3 || rigid_fit(&statics, &statics).is_none() {
             let hint = if seg.kind == SegmentKind::Pelvis { "pelvis" } else { "a cluster" };
             return Err(Error::Data(format!(
-                "{seg}: {} tracking marker(s) ({}) are in both the static trial {} and the motion trial {}; at least 3 non-collinear are needed. List {hint} markers under \"tracking\": {{\"{}\": [...]}} in the description",
+                "{seg}: {} tracking marker(s) ({}) are in both the static trial {} and the motion trial {}; at least 3 \
+                 non-collinear are needed. List {hint} markers under \"tracking\": {{\"{}\": [...]}} in the description",
                 labels.len(),
                 if labels.is_empty() { "none".to_string() } else { labels.join(", ") },
                 trial.static_file,
@@ -118,7 +119,9 @@ pub fn check_cluster_placement(trial: &Trial, model: &ScaledModel) -> Result<()>
                 let d = to_segment(p, &a, &b);
                 if d > width + CLUSTER_MARGIN_M {
                     return Err(Error::Data(format!(
-                        "tracking.{}: marker \"{label}\" lies {:.0} mm from the {seg}'s bone line in the static trial {} (at most {:.0} mm: the segment's width {:.0} mm plus {:.0} mm): it is not on the {seg}; check the tracking lists and the marker labels",
+                        "tracking.{}: marker \"{label}\" lies {:.0} mm from the {seg}'s bone line in \
+                         the static trial {} (at most {:.0} mm: the segment's width {:.0} mm plus {:.0} \
+                         mm): it is not on the {seg}; check the tracking lists and the marker labels",
                         seg.key(),
                         d * 1e3,
                         trial.static_file,
@@ -174,7 +177,9 @@ pub fn frozen_joints(poses: &SegmentPoses, motion: &Motion) -> Vec<crate::input:
                     signal: format!("{side} {joint}"),
                     frames: Vec::new(),
                     message: format!(
-                        "the {side} {joint} angle stays within {:.2} deg over {} frames of {} while the {p} turns {:.0} deg: the {p} and the {d} move as one rigid body, so their tracking markers probably follow the same segment; check tracking.{} and tracking.{}",
+                        "the {side} {joint} angle stays within {:.2} deg over {} frames of {} while the {p} \
+                         turns {:.0} deg: the {p} and the {d} move as one rigid body, so their tracking \
+                         markers probably follow the same segment; check tracking.{} and tracking.{}",
                         relative.to_degrees(),
                         n,
                         motion.file,

@@ -201,12 +201,12 @@ pub fn obturator_internus(g: &Gait2392) -> Result<(Vec<DbPathPoint>, String), St
     let origin = Vec3::new(f.centre_xy[0], f.centre_xy[1], f.inner_z);
     let path = vec![point(SegmentKind::Pelvis, &origin), point(SegmentKind::Pelvis, &gem[0].1), point(SegmentKind::Thigh, &gem[1].1)];
     let lead = format!(
-        "Derived: gait2392 has no obturator internus. Origin on the internal surface of the obturator membrane: the centroid of the obturator \
-         foramen, found as the largest hole below the hip joint centre in the sagittal projection of pelvis.vtp ({} mm² in projection), placed \
-         on the plane fitted through the foramen rim's medial (pelvic) surface: {}. Via at the lesser sciatic notch, around which the tendon \
-         turns to leave the pelvis: gait2392's gemelli origin (gem_r), which lies between the ischial spine and tuberosity. Insertion shared \
-         with the gemelli (anatomically one tendon, triceps coxae): gait2392's gem_r femoral insertion. So at the hip it acts along the gemelli's \
-         line",
+        "Derived: gait2392 has no obturator internus. Origin on the internal surface of the obturator membrane: the centroid \
+         of the obturator foramen, found as the largest hole below the hip joint centre in the sagittal projection of \
+         pelvis.vtp ({} mm² in projection), placed on the plane fitted through the foramen rim's medial (pelvic) surface: \
+         {}. Via at the lesser sciatic notch, around which the tendon turns to leave the pelvis: gait2392's gemelli origin \
+         (gem_r), which lies between the ischial spine and tuberosity. Insertion shared with the gemelli (anatomically one \
+         tendon, triceps coxae): gait2392's gem_r femoral insertion. So at the hip it acts along the gemelli's line",
         mm(f.area * 1000.0),
         mm3(&origin)
     );
@@ -273,12 +273,13 @@ pub fn obturator_externus(g: &Gait2392, keys: &KeyPoints) -> Result<(Vec<DbPathP
         point(SegmentKind::Thigh, &fossa),
     ];
     let lead = format!(
-        "Derived: gait2392 has no obturator externus. Origin on the external surface of the obturator membrane: the obturator foramen centroid \
-         (largest hole below the hip joint centre in the sagittal projection of pelvis.vtp) on the plane fitted through the rim's lateral surface: {}. \
-         Insertion in the trochanteric fossa: the femur_r.vtp surface point nearest the midpoint of gait2392's gem_r and quad_fem_r femoral \
-         insertions, which bracket the fossa: {}. Femoral neck axis from the head centre (femur_r origin) to RGT. Via 1 below the neck: the most \
-         inferior point of the femur_r.vtp cross-section at {f1:.2} of the neck axis: {}. Via 2 behind the neck: the most postero-inferior point of \
-         the cross-section at {f2:.2} (halfway to the fossa's {f_fossa:.2}): {}. The tendon thus passes below and behind the neck",
+        "Derived: gait2392 has no obturator externus. Origin on the external surface of the obturator membrane: the obturator \
+         foramen centroid (largest hole below the hip joint centre in the sagittal projection of pelvis.vtp) on the plane \
+         fitted through the rim's lateral surface: {}. Insertion in the trochanteric fossa: the femur_r.vtp surface point \
+         nearest the midpoint of gait2392's gem_r and quad_fem_r femoral insertions, which bracket the fossa: {}. Femoral neck \
+         axis from the head centre (femur_r origin) to RGT. Via 1 below the neck: the most inferior point of the femur_r.vtp \
+         cross-section at {f1:.2} of the neck axis: {}. Via 2 behind the neck: the most postero-inferior point of the \
+         cross-section at {f2:.2} (halfway to the fossa's {f_fossa:.2}): {}. The tendon thus passes below and behind the neck",
         mm3(&origin),
         mm3(&fossa),
         mm3(&via1),
@@ -380,15 +381,16 @@ pub fn vastus_medialis_oblique(g: &Gait2392, keys: &KeyPoints) -> Result<(Vec<Db
     let shaft_tilt = u.z.atan2(u.y).to_degrees();
     let path = vec![point(SegmentKind::Thigh, &origin), point(SegmentKind::Shank, &keys.tt)];
     let lead = format!(
-        "Derived: gait2392 has no vastus medialis oblique (VMO), the distal, oblique fibres of vastus medialis, which arise from the adductor magnus \
-         tendon above the adductor tubercle (Bose et al. 1980) and run to the superomedial patella at 50-55 deg to the femoral shaft in the frontal \
-         plane (Lieb & Perry 1968). Construction in femur_r: P = vas_med_r's patellar point at knee angle 0, {}; femoral shaft axis = principal axis \
-         of the femur_r.vtp vertices between 25 % and 75 % of the hip-to-knee length ({shaft_tilt:.1} deg from femur_r Y in the frontal plane); \
-         the fibre line through P at {VMO_ANGLE_DEG} deg to the shaft, proximal and medial in the frontal plane (shaft and epicondylar axis), meets the \
-         frontal projection of the adductor magnus tendon (add_mag3_r, ischium to adductor tubercle) at {} ({} mm above the tubercle along the \
-         tendon); that point lies {} mm from the epicondylar axis, inside the patellar cylinder ({} mm) that stands in for the condyles, so it is moved \
-         anteriorly, normal to the frontal plane, by {} mm to {} radii ({} mm): origin {}, at {frontal_angle:.1} deg to the shaft in the frontal plane. \
-         Same patellar-cylinder wrap and tibial-tuberosity insertion (RTT) as the other quadriceps",
+        "Derived: gait2392 has no vastus medialis oblique (VMO), the distal, oblique fibres of vastus medialis, which arise from \
+         the adductor magnus tendon above the adductor tubercle (Bose et al. 1980) and run to the superomedial patella at 50-55 deg \
+         to the femoral shaft in the frontal plane (Lieb & Perry 1968). Construction in femur_r: P = vas_med_r's patellar point at \
+         knee angle 0, {}; femoral shaft axis = principal axis of the femur_r.vtp vertices between 25 % and 75 % of the hip-to-knee \
+         length ({shaft_tilt:.1} deg from femur_r Y in the frontal plane); the fibre line through P at {VMO_ANGLE_DEG} deg to the \
+         shaft, proximal and medial in the frontal plane (shaft and epicondylar axis), meets the frontal projection of the adductor \
+         magnus tendon (add_mag3_r, ischium to adductor tubercle) at {} ({} mm above the tubercle along the tendon); that point \
+         lies {} mm from the epicondylar axis, inside the patellar cylinder ({} mm) that stands in for the condyles, so it is moved \
+         anteriorly, normal to the frontal plane, by {} mm to {} radii ({} mm): origin {}, at {frontal_angle:.1} deg to the shaft \
+         in the frontal plane. Same patellar-cylinder wrap and tibial-tuberosity insertion (RTT) as the other quadriceps",
         mm3(&pat),
         mm3(&o0),
         mm(s * tendon.norm()),

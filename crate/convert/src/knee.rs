@@ -75,13 +75,13 @@ pub fn knee_kinematics(g: &Gait2392, keys: &KeyPoints) -> Result<DbKneeKinematic
     Ok(DbKneeKinematics {
         rows,
         source: format!(
-            "gait2392's knee_r (the planar knee of Yamaguchi G.T. & Zajac F.E. (1989) A planar model of the knee joint to characterize the knee \
-             extensor mechanism, J Biomech 22:1-10, as in {OSIM_FILE}): its SimmSpline translations of {KNEE_COORDINATE} evaluated by KneeLoad's \
-             converter every {STEP_DEG} deg of flexion from {FIRST_DEG} to {LAST_DEG} deg. Roll: how far a tibial point moves relative to the \
-             knee joint centre (the midpoint of the database's epicondyles) since full extension, in tibia_r axes (x anterior, y proximal: ({:.1}, \
-             {:.1}) mm at 90 deg). Centre: the tibia's instantaneous centre of rotation on the femur relative to that centre (({:.1}, {:.1}) mm \
-             at 0 deg, ({:.1}, {:.1}) mm at 90 deg). OpenSim 4.6 gives the same values (tests/opensim/gait2392_knee_kinematics.py writes \
-             tests/data/opensim_gait2392_knee_kinematics.csv).",
+            "gait2392's knee_r (the planar knee of Yamaguchi G.T. & Zajac F.E. (1989) A planar model of the knee joint to characterize \
+             the knee extensor mechanism, J Biomech 22:1-10, as in {OSIM_FILE}): its SimmSpline translations of {KNEE_COORDINATE} \
+             evaluated by KneeLoad's converter every {STEP_DEG} deg of flexion from {FIRST_DEG} to {LAST_DEG} deg. Roll: how far a \
+             tibial point moves relative to the knee joint centre (the midpoint of the database's epicondyles) since full extension, \
+             in tibia_r axes (x anterior, y proximal: ({:.1}, {:.1}) mm at 90 deg). Centre: the tibia's instantaneous centre of \
+             rotation on the femur relative to that centre (({:.1}, {:.1}) mm at 0 deg, ({:.1}, {:.1}) mm at 90 deg). OpenSim 4.6 \
+             gives the same values (tests/opensim/gait2392_knee_kinematics.py writes tests/data/opensim_gait2392_knee_kinematics.csv).",
             r90[1] * 1e3,
             r90[2] * 1e3,
             c0[3] * 1e3,

@@ -59,7 +59,8 @@ pub fn marker_set(g: &Gait2392) -> Result<DbMarkerSet, String> {
     Ok(DbMarkerSet {
         name: "gait2392".into(),
         source: format!(
-            "{} (OpenSim gait2392's scale marker set): the virtual skin markers on pelvis, femur_r, tibia_r and calcn_r (toes folded into the foot), as placed on the generic model",
+            "{} (OpenSim gait2392's scale marker set): the virtual skin markers on pelvis, femur_r, \
+             tibia_r and calcn_r (toes folded into the foot), as placed on the generic model",
             super::MARKER_FILE
         ),
         markers,
@@ -94,7 +95,8 @@ pub fn landmarks(g: &Gait2392) -> Result<(Vec<DbLandmark>, KeyPoints), String> {
     // hip joint centre (which excludes the pubis); the left ASIS is its mirror image.
     let ilium_up = pelvis.vertices_where(|p| p.y > hjc.y);
     let rasis_p = mesh_extreme(pelvis, &ilium_up, Vec3::x(), "ASIS")?;
-    let asis_rule = "pelvis.vtp (right hemipelvis): the most anterior vertex (max X) among vertices superior to the hip joint centre: the anterior superior iliac spine";
+    let asis_rule = "pelvis.vtp (right hemipelvis): the most anterior vertex (max X) among \
+                     vertices superior to the hip joint centre: the anterior superior iliac spine";
     let (rasis, _) = on_mesh(g, "RASIS", "pelvis", rasis_p, asis_rule.into())?;
     let (lasis, _) = on_mesh(g, "LASIS", "pelvis", mirror_z(&rasis_p), format!("mirror image (z -> -z) of RASIS: {asis_rule}"))?;
     // PSIS: the posterior end of the iliac crest = the most posterior vertex (min X) of the
@@ -103,7 +105,8 @@ pub fn landmarks(g: &Gait2392) -> Result<(Vec<DbLandmark>, KeyPoints), String> {
     // is its mirror image through the sagittal plane (z -> -z).
     let ilium = pelvis.vertices_where(|p| p.y > hjc.y);
     let rpsis_p = mesh_extreme(pelvis, &ilium, -Vec3::x(), "PSIS")?;
-    let psis_rule = "pelvis.vtp (right hemipelvis): the most posterior vertex (min X) among vertices superior to the hip joint centre, i.e. the posterior end of the iliac crest (the superiority condition excludes the ischial tuberosity)";
+    let psis_rule = "pelvis.vtp (right hemipelvis): the most posterior vertex (min X) among vertices superior to the hip joint \
+                     centre, i.e. the posterior end of the iliac crest (the superiority condition excludes the ischial tuberosity)";
     let (rpsis, _) = on_mesh(g, "RPSIS", "pelvis", rpsis_p, psis_rule.into())?;
     let (lpsis, _) = on_mesh(
         g,
@@ -128,7 +131,8 @@ pub fn landmarks(g: &Gait2392) -> Result<(Vec<DbLandmark>, KeyPoints), String> {
         &sacrum_body,
         sacrum_p,
         format!(
-            "sacrum.vtp ({sacrum_body} frame): the most posterior vertex (min X) within {} mm of the PSIS height, on the midline (z = 0): the median sacral crest between the PSIS",
+            "sacrum.vtp ({sacrum_body} frame): the most posterior vertex (min X) within {} mm of \
+             the PSIS height, on the midline (z = 0): the median sacral crest between the PSIS",
             mm(SACRAL_BAND)
         ),
     )?;
@@ -164,7 +168,8 @@ pub fn landmarks(g: &Gait2392) -> Result<(Vec<DbLandmark>, KeyPoints), String> {
         &foot_body,
         mt1_p,
         format!(
-            "foot.vtp ({foot_body} frame): of the vertices within {} mm of the metatarsophalangeal joint axis (gait2392 mtp_r axis through the mtp_r joint location), the most medial (min Z): the medial prominence of the 1st metatarsal head",
+            "foot.vtp ({foot_body} frame): of the vertices within {} mm of the metatarsophalangeal joint axis (gait2392 mtp_r \
+             axis through the mtp_r joint location), the most medial (min Z): the medial prominence of the 1st metatarsal head",
             mm(MTP_BAND)
         ),
     )?;
@@ -174,7 +179,8 @@ pub fn landmarks(g: &Gait2392) -> Result<(Vec<DbLandmark>, KeyPoints), String> {
         &foot_body,
         nt_p,
         format!(
-            "foot.vtp ({foot_body} frame): of the vertices within {r} mm of gait2392's tibialis posterior insertion (tib_post_r, last point), the most medial (min Z): the navicular tuberosity, where tibialis posterior inserts"
+            "foot.vtp ({foot_body} frame): of the vertices within {r} mm of gait2392's tibialis posterior insertion \
+             (tib_post_r, last point), the most medial (min Z): the navicular tuberosity, where tibialis posterior inserts"
         ),
     )?;
     let (rmt5h, _) = on_mesh(
@@ -183,7 +189,8 @@ pub fn landmarks(g: &Gait2392) -> Result<(Vec<DbLandmark>, KeyPoints), String> {
         &foot_body,
         mt5h_p,
         format!(
-            "foot.vtp ({foot_body} frame): of the vertices within {} mm of the metatarsophalangeal joint axis (gait2392 mtp_r axis through the mtp_r joint location), the most lateral (max Z): the lateral prominence of the 5th metatarsal head",
+            "foot.vtp ({foot_body} frame): of the vertices within {} mm of the metatarsophalangeal joint axis (gait2392 mtp_r \
+             axis through the mtp_r joint location), the most lateral (max Z): the lateral prominence of the 5th metatarsal head",
             mm(MTP_BAND)
         ),
     )?;
@@ -193,7 +200,8 @@ pub fn landmarks(g: &Gait2392) -> Result<(Vec<DbLandmark>, KeyPoints), String> {
         &foot_body,
         mt5_p,
         format!(
-            "foot.vtp ({foot_body} frame): of the vertices within {r} mm of gait2392's peroneus brevis insertion (per_brev_r, last point), the most lateral (max Z): the tuberosity of the 5th metatarsal base, where peroneus brevis inserts"
+            "foot.vtp ({foot_body} frame): of the vertices within {r} mm of gait2392's peroneus brevis insertion (per_brev_r, \
+             last point), the most lateral (max Z): the tuberosity of the 5th metatarsal base, where peroneus brevis inserts"
         ),
     )?;
     let (rcalc, _) = on_mesh(
@@ -220,7 +228,8 @@ pub fn landmarks(g: &Gait2392) -> Result<(Vec<DbLandmark>, KeyPoints), String> {
         &fibula_body,
         lm_p,
         format!(
-            "fibula.vtp ({fibula_body} frame): the most lateral vertex (max Z) within {band} mm of the fibula's lowest vertex: the lateral malleolus"
+            "fibula.vtp ({fibula_body} frame): the most lateral vertex (max Z) \
+             within {band} mm of the fibula's lowest vertex: the lateral malleolus"
         ),
     )?;
     let (rmm, _) = on_mesh(
@@ -229,7 +238,8 @@ pub fn landmarks(g: &Gait2392) -> Result<(Vec<DbLandmark>, KeyPoints), String> {
         &tibia_body,
         mm_p,
         format!(
-            "tibia_r.vtp ({tibia_body} frame): the most medial vertex (min Z) within {band} mm of the tibia's lowest vertex: the medial malleolus"
+            "tibia_r.vtp ({tibia_body} frame): the most medial vertex (min Z) \
+             within {band} mm of the tibia's lowest vertex: the medial malleolus"
         ),
     )?;
     // TT: the most anterior (max X) point of the anterior tibial border in the proximal third of
@@ -246,7 +256,8 @@ pub fn landmarks(g: &Gait2392) -> Result<(Vec<DbLandmark>, KeyPoints), String> {
         &tibia_body,
         tt_p,
         format!(
-            "tibia_r.vtp ({tibia_body} frame): the most anterior vertex (max X; tied vertices averaged) in the proximal third of the tibia (from its highest vertex to the ankle joint centre): the tibial tuberosity"
+            "tibia_r.vtp ({tibia_body} frame): the most anterior vertex (max X; tied vertices averaged) in the \
+             proximal third of the tibia (from its highest vertex to the ankle joint centre): the tibial tuberosity"
         ),
     )?;
     let apex = fibula.points.iter().map(|p| p.y).fold(f64::NEG_INFINITY, f64::max);
@@ -258,7 +269,8 @@ pub fn landmarks(g: &Gait2392) -> Result<(Vec<DbLandmark>, KeyPoints), String> {
         &fibula_body,
         fh_p,
         format!(
-            "fibula.vtp ({fibula_body} frame): the most lateral vertex (max Z) within {} mm below the fibula's apex: the lateral prominence of the fibular head",
+            "fibula.vtp ({fibula_body} frame): the most lateral vertex (max Z) within \
+             {} mm below the fibula's apex: the lateral prominence of the fibular head",
             mm(FIBULAR_HEAD_HEIGHT)
         ),
     )?;
@@ -278,7 +290,8 @@ pub fn landmarks(g: &Gait2392) -> Result<(Vec<DbLandmark>, KeyPoints), String> {
         &femur_body,
         le_p,
         format!(
-            "femur_r.vtp ({femur_body} frame): the most lateral vertex (max Z) within {eb} mm of the femur's lowest vertex: the lateral epicondyle"
+            "femur_r.vtp ({femur_body} frame): the most lateral vertex (max Z) \
+             within {eb} mm of the femur's lowest vertex: the lateral epicondyle"
         ),
     )?;
     let (rme, me) = on_mesh(
@@ -287,7 +300,8 @@ pub fn landmarks(g: &Gait2392) -> Result<(Vec<DbLandmark>, KeyPoints), String> {
         &femur_body,
         me_p,
         format!(
-            "femur_r.vtp ({femur_body} frame): the most medial vertex (min Z) within {eb} mm of the femur's lowest vertex: the medial epicondyle"
+            "femur_r.vtp ({femur_body} frame): the most medial vertex (min Z) \
+             within {eb} mm of the femur's lowest vertex: the medial epicondyle"
         ),
     )?;
     // GT: the most lateral vertex (max Z) of the proximal quarter of the femur (measured along
@@ -304,11 +318,20 @@ pub fn landmarks(g: &Gait2392) -> Result<(Vec<DbLandmark>, KeyPoints), String> {
         &femur_body,
         gt_p,
         format!(
-            "femur_r.vtp ({femur_body} frame): the most lateral vertex (max Z) of the proximal quarter of the femur (along the line from the hip joint centre to the epicondyle midpoint): the lateral prominence of the greater trochanter"
+            "femur_r.vtp ({femur_body} frame): the most lateral vertex (max Z) of the proximal quarter of the femur (along \
+             the line from the hip joint centre to the epicondyle midpoint): the lateral prominence of the greater trochanter"
         ),
     )?;
 
-    let (rhjc, _) = on_mesh(g, "RHJC", "pelvis", hjc, "gait2392 hip_r joint centre: the femur_r origin in the pelvis frame with all coordinates at 0 (the hip_r parent offset translation)".into())?;
+    let (rhjc, _) = on_mesh(
+        g,
+        "RHJC",
+        "pelvis",
+        hjc,
+        "gait2392 hip_r joint centre: the femur_r origin in the pelvis frame \
+         with all coordinates at 0 (the hip_r parent offset translation)"
+            .into(),
+    )?;
 
     let list = vec![lasis, rasis, lpsis, rpsis, sacrum, rmt1, rnt, rmt5h, rmt5, rcalc, rlm, rmm, rtt, rfh, rle, rme, rgt, rhjc];
     Ok((list, KeyPoints { hjc, le, me, gt, tt }))

@@ -291,9 +291,9 @@ pub fn convert_gait2392(dir: &Path) -> Result<Database, ConvertError> {
     };
     let reference_posture = ReferencePosture {
         note: format!(
-            "gait2392 with every coordinate at 0 (upright, knee_angle_r = 0). Thigh at the hip_r joint location; shank at the knee_r location, \
-             whose translations are SimmSpline functions of knee_angle_r evaluated at 0 (femur_r to tibia_r: {}); foot (calcn_r) at the ankle_r \
-             then subtalar_r offsets. {rotations}",
+            "gait2392 with every coordinate at 0 (upright, knee_angle_r = 0). Thigh at the hip_r joint location; \
+             shank at the knee_r location, whose translations are SimmSpline functions of knee_angle_r evaluated \
+             at 0 (femur_r to tibia_r: {}); foot (calcn_r) at the ankle_r then subtalar_r offsets. {rotations}",
             mm3(&knee_t)
         ),
         pelvis: segment_pose(&g, SegmentKind::Pelvis)?,
@@ -310,19 +310,20 @@ pub fn convert_gait2392(dir: &Path) -> Result<Database, ConvertError> {
     };
     let credits = vec![
         format!(
-            "Muscle paths, joint geometry, markers and bone meshes derived from the OpenSim gait2392 model ({}, {}, Geometry/*.vtp; \
-             github.com/opensim-org/opensim-models commit {}) by {}: lower-extremity joint definitions and muscle geometry from Delp et al. (1990) \
-             An interactive graphics-based model of the lower extremity to study orthopaedic surgical procedures, IEEE Trans Biomed Eng 37:757-767; \
-             anthropometry from Anderson & Pandy (1999, 2001); planar knee model of Yamaguchi & Zajac (1989). Licence: {licence}. \
-             Changed by KneeLoad: re-expressed per segment, quadriceps re-routed over a patellar cylinder to the tibial tuberosity, \
-             gluteal parts merged, peroneus tertius omitted, three muscles and the mesh landmarks added: see each muscle's and landmark's source note.",
+            "Muscle paths, joint geometry, markers and bone meshes derived from the OpenSim gait2392 model ({}, {}, \
+             Geometry/*.vtp; github.com/opensim-org/opensim-models commit {}) by {}: lower-extremity joint definitions and \
+             muscle geometry from Delp et al. (1990) An interactive graphics-based model of the lower extremity to study \
+             orthopaedic surgical procedures, IEEE Trans Biomed Eng 37:757-767; anthropometry from Anderson & Pandy (1999, \
+             2001); planar knee model of Yamaguchi & Zajac (1989). Licence: {licence}. Changed by KneeLoad: re-expressed per \
+             segment, quadriceps re-routed over a patellar cylinder to the tibial tuberosity, gluteal parts merged, peroneus \
+             tertius omitted, three muscles and the mesh landmarks added: see each muscle's and landmark's source note.",
             OSIM_FILE,
             MARKER_FILE,
             g.commit,
             model_authors(&g.model.credits)
         ),
-        "PCSA: Brand R.A., Crowninshield R.D., Wittstock C.E., Pedersen D.R., Clark C.R., van Krieken F.M. (1982) A model of lower extremity \
-         muscular anatomy. J Biomech Eng 104:304-310; values as listed by the study (KneeLoad's docs/method.md §6)."
+        "PCSA: Brand R.A., Crowninshield R.D., Wittstock C.E., Pedersen D.R., Clark C.R., van Krieken F.M. (1982) A model of lower \
+         extremity muscular anatomy. J Biomech Eng 104:304-310; values as listed by the study (KneeLoad's docs/method.md §6)."
             .to_string(),
     ];
     let db = Database {
@@ -331,10 +332,11 @@ pub fn convert_gait2392(dir: &Path) -> Result<Database, ConvertError> {
         name: "gait2392 (KneeLoad default)".into(),
         version: "2.0.0".into(),
         description: format!(
-            "Adult generic right leg and pelvis for KneeLoad, derived from OpenSim gait2392 (model {}) by kneeload-convert gait2392: 42 muscle \
-             components named as the study lists them, with Brand et al. (1982) PCSA; bony landmarks located on the gait2392 bone meshes by the rules in \
-             their source notes, and the gait2392 marker set's virtual skin markers for scaling skin-marker data like for like. Points in metres in the gait2392 body frames (pelvis, femur_r, tibia_r, \
-             calcn_r), rounded to 0.1 µm; angle ranges in degrees (0.001 deg), hip and knee flexion and ankle dorsiflexion positive.",
+            "Adult generic right leg and pelvis for KneeLoad, derived from OpenSim gait2392 (model {}) by kneeload-convert gait2392: \
+             42 muscle components named as the study lists them, with Brand et al. (1982) PCSA; bony landmarks located on the \
+             gait2392 bone meshes by the rules in their source notes, and the gait2392 marker set's virtual skin markers for scaling \
+             skin-marker data like for like. Points in metres in the gait2392 body frames (pelvis, femur_r, tibia_r, calcn_r), \
+             rounded to 0.1 µm; angle ranges in degrees (0.001 deg), hip and knee flexion and ankle dorsiflexion positive.",
             g.model.name
         ),
         credits,

@@ -594,7 +594,8 @@ fn quadriceps_path(g: &Gait2392, keys: &KeyPoints, m: &OsimMuscle, notes: &mut V
                 let d = distance_from_epicondylar_axis(&q, &keys.le, &keys.me);
                 if seg != SegmentKind::Thigh || d >= radius {
                     return Err(format!(
-                        "{}: condylar via {} lies {} mm from the epicondylar axis, outside the patellar cylinder ({} mm): dropping it would change the path",
+                        "{}: condylar via {} lies {} mm from the epicondylar axis, outside \
+                         the patellar cylinder ({} mm): dropping it would change the path",
                         m.name,
                         p.name(),
                         mm(d),
@@ -612,7 +613,8 @@ fn quadriceps_path(g: &Gait2392, keys: &KeyPoints, m: &OsimMuscle, notes: &mut V
             OsimPathPoint::Moving { body, .. } => {
                 let pat = g.point_in(body, &p.location(&zero), "femur_r")?;
                 notes.push(format!(
-                    "patellar moving point {} (knee-angle splines in {body}; at knee angle 0 it lies {} mm from the epicondylar axis, just outside the cylinder that now stands in for the patella) replaced by the tibial tuberosity (RTT)",
+                    "patellar moving point {} (knee-angle splines in {body}; at knee angle 0 it lies {} mm from the epicondylar \
+                     axis, just outside the cylinder that now stands in for the patella) replaced by the tibial tuberosity (RTT)",
                     p.name(),
                     mm(distance_from_epicondylar_axis(&pat, &keys.le, &keys.me))
                 ));
@@ -645,9 +647,10 @@ pub fn muscles(g: &Gait2392, keys: &KeyPoints) -> Result<Vec<DbMuscle>, String> 
                 let m = g.muscle(name)?;
                 let path = quadriceps_path(g, keys, m, &mut notes)?;
                 let lead = format!(
-                    "gait2392 {name}, re-routed for KneeLoad's patellar cylinder (model.md §7: thigh-fixed, axis through the epicondyles, radius {PATELLAR_K} x \
-                     epicondylar width = {} mm here), which replaces gait2392's patella-free moving insertion and its femoral condylar vias; the path now \
-                     ends at the tibial tuberosity, where the patellar ligament carries the quadriceps pull; proximal points kept",
+                    "gait2392 {name}, re-routed for KneeLoad's patellar cylinder (model.md §7: thigh-fixed, axis \
+                     through the epicondyles, radius {PATELLAR_K} x epicondylar width = {} mm here), which replaces \
+                     gait2392's patella-free moving insertion and its femoral condylar vias; the path now ends at the \
+                     tibial tuberosity, where the patellar ligament carries the quadriceps pull; proximal points kept",
                     mm(radius)
                 );
                 (path, Some(WrapSurface::PatellarCylinder), lead)
@@ -670,9 +673,9 @@ pub fn muscles(g: &Gait2392, keys: &KeyPoints) -> Result<Vec<DbMuscle>, String> 
                 }
                 g.muscle(dropped)?;
                 let lead = format!(
-                    "gait2392 {part} geometry (its origin lies {relation} to {other}'s, which gives the other KneeLoad part). gait2392 splits the muscle in \
-                     three; the study has two, so the middle part {dropped} is dropped and its PCSA share folded into the two: each KneeLoad part \
-                     carries half the whole muscle's PCSA (model.md: 2 x {} = {} cm²)",
+                    "gait2392 {part} geometry (its origin lies {relation} to {other}'s, which gives the other KneeLoad part). \
+                     gait2392 splits the muscle in three; the study has two, so the middle part {dropped} is dropped and its PCSA \
+                     share folded into the two: each KneeLoad part carries half the whole muscle's PCSA (model.md: 2 x {} = {} cm²)",
                     spec.pcsa_cm2,
                     2.0 * spec.pcsa_cm2
                 );

@@ -481,12 +481,15 @@ impl OsimModel {
 mod tests {
     use super::*;
 
-    const MODEL: &str = r#"<?xml version="1.0" encoding="UTF-8" ?>
+    // One XML text: concat! joins the raw pieces, so its long lines are split in the source only.
+    const MODEL: &str = concat!(
+        r#"<?xml version="1.0" encoding="UTF-8" ?>
 <OpenSimDocument Version="40000">
  <Model name="two_links">
   <credits>Someone. Notes: none. License: CC BY 3.0</credits>
   <BodySet name="bodyset"><objects>
-   <Body name="a"><mass>2</mass><attached_geometry><Mesh name="g"><socket_frame>..</socket_frame><scale_factors>1 1 1</scale_factors><mesh_file>a.vtp</mesh_file></Mesh></attached_geometry></Body>
+   <Body name="a"><mass>2</mass><attached_geometry><Mesh name="g"><socket_frame>..</socket_frame>"#,
+        r#"<scale_factors>1 1 1</scale_factors><mesh_file>a.vtp</mesh_file></Mesh></attached_geometry></Body>
    <Body name="b"><mass>1.5</mass></Body>
   </objects></BodySet>
   <JointSet name="jointset"><objects>
@@ -495,25 +498,35 @@ mod tests {
     <socket_child_frame>b_offset</socket_child_frame>
     <coordinates><Coordinate name="q"><default_value>0</default_value></Coordinate></coordinates>
     <frames>
-     <PhysicalOffsetFrame name="a_offset"><socket_parent>/bodyset/a</socket_parent><translation>0.1 0 0</translation><orientation>0 0 1.5707963267948966</orientation></PhysicalOffsetFrame>
-     <PhysicalOffsetFrame name="b_offset"><socket_parent>/bodyset/b</socket_parent><translation>0 0.02 0</translation><orientation>0 0 0</orientation></PhysicalOffsetFrame>
+     <PhysicalOffsetFrame name="a_offset"><socket_parent>/bodyset/a</socket_parent>"#,
+        r#"<translation>0.1 0 0</translation><orientation>0 0 1.5707963267948966</orientation></PhysicalOffsetFrame>
+     <PhysicalOffsetFrame name="b_offset"><socket_parent>/bodyset/b</socket_parent>"#,
+        r#"<translation>0 0.02 0</translation><orientation>0 0 0</orientation></PhysicalOffsetFrame>
     </frames>
     <SpatialTransform>
-     <TransformAxis name="rotation1"><coordinates>q</coordinates><axis>0 0 1</axis><LinearFunction name="function"><coefficients> -1 0</coefficients></LinearFunction></TransformAxis>
-     <TransformAxis name="rotation2"><coordinates></coordinates><axis>0 1 0</axis><Constant name="function"><value>0</value></Constant></TransformAxis>
-     <TransformAxis name="rotation3"><coordinates></coordinates><axis>1 0 0</axis><Constant name="function"><value>0</value></Constant></TransformAxis>
-     <TransformAxis name="translation1"><coordinates>q</coordinates><axis>1 0 0</axis><SimmSpline name="function"><x> -1 0 1</x><y> 0.5 0.25 0</y></SimmSpline></TransformAxis>
-     <TransformAxis name="translation2"><coordinates></coordinates><axis>0 1 0</axis><Constant name="function"><value>-0.3</value></Constant></TransformAxis>
-     <TransformAxis name="translation3"><coordinates></coordinates><axis>0 0 1</axis><Constant name="function"><value>0</value></Constant></TransformAxis>
+     <TransformAxis name="rotation1"><coordinates>q</coordinates><axis>0 0 1</axis>"#,
+        r#"<LinearFunction name="function"><coefficients> -1 0</coefficients></LinearFunction></TransformAxis>
+     <TransformAxis name="rotation2"><coordinates></coordinates><axis>0 1 0</axis>"#,
+        r#"<Constant name="function"><value>0</value></Constant></TransformAxis>
+     <TransformAxis name="rotation3"><coordinates></coordinates><axis>1 0 0</axis>"#,
+        r#"<Constant name="function"><value>0</value></Constant></TransformAxis>
+     <TransformAxis name="translation1"><coordinates>q</coordinates><axis>1 0 0</axis>"#,
+        r#"<SimmSpline name="function"><x> -1 0 1</x><y> 0.5 0.25 0</y></SimmSpline></TransformAxis>
+     <TransformAxis name="translation2"><coordinates></coordinates><axis>0 1 0</axis>"#,
+        r#"<Constant name="function"><value>-0.3</value></Constant></TransformAxis>
+     <TransformAxis name="translation3"><coordinates></coordinates><axis>0 0 1</axis>"#,
+        r#"<Constant name="function"><value>0</value></Constant></TransformAxis>
     </SpatialTransform>
    </CustomJoint>
   </objects></JointSet>
   <ForceSet name="forceset"><objects>
    <Thelen2003Muscle name="m"><max_isometric_force>500</max_isometric_force><GeometryPath name="geometrypath"><PathPointSet><objects>
     <PathPoint name="m-P1"><socket_parent_frame>/bodyset/a</socket_parent_frame><location>0 0.1 0</location></PathPoint>
-    <ConditionalPathPoint name="m-P2"><socket_parent_frame>/bodyset/b</socket_parent_frame><location>0 -0.1 0</location><socket_coordinate>/jointset/j/q</socket_coordinate><range>-0.5 0.2</range></ConditionalPathPoint>
+    <ConditionalPathPoint name="m-P2"><socket_parent_frame>/bodyset/b</socket_parent_frame><location>0 -0.1 0</location>"#,
+        r#"<socket_coordinate>/jointset/j/q</socket_coordinate><range>-0.5 0.2</range></ConditionalPathPoint>
     <MovingPathPoint name="m-P3"><socket_parent_frame>/bodyset/b</socket_parent_frame>
-     <socket_x_coordinate>/jointset/j/q</socket_x_coordinate><socket_y_coordinate>/jointset/j/q</socket_y_coordinate><socket_z_coordinate>/jointset/j/q</socket_z_coordinate>
+     <socket_x_coordinate>/jointset/j/q</socket_x_coordinate>"#,
+        r#"<socket_y_coordinate>/jointset/j/q</socket_y_coordinate><socket_z_coordinate>/jointset/j/q</socket_z_coordinate>
      <x_location><SimmSpline><x> -1 1</x><y> 0 0.02</y></SimmSpline></x_location>
      <y_location><SimmSpline><x> -1 1</x><y> -0.2 -0.2</y></SimmSpline></y_location>
      <z_location><SimmSpline><x> -1 1</x><y> 0.01 0.01</y></SimmSpline></z_location>
@@ -521,7 +534,8 @@ mod tests {
    </objects></PathPointSet><PathWrapSet><objects/></PathWrapSet></GeometryPath></Thelen2003Muscle>
   </objects></ForceSet>
  </Model>
-</OpenSimDocument>"#;
+</OpenSimDocument>"#
+    );
 
     #[test]
     fn reads_joints_offsets_and_path_points() {

@@ -66,25 +66,26 @@ pub fn patella(g: &Gait2392, keys: &KeyPoints) -> Result<DbPatella, String> {
     Ok(DbPatella {
         ligament_length_m: length,
         ligament_length_source: format!(
-            "the mean distance, at knee angle 0, from the tibial tuberosity (RTT) to gait2392's patellar moving points of rect_fem_r, vas_med_r, \
-             vas_int_r and vas_lat_r (where gait2392's quadriceps meet the patella, {} mm), rounded to 0.1 mm: the patella point and the \
-             ligament keep gait2392's extensor-mechanism length",
+            "the mean distance, at knee angle 0, from the tibial tuberosity (RTT) to gait2392's patellar moving \
+             points of rect_fem_r, vas_med_r, vas_int_r and vas_lat_r (where gait2392's quadriceps meet the patella, \
+             {} mm), rounded to 0.1 mm: the patella point and the ligament keep gait2392's extensor-mechanism length",
             lengths.iter().map(|l| format!("{:.1}", l * 1e3)).collect::<Vec<_>>().join(", ")
         ),
         tendon_angle_deg: TENDON_ANGLE_DEG.to_vec(),
-        tendon_angle_source: "van Eijden T.M.G.J., de Boer W., Weijs W.A. (1985) The orientation of the distal part of the quadriceps femoris muscle \
-             as a function of the knee flexion-extension angle. J Biomech 18:803-809, Fig. 3 (the patellar ligament against the tibial long axis), read \
-             at 10 deg steps (as digitised for the nms-dyn model, github.com/gurchiek/nms-dyn); it crosses zero at about 75 deg. In vivo, \
-             weight-bearing (DeFrate L.E. et al. 2007, J Biomech 40:1716-1722) the tendon leans anteriorly below about 60 deg and posteriorly \
-             beyond."
+        tendon_angle_source: "van Eijden T.M.G.J., de Boer W., Weijs W.A. (1985) The orientation of the distal part of the quadriceps \
+                              femoris muscle as a function of the knee flexion-extension angle. J Biomech 18:803-809, Fig. 3 (the \
+                              patellar ligament against the tibial long axis), read at 10 deg steps (as digitised for the nms-dyn model, \
+                              github.com/gurchiek/nms-dyn); it crosses zero at about 75 deg. In vivo, weight-bearing (DeFrate L.E. et \
+                              al. 2007, J Biomech 40:1716-1722) the tendon leans anteriorly below about 60 deg and posteriorly beyond."
             .into(),
         force_ratio: FORCE_RATIO.to_vec(),
-        force_ratio_source: "a smooth curve drawn by KneeLoad through published values, not one study's table: above 1 only near extension (in \
-             vivo, dynamic MRI: the patellar tendon force exceeds the quadriceps force for knee angles of 20 deg or less; 'The effective \
-             quadriceps and patellar tendon moment arms relative to the tibiofemoral finite helical axis', J Biomech 2016, Sheehan and \
-             colleagues), falling to about 0.6-0.7 in deep flexion as in the in-vitro measurements of Huberti H.H. et al. (1984, J Orthop \
-             Res 2:49-54) and the patellofemoral model of van Eijden T.M.G.J. et al. (1986, J Biomech 19:219-229). A study's own table \
-             can replace it here; settings.patellar_force_ratio = \"pulley\" sets r = 1."
+        force_ratio_source: "a smooth curve drawn by KneeLoad through published values, not one study's table: above 1 only near \
+                             extension (in vivo, dynamic MRI: the patellar tendon force exceeds the quadriceps force for knee \
+                             angles of 20 deg or less; 'The effective quadriceps and patellar tendon moment arms relative to the \
+                             tibiofemoral finite helical axis', J Biomech 2016, Sheehan and colleagues), falling to about \
+                             0.6-0.7 in deep flexion as in the in-vitro measurements of Huberti H.H. et al. (1984, J Orthop Res \
+                             2:49-54) and the patellofemoral model of van Eijden T.M.G.J. et al. (1986, J Biomech 19:219-229). A \
+                             study's own table can replace it here; settings.patellar_force_ratio = \"pulley\" sets r = 1."
             .into(),
     })
 }

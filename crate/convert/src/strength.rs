@@ -76,26 +76,27 @@ pub fn sets(commit: &str) -> Vec<StrengthSet> {
     vec![
         StrengthSet {
             name: GAIT2392.into(),
-            description: "OpenSim gait2392's maximum isometric forces as equivalent PCSA at 1 MPa (PCSA = F_max / 100 N/cm²): with the default \
-                          sigma_max each muscle's maximal force is gait2392's. Gluteal middle parts folded in, vastus medialis shared with the \
-                          oblique part, the obturators estimated: see each value's source."
+            description: "OpenSim gait2392's maximum isometric forces as equivalent PCSA at 1 MPa (PCSA = F_max / 100 N/cm²): \
+                          with the default sigma_max each muscle's maximal force is gait2392's. Gluteal middle parts folded \
+                          in, vastus medialis shared with the oblique part, the obturators estimated: see each value's source."
                 .into(),
             credit: format!(
-                "Maximum isometric forces of OpenSim gait2392 (gait2392_thelen2003muscle.osim, github.com/opensim-org/opensim-models commit {commit}; \
-                 Delp et al. 1990, Anderson & Pandy 1999), CC BY 3.0."
+                "Maximum isometric forces of OpenSim gait2392 (gait2392_thelen2003muscle.osim, \
+                 github.com/opensim-org/opensim-models commit {commit}; Delp et al. 1990, Anderson & Pandy 1999), CC BY 3.0."
             ),
         },
         StrengthSet {
             name: RAJAGOPAL2016.into(),
-            description: "PCSA of Rajagopal et al. (2016) (F_max / 60 N/cm²), from muscle volumes measured by MRI in young adults (Handsfield et al. \
-                          2014) and cadaver fibre lengths (Ward et al. 2009). Gluteal middle parts folded in with gait2392's proportions, vastus \
-                          medialis shared with the oblique part, the components the model lacks estimated: see each value's source."
+            description: "PCSA of Rajagopal et al. (2016) (F_max / 60 N/cm²), from muscle volumes measured by MRI \
+                          in young adults (Handsfield et al. 2014) and cadaver fibre lengths (Ward et al. 2009). \
+                          Gluteal middle parts folded in with gait2392's proportions, vastus medialis shared with \
+                          the oblique part, the components the model lacks estimated: see each value's source."
                 .into(),
-            credit: "Rajagopal A., Dembia C.L., DeMers M.S., Delp D.D., Hicks J.L., Delp S.L. (2016) Full-body musculoskeletal model for \
-                     muscle-driven simulation of human gait. IEEE Trans Biomed Eng 63:2068-2079; Handsfield G.G., Meyer C.H., Hart J.M., Abel M.F., \
-                     Blemker S.S. (2014) Relationships of 35 lower limb muscles to height and body mass quantified using MRI. J Biomech 47:631-638; \
-                     Ward S.R., Eng C.M., Smallwood L.H., Lieber R.L. (2009) Are current measurements of lower extremity muscle architecture \
-                     accurate? Clin Orthop Relat Res 467:1074-1082."
+            credit: "Rajagopal A., Dembia C.L., DeMers M.S., Delp D.D., Hicks J.L., Delp S.L. (2016) Full-body musculoskeletal \
+                     model for muscle-driven simulation of human gait. IEEE Trans Biomed Eng 63:2068-2079; Handsfield G.G., Meyer \
+                     C.H., Hart J.M., Abel M.F., Blemker S.S. (2014) Relationships of 35 lower limb muscles to height and body \
+                     mass quantified using MRI. J Biomech 47:631-638; Ward S.R., Eng C.M., Smallwood L.H., Lieber R.L. (2009) Are \
+                     current measurements of lower extremity muscle architecture accurate? Clin Orthop Relat Res 467:1074-1082."
                 .into(),
         },
     ]
@@ -113,7 +114,8 @@ fn gait2392_value(g: &Gait2392, spec: &ComponentSpec) -> Result<Raw, String> {
             Some((
                 v / 200.0,
                 format!(
-                    "half of gait2392 vas_med_r max_isometric_force {v} N / 100 N/cm² (shared with vastus medialis oblique, as the study's PCSA share it)"
+                    "half of gait2392 vas_med_r max_isometric_force {v} N / 100 N/cm² \
+                     (shared with vastus medialis oblique, as the study's PCSA share it)"
                 ),
             ))
         }
@@ -123,7 +125,8 @@ fn gait2392_value(g: &Gait2392, spec: &ComponentSpec) -> Result<Raw, String> {
             Some((
                 v / 200.0,
                 format!(
-                    "half of gait2392 vas_med_r max_isometric_force {v} N / 100 N/cm² (shared with vastus medialis, as the study's PCSA share it)"
+                    "half of gait2392 vas_med_r max_isometric_force {v} N / 100 N/cm² \
+                     (shared with vastus medialis, as the study's PCSA share it)"
                 ),
             ))
         }
@@ -133,7 +136,8 @@ fn gait2392_value(g: &Gait2392, spec: &ComponentSpec) -> Result<Raw, String> {
             Some((
                 v / 100.0,
                 format!(
-                    "gait2392 {part} {p} N plus its share of the middle part {dropped} {d} N in proportion to {part} and {other} ({o} N): {:.1} N / 100 N/cm²",
+                    "gait2392 {part} {p} N plus its share of the middle part {dropped} {d} \
+                     N in proportion to {part} and {other} ({o} N): {:.1} N / 100 N/cm²",
                     v
                 ),
             ))
@@ -152,7 +156,8 @@ fn rajagopal_value(g: &Gait2392, spec: &ComponentSpec) -> Result<Raw, String> {
                 (
                     v * k,
                     format!(
-                        "Rajagopal et al. 2016 {n} {v} cm², times {k:.4} for the middle part folded in (gait2392's proportions: ({p} + {d} + {o}) / ({p} + {o}) N)"
+                        "Rajagopal et al. 2016 {n} {v} cm², times {k:.4} for the middle part \
+                         folded in (gait2392's proportions: ({p} + {d} + {o}) / ({p} + {o}) N)"
                     ),
                 )
             }
@@ -188,7 +193,8 @@ pub fn values(g: &Gait2392) -> Result<Vec<BTreeMap<String, StrengthValue>>, Stri
                 (
                     c.pcsa_cm2 * median,
                     format!(
-                        "not in the source: the study's PCSA {} cm² times {median:.4}, the median ratio of the set's values to the study's over the {} components both have",
+                        "not in the source: the study's PCSA {} cm² times {median:.4}, the median \
+                         ratio of the set's values to the study's over the {} components both have",
                         c.pcsa_cm2,
                         ratios.len()
                     ),

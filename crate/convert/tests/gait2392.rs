@@ -29,7 +29,8 @@ fn regenerating_from_gait2392_gives_the_committed_file_byte_for_byte() {
     if fresh != DEFAULT_DATABASE_JSON {
         let line = fresh.lines().zip(DEFAULT_DATABASE_JSON.lines()).position(|(a, b)| a != b);
         panic!(
-            "crate/data/gait2392-kneeload.json is stale (first differing line {line:?}); regenerate with `cargo run -p kneeload-convert -- gait2392 ../shared/data/gait2392 --out crate/data/gait2392-kneeload.json --force`"
+            "crate/data/gait2392-kneeload.json is stale (first differing line {line:?}); regenerate with `cargo run \
+             -p kneeload-convert -- gait2392 ../shared/data/gait2392 --out crate/data/gait2392-kneeload.json --force`"
         );
     }
     // And a second run is identical (no hidden state or ordering).

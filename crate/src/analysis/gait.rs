@@ -366,7 +366,8 @@ pub fn study(r: &Results, trial: &crate::input::Trial) -> crate::error::Result<G
     let task = &r.detection.task;
     if task.task != crate::input::detect::Task::Gait {
         return Err(crate::error::Error::Data(format!(
-            "the gait analyses (events, cycles, the gait table) need a walking trial, and this trial's task is {}. If the trial is a walk, state \"task\": \"gait\" in its description",
+            "the gait analyses (events, cycles, the gait table) need a walking trial, and this \
+             trial's task is {}. If the trial is a walk, state \"task\": \"gait\" in its description",
             task.described()
         )));
     }
@@ -421,7 +422,11 @@ pub fn summary_lines(g: &GaitAnalysis) -> Vec<String> {
         }
     }
     if g.trials.iter().flat_map(|t| &t.cycles).all(|c| !c.complete) {
-        out.push("no complete gait cycle: the table and curves are empty (a cycle runs from a foot strike to the next strike of the same foot, with its foot off between)".into());
+        out.push(
+            "no complete gait cycle: the table and curves are empty (a cycle runs from a \
+             foot strike to the next strike of the same foot, with its foot off between)"
+                .into(),
+        );
     }
     out
 }
@@ -567,7 +572,8 @@ pub fn pool(runs: Vec<TrialCycles>, s: &GaitSettings) -> crate::error::Result<Ga
     };
     if let Some(bad) = runs.iter().find(|t| !shape_ok(t)) {
         return Err(crate::error::Error::Data(format!(
-            "trial {}'s normalised cycles do not have {points} points per curve for the {} curves and {} muscles (were they made with other gait settings?)",
+            "trial {}'s normalised cycles do not have {points} points per curve for \
+             the {} curves and {} muscles (were they made with other gait settings?)",
             bad.gait.name,
             CURVES.len(),
             bad.muscles.len()

@@ -221,7 +221,9 @@ pub fn study(r: &Results, trial: &crate::input::Trial) -> crate::error::Result<S
     let task = &r.detection.task;
     if task.task == crate::input::detect::Task::Gait {
         return Err(crate::error::Error::Data(format!(
-            "the study's squat analyses (repetitions, Table 3.2, Fig. 3.1-3.3) need a squat trial, and this trial's task is {}; a walk gets the gait analyses instead (events, cycles, the gait table: analysis::gait). If the trial is a squat, state \"task\": \"squat\" in its description",
+            "the study's squat analyses (repetitions, Table 3.2, Fig. 3.1-3.3) need a squat trial, and \
+             this trial's task is {}; a walk gets the gait analyses instead (events, cycles, the gait \
+             table: analysis::gait). If the trial is a squat, state \"task\": \"squat\" in its description",
             task.described()
         )));
     }

@@ -162,7 +162,8 @@ pub fn side_peaks(r: &Results, side: Side, outliers: &[bool]) -> SidePeaks {
         }
         let n = muscles.len();
         let note = format!(
-            "{side} peak {words} {} {unit} (at {:.3} s) comes from a frame with {n} muscle{} at capacity (force = f_max): {}; the solution there was limited by muscle strength",
+            "{side} peak {words} {} {unit} (at {:.3} s) comes from a frame with {n} muscle{} at \
+             capacity (force = f_max): {}; the solution there was limited by muscle strength",
             num(value, *decimals),
             r.time[f],
             if n == 1 { "" } else { "s" },

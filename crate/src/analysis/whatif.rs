@@ -58,13 +58,21 @@ pub fn procedures(side: Side) -> Vec<WhatIf> {
     vec![
         WhatIf {
             name: "anteromedial tibial tubercle transfer".into(),
-            description: "Anteromedialisation of the tibial tubercle (Fulkerson-type osteotomy): the quadriceps' tibial insertion moved 12 mm anteriorly and 10 mm medially".into(),
+            description: "Anteromedialisation of the tibial tubercle (Fulkerson-type osteotomy): \
+                          the quadriceps' tibial insertion moved 12 mm anteriorly and 10 mm medially"
+                .into(),
             sides: vec![side],
-            changes: vec![Change::Move { muscles: vec!["quadriceps tendon".into()], segment: SegmentKind::Shank, displacement_mm: [12.0, 0.0, 10.0] }],
+            changes: vec![Change::Move {
+                muscles: vec!["quadriceps tendon".into()],
+                segment: SegmentKind::Shank,
+                displacement_mm: [12.0, 0.0, 10.0],
+            }],
         },
         WhatIf {
             name: "rectus femoris transfer to the sartorius insertion".into(),
-            description: "Distal rectus femoris transfer (as for stiff-knee gait): the rectus femoris detached from the quadriceps tendon and sutured to the sartorius, taking its path behind the knee axis to the pes anserinus".into(),
+            description: "Distal rectus femoris transfer (as for stiff-knee gait): the rectus femoris detached from the quadriceps \
+                          tendon and sutured to the sartorius, taking its path behind the knee axis to the pes anserinus"
+                .into(),
             sides: vec![side],
             changes: vec![Change::Transfer { muscle: "rectus femoris".into(), to: "sartorius".into() }],
         },
@@ -107,7 +115,8 @@ pub fn move_attachment(db: &Database, target: &str, sides: &[Side], displacement
     let w = WhatIf {
         name: format!("{target} moved {a} mm anterior, {p} mm proximal, {m} mm medial"),
         description: format!(
-            "The distal attachment of {target} on the {segment} moved {a} mm anteriorly, {p} mm proximally and {m} mm medially (child's segment frame)"
+            "The distal attachment of {target} on the {segment} moved {a} mm \
+             anteriorly, {p} mm proximally and {m} mm medially (child's segment frame)"
         ),
         sides: sides.to_vec(),
         changes: vec![Change::Move { muscles: vec![target.to_string()], segment, displacement_mm }],

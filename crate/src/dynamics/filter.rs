@@ -129,7 +129,8 @@ impl ZeroLagFilter {
         if let Some(f) = wn.iter().find(|&&f| f < MIN_NORMALISED_CUTOFF * nyq) {
             let n = crate::settings::number;
             return bad(format!(
-                "cutoff {} Hz is less than {} of the Nyquist frequency {} Hz, too narrow to design in double precision (check the sampling rate)",
+                "cutoff {} Hz is less than {} of the Nyquist frequency {} Hz, too \
+                 narrow to design in double precision (check the sampling rate)",
                 n(*f),
                 n(MIN_NORMALISED_CUTOFF),
                 n(nyq)

@@ -16,10 +16,11 @@
 //!
 //! # Reference points the caller passes (segment frame, m)
 //!
-//! | table | thigh | shank | foot |
-//! |---|---|---|---|
-//! | [`SegmentTable::Jensen1989`], [`SegmentTable::Winter2009`] | HJC → KJC | KJC → AJC | AJC → toe reference (head of the 2nd metatarsal; mid(MT1, MT5H) stands for it) |
-//! | [`SegmentTable::DeLeva1996Male`], [`SegmentTable::DeLeva1996Female`] | HJC → KJC | KJC → AJC (de Leva: lateral malleolus) | heel (CALC) → tip of the longest toe |
+//! | | [`SegmentTable::Jensen1989`], [`SegmentTable::Winter2009`] | [`SegmentTable::DeLeva1996Male`], [`SegmentTable::DeLeva1996Female`] |
+//! |---|---|---|
+//! | thigh | HJC → KJC | HJC → KJC |
+//! | shank | KJC → AJC | KJC → AJC (de Leva: lateral malleolus) |
+//! | foot | AJC → toe reference (head of the 2nd metatarsal; mid(MT1, MT5H) stands for it) | heel (CALC) → tip of the longest toe |
 //!
 //! Dempster's (Winter's) thigh runs from the greater trochanter and his leg to the medial
 //! malleolus; the joint centres stand for those points here, as is usual in gait analysis.
@@ -120,7 +121,8 @@ impl SegmentTable {
     pub fn description(self) -> &'static str {
         match self {
             SegmentTable::Jensen1989 => {
-                "Jensen 1989/1986 paediatric mass fractions (age-interpolated, 6-18 yr); COM and radii of gyration from Dempster via Winter 2009 (Jensen's not available); longitudinal radius from de Leva 1996"
+                "Jensen 1989/1986 paediatric mass fractions (age-interpolated, 6-18 yr); COM and radii of gyration \
+                 from Dempster via Winter 2009 (Jensen's not available); longitudinal radius from de Leva 1996"
             }
             SegmentTable::Winter2009 => {
                 "Dempster via Winter 2009 Table 4.1 (adult); longitudinal radius of gyration from de Leva 1996 (male)"
@@ -166,7 +168,8 @@ impl SegmentTable {
                     None => (
                         f,
                         Some(format!(
-                            "{kind}: no age given, so the Jensen paediatric mass fraction cannot be used; the adult Dempster/Winter 2009 fraction {} was used",
+                            "{kind}: no age given, so the Jensen paediatric mass fraction cannot \
+                             be used; the adult Dempster/Winter 2009 fraction {} was used",
                             f.mass
                         )),
                     ),
@@ -178,7 +181,8 @@ impl SegmentTable {
                         let (lo, hi) = (JENSEN_MASS_PERCENT[0].0, JENSEN_MASS_PERCENT[JENSEN_MASS_PERCENT.len() - 1].0);
                         let note = (a < lo || a > hi).then(|| {
                             format!(
-                                "{kind}: age {a} yr is outside the {lo}-{hi} yr span of the tabulated Jensen mass fractions; the {} yr value {} was used",
+                                "{kind}: age {a} yr is outside the {lo}-{hi} yr span of the \
+                                 tabulated Jensen mass fractions; the {} yr value {} was used",
                                 if a < lo { lo } else { hi },
                                 f.mass
                             )

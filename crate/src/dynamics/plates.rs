@@ -163,7 +163,8 @@ fn process_plate(p: &PlateRecord, times: &[f64], s: &PlateSettings, warnings: &m
     }
     if let (Some(&a), Some(&b)) = (outside.first(), outside.last()) {
         warnings.push(format!(
-            "force plate {}: recorded from {:.3} s to {:.3} s; {} motion frames between {} lie outside it, and both feet's loads there are unknown",
+            "force plate {}: recorded from {:.3} s to {:.3} s; {} motion frames \
+             between {} lie outside it, and both feet's loads there are unknown",
             p.name,
             p.start_time_s,
             span_end,
@@ -303,7 +304,8 @@ pub fn process_plates(
             // `mean` is +inf (never NaN) for a foot with no point, so `>` also catches that.
             if mean[side] > settings.max_assign_distance_m {
                 warnings.push(format!(
-                    "force plate {} loaded from {span}: no foot within {} m of its centre of pressure (mean distance left {}, right {}); the load is not assigned and both feet's loads are unknown there",
+                    "force plate {} loaded from {span}: no foot within {} m of its centre of pressure (mean \
+                     distance left {}, right {}); the load is not assigned and both feet's loads are unknown there",
                     plate.name,
                     settings.max_assign_distance_m,
                     dist(mean[0]),
@@ -316,7 +318,8 @@ pub fn process_plates(
             }
             if mean[1 - side] <= settings.max_assign_distance_m && mean[1 - side] < 2.0 * mean[side] {
                 warnings.push(format!(
-                    "force plate {} loaded from {span}: both feet are within {} m of its centre of pressure (mean left {}, right {}); assigned to the nearer, {} foot",
+                    "force plate {} loaded from {span}: both feet are within {} m of its centre \
+                     of pressure (mean left {}, right {}); assigned to the nearer, {} foot",
                     plate.name,
                     settings.max_assign_distance_m,
                     dist(mean[0]),

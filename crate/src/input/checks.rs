@@ -34,7 +34,8 @@ pub fn coordinates(sf: &SignalFile, scale: f64, unit_field: &str) -> Result<()> 
                     sf.line_of(f),
                     s.columns[axis],
                     format!(
-                        "marker \"{}\" {} = {} is {} m from the lab origin, beyond any capture volume ({} m): a corrupt cell, or a wrong {unit_field}",
+                        "marker \"{}\" {} = {} is {} m from the lab origin, beyond any \
+                         capture volume ({} m): a corrupt cell, or a wrong {unit_field}",
                         s.name,
                         s.components.get(axis).map_or("coordinate", String::as_str),
                         number(v),
@@ -158,7 +159,8 @@ pub fn tracking_lists(tracking: &BTreeMap<String, Vec<String>>, description_file
                 return Err(Error::Input(InputError::file(
                     description_file,
                     format!(
-                        "tracking.{seg} and tracking.{other} both list marker \"{m}\": a marker is fixed to one segment; remove it from one list"
+                        "tracking.{seg} and tracking.{other} both list marker \"{m}\": \
+                         a marker is fixed to one segment; remove it from one list"
                     ),
                 )));
             }
@@ -208,7 +210,8 @@ pub fn moment_unit(
         return Err(Error::Input(InputError::file(
             description_file,
             format!(
-                "kinetics.moment_unit says {}; the joint moments of {file} reach {} N·m (95th percentile), {} N·m/kg for the {} kg subject, where walking and squatting give 0.5-3 N·m/kg: {hint}",
+                "kinetics.moment_unit says {}; the joint moments of {file} reach {} N·m (95th percentile), \
+                 {} N·m/kg for the {} kg subject, where walking and squatting give 0.5-3 N·m/kg: {hint}",
                 name(declared),
                 number(round3(p95)),
                 number(round3(per_kg)),
@@ -242,7 +245,8 @@ pub fn record_duration(
     Err(Error::Input(InputError::file(
         description_file,
         format!(
-            "{field} is {} Hz, so the {} samples of {} last {} s, but the motion ({motion_file}) lasts {} s; at {} Hz they would match: check {field} (and the motion's rate)",
+            "{field} is {} Hz, so the {} samples of {} last {} s, but the motion ({motion_file}) \
+             lasts {} s; at {} Hz they would match: check {field} (and the motion's rate)",
             number(rate_hz),
             sf.frames,
             sf.file,
@@ -321,7 +325,9 @@ pub fn marker_jumps(
             kind: InputFlagKind::MarkerJump,
             signal: format!("{}: marker {name}", sf.file),
             message: format!(
-                "{}: marker {name} jumps {} mm between frames {} and {} (rows {} and {}), more than the {} mm a marker can move in one frame at {} Hz (settings.input_checks.marker_jump_mm_at_100_hz = {} at 100 Hz): frames {} are input outliers, left out of the peaks",
+                "{}: marker {name} jumps {} mm between frames {} and {} (rows {} and {}), more than the {} \
+                 mm a marker can move in one frame at {} Hz (settings.input_checks.marker_jump_mm_at_100_hz \
+                 = {} at 100 Hz): frames {} are input outliers, left out of the peaks",
                 sf.file,
                 number(round3(d * 1e3)),
                 f,
@@ -377,7 +383,8 @@ pub fn kinetics_outliers(
                     kind: InputFlagKind::KineticsOutlier,
                     signal: format!("{source}: {signal}"),
                     message: format!(
-                        "{source}: {signal} reaches {} {unit}, beyond the {} {unit} a body can bear (settings.input_checks.max_{q}_{}): frames {} are input outliers, left out of the peaks",
+                        "{source}: {signal} reaches {} {unit}, beyond the {} {unit} a body can bear \
+                         (settings.input_checks.max_{q}_{}): frames {} are input outliers, left out of the peaks",
                         number(round3(worst / body_weight_n)),
                         number(max_allowed),
                         if q == "force" { "bw" } else { "bw_m" },
@@ -415,7 +422,8 @@ pub fn plates(
     let refuse = |m: String| Err(Error::Input(InputError::file(file, m)));
     if threshold_n >= bw {
         return Err(Error::Setting(format!(
-            "settings.inverse_dynamics.plates.contact_threshold_n: {} N is at or above the subject's body weight ({} N for {} kg): no contact could ever be found; expected a threshold well below it (default 20 N)",
+            "settings.inverse_dynamics.plates.contact_threshold_n: {} N is at or above the subject's body weight \
+             ({} N for {} kg): no contact could ever be found; expected a threshold well below it (default 20 N)",
             number(threshold_n),
             number(round3(bw)),
             number(mass_kg)
@@ -431,7 +439,8 @@ pub fn plates(
         }
         if p.force.iter().all(|f| f.iter().all(|x| *x == 0.0 || !x.is_finite())) {
             return refuse(format!(
-                "{} ({field}) reads exactly zero throughout: a dead or unconnected plate; remove it from force_plates.plates, or check its channels",
+                "{} ({field}) reads exactly zero throughout: a dead or unconnected \
+                 plate; remove it from force_plates.plates, or check its channels",
                 p.name
             ));
         }
@@ -446,7 +455,8 @@ pub fn plates(
             match side {
                 Some(s) => {
                     return refuse(format!(
-                        "{} ({field}) is assigned to the {s} foot but never reaches the contact threshold of {} N (largest vertical force {} N): the foot is not on it; check the plate's channels, force_plates.force_on and lab.up, or remove it",
+                        "{} ({field}) is assigned to the {s} foot but never reaches the contact threshold of {} N (largest vertical \
+                         force {} N): the foot is not on it; check the plate's channels, force_plates.force_on and lab.up, or remove it",
                         p.name,
                         number(threshold_n),
                         number(round3(max))
@@ -480,7 +490,8 @@ pub fn plates(
                 let median = margins[margins.len() / 2];
                 if median > 0.05 {
                     return refuse(format!(
-                        "{} ({field}) is assigned to the {s} foot, but while loaded its centre of pressure lies {} mm nearer the {other} foot (median): the assignment contradicts the centres of pressure; set \"foot\": \"{}\" or \"auto\"",
+                        "{} ({field}) is assigned to the {s} foot, but while loaded its centre of pressure lies {} mm nearer the \
+                         {other} foot (median): the assignment contradicts the centres of pressure; set \"foot\": \"{}\" or \"auto\"",
                         p.name,
                         number(round3(median * 1e3)),
                         other.name()
@@ -540,7 +551,9 @@ fn body_mass(plates: &[PlateSamples], file: &str, mass_kg: f64, gravity: f64, th
         signal: format!("{file}: total vertical force"),
         frames: Vec::new(),
         message: format!(
-            "body mass: subject.mass_kg is {} kg, but the force plates ({file}) carry {} N {how}, i.e. {} kg ({:+.0} %, more than the {} % of settings.input_checks.body_mass_tolerance): every ×BW value depends on the mass; check subject.mass_kg and the plates' calibration",
+            "body mass: subject.mass_kg is {} kg, but the force plates ({file}) carry {} N {how}, \
+             i.e. {} kg ({:+.0} %, more than the {} % of settings.input_checks.body_mass_tolerance): \
+             every ×BW value depends on the mass; check subject.mass_kg and the plates' calibration",
             number(mass_kg),
             number(round3(mean)),
             number(round3(plate_mass)),
@@ -582,7 +595,8 @@ pub fn plate_outliers(
             kind: InputFlagKind::KineticsOutlier,
             signal: format!("{file}: {} force", p.name),
             message: format!(
-                "{file}: {} force reaches {} xBW, beyond the {} xBW a body can bear (settings.input_checks.max_force_bw): frames {} are input outliers, left out of the peaks",
+                "{file}: {} force reaches {} xBW, beyond the {} xBW a body can bear \
+                 (settings.input_checks.max_force_bw): frames {} are input outliers, left out of the peaks",
                 p.name,
                 number((worst / body_weight * 100.0).round() / 100.0),
                 number(checks.max_force_bw),

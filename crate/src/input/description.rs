@@ -660,7 +660,9 @@ impl Description {
             {
                 return Err(bad(
                     "force_plates",
-                    "a C3D file's plates are computed from its FORCE_PLATFORM calibration, on the subject, in N, m and N·m: remove force_on, moment_unit and length_unit".into(),
+                    "a C3D file's plates are computed from its FORCE_PLATFORM calibration, on \
+                     the subject, in N, m and N·m: remove force_on, moment_unit and length_unit"
+                        .into(),
                 ));
             }
             if !p.format.is_binary() && p.baseline != PlateBaseline::Auto {

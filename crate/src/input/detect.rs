@@ -364,14 +364,16 @@ pub fn resolve_up(stated: AxisSetting, e: &UpEvidence, force_on_plate: bool) -> 
         let (now, other) = if force_on_plate { ("plate", "subject") } else { ("subject", "plate") };
         return Err(if p.axis.unit() == -s.axis.unit() {
             format!(
-                "force_plates.force_on: with force_on \"{now}\" the plates push the subject DOWN ({}), while up is {} ({}): the signals are the force on the {other}; set force_plates.force_on to \"{other}\"",
+                "force_plates.force_on: with force_on \"{now}\" the plates push the subject DOWN ({}), while up \
+                 is {} ({}): the signals are the force on the {other}; set force_plates.force_on to \"{other}\"",
                 p.evidence,
                 s.axis.name(),
                 s.evidence
             )
         } else {
             format!(
-                "force_plates.plates: the plates' force on the subject is horizontal ({}), while up is {} ({}): check the plates' force signals",
+                "force_plates.plates: the plates' force on the subject is horizontal \
+                 ({}), while up is {} ({}): check the plates' force signals",
                 p.evidence,
                 s.axis.name(),
                 s.evidence
@@ -392,10 +394,9 @@ pub fn resolve_up(stated: AxisSetting, e: &UpEvidence, force_on_plate: bool) -> 
         (Some(a), Some(f)) => Ok((a, false, f.evidence.clone())),
         (Some(a), None) => Ok((a, false, "stated; no force plates or pelvis and foot landmarks to check it".into())),
         (None, Some(f)) => Ok((f.axis, true, f.evidence.clone())),
-        (None, None) => Err(
-            "lab.up: \"auto\" found no evidence (no loaded force plates, no pelvis and foot landmarks or tracking markers in the static trial); state the lab axis that points up (\"+X\" ... \"-Z\")"
-                .into(),
-        ),
+        (None, None) => Err("lab.up: \"auto\" found no evidence (no loaded force plates, no pelvis and foot landmarks or \
+                             tracking markers in the static trial); state the lab axis that points up (\"+X\" ... \"-Z\")"
+            .into()),
     }
 }
 
@@ -419,7 +420,8 @@ pub fn resolve_forward(
     let found = walk.or(feet);
     match (stated.stated(), found) {
         (Some(a), Some(f)) if a != f.axis => Err(format!(
-            "lab.forward: \"{}\" is contradicted by the data: {}, so forward is {} in this lab ({} {}); set lab.forward to \"{}\" (or \"auto\")",
+            "lab.forward: \"{}\" is contradicted by the data: {}, so forward is \
+             {} in this lab ({} {}); set lab.forward to \"{}\" (or \"auto\")",
             a.name(),
             f.evidence,
             f.axis.name(),
@@ -430,10 +432,9 @@ pub fn resolve_forward(
         (Some(a), Some(f)) => Ok((a, false, f.evidence)),
         (Some(a), None) => Ok((a, false, "stated; no walk and no heel and toe landmarks to check it".into())),
         (None, Some(f)) => Ok((f.axis, true, f.evidence)),
-        (None, None) => Err(
-            "lab.forward: \"auto\" found no evidence (the pelvis does not travel 0.5 m, and the static trial has no heel and toe landmarks); state the lab axis the subject faces (\"+X\" ... \"-Z\")"
-                .into(),
-        ),
+        (None, None) => Err("lab.forward: \"auto\" found no evidence (the pelvis does not travel 0.5 m, and the static \
+                             trial has no heel and toe landmarks); state the lab axis the subject faces (\"+X\" ... \"-Z\")"
+            .into()),
     }
 }
 
@@ -507,7 +508,8 @@ pub fn task(pelvis: &[Vec3], feet: [&[Vec3]; 2], up: LabAxis) -> (Task, String) 
         return (
             Task::Gait,
             format!(
-                "motion: the pelvis travels {travel:.2} m while the feet swing {:.2} / {:.2} m (left / right) back and forth under it (walking on the spot or a treadmill)",
+                "motion: the pelvis travels {travel:.2} m while the feet swing {:.2} / {:.2} m \
+                 (left / right) back and forth under it (walking on the spot or a treadmill)",
                 swings[0], swings[1]
             ),
         );
@@ -547,7 +549,8 @@ pub fn task(pelvis: &[Vec3], feet: [&[Vec3]; 2], up: LabAxis) -> (Task, String) 
         (
             Task::Other,
             format!(
-                "motion: the pelvis travels {travel:.2} m and goes down and up {count} time(s) by at least {:.0} mm ({over} drops by up to {:.0} mm)",
+                "motion: the pelvis travels {travel:.2} m and goes down and up {count} \
+                 time(s) by at least {:.0} mm ({over} drops by up to {:.0} mm)",
                 depth * 1e3,
                 dip * 1e3
             ),

@@ -652,7 +652,8 @@ fn read_plates(
     if listed.is_empty() {
         return Err(Error::Input(InputError::file(
             &p.file,
-            "holds no force plates (FORCE_PLATFORM:USED is 0 or absent): give the trial's joint kinetics instead, or the file its lab's plate parameters",
+            "holds no force plates (FORCE_PLATFORM:USED is 0 or absent): give the \
+             trial's joint kinetics instead, or the file its lab's plate parameters",
         )));
     }
     for (i, ps) in listed.iter().enumerate() {
@@ -1066,7 +1067,8 @@ fn rate_of(sf: &SignalFile, given: Option<f64>, description_file: &str, field: &
             return Err(Error::Input(InputError::file(
                 &sf.file,
                 format!(
-                    "the file states a rate of {} Hz, but its time column runs from {} to {} s over {} samples, i.e. {} Hz: correct the stated rate or the times",
+                    "the file states a rate of {} Hz, but its time column runs from {} to \
+                     {} s over {} samples, i.e. {} Hz: correct the stated rate or the times",
                     crate::settings::number(stated),
                     t[0],
                     t[t.len() - 1],
@@ -1201,7 +1203,8 @@ fn usable_tracking(
         return Err(Error::Input(InputError::file(
             file,
             format!(
-                "tracking.{key}: marker(s) {}; the {seg} keeps {} ({}), and a segment needs at least 3 markers not on one line (the motion file has: {})",
+                "tracking.{key}: marker(s) {}; the {seg} keeps {} ({}), and a segment \
+                 needs at least 3 markers not on one line (the motion file has: {})",
                 why.join("; marker(s) "),
                 kept.len(),
                 if kept.is_empty() { "none".to_string() } else { kept.join(", ") },

@@ -245,7 +245,8 @@ pub fn from_files(description: &str, label: &str, files: &[GivenFile]) -> Result
                             }
                             many => {
                                 return Err(err(format!(
-                                    "trial {name} ({m}) has {} {} files that could be its own ({}): keep one, or list the trials in a {SESSION_FILE}",
+                                    "trial {name} ({m}) has {} {} files that could be its own \
+                                     ({}): keep one, or list the trials in a {SESSION_FILE}",
                                     many.len(),
                                     key.replace('_', " "),
                                     many.join(", ")
@@ -272,9 +273,12 @@ mod tests {
 
     #[test]
     fn trials_lay_their_keys_over_the_shared_ones() {
-        let text = r#"{"kneeload_session": 1,
+        let text = concat!(
+            r#"{"kneeload_session": 1,
             "shared": {"kneeload": 1, "subject": {"mass_kg": 30}, "settings": {"gravity": 9.81, "cost_function": "squared_stresses"}},
-            "trials": [{"motion": {"file": "data/walk01.trc"}, "settings": {"cost_function": "sum_forces"}}, {"name": "w2", "motion": {"file": "b.trc"}}]}"#;
+            "trials": [{"motion": {"file": "data/walk01.trc"}, "settings": {"cost_function": "sum_forces"}}, "#,
+            r#"{"name": "w2", "motion": {"file": "b.trc"}}]}"#
+        );
         let t = parse(text, "s.json").unwrap();
         assert_eq!(t.iter().map(|t| t.name.as_str()).collect::<Vec<_>>(), ["walk01", "w2"]);
         let d: Value = serde_json::from_str(&t[0].description).unwrap();
@@ -303,7 +307,10 @@ mod tests {
 
     #[test]
     fn a_dropped_folder_of_c3d_walks_is_a_trial_per_walk() {
-        let d = r#"{"kneeload": 1, "static": {"file": "static.c3d"}, "motion": {"file": "walk01.c3d"}, "force_plates": {"file": "walk01.c3d", "format": "c3d-analog"}}"#;
+        let d = concat!(
+            r#"{"kneeload": 1, "static": {"file": "static.c3d"}, "motion": {"file": "walk01.c3d"}, "#,
+            r#""force_plates": {"file": "walk01.c3d", "format": "c3d-analog"}}"#
+        );
         let files = given(&[("static.c3d", "c3d"), ("walk02.c3d", "c3d"), ("walk01.c3d", "c3d"), ("notes.txt", "v3d")]);
         let t = from_files(d, "form", &files).unwrap();
         assert_eq!(t.iter().map(|t| t.name.as_str()).collect::<Vec<_>>(), ["walk01", "walk02"]);
@@ -316,7 +323,10 @@ mod tests {
 
     #[test]
     fn text_trials_find_their_companions_by_name() {
-        let d = r#"{"kneeload": 1, "static": {"file": "s/static.trc"}, "motion": {"file": "s/walk1.trc"}, "force_plates": {"file": "s/walk1_grf.mot"}}"#;
+        let d = concat!(
+            r#"{"kneeload": 1, "static": {"file": "s/static.trc"}, "motion": {"file": "s/walk1.trc"}, "#,
+            r#""force_plates": {"file": "s/walk1_grf.mot"}}"#
+        );
         let files = given(&[
             ("s/static.trc", "trc"),
             ("s/walk1.trc", "trc"),
@@ -344,7 +354,13 @@ mod tests {
         )
         .unwrap_err()
         .to_string();
-        assert!(e.contains("trial walk2 (s/walk2.trc) has no force plates file: expected a .mot file named after it, as s/walk1_grf.mot is for s/walk1.trc"), "{e}");
+        assert!(
+            e.contains(
+                "trial walk2 (s/walk2.trc) has no force plates file: expected a \
+                 .mot file named after it, as s/walk1_grf.mot is for s/walk1.trc"
+            ),
+            "{e}"
+        );
         let e = from_files(
             d,
             "form",
@@ -364,7 +380,10 @@ mod tests {
     #[test]
     fn companions_of_the_motion_format_are_not_trials() {
         // Visual3D exports: motion and kinetics in one format; walk02_kinetics is walk02's.
-        let d = r#"{"kneeload": 1, "static": {"file": "static.txt"}, "motion": {"file": "walk01.txt"}, "kinetics": {"file": "walk01_kinetics.txt"}}"#;
+        let d = concat!(
+            r#"{"kneeload": 1, "static": {"file": "static.txt"}, "motion": {"file": "walk01.txt"}, "#,
+            r#""kinetics": {"file": "walk01_kinetics.txt"}}"#
+        );
         let files = given(&[
             ("static.txt", "v3d"),
             ("walk01.txt", "v3d"),

@@ -98,7 +98,8 @@ fn structure(bytes: &[u8], file: &str) -> Result<Layout, InputError> {
     let block = bytes[0] as usize;
     if block < 2 {
         return Err(err(format!(
-            "wrong parameter block: the header's first byte puts the parameter section at block {block}, expected 2 or later (block 1 is the header)"
+            "wrong parameter block: the header's first byte puts the parameter \
+             section at block {block}, expected 2 or later (block 1 is the header)"
         )));
     }
     let start = (block - 1) * 512;
@@ -112,7 +113,8 @@ fn structure(bytes: &[u8], file: &str) -> Result<Layout, InputError> {
     let code = bytes[start + 3];
     let processor = processor_name(code).ok_or_else(|| {
         err(format!(
-            "wrong processor type {code} (parameter section, byte {}): expected 84 (Intel), 85 (DEC) or 86 (SGI/MIPS); the file is damaged or not a C3D file",
+            "wrong processor type {code} (parameter section, byte {}): expected 84 \
+             (Intel), 85 (DEC) or 86 (SGI/MIPS); the file is damaged or not a C3D file",
             start + 4
         ))
     })?;
@@ -129,7 +131,8 @@ fn structure(bytes: &[u8], file: &str) -> Result<Layout, InputError> {
     }
     if block != 2 {
         return Err(err(format!(
-            "wrong parameter block: the header puts the parameter section at block {block}; files with it right after the header (block 2), as every current writer makes them, are read"
+            "wrong parameter block: the header puts the parameter section at block {block}; files \
+             with it right after the header (block 2), as every current writer makes them, are read"
         )));
     }
     let big = code == 86;
@@ -140,12 +143,14 @@ fn structure(bytes: &[u8], file: &str) -> Result<Layout, InputError> {
     let data_block = word(bytes, 9, big) as usize;
     if first_frame == 0 || last_frame < first_frame {
         return Err(err(format!(
-            "wrong header: frames {first_frame} to {last_frame} (header words 4 and 5); expected a first frame from 1 and a last frame not before it"
+            "wrong header: frames {first_frame} to {last_frame} (header words 4 \
+             and 5); expected a first frame from 1 and a last frame not before it"
         )));
     }
     if data_block < block + blocks {
         return Err(err(format!(
-            "wrong data block: the header puts the data at block {data_block}, expected block {} or later (after the parameter section, blocks {block} to {})",
+            "wrong data block: the header puts the data at block {data_block}, expected \
+             block {} or later (after the parameter section, blocks {block} to {})",
             block + blocks,
             block + blocks - 1
         )));
@@ -163,7 +168,8 @@ fn structure(bytes: &[u8], file: &str) -> Result<Layout, InputError> {
     let per_channel = word(bytes, 10, big) as usize;
     if channels > 0 && channels * per_channel != analog_per_frame {
         return Err(err(format!(
-            "wrong parameter block: ANALOG:USED says {channels} channels of {per_channel} samples a frame (header word 10), but the header's word 3 says {analog_per_frame} analog samples a frame"
+            "wrong parameter block: ANALOG:USED says {channels} channels of {per_channel} samples a frame \
+             (header word 10), but the header's word 3 says {analog_per_frame} analog samples a frame"
         )));
     }
     // Events in the header: at most 18 (words 153-188 hold their times).
@@ -183,7 +189,8 @@ fn structure(bytes: &[u8], file: &str) -> Result<Layout, InputError> {
     if per_frame > 0 && bytes.len() < data_start + frames * per_frame {
         let held = (bytes.len() - data_start) / per_frame;
         return Err(err(format!(
-            "truncated: the header announces {frames} frames (frames {first_frame} to {last_frame}), the data section holds {held} ({} of the {} bytes they need)",
+            "truncated: the header announces {frames} frames (frames {first_frame} to \
+             {last_frame}), the data section holds {held} ({} of the {} bytes they need)",
             bytes.len() - data_start,
             frames * per_frame
         )));
@@ -361,7 +368,8 @@ fn parameter_structure(p: &[u8], code: u8, file: &str) -> Result<ParameterFacts,
             return Err(bad(
                 at,
                 format!(
-                    "FORCE_PLATFORM:CHANNEL has {d:?} dimensions, but a TYPE 3 plate needs 8 channels (Fx12 Fx34 Fy14 Fy23 Fz1 Fz2 Fz3 Fz4): expected [8, {n}]"
+                    "FORCE_PLATFORM:CHANNEL has {d:?} dimensions, but a TYPE 3 plate needs \
+                     8 channels (Fx12 Fx34 Fy14 Fy23 Fz1 Fz2 Fz3 Fz4): expected [8, {n}]"
                 ),
             ));
         }
@@ -453,7 +461,9 @@ fn plate_types(
             return Err(InputError::file(
                 file,
                 format!(
-                    "force plate {} is FORCE_PLATFORM:TYPE {t} ({what}): types 2 (Fx Fy Fz Mx My Mz), 3 (Kistler's eight channels) and 4 (six channels and a CAL_MATRIX) are read; export this plate as one of those, or the plates as text (Visual3D, Nexus CSV)",
+                    "force plate {} is FORCE_PLATFORM:TYPE {t} ({what}): types 2 (Fx Fy Fz Mx My Mz), \
+                     3 (Kistler's eight channels) and 4 (six channels and a CAL_MATRIX) are read; \
+                     export this plate as one of those, or the plates as text (Visual3D, Nexus CSV)",
                     k + 1
                 ),
             ));
@@ -509,7 +519,8 @@ fn calibration_matrices(
             return Err(InputError::file(
                 file,
                 format!(
-                    "wrong parameter block: FORCE_PLATFORM:CAL_MATRIX holds {held} matrices, expected one per plate ({}) or one per TYPE 4 plate ({})",
+                    "wrong parameter block: FORCE_PLATFORM:CAL_MATRIX holds {held} \
+                     matrices, expected one per plate ({}) or one per TYPE 4 plate ({})",
                     types.len(),
                     calibrated.len()
                 ),
@@ -552,7 +563,8 @@ fn parse_error(e: c3dio::C3dParseError) -> String {
         E::NotEnoughData => "truncated: the data section is shorter than the header says".into(),
         E::AnalogBytesPerFrameMismatch | E::AnalogOffsetScaleMismatch | E::InsufficientAnalogOffsets => {
             format!(
-                "wrong parameter block: the ANALOG parameters disagree with each other or with the header ({e:?}: channels, samples per frame, SCALE and OFFSET must match)"
+                "wrong parameter block: the ANALOG parameters disagree with each other or with \
+                 the header ({e:?}: channels, samples per frame, SCALE and OFFSET must match)"
             )
         }
         E::FrameRateMismatch(a, b) => format!("wrong parameter block: the header's frame rate {a} Hz and POINT:RATE {b} Hz disagree"),
@@ -801,7 +813,13 @@ fn surface(c: &[Vec3; 4]) -> Option<(Vec3, crate::geom::Mat3)> {
 fn geometry(p: &c3dio::ForcePlatform, offset: bool, to_m: f64, into: f64, file: &str, k: usize) -> Result<PlateGeometry, InputError> {
     let c = p.corners.map(|c| Vec3::new(c[0] as f64, c[1] as f64, c[2] as f64) * to_m);
     let (centre, axes) = surface(&c).ok_or_else(|| {
-        InputError::file(file, format!("FORCE_PLATFORM:CORNERS of plate {k}: the four corners do not span a surface (expected the corners of the plate's working surface, lab frame)"))
+        InputError::file(
+            file,
+            format!(
+                "FORCE_PLATFORM:CORNERS of plate {k}: the four corners do not span a \
+                 surface (expected the corners of the plate's working surface, lab frame)"
+            ),
+        )
     })?;
     let z = axes.column(2).into_owned();
     let o = p.origin.iter().map(|v| *v as f64 * to_m).collect::<Vec<_>>();
@@ -825,7 +843,8 @@ fn analog_file(
     if a.cols() == 0 || samples == 0 {
         return Err(InputError::file(
             file,
-            "no analog data (ANALOG:USED is 0): this file has no force plates or EMG to read as c3d-analog; read its markers with format \"c3d\"",
+            "no analog data (ANALOG:USED is 0): this file has no force plates \
+             or EMG to read as c3d-analog; read its markers with format \"c3d\"",
         ));
     }
     if !(rate.is_finite() && rate > 0.0) {
@@ -1001,7 +1020,8 @@ fn plate_loads(
         return Err(InputError::file(
             file,
             format!(
-                "FORCE_PLATFORM:ORIGIN of plate {n} (TYPE 3) is ({}, {}, {}): expected a and b, half the sensors' spacing along the plate's x and y, and az0",
+                "FORCE_PLATFORM:ORIGIN of plate {n} (TYPE 3) is ({}, {}, {}): expected \
+                 a and b, half the sensors' spacing along the plate's x and y, and az0",
                 p.origin[0], p.origin[1], p.origin[2]
             ),
         ));
@@ -1039,7 +1059,10 @@ fn plate_loads(
             return Err(InputError::file(
                 file,
                 format!(
-                    "force plate {n}: its FORCE_PLATFORM:ZERO frames {} to {} carry {normal:.0} N of normal force, so they may not be its unloaded baseline (someone on the plate, or the plates zeroed already and ZERO left at its default): set force_plates.baseline to \"keep\" if the plates were zeroed before recording, or to \"subtract\" if that is the amplifiers' offset",
+                    "force plate {n}: its FORCE_PLATFORM:ZERO frames {} to {} carry {normal:.0} N of normal \
+                     force, so they may not be its unloaded baseline (someone on the plate, or the plates \
+                     zeroed already and ZERO left at its default): set force_plates.baseline to \"keep\" if the \
+                     plates were zeroed before recording, or to \"subtract\" if that is the amplifiers' offset",
                     w.first, w.last
                 ),
             ));
@@ -1096,7 +1119,8 @@ fn zero_window(
         return Err(InputError::file(
             file,
             format!(
-                "FORCE_PLATFORM:ZERO is {first} {last}, but the file has 3D frames 1 to {frames}: expected the first and last frame of the plates' unloaded baseline (0 0 for none), or set force_plates.baseline to \"keep\" to ignore it"
+                "FORCE_PLATFORM:ZERO is {first} {last}, but the file has 3D frames 1 to {frames}: expected the first and last \
+                 frame of the plates' unloaded baseline (0 0 for none), or set force_plates.baseline to \"keep\" to ignore it"
             ),
         ));
     }

@@ -386,7 +386,8 @@ impl SignalFile {
                     return Err(InputError::file(
                         &self.file,
                         format!(
-                            "no 3-component signal \"{reference}\" and no columns \"{reference}x\", \"{reference}y\", \"{reference}z\" (expected one of: {})",
+                            "no 3-component signal \"{reference}\" and no columns \"{reference}x\", \
+                             \"{reference}y\", \"{reference}z\" (expected one of: {})",
                             self.signal_list(12)
                         ),
                     ));

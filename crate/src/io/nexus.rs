@@ -73,7 +73,8 @@ fn sections(text: &str) -> Vec<Section<'_>> {
 /// Parse the `Trajectories` section (format `nexus`) or the `Devices` section
 /// (`nexus-devices`) of a Nexus CSV export. `file` names the file in messages.
 pub fn parse(text: &str, file: &str, format: FileFormat) -> Result<SignalFile, InputError> {
-    const EXPECTED: &str = "a Vicon Nexus CSV export: sections such as Trajectories and Devices, each its name, its rate, a row of names, a row of components (Frame, Sub Frame, X, Y, Z ...), a row of units, then the data";
+    const EXPECTED: &str = "a Vicon Nexus CSV export: sections such as Trajectories and Devices, each its name, its rate, a \
+                            row of names, a row of components (Frame, Sub Frame, X, Y, Z ...), a row of units, then the data";
     text::not_empty(text, file, EXPECTED)?;
     let want = if format == FileFormat::NexusDevices { "Devices" } else { "Trajectories" };
     let all = sections(text);

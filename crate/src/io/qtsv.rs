@@ -48,7 +48,8 @@ const REQUIRED: [(&str, &str); 3] = [
 /// rows and `MARKER_NAMES`; `DATA_INCLUDED`, when present, must be `3D` (6DOF and skeleton
 /// exports hold no marker coordinates); times must strictly increase.
 pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
-    const EXPECTED: &str = "a Qualisys TSV export: header lines NO_OF_FRAMES, FREQUENCY, MARKER_NAMES ... (a key and its values), then one row of X Y Z per marker and frame";
+    const EXPECTED: &str = "a Qualisys TSV export: header lines NO_OF_FRAMES, FREQUENCY, MARKER_NAMES \
+                            ... (a key and its values), then one row of X Y Z per marker and frame";
     text::not_empty(text, file, EXPECTED)?;
     let mut lines = text::lines(text).peekable();
     let mut header: BTreeMap<String, String> = BTreeMap::new();
@@ -76,7 +77,8 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
                 1,
                 1,
                 format!(
-                    "found {} where \"{FIRST_KEY}\" was expected (a Qualisys TSV export starts with NO_OF_FRAMES and the number of frames){}",
+                    "found {} where \"{FIRST_KEY}\" was expected (a Qualisys TSV \
+                     export starts with NO_OF_FRAMES and the number of frames){}",
                     text::quote(key),
                     text::looks_like(text, FileFormat::Qtsv)
                 ),
@@ -88,7 +90,8 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
                 no,
                 1,
                 format!(
-                    "found {} in the header (expected a key such as FREQUENCY or MARKER_NAMES and its values, or the column names Frame, Time, ...)",
+                    "found {} in the header (expected a key such as FREQUENCY or \
+                     MARKER_NAMES and its values, or the column names Frame, Time, ...)",
                     text::quote(key)
                 ),
             ));
@@ -137,7 +140,8 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
             key_row["DATA_INCLUDED"],
             2,
             format!(
-                "DATA_INCLUDED is {} (expected 3D: export the 3D marker data from QTM; 6DOF and skeleton exports hold no marker coordinates)",
+                "DATA_INCLUDED is {} (expected 3D: export the 3D marker data \
+                 from QTM; 6DOF and skeleton exports hold no marker coordinates)",
                 text::quote(included)
             ),
         ));

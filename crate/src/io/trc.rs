@@ -261,7 +261,8 @@ fn marker_names(rows: &[Vec<&str>], file: &str, num_markers: Option<(usize, usiz
                     4,
                     j + off + 1,
                     format!(
-                        "marker name {} is not in a marker's first column (expected a name every 3 columns: 3, 6, 9, ..., with 2 empty cells after each)",
+                        "marker name {} is not in a marker's first column (expected a name \
+                         every 3 columns: 3, 6, 9, ..., with 2 empty cells after each)",
                         text::quote(cell(rows, 3, j + off))
                     ),
                 ));
@@ -322,7 +323,8 @@ fn component_labels(rows: &[Vec<&str>], file: &str, signals: &mut [Signal]) -> R
                 5,
                 j + 1,
                 format!(
-                    "found {} where an empty cell was expected (row 5 of a TRC file holds the X Y Z labels under the marker names, and nothing under Frame# and Time)",
+                    "found {} where an empty cell was expected (row 5 of a TRC file holds the \
+                     X Y Z labels under the marker names, and nothing under Frame# and Time)",
                     text::quote(cell(rows, 4, j))
                 ),
             ));

@@ -46,7 +46,8 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
     let item_row = rows.iter().position(|r| r.first().is_some_and(|c| c.eq_ignore_ascii_case("ITEM")));
     if let Some(r) = item_row.filter(|&r| r < 4) {
         return Err(item_error(format!(
-            "; row {} starts with ITEM, so this file has {} header rows where Visual3D writes 5 (the 1st, with the source files, may be empty but must be there)",
+            "; row {} starts with ITEM, so this file has {} header rows where Visual3D \
+             writes 5 (the 1st, with the source files, may be empty but must be there)",
             r + 1,
             r + 1
         )));
@@ -60,7 +61,8 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
                 r + 1,
                 1,
                 format!(
-                    "found {} where an empty cell was expected (the first 4 header rows of a Visual3D export start with an empty cell, above ITEM){}",
+                    "found {} where an empty cell was expected (the first 4 header \
+                     rows of a Visual3D export start with an empty cell, above ITEM){}",
                     text::quote(cell),
                     text::looks_like(text, FileFormat::V3d)
                 ),
@@ -81,7 +83,8 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
                 r + 1,
                 j + 1,
                 format!(
-                    "{} lies beyond the last component label (row 5 has ITEM and {} labels, up to column {width}); the header rows must have the same width",
+                    "{} lies beyond the last component label (row 5 has ITEM and {} labels, \
+                     up to column {width}); the header rows must have the same width",
                     text::quote(cell),
                     width - 1
                 ),
@@ -106,7 +109,8 @@ pub fn parse(text: &str, file: &str) -> Result<SignalFile, InputError> {
                 2,
                 j + 1,
                 format!(
-                    "empty signal name (expected the name of the signal whose component {} is in column {}; the header rows must have the same width)",
+                    "empty signal name (expected the name of the signal whose component \
+                     {} is in column {}; the header rows must have the same width)",
                     text::quote(component),
                     j + 1
                 ),

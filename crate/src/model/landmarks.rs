@@ -163,7 +163,8 @@ fn bony_estimates(label: &str, subject: &BTreeMap<Landmark, Vec3>, markers: &Mar
         let n = d.norm();
         if n - oa - ob < 0.010 {
             return Err(Error::Data(format!(
-                "{label}: {a} and {b} are {:.1} mm apart, which leaves less than 10 mm of bone once each end is brought in by its marker radius and skin offset ({:.1} + {:.1} mm, settings.markers): check the marker settings and the landmark labels",
+                "{label}: {a} and {b} are {:.1} mm apart, which leaves less than 10 mm of bone once each end is brought in by its \
+                 marker radius and skin offset ({:.1} + {:.1} mm, settings.markers): check the marker settings and the landmark labels",
                 n * 1e3,
                 oa * 1e3,
                 ob * 1e3

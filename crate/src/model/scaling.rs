@@ -528,7 +528,8 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
         PcsaScaling::BodyMass => {
             let m_db = db.body_mass_kg.ok_or_else(|| {
                 Error::Setting(format!(
-                    "settings.pcsa_scaling = body_mass needs the database's body mass, and database {} has no body_mass_kg: add it, or set pcsa_scaling to transverse or none",
+                    "settings.pcsa_scaling = body_mass needs the database's body mass, and database \
+                     {} has no body_mass_kg: add it, or set pcsa_scaling to transverse or none",
                     db.name
                 ))
             })?;
@@ -608,7 +609,8 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
         PatellaMechanism::Cylinder => None,
         PatellaMechanism::Tendon => Some(db.patella.as_ref().ok_or_else(|| {
             Error::Setting(format!(
-                "settings.patella: \"tendon\" needs the database's \"patella\" block (the patellar tendon angle and force ratio against knee flexion); database {} has none: set settings.patella to \"cylinder\" or add the block",
+                "settings.patella: \"tendon\" needs the database's \"patella\" block (the patellar tendon angle and force \
+                 ratio against knee flexion); database {} has none: set settings.patella to \"cylinder\" or add the block",
                 db.name
             ))
         })?),
@@ -617,7 +619,8 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
         KneeKinematics::Hinge => None,
         KneeKinematics::Rolling => Some(db.knee_kinematics.as_ref().ok_or_else(|| {
             Error::Setting(format!(
-                "settings.knee: \"rolling\" needs the database's \"knee_kinematics\" block (the tibia's roll and the knee's instantaneous centre against knee flexion); database {} has none: set settings.knee to \"hinge\" or add the block",
+                "settings.knee: \"rolling\" needs the database's \"knee_kinematics\" block (the tibia's roll and the knee's \
+                 instantaneous centre against knee flexion); database {} has none: set settings.knee to \"hinge\" or add the block",
                 db.name
             ))
         })?),
@@ -705,7 +708,10 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
     let worst = pelvis_scale.hip_centre_correction_mm.iter().copied().fold(0.0, f64::max);
     if worst > PELVIS_CORRECTION_WARNING_MM {
         warnings.push(format!(
-            "pelvis map: the hip centres ({}) lie {:.1} / {:.1} mm (left / right) from where the database's pelvis, scaled, puts them; the map carries its pelvic attachments there, and its pelvic landmarks then lie {:.1} mm (RMS) from the subject's. The hip centre method and the database's pelvis disagree for this subject: check the pelvic landmarks, or compare settings.hip_centre = scaled_database",
+            "pelvis map: the hip centres ({}) lie {:.1} / {:.1} mm (left / right) from where the database's \
+             pelvis, scaled, puts them; the map carries its pelvic attachments there, and its pelvic landmarks \
+             then lie {:.1} mm (RMS) from the subject's. The hip centre method and the database's pelvis disagree \
+             for this subject: check the pelvic landmarks, or compare settings.hip_centre = scaled_database",
             settings.hip_centre.name(),
             pelvis_scale.hip_centre_correction_mm[0],
             pelvis_scale.hip_centre_correction_mm[1],

@@ -247,14 +247,18 @@ impl KneeInfo {
                 kinematics: KneeKinematics::Rolling,
                 label: "rolling (gait2392's, about its instantaneous centre)".into(),
                 description: format!(
-                    "A rolling knee: the tibia's attachments follow its translation on the femur with flexion, and the knee's flexion moment is balanced about the knee's instantaneous centre of rotation, the net joint force's moment about it added ({}).",
+                    "A rolling knee: the tibia's attachments follow its translation on the femur with \
+                     flexion, and the knee's flexion moment is balanced about the knee's instantaneous \
+                     centre of rotation, the net joint force's moment about it added ({}).",
                     gist(&k.source)
                 ),
             },
             _ => KneeInfo {
                 kinematics: KneeKinematics::Hinge,
                 label: "hinge (the study's)".into(),
-                description: "The study's: a hinge about the epicondylar axis through the knee joint centre (the epicondyles' midpoint); the knee's moments are balanced about that centre.".into(),
+                description: "The study's: a hinge about the epicondylar axis through the knee joint centre \
+                              (the epicondyles' midpoint); the knee's moments are balanced about that centre."
+                    .into(),
             },
         }
     }
@@ -295,13 +299,17 @@ impl PatellaInfo {
             (
                 format!("tendon (patellar ligament, {angle_source} angle; {} force ratio)", ratio.name()),
                 format!(
-                    "A point patella on the patellar ligament: the ligament leaves the tibial tuberosity at the patellar tendon angle of {angle_source} for the knee's flexion and carries {ratio_words} times the quadriceps force to the tibia; the femur takes the rest as the patellofemoral force."
+                    "A point patella on the patellar ligament: the ligament leaves the tibial tuberosity at the \
+                     patellar tendon angle of {angle_source} for the knee's flexion and carries {ratio_words} \
+                     times the quadriceps force to the tibia; the femur takes the rest as the patellofemoral force."
                 ),
             )
         } else {
             (
                 "cylinder (the study's)".to_string(),
-                "The study's: the quadriceps wrap over a thigh-fixed cylinder concentric with the knee and pull the tibia at its tuberosity along the wrap's last tangent; the patellofemoral force is the force the wrapped tendons press on the cylinder.".to_string(),
+                "The study's: the quadriceps wrap over a thigh-fixed cylinder concentric with the knee and pull the tibia at its \
+                 tuberosity along the wrap's last tangent; the patellofemoral force is the force the wrapped tendons press on the cylinder."
+                    .to_string(),
             )
         };
         let lengths = [&model.legs[0], &model.legs[1]].map(|l| l.patella.as_ref().map(|p| p.ligament_length_m));
@@ -953,7 +961,8 @@ fn solve_leg_frame(inputs: &FrameInputs, leg: &ScaledLeg, st: &mut LegState, f: 
     match paths::leg_lines(leg, &p, &angles, &mut st.ws, &mut st.lines) {
         Ok(None) => {}
         Ok(Some(w)) => flags.push(format!(
-            "patellar cylinder radius reduced from {:.1} to {:.1} mm for this frame: the {side} {} {} lay inside it ({:.1} mm from the axis)",
+            "patellar cylinder radius reduced from {:.1} to {:.1} mm for this \
+             frame: the {side} {} {} lay inside it ({:.1} mm from the axis)",
             w.radius_m * 1e3,
             w.reduced_to_m * 1e3,
             db.muscles[leg.muscles[w.muscle].index].name,
@@ -962,7 +971,10 @@ fn solve_leg_frame(inputs: &FrameInputs, leg: &ScaledLeg, st: &mut LegState, f: 
         )),
         Err(PathError::Degenerate { muscle }) => {
             st.prev_q = None;
-            return LegFrame::skipped(format!("{side} {}: two consecutive path points coincide", db.muscles[leg.muscles[muscle].index].name), Some(angles));
+            return LegFrame::skipped(
+                format!("{side} {}: two consecutive path points coincide", db.muscles[leg.muscles[muscle].index].name),
+                Some(angles),
+            );
         }
     }
     let problem = &mut st.problem;
@@ -1057,9 +1069,10 @@ fn check_moment_sign(frames: &[[LegFrame; 2]], warnings: &mut Vec<String>) {
             && l.knee_flexion_moment_bw_mm < -5.0
         {
             warnings.push(format!(
-                    "the {side} knee has a net FLEXOR moment ({:.0} xBW-mm) at its deepest flexion ({:.0} deg): the kinetics may be external moments; set \"moments\": \"external\" if so",
-                    -l.knee_flexion_moment_bw_mm, l.knee_flexion_deg
-                ));
+                "the {side} knee has a net FLEXOR moment ({:.0} xBW-mm) at its deepest flexion ({:.0} \
+                 deg): the kinetics may be external moments; set \"moments\": \"external\" if so",
+                -l.knee_flexion_moment_bw_mm, l.knee_flexion_deg
+            ));
         }
     }
 }

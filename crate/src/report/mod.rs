@@ -301,12 +301,21 @@ impl ReferenceRow {
 pub fn study_reference(task: crate::input::detect::Task, age_years: Option<f64>) -> Option<StudyReference> {
     let child = age_years.is_some_and(|a| a < 18.0);
     (task == crate::input::detect::Task::Squat && child).then(|| StudyReference {
-        source: "the study's squats of one typically developing child (a boy of 9 years, 132 cm, 35 kg): mean peaks over his trials per leg, and the range of the total's peaks; a plausibility anchor for a comparable child and task, not a test oracle".into(),
+        source: "the study's squats of one typically developing child (a boy of 9 years, 132 cm, 35 kg): mean peaks over his trials \
+                 per leg, and the range of the total's peaks; a plausibility anchor for a comparable child and task, not a test oracle"
+            .into(),
         rows: vec![
             ReferenceRow::sides("knee_dp_bw", "knee DP, compression −", -2.50, -1.94),
             ReferenceRow::sides("knee_ap_bw", "knee AP, anterior +", 1.58, 1.05),
             ReferenceRow::sides("knee_ml_bw", "knee ML, medial +", 0.13, 0.30),
-            ReferenceRow { key: "knee_total_bw".into(), label: "knee contact force, total".into(), left: None, right: None, low: Some(2.7), high: Some(3.5) },
+            ReferenceRow {
+                key: "knee_total_bw".into(),
+                label: "knee contact force, total".into(),
+                left: None,
+                right: None,
+                low: Some(2.7),
+                high: Some(3.5),
+            },
             ReferenceRow::sides("knee_flexion_moment_bw_mm", "external knee flexion moment, xBW-mm", 56.7, 49.0),
         ],
     })
@@ -393,7 +402,8 @@ pub fn summary_text(s: &Summary, subject: Option<&str>) -> String {
     let mut t = String::new();
     let who = subject.map(|id| format!(" ({id})")).unwrap_or_default();
     t += &format!(
-        "KneeLoad{who}: {} frames; exact {}, relaxed bounds {}, reserve {}, skipped {}, unsolved {}; max moment residual {:.2e} N·m; solver {}; {:.2} s\n",
+        "KneeLoad{who}: {} frames; exact {}, relaxed bounds {}, reserve {}, skipped \
+         {}, unsolved {}; max moment residual {:.2e} N·m; solver {}; {:.2} s\n",
         s.frames, s.solved_exact, s.relaxed_bounds, s.reserve_used, s.skipped, s.unsolved, s.max_moment_residual_nm, s.solver, s.runtime_s
     );
     t += &format!(
@@ -447,7 +457,8 @@ pub fn summary_text(s: &Summary, subject: Option<&str>) -> String {
         if c.unsolved > 0 {
             let (n, what) = if c.unsolved == 1 { (1, "leg-frame is") } else { (c.unsolved, "leg-frames are") };
             t += &format!(
-                "warning: {n} {side} {what} unsolved: no solver reached an optimum, so there are no muscle or contact forces (status `unsolved` in frames.csv, the note says why)\n"
+                "warning: {n} {side} {what} unsolved: no solver reached an optimum, so there are \
+                 no muscle or contact forces (status `unsolved` in frames.csv, the note says why)\n"
             );
         }
     }

@@ -125,7 +125,8 @@ impl ButterworthSettings {
             }
             if self.cutoff == CutoffConvention::DoublePassCorrected {
                 return Err(format!(
-                    "{path}.cutoff: double_pass_corrected is defined for low_pass and high_pass filters only; expected per_pass for a band_pass"
+                    "{path}.cutoff: double_pass_corrected is defined for low_pass \
+                     and high_pass filters only; expected per_pass for a band_pass"
                 ));
             }
         }

@@ -492,7 +492,9 @@ impl Settings {
     pub fn check(&self) -> Result<(), String> {
         SIGMA_MAX_MPA.check("settings.sigma_max_mpa", self.sigma_max_mpa)?;
         if self.muscle_strength.trim().is_empty() {
-            return Err("settings.muscle_strength: expected the name of one of the database's strength sets (such as \"study\" or \"gait2392\"), found an empty name".into());
+            return Err("settings.muscle_strength: expected the name of one of the database's \
+                        strength sets (such as \"study\" or \"gait2392\"), found an empty name"
+                .into());
         }
         self.activation.check("settings.activation")?;
         WRAP_RADIUS_FACTOR.check("settings.wrap_radius_factor", self.wrap_radius_factor)?;

@@ -110,10 +110,12 @@ impl CostFunction {
 #[serde(default, deny_unknown_fields)]
 pub struct SolverSettings {
     /// Solver used for every frame. Default `fast`. The fast solvers apply to diagonal quadratic
-    /// costs only ([`QpProblem::is_diagonal_qp`](crate::optimise::QpProblem::is_diagonal_qp)); problems with linear or cubic cost terms (the
-    /// criteria `sum_forces`, `sum_stresses`, `cubed_stresses`) are solved by Clarabel even when
-    /// this says `fast`, and [`LegSolution::solver`](crate::optimise::LegSolution::solver) says so (one exception, a rare fallback on
-    /// the reserve rung of the cubic criterion: see [`LegSolver`](crate::optimise::LegSolver)).
+    /// costs only ([`QpProblem::is_diagonal_qp`](crate::optimise::QpProblem::is_diagonal_qp));
+    /// problems with linear or cubic cost terms (the criteria `sum_forces`, `sum_stresses`,
+    /// `cubed_stresses`) are solved by Clarabel even when this says `fast`, and
+    /// [`LegSolution::solver`](crate::optimise::LegSolution::solver) says so (one exception, a rare
+    /// fallback on the reserve rung of the cubic criterion: see
+    /// [`LegSolver`](crate::optimise::LegSolver)).
     pub solver: SolverKind,
     /// Quadratic weight on reserve moments in the last step of the ladder, per (N·m)², in the
     /// units of the activation cost (whose coefficients average 1, see [`CostFunction`]): that
