@@ -16,7 +16,12 @@
   const optionalRole = (role) => /HJC$/.test(role);
   const SEGMENTS = ["pelvis", "left_thigh", "left_shank", "left_foot", "right_thigh", "right_shank", "right_foot"];
   // A first guess at technical clusters (CAST) from common marker names; the user checks it.
-  const CLUSTER_NAMES = { pelvis: /^(SAC|PEL|PV)/i, thigh: /^(TH|THI|THIGH|FEM)[_.\s-]?\d*$/i, shank: /^(SH|SK|SHK|SHANK|TIB)[_.\s-]?\d*$/i, foot: /^(FT|FOOT|FO|FM|FF)[_.\s-]?\d*$/i };
+  const CLUSTER_NAMES = {
+    pelvis: /^(SAC|PEL|PV)/i,
+    thigh: /^(TH|THI|THIGH|FEM)[_.\s-]?\d*$/i,
+    shank: /^(SH|SK|SHK|SHANK|TIB)[_.\s-]?\d*$/i,
+    foot: /^(FT|FOOT|FO|FM|FF)[_.\s-]?\d*$/i,
+  };
 
   const state = {
     files: new Map(), // name -> {text, size, info}, or {bytes, size, info} for a binary file (C3D)
@@ -194,7 +199,8 @@
         return { name: f.name, text: new TextDecoder().decode(bytes), size: f.size };
       })
     );
-    for (const f of read) state.files.set(f.name, f.bytes ? { bytes: f.bytes, size: f.size, info: null } : { text: f.text, size: f.size, info: null });
+    for (const f of read)
+      state.files.set(f.name, f.bytes ? { bytes: f.bytes, size: f.size, info: null } : { text: f.text, size: f.size, info: null });
     await inspectAll(read.map((f) => f.name));
     filesChanged();
   }
@@ -220,8 +226,19 @@
       const info = f.info;
       let format = isJsonName(name) ? "description (JSON)" : info ? info.format || "not recognised" : "…";
       if (info && info.error) format += " (cannot be read)";
-      const sig = info && info.signals ? info.signals.length + " (" + info.signals.slice(0, 6).join(", ") + (info.signals.length > 6 ? ", …" : "") + ")" : "";
-      const tr = el("tr", { "data-file": name }, el("td", {}, name), el("td", {}, (f.size / 1024).toFixed(0) + " KB"), el("td", {}, format), el("td", {}, info && info.frames ? String(info.frames) : ""), el("td", {}, sig));
+      const sig =
+        info && info.signals
+          ? info.signals.length + " (" + info.signals.slice(0, 6).join(", ") + (info.signals.length > 6 ? ", …" : "") + ")"
+          : "";
+      const tr = el(
+        "tr",
+        { "data-file": name },
+        el("td", {}, name),
+        el("td", {}, (f.size / 1024).toFixed(0) + " KB"),
+        el("td", {}, format),
+        el("td", {}, info && info.frames ? String(info.frames) : ""),
+        el("td", {}, sig)
+      );
       body.append(tr);
     }
     $("files").classList.toggle("hidden", state.files.size === 0);
@@ -238,7 +255,16 @@
     const problems = [];
     for (const [name, f] of state.files) {
       if (f.info && f.info.error) problems.push([f.info.error, name]);
-      else if (f.info && !f.info.format && !isJsonName(name)) problems.push([{ file: name, detail: "this is not a C3D file, a Visual3D ASCII export, a TRC file, a MOT/STO table, a Vicon Nexus CSV or a Qualisys TSV export (its header matches none of them)" }, name]);
+      else if (f.info && !f.info.format && !isJsonName(name))
+        problems.push([
+          {
+            file: name,
+            detail:
+              "this is not a C3D file, a Visual3D ASCII export, a TRC file, a MOT/STO table, a Vicon Nexus CSV or " +
+              "a Qualisys TSV export (its header matches none of them)",
+          },
+          name,
+        ]);
     }
     for (const [e, name] of problems.reverse()) showError(e, "Reading " + name, fileRow(name));
     // A session file lists trials (the session panel's); it is not one trial's description.
@@ -343,7 +369,11 @@
     // Force plates: the motion file's when it holds them (a C3D), else the first file that names
     // any (the library reads the signal names).
     const motion = $("f-motion").value;
-    const platesFile = (plateEntries(motion).length && motion) || names.find((n) => n !== $("f-static").value && plateEntries(n).length) || names.find((n) => plateEntries(n).length) || "";
+    const platesFile =
+      (plateEntries(motion).length && motion) ||
+      names.find((n) => n !== $("f-static").value && plateEntries(n).length) ||
+      names.find((n) => plateEntries(n).length) ||
+      "";
     if (platesFile) $("f-plates").value = platesFile;
     const kineticsNamed = names.some((n) => /kinetic|moment|joint|inverse|_id\b/i.test(n));
     if (!state.formSourceChosen) $("f-source").value = platesFile && !kineticsNamed ? "plates" : "kinetics";
@@ -362,7 +392,11 @@
       const info = infoOf($(file).value);
       const stated = info && info.length_unit;
       // OpenSim's MOT/STO are in metres by definition (the library's rule).
-      const text = stated ? "as the file states (" + stated + ")" : info && info.format === "mot" ? "as the file states (OpenSim's MOT/STO: m)" : "as the file states (it states none: choose one)";
+      const text = stated
+        ? "as the file states (" + stated + ")"
+        : info && info.format === "mot"
+          ? "as the file states (OpenSim's MOT/STO: m)"
+          : "as the file states (it states none: choose one)";
       $(sel).options[0].textContent = text;
     }
   }
@@ -380,8 +414,10 @@
     $("f-plates-group").classList.toggle("hidden", !plates);
     const found = plateEntries($("f-plates").value);
     $("f-plates-found").textContent = found.length
-      ? found.map((p, i) => "plate " + (i + 1) + ": " + [p.force, p.cop, p.free_moment].filter(Boolean).join(", ")).join("; ") + " (each assigned to the foot on it)"
-      : "none: the file has no force and centre-of-pressure signals of one plate (a C3D's FORCE_PLATFORM, Visual3D FORCE + COFP, or OpenSim ground_force_v + ground_force_p)";
+      ? found.map((p, i) => "plate " + (i + 1) + ": " + [p.force, p.cop, p.free_moment].filter(Boolean).join(", ")).join("; ") +
+        " (each assigned to the foot on it)"
+      : "none: the file has no force and centre-of-pressure signals of one plate (a C3D's FORCE_PLATFORM, Visual3D FORCE + COFP, " +
+        "or OpenSim ground_force_v + ground_force_p)";
   }
 
   function num(id) {
@@ -405,11 +441,25 @@
         d.force_plates = { file, format: "c3d-analog" };
         if ($("f-plates-baseline").value !== "auto") d.force_plates.baseline = $("f-plates-baseline").value;
       } else {
-        d.force_plates = { file, format: formatOf(file), rate_hz: num("f-plates-rate"), moment_unit: $("f-plates-moment-unit").value, force_on: $("f-force-on").value, plates: plateEntries(file) };
+        d.force_plates = {
+          file,
+          format: formatOf(file),
+          rate_hz: num("f-plates-rate"),
+          moment_unit: $("f-plates-moment-unit").value,
+          force_on: $("f-force-on").value,
+          plates: plateEntries(file),
+        };
         if ($("f-plates-unit").value) d.force_plates.length_unit = $("f-plates-unit").value;
       }
     } else {
-      d.kinetics = { file: $("f-kinetics").value, format: formatOf($("f-kinetics").value), rate_hz: num("f-kinetics-rate"), moments: $("f-moments").value, moment_unit: $("f-moment-unit").value, signals: "v3d" };
+      d.kinetics = {
+        file: $("f-kinetics").value,
+        format: formatOf($("f-kinetics").value),
+        rate_hz: num("f-kinetics-rate"),
+        moments: $("f-moments").value,
+        moment_unit: $("f-moment-unit").value,
+        signals: "v3d",
+      };
     }
     if (num("f-height") !== undefined) d.subject.height_m = num("f-height");
     if (num("f-age") !== undefined) d.subject.age_years = num("f-age");
@@ -420,7 +470,12 @@
 
   // A first guess at each segment's technical cluster: markers both trials have, named after the
   // side and the segment (CAST clusters "LTH1", OpenSim's "L.Thigh.Upper", "R.Heel" ...).
-  const SEGMENT_WORDS = { pelvis: /sacr|asis|psis|pelv|^v\.?sac/i, thigh: /thigh|femur|^\W?(th|thi|fem)\W?\d*$/i, shank: /shank|tibia|shin|^\W?(sh|sk|shk|tib)\W?\d*$/i, foot: /foot|heel|toe|calc|^\W?(ft|fo|fm|ff)\W?\d*$/i };
+  const SEGMENT_WORDS = {
+    pelvis: /sacr|asis|psis|pelv|^v\.?sac/i,
+    thigh: /thigh|femur|^\W?(th|thi|fem)\W?\d*$/i,
+    shank: /shank|tibia|shin|^\W?(sh|sk|shk|tib)\W?\d*$/i,
+    foot: /foot|heel|toe|calc|^\W?(ft|fo|fm|ff)\W?\d*$/i,
+  };
   function guessTracking(motionMarkers, staticMarkers) {
     const out = {};
     const both = motionMarkers.filter((m) => staticMarkers.includes(m));
@@ -470,7 +525,10 @@
     const m = state.mapping;
     if (!m) return;
     try {
-      localStorage.setItem(MAPPING_KEY, JSON.stringify({ preset: m.preset, names: m.names, kinetics: m.kinetics || {}, tracking: m.tracking }));
+      localStorage.setItem(
+        MAPPING_KEY,
+        JSON.stringify({ preset: m.preset, names: m.names, kinetics: m.kinetics || {}, tracking: m.tracking })
+      );
     } catch (e) {
       /* storage may be disabled on locked-down PCs: the mapping is then not remembered */
     }
@@ -486,14 +544,18 @@
     const names = {};
     for (const [role, label] of Object.entries(saved.names || {})) if (labels.includes(label)) names[role] = label;
     const tracking = {};
-    const known = saved.tracking && Object.keys(saved.tracking).length ? saved.tracking : mo && st ? guessTracking(mo.vectors, st.vectors) : {};
+    const known =
+      saved.tracking && Object.keys(saved.tracking).length ? saved.tracking : mo && st ? guessTracking(mo.vectors, st.vectors) : {};
     for (const [seg, list] of Object.entries(known)) {
       // Only markers both trials have can be registered (CAST).
       const ok = mo ? list.filter((m) => mo.vectors.includes(m) && labels.includes(m)) : list;
       if (ok.length >= 3) tracking[seg] = ok;
     }
     const kin = infoOf($("f-kinetics").value);
-    const kinetics = saved.kinetics && Object.keys(saved.kinetics).length && kin && Object.values(saved.kinetics).every((v) => kin.vectors.includes(v)) ? saved.kinetics : null;
+    const kinetics =
+      saved.kinetics && Object.keys(saved.kinetics).length && kin && Object.values(saved.kinetics).every((v) => kin.vectors.includes(v))
+        ? saved.kinetics
+        : null;
     const score = presetScore(saved.preset, st);
     const savedPresetFits = saved.preset && saved.preset !== "auto" && score && score.matched > 0.8 * score.of;
     return { preset: savedPresetFits ? saved.preset : "auto", names, tracking, kinetics };
@@ -502,7 +564,12 @@
   function mappingOf(d) {
     const lm = (d && d.landmarks) || {};
     const sig = d && d.kinetics && typeof d.kinetics.signals === "object" ? d.kinetics.signals : null;
-    return { preset: lm.preset || "study", names: Object.assign({}, lm.names || {}), tracking: Object.assign({}, (d && d.tracking) || {}), kinetics: sig };
+    return {
+      preset: lm.preset || "study",
+      names: Object.assign({}, lm.names || {}),
+      tracking: Object.assign({}, (d && d.tracking) || {}),
+      kinetics: sig,
+    };
   }
 
   // A description with the mapping's preset, names, tracking and kinetics signals.
@@ -569,7 +636,11 @@
       const x = presetScore(p);
       return x ? x.matched + " of " + x.of + " labels found" : "labels not read";
     };
-    options($("preset"), ["auto", ...presetNames], ["detect from the static trial (" + used + ", " + share(used) + ")", ...presetNames.map((p) => p + " (" + share(p) + ")")]);
+    options(
+      $("preset"),
+      ["auto", ...presetNames],
+      ["detect from the static trial (" + used + ", " + share(used) + ")", ...presetNames.map((p) => p + " (" + share(p) + ")")]
+    );
     $("preset").value = m.preset;
     const p = roles.presets[used] || {};
     const usedScore = presetScore(used);
@@ -578,9 +649,13 @@
     $("preset-status").textContent = !st
       ? ""
       : missing.length
-        ? "Preset " + used + ": " + missing.length + " of its labels are not in " + d.static.file + " (" + missing.map((r) => p[r.role]).join(", ") + "); the model uses the documented fallbacks where it can, or choose the labels below."
+        ? "Preset " + used + ": " + missing.length + " of its labels are not in " + d.static.file +
+          " (" + missing.map((r) => p[r.role]).join(", ") + "); the model uses the documented fallbacks where it can, " +
+          "or choose the labels below."
         : "Preset " + used + ": every label it names is in " + d.static.file + ".";
-    $("mapping-summary-state").textContent = st ? (missing.length ? " (" + missing.length + " labels to check)" : " (preset " + used + ", complete)") : "";
+    $("mapping-summary-state").textContent = st
+      ? (missing.length ? " (" + missing.length + " labels to check)" : " (preset " + used + ", complete)")
+      : "";
     for (const r of roles.landmarks) {
       const pl = p[r.role];
       const s = el("select", { id: "lm-" + r.role });
@@ -593,7 +668,14 @@
         else delete m.names[r.role];
         mappingEdited();
       });
-      lmBody.append(el("tr", {}, el("th", { scope: "row" }, el("label", { htmlFor: "lm-" + r.role, textContent: r.role + " (" + r.description + ")" })), el("td", {}, s)));
+      lmBody.append(
+        el(
+          "tr",
+          {},
+          el("th", { scope: "row" }, el("label", { htmlFor: "lm-" + r.role, textContent: r.role + " (" + r.description + ")" })),
+          el("td", {}, s)
+        )
+      );
     }
     const trBody = $("tracking-map").tBodies[0];
     trBody.replaceChildren();
@@ -607,7 +689,14 @@
         else delete m.tracking[seg];
         mappingEdited();
       });
-      trBody.append(el("tr", {}, el("th", { scope: "row" }, el("label", { htmlFor: "tr-" + seg, textContent: seg.replace("_", " ") })), el("td", {}, input)));
+      trBody.append(
+        el(
+          "tr",
+          {},
+          el("th", { scope: "row" }, el("label", { htmlFor: "tr-" + seg, textContent: seg.replace("_", " ") })),
+          el("td", {}, input)
+        )
+      );
     }
     const mo = d.motion && infoOf(d.motion.file);
     const dl = document.getElementById("motion-markers") || document.body.appendChild(el("datalist", { id: "motion-markers" }));
@@ -618,7 +707,8 @@
       for (const [role, v3dName] of roles.kinetics) {
         const current = m.kinetics ? m.kinetics[role] : v3dName;
         const s = el("select", { id: "ks-" + role });
-        if (!kin.vectors.includes(current)) s.append(el("option", { value: current || "", textContent: (current || "(none)") + " (not in the file)" }));
+        if (!kin.vectors.includes(current))
+          s.append(el("option", { value: current || "", textContent: (current || "(none)") + " (not in the file)" }));
         for (const l of kin.vectors) s.append(el("option", { value: l, textContent: l }));
         s.value = current || "";
         s.addEventListener("change", () => {
@@ -628,7 +718,14 @@
           m.kinetics = roles.kinetics.every(([r2, v]) => map[r2] === v) ? null : map;
           mappingEdited();
         });
-        kBody.append(el("tr", {}, el("th", { scope: "row" }, el("label", { htmlFor: "ks-" + role, textContent: role.replace(/_/g, " ") })), el("td", {}, s)));
+        kBody.append(
+          el(
+            "tr",
+            {},
+            el("th", { scope: "row" }, el("label", { htmlFor: "ks-" + role, textContent: role.replace(/_/g, " ") })),
+            el("td", {}, s)
+          )
+        );
       }
     }
   }
@@ -657,7 +754,9 @@
       const parts = [];
       if (lab.up) parts.push(lab.up + " up (" + (lab.up_evidence || "from the data") + ")");
       if (lab.forward) parts.push(lab.forward + " forward (" + (lab.forward_evidence || "from the data") + ")");
-      line.textContent = parts.length ? "The data show " + parts.join("; ") + "." : "The axes could not be told from these files: choose them.";
+      line.textContent = parts.length
+        ? "The data show " + parts.join("; ") + "."
+        : "The axes could not be told from these files: choose them.";
     } catch (e) {
       // Detection is advice: a file the library cannot read is reported on Run, in its place.
       if (e && e.kind !== "cancelled") line.textContent = "";
@@ -724,7 +823,9 @@
   ];
   function controlFor(e) {
     const text = String((e && (e.detail || e.message)) || "");
-    const seg = /^tracking\.(\w+)/.exec(text) || /^(pelvis|left thigh|left shank|left foot|right thigh|right shank|right foot)\b.*tracking/i.exec(text);
+    const seg =
+      /^tracking\.(\w+)/.exec(text) ||
+      /^(pelvis|left thigh|left shank|left foot|right thigh|right shank|right foot)\b.*tracking/i.exec(text);
     if (seg && $("tr-" + seg[1].replace(" ", "_").toLowerCase())) {
       $("mapping").open = true;
       return $("tr-" + seg[1].replace(" ", "_").toLowerCase());
@@ -974,8 +1075,18 @@
         el(
           "div",
           { class: "plot-tools no-print" },
-          el("button", { type: "button", textContent: "SVG", title: "Download this plot as SVG", onclick: () => download(name + ".svg", figureSvgs.get(fig), "image/svg+xml") }),
-          el("button", { type: "button", textContent: "PNG", title: "Download this plot as PNG", onclick: () => downloadPng(name + ".png", figureSvgs.get(fig)) }),
+          el("button", {
+            type: "button",
+            textContent: "SVG",
+            title: "Download this plot as SVG",
+            onclick: () => download(name + ".svg", figureSvgs.get(fig), "image/svg+xml"),
+          }),
+          el("button", {
+            type: "button",
+            textContent: "PNG",
+            title: "Download this plot as PNG",
+            onclick: () => downloadPng(name + ".png", figureSvgs.get(fig)),
+          }),
         ),
       );
     }
@@ -1014,7 +1125,10 @@
     const sides = el("fieldset", {}, el("legend", {}, "Sides"));
     for (const s of ["left", "right"]) {
       const id = "ms-" + s;
-      sides.append(el("input", { type: "checkbox", id, checked: true, onchange: () => drawPlot("muscles") }), el("label", { htmlFor: id, textContent: s + (s === "left" ? " (solid)" : " (dashed)") }));
+      sides.append(
+        el("input", { type: "checkbox", id, checked: true, onchange: () => drawPlot("muscles") }),
+        el("label", { htmlFor: id, textContent: s + (s === "left" ? " (solid)" : " (dashed)") })
+      );
     }
     root.append(sides);
     let anyDefault = false;
@@ -1025,7 +1139,14 @@
         const id = "mu-" + k++;
         const on = defaults.has(m.name);
         anyDefault = anyDefault || on;
-        fs.append(el("span", { class: "choice" }, el("input", { type: "checkbox", id, checked: on, "data-muscle": m.name, onchange: () => drawPlot("muscles") }), el("label", { htmlFor: id, textContent: m.name + " (" + m.short + ")" })));
+        fs.append(
+          el(
+            "span",
+            { class: "choice" },
+            el("input", { type: "checkbox", id, checked: on, "data-muscle": m.name, onchange: () => drawPlot("muscles") }),
+            el("label", { htmlFor: id, textContent: m.name + " (" + m.short + ")" })
+          )
+        );
       }
       root.append(fs);
     }
@@ -1037,7 +1158,13 @@
 
   // A table row: header cells (scope col) when `header`, else a row header then data cells.
   function row(cells, header) {
-    return el("tr", {}, ...cells.map((c, i) => (header || i === 0 ? el("th", { scope: header ? "col" : "row" }, c) : el("td", {}, c instanceof Node ? c : String(c)))));
+    return el(
+      "tr",
+      {},
+      ...cells.map((c, i) =>
+        (header || i === 0 ? el("th", { scope: header ? "col" : "row" }, c) : el("td", {}, c instanceof Node ? c : String(c)))
+      )
+    );
   }
 
   function valueCell(v, d, id) {
@@ -1049,7 +1176,23 @@
 
   // Parameter names as a reader says them: "inverse_dynamics.plates.filter.cutoff_hz" ->
   // "inverse dynamics › plates › filter › cutoff (Hz)". The raw names stay in summary.json.
-  const UNIT_SUFFIXES = [["_bw_mm", "×BW·mm"], ["_bw_m", "×BW·m"], ["_bw", "×BW"], ["_hz", "Hz"], ["_mm", "mm"], ["_cm2", "cm²"], ["_cm", "cm"], ["_m", "m"], ["_kg", "kg"], ["_deg", "deg"], ["_nm", "N·m"], ["_n", "N"], ["_s", "s"], ["_pct", "%"], ["_at_100_hz", "at 100 Hz"]];
+  const UNIT_SUFFIXES = [
+    ["_bw_mm", "×BW·mm"],
+    ["_bw_m", "×BW·m"],
+    ["_bw", "×BW"],
+    ["_hz", "Hz"],
+    ["_mm", "mm"],
+    ["_cm2", "cm²"],
+    ["_cm", "cm"],
+    ["_m", "m"],
+    ["_kg", "kg"],
+    ["_deg", "deg"],
+    ["_nm", "N·m"],
+    ["_n", "N"],
+    ["_s", "s"],
+    ["_pct", "%"],
+    ["_at_100_hz", "at 100 Hz"],
+  ];
   function humanKey(key) {
     return key
       .split(".")
@@ -1067,12 +1210,26 @@
       .join(" › ");
   }
 
-  const COST_NAMES = { sum_forces: "sum of muscle forces", squared_forces: "sum of squared muscle forces", sum_stresses: "sum of muscle stresses", squared_stresses: "sum of squared muscle stresses", cubed_stresses: "sum of cubed muscle stresses" };
+  const COST_NAMES = {
+    sum_forces: "sum of muscle forces",
+    squared_forces: "sum of squared muscle forces",
+    sum_stresses: "sum of muscle stresses",
+    squared_stresses: "sum of squared muscle stresses",
+    cubed_stresses: "sum of cubed muscle stresses",
+  };
 
   // What was run, on what and when: the report's head (on screen, the line under "Results").
   function renderFacts(s) {
     const subject = state.desc && state.desc.subject ? state.desc.subject : {};
-    const who = [subject.id, subject.mass_kg && subject.mass_kg + " kg", subject.height_m && subject.height_m + " m", subject.age_years !== undefined && subject.age_years + " years", subject.sex].filter(Boolean).join(", ");
+    const who = [
+      subject.id,
+      subject.mass_kg && subject.mass_kg + " kg",
+      subject.height_m && subject.height_m + " m",
+      subject.age_years !== undefined && subject.age_years + " years",
+      subject.sex,
+    ]
+      .filter(Boolean)
+      .join(", ");
     const run = state.lastRun || {};
     const d = (() => {
       try {
@@ -1081,21 +1238,42 @@
         return {};
       }
     })();
-    const files = ["static", "motion", "kinetics", "force_plates", "emg"].filter((k) => d[k] && d[k].file).map((k) => k.replace("_", " ") + ": " + baseName(d[k].file));
+    const files = ["static", "motion", "kinetics", "force_plates", "emg"]
+      .filter((k) => d[k] && d[k].file)
+      .map((k) => k.replace("_", " ") + ": " + baseName(d[k].file));
     const p = s.model.parameters || {};
-    const method = [s.model.name + " " + s.model.version, "criterion: " + (COST_NAMES[p.cost_function] || String(p.cost_function).replace(/_/g, " ")), "strength set: " + p.muscle_strength, "solver: " + s.solver].filter(Boolean).join("; ");
-    const lab = s.lab ? s.lab.up + " up" + (s.lab.up_detected ? " (detected)" : "") + ", " + s.lab.forward + " forward" + (s.lab.forward_detected ? " (detected)" : "") : null;
+    const method = [
+      s.model.name + " " + s.model.version,
+      "criterion: " + (COST_NAMES[p.cost_function] || String(p.cost_function).replace(/_/g, " ")),
+      "strength set: " + p.muscle_strength,
+      "solver: " + s.solver,
+    ]
+      .filter(Boolean)
+      .join("; ");
+    const lab = s.lab
+      ? s.lab.up + " up" + (s.lab.up_detected ? " (detected)" : "") + ", " +
+        s.lab.forward + " forward" + (s.lab.forward_detected ? " (detected)" : "")
+      : null;
     const date = run.date || new Date();
     const facts = [
       ["Subject", who || "not given"],
-      ["Trial", (s.task ? s.task + (s.task_detected ? " (detected)" : "") + "; " : "") + s.frames + " frames, " + fmt(s.frames > 1 && state.result ? state.result.series.time_s[s.frames - 1] - state.result.series.time_s[0] : 0, 2) + " s; joint loads from " + s.kinetics_source],
+      [
+        "Trial",
+        (s.task ? s.task + (s.task_detected ? " (detected)" : "") + "; " : "") + s.frames + " frames, " +
+          fmt(s.frames > 1 && state.result ? state.result.series.time_s[s.frames - 1] - state.result.series.time_s[0] : 0, 2) +
+          " s; joint loads from " + s.kinetics_source,
+      ],
       ["Files", [run.description && run.description.name, ...files].filter(Boolean).join("; ")],
       ["Model and method", method],
       // The mechanism in force: its patellofemoral force is not the same quantity as the other's.
       ["Patella", s.model.patella ? s.model.patella.label : null],
       ["Knee", s.model.knee ? s.model.knee.label : null],
       ["Lab axes", lab],
-      ["Run", date.toISOString().slice(0, 16).replace("T", " ") + " UTC (" + date.toLocaleString() + "), KneeLoad " + ($("version").textContent.replace("version ", "") || "")],
+      [
+        "Run",
+        date.toISOString().slice(0, 16).replace("T", " ") + " UTC (" + date.toLocaleString() + "), KneeLoad " +
+          ($("version").textContent.replace("version ", "") || ""),
+      ],
     ].filter((f) => f[1]);
     $("report-facts").replaceChildren(...facts.flatMap(([k, v]) => [el("dt", {}, k), el("dd", { "data-fact": k.toLowerCase() }, v)]));
   }
@@ -1108,7 +1286,15 @@
     const ref = s.study_reference || null;
     const refRow = {};
     if (ref) for (const r of ref.rows || []) refRow[r.key] = r;
-    const peaks = el("table", { id: "peaks" }, el("caption", {}, "Peaks per side, over the frames the muscles balanced alone" + (s.input_outlier_frames ? " (input outliers left out)" : "")));
+    const peaks = el(
+      "table",
+      { id: "peaks" },
+      el(
+        "caption",
+        {},
+        "Peaks per side, over the frames the muscles balanced alone" + (s.input_outlier_frames ? " (input outliers left out)" : "")
+      )
+    );
     peaks.append(el("thead", {}, row(["", "left", "right", ...(ref ? ["the study's squat (children)"] : [])], true)));
     const tb = el("tbody");
     /** @type {[string, string, number][]} the peak's key, its label, its decimals */
@@ -1128,7 +1314,13 @@
       const cells = [label, valueCell(s.peaks.left[k], d, "peak-left-" + k), valueCell(s.peaks.right[k], d, "peak-right-" + k)];
       if (ref) {
         const r = refRow[k];
-        cells.push(!r ? "" : r.low !== undefined ? fmt(r.low, 1) + "–" + fmt(r.high, 1) : fmt(r.left, Math.min(d, 2)) + " / " + fmt(r.right, Math.min(d, 2)));
+        cells.push(
+          !r
+            ? ""
+            : r.low !== undefined
+              ? fmt(r.low, 1) + "–" + fmt(r.high, 1)
+              : fmt(r.left, Math.min(d, 2)) + " / " + fmt(r.right, Math.min(d, 2))
+        );
       }
       tb.append(row(cells));
     }
@@ -1137,7 +1329,13 @@
     counts.append(el("thead", {}, row(["", "left", "right", "both legs"], true)));
     const cb = el("tbody");
     // In severity order, as the status plot's legend; "unsolved": no solver reached an optimum.
-    const COUNTS = [["solved_exact", "solved exactly"], ["relaxed_bounds", "activation bounds dropped"], ["reserve_used", "reserve moments needed"], ["skipped", "skipped"], ["unsolved", "unsolved (no optimum, no forces)"]];
+    const COUNTS = [
+      ["solved_exact", "solved exactly"],
+      ["relaxed_bounds", "activation bounds dropped"],
+      ["reserve_used", "reserve moments needed"],
+      ["skipped", "skipped"],
+      ["unsolved", "unsolved (no optimum, no forces)"],
+    ];
     for (const [k, label] of COUNTS) {
       cb.append(row([label, s.per_side.left[k], s.per_side.right[k], s[k]]));
     }
@@ -1147,7 +1345,14 @@
     // Peaks taken from a frame where muscles were at capacity: the sentences the CLI prints.
     const capacity = [...s.peaks.left.at_capacity, ...s.peaks.right.at_capacity];
     if (capacity.length) {
-      box.append(el("div", { id: "at-capacity" }, el("h3", {}, "Peaks from frames with muscles at capacity (force = f_max)"), el("ul", {}, ...capacity.map((p) => el("li", {}, p.note)))));
+      box.append(
+        el(
+          "div",
+          { id: "at-capacity" },
+          el("h3", {}, "Peaks from frames with muscles at capacity (force = f_max)"),
+          el("ul", {}, ...capacity.map((p) => el("li", {}, p.note)))
+        )
+      );
     }
 
     // The run in detail, folded: solver, residual, the parameters in force with readable names.
@@ -1177,8 +1382,18 @@
     });
     pb.append(row(["patellar mechanism", s.model.patella.description]));
     pb.append(row(["knee kinematics", s.model.knee.description]));
-    pb.append(row(["pelvis map: hip-centre correction (mm, left / right)", s.model.pelvis.hip_centre_correction_mm.map((v) => fmt(v, 1)).join(" / ")]));
-    pb.append(row(["landmarks scaled with the database's marker set", s.model.landmarks_like_for_like.length ? s.model.landmarks_like_for_like.join(", ") : "none (bony landmarks)"]));
+    pb.append(
+      row([
+        "pelvis map: hip-centre correction (mm, left / right)",
+        s.model.pelvis.hip_centre_correction_mm.map((v) => fmt(v, 1)).join(" / "),
+      ])
+    );
+    pb.append(
+      row([
+        "landmarks scaled with the database's marker set",
+        s.model.landmarks_like_for_like.length ? s.model.landmarks_like_for_like.join(", ") : "none (bony landmarks)",
+      ])
+    );
     params.append(pb);
     $("run-detail-tables").replaceChildren(run, params);
 
@@ -1187,14 +1402,22 @@
     const flaggedLegFrames = s.frames * 2 - s.per_side.left.solved_exact - s.per_side.right.solved_exact;
     if (s.flagged.length) {
       const shown = s.flagged.length;
-      const head = flaggedLegFrames + " of " + s.frames * 2 + " leg-frames flagged (" + s.frames + " frames × 2 legs)" + (shown < flaggedLegFrames ? "; the list shows " + shown + (shown >= 200 ? ", every unsolved one among them" : "") : "");
+      const head =
+        flaggedLegFrames + " of " + s.frames * 2 + " leg-frames flagged (" + s.frames + " frames × 2 legs)" +
+        (shown < flaggedLegFrames ? "; the list shows " + shown + (shown >= 200 ? ", every unsolved one among them" : "") : "");
       const t = el("table", { id: "flagged-list" }, el("caption", {}, "Flagged frames: " + head));
       t.append(el("thead", {}, row(["frame (first = 1)", "time (s)", "side", "status", "why"], true)));
       const b = el("tbody");
       for (const f of s.flagged) b.append(row([String(f.frame + 1), fmt(f.time_s, 3), f.side, f.status, f.note]));
       t.append(b);
       fl.append(t);
-      fl.append(el("p", { class: "print-only", id: "flagged-print-note" }, "The printed list shows the first 5 of " + flaggedLegFrames + " flagged leg-frames; frames.csv has every frame's status and note."));
+      fl.append(
+        el(
+          "p",
+          { class: "print-only", id: "flagged-print-note" },
+          "The printed list shows the first 5 of " + flaggedLegFrames + " flagged leg-frames; frames.csv has every frame's status and note."
+        )
+      );
     } else {
       fl.append(el("p", { id: "no-flagged" }, "No flagged frames: all " + s.frames + " frames of both legs were solved exactly."));
     }
@@ -1205,12 +1428,21 @@
       const head = s.input_outlier_frames
         ? `Input flags: ${s.input_outlier_frames} of ${s.frames} frames are input outliers, left out of the peaks`
         : "Input flags";
-      inf.append(el("h3", {}, head), el("ul", { id: "input-flag-list" }, ...s.input_flags.map((f) => el("li", { "data-kind": f.kind }, f.message))));
+      inf.append(
+        el("h3", {}, head),
+        el("ul", { id: "input-flag-list" }, ...s.input_flags.map((f) => el("li", { "data-kind": f.kind }, f.message)))
+      );
     }
     const wn = $("warnings");
     wn.replaceChildren();
-    if (s.warnings.length) wn.append(el("h3", {}, "Warnings (" + s.warnings.length + ")"), el("ul", {}, ...s.warnings.map((w) => el("li", {}, w))));
-    $("report-foot").textContent = "KneeLoad computes muscle and joint contact forces from a musculoskeletal model and static optimisation; the numbers are model estimates, to be read with the frame status and the warnings above. The method and its sources: the README of KneeLoad " + ($("version").textContent.replace("version ", "") || "") + ".";
+    if (s.warnings.length)
+      wn.append(el("h3", {}, "Warnings (" + s.warnings.length + ")"), el("ul", {}, ...s.warnings.map((w) => el("li", {}, w))));
+    $("report-foot").textContent =
+      "KneeLoad computes muscle and joint contact forces from a musculoskeletal model and static optimisation; " +
+      "the numbers are model estimates, to be read with the frame status and the warnings above. " +
+      "The method and its sources: the README of KneeLoad " +
+      ($("version").textContent.replace("version ", "") || "") +
+      ".";
   }
 
   function flatten(o, prefix) {
@@ -1374,7 +1606,12 @@
     const p = new wasm_bindgen.Plots(series);
     const box = el("div", { class: "warm-up" });
     box.setAttribute("aria-hidden", "true");
-    box.innerHTML = p.jcf_svg("knee", 1000, 720, 1) + p.knee_flexion_svg(1000, 260) + p.patellofemoral_svg("cylinder", 1000, 300) + p.status_svg(1000, 230) + p.muscles_svg(Uint32Array.of(0), 1000, 340);
+    box.innerHTML =
+      p.jcf_svg("knee", 1000, 720, 1) +
+      p.knee_flexion_svg(1000, 260) +
+      p.patellofemoral_svg("cylinder", 1000, 300) +
+      p.status_svg(1000, 230) +
+      p.muscles_svg(Uint32Array.of(0), 1000, 340);
     document.body.append(box);
     box.getBoundingClientRect();
     box.remove();

@@ -32,7 +32,12 @@ const workerJs = read(path.join(www, "worker.js"));
 // `KneeLoadPanels`).
 const panelDir = path.join(www, "panels");
 const panels = fs.existsSync(panelDir) ? fs.readdirSync(panelDir).filter((f) => f.endsWith(".js")).sort() : [];
-const appJs = [protocolJs, read(path.join(www, "worker-client.js")), read(path.join(www, "app.js")), ...panels.map((f) => read(path.join(panelDir, f)))].join("\n");
+const appJs = [
+  protocolJs,
+  read(path.join(www, "worker-client.js")),
+  read(path.join(www, "app.js")),
+  ...panels.map((f) => read(path.join(panelDir, f))),
+].join("\n");
 const css = read(path.join(www, "style.css"));
 const template = read(path.join(www, "index.html"));
 const workerSrc = [glue, protocolJs, workerJs].join("\n");
@@ -97,11 +102,17 @@ const cspWeb = [
   "base-uri 'none'",
   "form-action 'none'",
 ].join("; ");
-fs.writeFileSync(path.join(web, "index.html"), fill(cspWeb, '<link rel="stylesheet" href="style.css">', '<script src="kneeload.js"></script>\n<script src="app.js"></script>'));
+fs.writeFileSync(
+  path.join(web, "index.html"),
+  fill(cspWeb, '<link rel="stylesheet" href="style.css">', '<script src="kneeload.js"></script>\n<script src="app.js"></script>')
+);
 fs.writeFileSync(path.join(web, "style.css"), css);
 fs.writeFileSync(path.join(web, "kneeload.js"), glue);
 fs.writeFileSync(path.join(web, "app.js"), appJs);
 fs.writeFileSync(path.join(web, "worker.js"), workerSrc);
 fs.writeFileSync(path.join(web, "kneeload_bg.wasm"), wasm);
 const size = fs.statSync(path.join(dist, "kneeload.html")).size;
-console.log(`wrote ${path.join(dist, "kneeload.html")} (${size} bytes; wasm ${wasm.length} bytes, ${wasmB64.length} as gzip+base64) and ${web}/`);
+console.log(
+  `wrote ${path.join(dist, "kneeload.html")} (${size} bytes; wasm ${wasm.length} bytes, ` +
+    `${wasmB64.length} as gzip+base64) and ${web}/`,
+);

@@ -28,7 +28,10 @@ class KneeLoadWorkerClient {
     this.worker.onmessage = (ev) => this.receive(ev.data);
     this.worker.onerror = (ev) => {
       ev.preventDefault();
-      this.crash({ kind: "panic", message: [this.what + " stopped unexpectedly (" + (ev.message || "worker error") + ").", this.crashNote].filter(Boolean).join(" ") });
+      this.crash({
+        kind: "panic",
+        message: [this.what + " stopped unexpectedly (" + (ev.message || "worker error") + ").", this.crashNote].filter(Boolean).join(" "),
+      });
     };
   }
 
@@ -41,7 +44,8 @@ class KneeLoadWorkerClient {
    * @returns {Promise<any>} the reply, {id, ok: true, ...result}
    */
   call(cmd, payload, onProgress) {
-    if (!(/** @type {string[]} */ (Object.values(KNEELOAD_COMMANDS)).includes(cmd))) return Promise.reject({ kind: "internal", message: "the worker has no command " + JSON.stringify(cmd) });
+    if (!(/** @type {string[]} */ (Object.values(KNEELOAD_COMMANDS)).includes(cmd)))
+      return Promise.reject({ kind: "internal", message: "the worker has no command " + JSON.stringify(cmd) });
     if (this.dead) return Promise.reject(this.dead);
     const id = ++this.seq;
     return new Promise((resolve, reject) => {

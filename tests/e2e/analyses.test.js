@@ -25,8 +25,14 @@ let requests = [];
 
 test.before(async () => {
   assert.ok(fs.existsSync(PAGE), PAGE + " is missing: run bash build.sh page");
-  assert.ok(fs.existsSync(path.join(CLI_ANALYSE, "table_3_2.csv")), "the CLI's analyses are missing: kneeload analyse fixtures/demo-child --out out/e2e/cli-analyse");
-  assert.ok(fs.existsSync(path.join(CLI_WHATIF, "whatif_database.json")), "the CLI's what-if is missing: kneeload whatif fixtures/demo-child --out out/e2e/cli-whatif --procedure '" + TT + "'");
+  assert.ok(
+    fs.existsSync(path.join(CLI_ANALYSE, "table_3_2.csv")),
+    "the CLI's analyses are missing: kneeload analyse fixtures/demo-child --out out/e2e/cli-analyse"
+  );
+  assert.ok(
+    fs.existsSync(path.join(CLI_WHATIF, "whatif_database.json")),
+    "the CLI's what-if is missing: kneeload whatif fixtures/demo-child --out out/e2e/cli-whatif --procedure '" + TT + "'"
+  );
   browser = await launch();
   browser.context.on("request", (r) => requests.push(r.url()));
 });
@@ -72,13 +78,23 @@ test("analyses: Table 3.2, repetitions and sEMG exports equal the CLI's; the fig
   assert.equal(first[0], "external knee flexion moment (×BW·mm)");
   assert.deepEqual(first.slice(1), [cliFirst[2], ...cliFirst.slice(3)]);
   sameBytes(await saveDownload(page, "#export-table-3-2", "table_3_2.csv"), path.join(CLI_ANALYSE, "table_3_2.csv"), "table_3_2.csv");
-  sameBytes(await saveDownload(page, "#export-repetitions", "repetitions.csv"), path.join(CLI_ANALYSE, "repetitions.csv"), "repetitions.csv");
+  sameBytes(
+    await saveDownload(page, "#export-repetitions", "repetitions.csv"),
+    path.join(CLI_ANALYSE, "repetitions.csv"),
+    "repetitions.csv"
+  );
   sameBytes(await saveDownload(page, "#export-emg", "emg_agreement.csv"), path.join(CLI_ANALYSE, "emg_agreement.csv"), "emg_agreement.csv");
   assert.ok((await page.locator("#emg-table tbody tr").count()) > 0, "the sEMG table is shown");
   // A figure as SVG and PNG.
-  const [svg] = await Promise.all([page.waitForEvent("download"), page.click('figure[data-plot="fig-3-2"] .plot-tools button:nth-child(1)')]);
+  const [svg] = await Promise.all([
+    page.waitForEvent("download"),
+    page.click('figure[data-plot="fig-3-2"] .plot-tools button:nth-child(1)'),
+  ]);
   assert.match(fs.readFileSync(await svg.path(), "utf8"), /^<svg/);
-  const [png] = await Promise.all([page.waitForEvent("download"), page.click('figure[data-plot="fig-3-2"] .plot-tools button:nth-child(2)')]);
+  const [png] = await Promise.all([
+    page.waitForEvent("download"),
+    page.click('figure[data-plot="fig-3-2"] .plot-tools button:nth-child(2)'),
+  ]);
   assert.equal(fs.readFileSync(await png.path()).subarray(1, 4).toString(), "PNG");
   await page.screenshot({ path: path.join(OUT, "analyses.png"), fullPage: true });
   assert.deepEqual(networkRequests(), [], "the page made network requests");
@@ -91,7 +107,11 @@ test("what-if: the tibial tubercle transfer's saved database is the CLI's, and i
   const { page, errors } = await openPage();
   await page.click("#demo");
   await page.waitForSelector('#analyses:not(.hidden) figure[data-plot="fig-3-1"] svg', { timeout: 90000 });
-  await page.waitForFunction((tt) => [.../** @type {NodeListOf<HTMLOptionElement>} */ (document.querySelectorAll("#wi-procedure option"))].some((o) => o.value === tt), TT);
+  await page.waitForFunction(
+    (tt) =>
+      [.../** @type {NodeListOf<HTMLOptionElement>} */ (document.querySelectorAll("#wi-procedure option"))].some((o) => o.value === tt),
+    TT
+  );
   // Keyboard: the procedure mode is the default; choose the procedure and the leg, run.
   await page.selectOption("#wi-procedure", TT);
   await page.selectOption("#wi-side", "right");
@@ -103,7 +123,11 @@ test("what-if: the tibial tubercle transfer's saved database is the CLI's, and i
   // Two legs, seven peaks each (knee DP, AP, ML, total, patellofemoral, hip, ankle).
   assert.equal(rows.length, 14);
   // Byte for byte: a value rounding to zero prints without its round-off sign (io::fixed).
-  sameBytes(await saveDownload(page, "#wi-export", "whatif_comparison.csv"), path.join(CLI_WHATIF, "whatif_comparison.csv"), "whatif_comparison.csv");
+  sameBytes(
+    await saveDownload(page, "#wi-export", "whatif_comparison.csv"),
+    path.join(CLI_WHATIF, "whatif_comparison.csv"),
+    "whatif_comparison.csv"
+  );
   const savedDb = await saveDownload(page, "#wi-save-db", "whatif_database.json");
   const want = path.join(CLI_WHATIF, "whatif_database.json");
   sameBytes(savedDb, want, "whatif_database.json");
@@ -119,15 +143,21 @@ test("what-if: the tibial tubercle transfer's saved database is the CLI's, and i
   await page.fill("#wi-medial", "10");
   await page.focus("#wi-run");
   await page.keyboard.press("Enter");
-  await page.waitForFunction(() => /^Done: quadriceps tendon moved/.test(document.getElementById("wi-status").textContent), null, { timeout: 90000 });
-  const custom = await page.locator("#whatif-peaks tbody tr").evaluateAll((trs) => trs.map((tr) => [...tr.cells].map((c) => c.textContent)));
+  await page.waitForFunction(() => /^Done: quadriceps tendon moved/.test(document.getElementById("wi-status").textContent), null, {
+    timeout: 90000,
+  });
+  const custom = await page
+    .locator("#whatif-peaks tbody tr")
+    .evaluateAll((trs) => trs.map((tr) => [...tr.cells].map((c) => c.textContent)));
   assert.deepEqual(custom, rows);
   // Loaded back as the model database: the header names it, the next run uses it.
   await page.click("#model-details > summary"); // the expert settings are folded
   await page.setInputFiles("#db-file", savedDb);
   await page.waitForFunction(() => /tibial tubercle/.test(document.getElementById("database").textContent));
   await page.click("#run");
-  await page.waitForFunction(() => /tibial tubercle/.test((document.getElementById("run-info") || {}).textContent || ""), null, { timeout: 90000 });
+  await page.waitForFunction(() => /tibial tubercle/.test((document.getElementById("run-info") || {}).textContent || ""), null, {
+    timeout: 90000,
+  });
   // With the changes on both legs, the right knee's peaks are the what-if's.
   const rightTotal = rows.find((r) => r[0] === "right" && r[1] === "knee contact force, total (×BW)");
   assert.equal(await page.textContent("#peak-right-knee_total_bw"), rightTotal[3]);
@@ -158,7 +188,9 @@ test("a bad database file: the message names the file and the JSON path; a chose
   await page.click("#demo");
   await page.waitForSelector('#analyses:not(.hidden) figure[data-plot="fig-3-1"] svg', { timeout: 90000 });
   // Rows by their raw name (the row's tooltip; the row shows a readable one) and value.
-  const params = await page.locator("#parameters tbody tr").evaluateAll((trs) => trs.map((tr) => [tr.title, tr.cells[tr.cells.length - 1].textContent]));
+  const params = await page
+    .locator("#parameters tbody tr")
+    .evaluateAll((trs) => trs.map((tr) => [tr.title, tr.cells[tr.cells.length - 1].textContent]));
   assert.deepEqual(params.find((r) => r[0] === "cost_function"), ["cost_function", "squared_forces"]);
   assert.equal(await page.inputValue("#cost-function"), "squared_forces");
   assert.deepEqual(networkRequests(), []);
@@ -178,7 +210,9 @@ test("the muscle strength set: the database's sets offered, the default marked, 
   await page.click("#demo");
   await page.waitForSelector('#results:not(.hidden) figure[data-plot="knee"] svg', { timeout: 90000 });
   // Rows by their raw name (the row's tooltip; the row shows a readable one) and value.
-  const params = await page.locator("#parameters tbody tr").evaluateAll((trs) => trs.map((tr) => [tr.title, tr.cells[tr.cells.length - 1].textContent]));
+  const params = await page
+    .locator("#parameters tbody tr")
+    .evaluateAll((trs) => trs.map((tr) => [tr.title, tr.cells[tr.cells.length - 1].textContent]));
   assert.deepEqual(params.find((r) => r[0] === "muscle_strength"), ["muscle_strength", "study"]);
   // `kneeload run fixtures/demo-child --muscle-strength study` (build.sh test writes it).
   const cli = JSON.parse(fs.readFileSync(path.join(CLI_STUDY, "summary.json"), "utf8"));

@@ -31,7 +31,9 @@ function native() {
   const secs = [];
   try {
     for (let i = 0; i <= REPEATS; i++) {
-      const text = execFileSync(CLI, ["sensitivity", "mas", path.join(ROOT, "fixtures", "demo-child"), "--out", out, "--force"], { encoding: "utf8" });
+      const text = execFileSync(CLI, ["sensitivity", "mas", path.join(ROOT, "fixtures", "demo-child"), "--out", out, "--force"], {
+        encoding: "utf8",
+      });
       const m = /mas_simulations=(\d+) mas_seconds=([0-9.]+)/.exec(text);
       if (!m) throw new Error("the CLI printed no mas_seconds:\n" + text);
       if (Number(m[1]) !== 420) throw new Error("expected 420 simulations, the CLI ran " + m[1]);
@@ -59,7 +61,8 @@ async function page() {
       if (!t) throw new Error("the study failed in the page: " + (await p.textContent("#messages")));
       if (t.tasks !== 420) throw new Error("expected 420 simulations, the page ran " + t.tasks);
       console.log(
-        `page ${i === 0 ? "warm-up" : "run " + i}: ${t.tasks} simulations on ${t.workers} workers (chunks of ${t.chunk}) in ${(t.ms / 1000).toFixed(3)} s ` +
+        `page ${i === 0 ? "warm-up" : "run " + i}: ${t.tasks} simulations on ${t.workers} workers (chunks of ${t.chunk}) ` +
+          `in ${(t.ms / 1000).toFixed(3)} s ` +
           `(pool started and the trial prepared in ${(t.prepare_ms / 1000).toFixed(3)} s)`,
       );
       if (i > 0) secs.push(t.ms / 1000);
@@ -75,7 +78,10 @@ async function page() {
   console.log(`${os.cpus().length} cores; ${REPEATS} timed runs after a warm-up`);
   const n = native();
   const w = await page();
-  console.log(`native: median ${median(n).toFixed(3)} s (${n.map((v) => v.toFixed(3)).join(", ")}); page: median ${median(w).toFixed(3)} s (${w.map((v) => v.toFixed(3)).join(", ")})`);
+  console.log(
+    `native: median ${median(n).toFixed(3)} s (${n.map((v) => v.toFixed(3)).join(", ")}); ` +
+      `page: median ${median(w).toFixed(3)} s (${w.map((v) => v.toFixed(3)).join(", ")})`,
+  );
   console.log(`mas_native_seconds=${median(n).toFixed(3)} mas_page_seconds=${median(w).toFixed(3)}`);
 })().catch((e) => {
   console.error(e);

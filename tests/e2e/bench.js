@@ -35,20 +35,28 @@ function median(v) {
       firsts.push(perf.firstPlotMs);
       console.log(
         `load ${i + 1}: page ready ${perf.bootMs.toFixed(0)} ms, first plot ${perf.firstPlotMs.toFixed(0)} ms ` +
-          `(demo made in ${perf.demoMs.toFixed(0)} ms; run ${perf.lastRunMs.toFixed(0)} ms as the page saw it, ${perf.workerRunMs.toFixed(0)} ms in the worker = read ${perf.workerTimings.load.toFixed(0)} + model ${perf.workerTimings.pipeline.toFixed(0)} (+ summary ${perf.workerTimings.report.toFixed(0)}); knee plot drawn in ${perf.firstPlotDrawMs.toFixed(0)} ms)`,
+          `(demo made in ${perf.demoMs.toFixed(0)} ms; run ${perf.lastRunMs.toFixed(0)} ms as the page saw it, ` +
+          `${perf.workerRunMs.toFixed(0)} ms in the worker = read ${perf.workerTimings.load.toFixed(0)} ` +
+          `+ model ${perf.workerTimings.pipeline.toFixed(0)} (+ summary ${perf.workerTimings.report.toFixed(0)}); ` +
+          `knee plot drawn in ${perf.firstPlotDrawMs.toFixed(0)} ms)`,
       );
       if (i === LOADS - 1) {
         const b = await page.evaluate((n) => window.kneeload.bench(n), REPEATS);
         frames = b.frames;
         const ms = median(b.ms);
         usPerFrame = (ms * 1000) / frames;
-        detail = `pipeline in the worker: median ${ms.toFixed(1)} ms over ${b.ms.length} runs (min ${Math.min(...b.ms).toFixed(1)} ms) for ${frames} frames`;
+        detail =
+          `pipeline in the worker: median ${ms.toFixed(1)} ms over ${b.ms.length} runs ` +
+          `(min ${Math.min(...b.ms).toFixed(1)} ms) for ${frames} frames`;
       }
       await page.close();
     }
     const bytes = fs.statSync(PAGE).size;
     console.log(detail);
-    console.log(`first plot: median ${median(firsts).toFixed(0)} ms over ${firsts.length} loads (${firsts.map((v) => v.toFixed(0)).join(", ")})`);
+    console.log(
+      `first plot: median ${median(firsts).toFixed(0)} ms over ${firsts.length} loads ` +
+        `(${firsts.map((v) => v.toFixed(0)).join(", ")})`,
+    );
     console.log(`dist/kneeload.html: ${bytes} bytes`);
     console.log(`browser_us_per_frame=${usPerFrame.toFixed(2)} first_plot_ms=${median(firsts).toFixed(0)} html_bytes=${bytes}`);
   } finally {

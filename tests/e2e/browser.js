@@ -12,7 +12,16 @@ const PAGE = path.join(ROOT, "dist", "kneeload.html");
 const PAGE_URL = "file://" + PAGE;
 
 // Flags for a closed network and root: no background traffic, no sandbox.
-const ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking", "--disable-component-update", "--disable-sync", "--disable-dev-shm-usage"];
+const ARGS = [
+  "--no-sandbox",
+  "--disable-gpu",
+  "--disable-quic",
+  "--no-first-run",
+  "--disable-background-networking",
+  "--disable-component-update",
+  "--disable-sync",
+  "--disable-dev-shm-usage",
+];
 
 async function launch() {
   const userDataDir = fs.mkdtempSync(path.join(os.tmpdir(), "kneeload-chromium-"));

@@ -43,7 +43,10 @@ const messages = (page) => page.evaluate(() => [...document.querySelectorAll("di
 // The demo child's files under other names and no description: the page shows its form.
 async function dropDemoWithoutDescription(page) {
   const files = { "standing.txt": "static.txt", "squat-markers.txt": "motion.txt", "joint-kinetics.txt": "kinetics.txt" };
-  await page.setInputFiles("#file-input", Object.entries(files).map(([name, demo]) => ({ name, mimeType: "text/plain", buffer: fs.readFileSync(path.join(DEMO, demo)) })));
+  await page.setInputFiles(
+    "#file-input",
+    Object.entries(files).map(([name, demo]) => ({ name, mimeType: "text/plain", buffer: fs.readFileSync(path.join(DEMO, demo)) }))
+  );
   await page.waitForSelector("#form:not(.hidden)");
   await page.fill("#f-mass", "35");
   await page.fill("#f-age", "9");
@@ -52,13 +55,17 @@ async function dropDemoWithoutDescription(page) {
 }
 
 async function dropSubject01(page) {
-  await page.setInputFiles("#file-input", S01_FILES.map((n) => ({ name: n, mimeType: "text/plain", buffer: fs.readFileSync(path.join(S01, n)) })));
+  await page.setInputFiles(
+    "#file-input",
+    S01_FILES.map((n) => ({ name: n, mimeType: "text/plain", buffer: fs.readFileSync(path.join(S01, n)) }))
+  );
   await page.waitForSelector("#form:not(.hidden)");
   // The library's detection answers after the files are read.
   await page.waitForFunction(() => /up/.test(document.getElementById("f-axes-detected").textContent), null, { timeout: 30000 });
 }
 
-const results = (page, timeout) => page.waitForSelector('#results:not(.hidden) figure[data-plot="knee"] svg', { timeout: timeout || 120000 });
+const results = (page, timeout) =>
+  page.waitForSelector('#results:not(.hidden) figure[data-plot="knee"] svg', { timeout: timeout || 120000 });
 
 // The message box that follows `selector`'s block, and whether it has the focus.
 async function messageAfter(page, selector) {
@@ -72,7 +79,8 @@ async function messageAfter(page, selector) {
   }, selector);
 }
 
-test("subject01 without a description: the files, units, preset, axes and clusters are detected; Enter runs; the CLI's peaks and gait analyses", async (t) => {
+test("subject01 without a description: the files, units, preset, axes and clusters are detected; Enter runs; " +
+  "the CLI's peaks and gait analyses", async (t) => {
   if (!fs.existsSync(S01)) return t.skip("../shared/data/subject01-walk is absent");
   const { page, errors } = await openPage({ width: 1366, height: 768 });
   await dropSubject01(page);
@@ -104,7 +112,11 @@ test("subject01 without a description: the files, units, preset, axes and cluste
   assert.equal(await page.locator("#gait-cycles tbody tr").count(), 2);
   assert.doesNotMatch(await page.textContent("#summary"), /study/i);
   const pageCsv = {};
-  for (const [id, name] of [["export-gait-table", "gait_table.csv"], ["export-gait-cycles", "gait_cycles.csv"], ["export-gait-curves", "gait_curves.csv"]]) {
+  for (const [id, name] of [
+    ["export-gait-table", "gait_table.csv"],
+    ["export-gait-cycles", "gait_cycles.csv"],
+    ["export-gait-curves", "gait_curves.csv"],
+  ]) {
     const [d] = await Promise.all([page.waitForEvent("download"), page.click("#" + id)]);
     assert.equal(d.suggestedFilename(), name);
     pageCsv[name] = fs.readFileSync(await d.path(), "utf8");
@@ -140,7 +152,14 @@ function v3dToQtm(text, rate) {
   const rows = text.split(/\r?\n/);
   const names = rows[1].split("\t").slice(1).filter((_, j) => j % 3 === 0);
   const data = rows.slice(5).filter((r) => r.trim() !== "");
-  const out = ["NO_OF_FRAMES\t" + data.length, "NO_OF_CAMERAS\t10", "NO_OF_MARKERS\t" + names.length, "FREQUENCY\t" + rate, "DATA_INCLUDED\t3D", "MARKER_NAMES\t" + names.join("\t")];
+  const out = [
+    "NO_OF_FRAMES\t" + data.length,
+    "NO_OF_CAMERAS\t10",
+    "NO_OF_MARKERS\t" + names.length,
+    "FREQUENCY\t" + rate,
+    "DATA_INCLUDED\t3D",
+    "MARKER_NAMES\t" + names.join("\t"),
+  ];
   out.push(["Frame", "Time", ...names.flatMap((n) => [n + " X", n + " Y", n + " Z"])].join("\t"));
   data.forEach((r, i) => {
     const v = r.split("\t").slice(1);
@@ -156,7 +175,9 @@ function v3dToQtm(text, rate) {
 test("Qualisys TSV exports are read as such (mm as they state it) and give the Visual3D files' loads", async () => {
   const peaks = async (page) => {
     const out = {};
-    for (const side of ["left", "right"]) for (const key of ["knee_total_bw", "hip_total_bw", "ankle_total_bw"]) out[side + " " + key] = Number(await page.getAttribute("#peak-" + side + "-" + key, "data-value"));
+    for (const side of ["left", "right"])
+      for (const key of ["knee_total_bw", "hip_total_bw", "ankle_total_bw"])
+        out[side + " " + key] = Number(await page.getAttribute("#peak-" + side + "-" + key, "data-value"));
     return out;
   };
   const { page, errors } = await openPage();
@@ -187,7 +208,8 @@ test("Qualisys TSV exports are read as such (mm as they state it) and give the V
   await qtm.page.click("#run");
   await results(qtm.page);
   const got = await peaks(qtm.page);
-  for (const [k, want] of Object.entries(v3d)) assert.ok(Math.abs(got[k] - want) <= 1e-9 * Math.max(1, Math.abs(want)), k + ": Qualisys " + got[k] + " vs Visual3D " + want);
+  for (const [k, want] of Object.entries(v3d))
+    assert.ok(Math.abs(got[k] - want) <= 1e-9 * Math.max(1, Math.abs(want)), k + ": Qualisys " + got[k] + " vs Visual3D " + want);
   assert.deepEqual(errors, []);
   assert.deepEqual(qtm.errors, []);
   await qtm.page.close();
@@ -252,8 +274,15 @@ test("plain words: a description's bad field names the field and says what was e
   const { page } = await openPage();
   const d = JSON.parse(fs.readFileSync(path.join(DEMO, "kneeload.json"), "utf8"));
   d.subject.mass_kg = "seventy";
-  const files = ["static.txt", "motion.txt", "kinetics.txt", "emg.txt"].map((n) => ({ name: n, mimeType: "text/plain", buffer: fs.readFileSync(path.join(DEMO, n)) }));
-  await page.setInputFiles("#file-input", [{ name: "kneeload.json", mimeType: "application/json", buffer: Buffer.from(JSON.stringify(d, null, 2)) }, ...files]);
+  const files = ["static.txt", "motion.txt", "kinetics.txt", "emg.txt"].map((n) => ({
+    name: n,
+    mimeType: "text/plain",
+    buffer: fs.readFileSync(path.join(DEMO, n)),
+  }));
+  await page.setInputFiles("#file-input", [
+    { name: "kneeload.json", mimeType: "application/json", buffer: Buffer.from(JSON.stringify(d, null, 2)) },
+    ...files,
+  ]);
   await page.waitForFunction(() => document.querySelectorAll("#files tbody tr").length === 5);
   await page.click("#run");
   await page.waitForSelector("div.error", { timeout: 60000 });
@@ -271,7 +300,11 @@ test("a missing landmark: every missing role in one message, with the label look
   const { page } = await openPage();
   // Two of the study's landmarks renamed in the static trial.
   const st = fs.readFileSync(path.join(DEMO, "static.txt"), "utf8").replace(/\bLLE\b/g, "L_LE").replace(/\bRME\b/g, "RMEX");
-  const files = [["standing.txt", st], ["squat-markers.txt", fs.readFileSync(path.join(DEMO, "motion.txt"), "utf8")], ["joint-kinetics.txt", fs.readFileSync(path.join(DEMO, "kinetics.txt"), "utf8")]];
+  const files = [
+    ["standing.txt", st],
+    ["squat-markers.txt", fs.readFileSync(path.join(DEMO, "motion.txt"), "utf8")],
+    ["joint-kinetics.txt", fs.readFileSync(path.join(DEMO, "kinetics.txt"), "utf8")],
+  ];
   await page.setInputFiles("#file-input", files.map(([name, text]) => ({ name, mimeType: "text/plain", buffer: Buffer.from(text) })));
   await page.waitForSelector("#form:not(.hidden)");
   await page.fill("#f-mass", "35");
@@ -352,7 +385,10 @@ test("the table's peaks are marked on the plot, where they are", async () => {
   for (const side of ["left", "right"]) {
     // The label carries the table's value as the table prints it.
     const shown = await page.textContent("#peak-" + side + "-knee_total_bw");
-    assert.ok(new RegExp(">\\s*peak " + shown.replace(".", "\\.") + "\\s*<").test(svg), side + " peak " + shown + " marked on the knee plot");
+    assert.ok(
+      new RegExp(">\\s*peak " + shown.replace(".", "\\.") + "\\s*<").test(svg),
+      side + " peak " + shown + " marked on the knee plot"
+    );
   }
   await page.close();
 });
@@ -372,21 +408,29 @@ function cliSummaryWith(settings) {
   }
 }
 
-test("the patellofemoral force: its plot with the table's peaks, its row in the peaks table, the mechanism in the report's head; tendon from the model settings", async () => {
+test("the patellofemoral force: its plot with the table's peaks, its row in the peaks table, the mechanism in the report's head; " +
+  "tendon from the model settings", async () => {
   const { page, errors } = await openPage();
   await page.click("#demo");
   await results(page);
   const pf = 'figure[data-plot="patellofemoral"] .svg';
   // Shown, with the peaks it marks (the table's, as printed), for the mechanism in force.
   const check = async (mechanism, label, cli) => {
-    await page.waitForFunction((m) => document.querySelector('figure[data-plot="patellofemoral"] .svg').innerHTML.includes("patella: " + m), mechanism, { timeout: 60000 });
+    await page.waitForFunction(
+      (m) => document.querySelector('figure[data-plot="patellofemoral"] .svg').innerHTML.includes("patella: " + m),
+      mechanism,
+      { timeout: 60000 }
+    );
     const svg = await page.innerHTML(pf);
     assert.ok(svg.includes("table peak, left") && svg.includes("table peak, right"), "the peak markers' legend");
     assert.match(await page.textContent("#peaks tbody"), /patellofemoral contact force, total \(×BW\)/);
     for (const side of ["left", "right"]) {
       const shown = await page.textContent("#peak-" + side + "-patellofemoral_bw");
       assert.equal(shown, cli.peaks[side].patellofemoral_bw.toFixed(3), side + " patellofemoral peak as the CLI's");
-      assert.ok(new RegExp(">\\s*peak " + shown.replace(".", "\\.") + "\\s*<").test(svg), side + " peak " + shown + " marked on the patellofemoral plot");
+      assert.ok(
+        new RegExp(">\\s*peak " + shown.replace(".", "\\.") + "\\s*<").test(svg),
+        side + " peak " + shown + " marked on the patellofemoral plot"
+      );
     }
     assert.equal(await page.textContent('#report-facts dd[data-fact="patella"]'), label);
     assert.equal(cli.model.patella.label, label);
@@ -417,7 +461,9 @@ test("the knee kinematics: rolling from the model settings gives the CLI's rolli
   await page.click("#run");
   const cli = cliSummaryWith({ knee: "rolling" });
   assert.notEqual(cli.model.knee.label, hinge.model.knee.label);
-  await page.waitForFunction((l) => document.querySelector('#report-facts dd[data-fact="knee"]').textContent === l, cli.model.knee.label, { timeout: 60000 });
+  await page.waitForFunction((l) => document.querySelector('#report-facts dd[data-fact="knee"]').textContent === l, cli.model.knee.label, {
+    timeout: 60000,
+  });
   for (const side of ["left", "right"]) {
     const shown = await page.textContent("#peak-" + side + "-knee_total_bw");
     assert.equal(shown, cli.peaks[side].knee_total_bw.toFixed(3), side + " rolling knee peak as the CLI's");
@@ -448,7 +494,9 @@ test("results first: at 1366×768 the subject, the peaks and the knee plot come 
   // At 1920 the page uses the width: two plots side by side.
   await page.setViewportSize({ width: 1920, height: 1080 });
   await page.waitForTimeout(300);
-  const [k, h] = await page.evaluate(() => ["knee", "hip"].map((p) => document.querySelector('figure[data-plot="' + p + '"]').getBoundingClientRect().top));
+  const [k, h] = await page.evaluate(() =>
+    ["knee", "hip"].map((p) => document.querySelector('figure[data-plot="' + p + '"]').getBoundingClientRect().top)
+  );
   assert.ok(Math.abs(k - h) < 2, "knee and hip plots side by side at 1920");
   await page.close();
 });
@@ -460,10 +508,25 @@ test("the printed report: at most two A4 pages with subject, files, date, model,
   await page.waitForSelector('figure[data-plot="print-hip"] svg', { state: "attached", timeout: 30000 });
   await page.emulateMedia({ media: "print" });
   const visible = (sel) => page.isVisible(sel);
-  for (const sel of ["#report-facts", "#peaks", "#counts", 'figure[data-plot="print-knee"] svg', 'figure[data-plot="print-hip"] svg']) assert.ok(await visible(sel), sel + " prints");
-  for (const sel of ["#load", "#describe", "#plots", "#run-details", "#section-nav", "#sensitivity .toolbar"]) assert.equal(await visible(sel), false, sel + " does not print");
+  for (const sel of ["#report-facts", "#peaks", "#counts", 'figure[data-plot="print-knee"] svg', 'figure[data-plot="print-hip"] svg'])
+    assert.ok(await visible(sel), sel + " prints");
+  for (const sel of ["#load", "#describe", "#plots", "#run-details", "#section-nav", "#sensitivity .toolbar"])
+    assert.equal(await visible(sel), false, sel + " does not print");
   const facts = await page.textContent("#report-facts");
-  for (const f of ["Subject", "demo-child", "Files", "static.txt", "motion.txt", "Model and method", "gait2392", "Patella", "cylinder (the study's)", "Run", "UTC"]) assert.ok(facts.includes(f), f + " in the report's head");
+  for (const f of [
+    "Subject",
+    "demo-child",
+    "Files",
+    "static.txt",
+    "motion.txt",
+    "Model and method",
+    "gait2392",
+    "Patella",
+    "cylinder (the study's)",
+    "Run",
+    "UTC",
+  ])
+    assert.ok(facts.includes(f), f + " in the report's head");
   assert.ok(await visible('#peak-left-patellofemoral_bw'), "the patellofemoral peak prints");
   assert.match(facts, /\d{4}-\d{2}-\d{2} \d{2}:\d{2} UTC/);
   // The printed plots' text is readable: their SVG's 12 px labels at no less than 75 % scale.
@@ -486,7 +549,9 @@ test("accessibility: axe-core finds no serious or critical violation (form, resu
     await page.evaluate(axe);
     const r = await page.evaluate(async () => {
       const out = await window.axe.run(document, { resultTypes: ["violations"] });
-      return out.violations.filter((v) => v.impact === "serious" || v.impact === "critical").map((v) => v.id + ": " + v.help + " (" + v.nodes.map((n) => n.target.join(" ")).slice(0, 3).join("; ") + ")");
+      return out.violations
+        .filter((v) => v.impact === "serious" || v.impact === "critical")
+        .map((v) => v.id + ": " + v.help + " (" + v.nodes.map((n) => n.target.join(" ")).slice(0, 3).join("; ") + ")");
     });
     assert.deepEqual(r, [], what);
   };
@@ -499,12 +564,20 @@ test("accessibility: axe-core finds no serious or critical violation (form, resu
   await page.close();
 });
 
-test("C3D files without a description: the motion's plates are found, the page runs them, and its numbers are the CLI's on the same C3D", async (t) => {
+test("C3D files without a description: the motion's plates are found, the page runs them, and its numbers are the CLI's " +
+  "on the same C3D", async (t) => {
   // The demo child with plates, written as C3D by the CLI (kneeload to-c3d).
   const dir = fs.mkdtempSync(path.join(os.tmpdir(), "kneeload-c3d-"));
   execFileSync(CLI_BIN, ["to-c3d", path.join(DEMO, "kneeload-plates.json"), "--out", path.join(dir, "c3d")], { stdio: "pipe" });
   const { page, errors } = await openPage({ width: 1366, height: 768 });
-  await page.setInputFiles("#file-input", ["static.c3d", "motion.c3d"].map((n) => ({ name: n, mimeType: "application/octet-stream", buffer: fs.readFileSync(path.join(dir, "c3d", n)) })));
+  await page.setInputFiles(
+    "#file-input",
+    ["static.c3d", "motion.c3d"].map((n) => ({
+      name: n,
+      mimeType: "application/octet-stream",
+      buffer: fs.readFileSync(path.join(dir, "c3d", n)),
+    }))
+  );
   await page.waitForSelector("#form:not(.hidden)");
   await page.waitForFunction(() => /up/.test(document.getElementById("f-axes-detected").textContent), null, { timeout: 30000 });
   // Both recognised as C3D, the plates from the motion file, the units from the files.
@@ -546,7 +619,8 @@ test("C3D files without a description: the motion's plates are found, the page r
   await page.close();
 });
 
-test("A session of C3D walks dropped at once: every trial on the worker pool, one that fails listed, the across-trial mean ± SD the CLI's batch gives", { skip: !fs.existsSync(S01) && "no ../shared/data/subject01-walk" }, async (t) => {
+test("A session of C3D walks dropped at once: every trial on the worker pool, one that fails listed, " +
+  "the across-trial mean ± SD the CLI's batch gives", { skip: !fs.existsSync(S01) && "no ../shared/data/subject01-walk" }, async (t) => {
   // OpenSim's subject01 as C3D (kneeload to-c3d), its walk three times under three names, and a
   // fourth walk cut short.
   const dir = fs.mkdtempSync(path.join(os.tmpdir(), "kneeload-session-"));
@@ -589,7 +663,11 @@ test("A session of C3D walks dropped at once: every trial on the worker pool, on
   const shared = Object.assign({}, form);
   delete shared.motion;
   delete shared.force_plates;
-  const trials = ["walk01", "walk02", "walk03", "walk04"].map((name) => ({ name, motion: Object.assign({}, form.motion, { file: name + ".c3d" }), force_plates: { file: name + ".c3d", format: "c3d-analog" } }));
+  const trials = ["walk01", "walk02", "walk03", "walk04"].map((name) => ({
+    name,
+    motion: Object.assign({}, form.motion, { file: name + ".c3d" }),
+    force_plates: { file: name + ".c3d", format: "c3d-analog" },
+  }));
   fs.writeFileSync(path.join(sess, "kneeload-session.json"), JSON.stringify({ kneeload_session: 1, shared, trials }));
   try {
     execFileSync(CLI_BIN, ["batch", sess, "--out", path.join(dir, "out"), "--threads", "2"], { stdio: "pipe" });
@@ -627,7 +705,8 @@ test("A session of C3D walks dropped at once: every trial on the worker pool, on
   await page.close();
 });
 
-test("choosing another description file lists that description's session", { skip: !fs.existsSync(S01) && "no ../shared/data/subject01-walk" }, async () => {
+test("choosing another description file lists that description's session",
+  { skip: !fs.existsSync(S01) && "no ../shared/data/subject01-walk" }, async () => {
   // subject01's text exports described by a-text.json (one walk: no session), and the same walk
   // as three C3D trials described by b-walks.json (a session of three).
   const dir = fs.mkdtempSync(path.join(os.tmpdir(), "kneeload-descs-"));

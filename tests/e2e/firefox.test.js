@@ -40,7 +40,10 @@ test("Firefox: the demo child from file:// shows the CLI's peaks", async () => {
       for (const key of ["knee_total_bw", "knee_dp_bw", "knee_ap_bw", "knee_ml_bw"]) {
         const value = await page.$eval("#peak-" + side + "-" + key, (e) => Number(e.getAttribute("data-value")));
         const want = cli.peaks[side][key];
-        assert.ok(Math.abs(value - want) <= 1e-12 * Math.max(1, Math.abs(want)), side + " " + key + ": Firefox " + value + " vs CLI " + want);
+        assert.ok(
+          Math.abs(value - want) <= 1e-12 * Math.max(1, Math.abs(want)),
+          side + " " + key + ": Firefox " + value + " vs CLI " + want
+        );
       }
     }
     await page.screenshot({ path: path.join(OUT, "demo-child-firefox.png") });

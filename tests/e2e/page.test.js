@@ -21,7 +21,10 @@ let requests = [];
 
 test.before(async () => {
   assert.ok(fs.existsSync(PAGE), PAGE + " is missing: run bash build.sh page");
-  assert.ok(fs.existsSync(path.join(CLI, "summary.json")), "the CLI's results are missing: kneeload run fixtures/demo-child --out out/e2e/cli");
+  assert.ok(
+    fs.existsSync(path.join(CLI, "summary.json")),
+    "the CLI's results are missing: kneeload run fixtures/demo-child --out out/e2e/cli"
+  );
   fs.mkdirSync(OUT, { recursive: true });
   browser = await launch();
   // Every request the page makes, whatever its scheme, is recorded; http(s), ws(s) and the like
@@ -52,7 +55,13 @@ test("the demo child: shown peaks and exported frames.csv equal the CLI's", asyn
 
   const cli = JSON.parse(fs.readFileSync(path.join(CLI, "summary.json"), "utf8"));
   for (const side of ["left", "right"]) {
-    for (const [key, decimals] of [["knee_total_bw", 3], ["knee_dp_bw", 3], ["knee_ap_bw", 3], ["knee_ml_bw", 3], ["patellofemoral_bw", 3]]) {
+    for (const [key, decimals] of [
+      ["knee_total_bw", 3],
+      ["knee_dp_bw", 3],
+      ["knee_ap_bw", 3],
+      ["knee_ml_bw", 3],
+      ["patellofemoral_bw", 3],
+    ]) {
       const cell = page.locator("#peak-" + side + "-" + key);
       const want = cli.peaks[side][key];
       assert.equal(await cell.textContent(), want.toFixed(decimals), side + " " + key + " as shown");
@@ -117,7 +126,12 @@ test("a malformed export: the message names the file, row and column", async () 
   assert.match(shown, /file motion\.txt, row 20, column 4/);
   assert.match(shown, /"12,5" is not a number/);
   assert.match(shown, /decimal separator must be a point/);
-  assert.equal(await page.evaluate(() => /** @type {HTMLElement} */ (document.querySelector("#files tr.message-at").previousElementSibling).dataset.file), "motion.txt");
+  assert.equal(
+    await page.evaluate(
+      () => /** @type {HTMLElement} */ (document.querySelector("#files tr.message-at").previousElementSibling).dataset.file
+    ),
+    "motion.txt"
+  );
   assert.equal(await page.evaluate(() => document.activeElement.classList.contains("error")), true);
   // Running says the same, once, in the same place.
   await page.click("#run");
@@ -147,14 +161,21 @@ test("a panic in the worker is reported and the page stays usable", async () => 
 // the page then shows its form.
 async function dropWithoutDescription(page, files) {
   const read = (n) => Buffer.from(fs.readFileSync(path.join(DEMO, n), "utf8"));
-  await page.setInputFiles("#file-input", Object.entries(files).map(([name, demo]) => ({ name, mimeType: "text/plain", buffer: read(demo) })));
+  await page.setInputFiles(
+    "#file-input",
+    Object.entries(files).map(([name, demo]) => ({ name, mimeType: "text/plain", buffer: read(demo) }))
+  );
   await page.waitForSelector("#form:not(.hidden)");
 }
 
 test("no description: the form and the mapping step describe the trial, and the names are remembered", async () => {
   requests = [];
   const { page, errors } = await openPage();
-  await dropWithoutDescription(page, { "standing.txt": "static.txt", "squat-markers.txt": "motion.txt", "joint-kinetics.txt": "kinetics.txt" });
+  await dropWithoutDescription(page, {
+    "standing.txt": "static.txt",
+    "squat-markers.txt": "motion.txt",
+    "joint-kinetics.txt": "kinetics.txt",
+  });
   assert.equal(await page.inputValue("#f-static"), "standing.txt");
   assert.equal(await page.inputValue("#f-motion"), "squat-markers.txt");
   assert.equal(await page.inputValue("#f-kinetics"), "joint-kinetics.txt");
@@ -162,7 +183,13 @@ test("no description: the form and the mapping step describe the trial, and the 
   await page.click("#run");
   await page.waitForSelector("div.error.message-at");
   assert.match(await messages(page), /body mass/);
-  assert.equal(await page.evaluate(() => document.querySelector("div.error.message-at").previousElementSibling.contains(document.getElementById("f-mass"))), true, "the message follows the body-mass field's block");
+  assert.equal(
+    await page.evaluate(() =>
+      document.querySelector("div.error.message-at").previousElementSibling.contains(document.getElementById("f-mass"))
+    ),
+    true,
+    "the message follows the body-mass field's block"
+  );
   // Visual3D exports state no length unit: the form says so and asks for one.
   assert.match(await page.textContent("#f-static-unit option:first-child"), /states none/);
   for (const id of ["#f-static-unit", "#f-motion-unit"]) await page.selectOption(id, "m");
@@ -174,7 +201,11 @@ test("no description: the form and the mapping step describe the trial, and the 
   await page.fill("#f-motion-rate", "100");
   await page.fill("#f-kinetics-rate", "100");
   // The study's names are all there: the preset is detected and the mapping step stays folded.
-  assert.equal(await page.evaluate(() => /** @type {HTMLDetailsElement} */ (document.getElementById("mapping")).open), false, "a complete mapping is folded");
+  assert.equal(
+    await page.evaluate(() => /** @type {HTMLDetailsElement} */ (document.getElementById("mapping")).open),
+    false,
+    "a complete mapping is folded"
+  );
   assert.match(await page.textContent("#mapping summary"), /preset study, complete/);
   await page.click("#mapping summary");
   assert.equal(await page.inputValue("#tr-left_thigh"), "LTH1, LTH2, LTH3, LTH4");
@@ -214,7 +245,10 @@ test("no description, force plates: the form finds the plates and the page's inv
   assert.equal(await page.inputValue("#f-source"), "plates");
   assert.equal(await page.inputValue("#f-plates"), "plates.txt");
   assert.ok(await page.isHidden("#f-kinetics-group"));
-  assert.match(await page.textContent("#f-plates-found"), /plate 1: FORCE:FP1, COFP:FP1, FREEMOMENT:FP1; plate 2: FORCE:FP2, COFP:FP2, FREEMOMENT:FP2/);
+  assert.match(
+    await page.textContent("#f-plates-found"),
+    /plate 1: FORCE:FP1, COFP:FP1, FREEMOMENT:FP1; plate 2: FORCE:FP2, COFP:FP2, FREEMOMENT:FP2/
+  );
   // The demo child's kneeload-plates.json, given by hand (age and height choose the segment
   // parameters).
   await page.fill("#f-mass", "35");
@@ -311,7 +345,11 @@ test("OpenSim's subject01 walk (from ../shared): flagged frames shaded, listed a
   json.settings = { muscle_strength: "study", pcsa_scaling: "transverse" };
   const desc = Buffer.from(JSON.stringify(json));
   // The description names the files with folders; the page finds them by base name.
-  const files = ["subject01_static.trc", "subject01_walk1.trc", "subject01_walk1_grf.mot"].map((n) => ({ name: n, mimeType: "text/plain", buffer: fs.readFileSync(path.join(dir, n)) }));
+  const files = ["subject01_static.trc", "subject01_walk1.trc", "subject01_walk1_grf.mot"].map((n) => ({
+    name: n,
+    mimeType: "text/plain",
+    buffer: fs.readFileSync(path.join(dir, n)),
+  }));
   await page.setInputFiles("#file-input", [{ name: "kneeload.json", mimeType: "application/json", buffer: desc }, ...files]);
   await page.waitForFunction(() => document.querySelectorAll("#files tbody tr").length === 4);
   await page.click("#run");
@@ -324,7 +362,10 @@ test("OpenSim's subject01 walk (from ../shared): flagged frames shaded, listed a
   // The status strip names every status; subject01's muscles reach capacity at some peaks.
   assert.match(await page.innerHTML('figure[data-plot="status"] .svg'), /unsolved/);
   const capacity = await page.locator("#at-capacity li").allTextContents();
-  assert.ok(capacity.length > 0 && capacity.every((t) => /comes from a frame with \d+ muscles? at capacity \(force = f_max\)/.test(t)), capacity.join("\n"));
+  assert.ok(
+    capacity.length > 0 && capacity.every((t) => /comes from a frame with \d+ muscles? at capacity \(force = f_max\)/.test(t)),
+    capacity.join("\n")
+  );
   await page.screenshot({ path: path.join(OUT, "subject01.png"), fullPage: true });
   assert.deepEqual(errors, []);
   await page.close();
@@ -337,7 +378,11 @@ test("a marker spike in the demo child: the input flag is shown above the result
   const cells = lines[1004].split("\t");
   cells[1] = String(Number(cells[1]) + 0.3);
   lines[1004] = cells.join("\t");
-  const files = ["kneeload.json", "static.txt", "kinetics.txt", "emg.txt"].map((n) => ({ name: n, mimeType: "text/plain", buffer: fs.readFileSync(path.join(DEMO, n)) }));
+  const files = ["kneeload.json", "static.txt", "kinetics.txt", "emg.txt"].map((n) => ({
+    name: n,
+    mimeType: "text/plain",
+    buffer: fs.readFileSync(path.join(DEMO, n)),
+  }));
   files.push({ name: "motion.txt", mimeType: "text/plain", buffer: Buffer.from(lines.join("\n")) });
   await page.setInputFiles("#file-input", files);
   await page.waitForFunction(() => document.querySelectorAll("#files tbody tr").length === 5);

@@ -59,7 +59,8 @@ function messageAfter(page, at) {
 }
 
 // Text as a reader sees it: of visible elements only.
-const visibleText = (page, sel) => page.evaluate((s) => [...document.querySelectorAll(s)].filter((e) => e.offsetParent !== null).map((e) => e.innerText).join("\n"), sel);
+const visibleText = (page, sel) =>
+  page.evaluate((s) => [...document.querySelectorAll(s)].filter((e) => e.offsetParent !== null).map((e) => e.innerText).join("\n"), sel);
 
 const RAW_KEY = /_bw\b|_p\b|_pct\b|_sd\b|\bknee_jcf|\bxBW\b/;
 
@@ -89,13 +90,21 @@ test("messages: next to the control that caused them, focused, in plain words", 
 
   // A malformed database file: the folded settings open, the message under the file control.
   assert.equal(await page.evaluate(() => /** @type {HTMLDetailsElement} */ (document.getElementById("model-details")).open), false);
-  await page.setInputFiles("#db-file", { name: "clinic-db.json", mimeType: "application/json", buffer: Buffer.from('{ "name": "clinic", "muscles": [ ') });
+  await page.setInputFiles("#db-file", {
+    name: "clinic-db.json",
+    mimeType: "application/json",
+    buffer: Buffer.from('{ "name": "clinic", "muscles": [ '),
+  });
   await page.waitForSelector("#model-panel .error", { timeout: 30000 });
   m = await messageAfter(page, "#db-file");
   assert.ok(m.isMessage, "the database message follows the file control");
   assert.ok(m.focused, "the database message has the focus");
   assert.ok(m.inView, "the database message is in view");
-  assert.equal(await page.evaluate(() => /** @type {HTMLDetailsElement} */ (document.getElementById("model-details")).open), true, "the settings opened to show it");
+  assert.equal(
+    await page.evaluate(() => /** @type {HTMLDetailsElement} */ (document.getElementById("model-details")).open),
+    true,
+    "the settings opened to show it"
+  );
   assert.match(m.text, /clinic-db\.json/, "names the file");
   assert.match(m.text, /cannot be used; the database in use is unchanged/);
   assert.match(m.text, /the file ends before the JSON is complete/, "says what is wrong in plain words");
@@ -139,7 +148,9 @@ test("plain words: the tables' labels, a failed what-if, Enter runs the what-if,
   await page.fill("#wi-medial", "10");
   await page.focus("#wi-anterior");
   await page.keyboard.press("Enter");
-  await page.waitForFunction(() => /^Done: quadriceps tendon moved/.test(document.getElementById("wi-status").textContent), null, { timeout: 90000 });
+  await page.waitForFunction(() => /^Done: quadriceps tendon moved/.test(document.getElementById("wi-status").textContent), null, {
+    timeout: 90000,
+  });
   assert.match(await page.textContent("#wi-shown"), /quadriceps tendon moved/);
 
   // The MAS study cancelled with no study shown: the message says there is nothing to show.
@@ -188,13 +199,26 @@ test("the GRF tables in words; printed, only the chosen result sections and none
   // The expert settings: folded, closed, after the results, the settings in force in the summary.
   const model = await page.evaluate(() => {
     const d = /** @type {HTMLDetailsElement} */ (document.getElementById("model-details"));
-    const after = !!(document.getElementById("results").compareDocumentPosition(document.getElementById("model-panel")) & Node.DOCUMENT_POSITION_FOLLOWING);
-    return { open: d.open, after, last: document.querySelector("main > section:last-of-type").id, summary: d.querySelector("summary").textContent };
+    const after = !!(
+      document.getElementById("results").compareDocumentPosition(document.getElementById("model-panel")) & Node.DOCUMENT_POSITION_FOLLOWING
+    );
+    return {
+      open: d.open,
+      after,
+      last: document.querySelector("main > section:last-of-type").id,
+      summary: d.querySelector("summary").textContent,
+    };
   });
   assert.equal(model.open, false);
   assert.ok(model.after, "the model panel follows the results");
   assert.equal(model.last, "model-panel");
-  assert.match(model.summary, /^Model and method \(expert settings\) In force: database: gait2392 .*, built in; criterion: sum of squared stresses.*; muscle strength: gait2392/);
+  assert.match(
+    model.summary,
+    new RegExp(
+      /^Model and method \(expert settings\) In force: database: gait2392 .*, built in; /.source +
+        /criterion: sum of squared stresses.*; muscle strength: gait2392/.source
+    )
+  );
 
   // Every control of the panels has a name and is in the tab order.
   await page.click("#model-details > summary");
@@ -202,7 +226,10 @@ test("the GRF tables in words; printed, only the chosen result sections and none
     [...document.querySelectorAll("#model-panel, #analyses, #sensitivity")]
       .flatMap((s) => [.../** @type {NodeListOf<HTMLInputElement>} */ (s.querySelectorAll("input, select, button, summary"))])
       .filter((c) => {
-        const name = (c.labels && [...c.labels].map((l) => l.textContent).join(" ").trim()) || c.getAttribute("aria-label") || (/^(BUTTON|SUMMARY)$/.test(c.tagName) && c.textContent.trim());
+        const name =
+          (c.labels && [...c.labels].map((l) => l.textContent).join(" ").trim()) ||
+          c.getAttribute("aria-label") ||
+          (/^(BUTTON|SUMMARY)$/.test(c.tagName) && c.textContent.trim());
         return !name || c.tabIndex < 0;
       })
       .map((c) => c.id || c.outerHTML.slice(0, 80)),
@@ -211,7 +238,9 @@ test("the GRF tables in words; printed, only the chosen result sections and none
   await page.click("#model-details > summary");
 
   // Every optional section unchecked by default; choose Table 3.2 and the GRF study.
-  const boxes = await page.locator(".report-include input[type=checkbox]").evaluateAll((bs) => bs.map((b) => [b.id, b.checked, b.labels[0].textContent.trim()]));
+  const boxes = await page
+    .locator(".report-include input[type=checkbox]")
+    .evaluateAll((bs) => bs.map((b) => [b.id, b.checked, b.labels[0].textContent.trim()]));
   assert.deepEqual(boxes.map((b) => b[0]), ["print-repetitions", "print-gait", "print-emg", "print-whatif", "print-grf", "print-mas"]);
   for (const [id, checked, label] of boxes) {
     assert.equal(checked, false, id + " unchecked by default");
@@ -220,7 +249,21 @@ test("the GRF tables in words; printed, only the chosen result sections and none
   await page.check("#print-repetitions");
   await page.check("#print-grf");
   await page.emulateMedia({ media: "print" });
-  const ui = ["#analyses-h", "#sensitivity-h", "#wi-run", "#whatif-controls", "#grf-run", "#mas-run", "#grf-export", "#export-table-3-2", "#print-repetitions", "#print-grf", "#mas-filter", "#mas-progress-panel", "#model-panel"];
+  const ui = [
+    "#analyses-h",
+    "#sensitivity-h",
+    "#wi-run",
+    "#whatif-controls",
+    "#grf-run",
+    "#mas-run",
+    "#grf-export",
+    "#export-table-3-2",
+    "#print-repetitions",
+    "#print-grf",
+    "#mas-filter",
+    "#mas-progress-panel",
+    "#model-panel",
+  ];
   for (const sel of ui) assert.equal(await page.isVisible(sel), false, sel + " is not printed");
   assert.equal(await page.isVisible("#sensitivity > .no-print > p.muted"), false, "the Sensitivity panel's prose is not printed");
   assert.equal(await page.isVisible("#table-3-2"), true, "the chosen Table 3.2 prints");
@@ -248,12 +291,20 @@ test("the Model panel: the knee moment-arm curves figure and its CSV", async () 
   await page.click("#model-details > summary");
   const fig = 'figure[data-plot="knee-curves"]';
   await page.waitForSelector(fig + ":not(.hidden) svg", { timeout: 60000 });
-  const titles = ["(a) knee flexion moment arms", "(b) patellar tendon angle", "(c) patellar ligament force ratio r(θ)", "(d) effective quadriceps moment arm"];
+  const titles = [
+    "(a) knee flexion moment arms",
+    "(b) patellar tendon angle",
+    "(c) patellar ligament force ratio r(θ)",
+    "(d) effective quadriceps moment arm",
+  ];
   const svgText = () => page.evaluate((sel) => document.querySelector(sel + " svg").textContent, fig);
   let text = await svgText();
   for (const t of titles) assert.ok(text.includes(t), "the figure has the panel " + t);
   assert.match(text, /right leg/);
-  assert.match(await page.textContent("#curves-caption"), /neutral subject.*Mechanisms: the cylinder \(grey, dashed\) and the patellar tendon/);
+  assert.match(
+    await page.textContent("#curves-caption"),
+    /neutral subject.*Mechanisms: the cylinder \(grey, dashed\) and the patellar tendon/
+  );
   assert.equal(await page.getAttribute(fig + " svg", "role"), "img");
 
   const csv = async () => {
@@ -264,7 +315,13 @@ test("the Model panel: the knee moment-arm curves figure and its CSV", async () 
     return fs.readFileSync(await d.path(), "utf8").trim().split("\n");
   };
   let lines = await csv();
-  assert.match(lines[0], /^mechanism,knee,side,knee_flexion_deg,patellar_tendon_angle_deg,patellar_force_ratio,effective_quadriceps_moment_arm_mm,BFLH_knee_flexion_moment_arm_mm,/);
+  assert.match(
+    lines[0],
+    new RegExp(
+      /^mechanism,knee,side,knee_flexion_deg,patellar_tendon_angle_deg,patellar_force_ratio,/.source +
+        /effective_quadriceps_moment_arm_mm,BFLH_knee_flexion_moment_arm_mm,/.source
+    )
+  );
   assert.equal(lines.length, 1 + 2 * 121, "121 angles per mechanism, right leg");
   assert.deepEqual([...new Set(lines.slice(1).map((l) => l.split(",")[0]))], ["cylinder", "tendon"]);
   assert.deepEqual([...new Set(lines.slice(1).map((l) => l.split(",")[1]))], ["hinge"], "the default knee, the hinge");
@@ -272,8 +329,12 @@ test("the Model panel: the knee moment-arm curves figure and its CSV", async () 
 
   // After a run: the run's child, both legs in the CSV, the right one drawn.
   await page.click("#demo");
-  await page.waitForFunction(() => /last run's child/.test(document.getElementById("curves-caption").textContent), null, { timeout: 120000 });
-  await page.waitForFunction((sel) => /left leg's are in the CSV/.test(document.querySelector(sel + " svg").textContent), fig, { timeout: 30000 });
+  await page.waitForFunction(() => /last run's child/.test(document.getElementById("curves-caption").textContent), null, {
+    timeout: 120000,
+  });
+  await page.waitForFunction((sel) => /left leg's are in the CSV/.test(document.querySelector(sel + " svg").textContent), fig, {
+    timeout: 30000,
+  });
   text = await svgText();
   for (const t of titles) assert.ok(text.includes(t), "after the run, the figure has the panel " + t);
   lines = await csv();

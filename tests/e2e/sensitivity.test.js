@@ -74,20 +74,34 @@ test("the attachment-site study on the pool: progress to the total, the CLI's CS
   await download.saveAs(saved);
   const got = fs.readFileSync(saved);
   const want = fs.readFileSync(CLI_MAS);
-  assert.ok(got.equals(want), "mas_sensitivity.csv exported by the page differs from the CLI's (" + got.length + " vs " + want.length + " bytes)");
+  assert.ok(
+    got.equals(want),
+    "mas_sensitivity.csv exported by the page differs from the CLI's (" + got.length + " vs " + want.length + " bytes)"
+  );
 
   // Fig. 4.1-4.4, the table with the significant rows highlighted.
   assert.equal(await page.locator("#mas-figures svg").count(), 4);
   assert.match(await page.textContent("#mas-figures"), /left leg/);
   const rows = await page.locator("#mas-table-rows tbody tr").count();
   assert.equal(rows, 2 * 7 * 6 * 4, "the knee contact force rows by default");
-  const significant = want.toString().split("\n").slice(1).map((l) => l.split(",").pop()).filter((p) => p !== "" && p !== undefined && Number(p) < 0.05).length;
+  const significant = want
+    .toString()
+    .split("\n")
+    .slice(1)
+    .map((l) => l.split(",").pop())
+    .filter((p) => p !== "" && p !== undefined && Number(p) < 0.05).length;
   await page.selectOption("#mas-filter", "significant");
   assert.equal(await page.locator("#mas-table-rows tbody tr.significant").count(), significant);
-  const [svg] = await Promise.all([page.waitForEvent("download"), page.click('figure[data-plot="mas_knee_jcf_dp"] .plot-tools button:nth-child(1)')]);
+  const [svg] = await Promise.all([
+    page.waitForEvent("download"),
+    page.click('figure[data-plot="mas_knee_jcf_dp"] .plot-tools button:nth-child(1)'),
+  ]);
   assert.equal(svg.suggestedFilename(), "mas_knee_jcf_dp.svg");
   assert.match(fs.readFileSync(await svg.path(), "utf8"), /^<svg/);
-  const [png] = await Promise.all([page.waitForEvent("download"), page.click('figure[data-plot="mas_knee_jcf_total"] .plot-tools button:nth-child(2)')]);
+  const [png] = await Promise.all([
+    page.waitForEvent("download"),
+    page.click('figure[data-plot="mas_knee_jcf_total"] .plot-tools button:nth-child(2)'),
+  ]);
   assert.equal(fs.readFileSync(await png.path()).subarray(1, 4).toString(), "PNG");
   await page.screenshot({ path: path.join(OUT, "sensitivity-mas.png"), fullPage: true });
   assert.deepEqual(networkRequests(), [], "the page made network requests");
@@ -143,7 +157,10 @@ test("the GRF study on the force-plate demo: Tables 3.4 and 3.5, the CLI's CSV b
   const got = fs.readFileSync(await download.path());
   if (fs.existsSync(CLI_GRF)) {
     const want = fs.readFileSync(CLI_GRF);
-    assert.ok(got.equals(want), "grf_sensitivity.csv exported by the page differs from the CLI's (" + got.length + " vs " + want.length + " bytes)");
+    assert.ok(
+      got.equals(want),
+      "grf_sensitivity.csv exported by the page differs from the CLI's (" + got.length + " vs " + want.length + " bytes)"
+    );
   } else {
     assert.fail("the CLI's GRF study is missing: kneeload sensitivity grf fixtures/demo-child/kneeload-plates.json --out out/e2e/cli-grf");
   }

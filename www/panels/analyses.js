@@ -109,7 +109,10 @@
     const cost = $("cost-function").selectedOptions[0];
     const strength = $("muscle-strength").selectedOptions[0];
     const known = db && db !== "loading…";
-    const parts = ["database: " + (known ? db : "") + (st.database ? (known ? ", " : "") + "from " + st.database.name : known ? ", built in" : "built in")];
+    const parts = [
+      "database: " + (known ? db : "") +
+        (st.database ? (known ? ", " : "") + "from " + st.database.name : known ? ", built in" : "built in"),
+    ];
     if (cost) parts.push("criterion: " + cost.textContent);
     if (strength) parts.push("muscle strength: " + strength.textContent);
     const tendon = $("patella").value === "tendon";
@@ -124,7 +127,9 @@
     await mainReady();
     const sel = $("cost-function");
     const list = wasm_bindgen.cost_functions();
-    sel.replaceChildren(...list.map((c) => el("option", { value: c.name, textContent: (COST_LABELS[c.name] || c.name) + (c.default ? " (default)" : "") })));
+    sel.replaceChildren(
+      ...list.map((c) => el("option", { value: c.name, textContent: (COST_LABELS[c.name] || c.name) + (c.default ? " (default)" : "") }))
+    );
     const d = list.find((c) => c.default);
     if (d) sel.value = d.name;
     modelChanged();
@@ -136,14 +141,17 @@
     const sel = $("muscle-strength");
     const chosen = st.touched.has("muscle_strength") ? sel.value : null;
     const sets = info.strength_sets || [];
-    sel.replaceChildren(...sets.map((s) => el("option", { value: s.name, title: s.description, textContent: s.name + (s.default ? " (default)" : "") })));
+    sel.replaceChildren(
+      ...sets.map((s) => el("option", { value: s.name, title: s.description, textContent: s.name + (s.default ? " (default)" : "") }))
+    );
     const keep = chosen && sets.some((s) => s.name === chosen);
     const d = sets.find((s) => s.default);
     if (keep) sel.value = chosen;
     else if (d) sel.value = d.name;
     $("strength-status").textContent =
       chosen && !keep
-        ? "This database has no strength set \u201c" + chosen + "\u201d; the description's settings.muscle_strength applies unless you choose one of its sets."
+        ? "This database has no strength set \u201c" + chosen + "\u201d; the description's settings.muscle_strength applies " +
+          "unless you choose one of its sets."
         : "The description's settings.muscle_strength unless changed here.";
     if (chosen && !keep) st.touched.delete("muscle_strength");
     modelChanged();
@@ -166,14 +174,17 @@
     await mainReady(); // the worker exists once the page's own instance is starting
     const options = {};
     if (!run) runOptions(options);
-    const payload = run ? { description: run.description.text, name: run.description.name, files: run.files, options: run.options } : { description: null, name: "", files: null, options };
+    const payload = run
+      ? { description: run.description.text, name: run.description.name, files: run.files, options: run.options }
+      : { description: null, name: "", files: null, options };
     const caption = $("curves-caption");
     let c;
     try {
       c = (await request(KNEELOAD_COMMANDS.curves, payload)).curves;
     } catch (e) {
       if (seq !== st.curvesSeq || (e && e.kind === "cancelled")) return;
-      caption.textContent = "The knee moment-arm curves could not be computed: " + (e && (e.detail || e.message) ? e.detail || e.message : e);
+      caption.textContent =
+        "The knee moment-arm curves could not be computed: " + (e && (e.detail || e.message) ? e.detail || e.message : e);
       document.querySelector('figure[data-plot="knee-curves"]').classList.add("hidden");
       $("curves-csv").classList.add("hidden");
       return;
@@ -183,9 +194,12 @@
     const drawn = sides.includes("right") ? "right" : sides[0];
     const mechanisms = [...new Set(c.curves.map((k) => k.mechanism))];
     const subject = run
-      ? "the last run's child (the static trial of " + run.description.name + "), " + drawn + " leg" + (sides.length > 1 ? " (both legs in the CSV)" : "")
+      ? "the last run's child (the static trial of " + run.description.name + "), " + drawn + " leg" +
+        (sides.length > 1 ? " (both legs in the CSV)" : "")
       : "a neutral subject: the database in use scaled onto its own landmarks, right leg";
-    const named = mechanisms.map((m) => (m === "cylinder" ? "the cylinder (grey, dashed)" : m === "tendon" ? "the patellar tendon (black; panel (a) in colour)" : m));
+    const named = mechanisms.map((m) =>
+      (m === "cylinder" ? "the cylinder (grey, dashed)" : m === "tendon" ? "the patellar tendon (black; panel (a) in colour)" : m)
+    );
     caption.textContent = "Of " + subject + ". Mechanisms: " + named.join(" and ") + ".";
     draw("knee-curves", () => wasm_bindgen.knee_curves_svg(c.curves, K.plotWidth(), 900));
     if (st.curvesUrl) URL.revokeObjectURL(st.curvesUrl);
@@ -233,7 +247,9 @@
   function fillTable(table, records, columns) {
     const rows = records.slice(1);
     table.tHead.replaceChildren(el("tr", {}, ...columns.map(([h]) => el("th", { scope: "col" }, h))));
-    table.tBodies[0].replaceChildren(...rows.map((r) => el("tr", {}, ...columns.map(([, c]) => el("td", {}, typeof c === "function" ? c(r) : r[c])))));
+    table.tBodies[0].replaceChildren(
+      ...rows.map((r) => el("tr", {}, ...columns.map(([, c]) => el("td", {}, typeof c === "function" ? c(r) : r[c]))))
+    );
     table.classList.remove("hidden");
   }
 
@@ -359,7 +375,18 @@
       ["muscles (distal attachment)", c.targets.filter((t) => t.kind === "muscle")],
     ];
     $("wi-target").replaceChildren(
-      ...groups.map(([label, ts]) => el("optgroup", { label }, ...ts.map((t) => el("option", { value: t.name, textContent: t.name + " (" + t.segment + (t.kind === "site" ? ": " + t.muscles.join(", ") : "") + ")" })))),
+      ...groups.map(([label, ts]) =>
+        el(
+          "optgroup",
+          { label },
+          ...ts.map((t) =>
+            el("option", {
+              value: t.name,
+              textContent: t.name + " (" + t.segment + (t.kind === "site" ? ": " + t.muscles.join(", ") : "") + ")",
+            })
+          )
+        )
+      ),
     );
     if (c.targets.some((t) => t.name === keepT)) $("wi-target").value = keepT;
   }
@@ -485,13 +512,17 @@
     }
     $("export-table-3-2").addEventListener("click", () => st.analyses && download("table_3_2.csv", st.analyses.table_csv, "text/csv"));
     $("export-repetitions").addEventListener("click", () => st.analyses && download("repetitions.csv", st.analyses.curves_csv, "text/csv"));
-    const gaitExport = (id, name, key) => $(id).addEventListener("click", () => st.analyses && st.analyses.task === "gait" && download(name, st.analyses[key], "text/csv"));
+    const gaitExport = (id, name, key) =>
+      $(id).addEventListener("click", () => st.analyses && st.analyses.task === "gait" && download(name, st.analyses[key], "text/csv"));
     gaitExport("export-gait-table", "gait_table.csv", "table_csv");
     gaitExport("export-gait-curves", "gait_curves.csv", "curves_csv");
     gaitExport("export-gait-cycles", "gait_cycles.csv", "cycles_csv");
     gaitExport("export-gait-events", "gait_events.csv", "events_csv");
     gaitExport("export-gait-muscles", "gait_muscles.csv", "muscles_csv");
-    $("export-emg").addEventListener("click", () => st.analyses && st.analyses.emg && download("emg_agreement.csv", st.analyses.emg.csv, "text/csv"));
+    $("export-emg").addEventListener(
+      "click",
+      () => st.analyses && st.analyses.emg && download("emg_agreement.csv", st.analyses.emg.csv, "text/csv")
+    );
     $("wi-mode-procedure").addEventListener("change", modeChanged);
     $("wi-mode-custom").addEventListener("change", modeChanged);
     $("wi-procedure").addEventListener("change", procedureChanged);
@@ -505,7 +536,10 @@
         }
       });
     }
-    $("wi-save-db").addEventListener("click", () => st.whatif && download("whatif_database.json", st.whatif.database_json, "application/json"));
+    $("wi-save-db").addEventListener(
+      "click",
+      () => st.whatif && download("whatif_database.json", st.whatif.database_json, "application/json")
+    );
     $("wi-export").addEventListener("click", () => st.whatif && download("whatif_comparison.csv", st.whatif.comparison_csv, "text/csv"));
     showCurves(null);
     fillCostFunctions().catch((e) => showError(e, "The optimisation criteria", modelControl("cost-function")));

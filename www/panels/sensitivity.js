@@ -21,7 +21,12 @@
   const el = P.el;
   const L = () => window.KneeLoadLabels; // www/panels/common.js
   const COMPONENTS = ["knee_jcf_dp", "knee_jcf_ap", "knee_jcf_ml", "knee_jcf_total"];
-  const FIGURES = { knee_jcf_dp: "Fig. 4.1: peak knee contact force, DP (compression)", knee_jcf_ap: "Fig. 4.2: peak knee contact force, AP", knee_jcf_ml: "Fig. 4.3: peak knee contact force, ML", knee_jcf_total: "Fig. 4.4: peak knee contact force magnitude" };
+  const FIGURES = {
+    knee_jcf_dp: "Fig. 4.1: peak knee contact force, DP (compression)",
+    knee_jcf_ap: "Fig. 4.2: peak knee contact force, AP",
+    knee_jcf_ml: "Fig. 4.3: peak knee contact force, ML",
+    knee_jcf_total: "Fig. 4.4: peak knee contact force magnitude",
+  };
 
   const state = {
     run: null, // the last run's inputs {description: {text, name}, files, options}
@@ -80,7 +85,14 @@
       await Promise.all(workers.map((w) => pool.call(w, KNEELOAD_COMMANDS.init, { wasm })));
       if (opts.panicTest) await pool.call(workers[workers.length - 1], KNEELOAD_COMMANDS.panicTest);
       $("mas-progress-text").textContent = "preparing the trial in " + n + " workers…";
-      const prep = { description: run.description.text, name: run.description.name, files: run.files, options: run.options, trials: opts.trials, deltaMm: opts.deltaMm };
+      const prep = {
+        description: run.description.text,
+        name: run.description.name,
+        files: run.files,
+        options: run.options,
+        trials: opts.trials,
+        deltaMm: opts.deltaMm,
+      };
       const plans = await Promise.all(workers.map((w) => pool.call(w, KNEELOAD_COMMANDS.masPrepare, prep)));
       const tPrepared = performance.now();
       const total = plans[0].plan.tasks;
@@ -109,7 +121,11 @@
       };
       // The first worker gives the baseline (10 simulations) before its share of the plan.
       let baseline = null;
-      await Promise.all(workers.map((w, k) => (k === 0 ? pool.call(w, KNEELOAD_COMMANDS.masBaseline).then((m) => ((baseline = m.baseline), feed(0))) : feed(k))));
+      await Promise.all(
+        workers.map((w, k) =>
+          (k === 0 ? pool.call(w, KNEELOAD_COMMANDS.masBaseline).then((m) => ((baseline = m.baseline), feed(0))) : feed(k))
+        )
+      );
       const m = await pool.call(workers[0], KNEELOAD_COMMANDS.masSummary, { outcomes, baseline });
       const ms = performance.now() - t0;
       pool.terminate({ kind: "cancelled", message: "the study is over" });
@@ -159,7 +175,8 @@
     }
     renderMasTable();
     const sig = summary.rows.filter(isSignificant).length;
-    $("mas-note").textContent = summary.rows.length + " deviation × outcome rows; " + sig + " with p < 0.05 (Kruskal–Wallis against the baseline), highlighted.";
+    $("mas-note").textContent =
+      summary.rows.length + " deviation × outcome rows; " + sig + " with p < 0.05 (Kruskal–Wallis against the baseline), highlighted.";
   }
 
   function renderMasTable() {
@@ -177,13 +194,38 @@
     s.rows.forEach((row, i) => {
       if (!keep(row)) return;
       const r = s.records[i + 1]; // the CLI's strings: deviation, side, outcome, unit, baseline, deviated, change, change_sd, change_pct, p
-      const tr = el("tr", isSignificant(row) ? { class: "significant" } : {}, el("td", {}, r[0]), el("td", {}, r[1]), el("td", {}, L().outcome(r[2], r[3])), el("td", {}, r[6] + (r[6] ? " ± " + r[7] : "")), el("td", {}, r[8]), el("td", {}, r[9]));
+      const tr = el(
+        "tr",
+        isSignificant(row) ? { class: "significant" } : {},
+        el("td", {}, r[0]),
+        el("td", {}, r[1]),
+        el("td", {}, L().outcome(r[2], r[3])),
+        el("td", {}, r[6] + (r[6] ? " ± " + r[7] : "")),
+        el("td", {}, r[8]),
+        el("td", {}, r[9])
+      );
       body.append(tr);
     });
-    const head = el("thead", {}, el("tr", {}, ...["attachment moved", "side", "outcome", "change, mean ± SD", "change (%)", "p (Kruskal–Wallis)"].map((h) => el("th", { scope: "col" }, h))));
+    const head = el(
+      "thead",
+      {},
+      el(
+        "tr",
+        {},
+        ...["attachment moved", "side", "outcome", "change, mean ± SD", "change (%)", "p (Kruskal–Wallis)"].map((h) =>
+          el("th", { scope: "col" }, h)
+        )
+      )
+    );
     // The caption names the rows shown (the filter does not print).
     const rows = $("mas-filter").selectedOptions[0].textContent;
-    const table = el("table", { id: "mas-table-rows" }, el("caption", {}, "Attachment-site sensitivity (Tables 4.1-4.3): change from the baseline over the repetitions; rows: " + rows), head, body);
+    const table = el(
+      "table",
+      { id: "mas-table-rows" },
+      el("caption", {}, "Attachment-site sensitivity (Tables 4.1-4.3): change from the baseline over the repetitions; rows: " + rows),
+      head,
+      body
+    );
     $("mas-table").replaceChildren(table);
   }
 
@@ -221,14 +263,51 @@
         { id },
         el("caption", {}, caption),
         el("thead", {}, el("tr", {}, ...cols.map(([h]) => el("th", { scope: "col" }, h)))),
-        el("tbody", {}, ...list.map((r) => el("tr", r[9] !== "" && Number(r[9]) < 0.05 ? { class: "significant" } : {}, ...cols.map(([, k]) => el("td", {}, typeof k === "function" ? k(r) : r[k]))))),
+        el(
+          "tbody",
+          {},
+          ...list.map((r) =>
+            el(
+              "tr",
+              r[9] !== "" && Number(r[9]) < 0.05 ? { class: "significant" } : {},
+              ...cols.map(([, k]) => el("td", {}, typeof k === "function" ? k(r) : r[k]))
+            )
+          )
+        ),
       );
     // The CSV's columns: deviation, side, outcome, unit, baseline, deviated, change, change_sd,
     // change_pct, p; the tables' caption gives the unit, the component its sign convention.
     const component = (r) => L().quantity(r[2].replace(/ (peak|mean profile)$/, ""));
     $("grf-tables").replaceChildren(
-      table("Table 3.4: change in the peak knee contact force (×BW; paired t test over the repetitions)", [["ground reaction changed", 0], ["side", 1], ["knee contact force", component], ["baseline peak", 4], ["changed peak", 5], ["change", 6], ["SD of the change", 7], ["change (%)", 8], ["p (paired t)", 9]], peak, "grf-peaks"),
-      table("Table 3.5: change in the mean profile (×BW; mean absolute difference over the cycle, % of the baseline peak)", [["ground reaction changed", 0], ["side", 1], ["knee contact force", component], ["baseline peak", 4], ["mean absolute change", 6], ["change (%)", 8]], profile, "grf-profiles"),
+      table(
+        "Table 3.4: change in the peak knee contact force (×BW; paired t test over the repetitions)",
+        [
+          ["ground reaction changed", 0],
+          ["side", 1],
+          ["knee contact force", component],
+          ["baseline peak", 4],
+          ["changed peak", 5],
+          ["change", 6],
+          ["SD of the change", 7],
+          ["change (%)", 8],
+          ["p (paired t)", 9],
+        ],
+        peak,
+        "grf-peaks",
+      ),
+      table(
+        "Table 3.5: change in the mean profile (×BW; mean absolute difference over the cycle, % of the baseline peak)",
+        [
+          ["ground reaction changed", 0],
+          ["side", 1],
+          ["knee contact force", component],
+          ["baseline peak", 4],
+          ["mean absolute change", 6],
+          ["change (%)", 8],
+        ],
+        profile,
+        "grf-profiles",
+      ),
     );
     $("grf-results").classList.remove("hidden");
   }

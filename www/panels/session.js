@@ -102,7 +102,9 @@
       $("session-list").replaceChildren();
       return;
     }
-    const source = sessionFile() ? "the session file " + from.name : "the files loaded, each trial described as " + (P.state.descName ? P.state.descName : "the form") + " describes its motion file";
+    const source = sessionFile()
+      ? "the session file " + from.name
+      : "the files loaded, each trial described as " + (P.state.descName ? P.state.descName : "the form") + " describes its motion file";
     $("session-found").textContent = trials.length + " trials, from " + source + ":";
     $("session-list").replaceChildren(
       ...trials.map((t) => {
@@ -112,7 +114,9 @@
         } catch (e) {
           /* the run reports it */
         }
-        const files = ["motion", "force_plates", "kinetics", "emg"].filter((k) => d[k] && d[k].file).map((k) => k.replace("_", " ") + ": " + d[k].file);
+        const files = ["motion", "force_plates", "kinetics", "emg"]
+          .filter((k) => d[k] && d[k].file)
+          .map((k) => k.replace("_", " ") + ": " + d[k].file);
         return el("li", { "data-trial": t.name }, el("strong", {}, t.name), " (" + files.join(", ") + ")");
       }),
     );
@@ -169,10 +173,20 @@
           const i = next++;
           const t = trials[i];
           try {
-            const m = await pool.call(w, KNEELOAD_COMMANDS.sessionTrial, { trial: t.name, description: t.description, label: t.label, files: P.filesFor(t.description), options });
+            const m = await pool.call(w, KNEELOAD_COMMANDS.sessionTrial, {
+              trial: t.name,
+              description: t.description,
+              label: t.label,
+              files: P.filesFor(t.description),
+              options,
+            });
             entries[i] = { name: t.name, report: m.report };
             const cycles = (side) => m.report.gait.gait.cycles.filter((c) => c.complete && c.side === side).length;
-            mark(t.name, m.report.task + ", " + m.report.frames + " frames" + (m.report.gait ? ", complete gait cycles: " + cycles("left") + " left, " + cycles("right") + " right" : ""));
+            mark(
+              t.name,
+              m.report.task + ", " + m.report.frames + " frames" +
+                (m.report.gait ? ", complete gait cycles: " + cycles("left") + " left, " + cycles("right") + " right" : "")
+            );
           } catch (e) {
             if (pool.stopped) throw pool.stopped;
             entries[i] = { name: t.name, error: e && e.message ? e.message : String(e) };
@@ -192,7 +206,15 @@
       state.summary = m.summary;
       await P.mainReady();
       showSummary(m.summary);
-      if (failed) P.showError({ kind: "input", message: failed + " of " + trials.length + " trials failed (listed above, with why); the summary is over the others." }, "The session", $("session-results"));
+      if (failed)
+        P.showError(
+          {
+            kind: "input",
+            message: failed + " of " + trials.length + " trials failed (listed above, with why); the summary is over the others.",
+          },
+          "The session",
+          $("session-results")
+        );
       return { ms, workers: n, trials: trials.length, failed };
     } catch (e) {
       pool.terminate(e);
@@ -240,10 +262,12 @@
     const header = s.records[0];
     const columns = SHOWN.map(([key, label]) => [label, header.indexOf(key)]).filter(([, i]) => i >= 0);
     P.fillTable($("session-table"), s.records, columns);
-    for (const r of $("session-table").tBodies[0].rows) if (["mean", "sd", "total"].includes(r.cells[0].textContent)) r.classList.add("stat");
+    for (const r of $("session-table").tBodies[0].rows)
+      if (["mean", "sd", "total"].includes(r.cells[0].textContent)) r.classList.add("stat");
     const g = s.gait;
     $("session-gait").classList.toggle("hidden", !g);
-    for (const id of ["export-session-gait-table", "export-session-gait-curves", "export-session-gait-cycles"]) $(id).classList.toggle("hidden", !g);
+    for (const id of ["export-session-gait-table", "export-session-gait-curves", "export-session-gait-cycles"])
+      $(id).classList.toggle("hidden", !g);
     if (!g) return;
     $("session-gait-lines").replaceChildren(...g.lines.map((l) => el("li", { textContent: l })));
     P.fillTable($("session-gait-table"), g.table, P.gaitTableColumns());
@@ -262,10 +286,22 @@
 
   $("session-run").addEventListener("click", () => runSession());
   $("session-cancel").addEventListener("click", cancelSession);
-  $("export-session-summary").addEventListener("click", () => state.summary && P.download("session_summary.csv", state.summary.csv, "text/csv"));
-  $("export-session-gait-table").addEventListener("click", () => state.summary && state.summary.gait && P.download("session_gait_table.csv", state.summary.gait.table_csv, "text/csv"));
-  $("export-session-gait-curves").addEventListener("click", () => state.summary && state.summary.gait && P.download("session_gait_curves.csv", state.summary.gait.curves_csv, "text/csv"));
-  $("export-session-gait-cycles").addEventListener("click", () => state.summary && state.summary.gait && P.download("session_gait_cycles.csv", state.summary.gait.cycles_csv, "text/csv"));
+  $("export-session-summary").addEventListener(
+    "click",
+    () => state.summary && P.download("session_summary.csv", state.summary.csv, "text/csv")
+  );
+  $("export-session-gait-table").addEventListener(
+    "click",
+    () => state.summary && state.summary.gait && P.download("session_gait_table.csv", state.summary.gait.table_csv, "text/csv")
+  );
+  $("export-session-gait-curves").addEventListener(
+    "click",
+    () => state.summary && state.summary.gait && P.download("session_gait_curves.csv", state.summary.gait.curves_csv, "text/csv")
+  );
+  $("export-session-gait-cycles").addEventListener(
+    "click",
+    () => state.summary && state.summary.gait && P.download("session_gait_cycles.csv", state.summary.gait.cycles_csv, "text/csv")
+  );
 
   P.register({ onFiles: () => findTrials() });
   // For the tests and the bench.
