@@ -7,9 +7,10 @@
 #                            (the demo child is one click away: "Load demo child"); Ctrl-C stops it.
 #                            KNEELOAD_NO_SERVE=1 skips the server.
 #   bash build.sh page       build the offline page only
-#   bash build.sh test       the gates (rustfmt, clippy -D warnings natively and for wasm32), then
-#                            build and run every test: native, wasm in headless Chrome and Firefox,
-#                            the scripts' type check, the page end to end (what .ci/run runs)
+#   bash build.sh test       the gates (rustfmt, no line over 140 characters, clippy -D warnings
+#                            natively and for wasm32, rustdoc's links), then build and run every
+#                            test: native, wasm in headless Chrome and Firefox, the scripts' type
+#                            check, the page end to end (what .ci/run runs)
 #   bash build.sh gates      the gates alone
 #   bash build.sh typecheck  build the page, then type-check every script (TypeScript on its JSDoc)
 #   bash build.sh bench      benchmark the native pipeline and both QP solvers on the demo child
@@ -67,7 +68,8 @@ setup_web() {
         fi
     fi
     # npm ci when node_modules is missing or older than the lockfile.
-    if [ ! -x node_modules/.bin/wasm-opt ] || [ ! -f node_modules/.package-lock.json ] || [ package-lock.json -nt node_modules/.package-lock.json ]; then
+    if [ ! -x node_modules/.bin/wasm-opt ] || [ ! -f node_modules/.package-lock.json ] \
+        || [ package-lock.json -nt node_modules/.package-lock.json ]; then
         npm ci --no-audit --no-fund
     fi
 }
@@ -92,10 +94,32 @@ build_native() {
     cargo build --release --locked --bin kneeload
 }
 
+# No line over 140 characters (rustfmt.toml's max_width) in any tracked Rust, JavaScript or shell
+# file but the data (fixtures/, tests/data/, crate/data/): rustfmt leaves long string literals and
+# comments as they are, and nothing formats the scripts, so this holds them all to the house width.
+# Characters, not bytes (python3: awk counts bytes in some locales, and "×BW" is wider in bytes).
+line_lengths() {
+    git ls-files -z -- '*.rs' '*.js' '*.sh' ':!fixtures/' ':!tests/data/' ':!crate/data/' | python3 -c '
+import sys
+long = 0
+for name in sys.stdin.read().split("\0"):
+    if name:
+        with open(name, encoding="utf-8") as f:
+            for n, line in enumerate(f, 1):
+                width = len(line.rstrip("\n"))
+                if width > 140:
+                    print(f"{name}:{n}: {width} characters", file=sys.stderr)
+                    long += 1
+if long:
+    sys.exit(f"{long} line(s) over 140 characters: split the string (Rust: a \\ continuation after a space) or rewrap the comment")
+'
+}
+
 # The gates that keep the code as it is written (build.sh test runs them first): rustfmt's
-# layout (rustfmt.toml), clippy with warnings as errors on every target natively and for wasm32
-# (lib.rs also warns on undocumented public items), and rustdoc refusing a broken link in the
-# docs, so a lint, a missing doc or a link to a moved item fails the test.
+# layout (rustfmt.toml), no line over 140 characters (line_lengths), clippy with warnings as
+# errors on every target natively and for wasm32 (lib.rs also warns on undocumented public
+# items), and rustdoc refusing a broken link in the docs, so a lint, a missing doc, a long line
+# or a link to a moved item fails the test.
 gates() {
     setup_web
     local c
@@ -105,6 +129,7 @@ gates() {
         fi
     done
     cargo fmt --all --check
+    line_lengths
     # The workspace natively (the product and its database converter, crate/convert); for wasm32
     # the product alone (the converter is a native tool).
     cargo clippy --workspace --all-targets --locked -- -D warnings
@@ -154,7 +179,8 @@ serve() {
         xdg-open "$url" >/dev/null 2>&1 || true
     fi
     if command -v python3 >/dev/null 2>&1; then
-        echo "Also served (intranet layout) at http://127.0.0.1:8642/web/ and http://127.0.0.1:8642/kneeload.html ; Ctrl-C stops the server."
+        echo "Also served (intranet layout) at http://127.0.0.1:8642/web/ and" \
+            "http://127.0.0.1:8642/kneeload.html ; Ctrl-C stops the server."
         exec python3 -m http.server 8642 --bind 127.0.0.1 --directory dist
     fi
 }
@@ -194,7 +220,8 @@ case "${1:-build}" in
         "$TARGET_DIR/release/kneeload" sensitivity mas fixtures/demo-child --out out/e2e/cli-mas --force
         "$TARGET_DIR/release/kneeload" sensitivity grf fixtures/demo-child/kneeload-plates.json --out out/e2e/cli-grf --force
         "$TARGET_DIR/release/kneeload" analyse fixtures/demo-child --out out/e2e/cli-analyse --force
-        "$TARGET_DIR/release/kneeload" whatif fixtures/demo-child --out out/e2e/cli-whatif --force --procedure "anteromedial tibial tubercle transfer" --side right
+        "$TARGET_DIR/release/kneeload" whatif fixtures/demo-child --out out/e2e/cli-whatif --force \
+            --procedure "anteromedial tibial tubercle transfer" --side right
         node --test tests/e2e/
         ;;
     gates)
@@ -222,7 +249,8 @@ case "${1:-build}" in
             echo "validate needs OpenSim's subject01 example at $reference (../shared beside the clone)" >&2
             exit 1
         fi
-        "$TARGET_DIR/release/kneeload" validate fixtures/subject01-walk --reference "$reference" --every-strength-set --out out/validate --force
+        "$TARGET_DIR/release/kneeload" validate fixtures/subject01-walk --reference "$reference" --every-strength-set \
+            --out out/validate --force
         ;;
     bench-web)
         build_page
