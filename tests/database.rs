@@ -586,6 +586,12 @@ fn numbers_out_of_range_are_refused_at_their_path() {
         "muscles[3].strength.gait2392.pcsa_cm2",
         "0 is out of range; expected more than 0 and at most 500 cm²",
     );
+    // The patellar ligament's insertion offset in mm instead of m.
+    check(
+        &|v| v["patella"]["ligament_insertion_offset_m"][1] = json!(32.9),
+        "patella.ligament_insertion_offset_m[1]",
+        "32.9 is out of range; expected -0.1 to 0.1 m",
+    );
     // A point in mm instead of m.
     check(
         &|v| v["muscles"][3]["path"][0]["point"][1] = json!(-120.5),
@@ -625,4 +631,19 @@ fn numbers_out_of_range_are_refused_at_their_path() {
         let v = default_value();
         format!("expected min_deg < max_deg, found 170 and {}", v["muscles"][i]["path"][j]["active"]["max_deg"].as_f64().unwrap())
     });
+}
+
+#[test]
+fn a_database_written_before_the_ligament_insertion_loads_with_the_ligament_at_the_quadriceps_point() {
+    // Files saved before the offset existed (a what-if's whatif_database.json) keep their
+    // meaning: the ligament inserting where the quadriceps do.
+    let mut v = default_value();
+    let p = v["patella"].as_object_mut().unwrap();
+    p.remove("ligament_insertion_offset_m");
+    p.remove("ligament_insertion_source");
+    let db = Database::from_json(&serde_json::to_string_pretty(&v).unwrap(), "old.json").unwrap();
+    assert_eq!(db.patella.unwrap().ligament_insertion_offset_m, [0.0; 3]);
+    // The default's: proximal of RTT, within the tuberosity's few centimetres.
+    let offset = Database::default_database().patella.unwrap().ligament_insertion_offset_m;
+    assert!(offset[1] > 0.02 && offset[1] < 0.05 && offset[0] < 0.0 && offset[0] > -0.02, "{offset:?}");
 }

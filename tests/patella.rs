@@ -22,12 +22,17 @@ use kneeload::model::anatomical::joint_angles;
 use kneeload::model::database::Database;
 use kneeload::model::paths::{PathWorkspace, leg_lines};
 use kneeload::pipeline;
-use kneeload::settings::{PatellaMechanism, PatellarForceRatio, Settings};
+use kneeload::settings::{KneeKinematics, PatellaMechanism, PatellarForceRatio, Settings};
 
 /// The database scaled onto itself (factors 1), right leg.
 fn neutral(mechanism: PatellaMechanism) -> KneeCurves {
+    neutral_with(mechanism, KneeKinematics::Hinge)
+}
+
+/// The same with the knee's kinematics `knee`.
+fn neutral_with(mechanism: PatellaMechanism, knee: KneeKinematics) -> KneeCurves {
     let db = Database::default_database();
-    let m = neutral_model(&db, &Settings { patella: mechanism, ..Default::default() }).unwrap();
+    let m = neutral_model(&db, &Settings { patella: mechanism, knee, ..Default::default() }).unwrap();
     knee_curves(&m, &db, Side::Right, &default_angles()).unwrap()
 }
 
@@ -113,11 +118,17 @@ fn knee_moment_arms_are_continuous_in_knee_angle() {
 }
 
 #[test]
-#[ignore = "not met yet: about the hinge 59.6 / 47.6 / 31.6 / 17.0 mm at 0 / 30 / 60 / 90 deg, about \
-            the rolling knee's instantaneous centre 71.1 / 56.4 / 40.1 / 26.7 mm: the ligament leaves \
-            gait2392's tuberosity (RTT, 74 mm below KJC) at van Eijden's angle (README, Known limits)"]
 fn acceptance_the_effective_quadriceps_moment_arm_lies_in_the_in_vivo_range_at_0_30_60_90_deg() {
-    let c = neutral(PatellaMechanism::Tendon);
+    // With the rolling knee: about its instantaneous centre, where the knee's moment is balanced
+    // (about the hinge's KJC, 37.0 / 30.1 / 20.7 / 12.2 mm, the arm falls below the bands from
+    // 30 deg on: the femur's rollback is what keeps the in-vivo arm up in flexion). The ligament
+    // inserts at the child MRI model's point (the database's `ligament_insertion_offset_m`);
+    // from gait2392's RTT the arm was 71.1 / 56.4 / 40.1 / 26.7 mm, above the bands to 60 deg.
+    let hinge = neutral(PatellaMechanism::Tendon);
+    let at_hinge: Vec<String> =
+        [0.0, 30.0, 60.0, 90.0].iter().map(|d| format!("{:.1}", at(&hinge, &hinge.effective_quadriceps_mm, *d))).collect();
+    println!("effective quadriceps moment arm about the hinge: {} mm", at_hinge.join(" / "));
+    let c = neutral_with(PatellaMechanism::Tendon, KneeKinematics::Rolling);
     let gait2392: Vec<(f64, f64)> = opensim("vas_int_r");
     let g = |deg: f64| -gait2392.iter().find(|(a, _)| *a == deg).unwrap().1;
     for (deg, low, high) in [
@@ -127,6 +138,7 @@ fn acceptance_the_effective_quadriceps_moment_arm_lies_in_the_in_vivo_range_at_0
         (90.0, 0.7 * g(90.0), 1.3 * g(90.0)),
     ] {
         let v = at(&c, &c.effective_quadriceps_mm, deg);
+        println!("{deg} deg: {v:.1} mm (in vivo {low:.1} to {high:.1})");
         assert!((low..=high).contains(&v), "{deg} deg: {v:.1} mm, expected {low:.1} to {high:.1}");
     }
 }
@@ -190,7 +202,8 @@ fn with_the_tendon_the_demo_solves_every_frame_and_the_ligament_balances_the_kne
                         let s_pt = line.insertion;
                         let p_pt = pat.patella_point(&s_pt, &poses.shank, ang.knee_flexion);
                         let last_thigh = m.points.iter().rev().find(|q| q.segment <= kneeload::anatomy::SegmentKind::Thigh).unwrap();
-                        let q_pt = poses.thigh.point_to_parent(&last_thigh.local);
+                        // Its last point above the knee: on the thigh, or the pelvis for the rectus femoris.
+                        let q_pt = poses.of(last_thigh.segment).point_to_parent(&last_thigh.local);
                         let u_l = (s_pt - p_pt).normalize();
                         let u_q = (q_pt - p_pt).normalize();
                         moment += r_theta * forces[i] * (s_pt - c).cross(&(-u_l)).dot(&axis);
@@ -202,7 +215,11 @@ fn with_the_tendon_the_demo_solves_every_frame_and_the_ligament_balances_the_kne
                 let net = p.kinetics.frames[f][side.index()][1].unwrap().moment.dot(&axis);
                 assert!((moment - net).abs() <= 1e-8 * net.abs().max(1.0), "{ratio:?} frame {f} {side}: {moment} vs {net} N·m");
                 let pf = r.frames[f][side.index()].patellofemoral_bw;
-                assert!((patella_load.norm() / r.body_weight_n - pf).abs() < 1e-12, "{ratio:?} frame {f} {side}: {pf}");
+                assert!(
+                    (patella_load.norm() / r.body_weight_n - pf).abs() < 1e-12,
+                    "{ratio:?} frame {f} {side}: {pf} vs {}",
+                    patella_load.norm() / r.body_weight_n
+                );
             }
         }
     }

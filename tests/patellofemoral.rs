@@ -89,7 +89,9 @@ fn with_the_tendon_the_patellofemoral_force_balances_each_tendon_and_its_ligamen
             let mut push = Vec3::zeros();
             let mut quadriceps = 0.0;
             for (m, force) in forces(&r, f, side).iter().enumerate().filter(|(m, _)| leg.muscles[*m].wraps) {
-                let (origin, tuberosity) = ends(leg, &p, f, m);
+                let (origin, tibial) = ends(leg, &p, f, m);
+                // The ligament inserts at its offset from the quadriceps' tibial point.
+                let tuberosity = tibial + poses.shank.vector_to_parent(&leg.patella.as_ref().unwrap().insertion_offset);
                 // The patella: up the ligament from the tuberosity, leaning anteriorly by α from
                 // the shank's long axis in its sagittal plane.
                 let patella = tuberosity + poses.shank.vector_to_parent(&Vec3::new(alpha.sin(), alpha.cos(), 0.0)) * length;

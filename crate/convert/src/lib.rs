@@ -325,7 +325,12 @@ pub fn convert_gait2392(dir: &Path) -> Result<Database, ConvertError> {
         "PCSA: Brand R.A., Crowninshield R.D., Wittstock C.E., Pedersen D.R., Clark C.R., van Krieken F.M. (1982) A model of lower \
          extremity muscular anatomy. J Biomech Eng 104:304-310; values as listed by the study (KneeLoad's docs/method.md §6)."
             .to_string(),
+        "Patellar ligament insertion (patella.ligament_insertion_offset_m): derived from the MRI-based child model of Falisse et al. 2020 \
+         (Front Hum Neurosci; subject1_MRI.osim, github.com/antoinefalisse/predictcpgait), MIT licence, Copyright (c) 2020 Antoine Falisse \
+         (the licence text is crate/data/LICENSE-child-mri-model)."
+            .to_string(),
     ];
+    let patella = patella::patella(&g, &keys, &landmarks)?;
     let db = Database {
         format: DATABASE_FORMAT.to_string(),
         format_version: DATABASE_FORMAT_VERSION,
@@ -346,7 +351,7 @@ pub fn convert_gait2392(dir: &Path) -> Result<Database, ConvertError> {
         landmarks,
         marker_set: Some(marker_set),
         strength_sets: strength::sets(&g.commit),
-        patella: Some(patella::patella(&g, &keys)?),
+        patella: Some(patella),
         knee_kinematics: Some(knee::knee_kinematics(&g, &keys)?),
         muscles,
     };

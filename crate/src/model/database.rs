@@ -78,8 +78,9 @@ pub struct Database {
 }
 
 /// The patellar mechanism (method.md §7b): a point patella on the patellar ligament, which
-/// runs from each quadriceps component's tibial insertion (the tibial tuberosity) at the
-/// published patellar tendon angle, and carries `force_ratio` times the quadriceps force.
+/// runs from its tibial insertion (each quadriceps component's tibial point plus
+/// `ligament_insertion_offset_m`) at the published patellar tendon angle, and carries
+/// `force_ratio` times the quadriceps force.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DbPatella {
@@ -88,6 +89,15 @@ pub struct DbPatella {
     pub ligament_length_m: f64,
     /// Where the length comes from.
     pub ligament_length_source: String,
+    /// The ligament's tibial insertion relative to each quadriceps component's tibial (shank)
+    /// point, in the database's shank body frame, m: the ligament inserts there, so a what-if
+    /// that moves the quadriceps' tibial attachment moves it too. Absent (files written before
+    /// it existed): zero, the ligament inserting at the quadriceps' own tibial point.
+    #[serde(default)]
+    pub ligament_insertion_offset_m: [f64; 3],
+    /// Where the offset comes from.
+    #[serde(default)]
+    pub ligament_insertion_source: String,
     /// The patellar tendon angle against knee flexion: rows `[knee flexion deg, angle deg]`,
     /// flexion strictly increasing; the angle is between the ligament and the shank's long axis
     /// in the shank's sagittal plane, positive when the ligament leans anteriorly from the
@@ -360,6 +370,9 @@ pub const POSTURE_COORDINATE_M: Range = Range::closed(-2.0, 2.0, "m");
 pub const JOINT_ANGLE_DEG: Range = Range::closed(-180.0, 180.0, "deg");
 /// [`DbPatella::ligament_length_m`]'s range (an adult patella and ligament are about 0.1 m).
 pub const LIGAMENT_LENGTH_M: Range = Range::closed(0.02, 0.3, "m");
+/// The range of each coordinate of [`DbPatella::ligament_insertion_offset_m`]: the insertion
+/// lies on the tuberosity, within a few centimetres of the quadriceps' tibial point.
+pub const LIGAMENT_INSERTION_OFFSET_M: Range = Range::closed(-0.1, 0.1, "m");
 /// [`DbPatella::tendon_angle_deg`]'s angle range.
 pub const TENDON_ANGLE_DEG: Range = Range::closed(-60.0, 60.0, "deg");
 /// [`DbPatella::force_ratio`]'s range (published ratios lie between about 0.4 and 1.3).
@@ -535,6 +548,11 @@ impl Database {
         if let Some(p) = &self.patella {
             if !LIGAMENT_LENGTH_M.contains(p.ligament_length_m) {
                 return Err(err("patella.ligament_length_m".into(), LIGAMENT_LENGTH_M.message(p.ligament_length_m)));
+            }
+            for (k, v) in p.ligament_insertion_offset_m.iter().enumerate() {
+                if !LIGAMENT_INSERTION_OFFSET_M.contains(*v) {
+                    return Err(err(format!("patella.ligament_insertion_offset_m[{k}]"), LIGAMENT_INSERTION_OFFSET_M.message(*v)));
+                }
             }
             for (name, rows, range) in
                 [("tendon_angle_deg", &p.tendon_angle_deg, TENDON_ANGLE_DEG), ("force_ratio", &p.force_ratio, FORCE_RATIO)]

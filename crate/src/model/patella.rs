@@ -1,7 +1,8 @@
 //! The patellar mechanism of `settings.patella = "tendon"` (method.md §7b).
 //!
-//! A point patella sits on the patellar ligament, which runs from each quadriceps component's
-//! tibial insertion (the tibial tuberosity) at the published patellar tendon angle α(θ) for the
+//! A point patella sits on the patellar ligament, which runs from its tibial insertion S (each
+//! quadriceps component's tibial point plus the database's insertion offset, scaled as the
+//! shank's points are) at the published patellar tendon angle α(θ) for the
 //! knee flexion θ, over the ligament length L (the database's, scaled by the shank's length
 //! factor): in the shank's anatomical frame (X anterior, Y proximal, the same for both legs)
 //! `P = S + L (sin α, cos α, 0)`. The quadriceps tendon runs straight from the component's last
@@ -10,7 +11,8 @@
 //! on the patella balances the two: `F_pf = -f (u_q + r u_l)`, with u_q the unit pull of the
 //! tendon towards its thigh point and u_l that of the ligament towards the tuberosity.
 
-use crate::geom::{Pose, Vec3};
+use crate::anatomy::Side;
+use crate::geom::{Pose, Vec3, mirror_z, v3};
 use crate::model::database::{DbPatella, table_value};
 use crate::settings::PatellarForceRatio;
 
@@ -20,6 +22,10 @@ pub struct ScaledPatella {
     /// Tuberosity-to-patella distance along the ligament, m (the database's times the shank's
     /// length factor).
     pub ligament_length_m: f64,
+    /// The ligament's insertion relative to each quadriceps component's tibial point, in the
+    /// leg's shank anatomical frame, m (the database's offset turned into the anatomical axes,
+    /// scaled by the shank's factors and mirrored for the left leg).
+    pub insertion_offset: Vec3,
     /// `[knee flexion deg, patellar tendon angle deg]` rows (anterior lean positive).
     pub tendon_angle_deg: Vec<[f64; 2]>,
     /// `[knee flexion deg, r]` rows, or `None` for the frictionless pulley (r = 1).
@@ -27,10 +33,14 @@ pub struct ScaledPatella {
 }
 
 impl ScaledPatella {
-    /// From the database's block, the shank's length factor and the ratio setting.
-    pub fn new(db: &DbPatella, shank_length_factor: f64, ratio: PatellarForceRatio) -> ScaledPatella {
+    /// From the database's block, the database's shank body axes in its shank anatomical axes
+    /// (`body_to_anatomical`, a rotation), the shank's scale factors along its anatomical X, Y,
+    /// Z, the leg and the ratio setting.
+    pub fn new(db: &DbPatella, body_to_anatomical: &Pose, shank_factors: &Vec3, side: Side, ratio: PatellarForceRatio) -> ScaledPatella {
+        let offset = body_to_anatomical.vector_to_parent(&v3(db.ligament_insertion_offset_m)).component_mul(shank_factors);
         ScaledPatella {
-            ligament_length_m: db.ligament_length_m * shank_length_factor,
+            ligament_length_m: db.ligament_length_m * shank_factors.y,
+            insertion_offset: if side == Side::Left { mirror_z(&offset) } else { offset },
             tendon_angle_deg: db.tendon_angle_deg.clone(),
             force_ratio: match ratio {
                 PatellarForceRatio::Published => Some(db.force_ratio.clone()),
@@ -49,6 +59,12 @@ impl ScaledPatella {
         self.force_ratio.as_ref().map_or(1.0, |t| table_value(t, knee_deg))
     }
 
+    /// The ligament's insertion (lab, m) of a component whose tibial point is `tibial` (lab, m)
+    /// on a shank posed at `shank`.
+    pub fn insertion(&self, tibial: &Vec3, shank: &Pose) -> Vec3 {
+        tibial + shank.vector_to_parent(&self.insertion_offset)
+    }
+
     /// The patella point (lab, m) of a component inserting at `insertion` (lab, m) on a shank
     /// posed at `shank`, at knee flexion `knee_deg`.
     pub fn patella_point(&self, insertion: &Vec3, shank: &Pose, knee_deg: f64) -> Vec3 {
@@ -64,6 +80,7 @@ mod tests {
     fn patella() -> ScaledPatella {
         ScaledPatella {
             ligament_length_m: 0.1,
+            insertion_offset: Vec3::new(-0.01, 0.03, 0.005),
             tendon_angle_deg: vec![[0.0, 20.0], [90.0, -10.0]],
             force_ratio: Some(vec![[0.0, 1.1], [90.0, 0.7]]),
         }

@@ -222,6 +222,10 @@ pub fn leg_lines(
             match &leg.patella {
                 Some(pat) => {
                     let knee = angles.knee_flexion;
+                    // The ligament inserts at its own point on the tuberosity, offset from the
+                    // quadriceps' tibial point (method.md §7b).
+                    let s = pat.insertion(&s, &poses.shank);
+                    ws.pts[k + 1].1 = s;
                     let patella = pat.patella_point(&s, &poses.shank, knee);
                     let r = pat.force_ratio(knee);
                     let u_q = unit(&(p - patella)).ok_or(PathError::Degenerate { muscle: mi })?;

@@ -55,7 +55,8 @@ pub struct Factors {
 }
 
 impl Factors {
-    fn vec(&self) -> Vec3 {
+    /// The factors as a vector (X, Y, Z).
+    pub fn vec(&self) -> Vec3 {
         Vec3::new(self.x, self.y, self.z)
     }
     /// The product of the two transverse factors (those across the segment's length axis).
@@ -648,7 +649,8 @@ pub fn scale_model(pairs: &LandmarkPairs, mass_kg: f64, db: &Database, settings:
             fallbacks: m.fallbacks,
             measures: m.measures,
         };
-        let patella = db_patella.map(|p| ScaledPatella::new(p, scale.shank.y, settings.patellar_force_ratio));
+        let patella =
+            db_patella.map(|p| ScaledPatella::new(p, &shank_body_to_anatomical, &scale.shank.vec(), side, settings.patellar_force_ratio));
         let knee = db_knee.map(|k| ScaledKnee::new(k, &shank_body_to_anatomical, scale.thigh.x));
         let mut muscles = Vec::with_capacity(db.muscles.len());
         for (index, dm) in db.muscles.iter().enumerate() {
