@@ -97,7 +97,34 @@ mod tests {
             assert!((d.x.atan2(d.y).to_degrees() - angle).abs() < 1e-12, "knee {knee}");
         }
         assert!((p.force_ratio(45.0) - 0.9).abs() < 1e-15);
+        // The ligament's insertion: the tibial point plus the offset, turned with the shank.
+        assert!((p.insertion(&s, &shank) - (s + Vec3::new(-0.01, 0.03, 0.005))).norm() < 1e-15);
+        let quarter = Pose {
+            rot: *nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::z_axis(), std::f64::consts::FRAC_PI_2).matrix(),
+            origin: Vec3::new(1.0, 2.0, 3.0),
+        };
+        assert!((p.insertion(&s, &quarter) - (s + Vec3::new(-0.03, -0.01, 0.005))).norm() < 1e-15);
         let pulley = ScaledPatella { force_ratio: None, ..p };
         assert_eq!(pulley.force_ratio(45.0), 1.0);
+    }
+
+    #[test]
+    fn the_insertion_offset_is_scaled_as_the_shank_s_points_and_mirrored_for_the_left_leg() {
+        let db = DbPatella {
+            ligament_length_m: 0.08,
+            ligament_length_source: String::new(),
+            ligament_insertion_offset_m: [-0.01, 0.03, 0.002],
+            ligament_insertion_source: String::new(),
+            tendon_angle_deg: vec![[0.0, 20.0], [90.0, -10.0]],
+            tendon_angle_source: String::new(),
+            force_ratio: vec![[0.0, 1.0], [90.0, 0.7]],
+            force_ratio_source: String::new(),
+        };
+        let factors = Vec3::new(0.5, 0.8, 0.6);
+        let right = ScaledPatella::new(&db, &Pose::identity(), &factors, Side::Right, PatellarForceRatio::Published);
+        let left = ScaledPatella::new(&db, &Pose::identity(), &factors, Side::Left, PatellarForceRatio::Published);
+        assert!((right.insertion_offset - Vec3::new(-0.005, 0.024, 0.0012)).norm() < 1e-15);
+        assert!((left.insertion_offset - Vec3::new(-0.005, 0.024, -0.0012)).norm() < 1e-15);
+        assert!((right.ligament_length_m - 0.064).abs() < 1e-15);
     }
 }
