@@ -317,7 +317,7 @@ pub fn vastus_medialis_oblique(g: &Gait2392, keys: &KeyPoints) -> Result<(Vec<Db
 
     let femur = g.mesh("femur_r.vtp")?;
     let hjc = g.point_in("pelvis", &g.pose("femur_r")?.origin, "femur_r")?;
-    let kjc = (keys.le + keys.me) / 2.0;
+    let kjc = keys.kjc();
     let along = (kjc - hjc).normalize();
     let flen = (kjc - hjc).norm();
     let shaft: Vec<Vec3> = femur.vertices_where(|p| {

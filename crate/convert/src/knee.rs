@@ -43,7 +43,7 @@ pub fn knee_kinematics(g: &Gait2392, keys: &KeyPoints) -> Result<DbKneeKinematic
     if tibia_in_femur(g, q_per_deg, 30.0)?.point_to_parent(&ankle).x > tibia_in_femur(g, q_per_deg, 0.0)?.point_to_parent(&ankle).x {
         q_per_deg = -q_per_deg;
     }
-    let kjc_femur = (keys.le + keys.me) / 2.0;
+    let kjc_femur = keys.kjc();
     let kjc_in_tibia = |deg: f64| -> Result<Vec3, String> { Ok(tibia_in_femur(g, q_per_deg, deg)?.point_to_local(&kjc_femur)) };
     let kjc0 = kjc_in_tibia(0.0)?;
     let mut rows = Vec::new();

@@ -31,6 +31,22 @@ pub struct KeyPoints {
     pub gt: Vec3,
     /// Tibial tuberosity, shank frame.
     pub tt: Vec3,
+    /// Lateral malleolus (bone), shank frame.
+    pub lm: Vec3,
+    /// Medial malleolus (bone), shank frame.
+    pub mm: Vec3,
+}
+
+impl KeyPoints {
+    /// The knee joint centre, the midpoint of the epicondyles, thigh frame.
+    pub fn kjc(&self) -> Vec3 {
+        (self.le + self.me) / 2.0
+    }
+
+    /// The ankle joint centre, the midpoint of the malleoli, shank frame.
+    pub fn ajc(&self) -> Vec3 {
+        (self.lm + self.mm) / 2.0
+    }
 }
 
 /// Radius around a muscle insertion within which its bony prominence is searched, m.
@@ -222,7 +238,7 @@ pub fn landmarks(g: &Gait2392) -> Result<(Vec<DbLandmark>, KeyPoints), String> {
     let lm_p = mesh_extreme(fibula, &distal(fibula, MALLEOLUS_BAND), Vec3::z(), "LM")?;
     let mm_p = mesh_extreme(tibia, &distal(tibia, MALLEOLUS_BAND), -Vec3::z(), "MM")?;
     let band = mm(MALLEOLUS_BAND);
-    let (rlm, _) = on_mesh(
+    let (rlm, lm_point) = on_mesh(
         g,
         "RLM",
         &fibula_body,
@@ -232,7 +248,7 @@ pub fn landmarks(g: &Gait2392) -> Result<(Vec<DbLandmark>, KeyPoints), String> {
              within {band} mm of the fibula's lowest vertex: the lateral malleolus"
         ),
     )?;
-    let (rmm, _) = on_mesh(
+    let (rmm, mm_point) = on_mesh(
         g,
         "RMM",
         &tibia_body,
@@ -334,7 +350,7 @@ pub fn landmarks(g: &Gait2392) -> Result<(Vec<DbLandmark>, KeyPoints), String> {
     )?;
 
     let list = vec![lasis, rasis, lpsis, rpsis, sacrum, rmt1, rnt, rmt5h, rmt5, rcalc, rlm, rmm, rtt, rfh, rle, rme, rgt, rhjc];
-    Ok((list, KeyPoints { hjc, le, me, gt, tt }))
+    Ok((list, KeyPoints { hjc, le, me, gt, tt, lm: lm_point, mm: mm_point }))
 }
 
 /// The patellar cylinder of method.md §7 at its default size, in the thigh frame: the axis

@@ -330,7 +330,6 @@ pub fn convert_gait2392(dir: &Path) -> Result<Database, ConvertError> {
          (the licence text is crate/data/LICENSE-child-mri-model)."
             .to_string(),
     ];
-    let patella = patella::patella(&g, &keys, &landmarks)?;
     let db = Database {
         format: DATABASE_FORMAT.to_string(),
         format_version: DATABASE_FORMAT_VERSION,
@@ -351,7 +350,7 @@ pub fn convert_gait2392(dir: &Path) -> Result<Database, ConvertError> {
         landmarks,
         marker_set: Some(marker_set),
         strength_sets: strength::sets(&g.commit),
-        patella: Some(patella),
+        patella: Some(patella::patella(&g, &keys)?),
         knee_kinematics: Some(knee::knee_kinematics(&g, &keys)?),
         muscles,
     };

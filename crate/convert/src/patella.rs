@@ -5,8 +5,8 @@
 use super::landmarks::KeyPoints;
 use super::osim::OsimPathPoint;
 use super::{Gait2392, round_m};
-use kneeload::geom::{Vec3, v3};
-use kneeload::model::database::{DbLandmark, DbPatella};
+use kneeload::geom::v3;
+use kneeload::model::database::DbPatella;
 use std::collections::BTreeMap;
 
 /// The child MRI model's patellar ligament (`pat_lig_r` of subject1_MRI.osim, Falisse et al.
@@ -58,18 +58,11 @@ const FORCE_RATIO: [[f64; 2]; 13] = [
     [120.0, 0.62],
 ];
 
-/// A landmark's point, from the converted landmarks.
-fn landmark(landmarks: &[DbLandmark], name: &str) -> Result<Vec3, String> {
-    landmarks.iter().find(|l| l.name == name).map(|l| v3(l.point)).ok_or_else(|| format!("no landmark {name} among the converted ones"))
-}
-
-/// The block for the default database, from gait2392, its key points and its converted
-/// landmarks (the malleoli).
-pub fn patella(g: &Gait2392, keys: &KeyPoints, landmarks: &[DbLandmark]) -> Result<DbPatella, String> {
+/// The block for the default database.
+pub fn patella(g: &Gait2392, keys: &KeyPoints) -> Result<DbPatella, String> {
     // The ligament's insertion: the child's, from gait2392's KJC in the same tibial axes, scaled
     // by the ratio of the shank lengths (KJC to AJC) in all three directions.
-    let kjc = g.point_in("femur_r", &((keys.le + keys.me) / 2.0), "tibia_r")?;
-    let ajc = (landmark(landmarks, "RLM")? + landmark(landmarks, "RMM")?) / 2.0;
+    let (kjc, ajc) = (g.point_in("femur_r", &keys.kjc(), "tibia_r")?, keys.ajc());
     let factor = (kjc - ajc).norm() / CHILD_SHANK_LENGTH_M;
     let insertion = kjc + v3(CHILD_LIGAMENT_FROM_KJC_M) * factor;
     let offset = (insertion - keys.tt).map(round_m);
