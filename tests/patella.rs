@@ -176,6 +176,8 @@ fn demo(patella: PatellaMechanism, ratio: PatellarForceRatio) -> (Database, pipe
 fn with_the_tendon_the_demo_solves_every_frame_and_the_ligament_balances_the_knee() {
     for ratio in [PatellarForceRatio::Published, PatellarForceRatio::Pulley] {
         let (db, p, r) = demo(PatellaMechanism::Tendon, ratio);
+        // The hinge (the demo's knee) is the combination the run warns about (method.md §7b).
+        assert!(p.warnings.iter().any(|w| w.contains("patella \"tendon\" on knee \"hinge\"")), "{:?}", p.warnings);
         let s = kneeload::report::summary(&r, 0.0);
         assert_eq!(s.solved_exact, s.frames, "{ratio:?}: every frame exact");
         assert!(s.max_moment_residual_nm <= 1e-9, "{ratio:?}: residual {}", s.max_moment_residual_nm);

@@ -632,6 +632,7 @@ pub fn prepare(trial: &Trial, db: &Database) -> Result<Prepared> {
         warnings.extend(leg.scale.fallbacks.iter().map(|f| format!("scaling fallback: {f}")));
     }
     warnings.extend(model.warnings.iter().cloned());
+    warnings.extend(mechanism_advisory(settings));
     let (kinetics, kinetics_source, ground) = match (&trial.kinetics, &trial.plates) {
         (Some(k), _) => (k.clone(), "joint kinetics file".to_string(), None),
         (None, Some(_)) => {
@@ -663,6 +664,19 @@ pub fn prepare(trial: &Trial, db: &Database) -> Result<Prepared> {
         settings: settings.clone(),
         detection: trial.detection.clone(),
         age_years: trial.description.subject.age_years,
+    })
+}
+
+/// The one combination of knee and patellar mechanism that runs but is known to be out of its
+/// sources' range (method.md §7b): the tendon about the hinge, where the effective quadriceps
+/// moment arm of the neutral scaled model is below the in-vivo ranges from 30° of flexion (the
+/// femur's rollback is what keeps it up in vivo), so the user is told where they read the loads.
+fn mechanism_advisory(settings: &Settings) -> Option<String> {
+    (settings.patella == PatellaMechanism::Tendon && settings.knee == KneeKinematics::Hinge).then(|| {
+        "settings: patella \"tendon\" on knee \"hinge\": the effective quadriceps moment arm is below the \
+         in-vivo ranges from 30° of knee flexion on (in the neutral scaled model) and the knee's shear at \
+         depth is small; knee \"rolling\" puts the arm inside them (method.md §7b)"
+            .to_string()
     })
 }
 
