@@ -174,6 +174,12 @@ fn shear_ratios_at_depth(knee: KneeKinematics, patella: PatellaMechanism, ratio:
     // The run warns about the tendon on the hinge only (method.md §7b).
     let warned = p.warnings.iter().any(|w| w.contains("on knee \"hinge\""));
     assert_eq!(warned, patella == PatellaMechanism::Tendon && knee == KneeKinematics::Hinge, "{what}: {:?}", p.warnings);
+    // And the squat's loaded depth with the hinge, whichever the mechanism.
+    let shear = r.warnings.iter().find(|w| w.starts_with("knee shear:"));
+    assert_eq!(shear.is_some(), knee == KneeKinematics::Hinge, "{what}: {:?}", r.warnings);
+    if let Some(w) = shear {
+        assert!(w.contains("left 87°") && w.contains("right 87°") && w.contains("knee \"rolling\""), "{w}");
+    }
     let s = kneeload::report::summary(&r, 0.0);
     assert_eq!(s.solved_exact, s.frames, "{what}: every frame exact");
     assert!(s.max_moment_residual_nm <= 1e-9, "{what}: residual {}", s.max_moment_residual_nm);

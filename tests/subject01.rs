@@ -59,6 +59,8 @@ fn subject01_loads_follow_opensim() {
         "{:?}",
         r.warnings
     );
+    // Walking loads the knee little past 60° (swing), so no shear advisory (method.md §7b).
+    assert!(!r.warnings.iter().any(|w| w.starts_with("knee shear:")), "{:?}", r.warnings);
     let v = against_opensim(&r, &dir);
     println!("{}", v.table());
     for leg in &v.legs {

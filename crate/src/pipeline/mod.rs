@@ -835,6 +835,7 @@ pub fn run_prepared(prep: &Prepared, db: &Database, mut hooks: RunHooks) -> Resu
     let mut solved = solved.into_iter();
     let frames: Vec<[LegFrame; 2]> = (0..frames_n).map(|_| [0, 1].map(|_| solved.next().expect("both legs of every frame"))).collect();
     check_moment_sign(&frames, &mut warnings);
+    warnings.extend(hinge_shear_advisory(&frames, settings));
 
     let mut muscles = Vec::with_capacity(2 * n);
     for leg in &model.legs {
@@ -1089,6 +1090,41 @@ fn check_moment_sign(frames: &[[LegFrame; 2]], warnings: &mut Vec<String>) {
             ));
         }
     }
+}
+
+/// Knee flexion beyond which the hinge's shear is known to fall short, deg (method.md §7b: the
+/// real patellar tendon tilts back past 60-80°, and the femur rolls back on the tibia).
+const HINGE_SHEAR_FLEXION_DEG: f64 = 60.0;
+
+/// A knee total force, ×BW, above which a frame's shear is read as a load (a gait cycle's swing
+/// flexes the knee past 60° with a small load, and is not warned about).
+const HINGE_SHEAR_LOAD_BW: f64 = 1.0;
+
+/// method.md §7b: with the hinge knee, the AP shear of a loaded knee flexed past 60° is small
+/// against the published squat values whichever the patellar mechanism; say so, with where.
+fn hinge_shear_advisory(frames: &[[LegFrame; 2]], settings: &Settings) -> Option<String> {
+    if settings.knee != KneeKinematics::Hinge {
+        return None;
+    }
+    let deepest = |side: Side| {
+        frames
+            .iter()
+            .map(|p| &p[side.index()])
+            .filter(|l| l.status.solved() && l.knee_flexion_deg > HINGE_SHEAR_FLEXION_DEG && l.knee_jcf().total() >= HINGE_SHEAR_LOAD_BW)
+            .max_by(|a, b| a.knee_flexion_deg.total_cmp(&b.knee_flexion_deg))
+    };
+    let sides: Vec<String> = Side::BOTH
+        .into_iter()
+        .filter_map(|side| deepest(side).map(|l| format!("{side} {:.0}° at {:.1} xBW", l.knee_flexion_deg, l.knee_jcf().total())))
+        .collect();
+    (!sides.is_empty()).then(|| {
+        format!(
+            "knee shear: the knee is loaded beyond {HINGE_SHEAR_FLEXION_DEG:.0}° of flexion ({}); there the hinge knee \
+             (settings.knee \"hinge\", no femoral rollback) gives less anterior-posterior shear than published squats \
+             (AP / compression 0.54-0.66 at depth); knee \"rolling\" models the rollback (method.md §7b)",
+            sides.join(", ")
+        )
+    })
 }
 
 /// The settings a run's caller overrides beside the description: the CLI's `run --solver`, the
