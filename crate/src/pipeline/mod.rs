@@ -1070,15 +1070,17 @@ fn solve_leg_frame(inputs: &FrameInputs, leg: &ScaledLeg, st: &mut LegState, f: 
     }
 }
 
+/// The leg-frame of `side` with the most knee flexion among those `keep` accepts (the last of
+/// equals), for the checks that read a trial at its deepest.
+fn deepest_flexion(frames: &[[LegFrame; 2]], side: Side, keep: impl Fn(&LegFrame) -> bool) -> Option<&LegFrame> {
+    frames.iter().map(|p| &p[side.index()]).filter(|l| keep(l)).max_by(|a, b| a.knee_flexion_deg.total_cmp(&b.knee_flexion_deg))
+}
+
 /// method.md §2: warn when the moments look external (a net knee FLEXOR moment at the bottom
 /// of a squat or other deep knee flexion).
 fn check_moment_sign(frames: &[[LegFrame; 2]], warnings: &mut Vec<String>) {
     for side in Side::BOTH {
-        let deepest = frames
-            .iter()
-            .map(|p| &p[side.index()])
-            .filter(|l| l.knee_flexion_deg.is_finite() && l.knee_flexion_moment_bw_mm.is_finite())
-            .max_by(|a, b| a.knee_flexion_deg.total_cmp(&b.knee_flexion_deg));
+        let deepest = deepest_flexion(frames, side, |l| l.knee_flexion_deg.is_finite() && l.knee_flexion_moment_bw_mm.is_finite());
         if let Some(l) = deepest
             && l.knee_flexion_deg > 45.0
             && l.knee_flexion_moment_bw_mm < -5.0
@@ -1106,16 +1108,13 @@ fn hinge_shear_advisory(frames: &[[LegFrame; 2]], settings: &Settings) -> Option
     if settings.knee != KneeKinematics::Hinge {
         return None;
     }
-    let deepest = |side: Side| {
-        frames
-            .iter()
-            .map(|p| &p[side.index()])
-            .filter(|l| l.status.solved() && l.knee_flexion_deg > HINGE_SHEAR_FLEXION_DEG && l.knee_jcf().total() >= HINGE_SHEAR_LOAD_BW)
-            .max_by(|a, b| a.knee_flexion_deg.total_cmp(&b.knee_flexion_deg))
-    };
+    let loaded =
+        |l: &LegFrame| l.status.solved() && l.knee_flexion_deg > HINGE_SHEAR_FLEXION_DEG && l.knee_jcf().total() >= HINGE_SHEAR_LOAD_BW;
     let sides: Vec<String> = Side::BOTH
         .into_iter()
-        .filter_map(|side| deepest(side).map(|l| format!("{side} {:.0}° at {:.1} xBW", l.knee_flexion_deg, l.knee_jcf().total())))
+        .filter_map(|side| {
+            deepest_flexion(frames, side, loaded).map(|l| format!("{side} {:.0}° at {:.1} xBW", l.knee_flexion_deg, l.knee_jcf().total()))
+        })
         .collect();
     (!sides.is_empty()).then(|| {
         format!(
